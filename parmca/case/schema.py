@@ -1,0 +1,316 @@
+"""The case schema: every setting of a parmca run, with its unit, default and range.
+
+Units are SI throughout: metres, seconds, kilograms, pascals; forces are per unit
+thickness (N/m) because the model is 2D plane strain. Coordinates: x to the right,
+z up; the free surface of a half-space is z = 0 and the medium occupies
+``-depth <= z <= 0``.
+
+Physics settings (medium, materials, regions, sources) are kept apart from run-time
+knobs (``[output]``, ``[layout]``, ``[run]``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .settings import CaseError, setting
+
+SIDES = ("left", "right", "bottom", "top")
+BOUNDARY_KINDS = ("free", "fixed", "roller", "absorbing")
+REGION_KINDS = ("grid", "mca")
+TIME_FUNCTIONS = ("ricker", "sin2", "step", "gaussian")
+
+
+@dataclass(frozen=True)
+class CaseInfo:
+    """What the case is."""
+
+    name: str = setting("unnamed", doc="short name of the case")
+    description: str = setting("", doc="one line shown by 'parmca cases'")
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic elastic(-plastic, breakable) material."""
+
+    rho: float = setting(2500.0, unit="kg/m^3", doc="density", gt=0.0)
+    vp: float = setting(3000.0, unit="m/s", doc="P-wave speed", gt=0.0)
+    vs: float = setting(1732.0508, unit="m/s", doc="S-wave speed", gt=0.0)
+    yield_stress: float = setting(math.inf, unit="Pa", doc="von Mises yield stress (inf: elastic)", gt=0.0)
+    sigma_c: float = setting(math.inf, unit="Pa", doc="compressive strength for MCA bond breaking (inf: unbreakable)", gt=0.0)
+    sigma_t: float = setting(math.inf, unit="Pa", doc="tensile strength for MCA bond breaking (inf: unbreakable)", gt=0.0)
+    friction: float = setting(0.3, doc="Coulomb friction coefficient of unlinked MCA pairs", ge=0.0)
+
+    @property
+    def poisson_ratio(self) -> float:
+        r2 = (self.vp / self.vs) ** 2
+        return (r2 - 2.0) / (2.0 * (r2 - 1.0))
+
+    def check(self, where: str) -> None:
+        # A positive bulk modulus needs vp/vs > 2/sqrt(3) (nu > -1); the MCA many-body
+        # model and the grid both accept -1 < nu < 0.5, i.e. any vp > vs*2/sqrt(3).
+        if not self.vp > self.vs * 2.0 / math.sqrt(3.0):
+            raise CaseError(
+                f"{where}: vp = {self.vp:g} m/s and vs = {self.vs:g} m/s give a Poisson ratio "
+                f"{self.poisson_ratio if self.vp > self.vs else float('nan'):.3f}; the model needs "
+                f"-1 < nu < 0.5, i.e. vp > {2 / math.sqrt(3):.4f} vs = {self.vs * 2 / math.sqrt(3):.1f} m/s")
+        if math.isfinite(self.sigma_c) != math.isfinite(self.sigma_t):
+            raise CaseError(f"{where}: give both sigma_c and sigma_t (or neither) to make the material breakable")
+
+
+@dataclass(frozen=True)
+class Medium:
+    """Geometry of the medium and its regions, left to right."""
+
+    x_min: float = setting(-1000.0, unit="m", doc="left edge")
+    x_max: float = setting(1000.0, unit="m", doc="right edge")
+    depth: float = setting(1000.0, unit="m", doc="the medium spans -depth <= z <= 0", gt=0.0)
+    regions: tuple[str, ...] = setting(("grid",), doc="region kinds from left to right: 'grid' and/or 'mca'")
+    matching_lines: tuple[float, ...] = setting((), unit="m",
+                                                doc="x of the vertical matching line between consecutive regions")
+    material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
+
+    def check(self, where: str) -> None:
+        if not self.x_max > self.x_min:
+            raise CaseError(f"{where}.x_max = {self.x_max:g} m must be greater than x_min = {self.x_min:g} m")
+        if not self.regions:
+            raise CaseError(f"{where}.regions is empty; give 'grid', 'mca' or both")
+        for k, r in enumerate(self.regions):
+            if r not in REGION_KINDS:
+                raise CaseError(f"{where}.regions[{k}] = {r!r}; allowed: {', '.join(REGION_KINDS)}")
+        if len(set(self.regions)) != len(self.regions):
+            raise CaseError(f"{where}.regions = {list(self.regions)}: each region kind may appear once")
+        if len(self.matching_lines) != len(self.regions) - 1:
+            raise CaseError(f"{where}.matching_lines needs {len(self.regions) - 1} value(s) for "
+                            f"{len(self.regions)} region(s), got {len(self.matching_lines)}")
+        edges = (self.x_min, *self.matching_lines, self.x_max)
+        if any(not b > a for a, b in zip(edges[:-1], edges[1:])):
+            raise CaseError(f"{where}.matching_lines = {list(self.matching_lines)} must lie strictly between "
+                            f"x_min = {self.x_min:g} and x_max = {self.x_max:g}, increasing")
+
+    def region_extent(self, name: str) -> tuple[float, float]:
+        """(x_min, x_max) of region ``name``."""
+        k = self.regions.index(name)
+        edges = (self.x_min, *self.matching_lines, self.x_max)
+        return edges[k], edges[k + 1]
+
+
+@dataclass(frozen=True)
+class GridSettings:
+    """Continuum region: Wilkins' explicit Lagrangian finite differences."""
+
+    dx: float = setting(10.0, unit="m", doc="grid pitch (square zones)", gt=0.0)
+    courant: float = setting(0.5, doc="Courant number: dt = courant * dx / vp_max", gt=0.0, le=1.0)
+    hourglass: float = setting(0.05, doc="hourglass control coefficient (dimensionless)", ge=0.0, le=1.0)
+    viscosity_linear: float = setting(0.0, doc="linear artificial viscosity coefficient (0: off)", ge=0.0)
+    viscosity_quadratic: float = setting(0.0, doc="quadratic artificial viscosity coefficient (0: off)", ge=0.0)
+
+
+@dataclass(frozen=True)
+class MCASettings:
+    """Discrete region: movable cellular automata."""
+
+    d: float = setting(10.0, unit="m", doc="automaton size", gt=0.0)
+    packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
+    courant: float = setting(0.3, doc="time-step factor: dt = courant * d / vp_max", gt=0.0, le=1.0)
+
+
+@dataclass(frozen=True)
+class Boundaries:
+    """Boundary conditions per side of the medium."""
+
+    left: str = setting("absorbing", choices=BOUNDARY_KINDS)
+    right: str = setting("absorbing", choices=BOUNDARY_KINDS)
+    bottom: str = setting("absorbing", choices=BOUNDARY_KINDS)
+    top: str = setting("free", choices=BOUNDARY_KINDS)
+    absorbing_width: float = setting(200.0, unit="m", doc="width of the damping strip at absorbing sides", ge=0.0)
+
+    def as_dict(self) -> dict:
+        return {s: getattr(self, s) for s in SIDES}
+
+
+@dataclass(frozen=True)
+class Source:
+    """A load: a force over a width of a surface, or a plane wave over a whole side."""
+
+    kind: str = setting("force", doc="'force' (line load) or 'plane_wave' (traction over a whole side)",
+                        choices=("force", "plane_wave"))
+    x: float = setting(0.0, unit="m", doc="position of a force")
+    z: float = setting(0.0, unit="m", doc="position of a force (0: on the free surface)")
+    width: float = setting(0.0, unit="m", doc="width over which a force is spread (0: one node)", ge=0.0)
+    direction: tuple[float, ...] = setting((0.0, -1.0), doc="unit vector (x, z) of the force")
+    side: str = setting("left", doc="side a plane wave enters from", choices=SIDES)
+    component: str = setting("normal", doc="plane wave: 'normal' (P) or 'tangential' (S) traction",
+                             choices=("normal", "tangential"))
+    magnitude: float = setting(1.0e6, unit="N/m", doc="peak force per unit thickness (plane wave: traction in Pa)")
+    time_function: str = setting("ricker", doc="time history", choices=TIME_FUNCTIONS)
+    frequency: float = setting(10.0, unit="Hz", doc="peak frequency (ricker, gaussian)", gt=0.0)
+    duration: float = setting(0.1, unit="s", doc="pulse duration (sin2) or rise time (step)", gt=0.0)
+    delay: float = setting(-1.0, unit="s", doc="time of the pulse centre (ricker, gaussian); < 0: 1.2/frequency")
+
+    def check(self, where: str) -> None:
+        if len(self.direction) != 2:
+            raise CaseError(f"{where}.direction must have 2 components (x, z), got {list(self.direction)}")
+        n = math.hypot(*self.direction)
+        if not abs(n - 1.0) < 1e-6:
+            raise CaseError(f"{where}.direction = {list(self.direction)} must be a unit vector (length {n:.4g})")
+
+
+@dataclass(frozen=True)
+class Receiver:
+    """A receiver point recording particle velocity."""
+
+    name: str = setting("r", doc="label stored in /receivers/name")
+    x: float = setting(0.0, unit="m")
+    z: float = setting(0.0, unit="m")
+
+
+@dataclass(frozen=True)
+class ReceiverLine:
+    """A line of equally spaced receivers (names PREFIX000, PREFIX001, ...)."""
+
+    name: str = setting("line", doc="name prefix")
+    x_start: float = setting(0.0, unit="m")
+    x_end: float = setting(0.0, unit="m")
+    z_start: float = setting(0.0, unit="m")
+    z_end: float = setting(0.0, unit="m")
+    count: int = setting(11, doc="number of receivers", ge=1)
+
+
+@dataclass(frozen=True)
+class Inclusion:
+    """A part of the medium made of another material (layers, lenses, inclusions)."""
+
+    shape: str = setting("rectangle", choices=("rectangle", "circle"))
+    material: str = setting("rock", doc="name of a [materials.NAME] table")
+    x_min: float = setting(0.0, unit="m", doc="rectangle")
+    x_max: float = setting(0.0, unit="m", doc="rectangle")
+    z_min: float = setting(0.0, unit="m", doc="rectangle")
+    z_max: float = setting(0.0, unit="m", doc="rectangle")
+    x: float = setting(0.0, unit="m", doc="circle centre")
+    z: float = setting(0.0, unit="m", doc="circle centre")
+    radius: float = setting(0.0, unit="m", doc="circle radius", ge=0.0)
+
+
+@dataclass(frozen=True)
+class TimeSettings:
+    """How long to run."""
+
+    duration: float = setting(1.0, unit="s", doc="simulated time", gt=0.0)
+    dt: float = setting(0.0, unit="s", doc="time step (0: the stable step from the Courant factors)", ge=0.0)
+
+
+@dataclass(frozen=True)
+class OutputSettings:
+    """What to write and how often (run-time knob, no physics)."""
+
+    snapshot_interval: float = setting(0.0, unit="s", doc="time between field snapshots (0: 10 snapshots)", ge=0.0)
+    receiver_interval: float = setting(0.0, unit="s", doc="time between receiver samples (0: every step)", ge=0.0)
+    progress_interval: float = setting(5.0, unit="s", doc="wall time between progress lines", gt=0.0)
+    checkpoint_interval: int = setting(0, doc="steps between checkpoints (0: only on SIGTERM/SIGUSR1)", ge=0)
+
+
+@dataclass(frozen=True)
+class LayoutSettings:
+    """How regions are placed on ranks (run-time knob, no physics)."""
+
+    placement: str = setting("auto", doc="'shared': every rank holds a strip of each region; "
+                             "'split': one rank group per region; 'auto': split if balanced within 5%",
+                             choices=("auto", "shared", "split"))
+
+
+@dataclass(frozen=True)
+class Case:
+    """A complete parmca case."""
+
+    case: CaseInfo = field(default_factory=CaseInfo)
+    medium: Medium = field(default_factory=Medium)
+    grid: GridSettings = field(default_factory=GridSettings)
+    mca: MCASettings = field(default_factory=MCASettings)
+    boundaries: Boundaries = field(default_factory=Boundaries)
+    time: TimeSettings = field(default_factory=TimeSettings)
+    output: OutputSettings = field(default_factory=OutputSettings)
+    layout: LayoutSettings = field(default_factory=LayoutSettings)
+    materials: dict[str, Material] = field(default_factory=lambda: {"rock": Material()})
+    sources: tuple[Source, ...] = ()
+    receivers: tuple[Receiver, ...] = ()
+    receiver_lines: tuple[ReceiverLine, ...] = ()
+    inclusions: tuple[Inclusion, ...] = ()
+
+    def check(self, where: str = "") -> None:
+        m = self.medium
+        if m.material not in self.materials:
+            raise CaseError(f"medium.material = {m.material!r} has no [materials.{m.material}] table "
+                            f"(defined: {', '.join(self.materials) or 'none'})")
+        for k, inc in enumerate(self.inclusions):
+            if inc.material not in self.materials:
+                raise CaseError(f"inclusions[{k}].material = {inc.material!r} has no [materials.{inc.material}] "
+                                f"table (defined: {', '.join(self.materials)})")
+        if "grid" in m.regions:
+            self._check_cells("grid.dx", self.grid.dx, *m.region_extent("grid"))
+        if "mca" in m.regions:
+            self._check_cells("mca.d", self.mca.d, *m.region_extent("mca"))
+        if "grid" in m.regions and "mca" in m.regions:
+            ratio = self.grid.dx / self.mca.d
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise CaseError(f"grid.dx / mca.d = {ratio:g}: the grid pitch must be a whole multiple of the "
+                                f"automaton size so that automata line up with grid nodes on the matching line")
+        for k, s in enumerate(self.sources):
+            if s.kind == "force":
+                self._check_inside(f"sources[{k}]", s.x, s.z)
+        for k, r in enumerate(self.receivers):
+            self._check_inside(f"receivers[{k}] ({r.name})", r.x, r.z)
+        for k, line in enumerate(self.receiver_lines):
+            self._check_inside(f"receiver_lines[{k}] ({line.name}) start", line.x_start, line.z_start)
+            self._check_inside(f"receiver_lines[{k}] ({line.name}) end", line.x_end, line.z_end)
+
+    def _check_cells(self, key, size, x0, x1):
+        m = self.medium
+        for what, length in (("width", x1 - x0), ("depth", m.depth)):
+            n = length / size
+            if abs(n - round(n)) > 1e-6 * max(1.0, n):
+                raise CaseError(f"{key} = {size:g} m does not divide the region {what} {length:g} m "
+                                f"into whole cells ({n:.4g})")
+            if round(n) < 2:
+                raise CaseError(f"{key} = {size:g} m leaves fewer than 2 cells across the region {what} {length:g} m")
+
+    def _check_inside(self, what, x, z):
+        m = self.medium
+        tol = 1e-9 * max(abs(m.x_min), abs(m.x_max), m.depth)
+        if not (m.x_min - tol <= x <= m.x_max + tol and -m.depth - tol <= z <= tol):
+            raise CaseError(f"{what} at (x, z) = ({x:g}, {z:g}) m lies outside the medium "
+                            f"x in [{m.x_min:g}, {m.x_max:g}] m, z in [{-m.depth:g}, 0] m")
+
+    # -- derived quantities ------------------------------------------------------
+    def receiver_points(self):
+        """All receivers as (names, positions (n, 2)) in input order."""
+        import numpy as np
+        names = [r.name for r in self.receivers]
+        pts = [(r.x, r.z) for r in self.receivers]
+        for line in self.receiver_lines:
+            for k in range(line.count):
+                f = k / (line.count - 1) if line.count > 1 else 0.0
+                names.append(f"{line.name}{k:03d}")
+                pts.append((line.x_start + f * (line.x_end - line.x_start),
+                            line.z_start + f * (line.z_end - line.z_start)))
+        return names, np.array(pts, dtype=float).reshape(-1, 2)
+
+    def material_at(self, x, z):
+        """Index into :meth:`material_list` of the material at points (x, z) (arrays)."""
+        import numpy as np
+        names = list(self.materials)
+        idx = np.full(np.broadcast(x, z).shape, names.index(self.medium.material), dtype=np.int64)
+        for inc in self.inclusions:
+            if inc.shape == "rectangle":
+                inside = (x >= inc.x_min) & (x <= inc.x_max) & (z >= inc.z_min) & (z <= inc.z_max)
+            else:
+                inside = (x - inc.x) ** 2 + (z - inc.z) ** 2 <= inc.radius ** 2
+            idx = np.where(inside, names.index(inc.material), idx)
+        return idx
+
+    def material_list(self) -> list:
+        return list(self.materials.values())
+
+    @property
+    def vp_max(self) -> float:
+        return max(mat.vp for mat in self.materials.values())

@@ -1,0 +1,156 @@
+"""Non-blocking exchange of strips between neighbouring ranks of a 1D strip decomposition.
+
+Both regions are split into strips along x (see :mod:`parmca.layout`), so a rank talks
+to at most two neighbours of the same region. Two kinds of exchange are needed:
+
+* fixed-size strips (grid node and zone columns): :class:`StripExchange` posts
+  ``Irecv``/``Isend`` pairs on contiguous buffers and lets the caller overlap work
+  with the transfer between :meth:`StripExchange.start` and :meth:`StripExchange.finish`;
+* variable-size records (ghost and migrating automata): :func:`exchange_records`
+  first trades the counts, then the payloads.
+
+Arrays are laid out with x as the leading axis, so a strip of columns is contiguous
+and is sent without packing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from mpi4py import MPI
+
+# Tags keep the two directions apart when left and right neighbour are the same rank
+# (a periodic pair of two ranks), which would otherwise match the wrong messages.
+_TAG_TO_RIGHT = 11
+_TAG_TO_LEFT = 12
+
+
+@dataclass
+class _Pending:
+    requests: list
+    recv_left: list
+    recv_right: list
+    dst_left: list
+    dst_right: list
+
+
+class StripExchange:
+    """Exchange ``width`` leading-axis slices of several arrays with both neighbours.
+
+    Parameters
+    ----------
+    comm : MPI.Comm
+        Communicator of the region's ranks.
+    left, right : int
+        Neighbour ranks in ``comm`` (``MPI.PROC_NULL`` at a physical edge).
+
+    Notes
+    -----
+    For an array ``a`` with ``g`` ghost slices on each side and ``n`` owned slices,
+    the owned slices are ``a[g:g+n]``. :meth:`start` sends ``a[g:2g]`` to the left and
+    ``a[n:n+g]`` to the right and receives into ``a[:g]`` and ``a[n+g:]``. With
+    ``accumulate=True`` the ghost slices are sent instead and *added* to the owned
+    slices of the neighbour (used for nodal forces assembled on shared nodes).
+    """
+
+    def __init__(self, comm: MPI.Comm, left: int, right: int):
+        self.comm = comm
+        self.left = left
+        self.right = right
+        self._pending: _Pending | None = None
+        self._accumulate = False
+
+    def start(self, arrays, ghost: int, accumulate: bool = False) -> None:
+        """Post the sends and receives; the caller may compute while they travel."""
+        if self._pending is not None:
+            raise RuntimeError("StripExchange.start called twice without finish")
+        reqs, rl, rr, dl, dr = [], [], [], [], []
+        for a in arrays:
+            n = a.shape[0] - 2 * ghost
+            if accumulate:
+                send_l, send_r = a[:ghost], a[n + ghost:]
+                dst_l, dst_r = a[ghost:2 * ghost], a[n:n + ghost]
+            else:
+                send_l, send_r = a[ghost:2 * ghost], a[n:n + ghost]
+                dst_l, dst_r = a[:ghost], a[n + ghost:]
+            buf_l = np.empty_like(dst_l)
+            buf_r = np.empty_like(dst_r)
+            if self.left != MPI.PROC_NULL:
+                reqs.append(self.comm.Irecv(buf_l, source=self.left, tag=_TAG_TO_RIGHT))
+                reqs.append(self.comm.Isend(np.ascontiguousarray(send_l), dest=self.left, tag=_TAG_TO_LEFT))
+            if self.right != MPI.PROC_NULL:
+                reqs.append(self.comm.Irecv(buf_r, source=self.right, tag=_TAG_TO_LEFT))
+                reqs.append(self.comm.Isend(np.ascontiguousarray(send_r), dest=self.right, tag=_TAG_TO_RIGHT))
+            rl.append(buf_l)
+            rr.append(buf_r)
+            dl.append(dst_l)
+            dr.append(dst_r)
+        self._pending = _Pending(reqs, rl, rr, dl, dr)
+        self._accumulate = accumulate
+
+    def finish(self) -> None:
+        """Wait for the transfers and place (or add) what arrived."""
+        p = self._pending
+        if p is None:
+            return
+        MPI.Request.Waitall(p.requests)
+        have_l = self.left != MPI.PROC_NULL
+        have_r = self.right != MPI.PROC_NULL
+        for buf_l, buf_r, dst_l, dst_r in zip(p.recv_left, p.recv_right, p.dst_left, p.dst_right):
+            if self._accumulate:
+                if have_l:
+                    dst_l += buf_l
+                if have_r:
+                    dst_r += buf_r
+            else:
+                if have_l:
+                    dst_l[...] = buf_l
+                if have_r:
+                    dst_r[...] = buf_r
+        self._pending = None
+
+    def exchange(self, arrays, ghost: int, accumulate: bool = False) -> None:
+        """Blocking form of :meth:`start` + :meth:`finish`."""
+        self.start(arrays, ghost, accumulate)
+        self.finish()
+
+
+def exchange_records(comm: MPI.Comm, left: int, right: int, to_left: np.ndarray,
+                     to_right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Send variable-length record arrays to both neighbours and receive theirs.
+
+    Parameters
+    ----------
+    to_left, to_right : ndarray
+        Arrays of shape ``(n, ...)`` with the same trailing shape and dtype; ``n`` may
+        be zero.
+
+    Returns
+    -------
+    from_left, from_right : ndarray
+        What the left and right neighbours sent (empty at a physical edge).
+    """
+    trailing = to_left.shape[1:]
+    dtype = to_left.dtype
+    counts_send = np.array([to_left.shape[0], to_right.shape[0]], dtype=np.int64)
+    cnt_from_left = np.zeros(1, np.int64)
+    cnt_from_right = np.zeros(1, np.int64)
+    reqs = []
+    if left != MPI.PROC_NULL:
+        reqs.append(comm.Irecv(cnt_from_left, source=left, tag=_TAG_TO_RIGHT))
+        reqs.append(comm.Isend(counts_send[0:1], dest=left, tag=_TAG_TO_LEFT))
+    if right != MPI.PROC_NULL:
+        reqs.append(comm.Irecv(cnt_from_right, source=right, tag=_TAG_TO_LEFT))
+        reqs.append(comm.Isend(counts_send[1:2], dest=right, tag=_TAG_TO_RIGHT))
+    MPI.Request.Waitall(reqs)
+    from_left = np.empty((int(cnt_from_left[0]),) + trailing, dtype)
+    from_right = np.empty((int(cnt_from_right[0]),) + trailing, dtype)
+    reqs = []
+    if left != MPI.PROC_NULL:
+        reqs.append(comm.Irecv(from_left, source=left, tag=_TAG_TO_RIGHT))
+        reqs.append(comm.Isend(np.ascontiguousarray(to_left), dest=left, tag=_TAG_TO_LEFT))
+    if right != MPI.PROC_NULL:
+        reqs.append(comm.Irecv(from_right, source=right, tag=_TAG_TO_LEFT))
+        reqs.append(comm.Isend(np.ascontiguousarray(to_right), dest=right, tag=_TAG_TO_RIGHT))
+    MPI.Request.Waitall(reqs)
+    return from_left, from_right
