@@ -150,17 +150,21 @@ class Layout:
 
     Parameters
     ----------
-    comm : MPI.Comm
-        The communicator of the whole run.
+    comm : MPI.Comm or None
+        The communicator of the whole run; ``None`` plans a layout for ``size`` ranks
+        without making communicators (``parmca check --ranks N``).
     regions : sequence of RegionExtent
         The regions, in order of increasing x.
     placement : {"auto", "shared", "split"}
         See the module docstring.
+    size : int, optional
+        Rank count when ``comm`` is None.
     """
 
-    comm: MPI.Comm
+    comm: MPI.Comm | None
     regions: tuple
     placement: str = "auto"
+    size: int = 0
     decompositions: dict = field(init=False, default_factory=dict)
     groups: dict = field(init=False, default_factory=dict)
     matching_lines: list = field(init=False, default_factory=list)
@@ -173,9 +177,13 @@ class Layout:
         names = [r.name for r in self.regions]
         if len(set(names)) != len(names):
             raise LayoutError(f"each region kind may appear once, got {names}")
-        self.groups = self._assign_groups(self.comm.Get_size())
+        if self.comm is not None:
+            self.size = self.comm.Get_size()
+        if self.size < 1:
+            raise LayoutError("a layout needs a communicator or a rank count")
+        self.groups = self._assign_groups(self.size)
         self._check_columns()
-        self.decompositions = self._make_decompositions()
+        self.decompositions = self._make_decompositions() if self.comm is not None else {}
         self.matching_lines = self._find_matching_lines()
 
     # -- placement ---------------------------------------------------------------
@@ -271,7 +279,7 @@ class Layout:
 
     def expected_load(self) -> list:
         """Expected cost per rank (arbitrary units: grid-zone updates per step)."""
-        load = [0.0] * self.comm.Get_size()
+        load = [0.0] * self.size
         for r in self.regions:
             members = self.groups[r.name]
             for k, (a, b) in zip(members, split_columns(r.columns, len(members))):
@@ -280,8 +288,7 @@ class Layout:
 
     def describe(self) -> str:
         """Human-readable summary (printed by ``parmca check``, stored in the output)."""
-        size = self.comm.Get_size()
-        lines = [f"{size} rank(s), placement {self.chosen}"]
+        lines = [f"{self.size} rank(s), placement {self.chosen}"]
         for r in self.regions:
             members = self.groups[r.name]
             parts = ", ".join(f"rank {k}: columns {a}-{b - 1}"
