@@ -9,7 +9,10 @@ from pathlib import Path
 from .schema import Case
 from .settings import CaseError, build, replace_path, to_toml
 
-DEFAULT_CASE = "lamb-hybrid"
+#: The case run by a bare ``parmca``. The paper's default is the hybrid Lamb problem
+#: (source on the matching line); until coupling exists the nearest working case is
+#: the same Lamb problem on the continuum grid alone.
+DEFAULT_CASE = "lamb-grid"
 
 
 def builtin_names() -> list:

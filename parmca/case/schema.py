@@ -246,6 +246,15 @@ class Case:
             if inc.material not in self.materials:
                 raise CaseError(f"inclusions[{k}].material = {inc.material!r} has no [materials.{inc.material}] "
                                 f"table (defined: {', '.join(self.materials)})")
+        if len(m.regions) > 1:
+            raise CaseError(f"medium.regions = {list(m.regions)}: coupling the grid and the automata at a matching "
+                            f"line is not available in this version of parmca; use one region, 'grid' or 'mca'")
+        if "mca" in m.regions:
+            for name, mat in self.materials.items():
+                if mat.poisson_ratio < 0.0:
+                    raise CaseError(f"materials.{name}: Poisson ratio {mat.poisson_ratio:.3f} (vp/vs = "
+                                    f"{mat.vp / mat.vs:.4f}); the many-body automata model needs 0 <= nu < 0.5, "
+                                    f"i.e. vp >= sqrt(2) vs = {math.sqrt(2) * mat.vs:.1f} m/s")
         if "grid" in m.regions:
             self._check_cells("grid.dx", self.grid.dx, *m.region_extent("grid"))
         if "mca" in m.regions:
