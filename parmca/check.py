@@ -1,0 +1,54 @@
+"""``parmca check``: validate a case and print the numbers a user should see before running."""
+from __future__ import annotations
+
+import math
+
+from .layout import Layout
+from .model import HEX_ROW, region_extents, time_step
+from .sources import dominant_frequency
+
+#: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).
+BYTES_PER_ZONE = 200
+BYTES_PER_AUTOMATON = 600
+
+
+def layout_for(case, ranks: int) -> Layout:
+    """The layout the case would get on ``ranks`` ranks (no communicators made)."""
+    return Layout(None, region_extents(case), case.layout.placement, size=ranks)
+
+
+def check_report(case, comm, ranks=None) -> str:
+    """The text printed by ``parmca check`` (raises CaseError/LayoutError when invalid)."""
+    ranks = ranks or comm.Get_size()
+    dt, n_steps = time_step(case)
+    lay = layout_for(case, ranks)
+    lines = [f"case {case.case.name}: {case.case.description}", "valid."]
+    lines.append(f"time step        dt = {dt:.6g} s ({n_steps} steps to t = {case.time.duration:g} s)")
+    vs_min = min(m.vs for m in case.materials.values())
+    freqs = [dominant_frequency(s) for s in case.sources]
+    items, mem = 0, 0
+    for r in lay.regions:
+        if r.name == "grid":
+            size, what = case.grid.dx, "zones"
+            n = r.columns * int(r.items_per_column)
+            mem += n * BYTES_PER_ZONE
+        else:
+            size, what = case.mca.d, "automata"
+            n = r.columns * int(r.items_per_column)
+            mem += n * BYTES_PER_AUTOMATON
+        items += n
+        extra = ""
+        if freqs:
+            lam = vs_min / max(freqs)
+            spacing = size if r.name == "grid" or case.mca.packing == "square" else size * HEX_ROW
+            extra = f", {lam / spacing:.1f} cells per S wavelength at {max(freqs):g} Hz"
+        lines.append(f"{r.name:16s} {r.columns} x {int(r.items_per_column)} = {n} {what}, size {size:g} m{extra}")
+    if freqs and vs_min / max(freqs) / min(case.grid.dx, case.mca.d) < 10:
+        lines.append("warning          fewer than 10 cells per S wavelength: expect visible dispersion")
+    nrec = len(case.receiver_points()[0])
+    lines.append(f"receivers        {nrec}")
+    lines.append(f"memory estimate  {mem / 2**20:.1f} MiB in total, {mem / ranks / 2**20:.1f} MiB per rank")
+    lines.append("layout           " + lay.describe().replace("\n", "\n                 "))
+    work = n_steps * items
+    lines.append(f"work             {work:.3g} item-steps")
+    return "\n".join(lines)

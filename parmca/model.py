@@ -1,0 +1,309 @@
+"""From a validated case to the objects of a run: layout, region solvers, matching lines.
+
+This module translates the case schema (:mod:`parmca.case.schema`) into the settings
+of the two solvers (:mod:`parmca.grid`, :mod:`parmca.mca`); the physics lives there.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from mpi4py import MPI
+
+from .case import CaseError
+from .layout import Layout, RegionExtent
+from .sources import time_function
+
+HEX_ROW = math.sqrt(3.0) / 2.0
+
+
+def mca_rows(case) -> int:
+    """Automaton rows across the depth for the case's packing."""
+    d = case.mca.d
+    if case.mca.packing == "square":
+        return int(round(case.medium.depth / d))
+    return int(math.floor(case.medium.depth / (HEX_ROW * d) + 1e-9))
+
+
+def region_extents(case) -> list:
+    """The :class:`RegionExtent` of every region of the case, left to right."""
+    out = []
+    for name in case.medium.regions:
+        x0, x1 = case.medium.region_extent(name)
+        if name == "grid":
+            dx = case.grid.dx
+            out.append(RegionExtent("grid", int(round((x1 - x0) / dx)), int(round(case.medium.depth / dx)), x0, x1))
+        else:
+            d = case.mca.d
+            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1))
+    return out
+
+
+def make_layout(case, comm) -> Layout:
+    return Layout(comm, region_extents(case), case.layout.placement)
+
+
+def stable_dt(case) -> float:
+    """The common time step: the smallest stable step of the regions present.
+
+    Grid: ``courant * dx / vp_max`` (Courant condition of Wilkins' scheme); MCA:
+    ``courant * d / vp_max`` (translational and rotational modes of the automata; the
+    MCA solver's own limit is checked at start-up).
+    """
+    vp = case.vp_max
+    dts = []
+    if "grid" in case.medium.regions:
+        dts.append(case.grid.courant * case.grid.dx / vp)
+    if "mca" in case.medium.regions:
+        dts.append(case.mca.courant * case.mca.d / vp)
+    return min(dts)
+
+
+def time_step(case) -> tuple[float, int]:
+    """(dt, number of steps) for the case, with the user's ``time.dt`` checked against stability."""
+    dt = stable_dt(case)
+    if case.time.dt > 0:
+        if case.time.dt > dt * (1 + 1e-12):
+            raise CaseError(f"time.dt = {case.time.dt:g} s is unstable: the stable step is {dt:.4g} s "
+                            f"(Courant factors grid.courant / mca.courant); set time.dt <= {dt:.4g} or 0 for automatic")
+        dt = case.time.dt
+    n = int(math.ceil(case.time.duration / dt - 1e-9))
+    return case.time.duration / n, n
+
+
+def zone_materials(case, xc, zc):
+    """Per-point material property arrays (rho, vp, vs, yield_stress, sigma_c, sigma_t, friction)."""
+    mats = case.material_list()
+    idx = case.material_at(xc, zc)
+    props = {}
+    for key in ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction"):
+        table = np.array([getattr(m, key) for m in mats])
+        props[key] = table[idx]
+    return props
+
+
+def region_boundaries(case, name: str) -> dict:
+    """Boundary kinds of a region's sides; a side on a matching line is left free (the
+    coupling supplies the forces there)."""
+    b = case.boundaries.as_dict()
+    regions = case.medium.regions
+    k = regions.index(name)
+    if k > 0:
+        b["left"] = "free"
+    if k < len(regions) - 1:
+        b["right"] = "free"
+    return b
+
+
+class Model:
+    """Everything a rank holds for one run.
+
+    Parameters
+    ----------
+    case : parmca.case.Case
+    comm : MPI.Comm
+        The run's communicator (all ranks of the job).
+    """
+
+    def __init__(self, case, comm, build: bool = True):
+        self.case = case
+        self.comm = comm
+        self.layout = make_layout(case, comm)
+        self.dt, self.n_steps = time_step(case)
+        self.source_positions = np.array([(s.x, s.z) if s.kind == "force" else self._plane_wave_centre(s)
+                                          for s in case.sources], dtype=float).reshape(-1, 2)
+        self.regions = []
+        self.solvers = {}
+        self.couplings = []
+        self._source_owner = {}
+        if build:
+            self.build()
+
+    def build(self) -> None:
+        """Allocate the solvers of this rank (after the case and layout were validated)."""
+        if self.layout.has("grid"):
+            self.solvers["grid"] = self._build_grid()
+        if self.layout.has("mca"):
+            self.solvers["mca"] = self._build_mca()
+        self.regions = list(self.solvers.values())
+        # Matching lines between regions: Case.check accepts one region per case for now.
+        self._check_solver_dt()
+
+    def _plane_wave_centre(self, s):
+        m = self.case.medium
+        xc, zc = 0.5 * (m.x_min + m.x_max), -0.5 * m.depth
+        return {"left": (m.x_min, zc), "right": (m.x_max, zc), "bottom": (xc, -m.depth), "top": (xc, 0.0)}[s.side]
+
+    # -- sources: each belongs to exactly one region ------------------------------
+    def _sources_for(self, name: str):
+        """Indices of the case sources applied by region ``name``.
+
+        A force on a matching line is applied once, by the grid (the interface node
+        and its automaton are one material point). A plane wave belongs to the
+        region that touches its side.
+        """
+        m = self.case.medium
+        out = []
+        for k, s in enumerate(self.case.sources):
+            if s.kind == "force":
+                x0, x1 = m.region_extent(name)
+                on_line = any(abs(s.x - x) < 1e-9 for x in m.matching_lines)
+                if on_line:
+                    if name == "grid":
+                        out.append(k)
+                elif x0 <= s.x <= x1:
+                    out.append(k)
+            else:
+                if s.side in ("top", "bottom") or (s.side == "left" and m.regions[0] == name) or (
+                        s.side == "right" and m.regions[-1] == name):
+                    out.append(k)
+        return out
+
+    def _build_grid(self):
+        from .grid import Force, GridSolver, GridSpec, PlaneWave
+
+        c = self.case
+        ext = next(r for r in self.layout.regions if r.name == "grid")
+        dx = c.grid.dx
+        nx, nz = ext.columns, int(ext.items_per_column)
+        xc = ext.x_min + (np.arange(nx) + 0.5) * dx
+        zc = -c.medium.depth + (np.arange(nz) + 0.5) * dx
+        X, Z = np.meshgrid(xc, zc, indexing="ij")
+        props = zone_materials(c, X, Z)
+        spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=-c.medium.depth, rho=props["rho"], vp=props["vp"],
+                        vs=props["vs"], yield_stress=props["yield_stress"],
+                        boundaries=region_boundaries(c, "grid"),
+                        absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
+                        viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
+                        hourglass=c.grid.hourglass)
+        forces, waves, order = [], [], []
+        for k in self._sources_for("grid"):
+            s = c.sources[k]
+            if s.kind == "force":
+                forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
+                                    magnitude=s.magnitude, stf=time_function(s)))
+            else:
+                waves.append(PlaneWave(side=s.side, component=s.component, magnitude=s.magnitude,
+                                       stf=time_function(s)))
+            order.append(k)
+        self._source_owner["grid"] = order
+        return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
+
+    def _build_mca(self):
+        from .mca import Force, MCASolver, MCASpec, PlaneWave
+
+        c = self.case
+        ext = next(r for r in self.layout.regions if r.name == "mca")
+        mats = c.material_list()
+
+        def material(key):
+            table = np.array([getattr(m, key) for m in mats])
+            return lambda x, z: table[c.material_at(np.asarray(x), np.asarray(z))]
+
+        spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=-c.medium.depth, z1=0.0,
+                       rho=material("rho"), vp=material("vp"), vs=material("vs"),
+                       yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
+                       sigma_t=material("sigma_t"), friction=material("friction"),
+                       boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width)
+        forces, waves, order = [], [], []
+        for k in self._sources_for("mca"):
+            s = c.sources[k]
+            if s.kind == "force":
+                forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
+                                    magnitude=s.magnitude, stf=time_function(s)))
+            else:
+                waves.append(PlaneWave(side=s.side, component=s.component, magnitude=s.magnitude,
+                                       stf=time_function(s)))
+            order.append(k)
+        self._source_owner["mca"] = order
+        return MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
+
+    def _check_solver_dt(self):
+        worst = np.array([math.inf])
+        for name, s in self.solvers.items():
+            worst[0] = min(worst[0], s.stable_dt(self.case.grid.courant if name == "grid" else self.case.mca.courant))
+        # the solvers' stable_dt is collective over their own region ranks only
+        out = np.empty(1)
+        self.comm.Allreduce(worst, out, op=MPI.MIN)
+        if self.dt > out[0] * (1 + 1e-9):
+            raise RuntimeError(f"internal: dt {self.dt:g} exceeds a solver's stable step {out[0]:g}")
+
+    # -- per-step services ---------------------------------------------------------
+    def applied_source_forces(self, t: float) -> np.ndarray:
+        """(nsrc, 2) load applied by every source at ``t``, valid on rank 0 (collective).
+
+        Only the first rank of each region's strip communicator reports, so each load
+        is counted once.
+        """
+        local = np.zeros((len(self.case.sources), 2))
+        for name, solver in self.solvers.items():
+            f = np.asarray(solver.applied_source_force(t)).reshape(-1, 2)
+            if self.layout.strip(name).index == 0:
+                for j, k in enumerate(self._source_owner[name]):
+                    local[k] = f[j]
+        out = np.zeros_like(local)
+        self.comm.Reduce(local, out, op=MPI.SUM, root=0)
+        return out
+
+    def output_shapes(self) -> dict:
+        shapes = {"grid_nodes": None, "grid_zones": None, "mca_count": None}
+        for r in self.layout.regions:
+            if r.name == "grid":
+                shapes["grid_nodes"] = (r.columns + 1, int(r.items_per_column) + 1)
+                shapes["grid_zones"] = (r.columns, int(r.items_per_column))
+        if "mca" in self.case.medium.regions:
+            n = self.solvers["mca"].n_global if "mca" in self.solvers else 0
+            shapes["mca_count"] = int(self.comm.allreduce(n, op=MPI.MAX))
+        return shapes
+
+    def write_static(self, runfile) -> None:
+        if "grid" not in self.case.medium.regions:
+            return
+        g = self.solvers.get("grid")
+        if g is None:
+            runfile.write_grid_static(0, None, None)
+            return
+        snap = g.snapshot()
+        runfile.write_grid_static(snap["node_column_start"], snap["x"], snap["z"])
+
+    def write_snapshot(self, runfile, index: int) -> None:
+        """Every rank writes its part of snapshot ``index`` (collective)."""
+        if "grid" in self.case.medium.regions:
+            g = self.solvers.get("grid")
+            snap = g.snapshot() if g is not None else None
+            for name in ("vx", "vz"):
+                runfile.write_grid_field(name, index, snap["node_column_start"] if snap else 0,
+                                         snap[name] if snap else None)
+            for name in ("pressure", "von_mises"):
+                runfile.write_grid_field(name, index, snap["zone_column_start"] if snap else 0,
+                                         snap[name] if snap else None)
+        if "mca" in self.case.medium.regions:
+            m = self.solvers.get("mca")
+            snap = m.snapshot() if m is not None else None
+            gid = snap["gid"] if snap else np.zeros(0, np.int64)
+            for name in ("x", "z", "vx", "vz", "omega", "mean_stress", "broken"):
+                runfile.write_mca_field(name, index, gid, snap[name] if snap else np.zeros(0))
+
+    def get_state(self) -> dict:
+        state = {name: s.get_state() for name, s in self.solvers.items()}
+        for k, line in enumerate(self.couplings):
+            state[f"coupling_{k}"] = line.get_state()
+        return state
+
+    def set_state(self, state: dict) -> None:
+        for name, s in self.solvers.items():
+            s.set_state(state[name])
+        for k, line in enumerate(self.couplings):
+            line.set_state(state.get(f"coupling_{k}", {}))
+
+    def energy(self) -> dict:
+        """Global energies (collective over the whole run)."""
+        out = {}
+        for name in ("grid", "mca"):
+            if name not in self.case.medium.regions:
+                continue
+            s = self.solvers.get(name)
+            vals = s.energies() if s is not None else {}
+            for k, v in vals.items():
+                out[f"{name}_{k}"] = v
+        return out

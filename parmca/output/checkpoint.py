@@ -1,0 +1,168 @@
+"""Checkpoints: every N steps and on SIGTERM/SIGUSR1, written so a crash never destroys the last one.
+
+A checkpoint is an HDF5 file written collectively to ``checkpoint.h5.partial`` and
+renamed to ``checkpoint.h5`` by rank 0 only after every rank has closed it, so the
+previous checkpoint survives any failure while writing. It holds every rank's
+solver state (``/rank_R/REGION/NAME``), the step counter, the receiver traces
+recorded so far and the case TOML, which must match on restart.
+
+Batch schedulers send SIGTERM or SIGUSR1 some minutes before the wall-time limit.
+The handler only sets a flag; after the current step all ranks agree (one allreduce)
+to write a checkpoint and stop, and ``parmca run`` exits with :data:`EXIT_STOPPED`.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+from . import hdf5
+
+log = logging.getLogger("parmca")
+
+CHECKPOINT_NAME = "checkpoint.h5"
+#: Exit code of a run that stopped early after writing a checkpoint (job scripts resubmit on it).
+EXIT_STOPPED = 3
+SIGNALS = (signal.SIGTERM, signal.SIGUSR1)
+
+
+class Checkpointer:
+    """Decide after each step whether to write a checkpoint, and whether to stop."""
+
+    def __init__(self, out_dir, model, stepper, case_toml: str, interval: int):
+        self.path = Path(out_dir) / CHECKPOINT_NAME
+        self.model = model
+        self.stepper = stepper
+        self.case_toml = case_toml
+        self.interval = interval
+        self.comm = model.comm
+        self._flag = np.zeros(1, np.int32)
+        self._any = np.zeros(1, np.int32)
+        self.stopped = False
+        self._previous = {}
+        for sig in SIGNALS:
+            try:
+                self._previous[sig] = signal.signal(sig, self._on_signal)
+            except ValueError:  # not in the main thread (tests)
+                pass
+
+    def _on_signal(self, signum, frame):
+        self._flag[0] = 1
+
+    def uninstall(self) -> None:
+        for sig, old in self._previous.items():
+            signal.signal(sig, old)
+        self._previous = {}
+
+    def __call__(self, stepper) -> bool:
+        """Called after every step; True means: checkpoint written, stop now."""
+        self.comm.Allreduce(self._flag, self._any, op=MPI.MAX)
+        stop = bool(self._any[0]) and stepper.step < stepper.n_steps
+        periodic = self.interval > 0 and stepper.step % self.interval == 0 and stepper.step < stepper.n_steps
+        if stop or periodic:
+            stepper.flush()
+            write_checkpoint(self.path, self.model, stepper, self.case_toml)
+            log.info("checkpoint at step %d written to %s", stepper.step, self.path)
+        if stop:
+            log.warning("stopping after a checkpoint on a signal; continue with: parmca run CASE --out %s "
+                        "--restart %s", self.path.parent, self.path)
+            self.stopped = True
+        return stop
+
+
+def _flatten_state(state: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in state.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten_state(v, key + "/"))
+        else:
+            out[key] = np.asarray(v)
+    return out
+
+
+def write_checkpoint(path, model, stepper, case_toml: str) -> None:
+    """Write the state of every rank into ``path`` (collective), atomically."""
+    comm = model.comm
+    rank = comm.Get_rank()
+    path = Path(path)
+    partial = path.with_name(path.name + ".partial")
+    local = _flatten_state(model.get_state())
+    if stepper.trace is not None:
+        local["stepper/trace"] = stepper.trace
+        local["stepper/trace_time"] = stepper.trace_time
+        local["stepper/source_force"] = stepper.source_force
+    shapes = comm.allgather({k: (v.shape, v.dtype.str) for k, v in local.items()})
+    f = hdf5.open_parallel(partial, "w", comm)
+    try:
+        f.attrs["step"] = stepper.step
+        f.attrs["time"] = stepper.step * stepper.dt
+        f.attrs["dt"] = stepper.dt
+        f.attrs["mpi_size"] = comm.Get_size()
+        f.attrs["case_toml"] = case_toml
+        f.attrs["flushed"] = stepper._flushed
+        dsets = {}
+        for r, table in enumerate(shapes):
+            for k, (shape, dt) in table.items():
+                dsets[(r, k)] = f.create_dataset(f"rank_{r}/{k}", shape=shape if shape else (), dtype=dt)
+        for r, table in enumerate(shapes):
+            for k, (shape, _) in table.items():
+                d = dsets[(r, k)]
+                if len(shape) == 0:
+                    continue
+                mine = local[k] if r == rank else None
+                hdf5.write_slab(d, (0,) * len(shape), mine)
+        # scalars are small: written as attributes, identical on all ranks
+        for r, table in enumerate(shapes):
+            for k, (shape, _) in table.items():
+                if len(shape) == 0:
+                    value = comm.bcast(local[k].item() if r == rank else None, root=r)
+                    dsets[(r, k)].attrs["value"] = value
+    finally:
+        f.close()
+    comm.Barrier()
+    if rank == 0:
+        os.replace(partial, path)
+    comm.Barrier()
+
+
+def restore(path, model, stepper, case_toml: str) -> None:
+    """Load a checkpoint written on the same number of ranks (collective)."""
+    import h5py
+
+    comm = model.comm
+    rank = comm.Get_rank()
+    with h5py.File(path, "r", driver="mpio", comm=comm) as f:
+        if f.attrs["mpi_size"] != comm.Get_size():
+            raise RuntimeError(f"checkpoint {path} was written on {f.attrs['mpi_size']} ranks; restart it on the "
+                               f"same number of ranks (this job has {comm.Get_size()})")
+        if f.attrs["case_toml"] != case_toml:
+            raise RuntimeError(f"checkpoint {path} belongs to a different case; restart with the case (and --set "
+                               f"overrides) of the original run")
+        group = f[f"rank_{rank}"]
+        flat = {}
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                flat[name] = obj.attrs["value"] if obj.shape == () else obj[...]
+        group.visititems(visit)
+        stepper.step = int(f.attrs["step"])
+        stepper._flushed = int(f.attrs["flushed"])
+    state = {}
+    for k, v in flat.items():
+        if k.startswith("stepper/"):
+            continue
+        node = state
+        parts = k.split("/")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = v
+    model.set_state(state)
+    if stepper.trace is not None:
+        stepper.trace[...] = flat["stepper/trace"]
+        stepper.trace_time[...] = flat["stepper/trace_time"]
+        stepper.source_force[...] = flat["stepper/source_force"]

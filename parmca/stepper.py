@@ -1,0 +1,177 @@
+"""The time loop: the paper's step order, the common time step, receivers, snapshots, progress.
+
+One step of a run, with velocities at half steps (leapfrog) in both regions:
+
+1. every region computes its forces from the state at ``t_n`` (grid: zone stresses,
+   hourglass, sources; MCA: pair forces and torques);
+2. the matching lines exchange interface forces and masses, so that each interface
+   node and its interfacial automaton move as one material point (paper steps 2, 3, 5);
+3. every region advances velocities to ``t_{n+1/2}`` and positions to ``t_{n+1}``;
+4. every region updates its internal state (grid: strain rates, stresses; MCA: pair
+   responses, fracture, contacts, migration) for the next step.
+
+Grid and MCA work of a rank that holds both is done in the same pass, which gives the
+same result as doing the grid first: the regions interact only through step 2.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+
+from .receivers import Receiver
+
+log = logging.getLogger("parmca")
+
+
+class Cadence:
+    """Which steps record receivers and snapshots."""
+
+    def __init__(self, dt: float, n_steps: int, receiver_interval: float, snapshot_interval: float,
+                 duration: float):
+        self.sample_every = max(1, int(round(receiver_interval / dt))) if receiver_interval > 0 else 1
+        self.n_samples = n_steps // self.sample_every + 1
+        if snapshot_interval <= 0:
+            snapshot_interval = duration / 10
+        self.snapshot_every = max(1, int(round(snapshot_interval / dt)))
+        self.n_snapshots = n_steps // self.snapshot_every + 1
+
+
+def format_seconds(s: float) -> str:
+    if not math.isfinite(s):
+        return "?"
+    s = int(round(s))
+    return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60:d}:{s % 60:02d}"
+
+
+class Stepper:
+    """Advance a :class:`parmca.model.Model` in time and write its output.
+
+    Parameters
+    ----------
+    model : parmca.model.Model
+    runfile : parmca.output.runfile.RunFile or None
+    progress_interval : float
+        Wall seconds between progress lines on rank 0.
+    checkpointer : callable or None
+        ``checkpointer(step, force)`` is called after every step; it decides itself
+        whether to write (interval, or a pending SIGTERM/SIGUSR1) and returns True when
+        the run must stop after the checkpoint.
+    """
+
+    def __init__(self, model, runfile=None, progress_interval: float = 5.0, checkpointer=None):
+        self.model = model
+        self.runfile = runfile
+        self.progress_interval = progress_interval
+        self.checkpointer = checkpointer
+        case = model.case
+        self.dt = model.dt
+        self.n_steps = model.n_steps
+        self.cadence = Cadence(self.dt, self.n_steps, case.output.receiver_interval,
+                               case.output.snapshot_interval, case.time.duration)
+        names, positions = case.receiver_points()
+        self.receiver = Receiver(names, positions, model.comm)
+        self.step = 0
+        root = model.comm.Get_rank() == 0
+        ns = self.cadence.n_samples
+        self.trace = np.zeros((len(names), ns, 2)) if root else None
+        self.trace_time = np.zeros(ns) if root else None
+        self.source_force = np.zeros((len(model.source_positions), ns, 2)) if root else None
+        self._flushed = 0
+        self.timers = {"forces": 0.0, "coupling": 0.0, "motion": 0.0, "internal": 0.0, "output": 0.0}
+
+    # -- one step ------------------------------------------------------------------
+    def advance(self) -> None:
+        """One step from ``t_n`` to ``t_{n+1}``."""
+        m, dt = self.model, self.dt
+        t = self.step * dt
+        c0 = time.perf_counter()
+        for r in m.regions:
+            r.compute_forces(t)
+        c1 = time.perf_counter()
+        for line in m.couplings:
+            line.exchange_forces()
+        c2 = time.perf_counter()
+        sampling = self.step % self.cadence.sample_every == 0
+        if sampling:
+            before = self.receiver.sample(m.regions)
+        for r in m.regions:
+            r.advance_velocity(dt)
+        for line in m.couplings:
+            line.finish_velocities()
+        if sampling:
+            after = self.receiver.sample(m.regions)
+            self._record(self.step // self.cadence.sample_every, t, before, after)
+        for r in m.regions:
+            r.advance_position(dt)
+        c3 = time.perf_counter()
+        for r in m.regions:
+            r.update_internal(dt)
+        c4 = time.perf_counter()
+        tm = self.timers
+        tm["forces"] += c1 - c0
+        tm["coupling"] += c2 - c1
+        tm["motion"] += c3 - c2
+        tm["internal"] += c4 - c3
+        self.step += 1
+
+    def _record(self, k: int, t: float, before, after) -> None:
+        """Receivers at whole steps: the mean of the half-step velocities around ``t``."""
+        forces = self.model.applied_source_forces(t)
+        if self.trace is not None:
+            self.trace[:, k] = 0.5 * (before + after)
+            self.trace_time[k] = t
+            self.source_force[:, k] = forces
+
+    # -- output --------------------------------------------------------------------
+    def write_snapshot(self) -> None:
+        if self.runfile is None:
+            return
+        idx = self.step // self.cadence.snapshot_every
+        self.runfile.write_snapshot_meta(idx, self.step * self.dt, self.step)
+        self.model.write_snapshot(self.runfile, idx)
+
+    def flush(self) -> None:
+        """Write receiver samples taken since the last flush and mark the file valid."""
+        if self.runfile is None:
+            return
+        done = (self.step - 1) // self.cadence.sample_every + 1 if self.step > 0 else 0
+        first, stop = self._flushed, min(done, self.cadence.n_samples)
+        root = self.trace is not None
+        self.runfile.write_receivers(first, self.trace_time[first:stop] if root else None,
+                                     self.trace[:, first:stop] if root else None,
+                                     self.source_force[:, first:stop] if root else None)
+        self._flushed = stop
+        self.runfile.mark_valid(self.step, self.step * self.dt)
+
+    # -- the loop ------------------------------------------------------------------
+    def run(self) -> bool:
+        """Run to the end (or to a checkpoint-and-stop request). Returns True if finished."""
+        wall0 = time.perf_counter()
+        last_print = wall0
+        step0 = self.step
+        if self.step % self.cadence.snapshot_every == 0:
+            self.write_snapshot()
+        stop_early = False
+        while self.step < self.n_steps:
+            self.advance()
+            o0 = time.perf_counter()
+            if self.step % self.cadence.snapshot_every == 0:
+                self.write_snapshot()
+                self.flush()
+            if self.checkpointer is not None and self.checkpointer(self):
+                stop_early = True
+            self.timers["output"] += time.perf_counter() - o0
+            now = time.perf_counter()
+            if now - last_print >= self.progress_interval or self.step == self.n_steps or stop_early:
+                rate = (self.step - step0) / max(now - wall0, 1e-9)
+                eta = (self.n_steps - self.step) / rate if rate > 0 else math.inf
+                log.info("step %d/%d  t = %.5g s  dt = %.4g s  %.1f steps/s  remaining %s",
+                         self.step, self.n_steps, self.step * self.dt, self.dt, rate, format_seconds(eta))
+                last_print = now
+            if stop_early:
+                break
+        self.flush()
+        return self.step >= self.n_steps

@@ -1,0 +1,118 @@
+"""Case files: every error path gives one clear message naming the setting; show round-trips."""
+import tomllib
+
+import pytest
+
+from parmca.case import CaseError, builtin_names, case_toml, load_case
+from parmca.case.schema import Case
+from parmca.case.settings import build
+from parmca.check import check_report, layout_for
+from parmca.layout import LayoutError
+from parmca.model import time_step
+
+
+def error_of(overrides, case="lamb-grid"):
+    with pytest.raises(CaseError) as exc:
+        load_case(case, overrides)
+    return str(exc.value)
+
+
+def test_every_builtin_case_is_valid_and_round_trips():
+    for name in builtin_names():
+        c = load_case(name)
+        again = build(Case, tomllib.loads(case_toml(c)))
+        assert again == c, name
+        assert c.case.name == name
+        assert c.case.description
+
+
+def test_unknown_key_suggests_the_closest_name():
+    msg = error_of(["grid.dxx=5"])
+    assert "grid.dxx" in msg and "did you mean 'dx'" in msg
+
+
+def test_unknown_section():
+    assert "did you mean 'medium'" in error_of(["mediun.depth=5"])
+
+
+def test_wrong_type():
+    msg = error_of(['grid.dx="fine"'])
+    assert "grid.dx" in msg and "expected a number" in msg
+    assert "expected an integer" in error_of(["receiver_lines.0.count=2.5"])
+
+
+def test_negative_density():
+    msg = error_of(["materials.rock.rho=-2500"])
+    assert "materials.rock.rho" in msg and "> 0" in msg
+
+
+def test_poisson_ratio_out_of_range():
+    msg = error_of(["materials.rock.vs=2800"])
+    assert "materials.rock" in msg and "Poisson" in msg
+
+
+def test_mca_needs_non_negative_poisson_ratio():
+    msg = error_of(["materials.rock.vs=2300"], case="lamb-mca-square")
+    assert "0 <= nu" in msg
+
+
+def test_choice():
+    msg = error_of(["mca.packing=triangular"])
+    assert "mca.packing" in msg and "'square', 'hex'" in msg
+
+
+def test_receiver_outside_the_domain():
+    msg = error_of(["receiver_lines.0.z_end=10"])
+    assert "receiver_lines[0]" in msg and "outside the medium" in msg
+
+
+def test_pitch_must_divide_the_medium():
+    assert "whole cells" in error_of(["grid.dx=7"])
+
+
+def test_unstable_time_step():
+    c = load_case("lamb-grid", ["time.dt=0.01"])
+    with pytest.raises(CaseError, match="time.dt = 0.01 s is unstable"):
+        time_step(c)
+
+
+def test_stable_user_time_step_is_kept():
+    c = load_case("lamb-grid", ["time.dt=1e-4", "time.duration=0.01"])
+    dt, n = time_step(c)
+    assert n == 100 and abs(dt - 1e-4) < 1e-15
+
+
+def test_more_ranks_than_columns():
+    c = load_case("lamb-grid", ["grid.dx=100"])
+    with pytest.raises(LayoutError, match="too few for"):
+        layout_for(c, 64)
+
+
+def test_override_syntax():
+    assert "section.key=value" in error_of(["grid.dx"])
+    assert "index" in error_of(["sources.9.x=1"])
+
+
+def test_not_toml(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("[grid\ndx = 1")
+    with pytest.raises(CaseError, match="not valid TOML"):
+        load_case(str(p))
+
+
+def test_unknown_builtin_case():
+    with pytest.raises(CaseError, match="did you mean 'lamb-grid'"):
+        load_case("lamb-gird")
+
+
+def test_hybrid_medium_is_refused_clearly():
+    msg = error_of(['medium.regions=["grid", "mca"]', "medium.matching_lines=[0.0]"])
+    assert "matching line" in msg and "not available" in msg
+
+
+def test_check_report_numbers():
+    c = load_case("lamb-grid")
+    text = check_report(c, None, ranks=2)
+    dt, n = time_step(c)
+    assert f"{dt:.6g}" in text and f"{n} steps" in text
+    assert "cells per S wavelength" in text and "placement" in text and "MiB" in text
