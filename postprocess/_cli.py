@@ -1,0 +1,42 @@
+"""Command-line plumbing shared by the postprocessing scripts (Agg backend, outputs)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display needed (clusters, CI)
+
+
+def parser(description: str, *, default_suffix: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=description,
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("file", help="run file written by parmca (RUN/parmca.h5)")
+    p.add_argument("-o", "--out", default=None,
+                   help=f"output file (default: next to FILE, named STEM_{default_suffix}.png or .pdf)")
+    p.add_argument("--pdf", action="store_true", help="write PDF instead of PNG")
+    p.add_argument("--dpi", type=int, default=150, help="resolution of PNG output")
+    return p
+
+
+def output_path(args, suffix: str, ext: str | None = None) -> Path:
+    """``--out`` if given, else ``DIR/STEM_SUFFIX.png`` (``.pdf`` with ``--pdf``) next to the input."""
+    if getattr(args, "out", None):
+        return Path(args.out)
+    src = Path(args.file)
+    ext = ext or ("pdf" if getattr(args, "pdf", False) else "png")
+    return src.with_name(f"{src.stem}_{suffix}.{ext}")
+
+
+def save(fig, path: Path, dpi: int = 150) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    return path
+
+
+def parse_times(text: str | None):
+    if not text:
+        return None
+    return [float(v) for v in text.replace(",", " ").split()]
