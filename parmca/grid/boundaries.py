@@ -1,0 +1,99 @@
+"""Boundary tables of the grid: wall masks, Cerjan damping strips, Lysmer dashpots.
+
+Everything is tabulated per node column and per node row so that the node pass needs
+no per-node boundary arrays:
+
+* the velocity of node (i, k) is multiplied after each update by
+  ``colfac[i, c] * rowfac[k, c]`` (component ``c``), the product of the Cerjan
+  damping factors of the strips it lies in and of 0/1 wall masks (``fixed``: both
+  components 0; ``roller``: the normal component 0).  Outside strips and walls the
+  factor is exactly 1, which leaves the update bit-for-bit untouched;
+* Lysmer-Kuhlemeyer dashpots (Lysmer & Kuhlemeyer 1969) on the edge nodes of
+  ``absorbing`` sides: force ``-c v`` per component with ``c = sum over the two edge
+  segments touching the node of (dx/2) rho c_p`` for the normal and ``rho c_s`` for the
+  tangential component (N s/m^2), using the edge zone's material.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .spec import GridSpec
+
+
+def cerjan_profile(n: int, width: int, strength: float) -> np.ndarray:
+    """Damping factor of node ``d`` zones from the edge, ``d = 0..n-1`` (Cerjan et al. 1985).
+
+    ``exp(-(strength * (width - d))^2)`` for ``d < width``, exactly 1 elsewhere.
+    """
+    d = np.arange(n, dtype=float)
+    f = np.ones(n)
+    inside = d < width
+    f[inside] = np.exp(-(strength * (width - d[inside])) ** 2)
+    return f
+
+
+def velocity_factors(spec: GridSpec, gcols: np.ndarray):
+    """Column factors (len(gcols), 2) for global node columns ``gcols`` and row factors (nz+1, 2)."""
+    b = spec.boundaries
+    nx, nz, w, a = spec.nx, spec.nz, spec.absorbing_width, spec.absorbing_strength
+    col = np.ones((len(gcols), 2))
+    row = np.ones((nz + 1, 2))
+    gc = np.clip(gcols, 0, nx)
+    if b["left"] == "absorbing":
+        col *= cerjan_profile(nx + 1, w, a)[gc][:, None]
+    if b["right"] == "absorbing":
+        col *= cerjan_profile(nx + 1, w, a)[nx - gc][:, None]
+    if b["bottom"] == "absorbing":
+        row *= cerjan_profile(nz + 1, w, a)[:, None]
+    if b["top"] == "absorbing":
+        row *= cerjan_profile(nz + 1, w, a)[::-1][:, None]
+    masks = {"fixed": (0.0, 0.0), "roller_x": (0.0, 1.0), "roller_z": (1.0, 0.0)}
+    for side, normal in (("left", "x"), ("right", "x"), ("bottom", "z"), ("top", "z")):
+        kind = b[side]
+        if kind not in ("fixed", "roller"):
+            continue
+        m = masks["fixed"] if kind == "fixed" else masks["roller_" + normal]
+        if side == "left":
+            col[gcols == 0] *= m
+        elif side == "right":
+            col[gcols == nx] *= m
+        elif side == "bottom":
+            row[0] *= m
+        else:
+            row[nz] *= m
+    return np.ascontiguousarray(col), np.ascontiguousarray(row)
+
+
+def dashpots(spec: GridSpec, gcols: np.ndarray):
+    """Dashpot coefficient tables ``(dleft, dright, dbot, dtop)``.
+
+    ``dleft``/``dright``: (nz+1, 2) for the nodes of the left/right edge column;
+    ``dbot``/``dtop``: (len(gcols), 2) for the bottom/top node of each local column.
+    Column 0 is x, column 1 is z.  Zero where the side is not ``absorbing``.
+    """
+    b = spec.boundaries
+    nx, nz, h = spec.nx, spec.nz, spec.dx
+    zp = spec.rho * spec.vp * (0.5 * h)  # per half edge segment
+    zs = spec.rho * spec.vs * (0.5 * h)
+
+    def along(vals_p, vals_s, n, normal):
+        # vals_*: impedance per edge segment (n segments), node j touches j-1 and j
+        out = np.zeros((n + 1, 2))
+        seg = np.zeros((n + 2, 2))
+        seg[1:-1, normal] = vals_p
+        seg[1:-1, 1 - normal] = vals_s
+        out[:] = seg[:-1] + seg[1:]
+        return out
+
+    dleft = along(zp[0], zs[0], nz, 0) if b["left"] == "absorbing" else np.zeros((nz + 1, 2))
+    dright = along(zp[-1], zs[-1], nz, 0) if b["right"] == "absorbing" else np.zeros((nz + 1, 2))
+    gc = np.clip(gcols, 0, nx)
+    inside = (gcols >= 0) & (gcols <= nx)
+    dbot = np.zeros((len(gcols), 2))
+    dtop = np.zeros((len(gcols), 2))
+    if b["bottom"] == "absorbing":
+        dbot = np.where(inside[:, None], along(zp[:, 0], zs[:, 0], nx, 1)[gc], 0.0)
+    if b["top"] == "absorbing":
+        dtop = np.where(inside[:, None], along(zp[:, -1], zs[:, -1], nx, 1)[gc], 0.0)
+    return (np.ascontiguousarray(dleft), np.ascontiguousarray(dright),
+            np.ascontiguousarray(dbot), np.ascontiguousarray(dtop))

@@ -1,0 +1,374 @@
+"""The Wilkins plane-strain solver of one rank's strip of zone columns.
+
+Time staggering (leapfrog)
+--------------------------
+Positions, stresses and forces live at whole steps ``t_n``; velocities at half steps
+``t_{n-1/2}``.  One step from ``t_n`` to ``t_{n+1} = t_n + dt``::
+
+    compute_forces(t_n)       F^n  = F(x^n, sigma^n, v^{n-1/2} [hourglass, dashpots], sources(t_n))
+    advance_velocity(dt)      v^{n+1/2} = (v^{n-1/2} + dt F^n / m) * damping, then wall masks
+    advance_position(dt)      x^{n+1} = x^n + dt v^{n+1/2}
+    update_stress(dt)         sigma^{n+1} from v^{n+1/2} on the geometry (x^n + x^{n+1})/2
+
+So after ``step(dt, t)`` the velocities are those at ``t + dt/2`` and positions and
+stresses those at ``t + dt``.  Initial velocities given to a fresh solver are taken as
+``v^{-1/2}``.
+
+Decomposition
+-------------
+The rank owns zone columns ``[a, b)`` (``strip.start``, ``strip.stop``) and node
+columns ``[a, b)`` (``[a, nx+1)`` on the last rank).  Local arrays carry one ghost
+column on each side: local zone column ``j`` is global ``a - 1 + j`` and local node
+column ``l`` is global ``a - 1 + l``.  Beyond the physical edges the ghost columns are
+inert dummies (zero stress, never updated).  The node pass covers the owned nodes and
+needs the ghost zone column ``a - 1``, whose stress each rank computes itself (a
+redundant but bit-identical copy of its neighbour's work) from the ghost node column
+``a - 1`` that :meth:`update_stress` receives; the ghost node column ``b`` is received
+too, for zone ``b - 1``.  Only node positions and velocities travel (one column each
+way per step), while the interior zones are updated.
+"""
+from __future__ import annotations
+
+import numpy as np
+from mpi4py import MPI
+
+from ..halo import StripExchange
+from . import kernels as K
+from .boundaries import dashpots, velocity_factors
+from .sources import force_weights, plane_wave_nodes
+from .spec import Force, GridSpec, PlaneWave
+
+
+def serial_strip(spec: GridSpec, comm=MPI.COMM_SELF):
+    """A 1-rank strip over all of ``spec``'s zone columns (for tests and serial runs)."""
+    from ..layout import Layout, RegionExtent
+    return Layout(comm, [RegionExtent("grid", spec.nx, spec.nz, spec.x0, spec.x1)]).strip("grid")
+
+
+class GridSolver:
+    """Explicit Lagrangian Wilkins solver (2D plane strain) on a strip of zone columns.
+
+    Parameters
+    ----------
+    spec : GridSpec
+    strip : parmca.layout.StripDecomposition
+        Strip over the ``spec.nx`` zone columns; ``strip.comm`` is the 1D communicator.
+    forces : sequence of Force
+    plane_waves : sequence of PlaneWave
+
+    Attributes
+    ----------
+    node_position, node_velocity, node_force : ndarray (nnc, nz+1, 2)
+        Local node arrays (x, z components in the last axis), ghost columns included;
+        use :meth:`local_node_index` or :attr:`owned_node_slice` for the owned part.
+        ``node_force`` is complete on the owned nodes after :meth:`compute_forces`
+        (:meth:`step` uses a fused kernel and does not store it).
+    node_mass : ndarray (nnc, nz+1)
+        Lumped mass (kg/m): a quarter of each adjacent zone's mass, constant.
+    owned_node_columns : (int, int)
+        Global ``[start, stop)`` of the owned node columns.
+    zone_state : ndarray (nzc, nz, 4)
+        ``(S_xx, S_zz, S_xz, P)`` (Pa) per local zone column (ghosts included).
+    """
+
+    def __init__(self, spec: GridSpec, strip, forces=(), plane_waves=()):
+        if strip.columns != spec.nx:
+            raise ValueError(f"strip has {strip.columns} columns but GridSpec.nx = {spec.nx}")
+        self.spec = spec
+        self.strip = strip
+        self.comm = strip.comm
+        self.forces = tuple(forces)
+        self.plane_waves = tuple(plane_waves)
+        for f in self.forces:
+            if not isinstance(f, Force):
+                raise TypeError(f"forces must be Force instances, got {type(f).__name__}")
+        for p in self.plane_waves:
+            if not isinstance(p, PlaneWave):
+                raise TypeError(f"plane_waves must be PlaneWave instances, got {type(p).__name__}")
+        nx, nz, h = spec.nx, spec.nz, spec.dx
+        self.nz = nz
+        a, b = strip.start, strip.stop
+        self.first = a == 0
+        self.last = b == nx
+        self.n_zones_owned = b - a
+        self.n_nodes_owned = b - a + (1 if self.last else 0)
+        self.owned_node_columns = (a, a + self.n_nodes_owned)
+        self.owned_zone_columns = (a, b)
+        nnc = self.n_nodes_owned + 2
+        nzc = self.n_zones_owned + 2
+        self._gnodes = np.arange(a - 1, a - 1 + nnc)
+        gzones = np.arange(a - 1, a - 1 + nzc)
+
+        # nodes
+        self.node_position = np.empty((nnc, nz + 1, 2))
+        self.node_position[:, :, 0] = (spec.x0 + self._gnodes * h)[:, None]
+        self.node_position[:, :, 1] = (spec.z0 + np.arange(nz + 1) * h)[None, :]
+        self.node_velocity = np.zeros((nnc, nz + 1, 2))
+        self.node_force = np.zeros((nnc, nz + 1, 2))
+
+        # zones
+        gz = np.clip(gzones, 0, nx - 1)
+        self.zone_material = np.ascontiguousarray(np.stack(
+            [spec.bulk_modulus[gz], spec.shear_modulus[gz], spec.yield_stress[gz], spec.rho[gz], spec.vp[gz]],
+            axis=-1))
+        self.zone_state = np.zeros((nzc, nz, 4))
+        self.zone_force_tensor = np.zeros((nzc, nz, 6))
+        self._v0 = h * h
+
+        # lumped node masses, gathered SW, SE, NW, NE (fixed order)
+        zm = np.zeros((nzc, nz + 2))
+        real = (gzones >= 0) & (gzones < nx)
+        zm[real, 1:-1] = spec.rho[gzones[real]] * self._v0
+        self.node_mass = np.ones((nnc, nz + 1))
+        o = slice(1, 1 + self.n_nodes_owned)
+        l = np.arange(1, 1 + self.n_nodes_owned)
+        self.node_mass[o] = 0.25 * (((zm[l - 1, :-1] + zm[l, :-1]) + zm[l - 1, 1:]) + zm[l, 1:])
+
+        # boundary tables
+        self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
+        self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
+        self._dzero = np.zeros((nz + 1, 2))
+        self._colkind = np.zeros(nnc, np.int64)
+        if spec.boundaries["left"] == "absorbing":
+            self._colkind[self._gnodes == 0] = 1
+        if spec.boundaries["right"] == "absorbing":
+            self._colkind[self._gnodes == nx] = 2
+
+        self._setup_sources()
+        self._halo = StripExchange(self.comm, strip.left, strip.right)
+        self._c0sq = spec.viscosity_quadratic ** 2
+        self._c1 = spec.viscosity_linear
+        self._kappa4 = 0.25 * spec.hourglass
+        self._i0, self._i1 = 1, 1 + self.n_nodes_owned
+        # zone columns: all updated ones, and those that need no ghost node
+        self._j0 = 1 if self.first else 0
+        self._j1 = self.n_zones_owned + 1
+        self._jin0 = 1
+        self._jin1 = self.n_zones_owned + (1 if self.last else 0)
+
+    # -- set-up ------------------------------------------------------------------------
+    def _setup_sources(self):
+        spec, nz = self.spec, self.nz
+        lo, hi = self.owned_node_columns
+        entries = []  # (source index, global col, row, fx weight, fz weight)
+        self._force_nodes = []
+        for s, f in enumerate(self.forces):
+            cols, row, w = force_weights(spec, f)
+            for c, wi in zip(cols, w):
+                entries.append((s, int(c), row, wi * f.magnitude * f.direction[0], wi * f.magnitude * f.direction[1]))
+        ns = len(self.forces)
+        for p, pw in enumerate(self.plane_waves):
+            cols, rows, length = plane_wave_nodes(spec, pw)
+            cx = 1.0 if pw.component == "x" else 0.0
+            for c, r, L in zip(cols, rows, length):
+                entries.append((ns + p, int(c), int(r), cx * pw.magnitude * L, (1.0 - cx) * pw.magnitude * L))
+        owned = [e for e in entries if lo <= e[1] < hi]
+        flat = sorted({(e[1] - (lo - 1)) * (nz + 1) + e[2] for e in owned})
+        pos = {f: n for n, f in enumerate(flat)}
+        nsrc = ns + len(self.plane_waves)
+        self._ext_idx = np.array(flat, dtype=np.int64)
+        self._ext_w = np.zeros((nsrc, len(flat), 2))
+        for s, c, r, wx, wz in owned:
+            n = pos[(c - (lo - 1)) * (nz + 1) + r]
+            self._ext_w[s, n, 0] += wx
+            self._ext_w[s, n, 1] += wz
+        self._ext_f = np.zeros((len(flat), 2))
+        self._amps = np.zeros(nsrc)
+        self._stfs = [f.stf for f in self.forces] + [p.stf for p in self.plane_waves]
+
+    def _source_forces(self, t):
+        for s, stf in enumerate(self._stfs):
+            self._amps[s] = stf(t)
+        if len(self._ext_idx):
+            K.sum_sources(self._amps, self._ext_w, self._ext_f)
+
+    # -- indices -----------------------------------------------------------------------
+    @property
+    def owned_node_slice(self) -> slice:
+        """Slice of the local node arrays' leading axis holding the owned node columns."""
+        return slice(self._i0, self._i1)
+
+    @property
+    def owned_zone_slice(self) -> slice:
+        """Slice of the local zone arrays' leading axis holding the owned zone columns."""
+        return slice(1, 1 + self.n_zones_owned)
+
+    def local_node_index(self, global_i: int) -> int:
+        """Local leading-axis index of global node column ``global_i`` (ghosts allowed)."""
+        li = int(global_i) - (self.strip.start - 1)
+        if not 0 <= li < self.node_position.shape[0]:
+            raise IndexError(f"node column {global_i} is not held by this rank "
+                             f"(holds {self.strip.start - 1}..{self.strip.start - 2 + self.node_position.shape[0]})")
+        return li
+
+    # -- time step ---------------------------------------------------------------------
+    def stable_dt(self, courant: float = 0.5) -> float:
+        """Courant time step ``dt = courant * min over zones of (l / c_p)`` (collective).
+
+        ``l = sqrt(2) A / max(diagonal)`` is the zone size (``dx`` for a square zone)
+        on the current geometry, ``c_p`` the zone's P speed; the minimum is taken over
+        all ranks.  The scheme is stable for ``courant < 1`` without absorbing
+        sides; the explicit dashpots at an absorbing corner need
+        ``courant < 1 / (1 + vs/vp)`` (about 0.6), so keep the default 0.5 there.
+        """
+        t = K.min_transit_time(self.node_position, self.zone_material, 1, 1 + self.n_zones_owned, self.nz)
+        return courant * self.comm.allreduce(t, op=MPI.MIN)
+
+    def compute_forces(self, t: float) -> None:
+        """Nodal forces at time ``t`` into :attr:`node_force` (owned nodes).
+
+        Sum, per node in a fixed order, of the Wilkins contour-integral forces of the
+        adjacent zones' total stress ``S - (P + q) I`` and their hourglass forces, the
+        sources ``magnitude * stf(t)`` and the Lysmer dashpots ``-c v`` with the
+        current (half-step-old) velocities.  Purely local: needs no communication.
+        """
+        self._source_forces(t)
+        K.node_forces(self.node_position, self.node_velocity, self.zone_force_tensor, self.node_force,
+                      self._i0, self._i1, self.nz, self._colkind, self._dleft, self._dright, self._dzero,
+                      self._dbot, self._dtop, self._ext_idx, self._ext_f)
+
+    def advance_velocity(self, dt: float) -> None:
+        """``v += dt F / m`` on owned nodes, then the damping strips and wall conditions."""
+        K.advance_velocity(self.node_velocity, self.node_force, self.node_mass, self._i0, self._i1, self.nz,
+                           dt, self._colfac, self._rowfac)
+
+    def advance_position(self, dt: float) -> None:
+        """``x += dt v`` on owned nodes."""
+        K.advance_position(self.node_position, self.node_velocity, self._i0, self._i1, self.nz, dt)
+
+    def update_stress(self, dt: float) -> None:
+        """Zone stress update from the new velocities, with the halo exchange.
+
+        Posts the exchange of the owned edge node columns (positions and velocities),
+        updates the zones that need no ghost node while they travel, then the two edge
+        zone columns.  Afterwards everything :meth:`compute_forces` needs is in place.
+        """
+        self._halo.start((self.node_position, self.node_velocity), 1)
+        args = (self.node_position, self.node_velocity, self.zone_state, self.zone_force_tensor,
+                self.zone_material)
+        consts = (self.nz, dt, self._v0, self._c0sq, self._c1, self._kappa4)
+        K.zone_pass(*args, self._jin0, self._jin1, *consts)
+        self._halo.finish()
+        if self._j0 < self._jin0:
+            K.zone_pass(*args, self._j0, self._jin0, *consts)
+        if self._jin1 < self._j1:
+            K.zone_pass(*args, self._jin1, self._j1, *consts)
+
+    def step(self, dt: float, t: float) -> None:
+        """One full step from ``t`` to ``t + dt`` (bit-for-bit the four phases in order).
+
+        Uses a fused node kernel (forces, velocity and position in one pass), so
+        :attr:`node_force` is not updated.
+        """
+        self._source_forces(t)
+        K.node_pass(self.node_position, self.node_velocity, self.zone_force_tensor, self.node_mass,
+                    self._i0, self._i1, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero,
+                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac)
+        self.update_stress(dt)
+
+    def refresh_ghosts(self) -> None:
+        """Fill all ghost columns from the neighbours (after editing owned state by hand)."""
+        self._halo.exchange((self.node_position, self.node_velocity, self.zone_state, self.zone_force_tensor), 1)
+
+    # -- diagnostics -------------------------------------------------------------------
+    def kinetic_energy(self) -> float:
+        """``sum 1/2 m v^2`` over all nodes (J/m), velocities at the current half step (collective)."""
+        o = self.owned_node_slice
+        v = self.node_velocity[o]
+        e = 0.5 * float(np.sum(self.node_mass[o] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
+        return self.comm.allreduce(e, op=MPI.SUM)
+
+    def strain_energy(self) -> float:
+        """``sum A (S:S/(4G) + P^2/(2K))`` over all zones (J/m), small-strain form (collective)."""
+        e = K.strain_energy(self.node_position, self.zone_state, self.zone_material, 1,
+                            1 + self.n_zones_owned, self.nz)
+        return self.comm.allreduce(e, op=MPI.SUM)
+
+    def momentum(self) -> np.ndarray:
+        """``sum m v`` (kg/s per m), shape (2,) (collective)."""
+        o = self.owned_node_slice
+        p = np.einsum("ik,ikc->c", self.node_mass[o], self.node_velocity[o])
+        return self.comm.allreduce(p, op=MPI.SUM)
+
+    def applied_source_force(self, t: float) -> np.ndarray:
+        """Total force (N/m) applied by each Force and PlaneWave at time ``t``, shape (nsrc, 2) (collective)."""
+        amps = np.array([stf(t) for stf in self._stfs], dtype=float)
+        local = amps[:, None] * self._ext_w.sum(axis=1) if len(self._stfs) else np.zeros((0, 2))
+        return self.comm.allreduce(local, op=MPI.SUM)
+
+    # -- receivers and snapshots --------------------------------------------------------
+    def sample_velocity(self, points):
+        """Bilinear interpolation of node velocities at reference points (not collective).
+
+        Parameters
+        ----------
+        points : array (n, 2)
+            ``(x, z)`` in the reference (initial) configuration: receivers move with
+            the material.
+
+        Returns
+        -------
+        values : ndarray (n, 2)
+            ``(vx, vz)`` at the current half step; 0 where not owned.
+        owned : ndarray of bool (n,)
+            True where the point lies in a zone column of this rank.  A point on a
+            strip boundary ``x = x0 + c dx`` belongs to zone column ``c`` (the
+            right-hand one), except at the global right edge, which belongs to column
+            ``nx - 1``; so every point of the grid has exactly one owner.  Sum
+            ``values`` over ranks to assemble.
+        """
+        spec = self.spec
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        tol = 1e-9 * spec.dx
+        if np.any((p[:, 0] < spec.x0 - tol) | (p[:, 0] > spec.x1 + tol) |
+                  (p[:, 1] < spec.z0 - tol) | (p[:, 1] > spec.z1 + tol)):
+            raise ValueError("sample_velocity: a point lies outside the grid")
+        sx = (p[:, 0] - spec.x0) / spec.dx
+        sz = (p[:, 1] - spec.z0) / spec.dx
+        ci = np.clip(np.floor(sx).astype(np.int64), 0, spec.nx - 1)
+        ck = np.clip(np.floor(sz).astype(np.int64), 0, spec.nz - 1)
+        owned = (ci >= self.strip.start) & (ci < self.strip.stop)
+        out = np.zeros((len(p), 2))
+        if np.any(owned):
+            i = ci[owned] - (self.strip.start - 1)
+            k = ck[owned]
+            xi = (sx[owned] - ci[owned])[:, None]
+            eta = (sz[owned] - k)[:, None]
+            v = self.node_velocity
+            out[owned] = (((1 - xi) * (1 - eta) * v[i, k] + xi * (1 - eta) * v[i + 1, k])
+                          + xi * eta * v[i + 1, k + 1]) + (1 - xi) * eta * v[i, k + 1]
+        return out, owned
+
+    def snapshot(self) -> dict:
+        """Owned fields: ``vx``, ``vz`` (owned node columns, nz+1), ``pressure`` and
+        ``von_mises`` (owned zone columns, nz; Pa, P without q), plus
+        ``node_column_offset`` and ``zone_column_offset`` (global index of the first
+        column)."""
+        o = self.owned_node_slice
+        nzo = self.n_zones_owned
+        pressure = np.empty((nzo, self.nz))
+        vm = np.empty((nzo, self.nz))
+        K.zone_fields(self.zone_state, 1, 1 + nzo, self.nz, pressure, vm)
+        return {"vx": self.node_velocity[o, :, 0].copy(), "vz": self.node_velocity[o, :, 1].copy(),
+                "pressure": pressure, "von_mises": vm,
+                "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start}
+
+    # -- restart -----------------------------------------------------------------------
+    def get_state(self) -> dict:
+        """Owned state as a dict of arrays (copies); :meth:`set_state` continues bit-for-bit."""
+        o, z = self.owned_node_slice, self.owned_zone_slice
+        return {"node_position": self.node_position[o].copy(), "node_velocity": self.node_velocity[o].copy(),
+                "zone_state": self.zone_state[z].copy(), "zone_force_tensor": self.zone_force_tensor[z].copy(),
+                "node_columns": np.array(self.owned_node_columns), "zone_columns": np.array(self.owned_zone_columns)}
+
+    def set_state(self, state: dict) -> None:
+        """Restore what :meth:`get_state` returned on the same decomposition (collective: fills ghosts)."""
+        if tuple(state["node_columns"]) != self.owned_node_columns:
+            raise ValueError(f"state holds node columns {tuple(state['node_columns'])}, "
+                             f"this rank owns {self.owned_node_columns}")
+        o, z = self.owned_node_slice, self.owned_zone_slice
+        self.node_position[o] = state["node_position"]
+        self.node_velocity[o] = state["node_velocity"]
+        self.zone_state[z] = state["zone_state"]
+        self.zone_force_tensor[z] = state["zone_force_tensor"]
+        self.refresh_ghosts()

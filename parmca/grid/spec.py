@@ -1,0 +1,262 @@
+"""Validated description of a Wilkins grid region: mesh, material, boundaries, sources.
+
+All quantities are SI: metres, seconds, kilograms, pascals; forces are per unit
+thickness (N/m) because the scheme is 2D plane strain.
+
+Coordinates: ``x`` to the right, ``z`` UP; the top edge ``z = z0 + nz*dx`` is the
+free surface of a half-space model.  Zone ``(i, k)`` covers
+``[x0 + i dx, x0 + (i+1) dx] x [z0 + k dx, z0 + (k+1) dx]``; node ``(i, k)`` sits at
+``(x0 + i dx, z0 + k dx)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+SIDES = ("left", "right", "bottom", "top")
+BOUNDARY_KINDS = ("free", "fixed", "roller", "absorbing")
+
+#: Default hourglass coefficient (dimensionless, see :class:`GridSpec`).
+DEFAULT_HOURGLASS = 0.1
+#: Default Cerjan sponge coefficient ``a`` (per zone): damping factor
+#: ``exp(-(a (w - j))^2)`` at the ``j``-th zone of a ``w``-zone strip.
+DEFAULT_ABSORBING_STRENGTH = 0.015
+
+
+def _field(name, value, shape):
+    """Broadcast a scalar or (nx, nz) array to a float64 array of ``shape``."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        return np.full(shape, float(arr))
+    if arr.shape != shape:
+        raise ValueError(f"GridSpec.{name}: expected a scalar or an array of shape {shape} (nx, nz), "
+                         f"got shape {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Mesh, material and boundary settings of a Wilkins plane-strain grid.
+
+    Parameters
+    ----------
+    nx, nz : int
+        Number of square zones along x and z (at least 2 each).
+    dx : float
+        Zone pitch in m (> 0).
+    x0, z0 : float
+        Position of node (0, 0), the lower-left corner, in m.
+    rho, vp, vs : float or ndarray (nx, nz)
+        Density (kg/m^3, > 0), P and S speeds (m/s).  ``0 <= vs < vp sqrt(3)/2``
+        is required: the bulk modulus ``K = rho (vp^2 - 4/3 vs^2)`` must be > 0, so
+        Poisson's ratio ``nu = (vp^2 - 2 vs^2) / (2 (vp^2 - vs^2))`` lies in
+        ``(-1, 0.5]`` (``vs = 0``, ``nu = 0.5``: an inviscid fluid).
+    yield_stress : float or ndarray (nx, nz)
+        Von Mises yield stress ``Y`` in Pa (``> 0``; ``np.inf`` = elastic).
+    boundaries : dict
+        Side (``"left", "right", "bottom", "top"``) -> kind.  Kinds:
+        ``"free"`` zero traction; ``"fixed"`` both velocity components zero;
+        ``"roller"`` normal component zero, tangential free (also a symmetry
+        plane); ``"absorbing"`` Lysmer-Kuhlemeyer dashpots on the edge nodes plus a
+        Cerjan damping strip of ``absorbing_width`` zones.  Missing sides are
+        ``"free"`` except ``bottom``, ``left`` and ``right`` which default to
+        ``"absorbing"`` (a half-space with a free top surface).
+    absorbing_width : int
+        Width in zones of the Cerjan damping strip (0 = dashpots only).
+    absorbing_strength : float
+        Cerjan coefficient ``a``: node velocities at depth ``j`` zones into a strip of
+        width ``w`` are multiplied every step by ``exp(-(a (w - j))^2)`` (Cerjan et al.
+        1985 use ``a = 0.015`` for ``w = 20``).
+    viscosity_quadratic, viscosity_linear : float
+        Artificial viscosity coefficients ``c0`` and ``c1`` (dimensionless, >= 0, 0 =
+        off): in compression (``div v < 0``) ``q = rho (c0^2 A div^2 - c1 c_p sqrt(A)
+        div)``, ``A`` the zone area.  Typical shock values are 2 and 0.1; keep them 0
+        for elastic-wave runs.
+    hourglass : float
+        Flanagan-Belytschko viscous hourglass coefficient ``kappa`` (dimensionless,
+        ``0 <= kappa <= 1``, default 0.1): generalised hourglass force
+        ``Q = -(kappa / 4) rho c_p sqrt(A) q`` with ``q`` the zone's hourglass
+        velocity.  The checkerboard (hourglass) mode decays by ``4 kappa C`` per step
+        at Courant number ``C``; linear velocity fields are not affected.
+    """
+
+    nx: int
+    nz: int
+    dx: float
+    x0: float = 0.0
+    z0: float = 0.0
+    rho: object = 2500.0
+    vp: object = 4000.0
+    vs: object = 2310.0
+    yield_stress: object = np.inf
+    boundaries: dict = field(default_factory=dict)
+    absorbing_width: int = 20
+    absorbing_strength: float = DEFAULT_ABSORBING_STRENGTH
+    viscosity_quadratic: float = 0.0
+    viscosity_linear: float = 0.0
+    hourglass: float = DEFAULT_HOURGLASS
+
+    def __post_init__(self):
+        for name in ("nx", "nz"):
+            v = getattr(self, name)
+            if int(v) != v or v < 2:
+                raise ValueError(f"GridSpec.{name} = {v!r}: must be an integer >= 2")
+            object.__setattr__(self, name, int(v))
+        if not (np.isfinite(self.dx) and self.dx > 0):
+            raise ValueError(f"GridSpec.dx = {self.dx!r}: must be a finite length > 0 (m)")
+        shape = (self.nx, self.nz)
+        rho = _field("rho", self.rho, shape)
+        vp = _field("vp", self.vp, shape)
+        vs = _field("vs", self.vs, shape)
+        ys = _field("yield_stress", self.yield_stress, shape)
+        if not np.all(np.isfinite(rho) & (rho > 0)):
+            raise ValueError("GridSpec.rho: density must be finite and > 0 (kg/m^3) in every zone")
+        if not np.all(np.isfinite(vp) & (vp > 0)):
+            raise ValueError("GridSpec.vp: P speed must be finite and > 0 (m/s) in every zone")
+        if not np.all(np.isfinite(vs) & (vs >= 0)):
+            raise ValueError("GridSpec.vs: S speed must be finite and >= 0 (m/s) in every zone")
+        bad_nu = vs >= vp * (np.sqrt(3.0) / 2.0)
+        if np.any(bad_nu):
+            bad = tuple(np.argwhere(bad_nu)[0])
+            raise ValueError(
+                f"GridSpec.vs: need vs < vp*sqrt(3)/2 so that the bulk modulus K = rho (vp^2 - 4/3 vs^2) is "
+                f"> 0 and Poisson's ratio lies in (-1, 0.5]; zone {bad} has vp = {vp[bad]}, vs = {vs[bad]} "
+                f"(nu = {(vp[bad]**2 - 2*vs[bad]**2) / (2*(vp[bad]**2 - vs[bad]**2)):.3f})")
+        if np.any(~(ys > 0)):
+            raise ValueError("GridSpec.yield_stress: must be > 0 (Pa) or np.inf (elastic) in every zone")
+        object.__setattr__(self, "rho", rho)
+        object.__setattr__(self, "vp", vp)
+        object.__setattr__(self, "vs", vs)
+        object.__setattr__(self, "yield_stress", ys)
+        bnd = {"left": "absorbing", "right": "absorbing", "bottom": "absorbing", "top": "free"}
+        for side, kind in dict(self.boundaries).items():
+            if side not in SIDES:
+                raise ValueError(f"GridSpec.boundaries: unknown side {side!r}; allowed: {', '.join(SIDES)}")
+            if kind not in BOUNDARY_KINDS:
+                raise ValueError(f"GridSpec.boundaries[{side!r}] = {kind!r}; allowed: {', '.join(BOUNDARY_KINDS)}")
+            bnd[side] = kind
+        object.__setattr__(self, "boundaries", bnd)
+        w = self.absorbing_width
+        if int(w) != w or w < 0:
+            raise ValueError(f"GridSpec.absorbing_width = {w!r}: must be an integer >= 0 (zones)")
+        object.__setattr__(self, "absorbing_width", int(w))
+        if any(k == "absorbing" for k in bnd.values()):
+            lim_x = self.nx // 2 if (bnd["left"] == "absorbing" and bnd["right"] == "absorbing") else self.nx
+            lim_z = self.nz // 2 if (bnd["bottom"] == "absorbing" and bnd["top"] == "absorbing") else self.nz
+            if self.absorbing_width > min(lim_x, lim_z):
+                raise ValueError(f"GridSpec.absorbing_width = {w}: the damping strips would overlap or exceed "
+                                 f"the grid ({self.nx} x {self.nz} zones)")
+        if not (np.isfinite(self.absorbing_strength) and self.absorbing_strength >= 0):
+            raise ValueError(f"GridSpec.absorbing_strength = {self.absorbing_strength!r}: must be finite and >= 0")
+        for name in ("viscosity_quadratic", "viscosity_linear"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"GridSpec.{name} = {v!r}: must be finite and >= 0 (0 = off)")
+        if not (np.isfinite(self.hourglass) and 0 <= self.hourglass <= 1):
+            raise ValueError(f"GridSpec.hourglass = {self.hourglass!r}: must lie in [0, 1]")
+
+    # -- derived material ----------------------------------------------------------
+    @property
+    def shear_modulus(self) -> np.ndarray:
+        """G = rho vs^2 (Pa), shape (nx, nz)."""
+        return self.rho * self.vs ** 2
+
+    @property
+    def bulk_modulus(self) -> np.ndarray:
+        """K = rho (vp^2 - 4/3 vs^2) (Pa), shape (nx, nz)."""
+        return self.rho * (self.vp ** 2 - 4.0 / 3.0 * self.vs ** 2)
+
+    @property
+    def poisson_ratio(self) -> np.ndarray:
+        return (self.vp ** 2 - 2 * self.vs ** 2) / (2 * (self.vp ** 2 - self.vs ** 2))
+
+    @property
+    def x1(self) -> float:
+        """Right edge x0 + nx dx."""
+        return self.x0 + self.nx * self.dx
+
+    @property
+    def z1(self) -> float:
+        """Top edge z0 + nz dx."""
+        return self.z0 + self.nz * self.dx
+
+
+def _check_stf(owner, stf):
+    if not callable(stf):
+        raise ValueError(f"{owner}.stf must be a callable t -> dimensionless factor, got {type(stf).__name__}")
+
+
+@dataclass(frozen=True)
+class Force:
+    """A line load (per unit thickness) applied to nodes of the grid.
+
+    Parameters
+    ----------
+    x, z : float
+        Point of application (m).  The load acts on the node row nearest to ``z``.
+    width : float
+        Width (m) along x over which the load is spread uniformly: every node of the
+        row gets the integral of its piecewise-linear hat function over
+        ``[x - width/2, x + width/2]`` (trapezoidal weights when the interval ends on
+        nodes), normalised so that the weights sum to 1.  ``0`` = the nearest node.
+    direction : (2,) array
+        Unit vector (dx, dz) of the load; ``(0, -1)`` pushes down.
+    magnitude : float
+        Total force in N/m (force per unit thickness).
+    stf : callable
+        Source time function ``t -> factor`` (dimensionless); the applied force is
+        ``magnitude * stf(t) * direction``.
+    """
+
+    x: float
+    z: float
+    width: float = 0.0
+    direction: tuple = (0.0, -1.0)
+    magnitude: float = 1.0
+    stf: Callable = None
+
+    def __post_init__(self):
+        d = np.asarray(self.direction, dtype=float)
+        if d.shape != (2,) or not np.all(np.isfinite(d)) or abs(np.hypot(*d) - 1.0) > 1e-9:
+            raise ValueError(f"Force.direction = {self.direction!r}: must be a unit 2-vector (dx, dz)")
+        object.__setattr__(self, "direction", (float(d[0]), float(d[1])))
+        if not (np.isfinite(self.width) and self.width >= 0):
+            raise ValueError(f"Force.width = {self.width!r}: must be finite and >= 0 (m)")
+        if not np.isfinite(self.magnitude):
+            raise ValueError(f"Force.magnitude = {self.magnitude!r}: must be finite (N/m)")
+        _check_stf("Force", self.stf)
+
+
+@dataclass(frozen=True)
+class PlaneWave:
+    """A uniform traction over a whole boundary side: a plane P or S wave source.
+
+    Parameters
+    ----------
+    side : {"left", "right", "bottom", "top"}
+    component : {"x", "z"}
+        Direction of the traction: normal to the side gives a P wave, tangential an
+        S wave.
+    magnitude : float
+        Traction in Pa (N/m per m of edge); node ``j`` of the side gets
+        ``magnitude * stf(t) * L_j`` with ``L_j`` its tributary edge length (``dx``,
+        ``dx/2`` at the two end nodes).
+    stf : callable
+        ``t -> factor``.
+    """
+
+    side: str
+    component: str
+    magnitude: float
+    stf: Callable = None
+
+    def __post_init__(self):
+        if self.side not in SIDES:
+            raise ValueError(f"PlaneWave.side = {self.side!r}; allowed: {', '.join(SIDES)}")
+        if self.component not in ("x", "z"):
+            raise ValueError(f"PlaneWave.component = {self.component!r}; allowed: 'x', 'z'")
+        if not np.isfinite(self.magnitude):
+            raise ValueError(f"PlaneWave.magnitude = {self.magnitude!r}: must be finite (Pa)")
+        _check_stf("PlaneWave", self.stf)

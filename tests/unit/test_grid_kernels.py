@@ -1,0 +1,158 @@
+"""Kernel checks of the Wilkins scheme: patch tests with exact answers.
+
+References: Wilkins (1964), "Calculation of elastic-plastic flow", Methods Comput.
+Phys. 3 (strain rate, Jaumann update, contour-integral forces); Flanagan & Belytschko
+(1981), IJNME 17, 679 (hourglass base vectors orthogonal to linear fields).
+"""
+import numpy as np
+import pytest
+
+from parmca.grid import Force, GridSolver, GridSpec, serial_strip
+
+RHO, VP, VS = 2000.0, 3000.0, 1600.0
+G = RHO * VS ** 2
+KB = RHO * (VP ** 2 - 4.0 / 3.0 * VS ** 2)
+
+
+def make(nx=6, nz=5, **kw):
+    kw.setdefault("boundaries", dict(left="free", right="free", bottom="free", top="free"))
+    spec = GridSpec(nx=nx, nz=nz, dx=2.0, x0=-5.0, z0=-4.0, rho=RHO, vp=VP, vs=VS, **kw)
+    return GridSolver(spec, serial_strip(spec))
+
+
+def set_midpoint_field(s, grad, dt, centre=(0.0, 0.0)):
+    """Velocities with v = grad (x_half - c) exactly on the half-step geometry x + dt/2 v."""
+    x = s.node_position - np.asarray(centre)
+    m = np.linalg.inv(np.eye(2) - 0.5 * dt * grad) @ grad
+    s.node_velocity[:] = np.einsum("ij,...j->...i", m, x)
+
+
+def test_translation_gives_no_stress_and_no_force():
+    s = make()
+    s.node_velocity[..., 0] = 3.0
+    s.node_velocity[..., 1] = -1.5
+    dt = s.stable_dt()
+    s.advance_position(dt)
+    s.update_stress(dt)
+    assert np.all(s.zone_state == 0.0)
+    assert np.all(s.zone_force_tensor[s.owned_zone_slice] == 0.0)
+    s.compute_forces(0.0)
+    assert np.all(s.node_force[s.owned_node_slice] == 0.0)
+
+
+def test_rigid_rotation_gives_no_stress():
+    s = make()
+    omega = 50.0
+    dt = 1e-4
+    w = np.array([[0.0, -omega], [omega, 0.0]])
+    for _ in range(20):
+        set_midpoint_field(s, w, dt)
+        s.advance_position(dt)
+        s.update_stress(dt)
+    zs = s.zone_state[s.owned_zone_slice]
+    scale = G * omega * dt
+    assert np.max(np.abs(zs)) < 1e-9 * scale
+    assert np.max(np.abs(s.zone_force_tensor[s.owned_zone_slice][..., 4:])) < 1e-9 * RHO * VP * 2.0 * omega
+
+
+def test_jaumann_rotates_a_prestress_with_the_body():
+    """A deviator S0 = s diag(1, -1) rotated by theta becomes s (cos 2t, -cos 2t, sin 2t)."""
+    s = make()
+    stress = 1e6
+    s.zone_state[..., 0] = stress
+    s.zone_state[..., 1] = -stress
+    omega, dt, n = 10.0, 1e-4, 300
+    w = np.array([[0.0, -omega], [omega, 0.0]])
+    for _ in range(n):
+        set_midpoint_field(s, w, dt)
+        s.advance_position(dt)
+        s.update_stress(dt)
+    theta = omega * dt * n
+    zs = s.zone_state[s.owned_zone_slice]
+    expect = stress * np.array([np.cos(2 * theta), -np.cos(2 * theta), np.sin(2 * theta)])
+    np.testing.assert_allclose(zs[..., :3].reshape(-1, 3), np.broadcast_to(expect, (zs[..., 0].size, 3)),
+                               atol=2e-3 * stress)
+
+
+def test_uniform_strain_rate_gives_hooke_stress_and_balanced_interior_forces():
+    s = make()
+    dt = 1e-6
+    d = np.array([[2e-3, 0.7e-3], [0.7e-3, -1.1e-3]])  # symmetric velocity gradient (1/s)
+    set_midpoint_field(s, d, dt)
+    s.advance_position(dt)
+    s.update_stress(dt)
+    tr = np.trace(d)
+    expect = np.array([2 * G * (d[0, 0] - tr / 3), 2 * G * (d[1, 1] - tr / 3), 2 * G * d[0, 1], -KB * tr]) * dt
+    zs = s.zone_state[s.owned_zone_slice].reshape(-1, 4)
+    np.testing.assert_allclose(zs, np.broadcast_to(expect, zs.shape), rtol=1e-9, atol=1e-12 * np.abs(expect).max())
+    # interior nodes of a uniformly stressed patch feel no net force; hourglass is zero
+    s.node_velocity[:] = 0.0
+    s.compute_forces(0.0)
+    f = s.node_force[s.owned_node_slice]
+    scale = np.abs(expect).max() * 2.0
+    assert np.max(np.abs(f[1:-1, 1:-1])) < 1e-8 * scale
+    # edge nodes carry the traction: left edge x-force = -(-sigma_xx) * dz
+    sxx = expect[0] - expect[3]
+    np.testing.assert_allclose(f[0, 1:-1, 0], sxx * 2.0, rtol=1e-6)
+
+
+def test_hourglass_mode_is_damped_and_linear_fields_are_not():
+    s = make(nx=8, nz=8, hourglass=0.1)
+    ii, kk = np.meshgrid(np.arange(s.node_velocity.shape[0]), np.arange(9), indexing="ij")
+    s.node_velocity[..., 0] = (-1.0) ** (ii + kk)  # checkerboard = hourglass mode
+    dt = s.stable_dt()
+    e0 = s.kinetic_energy()
+    for n in range(20):
+        s.step(dt, n * dt)
+    assert s.kinetic_energy() < 0.2 * e0
+    # no hourglass stiffness -> without the control the mode persists
+    s2 = make(nx=8, nz=8, hourglass=0.0)
+    s2.node_velocity[..., 0] = (-1.0) ** (ii + kk)
+    for n in range(20):
+        s2.step(dt, n * dt)
+    assert s2.kinetic_energy() > 0.9 * e0
+
+
+def test_fused_step_equals_phases_bit_for_bit():
+    def ricker(t):
+        a = (np.pi * 50 * (t - 0.03)) ** 2
+        return (1 - 2 * a) * np.exp(-a)
+
+    spec_kw = dict(boundaries=dict(left="absorbing", right="roller", bottom="absorbing", top="free"),
+                   absorbing_width=3, viscosity_quadratic=2.0, viscosity_linear=0.1)
+    forces = [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=ricker)]
+    spec = GridSpec(nx=12, nz=10, dx=1.0, rho=RHO, vp=VP, vs=VS, z0=-4.0, **spec_kw)
+    a = GridSolver(spec, serial_strip(spec), forces=forces)
+    b = GridSolver(spec, serial_strip(spec), forces=forces)
+    dt = a.stable_dt()
+    for n in range(60):
+        t = n * dt
+        a.step(dt, t)
+        b.compute_forces(t)
+        b.advance_velocity(dt)
+        b.advance_position(dt)
+        b.update_stress(dt)
+    assert np.abs(a.node_velocity).max() > 0
+    assert np.array_equal(a.node_velocity, b.node_velocity)
+    assert np.array_equal(a.node_position, b.node_position)
+    assert np.array_equal(a.zone_state, b.zone_state)
+
+
+def test_restart_continues_bit_for_bit():
+    def stf(t):
+        return np.sin(300 * t) ** 2 if t < np.pi / 300 else 0.0
+
+    spec = GridSpec(nx=10, nz=8, dx=1.0, rho=RHO, vp=VP, vs=VS, absorbing_width=3)
+    forces = [Force(x=5.0, z=8.0, magnitude=1e5, stf=stf)]
+    a = GridSolver(spec, serial_strip(spec), forces=forces)
+    dt = a.stable_dt()
+    for n in range(30):
+        a.step(dt, n * dt)
+    state = {k: v.copy() for k, v in a.get_state().items()}
+    b = GridSolver(spec, serial_strip(spec), forces=forces)
+    b.set_state(state)
+    for n in range(30, 60):
+        a.step(dt, n * dt)
+        b.step(dt, n * dt)
+    assert np.array_equal(a.node_velocity[a.owned_node_slice], b.node_velocity[b.owned_node_slice])
+    assert np.array_equal(a.zone_state[a.owned_zone_slice], b.zone_state[b.owned_zone_slice])
