@@ -1,0 +1,32 @@
+"""The grid solver gives bit-for-bit the same answer on 1, 2 and 4 ranks.
+
+Reference: the 1-rank run itself.  Node forces are gathered in a fixed order, ghost
+zones are recomputed identically and no reduction enters the time loop, so any
+difference, even in the last bit, is a decomposition bug (cf. SOFI2D and Devito, which
+also give identical seismograms on 1 and 2 ranks).
+"""
+import numpy as np
+import pytest
+
+from tests.conftest import run_mpi
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    d = tmp_path_factory.mktemp("grid_parallel")
+    out = {}
+    for n in (1, 2, 4):
+        f = d / f"case_{n}.npz"
+        run_mpi(n, ["tests/mpi/grid_parallel_case.py", f], timeout=240)
+        out[n] = dict(np.load(f))
+    return out
+
+
+@pytest.mark.parametrize("nranks", [2, 4])
+def test_traces_and_fields_bit_for_bit(results, nranks):
+    ref = results[1]
+    assert np.abs(ref["traces"]).max() > 0
+    for name in ("traces", "vx", "vz", "pressure"):
+        assert ref[name].shape == results[nranks][name].shape
+        assert np.array_equal(ref[name], results[nranks][name]), \
+            f"{name}: max |diff| = {np.abs(ref[name] - results[nranks][name]).max()}"
