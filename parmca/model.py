@@ -95,6 +95,18 @@ def region_boundaries(case, name: str) -> dict:
     return b
 
 
+class RegionStep:
+    """The phase methods of one region solver under the names the time loop uses."""
+
+    def __init__(self, solver, internal):
+        self.solver = solver
+        self.compute_forces = solver.compute_forces
+        self.advance_velocity = solver.advance_velocity
+        self.advance_position = solver.advance_position
+        self.update_internal = internal
+        self.sample_velocity = solver.sample_velocity
+
+
 class Model:
     """Everything a rank holds for one run.
 
@@ -125,7 +137,8 @@ class Model:
             self.solvers["grid"] = self._build_grid()
         if self.layout.has("mca"):
             self.solvers["mca"] = self._build_mca()
-        self.regions = list(self.solvers.values())
+        self.regions = [RegionStep(s, s.update_stress if name == "grid" else s.update_pairs)
+                        for name, s in self.solvers.items()]
         # Matching lines between regions: Case.check accepts one region per case for now.
         self._check_solver_dt()
 
@@ -263,8 +276,12 @@ class Model:
         if g is None:
             runfile.write_grid_static(0, None, None)
             return
-        snap = g.snapshot()
-        runfile.write_grid_static(snap["node_column_start"], snap["x"], snap["z"])
+        a, b = g.owned_node_columns
+        spec = g.spec
+        x = spec.x0 + np.arange(a, b) * spec.dx
+        z = spec.z0 + np.arange(spec.nz + 1) * spec.dx
+        X, Z = np.meshgrid(x, z, indexing="ij")
+        runfile.write_grid_static(a, X, Z)
 
     def write_snapshot(self, runfile, index: int) -> None:
         """Every rank writes its part of snapshot ``index`` (collective)."""
@@ -272,17 +289,18 @@ class Model:
             g = self.solvers.get("grid")
             snap = g.snapshot() if g is not None else None
             for name in ("vx", "vz"):
-                runfile.write_grid_field(name, index, snap["node_column_start"] if snap else 0,
+                runfile.write_grid_field(name, index, snap["node_column_offset"] if snap else 0,
                                          snap[name] if snap else None)
             for name in ("pressure", "von_mises"):
-                runfile.write_grid_field(name, index, snap["zone_column_start"] if snap else 0,
+                runfile.write_grid_field(name, index, snap["zone_column_offset"] if snap else 0,
                                          snap[name] if snap else None)
         if "mca" in self.case.medium.regions:
             m = self.solvers.get("mca")
             snap = m.snapshot() if m is not None else None
             gid = snap["gid"] if snap else np.zeros(0, np.int64)
-            for name in ("x", "z", "vx", "vz", "omega", "mean_stress", "broken"):
-                runfile.write_mca_field(name, index, gid, snap[name] if snap else np.zeros(0))
+            for name, key in (("x", "x"), ("z", "z"), ("vx", "vx"), ("vz", "vz"), ("omega", "omega"),
+                              ("mean_stress", "mean_stress"), ("broken", "broken_pairs")):
+                runfile.write_mca_field(name, index, gid, snap[key] if snap else np.zeros(0))
 
     def get_state(self) -> dict:
         state = {name: s.get_state() for name, s in self.solvers.items()}

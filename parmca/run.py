@@ -58,7 +58,7 @@ def _inject_fault(comm) -> None:
 def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None, command_line=None) -> int:
     """Run a case and write its output; returns the exit code."""
     from .model import Model
-    from .output.checkpoint import Checkpointer, restore
+    from .output.checkpoint import EXIT_STOPPED, Checkpointer, restore
     from .output.hdf5 import require_parallel_h5py
     from .output.runfile import RunFile
     from .stepper import Stepper
@@ -79,39 +79,44 @@ def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None,
              case.time.duration, out_dir)
     path = out_dir / OUTPUT_NAME
     toml_text = case_toml(case)
-    runfile = RunFile(path, comm, case_toml=toml_text, case_name=case.case.name,
-                      layout_text=model.layout.describe(), receiver_names=case.receiver_points()[0],
-                      receiver_positions=case.receiver_points()[1], source_positions=model.source_positions,
-                      n_samples=0, n_snapshots=0, dt=model.dt, command_line=command_line,
-                      **model.output_shapes(), defer=True)
-    stepper = Stepper(model, runfile, progress_interval=case.output.progress_interval)
-    runfile.create_datasets(stepper.cadence.n_samples, stepper.cadence.n_snapshots)
-    model.write_static(runfile)
-    checkpointer = Checkpointer(out_dir, model, stepper, toml_text, case.output.checkpoint_interval)
-    if restart is not None:
+    stepper = Stepper(model, progress_interval=case.output.progress_interval)
+    if restart is None:
+        names, positions = case.receiver_points()
+        runfile = RunFile(path, comm, case_toml=toml_text, case_name=case.case.name,
+                          layout_text=model.layout.describe(), receiver_names=names, receiver_positions=positions,
+                          source_positions=model.source_positions, n_samples=stepper.cadence.n_samples,
+                          n_snapshots=stepper.cadence.n_snapshots, dt=model.dt, command_line=command_line,
+                          **model.output_shapes())
+        model.write_static(runfile)
+    else:
+        if not path.is_file():
+            raise CaseError(f"--restart: no output file {path} to continue; give --out with the folder of the "
+                            f"interrupted run")
         restore(restart, model, stepper, toml_text)
+        runfile = RunFile.reopen(path, comm)
         log.info("restarted from %s at step %d", restart, stepper.step)
+    stepper.runfile = runfile
+    checkpointer = Checkpointer(out_dir, model, stepper, toml_text, case.output.checkpoint_interval)
     wall = time.perf_counter()
-    finished = False
+    stepper.checkpointer = checkpointer
     try:
-        stepper.checkpointer = checkpointer
         finished = stepper.run()
     finally:
         checkpointer.uninstall()
-        status = None if finished else (
-            f"incomplete: stopped at step {stepper.step} of {stepper.n_steps}; a checkpoint was written, "
-            f"continue with parmca run --restart" if checkpointer.stopped else None)
-        try:
-            runfile.close(finished, status)
-        except Exception:  # noqa: BLE001 - the original error matters more
-            if finished:
-                raise
+    # Closing is collective: on an exception above we must not reach it (the other ranks
+    # are elsewhere); the file then keeps finished = false and its last_valid_step.
+    if not finished:
+        status = (f"incomplete: stopped after a checkpoint at step {stepper.step} of {stepper.n_steps}; "
+                  f"continue with parmca run --restart {checkpointer.path}")
+    else:
+        status = None
+    runfile.close(finished, status)
     if finished and rank0:
         from .output.xdmf import write_xdmf
         write_xdmf(path)
     elapsed = time.perf_counter() - wall
-    log.info("finished %d steps in %.1f s; timers (s): %s", stepper.step, elapsed,
+    log.info("%s %d steps in %.1f s; timers (s): %s", "finished" if finished else "stopped after", stepper.step, elapsed,
              ", ".join(f"{k} {v:.2f}" for k, v in stepper.timers.items()))
     log.info("output: %s", path)
     log.info("plot it: python postprocess/figures.py %s", path)
-    return 0
+    return 0 if finished else EXIT_STOPPED

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import os
+import pickle
 import signal
 from pathlib import Path
 
@@ -74,14 +75,20 @@ class Checkpointer:
         return stop
 
 
+#: Suffix of state entries that are not arrays (lists, tuples) and travel pickled.
+PICKLED = "@pickle"
+
+
 def _flatten_state(state: dict, prefix: str = "") -> dict:
     out = {}
     for k, v in state.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
             out.update(_flatten_state(v, key + "/"))
-        else:
+        elif isinstance(v, np.ndarray) or np.isscalar(v):
             out[key] = np.asarray(v)
+        else:
+            out[key + PICKLED] = np.frombuffer(pickle.dumps(v, protocol=4), dtype=np.uint8)
     return out
 
 
@@ -160,7 +167,10 @@ def restore(path, model, stepper, case_toml: str) -> None:
         parts = k.split("/")
         for p in parts[:-1]:
             node = node.setdefault(p, {})
-        node[parts[-1]] = v
+        if parts[-1].endswith(PICKLED):
+            node[parts[-1][:-len(PICKLED)]] = pickle.loads(np.asarray(v, dtype=np.uint8).tobytes())
+        else:
+            node[parts[-1]] = v
     model.set_state(state)
     if stepper.trace is not None:
         stepper.trace[...] = flat["stepper/trace"]

@@ -75,8 +75,7 @@ class RunFile:
 
     def __init__(self, path, comm, *, case_toml: str, case_name: str, layout_text: str, receiver_names,
                  receiver_positions, source_positions, n_samples: int, n_snapshots: int, grid_nodes=None,
-                 grid_zones=None, mca_count=None, dt: float, command_line: str | None = None, extra_attrs=None,
-                 defer: bool = False):
+                 grid_zones=None, mca_count=None, dt: float, command_line: str | None = None, extra_attrs=None):
         self.comm = comm
         self.path = Path(path)
         self.f = f = hdf5.open_parallel(self.path, "w", comm)
@@ -101,19 +100,6 @@ class RunFile:
         a["units"] = "SI: m, s, kg, Pa; forces per unit thickness N/m; z up, free surface z = 0"
         for k, v in (extra_attrs or {}).items():
             a[k] = v
-        self._static = dict(receiver_names=list(receiver_names), receiver_positions=receiver_positions,
-                            source_positions=source_positions, grid_nodes=grid_nodes, grid_zones=grid_zones,
-                            mca_count=mca_count)
-        if not defer:
-            self.create_datasets(n_samples, n_snapshots)
-
-    def create_datasets(self, n_samples: int, n_snapshots: int) -> None:
-        """Create every dataset (collective); called once the time axis is known."""
-        f, comm = self.f, self.comm
-        st = self._static
-        receiver_names, receiver_positions = st["receiver_names"], st["receiver_positions"]
-        source_positions, grid_nodes = st["source_positions"], st["grid_nodes"]
-        grid_zones, mca_count = st["grid_zones"], st["mca_count"]
         r = f.create_group("receivers")
         nrec = len(receiver_names)
         self.rec_time = hdf5.create(r, "time", (n_samples,), units="s", description="sample times", dims=("time",))
@@ -170,6 +156,25 @@ class RunFile:
         hdf5.write_slab(self.src_pos, (0, 0), np.asarray(source_positions).reshape(-1, 2) if root else None)
         hdf5.write_slab(names, (0,), np.array([n.encode() for n in receiver_names], dtype=f"S{width}")
                         if root and nrec else None)
+
+    @classmethod
+    def reopen(cls, path, comm) -> "RunFile":
+        """Open the file of an interrupted run to continue writing it (restart)."""
+        self = cls.__new__(cls)
+        self.comm = comm
+        self.path = Path(path)
+        self.f = f = hdf5.open_parallel(self.path, "r+", comm)
+        self.rec_time, self.rec_vel = f["receivers/time"], f["receivers/velocity"]
+        self.src_force = f["sources/force"]
+        self.snap_time, self.snap_step = f["snapshots/time"], f["snapshots/step"]
+        self.fields = {}
+        for region in ("grid", "mca"):
+            if region in f["snapshots"]:
+                for name, d in f["snapshots"][region].items():
+                    self.fields[f"{region}/{name}"] = d
+        f.attrs["status"] = "running (restarted): data are valid up to last_valid_step"
+        f.attrs["restarts"] = int(f.attrs.get("restarts", 0)) + 1
+        return self
 
     # -- time-dependent data ---------------------------------------------------------
     def write_receivers(self, first: int, times, velocity, forces) -> None:
