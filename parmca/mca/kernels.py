@@ -1,0 +1,400 @@
+"""numba kernels of the MCA time step (no Python loop over automata or pairs).
+
+Array conventions (local arrays of one rank; owned automata first, then ghosts):
+
+``kin``  (n_tot, 5)  x, z, vx, vz, omega
+``mat``  (n_tot, 8)  G, K, D, yield_stress, sigma_c, sigma_t, friction, rho
+``st5``  (n_tot, 5)  averaged stress xx, zz, xz, yy (out of plane), mean stress
+``dth``  (n_tot,)    volumetric strain increment of the current step
+pairs    ``pa, pb`` local indices with gid[pa] < gid[pb]; ``pn`` (np, 2) unit vector
+         from a to b; ``pr`` distance; ``psig, ptau`` specific normal and tangential
+         force (Pa, tension positive; tau along t = (-n_z, n_x)); ``pstate`` 1 linked,
+         0 unlinked contact, 2 broken (unlinked, was linked); ``pdr, pdl`` increments.
+CSR      ``ptr`` (n_own+1), ``ent``: entry ``c >= 0`` is pair c seen from its a-end,
+         ``c < 0`` pair ``-c-1`` seen from its b-end; entries of one automaton are sorted
+         by the neighbour's gid, which fixes every summation order.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+LINKED = 1
+CONTACT = 0
+BROKEN = 2
+
+
+@njit(cache=True)
+def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, torque):
+    """Forces, torques and averaged stress of the owned automata from the pair state."""
+    for i in range(n_own):
+        fx = 0.0
+        fz = 0.0
+        tq = 0.0
+        sxx = 0.0
+        szz = 0.0
+        sxz = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            if c >= 0:
+                p = c
+                sg = 1.0
+            else:
+                p = -c - 1
+                sg = -1.0
+            nx = pn[p, 0]
+            nz = pn[p, 1]
+            s = psig[p]
+            t = ptau[p]
+            fx += sg * (s * nx - t * nz)
+            fz += sg * (s * nz + t * nx)
+            tq += t
+            sxx += s * nx * nx - t * nx * nz
+            szz += s * nz * nz + t * nx * nz
+            sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+        force[i, 0] = S * fx
+        force[i, 1] = S * fz
+        torque[i] = q * S * tq
+        sxx *= qs_over_a
+        szz *= qs_over_a
+        sxz *= qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sxz
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+
+
+@njit(cache=True)
+def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5):
+    """Averaged stress only (used before plasticity / fracture checks)."""
+    for i in range(n_own):
+        sxx = 0.0
+        szz = 0.0
+        sxz = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            p = c if c >= 0 else -c - 1
+            nx = pn[p, 0]
+            nz = pn[p, 1]
+            s = psig[p]
+            t = ptau[p]
+            sxx += s * nx * nx - t * nx * nz
+            szz += s * nz * nz + t * nx * nz
+            sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+        sxx *= qs_over_a
+        szz *= qs_over_a
+        sxz *= qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sxz
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+
+
+@njit(cache=True)
+def advance_velocity(n_own, dt, kin, force, torque, extra, mass, inertia, eta, group, gvel):
+    """Leapfrog velocity update v(n-1/2) -> v(n+1/2); returns the time-centred energies.
+
+    Damping rates ``eta`` (n, 3) (x, z, rotation; 1/s) are applied implicitly at the
+    mid-point: ``v+ = ((1 - eta dt/2) v- + dt F/m) / (1 + eta dt/2)``, stable for any
+    eta. Automata of ``group > 0`` take the prescribed velocity ``gvel[group]`` and
+    omega = 0. Returns ``sum 1/2 m v- . v+`` and ``sum 1/2 I w- w+`` (the kinetic
+    energy at the whole step that leapfrog conserves exactly with the stored energy
+    in the linear regime).
+    """
+    ke = 0.0
+    kr = 0.0
+    for i in range(n_own):
+        vx0 = kin[i, 2]
+        vz0 = kin[i, 3]
+        w0 = kin[i, 4]
+        g = group[i]
+        if g > 0:
+            vx = gvel[g, 0]
+            vz = gvel[g, 1]
+            w = 0.0
+        else:
+            hx = 0.5 * dt * eta[i, 0]
+            hz = 0.5 * dt * eta[i, 1]
+            hr = 0.5 * dt * eta[i, 2]
+            vx = ((1.0 - hx) * vx0 + dt * (force[i, 0] + extra[i, 0]) / mass[i]) / (1.0 + hx)
+            vz = ((1.0 - hz) * vz0 + dt * (force[i, 1] + extra[i, 1]) / mass[i]) / (1.0 + hz)
+            w = ((1.0 - hr) * w0 + dt * torque[i] / inertia[i]) / (1.0 + hr)
+        ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
+        kr += 0.5 * inertia[i] * w0 * w
+        kin[i, 2] = vx
+        kin[i, 3] = vz
+        kin[i, 4] = w
+    return ke, kr
+
+
+@njit(cache=True)
+def advance_position(n_own, dt, kin, theta, xref):
+    """x(n) -> x(n+1), angle too; returns the largest squared move since the last search."""
+    dmax = 0.0
+    for i in range(n_own):
+        x = kin[i, 0] + dt * kin[i, 2]
+        z = kin[i, 1] + dt * kin[i, 3]
+        kin[i, 0] = x
+        kin[i, 1] = z
+        theta[i] += dt * kin[i, 4]
+        dx = x - xref[i, 0]
+        dz = z - xref[i, 1]
+        d2 = dx * dx + dz * dz
+        if d2 > dmax:
+            dmax = d2
+    return dmax
+
+
+@njit(cache=True)
+def pair_kinematics(npairs, pa, pb, kin, pn, pr, pdr, pdl, q, dt):
+    """Normal and shear increments of every pair from the new positions and velocities.
+
+    ``dr = r(n+1) - r(n)`` (exact distance change, objective under rigid rotation);
+    ``dl = [(V_b - V_a) . t - (w_a + w_b) q] dt`` with t the tangent of the mid-step
+    direction ``(n(n) + n(n+1))/|...|``. Stores the new n and r.
+    """
+    for p in range(npairs):
+        a = pa[p]
+        b = pb[p]
+        dx = kin[b, 0] - kin[a, 0]
+        dz = kin[b, 1] - kin[a, 1]
+        r = math.sqrt(dx * dx + dz * dz)
+        nx = dx / r
+        nz = dz / r
+        mx = nx + pn[p, 0]
+        mz = nz + pn[p, 1]
+        mn = math.sqrt(mx * mx + mz * mz)
+        tx = -mz / mn
+        tz = mx / mn
+        dvx = kin[b, 2] - kin[a, 2]
+        dvz = kin[b, 3] - kin[a, 3]
+        pdr[p] = r - pr[p]
+        pdl[p] = (dvx * tx + dvz * tz - q * (kin[a, 4] + kin[b, 4])) * dt
+        pr[p] = r
+        pn[p, 0] = nx
+        pn[p, 1] = nz
+
+
+@njit(cache=True)
+def mean_strain(n_own, ptr, ent, pa, pb, pdr, pr, pstate, mat, s_over_a, two_q, dth, st5):
+    """Volumetric strain increment of each owned automaton and its mean stress.
+
+    ``dth_i = (S/A) sum_j w_ij dr_ij`` over linked pairs and unlinked pairs in contact,
+    with ``w_ij = G_j/(G_i + G_j)`` the share of the pair elongation taken by automaton i
+    when the pair acts as two springs 2G_i/q, 2G_j/q in series (1/2 for equal
+    materials, so dth = (q S/A) sum dr/d = trace of a uniform strain increment).
+    ``sigma_mean += K dth`` (same step: no lag).
+    """
+    for i in range(n_own):
+        gi = mat[i, 0]
+        acc = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            if c >= 0:
+                p = c
+                o = pb[p]
+            else:
+                p = -c - 1
+                o = pa[p]
+            if pstate[p] == 1 or pr[p] < two_q:
+                go = mat[o, 0]
+                acc += pdr[p] * go / (gi + go)
+        d = s_over_a * acc
+        dth[i] = d
+        st5[i, 4] += mat[i, 1] * d
+
+
+@njit(cache=True)
+def pair_stress(npairs, pa, pb, pdr, pdl, pr, pstate, mat, dth, q, two_q, psig, ptau):
+    """Many-body pair response, symmetric in the two automata (sigma_ij = sigma_ji).
+
+    With springs 2G_a/q, 2G_b/q in series (k = 2 G_a G_b / (q (G_a + G_b))) and the
+    mean-stress terms split so the responses of both ends are equal:
+    ``d sigma = k dr + w_a D_a K_a dth_a + w_b D_b K_b dth_b``, ``d tau = k dl``,
+    ``w_a = G_b/(G_a+G_b)``. Unlinked pairs: zero when apart (r >= 2q), otherwise
+    compression only and |tau| <= mu |sigma| (mu = mean of the two frictions).
+    """
+    for p in range(npairs):
+        a = pa[p]
+        b = pb[p]
+        ga = mat[a, 0]
+        gb = mat[b, 0]
+        gs = ga + gb
+        k = 2.0 * ga * gb / (q * gs)
+        ds = k * pdr[p] + (gb / gs) * mat[a, 2] * mat[a, 1] * dth[a] + (ga / gs) * mat[b, 2] * mat[b, 1] * dth[b]
+        s = psig[p] + ds
+        t = ptau[p] + k * pdl[p]
+        if pstate[p] != 1:
+            if pr[p] >= two_q:
+                s = 0.0
+                t = 0.0
+            else:
+                if s > 0.0:
+                    s = 0.0
+                lim = -0.5 * (mat[a, 6] + mat[b, 6]) * s
+                if t > lim:
+                    t = lim
+                elif t < -lim:
+                    t = -lim
+        psig[p] = s
+        ptau[p] = t
+
+
+@njit(cache=True)
+def _sigma_int(sxx, szz, sxz, syy):
+    m = (sxx + szz + syy) / 3.0
+    a = sxx - m
+    b = szz - m
+    c = syy - m
+    return math.sqrt(1.5 * (a * a + b * b + c * c + 2.0 * sxz * sxz)), m
+
+
+@njit(cache=True)
+def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, plastic, fracture):
+    """Automaton-level von Mises plasticity and Drucker-Prager pair fracture.
+
+    Plasticity: ``f_i = min(1, Y_i / sigma_int_i)`` from the trial averaged stress; the
+    pair's deviatoric part is scaled by ``min(f_a, f_b)`` about the mean of the two mean
+    stresses: ``sigma <- m + f (sigma - m)``, ``tau <- f tau``.
+    Fracture (linked pairs): the pair tensor is the mean of the two averaged stresses
+    with its nn and nt components replaced by the pair's sigma and tau; the pair breaks
+    when ``0.5 (a+1) sigma_int + 1.5 (a-1) sigma_mean >= sigma_c``, ``a = sigma_c/sigma_t``
+    (tension positive; sigma_c, sigma_t the smaller of the two automata's). Returns the
+    number of pairs broken in this call and flags them in ``pbroke``.
+    """
+    nb = 0
+    for p in range(npairs):
+        a = pa[p]
+        b = pb[p]
+        pbroke[p] = 0
+        if plastic:
+            fa = 1.0
+            fb = 1.0
+            sa, ma = _sigma_int(st5[a, 0], st5[a, 1], st5[a, 2], st5[a, 3])
+            sb, mb = _sigma_int(st5[b, 0], st5[b, 1], st5[b, 2], st5[b, 3])
+            if sa > mat[a, 3]:
+                fa = mat[a, 3] / sa
+            if sb > mat[b, 3]:
+                fb = mat[b, 3] / sb
+            f = min(fa, fb)
+            if f < 1.0:
+                m = 0.5 * (st5[a, 4] + st5[b, 4])
+                psig[p] = m + f * (psig[p] - m)
+                ptau[p] = f * ptau[p]
+        if fracture and pstate[p] == 1:
+            sc = min(mat[a, 4], mat[b, 4])
+            if sc == np.inf:
+                continue
+            stt = min(mat[a, 5], mat[b, 5])
+            ac = 0.0 if stt == np.inf else sc / stt
+            nx = pn[p, 0]
+            nz = pn[p, 1]
+            txx = 0.5 * (st5[a, 0] + st5[b, 0])
+            tzz = 0.5 * (st5[a, 1] + st5[b, 1])
+            txz = 0.5 * (st5[a, 2] + st5[b, 2])
+            tyy = 0.5 * (st5[a, 3] + st5[b, 3])
+            ttt = txx * nz * nz + tzz * nx * nx - 2.0 * txz * nx * nz
+            sint, sm = _sigma_int(psig[p], ttt, ptau[p], tyy)
+            eq = 0.5 * (ac + 1.0) * sint + 1.5 * (ac - 1.0) * sm
+            if eq >= sc:
+                pstate[p] = 2
+                pbroke[p] = 1
+                nb += 1
+    return nb
+
+
+@njit(cache=True)
+def elastic_energy(npairs, n_own, pa, pb, psig, ptau, mat, st5, q, S, A):
+    """Stored elastic energy of the pairs whose a-end is owned plus the owned mean-stress term.
+
+    ``E = sum_pairs S (p^2 + tau^2) / (2k) + sum_i D_i A sigma_mean_i^2 / (2 K_i)`` with
+    ``p = sigma - w_a D_a sigma_mean_a - w_b D_b sigma_mean_b`` (the pair-spring part).
+    Exact (the potential of which the forces are the gradient) for the linear bonded
+    model: W = sum_pairs (k S/2) (dr^2 + dl^2) + sum_i (D_i K_i A/2) theta_i^2.
+    """
+    e = 0.0
+    for p in range(npairs):
+        a = pa[p]
+        if a >= n_own:
+            continue
+        b = pb[p]
+        ga = mat[a, 0]
+        gb = mat[b, 0]
+        gs = ga + gb
+        k = 2.0 * ga * gb / (q * gs)
+        pp = psig[p] - (gb / gs) * mat[a, 2] * st5[a, 4] - (ga / gs) * mat[b, 2] * st5[b, 4]
+        e += S * (pp * pp + ptau[p] * ptau[p]) / (2.0 * k)
+    for i in range(n_own):
+        if mat[i, 1] > 0.0:
+            e += mat[i, 2] * A * st5[i, 4] * st5[i, 4] / (2.0 * mat[i, 1])
+    return e
+
+
+@njit(cache=True)
+def cell_search(x, z, gid, n_own, rc, out_i, out_j, fill):
+    """Cell-list search of all pairs closer than ``rc`` with at least one owned end.
+
+    Returns the number of pairs; when ``fill`` writes local indices (lower gid first)
+    into ``out_i, out_j`` (call once to count, once to fill).
+    """
+    n = x.shape[0]
+    if n == 0:
+        return 0
+    xmin = x[0]
+    xmax = x[0]
+    zmin = z[0]
+    zmax = z[0]
+    for i in range(n):
+        xmin = min(xmin, x[i])
+        xmax = max(xmax, x[i])
+        zmin = min(zmin, z[i])
+        zmax = max(zmax, z[i])
+    ncx = int((xmax - xmin) / rc) + 1
+    ncz = int((zmax - zmin) / rc) + 1
+    head = np.full(ncx * ncz, -1, np.int64)
+    nxt = np.empty(n, np.int64)
+    cx = np.empty(n, np.int64)
+    cz = np.empty(n, np.int64)
+    for i in range(n):
+        ix = int((x[i] - xmin) / rc)
+        iz = int((z[i] - zmin) / rc)
+        cx[i] = ix
+        cz[i] = iz
+        c = ix * ncz + iz
+        nxt[i] = head[c]
+        head[c] = i
+    rc2 = rc * rc
+    cnt = 0
+    for i in range(n):
+        for jx in range(max(cx[i] - 1, 0), min(cx[i] + 2, ncx)):
+            for jz in range(max(cz[i] - 1, 0), min(cz[i] + 2, ncz)):
+                j = head[jx * ncz + jz]
+                while j >= 0:
+                    if gid[j] > gid[i] and (i < n_own or j < n_own):
+                        dx = x[j] - x[i]
+                        dz = z[j] - z[i]
+                        if dx * dx + dz * dz < rc2:
+                            if fill:
+                                out_i[cnt] = i
+                                out_j[cnt] = j
+                            cnt += 1
+                    j = nxt[j]
+    return cnt
+
+
+@njit(cache=True)
+def nearest_owned(px, pz, kin, n_own, out):
+    """Local index of the owned automaton nearest to each point (brute force)."""
+    for k in range(px.shape[0]):
+        best = -1
+        bd = np.inf
+        for i in range(n_own):
+            dx = kin[i, 0] - px[k]
+            dz = kin[i, 1] - pz[k]
+            d2 = dx * dx + dz * dz
+            if d2 < bd:
+                bd = d2
+                best = i
+        out[k] = best

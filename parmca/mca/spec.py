@@ -1,0 +1,235 @@
+"""Validated description of an MCA region: packing, extent, materials, boundaries, loads.
+
+SI units throughout: metres, seconds, kg/m^3, Pa; forces per unit thickness (N/m).
+Sign convention: stresses are TENSION POSITIVE; ``sigma_c`` and ``sigma_t`` are positive
+magnitudes of the compressive and tensile strength.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Union
+
+import numpy as np
+
+from .packing import PACKINGS, n_columns, n_rows
+
+Material = Union[float, Callable]
+SIDES = ("left", "right", "top", "bottom")
+BOUNDARY_KINDS = ("free", "fixed", "absorbing")
+MATERIAL_FIELDS = ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction")
+
+
+def evaluate_material(value, x, z, name):
+    """Evaluate a scalar or a callable ``(x, z) -> value`` at the centres ``x, z``.
+
+    A callable is called once with the coordinate arrays (it should broadcast); if it
+    returns a scalar or the wrong shape it is applied point by point.
+    """
+    x = np.asarray(x, float)
+    z = np.asarray(z, float)
+    if callable(value):
+        try:
+            out = np.asarray(value(x, z), dtype=float)
+            if out.shape != x.shape:
+                out = np.broadcast_to(out, x.shape).astype(float)
+        except Exception:
+            out = np.array([float(value(a, b)) for a, b in zip(x, z)], dtype=float)
+    else:
+        out = np.full(x.shape, float(value))
+    return out
+
+
+def poisson_ratio(vp, vs):
+    """Plane-strain (3D) Poisson ratio from the wave speeds."""
+    vp = np.asarray(vp, float)
+    vs = np.asarray(vs, float)
+    return (vp ** 2 - 2 * vs ** 2) / (2 * (vp ** 2 - vs ** 2))
+
+
+@dataclass(frozen=True)
+class MCASpec:
+    """An MCA region.
+
+    Parameters
+    ----------
+    packing : {"square", "hex"}
+    d : float
+        Automaton size (m); see :mod:`parmca.mca.packing` for where the centres are.
+    x0, x1, z0, z1 : float
+        Region extent (m); ``(x1 - x0)/d`` must be an integer (the number of columns).
+        The top edge ``z1`` is the free surface (top row centres at ``z1 - d/2``).
+    rho, vp, vs : float or callable (x, z) -> value
+        Density (kg/m^3), P and S speeds (m/s). The many-body model represents
+        Poisson ratios ``0 <= nu < 0.5`` (``D = 1 - 2G/(3K) = 3 nu/(1+nu)`` in [0, 1)),
+        i.e. ``vp/vs >= sqrt(2)``.
+    yield_stress : float or callable
+        von Mises yield stress (Pa); ``inf`` = elastic.
+    sigma_c, sigma_t : float or callable
+        Compressive / tensile strength (Pa, positive) of the Drucker-Prager pair
+        criterion; ``sigma_c = inf`` switches fracture off; ``sigma_t = inf`` with a
+        finite ``sigma_c`` means no tensile failure (a = 0).
+    friction : float or callable
+        Coulomb coefficient of unlinked pairs (>= 0).
+    boundaries : dict side -> kind
+        side in left/right/top/bottom, kind in free/fixed/absorbing (default free).
+    absorbing_width : float
+        Width (m) of the damping strip along absorbing sides (0: dashpots only).
+    absorbing_reflection : float
+        Target round-trip amplitude reflection of the sponge (sets its strength).
+    skin : float
+        Neighbour-search skin as a fraction of ``d``: pairs are searched within
+        ``d (1 + skin)``, the search (and migration) is redone when an automaton has
+        moved more than ``skin d / 2`` since the last one.
+    """
+
+    packing: str = "hex"
+    d: float = 1.0
+    x0: float = 0.0
+    x1: float = 100.0
+    z0: float = -50.0
+    z1: float = 0.0
+    rho: Material = 2500.0
+    vp: Material = 3000.0
+    vs: Material = 1732.0508
+    yield_stress: Material = math.inf
+    sigma_c: Material = math.inf
+    sigma_t: Material = math.inf
+    friction: Material = 0.3
+    boundaries: dict = field(default_factory=dict)
+    absorbing_width: float = 0.0
+    absorbing_reflection: float = 1e-3
+    skin: float = 0.25
+
+    def __post_init__(self):
+        if self.packing not in PACKINGS:
+            raise ValueError(f"MCASpec.packing = {self.packing!r}; allowed: 'square', 'hex'")
+        if not (self.d > 0 and math.isfinite(self.d)):
+            raise ValueError(f"MCASpec.d = {self.d!r}; must be a positive finite length (m)")
+        if not self.x1 > self.x0:
+            raise ValueError(f"MCASpec.x1 = {self.x1} must be > x0 = {self.x0}")
+        if not self.z1 > self.z0:
+            raise ValueError(f"MCASpec.z1 = {self.z1} must be > z0 = {self.z0}")
+        try:
+            n_columns(self.d, self.x0, self.x1)
+        except ValueError as e:
+            raise ValueError(f"MCASpec.x0/x1/d: {e}") from None
+        if n_rows(self.packing, self.d, self.z0, self.z1) < 1:
+            raise ValueError(f"MCASpec.z0/z1: z1 - z0 = {self.z1 - self.z0} holds no row of automata of size d = {self.d}")
+        bad = set(self.boundaries) - set(SIDES)
+        if bad:
+            raise ValueError(f"MCASpec.boundaries has unknown side(s) {sorted(bad)}; allowed: {', '.join(SIDES)}")
+        for s, k in self.boundaries.items():
+            if k not in BOUNDARY_KINDS:
+                raise ValueError(f"MCASpec.boundaries[{s!r}] = {k!r}; allowed: {', '.join(BOUNDARY_KINDS)}")
+        if not (self.absorbing_width >= 0 and math.isfinite(self.absorbing_width)):
+            raise ValueError(f"MCASpec.absorbing_width = {self.absorbing_width}; must be >= 0 (m)")
+        if 0 < self.absorbing_width < self.d:
+            raise ValueError(f"MCASpec.absorbing_width = {self.absorbing_width} is narrower than one automaton "
+                             f"(d = {self.d}); use 0 (dashpots only) or at least d")
+        if not (0 < self.absorbing_reflection < 1):
+            raise ValueError(f"MCASpec.absorbing_reflection = {self.absorbing_reflection}; allowed: 0 < R < 1")
+        if not (0.05 <= self.skin <= 0.5):
+            raise ValueError(f"MCASpec.skin = {self.skin}; allowed: 0.05 .. 0.5 (fraction of d)")
+        for name in MATERIAL_FIELDS:
+            v = getattr(self, name)
+            if not callable(v):
+                try:
+                    float(v)
+                except (TypeError, ValueError):
+                    raise ValueError(f"MCASpec.{name} = {v!r}; must be a number or a callable (x, z) -> value") from None
+        if not callable(self.vp) and not callable(self.vs):
+            self.check_materials(np.array([0.5 * (self.x0 + self.x1)]), np.array([self.z1]),
+                                 *(np.array([float(getattr(self, n))]) for n in MATERIAL_FIELDS))
+
+    @staticmethod
+    def check_materials(x, z, rho, vp, vs, yield_stress, sigma_c, sigma_t, friction):
+        """Raise ValueError naming the field if any automaton's material is not allowed."""
+        def first_bad(mask):
+            k = int(np.argmax(mask))
+            return f" (first at x = {x[k]:g}, z = {z[k]:g})"
+        if np.any(~(rho > 0) | ~np.isfinite(rho)):
+            raise ValueError("MCASpec.rho must be > 0 and finite" + first_bad(~(rho > 0) | ~np.isfinite(rho)))
+        if np.any(~(vs > 0) | ~np.isfinite(vs)):
+            raise ValueError("MCASpec.vs must be > 0 and finite" + first_bad(~(vs > 0)))
+        bad = ~(vp >= math.sqrt(2.0) * vs * (1 - 1e-12)) | ~np.isfinite(vp)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            nu = poisson_ratio(vp[k], vs[k])
+            raise ValueError(f"MCASpec.vp/vs = {vp[k] / vs[k]:.6g} gives Poisson ratio {nu:.4g}; the many-body MCA "
+                             f"model represents 0 <= nu < 0.5 (D = 3 nu/(1+nu) in [0, 1)), i.e. vp/vs >= sqrt(2)"
+                             + first_bad(bad))
+        if np.any(~(yield_stress > 0)):
+            raise ValueError("MCASpec.yield_stress must be > 0 (inf = elastic)" + first_bad(~(yield_stress > 0)))
+        if np.any(~(sigma_c > 0)):
+            raise ValueError("MCASpec.sigma_c must be > 0 (inf = no fracture)" + first_bad(~(sigma_c > 0)))
+        if np.any(~(sigma_t > 0)):
+            raise ValueError("MCASpec.sigma_t must be > 0 (inf = no tensile failure)" + first_bad(~(sigma_t > 0)))
+        if np.any(~(friction >= 0) | ~np.isfinite(friction)):
+            raise ValueError("MCASpec.friction must be >= 0 and finite" + first_bad(~(friction >= 0)))
+
+    @property
+    def ncols(self) -> int:
+        return n_columns(self.d, self.x0, self.x1)
+
+    @property
+    def nrows(self) -> int:
+        return n_rows(self.packing, self.d, self.z0, self.z1)
+
+    def boundary(self, side: str) -> str:
+        return self.boundaries.get(side, "free")
+
+
+@dataclass(frozen=True)
+class Force:
+    """A line force (N/m) ``magnitude * stf(t) * direction`` spread over one row.
+
+    It acts on the automata of the row whose centres are nearest to ``z`` (for a
+    surface source ``z = z1``: the top row), with hat weights
+    ``max(0, 1 - |x_i - x| / h)``, ``h = max(width/2, d)``, normalised to sum to 1. A
+    point load (``width = 0``) on an automaton centre loads that automaton only; between
+    two centres it is split linearly.
+
+    ``direction`` is a 2-vector (dx, dz) (normalised here); a downward load is (0, -1).
+    """
+
+    x: float
+    z: float
+    width: float = 0.0
+    direction: tuple = (0.0, -1.0)
+    magnitude: float = 1.0
+    stf: Callable = None
+
+    def __post_init__(self):
+        dx, dz = (float(c) for c in self.direction)
+        nrm = math.hypot(dx, dz)
+        if nrm == 0:
+            raise ValueError("Force.direction must be a non-zero 2-vector (dx, dz)")
+        object.__setattr__(self, "direction", (dx / nrm, dz / nrm))
+        if self.width < 0:
+            raise ValueError(f"Force.width = {self.width}; must be >= 0")
+        if self.stf is None or not callable(self.stf):
+            raise ValueError("Force.stf must be a callable t -> dimensionless amplitude")
+
+
+@dataclass(frozen=True)
+class PlaneWave:
+    """A uniform traction pulse ``magnitude * stf(t)`` (Pa) over a whole side.
+
+    ``component`` "normal" pushes INTO the medium for positive magnitude
+    (compression), "shear" acts along the side (+x on top/bottom, +z on left/right).
+    Each automaton of the boundary layer receives traction x its boundary length.
+    """
+
+    side: str
+    component: str = "normal"
+    magnitude: float = 1.0
+    stf: Callable = None
+
+    def __post_init__(self):
+        if self.side not in SIDES:
+            raise ValueError(f"PlaneWave.side = {self.side!r}; allowed: {', '.join(SIDES)}")
+        if self.component not in ("normal", "shear"):
+            raise ValueError(f"PlaneWave.component = {self.component!r}; allowed: 'normal', 'shear'")
+        if self.stf is None or not callable(self.stf):
+            raise ValueError("PlaneWave.stf must be a callable t -> dimensionless amplitude")
