@@ -9,12 +9,17 @@ import matplotlib
 matplotlib.use("Agg")  # files only, no display needed (clusters, CI)
 
 
-def parser(description: str, *, default_suffix: str) -> argparse.ArgumentParser:
+def parser(description: str, *, default_suffix: str, multi: bool = False) -> argparse.ArgumentParser:
+    """Common options; ``multi``: the script writes several files and ``--out`` is a folder."""
     p = argparse.ArgumentParser(description=description,
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("file", help="run file written by parmca (RUN/parmca.h5)")
-    p.add_argument("-o", "--out", default=None,
-                   help=f"output file (default: next to FILE, named STEM_{default_suffix}.png or .pdf)")
+    if multi:
+        p.add_argument("-o", "--out-dir", dest="out_dir", default=None,
+                       help=f"output folder (default: the folder of FILE; files STEM_{default_suffix}*.png)")
+    else:
+        p.add_argument("-o", "--out", default=None,
+                       help=f"output file (default: next to FILE, named STEM_{default_suffix}.png or .pdf)")
     p.add_argument("--pdf", action="store_true", help="write PDF instead of PNG")
     p.add_argument("--dpi", type=int, default=150, help="resolution of PNG output")
     return p
@@ -26,7 +31,8 @@ def output_path(args, suffix: str, ext: str | None = None) -> Path:
         return Path(args.out)
     src = Path(args.file)
     ext = ext or ("pdf" if getattr(args, "pdf", False) else "png")
-    return src.with_name(f"{src.stem}_{suffix}.{ext}")
+    folder = Path(args.out_dir) if getattr(args, "out_dir", None) else src.parent
+    return folder / f"{src.stem}_{suffix}.{ext}"
 
 
 def save(fig, path: Path, dpi: int = 150) -> Path:
