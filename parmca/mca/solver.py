@@ -294,6 +294,8 @@ class MCASolver:
         comm, st = self.comm, self.strip
         left, right = st.left, st.right
         n0 = self.n_own
+        if not np.isfinite(self._kin[:n0]).all():
+            raise FloatingPointError("MCA state is not finite (unstable: time step above stable_dt?)")
         # pair records with global ids (current ghosts included)
         pairs = self._pair_records(slice(0, self._npairs)) if self._npairs else np.zeros((0, _PAIR_COLS))
         own = {k: getattr(self, "_" + k)[:n0] for k in self._SHARED + self._OWNED}
