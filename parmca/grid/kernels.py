@@ -81,42 +81,69 @@ def _north(pos, zt, i, k):
     return fx3 + fx4, fz3 + fz4
 
 
-@njit(**_OPTS, inline="always")
-def _node_force(pos, vel, zt, i, k, nz, dcol, dbot, dtop):
-    """Internal (stress + hourglass) and dashpot force on node (i, k), before sources."""
-    if k == 0:
-        fx, fz = _north(pos, zt, i, k)
-        cx = dcol[k, 0] + dbot[i, 0]
-        cz = dcol[k, 1] + dbot[i, 1]
-    elif k == nz:
-        fx, fz = _south(pos, zt, i, k)
-        cx = dcol[k, 0] + dtop[i, 0]
-        cz = dcol[k, 1] + dtop[i, 1]
-    else:
+@njit(**_OPTS)
+def _column_forces(pos, vel, zt, i, nz, dcol, dbot, dtop, ecol, out):
+    """Forces on the nodes of column ``i`` into ``out`` (nz+1, 2).
+
+    Per node: ((south zones + north zones) - dashpot c v) + external, in this order.
+    The edge rows are peeled off so that the interior loop has no branches.
+    """
+    k = 0
+    fx, fz = _north(pos, zt, i, k)
+    out[k, 0] = (fx - (dcol[k, 0] + dbot[i, 0]) * vel[i, k, 0]) + ecol[k, 0]
+    out[k, 1] = (fz - (dcol[k, 1] + dbot[i, 1]) * vel[i, k, 1]) + ecol[k, 1]
+    for k in range(1, nz):
         sx, sz = _south(pos, zt, i, k)
         nx_, nz_ = _north(pos, zt, i, k)
-        fx = sx + nx_
-        fz = sz + nz_
-        cx = dcol[k, 0]
-        cz = dcol[k, 1]
-    return fx - cx * vel[i, k, 0], fz - cz * vel[i, k, 1]
+        out[k, 0] = ((sx + nx_) - dcol[k, 0] * vel[i, k, 0]) + ecol[k, 0]
+        out[k, 1] = ((sz + nz_) - dcol[k, 1] * vel[i, k, 1]) + ecol[k, 1]
+    k = nz
+    fx, fz = _south(pos, zt, i, k)
+    out[k, 0] = (fx - (dcol[k, 0] + dtop[i, 0]) * vel[i, k, 0]) + ecol[k, 0]
+    out[k, 1] = (fz - (dcol[k, 1] + dtop[i, 1]) * vel[i, k, 1]) + ecol[k, 1]
+
+
+@njit(**_OPTS)
+def _load_column_sources(i, nk, ext_idx, ext_f, p, ecol):
+    """Copy the source forces of column ``i`` into ``ecol``; returns the next entry."""
+    n_ext = ext_idx.shape[0]
+    while p < n_ext and ext_idx[p] < (i + 1) * nk:
+        k = ext_idx[p] - i * nk
+        ecol[k, 0] = ext_f[p, 0]
+        ecol[k, 1] = ext_f[p, 1]
+        p += 1
+    return p
+
+
+@njit(**_OPTS)
+def _clear_column_sources(i, nk, ext_idx, p0, p1, ecol):
+    for q in range(p0, p1):
+        k = ext_idx[q] - i * nk
+        ecol[k, 0] = 0.0
+        ecol[k, 1] = 0.0
+
+
+@njit(**_OPTS)
+def _first_source(i0, nk, ext_idx):
+    p = 0
+    while p < ext_idx.shape[0] and ext_idx[p] < i0 * nk:
+        p += 1
+    return p
 
 
 @njit(**_OPTS)
 def node_forces(pos, vel, zt, force, i0, i1, nz, colkind, dleft, dright, dzero, dbot, dtop,
-                ext_idx, ext_f):
+                ext_idx, ext_f, ecol):
     """Assemble ``force`` on node columns ``i0 <= i < i1`` (no velocity update).
 
     ``colkind[i]`` is 1 for the global left edge column, 2 for the right one, else 0;
     ``dleft/dright`` (nz+1, 2) and ``dbot/dtop`` (nnc, 2) are Lysmer dashpot
     coefficients (N s/m^2) for (x, z); ``ext_idx`` (sorted flat node indices
-    ``i*(nz+1)+k``) and ``ext_f`` (n, 2) the source forces at this time.
+    ``i*(nz+1)+k``) and ``ext_f`` (n, 2) the source forces at this time; ``ecol``
+    (nz+1, 2) a zeroed scratch column.
     """
-    p = 0
-    n_ext = ext_idx.shape[0]
     nk = nz + 1
-    while p < n_ext and ext_idx[p] < i0 * nk:
-        p += 1
+    p = _first_source(i0, nk, ext_idx)
     for i in range(i0, i1):
         ck = colkind[i]
         if ck == 1:
@@ -125,48 +152,52 @@ def node_forces(pos, vel, zt, force, i0, i1, nz, colkind, dleft, dright, dzero, 
             dcol = dright
         else:
             dcol = dzero
-        for k in range(nk):
-            fx, fz = _node_force(pos, vel, zt, i, k, nz, dcol, dbot, dtop)
-            if p < n_ext and ext_idx[p] == i * nk + k:
-                fx += ext_f[p, 0]
-                fz += ext_f[p, 1]
-                p += 1
-            force[i, k, 0] = fx
-            force[i, k, 1] = fz
+        p0 = p
+        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
+        _column_forces(pos, vel, zt, i, nz, dcol, dbot, dtop, ecol, force[i])
+        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
 
 
 @njit(**_OPTS)
 def advance_velocity(vel, force, mass, i0, i1, nz, dt, colfac, rowfac):
     """``v <- (v + dt F / m) * colfac[i] * rowfac[k]`` (damping strip and wall masks)."""
     for i in range(i0, i1):
-        for k in range(nz + 1):
-            m = mass[i, k]
-            vel[i, k, 0] = (vel[i, k, 0] + dt * (force[i, k, 0] / m)) * (colfac[i, 0] * rowfac[k, 0])
-            vel[i, k, 1] = (vel[i, k, 1] + dt * (force[i, k, 1] / m)) * (colfac[i, 1] * rowfac[k, 1])
+        _column_velocity(vel, force[i], mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac)
+
+
+@njit(**_OPTS, inline="always")
+def _column_velocity(vel, fcol, mass, i, nz, dt, cfx, cfz, rowfac):
+    for k in range(nz + 1):
+        m = mass[i, k]
+        vel[i, k, 0] = (vel[i, k, 0] + dt * (fcol[k, 0] / m)) * (cfx * rowfac[k, 0])
+        vel[i, k, 1] = (vel[i, k, 1] + dt * (fcol[k, 1] / m)) * (cfz * rowfac[k, 1])
+
+
+@njit(**_OPTS, inline="always")
+def _column_position(pos, vel, i, nz, dt):
+    for k in range(nz + 1):
+        pos[i, k, 0] = pos[i, k, 0] + dt * vel[i, k, 0]
+        pos[i, k, 1] = pos[i, k, 1] + dt * vel[i, k, 1]
 
 
 @njit(**_OPTS)
 def advance_position(pos, vel, i0, i1, nz, dt):
     """``x <- x + dt v`` on node columns ``i0 <= i < i1``."""
     for i in range(i0, i1):
-        for k in range(nz + 1):
-            pos[i, k, 0] = pos[i, k, 0] + dt * vel[i, k, 0]
-            pos[i, k, 1] = pos[i, k, 1] + dt * vel[i, k, 1]
+        _column_position(pos, vel, i, nz, dt)
 
 
 @njit(**_OPTS)
 def node_pass(pos, vel, zt, mass, i0, i1, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
-              ext_idx, ext_f, colfac, rowfac):
+              ext_idx, ext_f, colfac, rowfac, ecol, fcol):
     """Fused :func:`node_forces` + :func:`advance_velocity` + :func:`advance_position`.
 
-    Bit-for-bit the same as the three separate kernels.  Positions of column ``i-1``
-    are advanced once column ``i`` (which still needs their old values) is done.
+    Bit-for-bit the same as the three separate kernels.  The forces of one column go
+    to the cache-resident scratch ``fcol`` (nz+1, 2); positions of column ``i-1`` are
+    advanced once column ``i`` (which still needs their old values) is done.
     """
-    p = 0
-    n_ext = ext_idx.shape[0]
     nk = nz + 1
-    while p < n_ext and ext_idx[p] < i0 * nk:
-        p += 1
+    p = _first_source(i0, nk, ext_idx)
     for i in range(i0, i1):
         ck = colkind[i]
         if ck == 1:
@@ -175,25 +206,15 @@ def node_pass(pos, vel, zt, mass, i0, i1, nz, dt, colkind, dleft, dright, dzero,
             dcol = dright
         else:
             dcol = dzero
-        cfx = colfac[i, 0]
-        cfz = colfac[i, 1]
-        for k in range(nk):
-            fx, fz = _node_force(pos, vel, zt, i, k, nz, dcol, dbot, dtop)
-            if p < n_ext and ext_idx[p] == i * nk + k:
-                fx += ext_f[p, 0]
-                fz += ext_f[p, 1]
-                p += 1
-            m = mass[i, k]
-            vel[i, k, 0] = (vel[i, k, 0] + dt * (fx / m)) * (cfx * rowfac[k, 0])
-            vel[i, k, 1] = (vel[i, k, 1] + dt * (fz / m)) * (cfz * rowfac[k, 1])
+        p0 = p
+        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
+        _column_forces(pos, vel, zt, i, nz, dcol, dbot, dtop, ecol, fcol)
+        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
+        _column_velocity(vel, fcol, mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac)
         if i > i0:
-            for k in range(nk):
-                pos[i - 1, k, 0] = pos[i - 1, k, 0] + dt * vel[i - 1, k, 0]
-                pos[i - 1, k, 1] = pos[i - 1, k, 1] + dt * vel[i - 1, k, 1]
+            _column_position(pos, vel, i - 1, nz, dt)
     if i1 > i0:
-        for k in range(nk):
-            pos[i1 - 1, k, 0] = pos[i1 - 1, k, 0] + dt * vel[i1 - 1, k, 0]
-            pos[i1 - 1, k, 1] = pos[i1 - 1, k, 1] + dt * vel[i1 - 1, k, 1]
+        _column_position(pos, vel, i1 - 1, nz, dt)
 
 
 # -- zone pass -------------------------------------------------------------------------
@@ -265,11 +286,12 @@ def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4):
             nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
             nyy = -(nxx + nzz)
             j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
-            if 1.5 * j2x2 > ys * ys:
-                r = ys / np.sqrt(1.5 * j2x2)
-                nxx *= r
-                nzz *= r
-                nxz *= r
+            # radial return, branch-free: r = 1 exactly inside the yield surface
+            # (and for Y = inf), so elastic zones are untouched
+            r = min(1.0, ys / np.sqrt(1.5 * j2x2))
+            nxx *= r
+            nzz *= r
+            nxz *= r
             zs[j, k, 0] = nxx
             zs[j, k, 1] = nzz
             zs[j, k, 2] = nxz
@@ -286,15 +308,16 @@ def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4):
             a1 = cx0 * ex02 + cx1 * ex13
             ia1 = 1.0 / a1
             sa1 = np.sqrt(a1)
-            pq = pn
-            if div < 0.0:
-                pq += rho0 * v0 * ia1 * (c0sq * a1 * div * div - c1 * cp * sa1 * div)
+            # artificial viscosity, compression only (adds exactly 0 when off)
+            comp = max(-div, 0.0)
+            rho = rho0 * v0 * ia1
+            pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
             # Flanagan-Belytschko hourglass
             hx = (x0 - x1 + x2 - x3) * ia1
             hz = (z0 - z1 + z2 - z3) * ia1
             qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
             qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
-            coef = -kappa4 * rho0 * v0 * cp / sa1
+            coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
             qhx = coef * qx
             qhz = coef * qz
             zt[j, k, 0] = (nxx - pq) + qhx * hx

@@ -128,6 +128,8 @@ class GridSolver:
         self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
         self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
         self._dzero = np.zeros((nz + 1, 2))
+        self._ecol = np.zeros((nz + 1, 2))  # scratch: source forces of one column
+        self._fcol = np.zeros((nz + 1, 2))  # scratch: forces of one column (fused pass)
         self._colkind = np.zeros(nnc, np.int64)
         if spec.boundaries["left"] == "absorbing":
             self._colkind[self._gnodes == 0] = 1
@@ -225,7 +227,7 @@ class GridSolver:
         self._source_forces(t)
         K.node_forces(self.node_position, self.node_velocity, self.zone_force_tensor, self.node_force,
                       self._i0, self._i1, self.nz, self._colkind, self._dleft, self._dright, self._dzero,
-                      self._dbot, self._dtop, self._ext_idx, self._ext_f)
+                      self._dbot, self._dtop, self._ext_idx, self._ext_f, self._ecol)
 
     def advance_velocity(self, dt: float) -> None:
         """``v += dt F / m`` on owned nodes, then the damping strips and wall conditions."""
@@ -263,7 +265,8 @@ class GridSolver:
         self._source_forces(t)
         K.node_pass(self.node_position, self.node_velocity, self.zone_force_tensor, self.node_mass,
                     self._i0, self._i1, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero,
-                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac)
+                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac,
+                    self._ecol, self._fcol)
         self.update_stress(dt)
 
     def refresh_ghosts(self) -> None:
