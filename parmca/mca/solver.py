@@ -598,6 +598,7 @@ class MCASolver:
                 self.force[li, 0] += amp * direction[0] * L
                 self.force[li, 1] += amp * direction[1] * L
         if self.track_energy:
+            self._plan.exchange(self._st5)  # ghosts' mean stress enters the pair energy
             self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
                                           self._mat, self._st5, g.q, g.contact, g.area)
 

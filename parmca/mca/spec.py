@@ -138,7 +138,7 @@ class MCASpec:
                     float(v)
                 except (TypeError, ValueError):
                     raise ValueError(f"MCASpec.{name} = {v!r}; must be a number or a callable (x, z) -> value") from None
-        if not callable(self.vp) and not callable(self.vs):
+        if not any(callable(getattr(self, n)) for n in MATERIAL_FIELDS):
             self.check_materials(np.array([0.5 * (self.x0 + self.x1)]), np.array([self.z1]),
                                  *(np.array([float(getattr(self, n))]) for n in MATERIAL_FIELDS))
 

@@ -1,0 +1,50 @@
+"""Run an MCA case on the ranks of COMM_WORLD and save the gathered result (rank 0).
+
+usage: python -m mpi4py tests/mpi/mca_parallel_case.py CASE OUT.npz
+CASE: wave-hex | wave-square | fracture-hex | fracture-square | restart-hex
+"""
+import sys
+
+import numpy as np
+from mpi4py import MPI
+
+from parmca.mca.examples import elastic_wave_case, gather_sorted, notched_plate_case, run
+
+
+def main(case, out):
+    comm = MPI.COMM_WORLD
+    kind, packing = case.split("-")
+    if kind == "wave":
+        s = elastic_wave_case(comm, packing=packing)
+        run(s, 300)
+    elif kind == "restart":
+        s = elastic_wave_case(comm, packing=packing)
+        run(s, 150)
+        st = s.get_state()
+        s2 = elastic_wave_case(comm, packing=packing)
+        s2.set_state(st)
+        dt = s.stable_dt(0.9)
+        t = 150 * dt
+        for k in range(150):
+            s2.step(dt, t + k * dt)
+        s = s2
+    else:
+        s = notched_plate_case(comm, packing=packing)
+        run(s, 1200)
+    initial_cols = (s.strip.start, s.strip.stop)
+    col0 = np.floor(s.initial_position[:, 0] / s.d).astype(int)
+    moved_in = int(((col0 < initial_cols[0]) | (col0 >= initial_cols[1])).sum())
+    migrated = comm.allreduce(moved_in, op=MPI.SUM)
+    g = gather_sorted(s)
+    broken = s.broken_pairs()
+    counts = s.pair_counts()
+    e = s.energies()
+    if comm.Get_rank() == 0:
+        np.savez(out, broken=broken, migrated=migrated, searches=s.n_searches,
+                 linked=counts["linked"], nbroken=counts["broken"], **g)
+        print(f"{case} on {comm.Get_size()} ranks: {len(g['gid'])} automata, broken {counts['broken']}, "
+              f"migrated {migrated}, searches {s.n_searches}, energy {e['total']:.6e}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2])
