@@ -1,0 +1,104 @@
+"""Lamb's problem: a vertical line load with a Ricker pulse on the free surface.
+
+Reference: the analytic plane-strain solution of Lamb (1904) in
+:func:`parmca.reference.lamb_surface_velocity` (discrete-wavenumber evaluation checked
+against Cagniard-de Hoop), with :func:`parmca.reference.normalised_l2_misfit`.
+
+Set-up: Poisson solid (vp = sqrt(3) vs), Ricker of peak frequency f0, dominant
+wavelength ``lambda = vs / f0``.  The symmetry plane x = 0 is a roller wall (exact for
+a vertical load: vx is odd, vz even), loaded with half the force; right and bottom
+are absorbing and far enough that no reflection of the direct P wave reaches the
+receiver within the window.  Receiver at 5 lambda on the surface.
+
+What it shows (measured, 2-core Xeon): misfit of vz (vx) at 5 lambda is 0.83 (0.84) at
+20 zones per lambda and 0.215 (0.216) at 40, i.e. it falls by 3.9x for a halving of dx:
+the scheme's second order.  The misfit is dispersion: the Ricker velocity spectrum
+reaches 2 f0 (10 zones per wavelength at 20 zones per lambda), where the numerical
+Rayleigh wave is ~2x slower to converge than a bulk S wave, and the phase error
+accumulates with distance (misfit ~ 2 pi (r / lambda) * eps).  A 5% misfit at 5 lambda
+needs about 80 zones per lambda with this second-order scheme.  Arrival times are much
+better than the waveform: the P onset and the Rayleigh peak lie within 0.5% of the
+reference at 40 zones per lambda.
+"""
+import numpy as np
+import pytest
+
+from parmca.grid import Force, GridSolver, GridSpec, serial_strip
+from parmca.reference import lamb_surface_velocity, normalised_l2_misfit, rayleigh_speed, ricker
+
+RHO, VS = 2000.0, 1000.0
+VP = VS * np.sqrt(3.0)
+F0 = 10.0
+T0 = 1.5 / F0
+LAM = VS / F0
+R = 5 * LAM
+
+
+def stf(t):
+    return ricker(t, F0, T0)
+
+
+def simulate(zones_per_wavelength):
+    dx = LAM / zones_per_wavelength
+    cr = rayleigh_speed(VP, VS)
+    t_end = R / cr + T0 + 1.5 / F0
+    # direct P reflected from the right edge or the bottom arrives after t_end
+    width = 1.02 * (VP * t_end + R) / 2
+    depth = 1.02 * np.sqrt((VP * t_end) ** 2 - R ** 2) / 2
+    nx, nz = int(np.ceil(width / dx)), int(np.ceil(depth / dx))
+    spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=0.0, z0=-nz * dx, rho=RHO, vp=VP, vs=VS, absorbing_width=20,
+                    boundaries=dict(left="roller", right="absorbing", bottom="absorbing", top="free"))
+    s = GridSolver(spec, serial_strip(spec),
+                   forces=[Force(x=0.0, z=0.0, width=0.0, direction=(0.0, -1.0), magnitude=0.5, stf=stf)])
+    dt = s.stable_dt(0.5)
+    nt = int(np.ceil(t_end / dt))
+    trace = np.empty((nt, 2))
+    rec = np.array([[R, 0.0]])
+    for n in range(nt):
+        s.step(dt, n * dt)
+        trace[n] = s.sample_velocity(rec)[0][0]
+    # velocities are sampled at the half steps (n + 1/2) dt
+    t_half = np.arange(2 * nt + 1) * (0.5 * dt)
+    vx, vz = lamb_surface_velocity(np.array([R]), t_half, rho=RHO, vp=VP, vs=VS, force=1.0, stf=stf)
+    t = t_half[1::2][:nt]
+    return t, trace, vx[0, 1::2][:nt], vz[0, 1::2][:nt]
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {n: simulate(n) for n in (20, 40)}
+
+
+def test_lamb_misfit_falls_at_second_order(runs):
+    mis = {}
+    for n, (t, tr, vx, vz) in runs.items():
+        mis[n] = (normalised_l2_misfit(tr[:, 0], vx), normalised_l2_misfit(tr[:, 1], vz))
+        print(f"{n} zones/lambda at r = 5 lambda: misfit vx {mis[n][0]:.4f}, vz {mis[n][1]:.4f}")
+    for c in (0, 1):
+        assert mis[40][c] < 0.25
+        assert mis[20][c] / mis[40][c] > 3.0  # 4 for a second-order scheme
+
+
+def test_lamb_arrivals_where_theory_puts_them(runs):
+    t, tr, vx, vz = runs[40]
+    dt = t[1] - t[0]
+    # P wave: the largest motion between the P and the S fronts arrives near R/vp after
+    # the source peak (within a quarter period: the 2D pulse is Hilbert-distorted)
+    win = (t > R / VP) & (t < R / VS)
+    p_sim = t[win][np.abs(tr[win, 1]).argmax()]
+    p_ref = t[win][np.abs(vz[win]).argmax()]
+    assert p_ref == pytest.approx(R / VP + T0, abs=0.25 / F0)
+    assert p_sim == pytest.approx(p_ref, abs=0.005 * R / VP + dt)
+    thr = 1e-3 * np.abs(vz).max()
+    onset_ref = t[np.argmax(np.abs(vz) > thr)]
+    onset_sim = t[np.argmax(np.abs(tr[:, 1]) > thr)]
+    assert onset_sim == pytest.approx(onset_ref, abs=0.005 * R / VP + dt)
+    # Rayleigh wave: the largest surface motion, at R / c_R after the source peak
+    cr = rayleigh_speed(VP, VS)
+    peak_sim = t[np.abs(tr[:, 1]).argmax()]
+    peak_ref = t[np.abs(vz).argmax()]
+    assert peak_ref == pytest.approx(R / cr + T0, abs=0.5 / F0)
+    assert peak_sim == pytest.approx(peak_ref, rel=0.005)
+    assert np.abs(tr[:, 1]).max() == pytest.approx(np.abs(vz).max(), rel=0.05)
+    # nothing before the P wave (causality, no spurious precursor from the boundaries)
+    assert np.abs(tr[t < onset_ref - 0.02, :]).max() < 1e-3 * np.abs(vz).max()
