@@ -1,0 +1,112 @@
+"""MCA solver throughput: automaton-updates/s/core of the elastic step, both packings.
+
+usage:  python benchmarks/bench_mca.py [--sizes 1e4,1e5,1e6] [--steps 20]
+        mpirun -n 2 python -m mpi4py benchmarks/bench_mca.py --sizes 1e6
+With more than one rank each case is first run by rank 0 alone (COMM_SELF, the others
+waiting), then by all ranks, and the parallel efficiency
+``rate(P ranks) / rate(1 rank)`` (per core) is reported. Also: cost of one neighbour
+search with migration (``_rebuild``), bytes per automaton (all per-automaton and
+per-pair arrays incl. ghosts and the CSR, divided by owned automata). Prints a
+markdown table.
+"""
+import argparse
+import math
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from parmca.mca import MCASpec
+from parmca.mca.testing import make_solver
+
+
+def build(comm, packing, n):
+    g = 1.0 if packing == "square" else math.sqrt(3) / 2
+    ncols = int(round(math.sqrt(n * g)))
+    depth = n / ncols * g
+    spec = MCASpec(packing=packing, d=1.0, x0=0.0, x1=float(ncols), z0=-depth, z1=0.0,
+                   rho=2000.0, vp=1732.0508, vs=1000.0)
+    s = make_solver(spec, comm)
+    s.track_energy = False
+    rng = np.random.default_rng(comm.Get_rank())
+    s.velocity[:] = rng.normal(0, 1e-3, (s.n_own, 2))
+    return s
+
+
+def nbytes(s):
+    return sum(v.nbytes for v in vars(s).values() if isinstance(v, np.ndarray))
+
+
+def time_steps(s, steps):
+    dt = s.stable_dt(0.9)
+    s.step(dt, 0.0)  # warm-up (compilation)
+    s.comm.Barrier()
+    ph = {"forces": 0.0, "advance": 0.0, "update": 0.0}
+    t0 = time.perf_counter()
+    for k in range(steps):
+        a = time.perf_counter()
+        s.compute_forces(k * dt)
+        b = time.perf_counter()
+        s.advance_velocity(dt)
+        s.advance_position(dt)
+        c = time.perf_counter()
+        s.update_pairs(dt)
+        ph["forces"] += b - a
+        ph["advance"] += c - b
+        ph["update"] += time.perf_counter() - c
+    s.comm.Barrier()
+    el = time.perf_counter() - t0
+    return el / steps, {k: v / steps for k, v in ph.items()}
+
+
+def bench(comm, packing, n, steps):
+    s = build(comm, packing, n)
+    t_step, ph = time_steps(s, steps)
+    comm.Barrier()
+    t0 = time.perf_counter()
+    s._rebuild()
+    t_rb = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
+    n_all = comm.allreduce(s.n_own)
+    npairs = comm.allreduce(int((s._pa < s.n_own).sum()))
+    b = comm.allreduce(nbytes(s)) / n_all
+    rate = n_all / t_step / comm.Get_size()
+    return dict(packing=packing, n=n_all, ranks=comm.Get_size(), t_step=t_step, rate=rate, rebuild=t_rb,
+                bytes=b, pairs=npairs / n_all, **ph)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", default="1e4,1e5,1e6")
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--packings", default="hex,square")
+    a = ap.parse_args()
+    world = MPI.COMM_WORLD
+    rank, size = world.Get_rank(), world.Get_size()
+    sizes = [int(float(x)) for x in a.sizes.split(",")]
+    rows = []
+    for packing in a.packings.split(","):
+        for n in sizes:
+            r1 = None
+            if size > 1:
+                if rank == 0:
+                    r1 = bench(MPI.COMM_SELF, packing, n, a.steps)
+                world.Barrier()
+                r1 = world.bcast(r1)
+                rows.append(r1)
+            rp = bench(world, packing, n, a.steps)
+            if r1 is not None:
+                rp["eff"] = rp["rate"] / r1["rate"]
+            rows.append(rp)
+    if rank == 0:
+        print("| packing | automata | ranks | pairs/aut | step (ms) | forces / advance / update (ms) | "
+              "M aut-updates/s/core | search+migration (ms) | bytes/aut | par. eff. |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            eff = f"{100 * r['eff']:.0f}%" if "eff" in r else "-"
+            print(f"| {r['packing']} | {r['n']} | {r['ranks']} | {r['pairs']:.2f} | {1e3 * r['t_step']:.2f} | "
+                  f"{1e3 * r['forces']:.2f} / {1e3 * r['advance']:.2f} / {1e3 * r['update']:.2f} | "
+                  f"{r['rate'] / 1e6:.2f} | {1e3 * r['rebuild']:.0f} | {r['bytes']:.0f} | {eff} |")
+
+
+if __name__ == "__main__":
+    main()
