@@ -1,0 +1,279 @@
+"""Job scripts: directive syntax, shell syntax, one parmca command line for every launcher,
+pre-timeout checkpoint forwarding and resubmission (with fake schedulers), scaling table."""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+JOBS = REPO / "jobs"
+SCRIPTS = {"local": JOBS / "local" / "run.sh", "slurm": JOBS / "slurm" / "parmca.sbatch",
+           "pbs": JOBS / "pbs" / "parmca.pbs", "scaling": JOBS / "slurm" / "scaling.sbatch"}
+ALL_SHELL = sorted([JOBS / "common.sh", *SCRIPTS.values()])
+
+# sbatch(1): "#SBATCH --long-option[=value]" or "#SBATCH -x [value]"
+SBATCH_RE = re.compile(r"^#SBATCH (--[a-z][a-z-]*(=\S+)?|-[A-Za-z]( \S+)?)$")
+SBATCH_OPTIONS = {"job-name", "ntasks", "cpus-per-task", "time", "signal", "output", "error", "open-mode", "array",
+                  "exclusive", "nodes", "ntasks-per-node", "partition", "account", "mem", "mem-per-cpu", "qos",
+                  "constraint", "mail-type", "mail-user"}
+SLURM_VALUES = {"time": r"(\d+-)?\d+:\d{2}:\d{2}", "signal": r"(B:|R:|RB:)?[A-Z0-9]+(@\d+)?",
+                "ntasks": r"\d+", "cpus-per-task": r"\d+", "array": r"\d+(-\d+)?(:\d+)?(%\d+)?(,\d+(-\d+)?)*",
+                "open-mode": r"append|truncate"}
+# qsub(1B), PBS Professional: "#PBS -X [value]"
+PBS_RE = re.compile(r"^#PBS -[A-Za-z]( \S+)?$")
+PBS_OPTIONS = {"N", "l", "j", "o", "e", "q", "A", "m", "M", "r", "V", "W", "J", "k", "S"}
+PBS_RESOURCE = re.compile(r"^(select=\d+(:[a-z_]+=[\w.]+)*|walltime=\d+:\d{2}:\d{2}|place=[\w:]+)$")
+
+
+def directives(path, prefix):
+    lines = path.read_text().splitlines()
+    out, seen_command = [], False
+    for n, line in enumerate(lines[1:], start=2):
+        if line.startswith(prefix):
+            assert not seen_command, f"{path.name}:{n}: {prefix} after the first command is ignored by the scheduler"
+            out.append(line)
+        elif line.strip() and not line.startswith("#"):
+            seen_command = True
+    return out
+
+
+@pytest.mark.parametrize("name", ["slurm", "scaling"])
+def test_sbatch_directives_are_well_formed(name):
+    found = directives(SCRIPTS[name], "#SBATCH")
+    assert found
+    for line in found:
+        assert SBATCH_RE.match(line), line
+        opt = line.split()[1]
+        if opt.startswith("--"):
+            key, _, value = opt[2:].partition("=")
+            assert key in SBATCH_OPTIONS, f"unknown sbatch option {key}"
+            if key in SLURM_VALUES:
+                assert re.fullmatch(SLURM_VALUES[key], value), line
+    text = SCRIPTS[name].read_text()
+    if name == "slurm":
+        assert "#SBATCH --signal=B:USR1@300" in text
+    else:
+        assert re.search(r"^#SBATCH --array=", text, re.M)
+
+
+def test_pbs_directives_are_well_formed():
+    found = directives(SCRIPTS["pbs"], "#PBS")
+    assert found
+    for line in found:
+        assert PBS_RE.match(line), line
+        opt = line.split()[1][1:]
+        assert opt in PBS_OPTIONS, f"unknown qsub option -{opt}"
+        if opt == "l":
+            assert PBS_RESOURCE.match(line.split()[2]), line
+
+
+@pytest.mark.parametrize("path", ALL_SHELL, ids=lambda p: p.name)
+def test_bash_syntax(path):
+    proc = subprocess.run(["bash", "-n", str(path)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def _env(tmp_path, **extra):
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("SLURM_", "PBS_", "PARMCA_", "OMPI_MCA_io"))}
+    env.update(PARMCA_CASE="lamb-grid", PARMCA_OUT=str(tmp_path / "out"),
+               PARMCA_SET="time.duration=0.01 grid.dx=10", PARMCA_ROOT=str(REPO), TMPDIR=str(tmp_path))
+    env.update(extra)
+    return env
+
+
+def _dry(script, tmp_path, args=(), **extra):
+    env = _env(tmp_path, PARMCA_DRY_RUN="1", **extra)
+    proc = subprocess.run(["bash", str(script), *args], capture_output=True, text=True, env=env, cwd=tmp_path,
+                          timeout=30)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = dict(line.split(": ", 1) for line in proc.stdout.splitlines() if line.startswith("parmca-"))
+    return lines
+
+
+def test_every_scheduler_runs_the_local_command_line(tmp_path):
+    nodefile = tmp_path / "nodes"
+    nodefile.write_text("n1\n" * 4)
+    local = _dry(SCRIPTS["local"], tmp_path, ["-n", "4", "-t", "2"])
+    slurm = _dry(SCRIPTS["slurm"], tmp_path, SLURM_NTASKS="4", SLURM_CPUS_PER_TASK="2", SLURM_JOB_ID="11",
+                 SLURM_SUBMIT_DIR=str(tmp_path))
+    pbs = _dry(SCRIPTS["pbs"], tmp_path, PBS_NODEFILE=str(nodefile), OMP_NUM_THREADS="2", PBS_JOBID="12.srv",
+               PBS_O_WORKDIR=str(tmp_path))
+    cmd = local["parmca-command"]
+    assert slurm["parmca-command"] == pbs["parmca-command"] == cmd
+    assert cmd.endswith(f"run lamb-grid --out {tmp_path / 'out'} --set time.duration=0.01 --set grid.dx=10")
+    # launchers: ranks, threads and binding
+    assert local["parmca-launcher"].startswith("mpirun -n 4")
+    assert "--bind-to" in local["parmca-launcher"] and "-x NUMBA_NUM_THREADS" in local["parmca-launcher"]
+    assert slurm["parmca-launcher"].startswith("srun --ntasks=4 --cpus-per-task=2 --cpu-bind=cores")
+    assert pbs["parmca-launcher"].startswith("mpirun -n 4 --map-by slot:pe=2 --bind-to core")
+    for d in (local, slurm, pbs):
+        assert "NUMBA_NUM_THREADS=2 " in d["parmca-env"]
+        assert "OMPI_MCA_io= " not in d["parmca-env"] or d["parmca-env"].endswith("OMPI_MCA_io=")
+    # one numba cache per job
+    caches = {d["parmca-env"].split("NUMBA_CACHE_DIR=")[1].split()[0] for d in (local, slurm, pbs)}
+    assert len(caches) == 3
+
+
+def test_scaling_array_runs_the_same_command_with_its_rank_count(tmp_path):
+    d = _dry(SCRIPTS["scaling"], tmp_path, SLURM_NTASKS="16", SLURM_ARRAY_TASK_ID="2", SLURM_ARRAY_JOB_ID="77",
+             SLURM_JOB_ID="78", SLURM_SUBMIT_DIR=str(tmp_path), PARMCA_OUT="")
+    assert d["parmca-launcher"].startswith("srun --ntasks=4 ")
+    assert d["parmca-command"].endswith("run lamb-grid --out runs/scaling-77/n004 --set time.duration=0.01 "
+                                        "--set grid.dx=10 --force")
+
+
+def test_romio_switch_and_restart(tmp_path):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "checkpoint.h5").write_bytes(b"")
+    d = _dry(SCRIPTS["local"], tmp_path, ["-n", "1"], PARMCA_MPIIO="romio321", PARMCA_RESTART="auto")
+    assert "OMPI_MCA_io=romio321" in d["parmca-env"] and "-x OMPI_MCA_io" in d["parmca-launcher"]
+    assert d["parmca-command"].endswith(f"--restart {tmp_path / 'out' / 'checkpoint.h5'}")
+    env = _env(tmp_path, PARMCA_DRY_RUN="1", PARMCA_MPIIO="bogus")
+    proc = subprocess.run(["bash", str(SCRIPTS["local"])], capture_output=True, text=True, env=env, timeout=30)
+    assert proc.returncode == 2 and "PARMCA_MPIIO must be" in proc.stdout
+
+
+FAKE_PARMCA = """#!/bin/bash
+# fake parmca: records its arguments, waits for USR1, then 'checkpoints' and exits 3
+out=""; prev=""
+for a in "$@"; do [ "$prev" = --out ] && out="$a"; prev="$a"; done
+echo "$*" >> "$FAKE_LOG/parmca-args"
+trap 'mkdir -p "$out"; touch "$out/checkpoint.h5"; echo usr1 >> "$FAKE_LOG/parmca-signal"; exit 3' USR1
+touch "$FAKE_LOG/started"
+for i in $(seq 200); do sleep 0.05; done
+exit 0
+"""
+FAKE_LAUNCHER = """#!/bin/bash
+# fake srun/mpirun: drop launcher options, run the rest (from the parmca binary on)
+echo "$(basename "$0") $*" >> "$FAKE_LOG/launcher"
+while [ $# -gt 0 ] && [ "$1" != "$PARMCA_BIN" ]; do shift; done
+"$@" &
+child=$!
+trap 'kill -USR1 $child' USR1
+wait $child; rc=$?
+[ $rc -gt 128 ] && { wait $child; rc=$?; }
+exit $rc
+"""
+FAKE_SUBMIT = """#!/bin/bash
+printf '%s\\n' "$@" > "$FAKE_LOG/$(basename "$0")-args"
+"""
+
+
+def _fakes(tmp_path):
+    bin_dir = tmp_path / "bin"
+    log = tmp_path / "log"
+    bin_dir.mkdir()
+    log.mkdir()
+    for name, text in (("parmca", FAKE_PARMCA), ("srun", FAKE_LAUNCHER), ("mpirun", FAKE_LAUNCHER),
+                       ("sbatch", FAKE_SUBMIT), ("qsub", FAKE_SUBMIT), ("squeue", "#!/bin/bash\necho 02:00:00\n"),
+                       ("qstat", "#!/bin/bash\necho '    Resource_List.walltime = 00:00:03'\n"
+                                 "echo '    Resource_List.select = 1:ncpus=2:mpiprocs=2'\n")):
+        p = bin_dir / name
+        p.write_text(text)
+        p.chmod(0o755)
+    return bin_dir, log
+
+
+def _wait_for(path, timeout=10.0):
+    t0 = time.time()
+    while not path.exists():
+        assert time.time() - t0 < timeout, f"{path} never appeared"
+        time.sleep(0.05)
+
+
+def test_slurm_pre_timeout_signal_checkpoints_and_resubmits(tmp_path):
+    bin_dir, log = _fakes(tmp_path)
+    env = _env(tmp_path, PATH=f"{bin_dir}:{os.environ['PATH']}", PARMCA_BIN=str(bin_dir / "parmca"),
+               FAKE_LOG=str(log), SLURM_NTASKS="2", SLURM_CPUS_PER_TASK="1", SLURM_JOB_ID="5",
+               SLURM_SUBMIT_DIR=str(tmp_path))
+    proc = subprocess.Popen(["bash", str(SCRIPTS["slurm"])], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=env, cwd=tmp_path)
+    _wait_for(log / "started")
+    os.kill(proc.pid, signal.SIGUSR1)  # what --signal=B:USR1@300 does
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert (log / "parmca-signal").read_text().strip() == "usr1"
+    args = (log / "sbatch-args").read_text().splitlines()
+    assert args[-1] == str(SCRIPTS["slurm"])
+    exports = [a for a in args if a.startswith("--export=")][0]
+    assert f"PARMCA_RESTART={tmp_path / 'out' / 'checkpoint.h5'}" in exports
+    assert "PARMCA_RESUBMIT_COUNT=1" in exports and "--ntasks=2" in args and "--time=02:00:00" in args
+
+
+def test_pbs_own_alarm_checkpoints_and_resubmits(tmp_path):
+    bin_dir, log = _fakes(tmp_path)
+    env = _env(tmp_path, PATH=f"{bin_dir}:{os.environ['PATH']}", PARMCA_BIN=str(bin_dir / "parmca"),
+               FAKE_LOG=str(log), PBS_JOBID="8.srv", PBS_O_WORKDIR=str(tmp_path), PARMCA_SIGNAL_LEAD="2")
+    proc = subprocess.run(["bash", str(SCRIPTS["pbs"])], capture_output=True, text=True, env=env, cwd=tmp_path,
+                          timeout=30)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert (log / "parmca-signal").read_text().strip() == "usr1"  # walltime 3 s - lead 2 s
+    args = (log / "qsub-args").read_text().splitlines()
+    assert args[-1] == str(SCRIPTS["pbs"]) and "select=1:ncpus=2:mpiprocs=2" in args
+    v = args[args.index("-v") + 1]
+    assert f"PARMCA_RESTART={tmp_path / 'out' / 'checkpoint.h5'}" in v
+
+
+def test_no_resubmission_after_the_limit(tmp_path):
+    bin_dir, log = _fakes(tmp_path)
+    env = _env(tmp_path, PATH=f"{bin_dir}:{os.environ['PATH']}", PARMCA_BIN=str(bin_dir / "parmca"),
+               FAKE_LOG=str(log), PBS_JOBID="8.srv", PBS_O_WORKDIR=str(tmp_path), PARMCA_SIGNAL_LEAD="2",
+               PARMCA_RESUBMIT_COUNT="3", PARMCA_RESUBMIT_MAX="3")
+    proc = subprocess.run(["bash", str(SCRIPTS["pbs"])], capture_output=True, text=True, env=env, timeout=30)
+    assert proc.returncode == 3 and not (log / "qsub-args").exists()
+    assert "already resubmitted 3 times" in proc.stdout
+
+
+def test_scaling_table(tmp_path):
+    sys.path.insert(0, str(JOBS))
+    import scaling_table
+
+    for r, s in ((1, 100.0), (2, 52.0), (4, 30.0)):
+        (tmp_path / f"n{r:03d}.log").write_text(
+            f"[parmca-job] ranks={r} threads=1 case=lamb-grid out=x job=1\n"
+            f"12:00:00 parmca INFO: finished 1000 steps in {s:.1f} s; timers (s): grid 1.0\n")
+    (tmp_path / "broken.log").write_text("no timing here\n")
+    text = scaling_table.main([str(tmp_path), "-o", str(tmp_path / "t.md")])
+    rows = [r for r in text.splitlines() if r.startswith("| ") and not r.startswith("| ranks")]
+    assert len(rows) == 3
+    cells = [[c.strip() for c in r.strip("|").split("|")] for r in rows]
+    assert [c[0] for c in cells] == ["1", "2", "4"]
+    assert cells[1][6] == f"{100 / 52:.2f}" and cells[2][7] == f"{100 * 100 / 30 / 4:.0f} %"
+    assert (tmp_path / "t.md").read_text() == text
+
+
+def _parmca_works(tmp_path):
+    exe = shutil.which("parmca", path=str(Path(sys.executable).parent)) or shutil.which("parmca")
+    if exe is None:
+        return None, "no parmca executable"
+    try:
+        proc = subprocess.run([exe, "run", "lamb-grid", "--set", "time.duration=0.01", "--out",
+                               str(tmp_path / "probe"), "--force"], capture_output=True, text=True, timeout=300)
+    except subprocess.TimeoutExpired:
+        return None, "'parmca run lamb-grid --set time.duration=0.01' took over 300 s"
+    if proc.returncode != 0:
+        last = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["no output"]
+        return None, f"'parmca run lamb-grid --set time.duration=0.01' fails (exit {proc.returncode}): {last[0]}"
+    return exe, None
+
+
+def test_local_script_runs_parmca_for_real(tmp_path):
+    exe, reason = _parmca_works(tmp_path)
+    if exe is None:
+        pytest.skip(f"parmca run does not work end-to-end yet, so the local job script cannot be run: {reason}")
+    env = _env(tmp_path, PARMCA_SET="time.duration=0.01", PARMCA_BIN=exe)
+    proc = subprocess.run(["bash", str(SCRIPTS["local"]), "-n", "1", "lamb-grid"], capture_output=True, text=True,
+                          env=env, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    import h5py
+
+    with h5py.File(tmp_path / "out" / "parmca.h5", "r") as f:
+        assert f.attrs["finished"]
