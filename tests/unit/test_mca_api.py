@@ -1,0 +1,115 @@
+"""Unit tests of the MCA API: validation, loads, boundaries, receivers, restart."""
+import math
+
+import numpy as np
+import pytest
+
+from parmca.mca import Force, MCASpec, PlaneWave
+from parmca.mca.testing import make_solver
+from parmca.sources import RickerSource
+
+STF = RickerSource(f0=40.0, t0=0.03)
+
+
+def small(packing="hex", **kw):
+    base = dict(packing=packing, d=1.0, x0=0.0, x1=20.0, z0=-12.0, z1=0.0, rho=2000.0, vp=1732.0508, vs=1000.0)
+    base.update(kw)
+    return MCASpec(**base)
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_source_weights_sum_to_one_and_total_force(packing):
+    f = Force(x=7.3, z=0.0, width=3.0, direction=(0.0, -1.0), magnitude=2.0, stf=STF)
+    s = make_solver(small(packing), forces=(f,))
+    gids, w = s._sources[0]
+    assert abs(w.sum() - 1.0) < 1e-15
+    s._psig[:] = 0.0  # unloaded pairs: the forces are the sources' alone
+    s._ptau[:] = 0.0
+    s.compute_forces(0.03)
+    assert np.allclose(s.force.sum(axis=0), s.applied_source_force(0.03), rtol=1e-14, atol=0)
+    assert np.allclose(s.applied_source_force(0.03), [0.0, -2.0])
+
+
+def test_point_load_on_a_centre_loads_one_automaton():
+    s = make_solver(small("square"), forces=(Force(x=5.5, z=0.0, magnitude=1.0, stf=STF),))
+    gids, w = s._sources[0]
+    assert len(gids) == 1 and w[0] == 1.0
+
+
+def test_plane_wave_total_force():
+    s = make_solver(small("hex"), plane_waves=(PlaneWave("top", "normal", 1e3, STF),))
+    tot = s.applied_source_force(0.03)
+    assert tot[0] == 0.0 and tot[1] == pytest.approx(-1e3 * 20.0)
+
+
+def test_fixed_boundary_holds_layer_and_absorbing_damps():
+    s = make_solver(small("square", boundaries={"bottom": "fixed"}))
+    s.velocity[:] = 1.0
+    s.advance_velocity(1e-4)
+    bottom = s.position[:, 1] < -11
+    assert np.all(s.velocity[bottom] == 0.0) and np.all(s.velocity[~bottom] == 1.0)
+    free = make_solver(small("hex"))
+    damp = make_solver(small("hex", boundaries={"left": "absorbing", "right": "absorbing", "bottom": "absorbing"},
+                             absorbing_width=5.0))
+    for s in (free, damp):
+        s.velocity[:, 1] = np.random.default_rng(0).normal(0, 1e-3, s.n_own)
+        dt = s.stable_dt()
+        for n in range(300):
+            s.step(dt, n * dt)
+    assert damp.energies()["total"] < 0.5 * free.energies()["total"]
+
+
+def test_prescribed_velocity_and_local_index():
+    s = make_solver(small("hex"))
+    g = s.set_prescribed_velocity(lambda x, z: x < 2.0, (0.5, 0.0), ramp=lambda t: 2.0)
+    s.compute_forces(0.0)
+    s.advance_velocity(1e-4)
+    held = s.initial_position[:, 0] < 2.0
+    assert np.all(s.velocity[held, 0] == 1.0)
+    li = s.local_index(s.gid[[3, 7]])
+    assert list(li) == [3, 7]
+    assert s.local_index([10 ** 9])[0] == -1
+
+
+def test_sample_velocity_nearest_automaton():
+    s = make_solver(small("square"))
+    s.velocity[:, 0] = s.position[:, 0]
+    vals, owned = s.sample_velocity([[3.4, -0.4], [12.6, -5.2]])
+    assert owned.all()
+    assert vals[0, 0] == pytest.approx(3.5) and vals[1, 0] == pytest.approx(12.5)
+
+
+def test_restart_bit_for_bit_serial():
+    f = Force(x=7.0, z=0.0, width=2.0, magnitude=1e6, stf=STF)
+    a = make_solver(small("hex"), forces=(f,))
+    dt = a.stable_dt()
+    for n in range(40):
+        a.step(dt, n * dt)
+    st = a.get_state()
+    b = make_solver(small("hex"), forces=(f,))
+    b.set_state(st)
+    for n in range(40, 80):
+        a.step(dt, n * dt)
+        b.step(dt, n * dt)
+    assert np.array_equal(a._kin[:a.n_own], b._kin[:b.n_own])
+    assert np.array_equal(a._psig[:a._npairs], b._psig[:b._npairs])
+
+
+def test_snapshot_fields():
+    s = make_solver(small("hex"))
+    snap = s.snapshot()
+    for k in ("gid", "x", "z", "vx", "vz", "omega", "mean_stress", "sigma_int", "broken_pairs"):
+        assert snap[k].shape == (s.n_own,)
+
+
+def test_validation_messages():
+    with pytest.raises(ValueError, match="absorbing_width"):
+        small(absorbing_width=0.5)
+    with pytest.raises(ValueError, match="sigma_t"):
+        make_solver(small(sigma_t=lambda x, z: -1.0 + 0 * x))
+    with pytest.raises(ValueError, match="Poisson"):
+        small(vp=1300.0)
+    with pytest.raises(ValueError, match="columns"):
+        from parmca.mca.testing import strip_for
+        from parmca.mca import MCASolver
+        MCASolver(small(), strip_for(small(x1=24.0)))
