@@ -204,6 +204,12 @@ def read_run(path, *, snapshots: bool = True) -> RunData:
             notes.append(f"the run did not finish ({attrs.get('status', '')}); "
                          f"data valid up to step {last_step}, t = {last_time:.6g} s")
             n_valid = _leading_valid(rec_time, last_time) if last_step >= 0 else 0
+        # samples never written read as 0: keep the leading increasing run (warn if that cuts a finished file)
+        n_inc = _leading_valid(rec_time[:n_valid], np.inf)
+        if n_inc < n_valid:
+            notes.append(f"/receivers/time stops increasing after sample {n_inc} of {n_valid} "
+                         f"(t = {rec_time[n_inc - 1] if n_inc else 0:.6g} s): later samples are treated as unwritten")
+            n_valid = n_inc
         rec_time = rec_time[:n_valid]
         rec_pos = f["/receivers/position"][:] if "receivers/position" in f else np.zeros((0, 2))
         rec_vel = f["/receivers/velocity"][:, :n_valid] if "receivers/velocity" in f else np.zeros((0, 0, 2))
@@ -217,6 +223,11 @@ def read_run(path, *, snapshots: bool = True) -> RunData:
         ns = snap_time.size
         if not finished:
             ns = _leading_valid(snap_step, last_step) if last_step >= 0 else 0
+        n_inc = _leading_valid(snap_step[:ns], np.inf)
+        if n_inc < ns:
+            notes.append(f"/snapshots/step stops increasing after snapshot {n_inc} of {ns}: "
+                         "later snapshots are treated as unwritten")
+            ns = n_inc
         snap_time, snap_step = snap_time[:ns], snap_step[:ns]
         grid = mca = None
         if "snapshots/grid" in f:
@@ -252,7 +263,7 @@ def _leading_valid(values, last) -> int:
     """
     n = 0
     prev = -np.inf
-    tol = 1e-9 * max(abs(float(last)), 1e-300)
+    tol = 1e-9 * max(abs(float(last)), 1e-300) if np.isfinite(last) else 0.0
     for v in values:
         if not (v > prev and v <= last + tol):
             break

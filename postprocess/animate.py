@@ -66,7 +66,7 @@ def build_parser():
     p = _cli.parser(__doc__.split("\n\n")[0], default_suffix="animation")
     p.add_argument("--field", choices=_data.FIELDS, default="v", help="field drawn (see snapshots.py)")
     p.add_argument("--fronts", action="store_true", help="draw theoretical fronts in every frame")
-    p.add_argument("--clip", type=float, default=100.0, help="percentile of |value| at the colour scale end")
+    p.add_argument("--clip", type=float, default=99.9, help="percentile of |value| at the colour scale end")
     p.add_argument("--fps", type=int, default=5, help="frames per second")
     p.add_argument("--mp4", action="store_true", help="MP4 through ffmpeg (if installed) instead of GIF")
     return p

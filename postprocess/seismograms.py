@@ -41,7 +41,10 @@ def section_axis(run):
 
 
 def trace_gain(run, component: str, axis: str, *, each: bool = False, scale: float = 1.0):
-    """Gain(s) turning velocities into offsets in metres: the largest trace swings 0.8 spacings."""
+    """Gain(s) turning velocities into offsets in metres: the largest trace swings 0.8 spacings.
+
+    The common gain ignores receivers within half a spacing of a source (the load point).
+    """
     pos = run.rec_position[:, 0 if axis == "x" else 1]
     spacing = float(np.median(np.diff(np.unique(pos)))) if np.unique(pos).size > 1 else 1.0
     v = run.rec_velocity[:, :, COMPONENTS[component]]
@@ -49,7 +52,12 @@ def trace_gain(run, component: str, axis: str, *, each: bool = False, scale: flo
     if each:
         peak = np.where(peak > 0, peak, 1.0)
         return 0.8 * spacing * scale / peak
-    top = float(peak.max()) if peak.size and peak.max() > 0 else 1.0
+    # a receiver on the load point would dwarf all others: the common gain ignores it
+    far = np.ones(len(pos), bool)
+    for sp in run.src_position:
+        far &= np.hypot(*(run.rec_position - sp).T) > 0.5 * spacing
+    ref = peak[far] if far.any() else peak
+    top = float(ref.max()) if ref.size and ref.max() > 0 else 1.0
     return np.full(len(pos), 0.8 * spacing * scale / top)
 
 

@@ -178,7 +178,7 @@ def build_parser():
     p.add_argument("--times", default=None, help="comma-separated times (s); nearest snapshots are drawn")
     p.add_argument("--count", type=int, default=4, help="number of evenly spread snapshots when --times is absent")
     p.add_argument("--fronts", action="store_true", help="draw and label theoretical P, S, head and Rayleigh fronts")
-    p.add_argument("--clip", type=float, default=100.0,
+    p.add_argument("--clip", type=float, default=99.9,
                    help="percentile of |value| used as the end of the colour scale")
     return p
 

@@ -52,7 +52,7 @@ def read(path, name):
 def test_snapshot_panel_draws_the_grid_and_automata_of_the_file(files, tmp_path):
     path = files["lamb"]
     out = tmp_path / "snap.png"
-    res = snapshots.main([str(path), "--field", "vz", "--times", "0.16,0.32", "-o", str(out)])
+    res = snapshots.main([str(path), "--field", "vz", "--times", "0.16,0.32", "--clip", "100", "-o", str(out)])
     assert res["paths"] == [out] and out.stat().st_size > 0
     t = read(path, "/snapshots/time")
     vz = read(path, "/snapshots/grid/vz")
