@@ -8,6 +8,9 @@ no per-node boundary arrays:
   damping factors of the strips it lies in and of 0/1 wall masks (``fixed``: both
   components 0; ``roller``: the normal component 0).  Outside strips and walls the
   factor is exactly 1, which leaves the update bit-for-bit untouched;
+* the zone stress state is multiplied by the same Cerjan profile evaluated at the zone
+  centres (``zcolfac[j] * zrowfac[k]``), so the strip damps both fields as Cerjan et
+  al. do, which reflects far less than damping the velocities alone;
 * Lysmer-Kuhlemeyer dashpots (Lysmer & Kuhlemeyer 1969) on the edge nodes of
   ``absorbing`` sides: force ``-c v`` per component with ``c = sum over the two edge
   segments touching the node of (dx/2) rho c_p`` for the normal and ``rho c_s`` for the
@@ -97,3 +100,30 @@ def dashpots(spec: GridSpec, gcols: np.ndarray):
         dtop = np.where(inside[:, None], along(zp[:, -1], zs[:, -1], nx, 1)[gc], 0.0)
     return (np.ascontiguousarray(dleft), np.ascontiguousarray(dright),
             np.ascontiguousarray(dbot), np.ascontiguousarray(dtop))
+
+
+def stress_factors(spec: GridSpec, gzones: np.ndarray):
+    """Cerjan factors for the zone stresses: per global zone column (len(gzones),) and row (nz,).
+
+    A zone ``d`` zones from an absorbing edge (its centre at ``d + 1/2``) gets
+    ``exp(-(a (w - d - 1/2))^2)`` inside the strip, exactly 1 elsewhere.
+    """
+    b = spec.boundaries
+    nx, nz, w, a = spec.nx, spec.nz, spec.absorbing_width, spec.absorbing_strength
+
+    def prof(d):
+        d = np.asarray(d, dtype=float) + 0.5
+        return np.where(d < w, np.exp(-(a * (w - d)) ** 2), 1.0)
+
+    col = np.ones(len(gzones))
+    row = np.ones(nz)
+    gz = np.clip(gzones, 0, nx - 1)
+    if b["left"] == "absorbing":
+        col = col * prof(gz)
+    if b["right"] == "absorbing":
+        col = col * prof(nx - 1 - gz)
+    if b["bottom"] == "absorbing":
+        row = row * prof(np.arange(nz))
+    if b["top"] == "absorbing":
+        row = row * prof(nz - 1 - np.arange(nz))
+    return np.ascontiguousarray(col), np.ascontiguousarray(row)

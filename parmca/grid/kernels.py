@@ -27,8 +27,8 @@ corners are numbered counter-clockwise ``n0 = (j, k)``, ``n1 = (j+1, k)``,
 ``n2 = (j+1, k+1)``, ``n3 = (j, k+1)``.
 
 A node gathers the contributions of its (up to) four zones in the fixed order
-south-west, south-east, north-west, north-east, then adds external forces and the
-dashpot force; that order does not depend on the decomposition, so results are
+south-west, south-east, north-west, north-east, then adds the external forces; the
+Lysmer dashpots enter the velocity update, centred in time; that order does not depend on the decomposition, so results are
 bit-for-bit identical for any number of ranks.  No kernel uses fastmath (which would
 let LLVM reassociate and contract the sums).
 """
@@ -82,25 +82,25 @@ def _north(pos, zt, i, k):
 
 
 @njit(**_OPTS)
-def _column_forces(pos, vel, zt, i, nz, dcol, dbot, dtop, ecol, out):
+def _column_forces(pos, zt, i, nz, ecol, out):
     """Forces on the nodes of column ``i`` into ``out`` (nz+1, 2).
 
-    Per node: ((south zones + north zones) - dashpot c v) + external, in this order.
-    The edge rows are peeled off so that the interior loop has no branches.
+    Per node: (south zones + north zones) + external, in this order.  The edge rows
+    are peeled off so that the interior loop has no branches.
     """
     k = 0
     fx, fz = _north(pos, zt, i, k)
-    out[k, 0] = (fx - (dcol[k, 0] + dbot[i, 0]) * vel[i, k, 0]) + ecol[k, 0]
-    out[k, 1] = (fz - (dcol[k, 1] + dbot[i, 1]) * vel[i, k, 1]) + ecol[k, 1]
+    out[k, 0] = fx + ecol[k, 0]
+    out[k, 1] = fz + ecol[k, 1]
     for k in range(1, nz):
         sx, sz = _south(pos, zt, i, k)
         nx_, nz_ = _north(pos, zt, i, k)
-        out[k, 0] = ((sx + nx_) - dcol[k, 0] * vel[i, k, 0]) + ecol[k, 0]
-        out[k, 1] = ((sz + nz_) - dcol[k, 1] * vel[i, k, 1]) + ecol[k, 1]
+        out[k, 0] = (sx + nx_) + ecol[k, 0]
+        out[k, 1] = (sz + nz_) + ecol[k, 1]
     k = nz
     fx, fz = _south(pos, zt, i, k)
-    out[k, 0] = (fx - (dcol[k, 0] + dtop[i, 0]) * vel[i, k, 0]) + ecol[k, 0]
-    out[k, 1] = (fz - (dcol[k, 1] + dtop[i, 1]) * vel[i, k, 1]) + ecol[k, 1]
+    out[k, 0] = fx + ecol[k, 0]
+    out[k, 1] = fz + ecol[k, 1]
 
 
 @njit(**_OPTS)
@@ -132,45 +132,71 @@ def _first_source(i0, nk, ext_idx):
 
 
 @njit(**_OPTS)
-def node_forces(pos, vel, zt, force, i0, i1, nz, colkind, dleft, dright, dzero, dbot, dtop,
-                ext_idx, ext_f, ecol):
-    """Assemble ``force`` on node columns ``i0 <= i < i1`` (no velocity update).
+def node_forces(pos, zt, force, i0, i1, nz, ext_idx, ext_f, ecol):
+    """Assemble ``force`` (stress, hourglass, sources) on node columns ``i0 <= i < i1``.
 
-    ``colkind[i]`` is 1 for the global left edge column, 2 for the right one, else 0;
-    ``dleft/dright`` (nz+1, 2) and ``dbot/dtop`` (nnc, 2) are Lysmer dashpot
-    coefficients (N s/m^2) for (x, z); ``ext_idx`` (sorted flat node indices
-    ``i*(nz+1)+k``) and ``ext_f`` (n, 2) the source forces at this time; ``ecol``
-    (nz+1, 2) a zeroed scratch column.
+    ``ext_idx`` (sorted flat node indices ``i*(nz+1)+k``) and ``ext_f`` (n, 2) are the
+    source forces at this time; ``ecol`` (nz+1, 2) a zeroed scratch column.
     """
     nk = nz + 1
     p = _first_source(i0, nk, ext_idx)
     for i in range(i0, i1):
-        ck = colkind[i]
-        if ck == 1:
-            dcol = dleft
-        elif ck == 2:
-            dcol = dright
-        else:
-            dcol = dzero
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
-        _column_forces(pos, vel, zt, i, nz, dcol, dbot, dtop, ecol, force[i])
+        _column_forces(pos, zt, i, nz, ecol, force[i])
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
 
 
+@njit(**_OPTS, inline="always")
+def _dashpot_update(v, f, m, c, dt, fac):
+    """Velocity update with a centred dashpot ``-c (v_old + v_new) / 2`` (exact 0 if c = 0)."""
+    hc = 0.5 * dt * c
+    return ((v * (m - hc) + dt * f) / (m + hc)) * fac
+
+
 @njit(**_OPTS)
-def advance_velocity(vel, force, mass, i0, i1, nz, dt, colfac, rowfac):
-    """``v <- (v + dt F / m) * colfac[i] * rowfac[k]`` (damping strip and wall masks)."""
-    for i in range(i0, i1):
-        _column_velocity(vel, force[i], mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac)
+def _column_velocity(vel, fcol, mass, i, nz, dt, cfx, cfz, rowfac, dcol, dbot, dtop):
+    """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on column ``i``.
+
+    ``c`` is the Lysmer dashpot coefficient of the node (0 off the absorbing edges),
+    so the dashpot is centred in time and unconditionally stable.
+    """
+    k = 0
+    m = mass[i, k]
+    vel[i, k, 0] = _dashpot_update(vel[i, k, 0], fcol[k, 0], m, dcol[k, 0] + dbot[i, 0], dt, cfx * rowfac[k, 0])
+    vel[i, k, 1] = _dashpot_update(vel[i, k, 1], fcol[k, 1], m, dcol[k, 1] + dbot[i, 1], dt, cfz * rowfac[k, 1])
+    for k in range(1, nz):
+        m = mass[i, k]
+        vel[i, k, 0] = _dashpot_update(vel[i, k, 0], fcol[k, 0], m, dcol[k, 0], dt, cfx * rowfac[k, 0])
+        vel[i, k, 1] = _dashpot_update(vel[i, k, 1], fcol[k, 1], m, dcol[k, 1], dt, cfz * rowfac[k, 1])
+    k = nz
+    m = mass[i, k]
+    vel[i, k, 0] = _dashpot_update(vel[i, k, 0], fcol[k, 0], m, dcol[k, 0] + dtop[i, 0], dt, cfx * rowfac[k, 0])
+    vel[i, k, 1] = _dashpot_update(vel[i, k, 1], fcol[k, 1], m, dcol[k, 1] + dtop[i, 1], dt, cfz * rowfac[k, 1])
 
 
 @njit(**_OPTS, inline="always")
-def _column_velocity(vel, fcol, mass, i, nz, dt, cfx, cfz, rowfac):
-    for k in range(nz + 1):
-        m = mass[i, k]
-        vel[i, k, 0] = (vel[i, k, 0] + dt * (fcol[k, 0] / m)) * (cfx * rowfac[k, 0])
-        vel[i, k, 1] = (vel[i, k, 1] + dt * (fcol[k, 1] / m)) * (cfz * rowfac[k, 1])
+def _select_dashpots(ck, dleft, dright, dzero):
+    if ck == 1:
+        return dleft
+    if ck == 2:
+        return dright
+    return dzero
+
+
+@njit(**_OPTS)
+def advance_velocity(vel, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero,
+                     dbot, dtop):
+    """Velocity update of node columns ``i0 <= i < i1`` (see :func:`_column_velocity`).
+
+    ``colkind[i]`` is 1 for the global left edge column, 2 for the right one, else 0;
+    ``dleft/dright`` (nz+1, 2) and ``dbot/dtop`` (nnc, 2) are the Lysmer dashpot
+    coefficients (N s/m^2) for (x, z); ``colfac``/``rowfac`` the damping-strip and
+    wall factors.
+    """
+    for i in range(i0, i1):
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        _column_velocity(vel, force[i], mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac, dcol, dbot, dtop)
 
 
 @njit(**_OPTS, inline="always")
@@ -199,18 +225,12 @@ def node_pass(pos, vel, zt, mass, i0, i1, nz, dt, colkind, dleft, dright, dzero,
     nk = nz + 1
     p = _first_source(i0, nk, ext_idx)
     for i in range(i0, i1):
-        ck = colkind[i]
-        if ck == 1:
-            dcol = dleft
-        elif ck == 2:
-            dcol = dright
-        else:
-            dcol = dzero
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
-        _column_forces(pos, vel, zt, i, nz, dcol, dbot, dtop, ecol, fcol)
+        _column_forces(pos, zt, i, nz, ecol, fcol)
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
-        _column_velocity(vel, fcol, mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac)
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        _column_velocity(vel, fcol, mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac, dcol, dbot, dtop)
         if i > i0:
             _column_position(pos, vel, i - 1, nz, dt)
     if i1 > i0:
@@ -219,7 +239,7 @@ def node_pass(pos, vel, zt, mass, i0, i1, nz, dt, colkind, dleft, dright, dzero,
 
 # -- zone pass -------------------------------------------------------------------------
 @njit(**_OPTS)
-def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4):
+def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
     """Stress update of zone columns ``j0 <= j < j1`` from velocities at n+1/2.
 
     Velocity gradient from the half-step geometry ``x - dt/2 v``; strain rate ``D``
@@ -227,8 +247,9 @@ def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4):
     ``S += dt (2 G D' + W S - S W)``; pressure from the volume change in rate form
     ``P -= dt K div v`` (``P = -K ln(V/V0)``: computed from the velocities, it does not
     suffer the round-off of areas of large coordinates); von Mises radial return ``S *= Y / sqrt(3 J2)``; artificial viscosity
-    ``q`` in compression; Flanagan-Belytschko hourglass force from the n+1 geometry.
-    Writes the deviator to ``zs`` and the node-pass quantities to ``zt``.
+    ``q`` in compression; Flanagan-Belytschko hourglass force from the n+1 geometry;
+    the stress state is multiplied by the Cerjan strip factor ``zcolfac[j] *
+    zrowfac[k]`` (exactly 1 outside the strips).  Writes the deviator to ``zs`` and the node-pass quantities to ``zt``.
     """
     hdt = 0.5 * dt
     for j in range(j0, j1):
@@ -289,9 +310,12 @@ def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4):
             # radial return, branch-free: r = 1 exactly inside the yield surface
             # (and for Y = inf), so elastic zones are untouched
             r = min(1.0, ys / np.sqrt(1.5 * j2x2))
+            g = zcolfac[j] * zrowfac[k]
+            r = r * g
             nxx *= r
             nzz *= r
             nxz *= r
+            pn *= g
             zs[j, k, 0] = nxx
             zs[j, k, 1] = nzz
             zs[j, k, 2] = nxz

@@ -5,8 +5,9 @@ Time staggering (leapfrog)
 Positions, stresses and forces live at whole steps ``t_n``; velocities at half steps
 ``t_{n-1/2}``.  One step from ``t_n`` to ``t_{n+1} = t_n + dt``::
 
-    compute_forces(t_n)       F^n  = F(x^n, sigma^n, v^{n-1/2} [hourglass, dashpots], sources(t_n))
-    advance_velocity(dt)      v^{n+1/2} = (v^{n-1/2} + dt F^n / m) * damping, then wall masks
+    compute_forces(t_n)       F^n  = F(x^n, sigma^n, v^{n-1/2} [hourglass], sources(t_n))
+    advance_velocity(dt)      v^{n+1/2} = (v^{n-1/2} + dt (F^n - c v^n) / m) * damping * wall masks,
+                              v^n = (v^{n-1/2} + v^{n+1/2}) / 2, c = dashpots of absorbing edges
     advance_position(dt)      x^{n+1} = x^n + dt v^{n+1/2}
     update_stress(dt)         sigma^{n+1} from v^{n+1/2} on the geometry (x^n + x^{n+1})/2
 
@@ -34,7 +35,7 @@ from mpi4py import MPI
 
 from ..halo import StripExchange
 from . import kernels as K
-from .boundaries import dashpots, velocity_factors
+from .boundaries import dashpots, stress_factors, velocity_factors
 from .sources import force_weights, plane_wave_nodes
 from .spec import Force, GridSpec, PlaneWave
 
@@ -126,6 +127,7 @@ class GridSolver:
 
         # boundary tables
         self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
+        self._zcolfac, self._zrowfac = stress_factors(spec, gzones)
         self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
         self._dzero = np.zeros((nz + 1, 2))
         self._ecol = np.zeros((nz + 1, 2))  # scratch: source forces of one column
@@ -209,9 +211,10 @@ class GridSolver:
 
         ``l = sqrt(2) A / max(diagonal)`` is the zone size (``dx`` for a square zone)
         on the current geometry, ``c_p`` the zone's P speed; the minimum is taken over
-        all ranks.  The scheme is stable for ``courant < 1`` without absorbing
-        sides; the explicit dashpots at an absorbing corner need
-        ``courant < 1 / (1 + vs/vp)`` (about 0.6), so keep the default 0.5 there.
+        all ranks.  The undamped scheme is stable for ``courant <= 1`` on square zones
+        (its fastest mode is the 1D two-zone mode, ``omega = 2 c_p / dx``); hourglass
+        viscosity lowers that to ``courant < 1 / (1 + 2 hourglass)``.  0.5 is a
+        safe default.
         """
         t = K.min_transit_time(self.node_position, self.zone_material, 1, 1 + self.n_zones_owned, self.nz)
         return courant * self.comm.allreduce(t, op=MPI.MIN)
@@ -220,19 +223,26 @@ class GridSolver:
         """Nodal forces at time ``t`` into :attr:`node_force` (owned nodes).
 
         Sum, per node in a fixed order, of the Wilkins contour-integral forces of the
-        adjacent zones' total stress ``S - (P + q) I`` and their hourglass forces, the
-        sources ``magnitude * stf(t)`` and the Lysmer dashpots ``-c v`` with the
-        current (half-step-old) velocities.  Purely local: needs no communication.
+        adjacent zones' total stress ``S - (P + q) I``, their hourglass forces and the
+        sources ``magnitude * stf(t)``.  The Lysmer dashpots of absorbing edges are not
+        in ``node_force``: they act in :meth:`advance_velocity`, centred in time
+        (``-c (v^{n-1/2} + v^{n+1/2}) / 2``), which is both more accurate and
+        unconditionally stable than ``-c v^{n-1/2}``.  Purely local: no communication.
         """
         self._source_forces(t)
-        K.node_forces(self.node_position, self.node_velocity, self.zone_force_tensor, self.node_force,
-                      self._i0, self._i1, self.nz, self._colkind, self._dleft, self._dright, self._dzero,
-                      self._dbot, self._dtop, self._ext_idx, self._ext_f, self._ecol)
+        K.node_forces(self.node_position, self.zone_force_tensor, self.node_force, self._i0, self._i1, self.nz,
+                      self._ext_idx, self._ext_f, self._ecol)
 
     def advance_velocity(self, dt: float) -> None:
-        """``v += dt F / m`` on owned nodes, then the damping strips and wall conditions."""
+        """Velocity update of the owned nodes with the absorbing dashpots, strips and walls.
+
+        ``v_new = ((v (m - c dt/2) + dt F) / (m + c dt/2)) * g``: ``c`` the Lysmer
+        dashpot of an absorbing edge node (0 elsewhere), centred in time so that it is
+        unconditionally stable; ``g`` the Cerjan strip factor times the wall mask.
+        """
         K.advance_velocity(self.node_velocity, self.node_force, self.node_mass, self._i0, self._i1, self.nz,
-                           dt, self._colfac, self._rowfac)
+                           dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
+                           self._dbot, self._dtop)
 
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes."""
@@ -248,7 +258,7 @@ class GridSolver:
         self._halo.start((self.node_position, self.node_velocity), 1)
         args = (self.node_position, self.node_velocity, self.zone_state, self.zone_force_tensor,
                 self.zone_material)
-        consts = (self.nz, dt, self._v0, self._c0sq, self._c1, self._kappa4)
+        consts = (self.nz, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
         K.zone_pass(*args, self._jin0, self._jin1, *consts)
         self._halo.finish()
         if self._j0 < self._jin0:

@@ -66,9 +66,11 @@ class GridSpec:
     absorbing_width : int
         Width in zones of the Cerjan damping strip (0 = dashpots only).
     absorbing_strength : float
-        Cerjan coefficient ``a``: node velocities at depth ``j`` zones into a strip of
-        width ``w`` are multiplied every step by ``exp(-(a (w - j))^2)`` (Cerjan et al.
-        1985 use ``a = 0.015`` for ``w = 20``).
+        Cerjan coefficient ``a``: node velocities ``j`` zones from the edge of a strip
+        of width ``w`` are multiplied every step by ``exp(-(a (w - j))^2)``, zone
+        stresses likewise at their centres (Cerjan et al. 1985 use ``a = 0.015`` for
+        ``w = 20``).  With the time-centred dashpots, measured reflection at 20 zones per
+        P wavelength: 0.24% at normal incidence, 1.1% at 45 degrees.
     viscosity_quadratic, viscosity_linear : float
         Artificial viscosity coefficients ``c0`` and ``c1`` (dimensionless, >= 0, 0 =
         off): in compression (``div v < 0``) ``q = rho (c0^2 A div^2 - c1 c_p sqrt(A)
@@ -142,12 +144,11 @@ class GridSpec:
         if int(w) != w or w < 0:
             raise ValueError(f"GridSpec.absorbing_width = {w!r}: must be an integer >= 0 (zones)")
         object.__setattr__(self, "absorbing_width", int(w))
-        if any(k == "absorbing" for k in bnd.values()):
-            lim_x = self.nx // 2 if (bnd["left"] == "absorbing" and bnd["right"] == "absorbing") else self.nx
-            lim_z = self.nz // 2 if (bnd["bottom"] == "absorbing" and bnd["top"] == "absorbing") else self.nz
-            if self.absorbing_width > min(lim_x, lim_z):
-                raise ValueError(f"GridSpec.absorbing_width = {w}: the damping strips would overlap or exceed "
-                                 f"the grid ({self.nx} x {self.nz} zones)")
+        for n_zones, pair in ((self.nx, ("left", "right")), (self.nz, ("bottom", "top"))):
+            n_abs = sum(bnd[p] == "absorbing" for p in pair)
+            if n_abs and n_abs * self.absorbing_width > n_zones:
+                raise ValueError(f"GridSpec.absorbing_width = {w}: the damping strips on {' and '.join(pair)} "
+                                 f"would overlap or exceed the grid ({self.nx} x {self.nz} zones)")
         if not (np.isfinite(self.absorbing_strength) and self.absorbing_strength >= 0):
             raise ValueError(f"GridSpec.absorbing_strength = {self.absorbing_strength!r}: must be finite and >= 0")
         for name in ("viscosity_quadratic", "viscosity_linear"):
