@@ -292,3 +292,17 @@ def test_scripts_run_from_the_command_line(files, tmp_path):
                           cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "plane_seismograms.png").exists()
+
+
+def test_unwritten_trailing_sample_of_a_finished_file_is_dropped(files, tmp_path):
+    """A finished file whose last receiver sample was never written (reads as t = 0)."""
+    import shutil
+
+    p = tmp_path / "trail.h5"
+    shutil.copy(files["plane"], p)
+    with h5py.File(p, "a") as f:
+        f["/receivers/time"][-1] = 0.0
+        n = f["/receivers/time"].shape[0]
+    with pytest.warns(UserWarning, match="stops increasing"):
+        run = _data.read_run(p, snapshots=False)
+    assert run.rec_time.size == n - 1 and run.rec_velocity.shape[1] == n - 1
