@@ -32,7 +32,9 @@ class Cadence:
     def __init__(self, dt: float, n_steps: int, receiver_interval: float, snapshot_interval: float,
                  duration: float):
         self.sample_every = max(1, int(round(receiver_interval / dt))) if receiver_interval > 0 else 1
-        self.n_samples = n_steps // self.sample_every + 1
+        # samples are taken at the start of steps 0 .. n_steps-1 (the velocity at t_n needs
+        # the half steps on both sides of it)
+        self.n_samples = (n_steps - 1) // self.sample_every + 1
         if snapshot_interval <= 0:
             snapshot_interval = duration / 10
         self.snapshot_every = max(1, int(round(snapshot_interval / dt)))
