@@ -211,10 +211,12 @@ class GridSolver:
 
         ``l = sqrt(2) A / max(diagonal)`` is the zone size (``dx`` for a square zone)
         on the current geometry, ``c_p`` the zone's P speed; the minimum is taken over
-        all ranks.  The undamped scheme is stable for ``courant <= 1`` on square zones
-        (its fastest mode is the 1D two-zone mode, ``omega = 2 c_p / dx``); hourglass
-        viscosity lowers that to ``courant < 1 / (1 + 2 hourglass)``.  0.5 is a
-        safe default.
+        all ranks.  On square zones the scheme's fastest mode is the 1D two-zone mode
+        (``omega = 2 c_p / dx``), so it is stable up to ``courant = 1``; checked with a
+        random field, absorbing/fixed/free sides and hourglass 0 to 0.5: stable at
+        0.98, unstable at 1.05.  The explicit hourglass viscosity alone needs
+        ``4 hourglass courant < 2``.  0.5 (the default) leaves margin for distorted
+        zones.
         """
         t = K.min_transit_time(self.node_position, self.zone_material, 1, 1 + self.n_zones_owned, self.nz)
         return courant * self.comm.allreduce(t, op=MPI.MIN)
