@@ -46,16 +46,21 @@ def make_layout(case, comm) -> Layout:
 def stable_dt(case) -> float:
     """The common time step: the smallest stable step of the regions present.
 
-    Grid: ``courant * dx / vp_max`` (Courant condition of Wilkins' scheme); MCA:
-    ``courant * d / vp_max`` (translational and rotational modes of the automata; the
-    MCA solver's own limit is checked at start-up).
+    Grid: ``grid.courant * dx / vp_max`` (Courant condition of Wilkins' scheme, see
+    :meth:`parmca.grid.GridSolver.stable_dt`); MCA: ``mca.courant * 2 / omega_max``
+    with the translational and rotational modes of the automata
+    (:func:`parmca.mca.solver.rule_dt`). Both use the fastest material of the case.
     """
-    vp = case.vp_max
+    from .mca.solver import rule_dt
+
+    mats = case.material_list()
+    vp = np.array([m.vp for m in mats])
+    vs = np.array([m.vs for m in mats])
     dts = []
     if "grid" in case.medium.regions:
-        dts.append(case.grid.courant * case.grid.dx / vp)
+        dts.append(case.grid.courant * case.grid.dx / vp.max())
     if "mca" in case.medium.regions:
-        dts.append(case.mca.courant * case.mca.d / vp)
+        dts.append(rule_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant))
     return min(dts)
 
 
@@ -98,13 +103,27 @@ def region_boundaries(case, name: str) -> dict:
 class RegionStep:
     """The phase methods of one region solver under the names the time loop uses."""
 
-    def __init__(self, solver, internal):
+    def __init__(self, name, solver, internal, claims):
+        self.name = name
         self.solver = solver
         self.compute_forces = solver.compute_forces
         self.advance_velocity = solver.advance_velocity
         self.advance_position = solver.advance_position
         self.update_internal = internal
-        self.sample_velocity = solver.sample_velocity
+        self._claims = claims
+
+    def sample_velocity(self, points):
+        """The solver's samples, restricted to the points this region claims (a point on
+        a matching line belongs to the grid)."""
+        points = np.asarray(points)
+        claimed = self._claims(points[:, 0])
+        values = np.zeros((len(points), 2))
+        owned = np.zeros(len(points), dtype=bool)
+        if claimed.any():
+            v, o = self.solver.sample_velocity(points[claimed])
+            values[claimed] = np.where(o[:, None], v, 0.0)
+            owned[claimed] = o
+        return values, owned
 
 
 class Model:
@@ -137,10 +156,25 @@ class Model:
             self.solvers["grid"] = self._build_grid()
         if self.layout.has("mca"):
             self.solvers["mca"] = self._build_mca()
-        self.regions = [RegionStep(s, s.update_stress if name == "grid" else s.update_pairs)
-                        for name, s in self.solvers.items()]
-        # Matching lines between regions: Case.check accepts one region per case for now.
+        self.regions = [RegionStep(name, s, s.update_stress if name == "grid" else s.update_pairs,
+                                   self._claims(name)) for name, s in self.solvers.items()]
+        from .coupling import build_couplings
+        self.couplings = build_couplings(self)
         self._check_solver_dt()
+
+    def _claims(self, name: str):
+        """Which x a region answers for: its extent, the matching lines going to the grid."""
+        x0, x1 = self.case.medium.region_extent(name)
+        m = self.case.medium
+        tol = 1e-9 * max(1.0, abs(m.x_max - m.x_min))
+        lo_closed = name == "grid" or x0 <= m.x_min + tol
+        hi_closed = name == "grid" or x1 >= m.x_max - tol
+
+        def claims(x):
+            above = x >= x0 - tol if lo_closed else x > x0 + tol
+            below = x <= x1 + tol if hi_closed else x < x1 - tol
+            return above & below
+        return claims
 
     def _plane_wave_centre(self, s):
         m = self.case.medium

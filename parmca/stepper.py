@@ -82,42 +82,57 @@ class Stepper:
         self.trace_time = np.zeros(ns) if root else None
         self.source_force = np.zeros((len(model.source_positions), ns, 2)) if root else None
         self._flushed = 0
-        self.timers = {"forces": 0.0, "coupling": 0.0, "motion": 0.0, "internal": 0.0, "output": 0.0}
+        self.timers = {name: 0.0 for name in ("grid", "mca", "coupling", "output")}
 
     # -- one step ------------------------------------------------------------------
     def advance(self) -> None:
-        """One step from ``t_n`` to ``t_{n+1}``."""
+        """One step from ``t_n`` to ``t_{n+1}``.
+
+        Receivers are sampled before and after the step: the half-step velocities on
+        both sides of ``t_n``. A region alone takes its fused ``step`` (bit-for-bit the
+        same as its four phases); regions joined by matching lines take the phases in
+        the order of the module docstring.
+        """
         m, dt = self.model, self.dt
         t = self.step * dt
-        c0 = time.perf_counter()
-        for r in m.regions:
-            r.compute_forces(t)
-        c1 = time.perf_counter()
-        for line in m.couplings:
-            line.exchange_forces()
-        c2 = time.perf_counter()
+        tm = self.timers
         sampling = self.step % self.cadence.sample_every == 0
         if sampling:
             before = self.receiver.sample(m.regions)
-        for r in m.regions:
-            r.advance_velocity(dt)
-        for line in m.couplings:
-            line.finish_velocities()
+        if not m.couplings:
+            for r in m.regions:
+                c0 = time.perf_counter()
+                r.solver.step(dt, t)
+                tm[r.name] += time.perf_counter() - c0
+        else:
+            self._coupled_step(t)
         if sampling:
             after = self.receiver.sample(m.regions)
             self._record(self.step // self.cadence.sample_every, t, before, after)
-        for r in m.regions:
-            r.advance_position(dt)
-        c3 = time.perf_counter()
-        for r in m.regions:
-            r.update_internal(dt)
-        c4 = time.perf_counter()
-        tm = self.timers
-        tm["forces"] += c1 - c0
-        tm["coupling"] += c2 - c1
-        tm["motion"] += c3 - c2
-        tm["internal"] += c4 - c3
         self.step += 1
+
+    def _coupled_step(self, t: float) -> None:
+        m, dt, tm = self.model, self.dt, self.timers
+        clock = time.perf_counter
+
+        def phase(method, *args):
+            for r in m.regions:
+                c0 = clock()
+                getattr(r, method)(*args)
+                tm[r.name] += clock() - c0
+
+        phase("compute_forces", t)
+        c0 = clock()
+        for line in m.couplings:
+            line.exchange_forces()
+        tm["coupling"] += clock() - c0
+        phase("advance_velocity", dt)
+        c0 = clock()
+        for line in m.couplings:
+            line.exchange_velocities()
+        tm["coupling"] += clock() - c0
+        phase("advance_position", dt)
+        phase("update_internal", dt)
 
     def _record(self, k: int, t: float, before, after) -> None:
         """Receivers at whole steps: the mean of the half-step velocities around ``t``."""

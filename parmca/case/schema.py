@@ -112,7 +112,8 @@ class MCASettings:
 
     d: float = setting(10.0, unit="m", doc="automaton size", gt=0.0)
     packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
-    courant: float = setting(0.3, doc="time-step factor: dt = courant * d / vp_max", gt=0.0, le=1.0)
+    courant: float = setting(0.8, doc="fraction of the automata's stability limit 2/omega_max "
+                             "(translational and rotational modes)", gt=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
@@ -246,9 +247,6 @@ class Case:
             if inc.material not in self.materials:
                 raise CaseError(f"inclusions[{k}].material = {inc.material!r} has no [materials.{inc.material}] "
                                 f"table (defined: {', '.join(self.materials)})")
-        if len(m.regions) > 1:
-            raise CaseError(f"medium.regions = {list(m.regions)}: coupling the grid and the automata at a matching "
-                            f"line is not available in this version of parmca; use one region, 'grid' or 'mca'")
         if "mca" in m.regions:
             for name, mat in self.materials.items():
                 if mat.poisson_ratio < 0.0:

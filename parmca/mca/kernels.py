@@ -398,3 +398,65 @@ def nearest_owned(px, pz, kin, n_own, out):
                 bd = d2
                 best = i
         out[k] = best
+
+
+@njit(cache=True)
+def sample_weights(px, pz, kin, n_tot, radius, idx, w):
+    """Interpolation stencil of each point: automata (owned and ghosts) closer than
+    ``radius``, weights ``(1 - r/radius)^2`` normalised to 1 (at most ``idx.shape[1]``
+    nearest kept). A point on a centre takes that automaton alone; a point midway
+    between two takes both equally, so sampling is symmetric (no tie-break bias).
+    Points with no automaton in reach fall back to the nearest one."""
+    kmax = idx.shape[1]
+    for k in range(px.shape[0]):
+        cnt = 0
+        best = -1
+        bd = np.inf
+        for i in range(n_tot):
+            dx = kin[i, 0] - px[k]
+            dz = kin[i, 1] - pz[k]
+            r = math.sqrt(dx * dx + dz * dz)
+            if r < bd:
+                bd = r
+                best = i
+            if r < radius:
+                wt = (1.0 - r / radius) ** 2
+                if cnt < kmax:
+                    idx[k, cnt] = i
+                    w[k, cnt] = wt
+                    cnt += 1
+                else:
+                    # replace the smallest weight
+                    jm = 0
+                    for j in range(1, kmax):
+                        if w[k, j] < w[k, jm]:
+                            jm = j
+                    if wt > w[k, jm]:
+                        idx[k, jm] = i
+                        w[k, jm] = wt
+        if cnt == 0 and best >= 0:
+            idx[k, 0] = best
+            w[k, 0] = 1.0
+            cnt = 1
+        tot = 0.0
+        for j in range(cnt):
+            tot += w[k, j]
+        for j in range(cnt):
+            w[k, j] /= tot
+        for j in range(cnt, kmax):
+            idx[k, j] = -1
+            w[k, j] = 0.0
+
+
+@njit(cache=True)
+def sample_velocity(idx, w, kin, out):
+    for k in range(idx.shape[0]):
+        vx = 0.0
+        vz = 0.0
+        for j in range(idx.shape[1]):
+            i = idx[k, j]
+            if i >= 0:
+                vx += w[k, j] * kin[i, 2]
+                vz += w[k, j] * kin[i, 3]
+        out[k, 0] = vx
+        out[k, 1] = vz

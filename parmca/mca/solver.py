@@ -81,6 +81,20 @@ def _exchange(comm, left, right, to_left, to_right):
     return exchange_records(comm, left, right, to_left, to_right)
 
 
+#: (C_r, C_t) of the time-step rule, per packing (see :meth:`MCASolver.stable_dt`)
+DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.0)}
+#: safety factor on omega_max^2 for the coupling of rotational and translational modes
+DT_SAFETY = 1.1
+
+
+def rule_dt(packing: str, d: float, vp, vs, courant: float) -> float:
+    """Stable step ``courant * 2 / omega_max`` of :meth:`MCASolver.stable_dt` for speeds
+    ``vp``, ``vs`` (scalars or arrays), without building a solver (``parmca check``)."""
+    cr, ct = DT_RULE[packing]
+    w2 = DT_SAFETY * np.maximum(cr * np.asarray(vs, float) ** 2, ct * np.asarray(vp, float) ** 2) / d ** 2
+    return float(courant * 2.0 / np.sqrt(np.max(w2)))
+
+
 class MCASolver:
     """Explicit MCA solver on one rank's strip of an MCA region.
 
@@ -122,6 +136,8 @@ class MCASolver:
         self._e_el = 0.0
         self._broken_log = []
         self._sample_cache = None
+        #: matching-line coupling (``parmca.coupling``) or None; see :meth:`update_pairs`
+        self.interface = None
         self._groups = [None, ((0.0, 0.0), None)]  # group 1 = held (fixed)
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
@@ -538,19 +554,17 @@ class MCASolver:
         return gv
 
     def applied_source_force(self, t):
-        """Total force (N/m) applied at time t by all Force sources and plane waves, (2,)."""
-        tot = np.zeros(2)
+        """Total force (N/m) applied at time t by each Force, then each PlaneWave, (nsrc, 2)."""
+        out = []
         for f, (gids, w) in zip(self._forces, self._sources):
-            tot += f.magnitude * float(f.stf(t)) * np.asarray(f.direction) * w.sum()
+            out.append(f.magnitude * float(f.stf(t)) * np.asarray(f.direction, float) * w.sum())
         for pw, (gids, L, direction) in zip(self._plane_waves, self._plane):
-            tot += pw.magnitude * float(pw.stf(t)) * L.sum() * direction
-        return tot
+            out.append(pw.magnitude * float(pw.stf(t)) * L.sum() * np.asarray(direction, float))
+        return np.array(out, dtype=float).reshape(-1, 2)
 
     # ------------------------------------------------------------------ phases
-    #: (C_r, C_t) of the time-step rule, per packing
-    DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.0)}
-    #: safety factor on omega_max^2 for the coupling of rotational and translational modes
-    DT_SAFETY = 1.1
+    DT_RULE = DT_RULE
+    DT_SAFETY = DT_SAFETY
 
     def stable_dt(self, courant=0.9):
         """Global stable time step ``courant * 2 / omega_max`` (allreduce min).
@@ -566,13 +580,11 @@ class MCASolver:
         extra 10% covers mode coupling. Stability at ``courant = 0.9`` is shown by the
         energy test (tests/physics/test_mca_energy.py); ``courant <= 1`` is stable.
         """
-        cr, ct = self.DT_RULE[self.spec.packing]
         if self.n_own:
             m = self._mat[:self.n_own]
-            vp2 = (m[:, 1] + 4.0 / 3.0 * m[:, 0]) / m[:, 7]
-            vs2 = m[:, 0] / m[:, 7]
-            w2 = self.DT_SAFETY * np.maximum(cr * vs2, ct * vp2) / self.d ** 2
-            dt = float(courant * 2.0 / np.sqrt(w2.max()))
+            vp = np.sqrt((m[:, 1] + 4.0 / 3.0 * m[:, 0]) / m[:, 7])
+            vs = np.sqrt(m[:, 0] / m[:, 7])
+            dt = rule_dt(self.spec.packing, self.d, vp, vs, courant)
         else:
             dt = math.inf
         return self.comm.allreduce(dt, op=MPI.MIN) if self.comm.Get_size() > 1 else dt
@@ -625,6 +637,10 @@ class MCASolver:
                           g.q, dt)
         K.mean_strain(self.n_own, self._ptr, self._ent, self._pa, self._pb, self._pdr, self._pr, self._pstate,
                       self._mat, g.contact / g.area, two_q, self._dth, self._st5)
+        if self.interface is not None:
+            # matching-line contacts add their share to the volumetric strain of the
+            # interfacial automata before the pair responses use it
+            self.interface.on_mean_strain(self, dt)
         self._plan.exchange(self._dth)
         K.pair_stress(self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr, self._pstate, self._mat,
                       self._dth, g.q, two_q, self._psig, self._ptau)
@@ -705,7 +721,7 @@ class MCASolver:
         return loc[o].astype(np.int64)
 
     def sample_velocity(self, points):
-        """Velocity of the owned automaton nearest to each point (NON-collective).
+        """Velocity interpolated from the automata around each point (NON-collective).
 
         Parameters
         ----------
@@ -714,22 +730,27 @@ class MCASolver:
         -------
         values : (m, 2) vx, vz at the half step (NaN where not owned)
         owned : (m,) bool, the point's x lies in this rank's strip x-range
-        The nearest automaton is searched among the owned ones and cached until the
-        next neighbour search.
+
+        Weights ``(1 - r/d)^2`` over the automata (owned and ghosts) within one size
+        ``d`` of the point, normalised (see :func:`.kernels.sample_weights`): a point on a
+        centre reads that automaton, a point between centres reads its neighbours
+        symmetrically. The stencil follows the automata's positions at the last
+        neighbour search (receivers move with the material) and is cached until the next.
         """
         pts = np.atleast_2d(np.asarray(points, float))
         key = (pts.tobytes(), self.n_searches)
         if self._sample_cache is None or self._sample_cache[0] != key:
             owned = (pts[:, 0] >= self.x_lo) & (pts[:, 0] < self.x_hi)
-            idx = np.full(pts.shape[0], -1, np.int64)
-            if self.n_own:
-                K.nearest_owned(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), self._kin,
-                                self.n_own, idx)
-            self._sample_cache = (key, owned, idx)
-        _, owned, idx = self._sample_cache
-        vals = np.full((pts.shape[0], 2), np.nan)
-        ok = owned & (idx >= 0)
-        vals[ok] = self._kin[idx[ok], 2:4]
+            idx = np.full((pts.shape[0], 8), -1, np.int64)
+            w = np.zeros((pts.shape[0], 8))
+            if self.n_tot:
+                K.sample_weights(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), self._kin,
+                                 self.n_tot, self.d, idx, w)
+            self._sample_cache = (key, owned, idx, w)
+        _, owned, idx, w = self._sample_cache
+        vals = np.empty((pts.shape[0], 2))
+        K.sample_velocity(idx, w, self._kin, vals)
+        vals[~owned] = np.nan
         return vals, owned
 
     def snapshot(self):

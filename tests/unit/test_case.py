@@ -105,9 +105,14 @@ def test_unknown_builtin_case():
         load_case("lamb-gird")
 
 
-def test_hybrid_medium_is_refused_clearly():
-    msg = error_of(['medium.regions=["grid", "mca"]', "medium.matching_lines=[0.0]"])
-    assert "matching line" in msg and "not available" in msg
+def test_hybrid_pitch_must_be_a_multiple_of_the_automaton_size():
+    msg = error_of(['medium.regions=["grid", "mca"]', "medium.matching_lines=[0.0]", "mca.d=10"])
+    assert "grid.dx / mca.d = 0.5" in msg
+
+
+def test_matching_lines_must_fit_the_regions():
+    assert "needs 1 value" in error_of(['medium.regions=["grid", "mca"]'])
+    assert "strictly between" in error_of(['medium.regions=["grid", "mca"]', "medium.matching_lines=[5000.0]"])
 
 
 def test_check_report_numbers():

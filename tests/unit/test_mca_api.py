@@ -26,8 +26,8 @@ def test_source_weights_sum_to_one_and_total_force(packing):
     s._psig[:] = 0.0  # unloaded pairs: the forces are the sources' alone
     s._ptau[:] = 0.0
     s.compute_forces(0.03)
-    assert np.allclose(s.force.sum(axis=0), s.applied_source_force(0.03), rtol=1e-14, atol=0)
-    assert np.allclose(s.applied_source_force(0.03), [0.0, -2.0])
+    assert np.allclose(s.force.sum(axis=0), s.applied_source_force(0.03)[0], rtol=1e-14, atol=0)
+    assert np.allclose(s.applied_source_force(0.03), [[0.0, -2.0]])
 
 
 def test_point_load_on_a_centre_loads_one_automaton():
@@ -38,7 +38,7 @@ def test_point_load_on_a_centre_loads_one_automaton():
 
 def test_plane_wave_total_force():
     s = make_solver(small("hex"), plane_waves=(PlaneWave("top", "normal", 1e3, STF),))
-    tot = s.applied_source_force(0.03)
+    (tot,) = s.applied_source_force(0.03)
     assert tot[0] == 0.0 and tot[1] == pytest.approx(-1e3 * 20.0)
 
 
@@ -71,12 +71,18 @@ def test_prescribed_velocity_and_local_index():
     assert s.local_index([10 ** 9])[0] == -1
 
 
-def test_sample_velocity_nearest_automaton():
+def test_sample_velocity_interpolates_symmetrically():
+    """On a centre the automaton's own velocity; midway between two centres their mean;
+    a linear field is reproduced where the stencil is symmetric."""
     s = make_solver(small("square"))
     s.velocity[:, 0] = s.position[:, 0]
-    vals, owned = s.sample_velocity([[3.4, -0.4], [12.6, -5.2]])
+    s.velocity[:, 1] = 2.0
+    vals, owned = s.sample_velocity([[3.5, -0.5], [12.0, -5.5], [7.0, -3.0]])
     assert owned.all()
-    assert vals[0, 0] == pytest.approx(3.5) and vals[1, 0] == pytest.approx(12.5)
+    assert vals[0, 0] == pytest.approx(3.5, abs=1e-12)
+    assert vals[1, 0] == pytest.approx(12.0, abs=1e-12)
+    assert vals[2, 0] == pytest.approx(7.0, abs=1e-12)
+    assert np.allclose(vals[:, 1], 2.0)
 
 
 def test_restart_bit_for_bit_serial():

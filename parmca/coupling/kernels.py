@@ -1,0 +1,74 @@
+"""numba kernels of the matching-line contacts (one loop over contacts, fixed order)."""
+from __future__ import annotations
+
+from numba import njit
+
+
+@njit(cache=True)
+def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, weights, nodes, reaction):
+    """Forces of the matching-line contacts on their automata and, opposite, on the grid.
+
+    Contact c acts on automaton ``li[c]`` like one half of an MCA pair of normal
+    ``cn[c]`` (automaton -> contact point): force ``S (sigma n + tau t)``, torque
+    ``q S tau``, and its share of the averaged stress. The reaction ``-S (sigma n + tau t)``
+    is spread on the grid nodes ``nodes[c, :]`` with the interpolation weights
+    ``weights[c, :]`` that carry the grid's motion to the contact point (the transpose,
+    so that the power exchanged is the same on both sides).
+    """
+    reaction[:, :] = 0.0
+    for c in range(nc):
+        a = li[c]
+        nx = cn[c, 0]
+        nz = cn[c, 1]
+        s = sig[c]
+        t = tau[c]
+        fx = cS[c] * (s * nx - t * nz)
+        fz = cS[c] * (s * nz + t * nx)
+        force[a, 0] += fx
+        force[a, 1] += fz
+        torque[a] += cq[c] * cS[c] * t
+        w = qs_over_a[c]
+        st5[a, 0] += w * (s * nx * nx - t * nx * nz)
+        st5[a, 1] += w * (s * nz * nz + t * nx * nz)
+        st5[a, 2] += w * (s * nx * nz + 0.5 * t * (nx * nx - nz * nz))
+        st5[a, 3] = 3.0 * st5[a, 4] - st5[a, 0] - st5[a, 1]
+        for j in range(4):
+            reaction[nodes[c, j], 0] -= weights[c, j] * fx
+            reaction[nodes[c, j], 1] -= weights[c, j] * fz
+
+
+@njit(cache=True)
+def contact_strain(nc, li, cn, cq, s_over_a, weights, nodes, vnode, kin, mat, dt, dr, dl, dth, st5):
+    """Elongation and shear increments of the contacts; their share of the automata's
+    volumetric strain (and mean stress), as :func:`parmca.mca.kernels.mean_strain` does
+    for pairs: the automaton takes the whole elongation of its half pair."""
+    for c in range(nc):
+        a = li[c]
+        vx = 0.0
+        vz = 0.0
+        for j in range(4):
+            vx += weights[c, j] * vnode[nodes[c, j], 0]
+            vz += weights[c, j] * vnode[nodes[c, j], 1]
+        dvx = vx - kin[a, 2]
+        dvz = vz - kin[a, 3]
+        nx = cn[c, 0]
+        nz = cn[c, 1]
+        dr[c] = (dvx * nx + dvz * nz) * dt
+        dl[c] = (-dvx * nz + dvz * nx - cq[c] * kin[a, 4]) * dt
+        d = s_over_a[c] * dr[c]
+        dth[a] += d
+        st5[a, 4] += mat[a, 1] * d
+
+
+@njit(cache=True)
+def contact_stress(nc, li, ck, mat, dth, dr, dl, sig, tau):
+    """Many-body response of the contacts: ``d sigma = k dr + D K d theta``, ``d tau = k dl``.
+
+    ``k = 2 G / q`` is the stiffness of the automaton's half of a pair; the whole
+    mean-stress term is the automaton's (the grid side has its own stress). Under a
+    uniform strain this gives the traction of Hooke's law on the matching line.
+    """
+    for c in range(nc):
+        a = li[c]
+        sig[c] += ck[c] * dr[c] + mat[a, 2] * mat[a, 1] * dth[a]
+        tau[c] += ck[c] * dl[c]

@@ -1,0 +1,233 @@
+"""A vertical matching line between the Wilkins grid and the movable cellular automata.
+
+Interface treatment
+-------------------
+The grid ends at the line x = x_m and the automata begin there, so no material is
+counted twice (for square packing the cells tile the half-plane exactly; hexagonal
+rows alternate a quarter cell over and short of the line, the same on average).
+Every automaton of the column next to the line loses, compared with the interior, the
+pairs whose partner sites lie across the line. Each such missing pair is replaced by a
+*contact*: the automaton's own half of the pair (stiffness ``2G/q``, contact length S,
+normal n towards the missing site, contact point at ``q n`` from the centre), whose
+other end moves with the grid: the contact-point velocity is the bilinear interpolation
+(extrapolation by a quarter cell for hexagonal rows) of the velocities of the two node
+columns next to the line. The contact's force acts on the automaton and, opposite, on
+those grid nodes through the transposed weights, which conserves momentum exactly and
+exchanges the same power on both sides.
+
+Because each contact restores exactly the term the missing pair contributed to
+``sum_j q S n n / A = I`` and its response is ``k dr + D K dtheta``, a uniform strain
+across the line gives the same stresses on both sides (the MCA patch test holds for the
+interfacial automata) and the traction of Hooke's law on the grid boundary; this is
+what makes the line invisible to waves. The contacts stay linked (the matching line
+itself does not break).
+
+Step order (the paper's five steps, in one leapfrog with a common time step):
+
+1. grid stresses -> node forces; MCA pair forces (at t_n);
+2. :meth:`exchange_forces`: contact forces on the automata; their reactions sent to
+   the grid rank and added to the interface node forces (paper steps 2 and 5);
+3. both regions advance velocities to t_{n+1/2};
+4. :meth:`exchange_velocities`: the two interface node columns' velocities sent to the
+   MCA rank (paper step 3);
+5. positions to t_{n+1}; grid stresses; MCA pair increments, with the contacts'
+   increments entering the interfacial automata's volumetric strain
+   (:meth:`on_mean_strain`, paper step 4).
+
+With automata smaller than the grid pitch (``dx = m d``) the contacts of the column
+next to the line fall between nodes and are interpolated along the grid edge (the
+paper's Fig. 1a); both regions then advance with the automata's (smaller) stable step.
+
+Only two ranks take part: the owner of the grid node columns next to the line and the
+owner of the automata next to it. They exchange ``2 (nz+1)`` force and velocity
+vectors per step with non-blocking messages.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from mpi4py import MPI
+
+from ..mca.packing import centres, geometry
+from . import kernels as K
+
+_TAG_FORCE = 301
+_TAG_VELOCITY = 302
+
+
+def lattice_directions(packing: str) -> np.ndarray:
+    """Unit vectors to the linked neighbours of an automaton in the perfect packing."""
+    step = 90.0 if packing == "square" else 60.0
+    ang = np.deg2rad(np.arange(0.0, 360.0, step))
+    return np.column_stack([np.cos(ang), np.sin(ang)])
+
+
+class MatchingLineCoupling:
+    """The coupling of one matching line (collective construction over the run's ranks).
+
+    Parameters
+    ----------
+    model : parmca.model.Model
+    line : parmca.layout.MatchingLine
+    index : int
+        Number of the line (message tags).
+    """
+
+    def __init__(self, model, line, index: int = 0):
+        case = model.case
+        self.comm = model.comm
+        self.line = line
+        self.index = index
+        rank = self.comm.Get_rank()
+        self.is_grid = rank == line.grid_rank
+        self.is_mca = rank == line.mca_rank
+        grid_ext = next(r for r in model.layout.regions if r.name == "grid")
+        mca_ext = next(r for r in model.layout.regions if r.name == "mca")
+        self.nx = grid_ext.columns
+        self.nz = int(grid_ext.items_per_column)
+        dx = case.grid.dx
+        z0 = -case.medium.depth
+        left = line.grid_side == "left"
+        #: global node columns next to the line (inner one first, then the line's own)
+        self.node_columns = (self.nx - 1, self.nx) if left else (1, 0)
+        x_line = line.x
+        x_inner = x_line - dx if left else x_line + dx
+        self.block = (2, self.nz + 1)
+        nn = 2 * (self.nz + 1)
+
+        # -- the contacts (every rank computes them; only the MCA rank keeps them) ----
+        d = case.mca.d
+        geo = geometry(case.mca.packing, d)
+        ncols = mca_ext.columns
+        col = 0 if left else ncols - 1
+        gid, xa, za, _, _ = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, z0, 0.0, col, col + 1)
+        tol = 1e-9 * max(1.0, d)
+        rows = []
+        for g, x, z in zip(gid, xa, za):
+            for n in lattice_directions(case.mca.packing):
+                sx, sz = x + d * n[0], z + d * n[1]
+                across = sx < x_line - tol if left else sx > x_line + tol
+                if across and z0 - tol <= sz <= tol:
+                    rows.append((g, x, z, n[0], n[1]))
+        rows = np.array(rows, dtype=float).reshape(-1, 5)
+        self.gid = rows[:, 0].astype(np.int64)
+        self.n = np.ascontiguousarray(rows[:, 3:5])
+        cx = rows[:, 1] + geo.q * rows[:, 3]
+        cz = rows[:, 2] + geo.q * rows[:, 4]
+        nc = len(rows)
+        self.nc = nc
+        # bilinear weights on the node block: column 0 = inner, 1 = on the line
+        xi = (cx - x_inner) / (x_line - x_inner)
+        sz = np.clip((cz - z0) / dx, 0.0, self.nz)
+        kz = np.clip(np.floor(sz).astype(np.int64), 0, self.nz - 1)
+        eta = sz - kz
+        self.nodes = np.stack([kz, (self.nz + 1) + kz, kz + 1, (self.nz + 1) + kz + 1], axis=1).astype(np.int64)
+        self.weights = np.ascontiguousarray(np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta,
+                                                      xi * eta], axis=1))
+        mats = case.material_list()
+        midx = case.material_at(rows[:, 1], rows[:, 2]) if nc else np.zeros(0, np.int64)
+        G = np.array([m.rho * m.vs ** 2 for m in mats])[midx] if nc else np.zeros(0)
+        self.S = np.full(nc, geo.contact)
+        self.q = np.full(nc, geo.q)
+        self.k = 2.0 * G / geo.q
+        self.qs_over_a = self.q * self.S / geo.area
+        self.s_over_a = self.S / geo.area
+        self.sig = np.zeros(nc)
+        self.tau = np.zeros(nc)
+        self.dr = np.zeros(nc)
+        self.dl = np.zeros(nc)
+        self._reaction = np.zeros((nn, 2))
+        self._vnode = np.zeros((nn, 2))
+        self._recv_force = np.zeros((nn, 2))
+        self._li = None
+        self._li_key = None
+        self._req = []
+        self.grid = model.solvers.get("grid") if self.is_grid else None
+        self.mca = model.solvers.get("mca") if self.is_mca else None
+        if self.is_grid:
+            self._grid_cols = [self.grid.local_node_index(c) for c in self.node_columns]
+        if self.is_mca:
+            self.mca.interface = self
+
+    # -- helpers -------------------------------------------------------------------
+    def _local_indices(self):
+        key = self.mca.n_searches
+        if self._li_key != key:
+            li = self.mca.local_index(self.gid)
+            if np.any(li < 0):
+                raise RuntimeError("an automaton of the matching line left the rank that owns the line; "
+                                   "the interfacial column must stay within the first MCA strip")
+            self._li = li.astype(np.int64)
+            self._li_key = key
+        return self._li
+
+    def _grid_block(self, array):
+        """(2 (nz+1), 2) view-copy of the two interface node columns of a grid node array."""
+        return np.concatenate([array[c] for c in self._grid_cols])
+
+    # -- the step --------------------------------------------------------------------
+    def exchange_forces(self) -> None:
+        """Contact forces on the automata and their reactions on the interface nodes."""
+        reqs = []
+        if self.is_mca:
+            li = self._local_indices()
+            m = self.mca
+            K.contact_forces(self.nc, li, self.n, self.S, self.q, self.qs_over_a, self.sig, self.tau, m.force,
+                             m.torque, m._st5, self.weights, self.nodes, self._reaction)
+            if not self.is_grid:
+                reqs.append(self.comm.Isend(self._reaction, dest=self.line.grid_rank,
+                                            tag=_TAG_FORCE + 10 * self.index))
+            # the velocities of the next exchange may arrive while this rank works
+            if not self.is_grid:
+                self._req_v = self.comm.Irecv(self._vnode, source=self.line.grid_rank,
+                                              tag=_TAG_VELOCITY + 10 * self.index)
+        if self.is_grid:
+            if self.is_mca:
+                reaction = self._reaction
+            else:
+                self.comm.Recv(self._recv_force, source=self.line.mca_rank, tag=_TAG_FORCE + 10 * self.index)
+                reaction = self._recv_force
+            nz1 = self.nz + 1
+            for b, c in enumerate(self._grid_cols):
+                self.grid.node_force[c] += reaction[b * nz1:(b + 1) * nz1]
+        MPI.Request.Waitall(reqs)
+
+    def exchange_velocities(self) -> None:
+        """Hand the new interface node velocities to the MCA side."""
+        if self.is_grid:
+            v = self._grid_block(self.grid.node_velocity)
+            if self.is_mca:
+                self._vnode[...] = v
+            else:
+                self.comm.Send(np.ascontiguousarray(v), dest=self.line.mca_rank,
+                               tag=_TAG_VELOCITY + 10 * self.index)
+        if self.is_mca and not self.is_grid:
+            self._req_v.Wait()
+
+    def on_mean_strain(self, solver, dt: float) -> None:
+        """Called by the MCA solver between its volumetric strain and its pair responses."""
+        li = self._local_indices()
+        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, self.weights, self.nodes, self._vnode,
+                         solver._kin, solver._mat, dt, self.dr, self.dl, solver._dth, solver._st5)
+        K.contact_stress(self.nc, li, self.k, solver._mat, solver._dth, self.dr, self.dl, self.sig, self.tau)
+
+    # -- restart and diagnostics ---------------------------------------------------------
+    def get_state(self) -> dict:
+        return {"sig": self.sig.copy(), "tau": self.tau.copy()} if self.is_mca else {}
+
+    def set_state(self, state: dict) -> None:
+        if self.is_mca:
+            self.sig[...] = state["sig"]
+            self.tau[...] = state["tau"]
+
+    def stored_energy(self) -> float:
+        """Elastic energy held by the contacts, ``S (sigma^2 + tau^2) / (2k)`` summed (local)."""
+        if not self.is_mca or self.nc == 0:
+            return 0.0
+        return float(np.sum(self.S * (self.sig ** 2 + self.tau ** 2) / (2.0 * self.k)))
+
+
+def build_couplings(model) -> list:
+    """One :class:`MatchingLineCoupling` per matching line of the layout."""
+    return [MatchingLineCoupling(model, line, k) for k, line in enumerate(model.layout.matching_lines)]
