@@ -100,6 +100,15 @@ def region_boundaries(case, name: str) -> dict:
     return b
 
 
+def grid_traction_axis(side: str, component: str) -> tuple[str, float]:
+    """Axis and sign of a plane-wave traction on the grid for the case convention:
+    'normal' pushes into the medium, 'tangential' acts along +z on the left and right
+    sides and along +x on the top and bottom (the MCA solver's convention)."""
+    if component == "normal":
+        return {"left": ("x", 1.0), "right": ("x", -1.0), "bottom": ("z", 1.0), "top": ("z", -1.0)}[side]
+    return ("z", 1.0) if side in ("left", "right") else ("x", 1.0)
+
+
 class RegionStep:
     """The phase methods of one region solver under the names the time loop uses."""
 
@@ -230,7 +239,8 @@ class Model:
                 forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
                                     magnitude=s.magnitude, stf=time_function(s)))
             else:
-                waves.append(PlaneWave(side=s.side, component=s.component, magnitude=s.magnitude,
+                axis, sign = grid_traction_axis(s.side, s.component)
+                waves.append(PlaneWave(side=s.side, component=axis, magnitude=sign * s.magnitude,
                                        stf=time_function(s)))
             order.append(k)
         self._source_owner["grid"] = order
@@ -259,8 +269,8 @@ class Model:
                 forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
                                     magnitude=s.magnitude, stf=time_function(s)))
             else:
-                waves.append(PlaneWave(side=s.side, component=s.component, magnitude=s.magnitude,
-                                       stf=time_function(s)))
+                waves.append(PlaneWave(side=s.side, component="normal" if s.component == "normal" else "shear",
+                                       magnitude=s.magnitude, stf=time_function(s)))
             order.append(k)
         self._source_owner["mca"] = order
         return MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)

@@ -120,3 +120,22 @@ def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None,
     log.info("output: %s", path)
     log.info("plot it: python postprocess/figures.py %s", path)
     return 0 if finished else EXIT_STOPPED
+
+
+def simulate(case, comm, progress_interval: float = 1e9):
+    """Run a validated case in memory, without output files (tests, notebooks).
+
+    Returns
+    -------
+    stepper : parmca.stepper.Stepper
+        ``stepper.trace`` (nrec, nt, 2), ``stepper.trace_time`` (nt,) and
+        ``stepper.source_force`` (nsrc, nt, 2) are filled on rank 0;
+        ``stepper.model`` holds the solvers.
+    """
+    from .model import Model
+    from .stepper import Stepper
+
+    model = Model(case, comm)
+    stepper = Stepper(model, runfile=None, progress_interval=progress_interval)
+    stepper.run()
+    return stepper

@@ -141,7 +141,8 @@ class Source:
     width: float = setting(0.0, unit="m", doc="width over which a force is spread (0: one node)", ge=0.0)
     direction: tuple[float, ...] = setting((0.0, -1.0), doc="unit vector (x, z) of the force")
     side: str = setting("left", doc="side a plane wave enters from", choices=SIDES)
-    component: str = setting("normal", doc="plane wave: 'normal' (P) or 'tangential' (S) traction",
+    component: str = setting("normal", doc="plane wave: 'normal' (P, positive pushes into the medium) or "
+                             "'tangential' (S, along +z on left/right sides, +x on top/bottom)",
                              choices=("normal", "tangential"))
     magnitude: float = setting(1.0e6, unit="N/m", doc="peak force per unit thickness (plane wave: traction in Pa)")
     time_function: str = setting("ricker", doc="time history", choices=TIME_FUNCTIONS)

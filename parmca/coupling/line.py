@@ -149,6 +149,8 @@ class MatchingLineCoupling:
             self._grid_cols = [self.grid.local_node_index(c) for c in self.node_columns]
         if self.is_mca:
             self.mca.interface = self
+            # the contacts fill these lattice slots: no free-surface correction there
+            self.mca.register_interface_slots(self.gid, self.n)
 
     # -- helpers -------------------------------------------------------------------
     def _local_indices(self):
