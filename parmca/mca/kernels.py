@@ -27,8 +27,12 @@ BROKEN = 2
 
 
 @njit(cache=True)
-def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, torque):
-    """Forces, torques and averaged stress of the owned automata from the pair state."""
+def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, torque, cinv, sflag):
+    """Forces, torques and averaged stress of the owned automata from the pair state.
+
+    Automata with ``sflag`` (free-surface layer) report ``sym(T C)``, ``T`` the sum over
+    their present pairs and ``C = cinv`` the inverse of ``(q S/A) sum_present n n``
+    (see :mod:`.surface`); the others ``sym(T)`` as before."""
     for i in range(n_own):
         fx = 0.0
         fz = 0.0
@@ -36,6 +40,7 @@ def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, to
         sxx = 0.0
         szz = 0.0
         sxz = 0.0
+        asym = 0.0
         for e in range(ptr[i], ptr[i + 1]):
             c = ent[e]
             if c >= 0:
@@ -54,25 +59,47 @@ def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, to
             sxx += s * nx * nx - t * nx * nz
             szz += s * nz * nz + t * nx * nz
             sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+            asym += t
         force[i, 0] = S * fx
         force[i, 1] = S * fz
         torque[i] = q * S * tq
-        sxx *= qs_over_a
-        szz *= qs_over_a
-        sxz *= qs_over_a
-        st5[i, 0] = sxx
-        st5[i, 1] = szz
-        st5[i, 2] = sxz
-        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+        _store_stress(i, sxx, szz, sxz, asym, qs_over_a, st5, cinv, sflag)
 
 
 @njit(cache=True)
-def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5):
+def _store_stress(i, sxx, szz, sxz, asym, qs_over_a, st5, cinv, sflag):
+    """st5[i, 0:4] from the pair sums. ``T = sum t (x) n`` has the symmetric part
+    (sxx, szz, sxz) and ``T_zx - T_xz = sum tau`` (= asym); surface automata get
+    ``sym(T C)`` (C symmetric)."""
+    sxx *= qs_over_a
+    szz *= qs_over_a
+    sxz *= qs_over_a
+    if sflag[i]:
+        h = 0.5 * asym * qs_over_a
+        txz = sxz - h
+        tzx = sxz + h
+        cxx = cinv[i, 0]
+        czz = cinv[i, 1]
+        cxz = cinv[i, 2]
+        a = sxx * cxx + txz * cxz
+        b = tzx * cxz + szz * czz
+        sxz = 0.5 * (sxx * cxz + txz * czz + tzx * cxx + szz * cxz)
+        sxx = a
+        szz = b
+    st5[i, 0] = sxx
+    st5[i, 1] = szz
+    st5[i, 2] = sxz
+    st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+
+
+@njit(cache=True)
+def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5, cinv, sflag):
     """Averaged stress only (used before plasticity / fracture checks)."""
     for i in range(n_own):
         sxx = 0.0
         szz = 0.0
         sxz = 0.0
+        asym = 0.0
         for e in range(ptr[i], ptr[i + 1]):
             c = ent[e]
             p = c if c >= 0 else -c - 1
@@ -83,13 +110,8 @@ def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5):
             sxx += s * nx * nx - t * nx * nz
             szz += s * nz * nz + t * nx * nz
             sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
-        sxx *= qs_over_a
-        szz *= qs_over_a
-        sxz *= qs_over_a
-        st5[i, 0] = sxx
-        st5[i, 1] = szz
-        st5[i, 2] = sxz
-        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+            asym += t
+        _store_stress(i, sxx, szz, sxz, asym, qs_over_a, st5, cinv, sflag)
 
 
 @njit(cache=True)
@@ -178,14 +200,15 @@ def pair_kinematics(npairs, pa, pb, kin, pn, pr, pdr, pdl, q, dt):
 
 
 @njit(cache=True)
-def mean_strain(n_own, ptr, ent, pa, pb, pdr, pr, pstate, mat, s_over_a, two_q, dth, st5):
+def mean_strain(n_own, ptr, ent, pa, pb, pdr, pr, pstate, mat, s_over_a, two_q, alpha, dth, st5):
     """Volumetric strain increment of each owned automaton and its mean stress.
 
     ``dth_i = (S/A) sum_j w_ij dr_ij`` over linked pairs and unlinked pairs in contact,
     with ``w_ij = G_j/(G_i + G_j)`` the share of the pair elongation taken by automaton i
     when the pair acts as two springs 2G_i/q, 2G_j/q in series (1/2 for equal
     materials, so dth = (q S/A) sum dr/d = trace of a uniform strain increment).
-    ``sigma_mean += K dth`` (same step: no lag).
+    ``sigma_mean += K dth`` (same step: no lag). Free-surface automata scale the sum
+    by ``alpha_i`` (1 in the bulk; see :mod:`.surface`).
     """
     for i in range(n_own):
         gi = mat[i, 0]
@@ -202,6 +225,8 @@ def mean_strain(n_own, ptr, ent, pa, pb, pdr, pr, pstate, mat, s_over_a, two_q, 
                 go = mat[o, 0]
                 acc += pdr[p] * go / (gi + go)
         d = s_over_a * acc
+        if alpha[i] != 1.0:
+            d *= alpha[i]
         dth[i] = d
         st5[i, 4] += mat[i, 1] * d
 
@@ -306,13 +331,14 @@ def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, p
 
 
 @njit(cache=True)
-def elastic_energy(npairs, n_own, pa, pb, psig, ptau, mat, st5, q, S, A):
+def elastic_energy(npairs, n_own, pa, pb, psig, ptau, mat, st5, q, S, A, alpha):
     """Stored elastic energy of the pairs whose a-end is owned plus the owned mean-stress term.
 
     ``E = sum_pairs S (p^2 + tau^2) / (2k) + sum_i D_i A sigma_mean_i^2 / (2 K_i)`` with
     ``p = sigma - w_a D_a sigma_mean_a - w_b D_b sigma_mean_b`` (the pair-spring part).
     Exact (the potential of which the forces are the gradient) for the linear bonded
-    model: W = sum_pairs (k S/2) (dr^2 + dl^2) + sum_i (D_i K_i A/2) theta_i^2.
+    model: W = sum_pairs (k S/2) (dr^2 + dl^2) + sum_i (D_i K_i A/2) theta_i^2 / alpha_i
+    (alpha_i the free-surface factor, 1 in the bulk).
     """
     e = 0.0
     for p in range(npairs):
@@ -328,7 +354,7 @@ def elastic_energy(npairs, n_own, pa, pb, psig, ptau, mat, st5, q, S, A):
         e += S * (pp * pp + ptau[p] * ptau[p]) / (2.0 * k)
     for i in range(n_own):
         if mat[i, 1] > 0.0:
-            e += mat[i, 2] * A * st5[i, 4] * st5[i, 4] / (2.0 * mat[i, 1])
+            e += mat[i, 2] * A * st5[i, 4] * st5[i, 4] / (2.0 * mat[i, 1] * alpha[i])
     return e
 
 

@@ -24,6 +24,11 @@ force tau_ij (Pa, TENSION POSITIVE), contact length S and q = d/2. Per step:
   ``W = sum_pairs S (p^2 + tau^2)/(2k) + sum_i D_i A sigma_mean_i^2/(2 K_i)``
   (p = sigma minus its mean-stress part); that is what :meth:`energies` reports as
   "elastic" (not accumulated work).
+* Free surface (``MCASpec.surface_correction``, off by default): automata with missing
+  lattice slots scale their volumetric strain by a factor ``alpha_i`` calibrated on
+  the uniform traction-free state (stored energy ``D A sigma_mean^2/(2 K alpha)``, still
+  conservative) and report ``sym(T M^-1)`` as averaged stress; slots filled by a
+  coupling (:meth:`register_interface_slots`) count as present. See :mod:`.surface`.
 * Plasticity (von Mises, automaton level), fracture (Drucker-Prager per pair) and
   unlinked contacts (compression only + Coulomb friction): see :mod:`.kernels`.
 
@@ -66,6 +71,7 @@ from mpi4py import MPI
 from . import kernels as K
 from .ghosts import GhostPlan
 from .packing import centres, geometry
+from .surface import slot_index, surface_terms
 from .spec import MATERIAL_FIELDS, Force, MCASpec, PlaneWave, evaluate_material
 
 #: columns of the automaton migration record
@@ -138,6 +144,8 @@ class MCASolver:
         self._sample_cache = None
         #: matching-line coupling (``parmca.coupling``) or None; see :meth:`update_pairs`
         self.interface = None
+        #: (gid, slot) of the lattice slots a coupling fills (see register_interface_slots)
+        self._interface_slots = set()
         self._groups = [None, ((0.0, 0.0), None)]  # group 1 = held (fixed)
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
@@ -376,6 +384,7 @@ class MCASolver:
             return np.where(ok, order[pos], -1)
 
         self._lookup = lookup
+        self._surface_setup()
         # existing pairs: dedupe, keep those touching an owned automaton
         pg = pairs[:, 0:2].astype(np.int64)
         key = pg[:, 0] * self.n_global + pg[:, 1]
@@ -419,6 +428,38 @@ class MCASolver:
         lb = np.concatenate([lb, cj])
         key = np.concatenate([key, ckey])
         self._install_pairs(pairs, la, lb, key)
+
+    def _surface_setup(self):
+        """Free-surface factors of the owned automata (from their gids; see :mod:`.surface`)."""
+        if self.spec.surface_correction:
+            self._alpha, self._cinv, self._sflag = surface_terms(
+                self.spec.packing, self.geo, self.ncols, self.nrows, self._gid[:self.n_own],
+                self._mat[:self.n_own], self._interface_slots)
+        else:
+            n = self.n_own
+            self._alpha = np.ones(n)
+            self._cinv = np.zeros((n, 3))
+            self._sflag = np.zeros(n, np.int8)
+
+    def register_interface_slots(self, gids, directions):
+        """Declare lattice slots filled by a coupling's contacts (not free surface).
+
+        Parameters
+        ----------
+        gids : (m,) automaton gids
+        directions : (m, 2) unit vectors from each automaton towards the slot
+
+        The free-surface correction (:mod:`.surface`) treats these slots as present; an
+        automaton with any registered slot is left uncorrected (the coupling adds its
+        contacts' share of ``_dth`` and ``_st5`` with the bulk coefficients). Local
+        (non-collective); call it on the rank that owns the automata.
+        """
+        gids = np.asarray(gids, np.int64).ravel()
+        slots = slot_index(self.spec.packing, directions)
+        if slots.size != gids.size:
+            raise ValueError("register_interface_slots: one direction per gid")
+        self._interface_slots.update(zip(gids.tolist(), slots.tolist()))
+        self._surface_setup()
 
     def _install_pairs(self, pairs, la, lb, key):
         n_own = self.n_own
@@ -598,7 +639,7 @@ class MCASolver:
         g = self.geo
         self._t = t
         K.pair_forces(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau, g.contact, g.q,
-                      g.q * g.contact / g.area, self._st5, self.force, self.torque)
+                      g.q * g.contact / g.area, self._st5, self.force, self.torque, self._cinv, self._sflag)
         for f, (li, w) in zip(self._forces, self._src_local):
             if li.size:
                 amp = f.magnitude * float(f.stf(t))
@@ -612,7 +653,7 @@ class MCASolver:
         if self.track_energy:
             self._plan.exchange(self._st5)  # ghosts' mean stress enters the pair energy
             self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
-                                          self._mat, self._st5, g.q, g.contact, g.area)
+                                          self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
 
     def advance_velocity(self, dt):
         """v(n-1/2) -> v(n+1/2) from ``force + extra_force`` (damping, prescribed groups)."""
@@ -636,7 +677,7 @@ class MCASolver:
         K.pair_kinematics(self._npairs, self._pa, self._pb, self._kin, self._pn, self._pr, self._pdr, self._pdl,
                           g.q, dt)
         K.mean_strain(self.n_own, self._ptr, self._ent, self._pa, self._pb, self._pdr, self._pr, self._pstate,
-                      self._mat, g.contact / g.area, two_q, self._dth, self._st5)
+                      self._mat, g.contact / g.area, two_q, self._alpha, self._dth, self._st5)
         if self.interface is not None:
             # matching-line contacts add their share to the volumetric strain of the
             # interfacial automata before the pair responses use it
@@ -646,7 +687,7 @@ class MCASolver:
                       self._dth, g.q, two_q, self._psig, self._ptau)
         if self._plastic or self._fracture:
             K.averaged_stress(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau,
-                              g.q * g.contact / g.area, self._st5)
+                              g.q * g.contact / g.area, self._st5, self._cinv, self._sflag)
             self._plan.exchange(self._st5)
             nb = K.plastic_fracture(self._npairs, self._pa, self._pb, self._pn, self._psig, self._ptau,
                                     self._pstate, self._pbroke, self._st5, self._mat, self._plastic, self._fracture)

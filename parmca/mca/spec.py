@@ -81,6 +81,11 @@ class MCASpec:
         Neighbour-search skin as a fraction of ``d``: pairs are searched within
         ``d (1 + skin)``, the search (and migration) is redone when an automaton has
         moved more than ``skin d / 2`` since the last one.
+    surface_correction : bool
+        Free-surface correction of the automata with missing lattice slots (volumetric
+        strain factor and averaged stress, see :mod:`parmca.mca.surface`); False gives
+        the plain pair sums (default: the correction is exact for a uniform
+        traction-free state but did not improve Lamb's problem, see the module).
     """
 
     packing: str = "hex"
@@ -100,6 +105,7 @@ class MCASpec:
     absorbing_width: float = 0.0
     absorbing_reflection: float = 1e-3
     skin: float = 0.25
+    surface_correction: bool = False
 
     def __post_init__(self):
         if self.packing not in PACKINGS:

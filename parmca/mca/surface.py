@@ -1,0 +1,171 @@
+"""Free-surface correction of boundary automata (missing lattice slots).
+
+An automaton of the outer layer of the packing lacks the pairs whose partner sites
+lie outside the region ("missing slots"). Two automaton-level quantities are sums over
+pairs that assume all slots are present:
+
+* the volumetric strain ``d theta_i = (S/A) sum_j w_ij dr_ij``. For a uniform strain
+  ``eps`` this is ``M_i : eps`` with ``M_i = (q S/A) sum_present n n``; ``M = I`` only
+  in the bulk. Top row: square ``M = diag(1, 1/2)``, hex ``M = diag(5/6, 1/2)``.
+* the averaged stress ``(1/A) sum_j q S t_j (x) n_j`` (t_j the pair traction): for
+  exact pair tractions ``t_j = sigma n_j`` it equals ``sigma M_i``.
+
+Volumetric strain (conservative scalar correction)
+--------------------------------------------------
+Write the automaton's mean-stress energy as a function of ``P_i = sum_j w_ij dr_ij``:
+``W_i = (D K A / 2) theta_i^2 / alpha_i`` with ``theta_i = alpha_i (S/A) P_i``. Then
+``dW_i/d dr_ij = S w_ij D K theta_i``: the pair response keeps exactly its bulk form
+``d sigma = k dr + w_ij D_i K_i d theta_i + w_ji D_j K_j d theta_j`` (sigma_ij =
+sigma_ji), the forces stay the gradient of one stored energy for ANY ``alpha_i > 0``
+(the model stays conservative; the stored energy reported by :meth:`energies` carries
+the ``1/alpha`` factor), and the bulk (``alpha = 1``) is unchanged bit for bit.
+
+``alpha_i`` is fixed by the traction-free condition: with outward surface normal
+``nu`` (direction of the sum of the missing slots' unit vectors) and tangent ``t``, the
+uniform plane strains that leave the surface traction-free (``sigma nu = 0``) are
+``eps = e (t t - kappa nu nu)``, ``kappa = lambda/(lambda + 2G)`` (``lambda = K - 2G/3``);
+requiring ``theta = tr eps`` for them gives
+
+    ``alpha_i = (1 - kappa) / (M_i : t t - kappa M_i : nu nu)``.
+
+Derivation as a static condensation (square top row, where it is exact without
+assumption): give the missing face a virtual half pair of stiffness ``2G/q`` whose
+elongation ``e`` is a free internal degree of freedom of the cell; minimising
+``(S/2)(2G/q) e^2 + (D K A/2) theta^2`` with ``theta = (S/A)(P + e)`` gives zero
+normal traction on the face and ``theta = (S/A) P / (1 + beta)``,
+``beta = S D K q / (2 G A)``, i.e. ``alpha = 1/(1+beta) = 4G/(lambda + 4G)``, which is
+the formula above for ``M = diag(1, 1/2)``. For the hex top row the free surface of
+the continuum is flat, not the zigzag of the missing faces, so the condition is
+imposed on the flat surface (the formula above); at ``nu = 1/4`` it gives
+``alpha = 1`` (the uncorrected sum happens to be exact there).
+
+Averaged stress (output, plasticity, fracture)
+----------------------------------------------
+``sigma_i = sym(T_i M_i^{-1})`` with ``T_i = (q S/A) sum_present t_j (x) n_j``: the
+present pairs are mapped to the identity in the directions that exist; for exact pair
+tractions it returns ``sigma`` whatever the missing slots (``M_i`` is invertible for
+every automaton of a region at least two automata wide and high). For a traction-free
+uniform state both packings' top rows then report the continuum stress exactly.
+
+Slots that a matching-line coupling fills with its contacts
+(:meth:`MCASolver.register_interface_slots`) are present, not missing. An automaton
+with any registered slot is left uncorrected (``alpha = 1``, ``C = I``): the coupling
+adds its contacts' volumetric strain and averaged stress after the solver's sums with
+coefficient 1, and a partial correction would break the conservative form there (one
+corner automaton per matching line, the one at the free surface).
+
+Corner automata (on a column side and a row side of the region) are left uncorrected:
+with two free faces there is no uniform traction-free state to calibrate on. Crack
+faces (pairs broken by fracture) are NOT corrected: the slots are those of the
+initial lattice.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+#: cap on alpha: a factor above 1 stiffens the automaton's volumetric term and would
+#: raise the highest eigenfrequency above the time-step rule (vertical sides of the
+#: hex packing, where half the slots are missing in every other row, would need 2)
+ALPHA_MAX = 1.2
+
+
+def lattice_angles(packing: str) -> np.ndarray:
+    """Angles (rad) of the lattice slots: square 0, 90, 180, 270 deg; hex 0, 60, .. 300."""
+    step = 90.0 if packing == "square" else 60.0
+    return np.deg2rad(np.arange(0.0, 360.0, step))
+
+
+def slot_index(packing: str, directions) -> np.ndarray:
+    """Slot number of each unit vector (n, 2) (nearest lattice direction)."""
+    d = np.atleast_2d(np.asarray(directions, float))
+    ns = 4 if packing == "square" else 6
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    return np.mod(np.rint(ang / (2 * math.pi / ns)).astype(np.int64), ns)
+
+
+def neighbour_site(packing: str, col, row, slot):
+    """(col, row) of the lattice site in direction ``slot`` (rows counted from the top)."""
+    col = np.asarray(col, np.int64)
+    row = np.asarray(row, np.int64)
+    if packing == "square":
+        dc = np.array([1, 0, -1, 0])[slot]
+        dr = np.array([0, -1, 0, 1])[slot]
+        return col + dc, row + dr
+    odd = row % 2
+    # 0: right, 1: up-right, 2: up-left, 3: left, 4: down-left, 5: down-right
+    dc = np.select([slot == 0, slot == 3, (slot == 1) | (slot == 5)], [1, -1, odd], odd - 1)
+    dr = np.select([(slot == 1) | (slot == 2), (slot == 4) | (slot == 5)], [-1, 1], 0)
+    return col + dc, row + dr
+
+
+def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
+    """Per-automaton correction of the automata ``gid`` (owned, local order).
+
+    Returns ``alpha`` (n,) (1 in the bulk), ``cinv`` (n, 3) xx, zz, xz of ``M^{-1}``
+    (identity in the bulk) and ``flag`` (n,) int8 (1 where corrected).
+    ``registered``: set of (gid, slot) filled by a coupling.
+    """
+    n = gid.size
+    alpha = np.ones(n)
+    cinv = np.zeros((n, 3))
+    cinv[:, 0] = 1.0
+    cinv[:, 1] = 1.0
+    flag = np.zeros(n, np.int8)
+    if n == 0:
+        return alpha, cinv, flag
+    col = gid // nrows
+    row = gid % nrows
+    side_c = (col == 0) | (col == ncols - 1)
+    side_r = (row == 0) | (row == nrows - 1)
+    # corners (on a column side and a row side) have two free faces: no uniform
+    # traction-free state to calibrate on, left uncorrected
+    cand = np.nonzero(side_c ^ side_r)[0]
+    if cand.size == 0:
+        return alpha, cinv, flag
+    ang = lattice_angles(packing)
+    nvec = np.column_stack([np.cos(ang), np.sin(ang)])
+    ns = ang.size
+    missing = np.zeros((cand.size, ns), bool)
+    for s in range(ns):
+        c2, r2 = neighbour_site(packing, col[cand], row[cand], np.full(cand.size, s))
+        missing[:, s] = (c2 < 0) | (c2 >= ncols) | (r2 < 0) | (r2 >= nrows)
+    reg = np.zeros(cand.size, bool)
+    if registered:
+        gset = {}
+        for g, s in registered:
+            gset.setdefault(int(g), set()).add(int(s))
+        for k, g in enumerate(gid[cand]):
+            ss = gset.get(int(g))
+            if ss:
+                reg[k] = True
+                for s in ss:
+                    missing[k, s] = False
+    w = geo.q * geo.contact / geo.area
+    sel = missing.any(axis=1) & ~reg
+    code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1)
+    idx = cand[sel]
+    for c in np.unique(code):
+        pres = ((c >> np.arange(ns)) & 1) == 0
+        nn = nvec[pres]
+        M = w * (nn[:, :, None] * nn[:, None, :]).sum(axis=0)
+        if abs(np.linalg.det(M)) < 1e-12:
+            continue  # a one-automaton-wide region: left uncorrected
+        Minv = np.linalg.inv(M)
+        ii = idx[code == c]
+        G, Kb = mat[ii, 0], mat[ii, 1]
+        lam = Kb - 2.0 * G / 3.0
+        kap = lam / (lam + 2.0 * G)
+        nu = nvec[~pres].sum(axis=0)
+        if np.hypot(*nu) < 1e-9:
+            a = np.full(ii.size, 2.0 / np.trace(M))  # no outward direction: isotropic estimate
+        else:
+            nu = nu / np.hypot(*nu)
+            t = np.array([-nu[1], nu[0]])
+            a = (1.0 - kap) / (t @ M @ t - kap * (nu @ M @ nu))
+        alpha[ii] = np.minimum(a, ALPHA_MAX)
+        cinv[ii] = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
+        flag[ii] = 1
+    return alpha, cinv, flag

@@ -1,0 +1,125 @@
+"""Free-surface correction of the MCA model (``MCASpec(surface_correction=True)``).
+
+Reference: plane-strain linear elasticity. A uniform strain that leaves the top
+surface traction-free, ``eps = e (x x - kappa z z)`` with ``kappa = lambda/(lambda+2G)``,
+has the uniform stress ``sigma_xx = 4 G (lambda + G)/(lambda + 2G) e``,
+``sigma_zz = sigma_xz = 0``, ``sigma_yy = lambda tr eps``, ``sigma_mean = K tr eps``. With
+the correction (parmca/mca/surface.py) the top-row automata report exactly this
+averaged stress and mean stress on both packings; without it they do not (control).
+The correction leaves the bulk untouched (patch test with the flag on) and keeps the
+model conservative (energy test with the flag on, plus a symmetric stiffness).
+"""
+import numpy as np
+import pytest
+
+from parmca.mca import MCASpec
+from parmca.mca.surface import neighbour_site
+from parmca.mca.testing import hooke_plane_strain, impose_displacement, make_solver, stiffness_matrix
+
+RHO, VS = 2000.0, 1000.0
+
+
+def vp_for(nu):
+    return VS * np.sqrt((2 - 2 * nu) / (1 - 2 * nu))
+
+
+def top_row_state(packing, nu, corr):
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-10, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
+                   surface_correction=corr)
+    s = make_solver(spec)
+    G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
+    lam = K - 2 * G / 3
+    e = 3e-9
+    eps = np.diag([e, -lam / (lam + 2 * G) * e])
+    impose_displacement(s, s.position.copy() @ eps.T)
+    s.compute_forces(0.0)
+    ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
+    col = s.gid // s.nrows
+    row = s.gid % s.nrows
+    top = (row == 0) & (col >= 2) & (col <= s.ncols - 3)
+    return s, ref, K * np.trace(eps), top
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
+def test_traction_free_state_top_row_stress(packing, nu):
+    s, ref, mean, top = top_row_state(packing, nu, True)
+    assert top.sum() >= 8
+    assert abs(ref[1]) < 1e-9 * abs(ref[0])
+    err = np.abs(s.stress[top] - ref).max() / np.abs(ref).max()
+    assert err < 1e-6, f"{packing} nu={nu}: top-row stress error {err:.2e}"
+    assert np.allclose(s.mean_stress[top], mean, rtol=1e-6, atol=0)
+    # the state is an equilibrium of the top row: no net force
+    assert np.abs(s.force[top]).max() < 1e-6 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_uncorrected_top_row_is_off(packing):
+    """Control: the plain pair sums miss the traction-free stress of the top row."""
+    s, ref, mean, top = top_row_state(packing, 0.1, False)
+    err = np.abs(s.stress[top] - ref).max() / np.abs(ref).max()
+    assert err > 0.05
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_missing_slots_match_initial_pairs(packing):
+    """The lattice slots of surface.py are the initial linked pairs."""
+    s = make_solver(MCASpec(packing=packing, d=1.0, x0=0, x1=7, z0=-7, z1=0, rho=RHO, vp=vp_for(0.25), vs=VS))
+    linked = np.zeros(s.n_own, int)
+    for i in range(s.n_own):
+        for e in range(s._ptr[i], s._ptr[i + 1]):
+            c = s._ent[e]
+            linked[i] += s._pstate[c if c >= 0 else -c - 1] == 1
+    col, row = s.gid // s.nrows, s.gid % s.nrows
+    cnt = np.zeros(s.n_own, int)
+    for sl in range(s.geo.coordination):
+        c2, r2 = neighbour_site(packing, col, row, np.full(col.size, sl))
+        cnt += (c2 >= 0) & (c2 < s.ncols) & (r2 >= 0) & (r2 < s.nrows)
+    assert np.array_equal(cnt, linked)
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_patch_with_correction(packing):
+    spec = MCASpec(packing=packing, d=0.5, x0=0, x1=6, z0=-6, z1=0, rho=RHO, vp=vp_for(0.3), vs=VS,
+                   surface_correction=True)
+    s = make_solver(spec)
+    eps = np.array([[4e-9, 1.5e-9], [1.5e-9, -2.5e-9]])
+    impose_displacement(s, s.position.copy() @ eps.T)
+    s.compute_forces(0.0)
+    G, K = RHO * VS ** 2, RHO * (vp_for(0.3) ** 2 - 4 / 3 * VS ** 2)
+    ref = hooke_plane_strain((eps[0, 0], eps[1, 1], eps[0, 1]), G, K)
+    x, z = s.position[:, 0], s.position[:, 1]
+    m = (x > 1.25) & (x < 4.75) & (z > -4.75) & (z < -1.25)
+    assert np.abs(s.stress[m] - ref).max() / np.abs(ref).max() < 1e-6
+    assert s._sflag.sum() > 0
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_energy_conserved_with_correction(packing):
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=16, z0=-16, z1=0, rho=RHO, vp=1.8 * VS, vs=VS,
+                   surface_correction=True)
+    s = make_solver(spec)
+    rng = np.random.default_rng(1)
+    s.velocity[:] = rng.normal(0, 1e-3, (s.n_own, 2))
+    s.omega[:] = rng.normal(0, 1e-3, s.n_own)
+    dt = s.stable_dt(courant=0.9)
+    E = []
+    for n in range(2000):
+        s.step(dt, n * dt)
+        E.append(s.energies()["total"])
+    E = np.array(E)
+    assert s.energies()["elastic"] > 0.2 * E[0]
+    assert np.abs(E - E[0]).max() / E[0] < 1e-3
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("ratio", [1.45, 3.2, 6.0])
+def test_correction_conservative_and_within_dt_rule(packing, ratio):
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=8, z0=-8, z1=0, rho=RHO, vp=ratio * VS, vs=VS,
+                   surface_correction=True)
+    Kmat, M, s = stiffness_matrix(spec)
+    A = Kmat / np.sqrt(M)[:, None] / np.sqrt(M)[None, :]
+    assert np.abs(A - A.T).max() < 1e-6 * np.abs(A).max()
+    w = np.linalg.eigvalsh(0.5 * (A + A.T))
+    assert w.min() > -1e-6 * w.max()
+    assert s.stable_dt(courant=1.0) <= 2.0 / np.sqrt(w.max())
