@@ -39,8 +39,9 @@ def make(comm, nx, nz, with_source=False):
 
 
 def array_bytes(s):
-    arrays = [s.node_position, s.node_velocity, s.node_force, s.node_mass, s.zone_state,
-              s.zone_force_tensor, s.zone_material]
+    """Bytes of the arrays the step touches (node state, masses, zone state and corner
+    forces, material index), per rank; ``node_force`` is only used by the separate phases."""
+    arrays = [s._P, s.node_mass, s._Z, s._zidx, s._mtab]
     return sum(a.nbytes for a in arrays)
 
 

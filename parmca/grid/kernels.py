@@ -1,150 +1,73 @@
-"""numba kernels of the Wilkins plane-strain scheme (one pass over nodes, one over zones).
+"""numba kernels of the Wilkins plane-strain scheme: one fused sweep over node and zone columns.
 
-Array layout (all C-contiguous, x the leading axis, local column indices):
+Array layout (C-contiguous, x the leading axis, local column indices; one row of
+``nk = nz + 1`` nodes or ``nz`` zones per component, so every inner loop runs over
+contiguous memory and LLVM vectorises it):
 
-``pos``, ``vel``, ``force`` : (nnc, nz+1, 2)
-    node position (m), velocity (m/s) and force (N/m); last axis (x, z).
-``mass`` : (nnc, nz+1)
+``P`` : (nnc, 4, nk)
+    node state ``(x, z, v_x, v_z)`` (m, m/s).  ``GridSolver.node_position`` and
+    ``node_velocity`` are (nnc, nk, 2) views of it.
+``force`` : (nnc, nk, 2)
+    nodal force (N/m), filled only by the separate phase :func:`node_forces`.
+``mass`` : (nnc, nk)
     lumped node mass per unit thickness (kg/m).
-``zs`` : (nzc, nz, 4)
-    zone stress state ``(S_xx, S_zz, S_xz, P)`` (Pa): the deviator (``S_yy =
-    -(S_xx + S_zz)`` in plane strain) and the pressure (positive in compression).
-``zt`` : (nzc, nz, 6)
-    what the node pass needs from a zone: the "force tensor"
-    ``(T_xx, T_xz, T_zx, T_zz, Q_x, Q_z)`` with ``T = sigma + Q (x) h`` where
-    ``sigma = S - (P + q) I`` is the total in-plane stress, ``Q`` the
-    Flanagan-Belytschko generalised hourglass force and ``h = (Gamma . x) / A`` its
-    geometric correction.  The force on corner ``a`` of the zone is then
-    ``f_a = -T b_a + Q Gamma_a`` with ``b_a = (dA/dx_a, dA/dz_a)`` and
-    ``Gamma = (+1, -1, +1, -1)``, i.e. the Wilkins contour integral
-    ``F_ax = -1/2 [s_xx (z_c - z_b) + s_xz (x_b - x_c)]`` plus ``Q gamma_a`` with
-    ``gamma_a = Gamma_a - h . b_a``.
-``zmat`` : (nzc, nz, 5)
-    ``(K, G, Y, rho0, c_p)`` per zone.
+``Z`` : (nzc, 10, nz)
+    per zone: rows 0-3 the stress state ``(S_xx, S_zz, S_xz, P)`` (Pa; the deviator,
+    ``S_yy = -(S_xx + S_zz)`` in plane strain, and the pressure, positive in
+    compression); rows 4-9 what the node sweep needs, the zone's force on its corners
+    ``A = f_0``, ``B = f_1`` and ``C = 2 Q`` (x, z each), from which
+    ``f_2 = C - A`` and ``f_3 = -(B + C)``.  ``f_a = -T b_a + Q Gamma_a``: ``T = sigma +
+    Q (x) h`` with ``sigma = S - (P + q) I`` the total in-plane stress, ``Q`` the
+    Flanagan-Belytschko generalised hourglass force, ``h = (Gamma . x) / A``,
+    ``b_a = (dA/dx_a, dA/dz_a)`` (``b_2 = -b_0``, ``b_3 = -b_1``) and ``Gamma = (+1, -1,
+    +1, -1)``: the Wilkins contour integral ``F_ax = -1/2 [s_xx (z_c - z_b) + s_xz
+    (x_b - x_c)]`` plus the hourglass force ``Q gamma_a``, ``gamma_a = Gamma_a - h . b_a``.
+``zidx`` : (nzc, nz) small unsigned integers into ``mtab`` (nmat, 5) = ``(K, G, Y,
+    rho0, c_p)``: one byte per zone instead of 40.
 
-Zone ``j`` has the nodes ``j`` and ``j + 1`` (columns) and rows ``k``, ``k + 1``; its
+Zone ``j`` has the node columns ``j`` and ``j + 1`` and rows ``k``, ``k + 1``; its
 corners are numbered counter-clockwise ``n0 = (j, k)``, ``n1 = (j+1, k)``,
 ``n2 = (j+1, k+1)``, ``n3 = (j, k+1)``.
 
 A node gathers the contributions of its (up to) four zones in the fixed order
-south-west, south-east, north-west, north-east, then adds the external forces; the
-Lysmer dashpots enter the velocity update, centred in time; that order does not depend on the decomposition, so results are
+``((SW + SE) + (NW + NE)) + external``; the Lysmer dashpots enter the velocity update,
+centred in time.  That order does not depend on the decomposition, so results are
 bit-for-bit identical for any number of ranks.  No kernel uses fastmath (which would
-let LLVM reassociate and contract the sums).
+let LLVM reassociate and contract the sums); vectorising the element-wise column loops
+does not change a bit.
+
+Vectorisation needs LLVM to check at run time that the ~30 rows a column loop touches
+do not overlap; its default limit is 8 such checks, which the zone loop exceeds, so
+importing this module raises LLVM's limits (``-runtime-memory-check-threshold`` and
+friends, process-wide; they only let more loops vectorise, results are unchanged).
 """
 from __future__ import annotations
 
+import llvmlite.binding as _llvm
 import numpy as np
 from numba import njit
+
+for _opt in ("-runtime-memory-check-threshold=1024", "-memory-check-merge-threshold=1024",
+             "-vectorize-memory-check-threshold=1024"):
+    try:
+        _llvm.set_option("parmca", _opt)
+    except Exception:  # pragma: no cover - an LLVM without the option: scalar code, same results
+        pass
 
 _OPTS = dict(cache=True, fastmath=False, nogil=True, error_model="numpy", boundscheck=False)
 
 
-# -- node pass -------------------------------------------------------------------------
+# -- node side -------------------------------------------------------------------------
 @njit(**_OPTS, inline="always")
-def _corner(zt, j, k, bx, bz, gamma):
-    """Force (N/m) of zone (j, k) on one of its corners with area gradient (bx, bz)."""
-    fx = -(zt[j, k, 0] * bx + zt[j, k, 1] * bz) + gamma * zt[j, k, 4]
-    fz = -(zt[j, k, 2] * bx + zt[j, k, 3] * bz) + gamma * zt[j, k, 5]
-    return fx, fz
+def _south(Z, i, k, c):
+    """SW + SE contributions (component ``c``) to node (i, k)."""
+    return (Z[i - 1, 8 + c, k - 1] - Z[i - 1, 4 + c, k - 1]) - (Z[i, 6 + c, k - 1] + Z[i, 8 + c, k - 1])
 
 
 @njit(**_OPTS, inline="always")
-def _south(pos, zt, i, k):
-    """Contributions of the zones south-west and south-east of node (i, k)."""
-    xs = pos[i, k - 1, 0]
-    zs = pos[i, k - 1, 1]
-    xw = pos[i - 1, k, 0]
-    zw = pos[i - 1, k, 1]
-    xe = pos[i + 1, k, 0]
-    ze = pos[i + 1, k, 1]
-    # SW zone (i-1, k-1): node is its corner n2; b = S, c = W
-    fx1, fz1 = _corner(zt, i - 1, k - 1, 0.5 * (zw - zs), 0.5 * (xs - xw), 1.0)
-    # SE zone (i, k-1): node is n3; b = E, c = S
-    fx2, fz2 = _corner(zt, i, k - 1, 0.5 * (zs - ze), 0.5 * (xe - xs), -1.0)
-    return fx1 + fx2, fz1 + fz2
-
-
-@njit(**_OPTS, inline="always")
-def _north(pos, zt, i, k):
-    """Contributions of the zones north-west and north-east of node (i, k)."""
-    xn = pos[i, k + 1, 0]
-    zn = pos[i, k + 1, 1]
-    xw = pos[i - 1, k, 0]
-    zw = pos[i - 1, k, 1]
-    xe = pos[i + 1, k, 0]
-    ze = pos[i + 1, k, 1]
-    # NW zone (i-1, k): node is n1; b = W, c = N
-    fx3, fz3 = _corner(zt, i - 1, k, 0.5 * (zn - zw), 0.5 * (xw - xn), -1.0)
-    # NE zone (i, k): node is n0; b = N, c = E
-    fx4, fz4 = _corner(zt, i, k, 0.5 * (ze - zn), 0.5 * (xn - xe), 1.0)
-    return fx3 + fx4, fz3 + fz4
-
-
-@njit(**_OPTS)
-def _column_forces(pos, zt, i, nz, ecol, out):
-    """Forces on the nodes of column ``i`` into ``out`` (nz+1, 2).
-
-    Per node: (south zones + north zones) + external, in this order.  The edge rows
-    are peeled off so that the interior loop has no branches.
-    """
-    k = 0
-    fx, fz = _north(pos, zt, i, k)
-    out[k, 0] = fx + ecol[k, 0]
-    out[k, 1] = fz + ecol[k, 1]
-    for k in range(1, nz):
-        sx, sz = _south(pos, zt, i, k)
-        nx_, nz_ = _north(pos, zt, i, k)
-        out[k, 0] = (sx + nx_) + ecol[k, 0]
-        out[k, 1] = (sz + nz_) + ecol[k, 1]
-    k = nz
-    fx, fz = _south(pos, zt, i, k)
-    out[k, 0] = fx + ecol[k, 0]
-    out[k, 1] = fz + ecol[k, 1]
-
-
-@njit(**_OPTS)
-def _load_column_sources(i, nk, ext_idx, ext_f, p, ecol):
-    """Copy the source forces of column ``i`` into ``ecol``; returns the next entry."""
-    n_ext = ext_idx.shape[0]
-    while p < n_ext and ext_idx[p] < (i + 1) * nk:
-        k = ext_idx[p] - i * nk
-        ecol[k, 0] = ext_f[p, 0]
-        ecol[k, 1] = ext_f[p, 1]
-        p += 1
-    return p
-
-
-@njit(**_OPTS)
-def _clear_column_sources(i, nk, ext_idx, p0, p1, ecol):
-    for q in range(p0, p1):
-        k = ext_idx[q] - i * nk
-        ecol[k, 0] = 0.0
-        ecol[k, 1] = 0.0
-
-
-@njit(**_OPTS)
-def _first_source(i0, nk, ext_idx):
-    p = 0
-    while p < ext_idx.shape[0] and ext_idx[p] < i0 * nk:
-        p += 1
-    return p
-
-
-@njit(**_OPTS)
-def node_forces(pos, zt, force, i0, i1, nz, ext_idx, ext_f, ecol):
-    """Assemble ``force`` (stress, hourglass, sources) on node columns ``i0 <= i < i1``.
-
-    ``ext_idx`` (sorted flat node indices ``i*(nz+1)+k``) and ``ext_f`` (n, 2) are the
-    source forces at this time; ``ecol`` (nz+1, 2) a zeroed scratch column.
-    """
-    nk = nz + 1
-    p = _first_source(i0, nk, ext_idx)
-    for i in range(i0, i1):
-        p0 = p
-        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
-        _column_forces(pos, zt, i, nz, ecol, force[i])
-        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
+def _north(Z, i, k, c):
+    """NW + NE contributions (component ``c``) to node (i, k)."""
+    return Z[i - 1, 6 + c, k] + Z[i, 4 + c, k]
 
 
 @njit(**_OPTS, inline="always")
@@ -154,25 +77,76 @@ def _dashpot_update(v, f, m, c, dt, fac):
     return ((v * (m - hc) + dt * f) / (m + hc)) * fac
 
 
-@njit(**_OPTS)
-def _column_velocity(vel, fcol, mass, i, nz, dt, cfx, cfz, rowfac, dcol, dbot, dtop):
-    """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on column ``i``.
+@njit(**_OPTS, inline="always")
+def _set_vel_pos(P, i, k, fx, fz, m, cx, cz, dt, facx, facz):
+    vx = _dashpot_update(P[i, 2, k], fx, m, cx, dt, facx)
+    vz = _dashpot_update(P[i, 3, k], fz, m, cz, dt, facz)
+    P[i, 2, k] = vx
+    P[i, 3, k] = vz
+    P[i, 0, k] = P[i, 0, k] + dt * vx
+    P[i, 1, k] = P[i, 1, k] + dt * vz
 
-    ``c`` is the Lysmer dashpot coefficient of the node (0 off the absorbing edges),
-    so the dashpot is centred in time and unconditionally stable.
-    """
+
+@njit(**_OPTS)
+def _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, rowfac):
+    """Forces, velocity (n+1/2) and position (n+1) of node column ``i`` in one pass."""
     k = 0
-    m = mass[i, k]
-    vel[i, k, 0] = _dashpot_update(vel[i, k, 0], fcol[k, 0], m, dcol[k, 0] + dbot[i, 0], dt, cfx * rowfac[k, 0])
-    vel[i, k, 1] = _dashpot_update(vel[i, k, 1], fcol[k, 1], m, dcol[k, 1] + dbot[i, 1], dt, cfz * rowfac[k, 1])
+    fx = _north(Z, i, k, 0) + ecol[0, k]
+    fz = _north(Z, i, k, 1) + ecol[1, k]
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1], dt,
+                 cfx * rowfac[0, k], cfz * rowfac[1, k])
     for k in range(1, nz):
-        m = mass[i, k]
-        vel[i, k, 0] = _dashpot_update(vel[i, k, 0], fcol[k, 0], m, dcol[k, 0], dt, cfx * rowfac[k, 0])
-        vel[i, k, 1] = _dashpot_update(vel[i, k, 1], fcol[k, 1], m, dcol[k, 1], dt, cfz * rowfac[k, 1])
+        fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
+        fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
+        _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
+                     cfz * rowfac[1, k])
     k = nz
-    m = mass[i, k]
-    vel[i, k, 0] = _dashpot_update(vel[i, k, 0], fcol[k, 0], m, dcol[k, 0] + dtop[i, 0], dt, cfx * rowfac[k, 0])
-    vel[i, k, 1] = _dashpot_update(vel[i, k, 1], fcol[k, 1], m, dcol[k, 1] + dtop[i, 1], dt, cfz * rowfac[k, 1])
+    fx = _south(Z, i, k, 0) + ecol[0, k]
+    fz = _south(Z, i, k, 1) + ecol[1, k]
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1], dt,
+                 cfx * rowfac[0, k], cfz * rowfac[1, k])
+
+
+@njit(**_OPTS)
+def _force_column(Z, i, nz, ecol, out):
+    """Forces of node column ``i`` into ``out`` (nk, 2): the same sums as :func:`_node_column`."""
+    k = 0
+    out[k, 0] = _north(Z, i, k, 0) + ecol[0, k]
+    out[k, 1] = _north(Z, i, k, 1) + ecol[1, k]
+    for k in range(1, nz):
+        out[k, 0] = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
+        out[k, 1] = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
+    k = nz
+    out[k, 0] = _south(Z, i, k, 0) + ecol[0, k]
+    out[k, 1] = _south(Z, i, k, 1) + ecol[1, k]
+
+
+@njit(**_OPTS)
+def _load_column_sources(i, nk, ext_idx, ext_f, p, ecol):
+    """Copy the source forces of column ``i`` into ``ecol`` (2, nk); returns the next entry."""
+    n_ext = ext_idx.shape[0]
+    while p < n_ext and ext_idx[p] < (i + 1) * nk:
+        k = ext_idx[p] - i * nk
+        ecol[0, k] = ext_f[p, 0]
+        ecol[1, k] = ext_f[p, 1]
+        p += 1
+    return p
+
+
+@njit(**_OPTS)
+def _clear_column_sources(i, nk, ext_idx, p0, p1, ecol):
+    for q in range(p0, p1):
+        k = ext_idx[q] - i * nk
+        ecol[0, k] = 0.0
+        ecol[1, k] = 0.0
+
+
+@njit(**_OPTS)
+def _first_source(i0, nk, ext_idx):
+    p = 0
+    while p < ext_idx.shape[0] and ext_idx[p] < i0 * nk:
+        p += 1
+    return p
 
 
 @njit(**_OPTS, inline="always")
@@ -185,199 +159,247 @@ def _select_dashpots(ck, dleft, dright, dzero):
 
 
 @njit(**_OPTS)
-def advance_velocity(vel, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero,
-                     dbot, dtop):
-    """Velocity update of node columns ``i0 <= i < i1`` (see :func:`_column_velocity`).
+def node_forces(Z, force, i0, i1, nz, ext_idx, ext_f, ecol):
+    """Assemble ``force`` (stress, hourglass, sources) on node columns ``i0 <= i < i1``.
 
-    ``colkind[i]`` is 1 for the global left edge column, 2 for the right one, else 0;
-    ``dleft/dright`` (nz+1, 2) and ``dbot/dtop`` (nnc, 2) are the Lysmer dashpot
-    coefficients (N s/m^2) for (x, z); ``colfac``/``rowfac`` the damping-strip and
-    wall factors.
-    """
-    for i in range(i0, i1):
-        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _column_velocity(vel, force[i], mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac, dcol, dbot, dtop)
-
-
-@njit(**_OPTS, inline="always")
-def _column_position(pos, vel, i, nz, dt):
-    for k in range(nz + 1):
-        pos[i, k, 0] = pos[i, k, 0] + dt * vel[i, k, 0]
-        pos[i, k, 1] = pos[i, k, 1] + dt * vel[i, k, 1]
-
-
-@njit(**_OPTS)
-def advance_position(pos, vel, i0, i1, nz, dt):
-    """``x <- x + dt v`` on node columns ``i0 <= i < i1``."""
-    for i in range(i0, i1):
-        _column_position(pos, vel, i, nz, dt)
-
-
-@njit(**_OPTS)
-def node_pass(pos, vel, zt, mass, i0, i1, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
-              ext_idx, ext_f, colfac, rowfac, ecol, fcol):
-    """Fused :func:`node_forces` + :func:`advance_velocity` + :func:`advance_position`.
-
-    Bit-for-bit the same as the three separate kernels.  The forces of one column go
-    to the cache-resident scratch ``fcol`` (nz+1, 2); positions of column ``i-1`` are
-    advanced once column ``i`` (which still needs their old values) is done.
+    ``ext_idx`` (sorted flat node indices ``i*(nz+1)+k``) and ``ext_f`` (n, 2) are the
+    source forces at this time; ``ecol`` (2, nz+1) a zeroed scratch column.
     """
     nk = nz + 1
     p = _first_source(i0, nk, ext_idx)
     for i in range(i0, i1):
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
-        _column_forces(pos, zt, i, nz, ecol, fcol)
+        _force_column(Z, i, nz, ecol, force[i])
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
-        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _column_velocity(vel, fcol, mass, i, nz, dt, colfac[i, 0], colfac[i, 1], rowfac, dcol, dbot, dtop)
-        if i > i0:
-            _column_position(pos, vel, i - 1, nz, dt)
-    if i1 > i0:
-        _column_position(pos, vel, i1 - 1, nz, dt)
 
 
-# -- zone pass -------------------------------------------------------------------------
 @njit(**_OPTS)
-def zone_pass(pos, vel, zs, zt, zmat, j0, j1, nz, dt, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
-    """Stress update of zone columns ``j0 <= j < j1`` from velocities at n+1/2.
+def advance_velocity(P, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero, dbot, dtop):
+    """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on columns ``i0 <= i < i1``.
+
+    ``c`` is the Lysmer dashpot coefficient of the node (0 off the absorbing edges),
+    so the dashpot is centred in time and unconditionally stable.  ``colkind[i]`` is
+    1 for the global left edge column, 2 for the right one, else 0; ``dleft/dright``
+    (2, nk) and ``dbot/dtop`` (nnc, 2) are the dashpot coefficients (N s/m^2) for
+    (x, z); ``colfac`` (nnc, 2) / ``rowfac`` (2, nk) the damping-strip and wall factors.
+    """
+    for i in range(i0, i1):
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        cfx = colfac[i, 0]
+        cfz = colfac[i, 1]
+        for k in range(nz + 1):
+            cx = dcol[0, k]
+            cz = dcol[1, k]
+            if k == 0:
+                cx += dbot[i, 0]
+                cz += dbot[i, 1]
+            if k == nz:
+                cx += dtop[i, 0]
+                cz += dtop[i, 1]
+            m = mass[i, k]
+            P[i, 2, k] = _dashpot_update(P[i, 2, k], force[i, k, 0], m, cx, dt, cfx * rowfac[0, k])
+            P[i, 3, k] = _dashpot_update(P[i, 3, k], force[i, k, 1], m, cz, dt, cfz * rowfac[1, k])
+
+
+@njit(**_OPTS)
+def advance_position(P, i0, i1, nz, dt):
+    """``x <- x + dt v`` on node columns ``i0 <= i < i1``."""
+    for i in range(i0, i1):
+        for k in range(nz + 1):
+            P[i, 0, k] = P[i, 0, k] + dt * P[i, 2, k]
+            P[i, 1, k] = P[i, 1, k] + dt * P[i, 3, k]
+
+
+# -- zone side -------------------------------------------------------------------------
+@njit(**_OPTS)
+def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac):
+    """Stress update of zone column ``j`` from the node state at n+1/2 (velocity), n+1 (position).
 
     Velocity gradient from the half-step geometry ``x - dt/2 v``; strain rate ``D``
     and spin ``w = (dvx/dz - dvz/dx)/2``; Jaumann update of the deviator
     ``S += dt (2 G D' + W S - S W)``; pressure from the volume change in rate form
     ``P -= dt K div v`` (``P = -K ln(V/V0)``: computed from the velocities, it does not
-    suffer the round-off of areas of large coordinates); von Mises radial return ``S *= Y / sqrt(3 J2)``; artificial viscosity
-    ``q`` in compression; Flanagan-Belytschko hourglass force from the n+1 geometry;
-    the stress state is multiplied by the Cerjan strip factor ``zcolfac[j] *
-    zrowfac[k]`` (exactly 1 outside the strips).  Writes the deviator to ``zs`` and the node-pass quantities to ``zt``.
+    suffer the round-off of areas of large coordinates); von Mises radial return
+    ``S *= Y / sqrt(3 J2)``; artificial viscosity ``q`` in compression;
+    Flanagan-Belytschko hourglass force from the n+1 geometry; the stress state is
+    multiplied by the Cerjan strip factor ``zcf * zrowfac[k]`` (exactly 1 outside the
+    strips).  Writes the state to ``Z[j, 0:4]`` and the corner forces to ``Z[j, 4:10]``.
     """
+    # material of the column into the contiguous scratch ``mcol`` (5, nz), so that the
+    # main loop has no indirect loads and vectorises
+    for k in range(nz):
+        m = zidx[j, k]
+        mcol[0, k] = mtab[m, 0]
+        mcol[1, k] = mtab[m, 1]
+        mcol[2, k] = mtab[m, 2]
+        mcol[3, k] = mtab[m, 3]
+        mcol[4, k] = mtab[m, 4]
     hdt = 0.5 * dt
+    for k in range(nz):
+        x0 = P[j, 0, k]
+        z0 = P[j, 1, k]
+        u0 = P[j, 2, k]
+        w0 = P[j, 3, k]
+        x1 = P[j + 1, 0, k]
+        z1 = P[j + 1, 1, k]
+        u1 = P[j + 1, 2, k]
+        w1 = P[j + 1, 3, k]
+        x2 = P[j + 1, 0, k + 1]
+        z2 = P[j + 1, 1, k + 1]
+        u2 = P[j + 1, 2, k + 1]
+        w2 = P[j + 1, 3, k + 1]
+        x3 = P[j, 0, k + 1]
+        z3 = P[j, 1, k + 1]
+        u3 = P[j, 2, k + 1]
+        w3 = P[j, 3, k + 1]
+        du02 = u0 - u2
+        du13 = u1 - u3
+        dw02 = w0 - w2
+        dw13 = w1 - w3
+        # half-step geometry
+        hx02 = (x0 - hdt * u0) - (x2 - hdt * u2)
+        hx13 = (x1 - hdt * u1) - (x3 - hdt * u3)
+        hz02 = (z0 - hdt * w0) - (z2 - hdt * w2)
+        hz13 = (z1 - hdt * w1) - (z3 - hdt * w3)
+        bx0 = 0.5 * hz13
+        bx1 = -0.5 * hz02
+        bz0 = -0.5 * hx13
+        bz1 = 0.5 * hx02
+        ah = bx0 * hx02 + bx1 * hx13
+        iah = 1.0 / ah
+        lxx = (bx0 * du02 + bx1 * du13) * iah
+        lxz = (bz0 * du02 + bz1 * du13) * iah
+        lzx = (bx0 * dw02 + bx1 * dw13) * iah
+        lzz = (bz0 * dw02 + bz1 * dw13) * iah
+        div = lxx + lzz
+        third = div * (1.0 / 3.0)
+        dxz = 0.5 * (lxz + lzx)
+        spin = 0.5 * (lxz - lzx)
+        kb = mcol[0, k]
+        g2 = 2.0 * mcol[1, k]
+        ys = mcol[2, k]
+        rho0 = mcol[3, k]
+        cp = mcol[4, k]
+        sxx = Z[j, 0, k]
+        szz = Z[j, 1, k]
+        sxz = Z[j, 2, k]
+        pn = Z[j, 3, k] - dt * (kb * div)
+        nxx = sxx + dt * (g2 * (lxx - third) + 2.0 * spin * sxz)
+        nzz = szz + dt * (g2 * (lzz - third) - 2.0 * spin * sxz)
+        nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
+        nyy = -(nxx + nzz)
+        j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
+        # radial return, branch-free: r = 1 exactly inside the yield surface
+        # (and for Y = inf), so elastic zones are untouched
+        r = min(1.0, ys / np.sqrt(1.5 * j2x2))
+        g = zcf * zrowfac[k]
+        r = r * g
+        nxx *= r
+        nzz *= r
+        nxz *= r
+        pn *= g
+        Z[j, 0, k] = nxx
+        Z[j, 1, k] = nzz
+        Z[j, 2, k] = nxz
+        Z[j, 3, k] = pn
+        # geometry at n+1
+        ex02 = x0 - x2
+        ex13 = x1 - x3
+        ez02 = z0 - z2
+        ez13 = z1 - z3
+        cx0 = 0.5 * ez13
+        cx1 = -0.5 * ez02
+        cz0 = -0.5 * ex13
+        cz1 = 0.5 * ex02
+        a1 = cx0 * ex02 + cx1 * ex13
+        ia1 = 1.0 / a1
+        sa1 = np.sqrt(a1)
+        # artificial viscosity, compression only (adds exactly 0 when off)
+        comp = max(-div, 0.0)
+        rho = rho0 * v0 * ia1
+        pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
+        # Flanagan-Belytschko hourglass
+        hx = (x0 - x1 + x2 - x3) * ia1
+        hz = (z0 - z1 + z2 - z3) * ia1
+        qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
+        qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
+        coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
+        qhx = coef * qx
+        qhz = coef * qz
+        txx = (nxx - pq) + qhx * hx
+        txz = nxz + qhx * hz
+        tzx = nxz + qhz * hx
+        tzz = (nzz - pq) + qhz * hz
+        # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
+        Z[j, 4, k] = qhx - (txx * cx0 + txz * cz0)
+        Z[j, 5, k] = qhz - (tzx * cx0 + tzz * cz0)
+        Z[j, 6, k] = -(txx * cx1 + txz * cz1) - qhx
+        Z[j, 7, k] = -(tzx * cx1 + tzz * cz1) - qhz
+        Z[j, 8, k] = 2.0 * qhx
+        Z[j, 9, k] = 2.0 * qhz
+
+
+@njit(**_OPTS)
+def zone_pass(P, Z, zidx, mtab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
+    """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`)."""
     for j in range(j0, j1):
-        for k in range(nz):
-            x0 = pos[j, k, 0]
-            z0 = pos[j, k, 1]
-            x1 = pos[j + 1, k, 0]
-            z1 = pos[j + 1, k, 1]
-            x2 = pos[j + 1, k + 1, 0]
-            z2 = pos[j + 1, k + 1, 1]
-            x3 = pos[j, k + 1, 0]
-            z3 = pos[j, k + 1, 1]
-            u0 = vel[j, k, 0]
-            w0 = vel[j, k, 1]
-            u1 = vel[j + 1, k, 0]
-            w1 = vel[j + 1, k, 1]
-            u2 = vel[j + 1, k + 1, 0]
-            w2 = vel[j + 1, k + 1, 1]
-            u3 = vel[j, k + 1, 0]
-            w3 = vel[j, k + 1, 1]
-            du02 = u0 - u2
-            du13 = u1 - u3
-            dw02 = w0 - w2
-            dw13 = w1 - w3
-            # half-step geometry
-            hx02 = (x0 - hdt * u0) - (x2 - hdt * u2)
-            hx13 = (x1 - hdt * u1) - (x3 - hdt * u3)
-            hz02 = (z0 - hdt * w0) - (z2 - hdt * w2)
-            hz13 = (z1 - hdt * w1) - (z3 - hdt * w3)
-            bx0 = 0.5 * hz13
-            bx1 = -0.5 * hz02
-            bz0 = -0.5 * hx13
-            bz1 = 0.5 * hx02
-            ah = bx0 * hx02 + bx1 * hx13
-            iah = 1.0 / ah
-            lxx = (bx0 * du02 + bx1 * du13) * iah
-            lxz = (bz0 * du02 + bz1 * du13) * iah
-            lzx = (bx0 * dw02 + bx1 * dw13) * iah
-            lzz = (bz0 * dw02 + bz1 * dw13) * iah
-            div = lxx + lzz
-            third = div * (1.0 / 3.0)
-            dxz = 0.5 * (lxz + lzx)
-            spin = 0.5 * (lxz - lzx)
-            kb = zmat[j, k, 0]
-            g2 = 2.0 * zmat[j, k, 1]
-            ys = zmat[j, k, 2]
-            rho0 = zmat[j, k, 3]
-            cp = zmat[j, k, 4]
-            sxx = zs[j, k, 0]
-            szz = zs[j, k, 1]
-            sxz = zs[j, k, 2]
-            pn = zs[j, k, 3] - dt * (kb * div)
-            nxx = sxx + dt * (g2 * (lxx - third) + 2.0 * spin * sxz)
-            nzz = szz + dt * (g2 * (lzz - third) - 2.0 * spin * sxz)
-            nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
-            nyy = -(nxx + nzz)
-            j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
-            # radial return, branch-free: r = 1 exactly inside the yield surface
-            # (and for Y = inf), so elastic zones are untouched
-            r = min(1.0, ys / np.sqrt(1.5 * j2x2))
-            g = zcolfac[j] * zrowfac[k]
-            r = r * g
-            nxx *= r
-            nzz *= r
-            nxz *= r
-            pn *= g
-            zs[j, k, 0] = nxx
-            zs[j, k, 1] = nzz
-            zs[j, k, 2] = nxz
-            zs[j, k, 3] = pn
-            # geometry at n+1
-            ex02 = x0 - x2
-            ex13 = x1 - x3
-            ez02 = z0 - z2
-            ez13 = z1 - z3
-            cx0 = 0.5 * ez13
-            cx1 = -0.5 * ez02
-            cz0 = -0.5 * ex13
-            cz1 = 0.5 * ex02
-            a1 = cx0 * ex02 + cx1 * ex13
-            ia1 = 1.0 / a1
-            sa1 = np.sqrt(a1)
-            # artificial viscosity, compression only (adds exactly 0 when off)
-            comp = max(-div, 0.0)
-            rho = rho0 * v0 * ia1
-            pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
-            # Flanagan-Belytschko hourglass
-            hx = (x0 - x1 + x2 - x3) * ia1
-            hz = (z0 - z1 + z2 - z3) * ia1
-            qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
-            qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
-            coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
-            qhx = coef * qx
-            qhz = coef * qz
-            zt[j, k, 0] = (nxx - pq) + qhx * hx
-            zt[j, k, 1] = nxz + qhx * hz
-            zt[j, k, 2] = nxz + qhz * hx
-            zt[j, k, 3] = (nzz - pq) + qhz * hz
-            zt[j, k, 4] = qhx
-            zt[j, k, 5] = qhz
+        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+
+
+@njit(**_OPTS)
+def sweep(P, Z, mass, zidx, mtab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
+          ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
+    """Fused step over node columns ``a <= i < b``: forces, velocity and position of column
+    ``i``, then immediately the stress of zone column ``i - 1`` if ``zlo <= i - 1 < zhi``.
+
+    Bit-for-bit the same as the separate phases (:func:`node_forces`,
+    :func:`advance_velocity`, :func:`advance_position`, :func:`zone_pass`): the zone
+    corner forces ``Z[., 4:10]`` of the columns ``i - 1`` and ``i`` are read before
+    zone ``i - 1`` is overwritten, and zone ``i - 1`` sees both of its node columns at
+    n+1/2 and n+1.  The node and zone data of a column are used while in cache, so the
+    step streams through memory once.
+    """
+    nk = nz + 1
+    p = _first_source(a, nk, ext_idx)
+    for i in range(a, b):
+        p0 = p
+        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac)
+        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
+        j = i - 1
+        if zlo <= j < zhi:
+            _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
 
 
 # -- diagnostics -----------------------------------------------------------------------
 @njit(**_OPTS)
-def zone_area(pos, j, k):
+def zone_area(P, j, k):
     """Area (m^2 per unit thickness) of zone (j, k)."""
-    ex02 = pos[j, k, 0] - pos[j + 1, k + 1, 0]
-    ex13 = pos[j + 1, k, 0] - pos[j, k + 1, 0]
-    ez02 = pos[j, k, 1] - pos[j + 1, k + 1, 1]
-    ez13 = pos[j + 1, k, 1] - pos[j, k + 1, 1]
+    ex02 = P[j, 0, k] - P[j + 1, 0, k + 1]
+    ex13 = P[j + 1, 0, k] - P[j, 0, k + 1]
+    ez02 = P[j, 1, k] - P[j + 1, 1, k + 1]
+    ez13 = P[j + 1, 1, k] - P[j, 1, k + 1]
     return 0.5 * ez13 * ex02 - 0.5 * ez02 * ex13
 
 
 @njit(**_OPTS)
-def strain_energy(pos, zs, zmat, j0, j1, nz):
+def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
     """Sum over zones of ``A (S:S / (4 G) + P^2 / (2 K))`` (J/m)."""
     e = 0.0
     for j in range(j0, j1):
         for k in range(nz):
-            a = zone_area(pos, j, k)
-            p = zs[j, k, 3]
-            sxx = zs[j, k, 0]
-            szz = zs[j, k, 1]
-            sxz = zs[j, k, 2]
+            a = zone_area(P, j, k)
+            p = Z[j, 3, k]
+            sxx = Z[j, 0, k]
+            szz = Z[j, 1, k]
+            sxz = Z[j, 2, k]
             syy = -(sxx + szz)
             ss = sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz
-            g = zmat[j, k, 1]
-            w = p * p / (2.0 * zmat[j, k, 0])
+            m = zidx[j, k]
+            g = mtab[m, 1]
+            w = p * p / (2.0 * mtab[m, 0])
             if g > 0.0:
                 w += ss / (4.0 * g)
             e += a * w
@@ -385,29 +407,29 @@ def strain_energy(pos, zs, zmat, j0, j1, nz):
 
 
 @njit(**_OPTS)
-def zone_fields(zs, j0, j1, nz, pressure, von_mises):
+def zone_fields(Z, j0, j1, nz, pressure, von_mises):
     """Pressure P (Pa, without q) and von Mises stress sqrt(3 J2) of zone columns j0..j1."""
     for j in range(j0, j1):
         for k in range(nz):
-            pressure[j - j0, k] = zs[j, k, 3]
-            sxx = zs[j, k, 0]
-            szz = zs[j, k, 1]
-            sxz = zs[j, k, 2]
+            pressure[j - j0, k] = Z[j, 3, k]
+            sxx = Z[j, 0, k]
+            szz = Z[j, 1, k]
+            sxz = Z[j, 2, k]
             syy = -(sxx + szz)
             von_mises[j - j0, k] = np.sqrt(1.5 * (sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz))
 
 
 @njit(**_OPTS)
-def min_transit_time(pos, zmat, j0, j1, nz):
+def min_transit_time(P, zidx, mtab, j0, j1, nz):
     """``min over zones of l / c_p`` with ``l = sqrt(2) A / max(diagonal)`` (``= dx`` for squares)."""
     t = np.inf
     for j in range(j0, j1):
         for k in range(nz):
-            a = zone_area(pos, j, k)
-            d02 = np.hypot(pos[j, k, 0] - pos[j + 1, k + 1, 0], pos[j, k, 1] - pos[j + 1, k + 1, 1])
-            d13 = np.hypot(pos[j + 1, k, 0] - pos[j, k + 1, 0], pos[j + 1, k, 1] - pos[j, k + 1, 1])
+            a = zone_area(P, j, k)
+            d02 = np.hypot(P[j, 0, k] - P[j + 1, 0, k + 1], P[j, 1, k] - P[j + 1, 1, k + 1])
+            d13 = np.hypot(P[j + 1, 0, k] - P[j, 0, k + 1], P[j + 1, 1, k] - P[j, 1, k + 1])
             ll = np.sqrt(2.0) * a / max(d02, d13)
-            t = min(t, ll / zmat[j, k, 4])
+            t = min(t, ll / mtab[zidx[j, k], 4])
     return t
 
 

@@ -60,7 +60,9 @@ class GridSolver:
     Attributes
     ----------
     node_position, node_velocity, node_force : ndarray (nnc, nz+1, 2)
-        Local node arrays (x, z components in the last axis), ghost columns included;
+        Local node arrays (x, z components in the last axis), ghost columns included
+        (``node_position`` and ``node_velocity`` are views of the internal
+        (nnc, 4, nz+1) node state, so that each component is contiguous along z);
         use :meth:`local_node_index` or :attr:`owned_node_slice` for the owned part.
         ``node_force`` is complete on the owned nodes after :meth:`compute_forces`
         (:meth:`step` uses a fused kernel and does not store it).
@@ -69,7 +71,9 @@ class GridSolver:
     owned_node_columns : (int, int)
         Global ``[start, stop)`` of the owned node columns.
     zone_state : ndarray (nzc, nz, 4)
-        ``(S_xx, S_zz, S_xz, P)`` (Pa) per local zone column (ghosts included).
+        ``(S_xx, S_zz, S_xz, P)`` (Pa) per local zone column (ghosts included); a
+        view, like ``zone_force_tensor`` (nzc, nz, 6), the zone's corner forces
+        ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` (see :mod:`.kernels`).
     """
 
     def __init__(self, spec: GridSpec, strip, forces=(), plane_waves=()):
@@ -100,20 +104,27 @@ class GridSolver:
         self._gnodes = np.arange(a - 1, a - 1 + nnc)
         gzones = np.arange(a - 1, a - 1 + nzc)
 
-        # nodes
-        self.node_position = np.empty((nnc, nz + 1, 2))
-        self.node_position[:, :, 0] = (spec.x0 + self._gnodes * h)[:, None]
-        self.node_position[:, :, 1] = (spec.z0 + np.arange(nz + 1) * h)[None, :]
-        self.node_velocity = np.zeros((nnc, nz + 1, 2))
+        # nodes: (x, z, vx, vz) rows per column; the public (nnc, nz+1, 2) arrays are views
+        self._P = np.zeros((nnc, 4, nz + 1))
+        self._P[:, 0, :] = (spec.x0 + self._gnodes * h)[:, None]
+        self._P[:, 1, :] = (spec.z0 + np.arange(nz + 1) * h)[None, :]
+        self.node_position = self._P[:, 0:2, :].transpose(0, 2, 1)
+        self.node_velocity = self._P[:, 2:4, :].transpose(0, 2, 1)
         self.node_force = np.zeros((nnc, nz + 1, 2))
 
-        # zones
+        # zones: material index per zone into a small table (K, G, Y, rho0, c_p)
         gz = np.clip(gzones, 0, nx - 1)
-        self.zone_material = np.ascontiguousarray(np.stack(
-            [spec.bulk_modulus[gz], spec.shear_modulus[gz], spec.yield_stress[gz], spec.rho[gz], spec.vp[gz]],
-            axis=-1))
-        self.zone_state = np.zeros((nzc, nz, 4))
-        self.zone_force_tensor = np.zeros((nzc, nz, 6))
+        props = np.stack([spec.bulk_modulus[gz], spec.shear_modulus[gz], spec.yield_stress[gz], spec.rho[gz],
+                          spec.vp[gz]], axis=-1).reshape(-1, 5)
+        table, inverse = np.unique(props, axis=0, return_inverse=True)
+        itype = np.uint8 if len(table) <= 256 else (np.uint16 if len(table) <= 65536 else np.int32)
+        self._mtab = np.ascontiguousarray(table, dtype=np.float64)
+        self._zidx = np.ascontiguousarray(inverse.reshape(nzc, nz).astype(itype))
+        self._mcol = np.zeros((5, nz))  # scratch: material of one zone column
+        # (S_xx, S_zz, S_xz, P) and the corner forces (A, B, C) per zone; public views
+        self._Z = np.zeros((nzc, 10, nz))
+        self.zone_state = self._Z[:, 0:4, :].transpose(0, 2, 1)
+        self.zone_force_tensor = self._Z[:, 4:10, :].transpose(0, 2, 1)
         self._v0 = h * h
 
         # lumped node masses, gathered SW, SE, NW, NE (fixed order)
@@ -129,9 +140,11 @@ class GridSolver:
         self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
         self._zcolfac, self._zrowfac = stress_factors(spec, gzones)
         self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
-        self._dzero = np.zeros((nz + 1, 2))
-        self._ecol = np.zeros((nz + 1, 2))  # scratch: source forces of one column
-        self._fcol = np.zeros((nz + 1, 2))  # scratch: forces of one column (fused pass)
+        self._rowfac = np.ascontiguousarray(self._rowfac.T)
+        self._dleft = np.ascontiguousarray(self._dleft.T)
+        self._dright = np.ascontiguousarray(self._dright.T)
+        self._dzero = np.zeros((2, nz + 1))
+        self._ecol = np.zeros((2, nz + 1))  # scratch: source forces of one column
         self._colkind = np.zeros(nnc, np.int64)
         if spec.boundaries["left"] == "absorbing":
             self._colkind[self._gnodes == 0] = 1
@@ -186,6 +199,11 @@ class GridSolver:
         if len(self._ext_idx):
             K.sum_sources(self._amps, self._ext_w, self._ext_f)
 
+    @property
+    def zone_material(self) -> np.ndarray:
+        """``(K, G, Y, rho0, c_p)`` per local zone (nzc, nz, 5), expanded from the material table (a copy)."""
+        return self._mtab[self._zidx]
+
     # -- indices -----------------------------------------------------------------------
     @property
     def owned_node_slice(self) -> slice:
@@ -218,7 +236,7 @@ class GridSolver:
         ``4 hourglass courant < 2``.  0.5 (the default) leaves margin for distorted
         zones.
         """
-        t = K.min_transit_time(self.node_position, self.zone_material, 1, 1 + self.n_zones_owned, self.nz)
+        t = K.min_transit_time(self._P, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
         return courant * self.comm.allreduce(t, op=MPI.MIN)
 
     def compute_forces(self, t: float) -> None:
@@ -232,8 +250,7 @@ class GridSolver:
         unconditionally stable than ``-c v^{n-1/2}``.  Purely local: no communication.
         """
         self._source_forces(t)
-        K.node_forces(self.node_position, self.zone_force_tensor, self.node_force, self._i0, self._i1, self.nz,
-                      self._ext_idx, self._ext_f, self._ecol)
+        K.node_forces(self._Z, self.node_force, self._i0, self._i1, self.nz, self._ext_idx, self._ext_f, self._ecol)
 
     def advance_velocity(self, dt: float) -> None:
         """Velocity update of the owned nodes with the absorbing dashpots, strips and walls.
@@ -242,13 +259,13 @@ class GridSolver:
         dashpot of an absorbing edge node (0 elsewhere), centred in time so that it is
         unconditionally stable; ``g`` the Cerjan strip factor times the wall mask.
         """
-        K.advance_velocity(self.node_velocity, self.node_force, self.node_mass, self._i0, self._i1, self.nz,
+        K.advance_velocity(self._P, self.node_force, self.node_mass, self._i0, self._i1, self.nz,
                            dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
                            self._dbot, self._dtop)
 
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes."""
-        K.advance_position(self.node_position, self.node_velocity, self._i0, self._i1, self.nz, dt)
+        K.advance_position(self._P, self._i0, self._i1, self.nz, dt)
 
     def update_stress(self, dt: float) -> None:
         """Zone stress update from the new velocities, with the halo exchange.
@@ -257,33 +274,57 @@ class GridSolver:
         updates the zones that need no ghost node while they travel, then the two edge
         zone columns.  Afterwards everything :meth:`compute_forces` needs is in place.
         """
-        self._halo.start((self.node_position, self.node_velocity), 1)
-        args = (self.node_position, self.node_velocity, self.zone_state, self.zone_force_tensor,
-                self.zone_material)
-        consts = (self.nz, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
-        K.zone_pass(*args, self._jin0, self._jin1, *consts)
+        self._halo.start((self._P,), 1)
+        self._zones(dt, self._jin0, self._jin1)
         self._halo.finish()
-        if self._j0 < self._jin0:
-            K.zone_pass(*args, self._j0, self._jin0, *consts)
-        if self._jin1 < self._j1:
-            K.zone_pass(*args, self._jin1, self._j1, *consts)
+        self._edge_zones(dt)
+
+    def _zones(self, dt, j0, j1):
+        if j1 > j0:
+            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self.nz, dt, self._v0,
+                        self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
+
+    def _edge_zones(self, dt):
+        """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
+        self._zones(dt, self._j0, min(self._jin0, self._j1))
+        self._zones(dt, max(self._jin1, self._j0), self._j1)
+
+    def _sweep(self, dt, a, b, zlo, zhi):
+        if b > a:
+            K.sweep(self._P, self._Z, self.node_mass, self._zidx, self._mtab, self._mcol, a, b, zlo, zhi, self.nz, dt,
+                    self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop, self._ext_idx,
+                    self._ext_f, self._colfac, self._rowfac, self._ecol, self._v0, self._c0sq, self._c1,
+                    self._kappa4, self._zcolfac, self._zrowfac)
 
     def step(self, dt: float, t: float) -> None:
         """One full step from ``t`` to ``t + dt`` (bit-for-bit the four phases in order).
 
-        Uses a fused node kernel (forces, velocity and position in one pass), so
-        :attr:`node_force` is not updated.
+        One fused sweep over the columns (node column ``i``: forces, velocity, position;
+        then zone column ``i - 1``), so each column passes through the cache once;
+        :attr:`node_force` is not updated.  The two owned edge node columns go first
+        and travel to the neighbours while the sweep runs; the edge zone columns,
+        which need the neighbours' columns, come last.
         """
         self._source_forces(t)
-        K.node_pass(self.node_position, self.node_velocity, self.zone_force_tensor, self.node_mass,
-                    self._i0, self._i1, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero,
-                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac,
-                    self._ecol, self._fcol)
-        self.update_stress(dt)
+        i0, i1 = self._i0, self._i1
+        zlo, zhi = self._jin0, self._jin1
+        none = (0, 0)
+        # the owned edge node columns (no zone update yet: their zones' corner forces
+        # are still needed by the columns next to them)
+        self._sweep(dt, i0, i0 + 1, *none)
+        if i1 - 1 > i0:
+            self._sweep(dt, i1 - 1, i1, *none)
+        self._halo.start((self._P,), 1)
+        # interior node columns, each followed by the zone column behind it
+        self._sweep(dt, i0 + 1, i1 - 1, zlo, zhi)
+        # interior zone columns not yet done: those whose right node column is i1 - 1
+        self._zones(dt, max(zlo, i1 - 2), zhi)
+        self._halo.finish()
+        self._edge_zones(dt)
 
     def refresh_ghosts(self) -> None:
         """Fill all ghost columns from the neighbours (after editing owned state by hand)."""
-        self._halo.exchange((self.node_position, self.node_velocity, self.zone_state, self.zone_force_tensor), 1)
+        self._halo.exchange((self._P, self._Z), 1)
 
     # -- diagnostics -------------------------------------------------------------------
     def kinetic_energy(self) -> float:
@@ -295,7 +336,7 @@ class GridSolver:
 
     def strain_energy(self) -> float:
         """``sum A (S:S/(4G) + P^2/(2K))`` over all zones (J/m), small-strain form (collective)."""
-        e = K.strain_energy(self.node_position, self.zone_state, self.zone_material, 1,
+        e = K.strain_energy(self._P, self._Z, self._zidx, self._mtab, 1,
                             1 + self.n_zones_owned, self.nz)
         return self.comm.allreduce(e, op=MPI.SUM)
 
@@ -363,7 +404,7 @@ class GridSolver:
         nzo = self.n_zones_owned
         pressure = np.empty((nzo, self.nz))
         vm = np.empty((nzo, self.nz))
-        K.zone_fields(self.zone_state, 1, 1 + nzo, self.nz, pressure, vm)
+        K.zone_fields(self._Z, 1, 1 + nzo, self.nz, pressure, vm)
         return {"vx": self.node_velocity[o, :, 0].copy(), "vz": self.node_velocity[o, :, 1].copy(),
                 "pressure": pressure, "von_mises": vm,
                 "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start}
