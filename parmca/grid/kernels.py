@@ -11,7 +11,7 @@ contiguous memory and LLVM vectorises it):
     nodal force (N/m), filled only by the separate phase :func:`node_forces`.
 ``mass`` : (nnc, nk)
     lumped node mass per unit thickness (kg/m).
-``Z`` : (nzc, 10, nz)
+``Z`` : (nzc, 12, nz)
     per zone: rows 0-3 the stress state ``(S_xx, S_zz, S_xz, P)`` (Pa; the deviator,
     ``S_yy = -(S_xx + S_zz)`` in plane strain, and the pressure, positive in
     compression); rows 4-9 what the node sweep needs, the zone's force on its corners
@@ -22,8 +22,10 @@ contiguous memory and LLVM vectorises it):
     ``b_a = (dA/dx_a, dA/dz_a)`` (``b_2 = -b_0``, ``b_3 = -b_1``) and ``Gamma = (+1, -1,
     +1, -1)``: the Wilkins contour integral ``F_ax = -1/2 [s_xx (z_c - z_b) + s_xz
     (x_b - x_c)]`` plus the hourglass force ``Q gamma_a``, ``gamma_a = Gamma_a - h . b_a``.
-``zidx`` : (nzc, nz) small unsigned integers into ``mtab`` (nmat, 5) = ``(K, G, Y,
-    rho0, c_p)``: one byte per zone instead of 40.
+    Rows 10-11: the elastic part ``Q_s`` of the hourglass force (state, see
+    :func:`_zone_column`).
+``zidx`` : (nzc, nz) small unsigned integers into ``mtab`` (nmat, 6) = ``(K, G, Y,
+    rho0, c_p, K_hg)``: one byte per zone instead of 48.
 
 Zone ``j`` has the node columns ``j`` and ``j + 1`` and rows ``k``, ``k + 1``; its
 corners are numbered counter-clockwise ``n0 = (j, k)``, ``n1 = (j+1, k)``,
@@ -222,7 +224,11 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
     ``P -= dt K div v`` (``P = -K ln(V/V0)``: computed from the velocities, it does not
     suffer the round-off of areas of large coordinates); von Mises radial return
     ``S *= Y / sqrt(3 J2)``; artificial viscosity ``q`` in compression;
-    Flanagan-Belytschko hourglass force from the n+1 geometry; the stress state is
+    Flanagan-Belytschko hourglass force from the n+1 geometry, viscous
+    ``-(kappa/4) rho c_p sqrt(A) q`` plus elastic ``Q_s += -dt K_hg q`` (``K_hg`` the
+    hourglass stiffness of the fully integrated bilinear element: without it the
+    element's bilinear, bending-like deformation has no stiffness and surface waves
+    run slow); the stress state is
     multiplied by the Cerjan strip factor ``zcf * zrowfac[k]`` (exactly 1 outside the
     strips).  Writes the state to ``Z[j, 0:4]`` and the corner forces to ``Z[j, 4:10]``.
     """
@@ -235,6 +241,7 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
         mcol[2, k] = mtab[m, 2]
         mcol[3, k] = mtab[m, 3]
         mcol[4, k] = mtab[m, 4]
+        mcol[5, k] = mtab[m, 5]
     hdt = 0.5 * dt
     for k in range(nz):
         x0 = P[j, 0, k]
@@ -325,8 +332,14 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
         qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
         qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
         coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
-        qhx = coef * qx
-        qhz = coef * qz
+        # elastic part, Q_s += -dt K_hg q (exactly 0 when K_hg = 0), Cerjan-damped
+        khg = dt * mcol[5, k]
+        qsx = (Z[j, 10, k] - khg * qx) * g
+        qsz = (Z[j, 11, k] - khg * qz) * g
+        Z[j, 10, k] = qsx
+        Z[j, 11, k] = qsz
+        qhx = coef * qx + qsx
+        qhz = coef * qz + qsz
         txx = (nxx - pq) + qhx * hx
         txz = nxz + qhx * hz
         tzx = nxz + qhz * hx
@@ -403,6 +416,9 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
             if g > 0.0:
                 w += ss / (4.0 * g)
             e += a * w
+            khg = mtab[m, 5]
+            if khg > 0.0:  # elastic hourglass energy Q_s^2 / (2 K_hg)
+                e += (Z[j, 10, k] * Z[j, 10, k] + Z[j, 11, k] * Z[j, 11, k]) / (2.0 * khg)
     return e
 
 

@@ -114,15 +114,17 @@ class GridSolver:
 
         # zones: material index per zone into a small table (K, G, Y, rho0, c_p)
         gz = np.clip(gzones, 0, nx - 1)
-        props = np.stack([spec.bulk_modulus[gz], spec.shear_modulus[gz], spec.yield_stress[gz], spec.rho[gz],
-                          spec.vp[gz]], axis=-1).reshape(-1, 5)
+        kb, gm = spec.bulk_modulus[gz], spec.shear_modulus[gz]
+        # hourglass stiffness of the fully (2x2) integrated bilinear square, (lambda + 3 G) / 12
+        khg = spec.hourglass_stiffness * (kb + 7.0 / 3.0 * gm) / 12.0
+        props = np.stack([kb, gm, spec.yield_stress[gz], spec.rho[gz], spec.vp[gz], khg], axis=-1).reshape(-1, 6)
         table, inverse = np.unique(props, axis=0, return_inverse=True)
         itype = np.uint8 if len(table) <= 256 else (np.uint16 if len(table) <= 65536 else np.int32)
         self._mtab = np.ascontiguousarray(table, dtype=np.float64)
         self._zidx = np.ascontiguousarray(inverse.reshape(nzc, nz).astype(itype))
-        self._mcol = np.zeros((5, nz))  # scratch: material of one zone column
+        self._mcol = np.zeros((6, nz))  # scratch: material of one zone column
         # (S_xx, S_zz, S_xz, P) and the corner forces (A, B, C) per zone; public views
-        self._Z = np.zeros((nzc, 10, nz))
+        self._Z = np.zeros((nzc, 12, nz))
         self.zone_state = self._Z[:, 0:4, :].transpose(0, 2, 1)
         self.zone_force_tensor = self._Z[:, 4:10, :].transpose(0, 2, 1)
         self._v0 = h * h
@@ -415,6 +417,7 @@ class GridSolver:
         o, z = self.owned_node_slice, self.owned_zone_slice
         return {"node_position": self.node_position[o].copy(), "node_velocity": self.node_velocity[o].copy(),
                 "zone_state": self.zone_state[z].copy(), "zone_force_tensor": self.zone_force_tensor[z].copy(),
+                "zone_hourglass": self._Z[z, 10:12].copy(),
                 "node_columns": np.array(self.owned_node_columns), "zone_columns": np.array(self.owned_zone_columns)}
 
     def set_state(self, state: dict) -> None:
@@ -427,4 +430,5 @@ class GridSolver:
         self.node_velocity[o] = state["node_velocity"]
         self.zone_state[z] = state["zone_state"]
         self.zone_force_tensor[z] = state["zone_force_tensor"]
+        self._Z[z, 10:12] = state["zone_hourglass"]
         self.refresh_ghosts()

@@ -10,13 +10,15 @@ a vertical load: vx is odd, vz even), loaded with half the force; right and bott
 are absorbing and far enough that no reflection of the direct P wave reaches the
 receiver within the window.  Receiver at 5 lambda on the surface.
 
-What it shows (measured, 2-core Xeon): misfit of vz (vx) at 5 lambda is 0.83 (0.84) at
-20 zones per lambda and 0.215 (0.216) at 40, i.e. it falls by 3.9x for a halving of dx:
-the scheme's second order.  The misfit is dispersion: the Ricker velocity spectrum
-reaches 2 f0 (10 zones per wavelength at 20 zones per lambda), where the numerical
-Rayleigh wave is ~2x slower to converge than a bulk S wave, and the phase error
-accumulates with distance (misfit ~ 2 pi (r / lambda) * eps).  A 5% misfit at 5 lambda
-needs about 80 zones per lambda with this second-order scheme.  Arrival times are much
+What it shows (measured, 2-core Xeon, default hourglass 0.1 and hourglass_stiffness 1):
+misfit of vz (vx) at 5 lambda is 0.327 (0.325) at 20 zones per lambda and 0.083 (0.083)
+at 40, i.e. it falls by 3.9x for a halving of dx: the scheme's second order.  The misfit
+is dispersion: it grows linearly with distance (0.07, 0.14, 0.33 at 1, 2, 5 lambda at 20
+zones per lambda), the Ricker velocity spectrum reaching 2 f0 (10 zones per wavelength).
+Without the elastic hourglass stiffness (viscous control only) the bilinear,
+bending-like part of the Rayleigh wave had no stiffness and the misfits were 0.83 and
+0.215.  A 5% misfit at 5 lambda needs about 50 zones per lambda with this
+second-order scheme.  Arrival times are much
 better than the waveform: the P onset and the Rayleigh peak lie within 0.5% of the
 reference at 40 zones per lambda.
 """
@@ -75,7 +77,8 @@ def test_lamb_misfit_falls_at_second_order(runs):
         mis[n] = (normalised_l2_misfit(tr[:, 0], vx), normalised_l2_misfit(tr[:, 1], vz))
         print(f"{n} zones/lambda at r = 5 lambda: misfit vx {mis[n][0]:.4f}, vz {mis[n][1]:.4f}")
     for c in (0, 1):
-        assert mis[40][c] < 0.25
+        assert mis[20][c] < 0.40
+        assert mis[40][c] < 0.10
         assert mis[20][c] / mis[40][c] > 3.0  # 4 for a second-order scheme
 
 

@@ -106,7 +106,7 @@ def test_hourglass_mode_is_damped_and_linear_fields_are_not():
         s.step(dt, n * dt)
     assert s.kinetic_energy() < 0.2 * e0
     # no hourglass stiffness -> without the control the mode persists
-    s2 = make(nx=8, nz=8, hourglass=0.0)
+    s2 = make(nx=8, nz=8, hourglass=0.0, hourglass_stiffness=0.0)
     s2.node_velocity[..., 0] = (-1.0) ** (ii + kk)
     for n in range(20):
         s2.step(dt, n * dt)
