@@ -27,12 +27,9 @@ BROKEN = 2
 
 
 @njit(cache=True)
-def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, torque, cinv, sflag):
-    """Forces, torques and averaged stress of the owned automata from the pair state.
-
-    Automata with ``sflag`` (free-surface layer) report ``sym(T C)``, ``T`` the sum over
-    their present pairs and ``C = cinv`` the inverse of ``(q S/A) sum_present n n``
-    (see :mod:`.surface`); the others ``sym(T)`` as before."""
+def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, torque):
+    """Forces, torques and averaged stress of the owned automata from the pair state
+    (free-surface automata are corrected afterwards by :func:`surface_stress`)."""
     for i in range(n_own):
         fx = 0.0
         fz = 0.0
@@ -40,7 +37,6 @@ def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, to
         sxx = 0.0
         szz = 0.0
         sxz = 0.0
-        asym = 0.0
         for e in range(ptr[i], ptr[i + 1]):
             c = ent[e]
             if c >= 0:
@@ -59,47 +55,61 @@ def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, to
             sxx += s * nx * nx - t * nx * nz
             szz += s * nz * nz + t * nx * nz
             sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
-            asym += t
         force[i, 0] = S * fx
         force[i, 1] = S * fz
         torque[i] = q * S * tq
-        _store_stress(i, sxx, szz, sxz, asym, qs_over_a, st5, cinv, sflag)
+        sxx *= qs_over_a
+        szz *= qs_over_a
+        sxz *= qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sxz
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
 
 
 @njit(cache=True)
-def _store_stress(i, sxx, szz, sxz, asym, qs_over_a, st5, cinv, sflag):
-    """st5[i, 0:4] from the pair sums. ``T = sum t (x) n`` has the symmetric part
-    (sxx, szz, sxz) and ``T_zx - T_xz = sum tau`` (= asym); surface automata get
-    ``sym(T C)`` (C symmetric)."""
-    sxx *= qs_over_a
-    szz *= qs_over_a
-    sxz *= qs_over_a
-    if sflag[i]:
-        h = 0.5 * asym * qs_over_a
-        txz = sxz - h
-        tzx = sxz + h
-        cxx = cinv[i, 0]
-        czz = cinv[i, 1]
-        cxz = cinv[i, 2]
-        a = sxx * cxx + txz * cxz
-        b = tzx * cxz + szz * czz
-        sxz = 0.5 * (sxx * cxz + txz * czz + tzx * cxx + szz * cxz)
-        sxx = a
-        szz = b
-    st5[i, 0] = sxx
-    st5[i, 1] = szz
-    st5[i, 2] = sxz
-    st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+def surface_stress(sidx, ptr, ent, pn, psig, ptau, qs_over_a, st5, cinv):
+    """Averaged stress ``sym(T C)`` of the free-surface automata ``sidx`` (local indices):
+    ``T = (q S/A) sum_present t (x) n`` (t the pair traction), ``C = cinv[k]`` the inverse
+    of ``(q S/A) sum_present n n`` (see :mod:`.surface`). Overwrites st5[i, 0:4]."""
+    for k in range(sidx.shape[0]):
+        i = sidx[k]
+        txx = 0.0
+        tzz = 0.0
+        txz = 0.0
+        tzx = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            p = c if c >= 0 else -c - 1
+            nx = pn[p, 0]
+            nz = pn[p, 1]
+            s = psig[p]
+            t = ptau[p]
+            fx = s * nx - t * nz
+            fz = s * nz + t * nx
+            txx += fx * nx
+            txz += fx * nz
+            tzx += fz * nx
+            tzz += fz * nz
+        cxx = cinv[k, 0]
+        czz = cinv[k, 1]
+        cxz = cinv[k, 2]
+        sxx = qs_over_a * (txx * cxx + txz * cxz)
+        szz = qs_over_a * (tzx * cxz + tzz * czz)
+        sxz = 0.5 * qs_over_a * (txx * cxz + txz * czz + tzx * cxx + tzz * cxz)
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sxz
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
 
 
 @njit(cache=True)
-def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5, cinv, sflag):
+def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5):
     """Averaged stress only (used before plasticity / fracture checks)."""
     for i in range(n_own):
         sxx = 0.0
         szz = 0.0
         sxz = 0.0
-        asym = 0.0
         for e in range(ptr[i], ptr[i + 1]):
             c = ent[e]
             p = c if c >= 0 else -c - 1
@@ -110,8 +120,13 @@ def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5, cinv, sflag
             sxx += s * nx * nx - t * nx * nz
             szz += s * nz * nz + t * nx * nz
             sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
-            asym += t
-        _store_stress(i, sxx, szz, sxz, asym, qs_over_a, st5, cinv, sflag)
+        sxx *= qs_over_a
+        szz *= qs_over_a
+        sxz *= qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sxz
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
 
 
 @njit(cache=True)
@@ -486,3 +501,100 @@ def sample_velocity(idx, w, kin, out):
                 vz += w[k, j] * kin[i, 3]
         out[k, 0] = vx
         out[k, 1] = vz
+
+
+# ---------------------------------------------------------------------- neighbour-search helpers
+@njit(cache=True)
+def strictly_increasing(a):
+    """True when ``a[k] < a[k+1]`` for all k (a sorted, duplicate-free key list)."""
+    for k in range(a.shape[0] - 1):
+        if a[k] >= a[k + 1]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def first_of_sorted(key, order, out):
+    """``out[k]`` = 1 where ``key[order[k]]`` differs from the previous one (sorted by a
+    STABLE argsort, so the kept entry is the first occurrence: np.unique's return_index)."""
+    n = order.shape[0]
+    for k in range(n):
+        out[k] = 1 if k == 0 or key[order[k]] != key[order[k - 1]] else 0
+
+
+@njit(cache=True)
+def in_sorted(sorted_keys, queries, out):
+    """``out[k]`` = 1 where ``queries[k]`` occurs in ``sorted_keys`` (binary search)."""
+    n = sorted_keys.shape[0]
+    for k in range(queries.shape[0]):
+        q = queries[k]
+        lo = 0
+        hi = n
+        while lo < hi:
+            mid = (lo + hi) >> 1
+            if sorted_keys[mid] < q:
+                lo = mid + 1
+            else:
+                hi = mid
+        out[k] = 1 if lo < n and sorted_keys[lo] == q else 0
+
+
+@njit(cache=True)
+def merge_order(key_a, key_b, order):
+    """Order of the union of two sorted key lists (a first on ties, like a stable sort
+    of their concatenation): ``order[k]`` indexes the concatenation ``[a, b]``."""
+    na = key_a.shape[0]
+    nb = key_b.shape[0]
+    i = 0
+    j = 0
+    k = 0
+    while i < na and j < nb:
+        if key_b[j] < key_a[i]:
+            order[k] = na + j
+            j += 1
+        else:
+            order[k] = i
+            i += 1
+        k += 1
+    while i < na:
+        order[k] = i
+        i += 1
+        k += 1
+    while j < nb:
+        order[k] = na + j
+        j += 1
+        k += 1
+
+
+@njit(cache=True)
+def build_csr(npairs, n_own, la, lb, ptr, ent):
+    """CSR of the owned automata's pair entries sorted by the neighbour's gid, for pairs
+    sorted by (gid_a, gid_b) with gid_a < gid_b: an automaton first sees the pairs of
+    which it is the b-end (neighbour gids below its own, in increasing gid_a order),
+    then those of which it is the a-end (increasing gid_b). Same result as a lexsort on
+    (owner, neighbour gid)."""
+    nb = np.zeros(n_own, np.int64)
+    cnt = np.zeros(n_own, np.int64)
+    for p in range(npairs):
+        if la[p] < n_own:
+            cnt[la[p]] += 1
+        if lb[p] < n_own:
+            cnt[lb[p]] += 1
+            nb[lb[p]] += 1
+    ptr[0] = 0
+    for i in range(n_own):
+        ptr[i + 1] = ptr[i] + cnt[i]
+    pos_b = np.empty(n_own, np.int64)
+    pos_a = np.empty(n_own, np.int64)
+    for i in range(n_own):
+        pos_b[i] = ptr[i]
+        pos_a[i] = ptr[i] + nb[i]
+    for p in range(npairs):
+        b = lb[p]
+        if b < n_own:
+            ent[pos_b[b]] = -p - 1
+            pos_b[b] += 1
+        a = la[p]
+        if a < n_own:
+            ent[pos_a[a]] = p
+            pos_a[a] += 1

@@ -373,11 +373,22 @@ class MCASolver:
         self._dth = np.zeros(n_own + ng)
         self.n_tot = n_own + ng
         self._plan = GhostPlan(comm, left, right, send_l, send_r, n_own, g_l.shape[0], g_r.shape[0])
-        # gid -> local index
-        order = np.argsort(self._gid, kind="stable")
-        sorted_gid = self._gid[order]
+        # gid -> local index (owned gids are sorted; with contiguous strips so is the whole)
+        if K.strictly_increasing(self._gid):
+            order = np.arange(self._gid.size, dtype=np.int64)
+            sorted_gid = self._gid
+        else:
+            order = np.argsort(self._gid, kind="stable")
+            sorted_gid = self._gid[order]
 
-        def lookup(g):
+        dense = len(sorted_gid) > 0 and sorted_gid[-1] - sorted_gid[0] == len(sorted_gid) - 1
+        g0 = int(sorted_gid[0]) if len(sorted_gid) else 0
+
+        def lookup(g, order=order, sorted_gid=sorted_gid, dense=dense, g0=g0):
+            if dense:  # a contiguous gid range: direct offset
+                pos = g - g0
+                ok = (pos >= 0) & (pos < len(sorted_gid))
+                return np.where(ok, order[np.where(ok, pos, 0)], -1)
             pos = np.searchsorted(sorted_gid, g)
             pos = np.minimum(pos, max(len(sorted_gid) - 1, 0))
             ok = (len(sorted_gid) > 0) & (sorted_gid[pos] == g) if len(sorted_gid) else np.zeros(g.shape, bool)
@@ -385,22 +396,31 @@ class MCASolver:
 
         self._lookup = lookup
         self._surface_setup()
-        # existing pairs: dedupe, keep those touching an owned automaton
+        # existing pairs: dedupe (sorted by key, first occurrence kept), keep those
+        # touching an owned automaton. The list of the last search is already sorted and
+        # unique; only migration appends records (fast paths skip the copies).
         pg = pairs[:, 0:2].astype(np.int64)
         key = pg[:, 0] * self.n_global + pg[:, 1]
-        key, first = np.unique(key, return_index=True)
-        pairs = pairs[first]
-        la = lookup(pairs[:, 0].astype(np.int64))
-        lb = lookup(pairs[:, 1].astype(np.int64))
+        if not K.strictly_increasing(key):
+            o = np.argsort(key, kind="stable")
+            first = np.empty(o.size, np.int8)
+            K.first_of_sorted(key, o, first)
+            o = o[first.view(bool)]
+            pairs, pg, key = pairs[o], pg[o], key[o]
+        la = lookup(pg[:, 0])
+        lb = lookup(pg[:, 1])
         touch = ((la >= 0) & (la < n_own)) | ((lb >= 0) & (lb < n_own))
-        pairs, la, lb, key = pairs[touch], la[touch], lb[touch], key[touch]
+        if not touch.all():
+            pairs, la, lb, key = pairs[touch], la[touch], lb[touch], key[touch]
         if np.any((la < 0) | (lb < 0)):
             raise RuntimeError("a pair partner is neither owned nor a ghost: ghost band too narrow for this motion")
         # drop unlinked pairs that are apart beyond the search radius
-        xa, xb = self._kin[la, 0:2], self._kin[lb, 0:2]
-        dist = np.hypot(*(xb - xa).T) if len(la) else np.zeros(0)
-        keep = (pairs[:, 7] == K.LINKED) | (dist < self.r_cut) | (not search)
-        pairs, la, lb, key = pairs[keep], la[keep], lb[keep], key[keep]
+        if search and len(la):
+            xa, xb = self._kin[la, 0:2], self._kin[lb, 0:2]
+            dist = np.hypot(*(xb - xa).T)
+            keep = (pairs[:, 7] == K.LINKED) | (dist < self.r_cut)
+            if not keep.all():
+                pairs, la, lb, key = pairs[keep], la[keep], lb[keep], key[keep]
         # neighbour search for new contacts (all pairs on the initial search)
         if not search:
             self._install_pairs(pairs, la, lb, key)
@@ -413,8 +433,15 @@ class MCASolver:
         cj = np.empty(cnt, np.int64)
         K.cell_search(xs, zs, self._gid, n_own, self.r_cut, ci, cj, True)
         ckey = self._gid[ci] * self.n_global + self._gid[cj]
-        new = ~np.isin(ckey, key)
+        old = np.empty(cnt, np.int8)
+        K.in_sorted(key, ckey, old)
+        new = old == 0
         ci, cj, ckey = ci[new], cj[new], ckey[new]
+        if ci.size == 0:
+            self._install_pairs(pairs, la, lb, key)
+            return
+        o = np.argsort(ckey, kind="stable")
+        ci, cj, ckey = ci[o], cj[o], ckey[o]
         dx = self._kin[cj, 0] - self._kin[ci, 0]
         dz = self._kin[cj, 1] - self._kin[ci, 1]
         r = np.hypot(dx, dz)
@@ -423,23 +450,25 @@ class MCASolver:
             state[r < self.d * (1 + 1e-6)] = K.LINKED
         newrec = np.column_stack([self._gid[ci].astype(float), self._gid[cj].astype(float), dx / np.where(r > 0, r, 1),
                                   dz / np.where(r > 0, r, 1), r, np.zeros(ci.size), np.zeros(ci.size), state])
-        pairs = np.concatenate([pairs, newrec])
-        la = np.concatenate([la, ci])
-        lb = np.concatenate([lb, cj])
-        key = np.concatenate([key, ckey])
+        merged = np.empty(key.size + ckey.size, np.int64)
+        K.merge_order(key, ckey, merged)
+        pairs = np.concatenate([pairs, newrec])[merged]
+        la = np.concatenate([la, ci])[merged]
+        lb = np.concatenate([lb, cj])[merged]
+        key = np.concatenate([key, ckey])[merged]
         self._install_pairs(pairs, la, lb, key)
 
     def _surface_setup(self):
         """Free-surface factors of the owned automata (from their gids; see :mod:`.surface`)."""
         if self.spec.surface_correction:
-            self._alpha, self._cinv, self._sflag = surface_terms(
+            self._alpha, self._sidx, self._cinv = surface_terms(
                 self.spec.packing, self.geo, self.ncols, self.nrows, self._gid[:self.n_own],
                 self._mat[:self.n_own], self._interface_slots)
         else:
             n = self.n_own
             self._alpha = np.ones(n)
-            self._cinv = np.zeros((n, 3))
-            self._sflag = np.zeros(n, np.int8)
+            self._sidx = np.zeros(0, np.int64)
+            self._cinv = np.zeros((0, 3))
 
     def register_interface_slots(self, gids, directions):
         """Declare lattice slots filled by a coupling's contacts (not free surface).
@@ -462,9 +491,11 @@ class MCASolver:
         self._surface_setup()
 
     def _install_pairs(self, pairs, la, lb, key):
+        """Install the pair list (sorted by key here if it is not yet) and its CSR."""
         n_own = self.n_own
-        order = np.argsort(key, kind="stable")
-        pairs, la, lb = pairs[order], la[order], lb[order]
+        if not K.strictly_increasing(key):
+            order = np.argsort(key, kind="stable")
+            pairs, la, lb = pairs[order], la[order], lb[order]
         npairs = pairs.shape[0]
         self._npairs = npairs
         self._pgid = pairs[:, 0:2].astype(np.int64)
@@ -479,16 +510,10 @@ class MCASolver:
         self._pdl = np.zeros(npairs)
         self._pbroke = np.zeros(npairs, np.int8)
         # CSR: entries per owned automaton sorted by the neighbour's gid
-        pidx = np.arange(npairs, dtype=np.int64)
-        ea = la < n_own
-        eb = lb < n_own
-        owner = np.concatenate([la[ea], lb[eb]])
-        nbr = np.concatenate([self._gid[lb[ea]], self._gid[la[eb]]])
-        code = np.concatenate([pidx[ea], -pidx[eb] - 1])
-        o = np.lexsort((nbr, owner))
-        self._ent = code[o].astype(np.int64)
         self._ptr = np.zeros(n_own + 1, np.int64)
-        np.cumsum(np.bincount(owner, minlength=n_own), out=self._ptr[1:])
+        self._ent = np.empty(int((la < n_own).sum() + (lb < n_own).sum()), np.int64)
+        K.build_csr(npairs, n_own, np.ascontiguousarray(la, np.int64), np.ascontiguousarray(lb, np.int64),
+                    self._ptr, self._ent)
         self._map_loads()
         self._sample_cache = None
 
@@ -639,7 +664,10 @@ class MCASolver:
         g = self.geo
         self._t = t
         K.pair_forces(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau, g.contact, g.q,
-                      g.q * g.contact / g.area, self._st5, self.force, self.torque, self._cinv, self._sflag)
+                      g.q * g.contact / g.area, self._st5, self.force, self.torque)
+        if self._sidx.size:
+            K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
+                             g.q * g.contact / g.area, self._st5, self._cinv)
         for f, (li, w) in zip(self._forces, self._src_local):
             if li.size:
                 amp = f.magnitude * float(f.stf(t))
@@ -687,7 +715,10 @@ class MCASolver:
                       self._dth, g.q, two_q, self._psig, self._ptau)
         if self._plastic or self._fracture:
             K.averaged_stress(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau,
-                              g.q * g.contact / g.area, self._st5, self._cinv, self._sflag)
+                              g.q * g.contact / g.area, self._st5)
+            if self._sidx.size:
+                K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
+                                 g.q * g.contact / g.area, self._st5, self._cinv)
             self._plan.exchange(self._st5)
             nb = K.plastic_fracture(self._npairs, self._pa, self._pb, self._pn, self._psig, self._ptau,
                                     self._pstate, self._pbroke, self._st5, self._mat, self._plastic, self._fracture)

@@ -104,8 +104,8 @@ def neighbour_site(packing: str, col, row, slot):
 def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
     """Per-automaton correction of the automata ``gid`` (owned, local order).
 
-    Returns ``alpha`` (n,) (1 in the bulk), ``cinv`` (n, 3) xx, zz, xz of ``M^{-1}``
-    (identity in the bulk) and ``flag`` (n,) int8 (1 where corrected).
+    Returns ``alpha`` (n,) (1 in the bulk), ``sidx`` (m,) local indices of the corrected
+    automata and ``cinv`` (m, 3) xx, zz, xz of their ``M^{-1}``.
     ``registered``: set of (gid, slot) filled by a coupling.
     """
     n = gid.size
@@ -115,7 +115,7 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
     cinv[:, 1] = 1.0
     flag = np.zeros(n, np.int8)
     if n == 0:
-        return alpha, cinv, flag
+        return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     col = gid // nrows
     row = gid % nrows
     side_c = (col == 0) | (col == ncols - 1)
@@ -124,7 +124,7 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
     # traction-free state to calibrate on, left uncorrected
     cand = np.nonzero(side_c ^ side_r)[0]
     if cand.size == 0:
-        return alpha, cinv, flag
+        return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     ang = lattice_angles(packing)
     nvec = np.column_stack([np.cos(ang), np.sin(ang)])
     ns = ang.size
@@ -168,4 +168,4 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
         alpha[ii] = np.minimum(a, ALPHA_MAX)
         cinv[ii] = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
         flag[ii] = 1
-    return alpha, cinv, flag
+    return alpha, np.nonzero(flag)[0], np.ascontiguousarray(cinv[flag == 1])

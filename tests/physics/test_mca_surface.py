@@ -91,7 +91,7 @@ def test_patch_with_correction(packing):
     x, z = s.position[:, 0], s.position[:, 1]
     m = (x > 1.25) & (x < 4.75) & (z > -4.75) & (z < -1.25)
     assert np.abs(s.stress[m] - ref).max() / np.abs(ref).max() < 1e-6
-    assert s._sflag.sum() > 0
+    assert s._sidx.size > 0
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])
