@@ -32,7 +32,7 @@ def parse_override(text: str) -> tuple[str, object]:
         raise CaseError(f"--set {text!r}: expected section.key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
-    if not key or "." not in key and key not in ("sources", "receivers"):
+    if not key or "." not in key and key not in ("sources", "receivers", "receiver_lines", "inclusions"):
         raise CaseError(f"--set {text!r}: name the setting with its section, e.g. time.duration=0.5")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]

@@ -1,0 +1,40 @@
+"""The hybrid medium gives the same answer on any number of ranks and any placement.
+
+Reference: the 1-rank run of the same case. Both solvers sum every force in a fixed
+order and the matching-line contacts are evaluated by one rank in one order, so the
+receiver traces and all snapshot fields must agree bit for bit.
+"""
+import h5py
+import numpy as np
+import pytest
+
+from tests.conftest import run_mpi
+
+CASE = ["lamb-hybrid", "--set", "time.duration=0.25", "--set", "grid.dx=10", "--set", "mca.d=10",
+        "--set", "boundaries.absorbing_width=100", "--set", "output.snapshot_interval=0.05"]
+
+
+def run(nranks, out, placement):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, "--set", f"layout.placement={placement}",
+                     "--out", out], timeout=300)
+    with h5py.File(out / "parmca.h5", "r") as f:
+        assert f.attrs["finished"]
+        data = {"receivers": f["receivers/velocity"][...], "force": f["sources/force"][...]}
+        for region in ("grid", "mca"):
+            for name, d in f[f"snapshots/{region}"].items():
+                data[f"{region}/{name}"] = d[...]
+    return data
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    return run(1, tmp_path_factory.mktemp("serial"), "auto")
+
+
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (2, "split"), (3, "auto"), (4, "shared"),
+                                               (4, "split")])
+def test_hybrid_rank_count_invariance(serial, nranks, placement, tmp_path):
+    got = run(nranks, tmp_path, placement)
+    assert np.abs(serial["receivers"]).max() > 0
+    for key, ref in serial.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement})"
