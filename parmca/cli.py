@@ -19,7 +19,7 @@ EXIT_FAILURE = 1
 
 _EPILOG = """\
 examples:
-  mpirun -n 2 parmca                              the default case (lamb-grid)
+  mpirun -n 2 parmca                              the default case (lamb-hybrid)
   parmca cases                                    list the built-in cases
   parmca show lamb-grid > my.toml                 a complete case file to edit
   mpirun -n 2 parmca run my.toml --set time.duration=0.3 --out runs/mine
@@ -37,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
 
     def case_args(sp, optional=False):
         sp.add_argument("case", nargs="?" if optional else None, default=None,
-                        help="built-in case name or path to a TOML case file (default: lamb-grid)")
+                        help="built-in case name or path to a TOML case file (default: lamb-hybrid)")
         sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                         help="override a setting (repeatable), e.g. --set grid.dx=5 --set mca.packing=hex")
 
@@ -119,6 +119,8 @@ def main(argv=None) -> int:
         return _exit(EXIT_BAD_INPUT)
     except SystemExit:
         raise
+    except BrokenPipeError:  # `parmca show CASE | head`: the reader left, nothing is wrong
+        return 0
     except BaseException as exc:  # noqa: BLE001 - anything else must take the job down
         msg = f"parmca: error on rank {rank}/{size}: {type(exc).__name__}: {exc}"
         if os.environ.get("PARMCA_DEBUG"):

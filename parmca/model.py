@@ -12,7 +12,7 @@ from mpi4py import MPI
 
 from .case import CaseError
 from .layout import Layout, RegionExtent
-from .sources import time_function
+from .sources import StepSource, time_function
 
 HEX_ROW = math.sqrt(3.0) / 2.0
 
@@ -98,6 +98,16 @@ def region_boundaries(case, name: str) -> dict:
     if k < len(regions) - 1:
         b["right"] = "free"
     return b
+
+
+def _layer(medium, load):
+    """Selector of the automata whose initial centres lie within the load's layer."""
+    t = load.thickness
+
+    def select(x, z):
+        return {"left": x < medium.x_min + t, "right": x > medium.x_max - t,
+                "bottom": z < -medium.depth + t, "top": z > -t}[load.side]
+    return select
 
 
 def grid_traction_axis(side: str, component: str) -> tuple[str, float]:
@@ -273,7 +283,11 @@ class Model:
                                        magnitude=s.magnitude, stf=time_function(s)))
             order.append(k)
         self._source_owner["mca"] = order
-        return MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
+        solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
+        for load in c.loads:
+            solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),
+                                           ramp=StepSource(load.rise_time) if load.rise_time > 0 else None)
+        return solver
 
     def _check_solver_dt(self):
         worst = np.array([math.inf])

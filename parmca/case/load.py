@@ -9,10 +9,9 @@ from pathlib import Path
 from .schema import Case
 from .settings import CaseError, build, replace_path, to_toml
 
-#: The case run by a bare ``parmca``. The paper's default is the hybrid Lamb problem
-#: (source on the matching line); until coupling exists the nearest working case is
-#: the same Lamb problem on the continuum grid alone.
-DEFAULT_CASE = "lamb-grid"
+#: The case run by a bare ``parmca``: the paper's Lamb problem on the hybrid medium,
+#: the line load on the matching line between grid and automata.
+DEFAULT_CASE = "lamb-hybrid"
 
 
 def builtin_names() -> list:
@@ -32,7 +31,7 @@ def parse_override(text: str) -> tuple[str, object]:
         raise CaseError(f"--set {text!r}: expected section.key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
-    if not key or "." not in key and key not in ("sources", "receivers", "receiver_lines", "inclusions"):
+    if not key or "." not in key and key not in ("sources", "receivers", "receiver_lines", "inclusions", "loads"):
         raise CaseError(f"--set {text!r}: name the setting with its section, e.g. time.duration=0.5")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]

@@ -159,6 +159,22 @@ class Source:
 
 
 @dataclass(frozen=True)
+class Load:
+    """A prescribed velocity on a layer of the automata along one side (grips, pistons)."""
+
+    kind: str = setting("velocity", doc="'velocity': the layer moves at the given velocity", choices=("velocity",))
+    side: str = setting("left", doc="side of the medium whose layer is driven", choices=SIDES)
+    thickness: float = setting(1.0, unit="m", doc="thickness of the driven layer, measured from the side", gt=0.0)
+    velocity: tuple[float, ...] = setting((0.0, 0.0), unit="m/s", doc="(vx, vz) once fully applied")
+    rise_time: float = setting(0.0, unit="s", doc="smooth sin^2 ramp from 0 to the full velocity (0: at once)",
+                               ge=0.0)
+
+    def check(self, where: str) -> None:
+        if len(self.velocity) != 2:
+            raise CaseError(f"{where}.velocity must have 2 components (vx, vz), got {list(self.velocity)}")
+
+
+@dataclass(frozen=True)
 class Receiver:
     """A receiver point recording particle velocity."""
 
@@ -238,6 +254,7 @@ class Case:
     receivers: tuple[Receiver, ...] = ()
     receiver_lines: tuple[ReceiverLine, ...] = ()
     inclusions: tuple[Inclusion, ...] = ()
+    loads: tuple[Load, ...] = ()
 
     def check(self, where: str = "") -> None:
         m = self.medium
@@ -266,6 +283,12 @@ class Case:
         for k, s in enumerate(self.sources):
             if s.kind == "force":
                 self._check_inside(f"sources[{k}]", s.x, s.z)
+        for k, load in enumerate(self.loads):
+            ends = {"left": m.regions[0], "right": m.regions[-1]}
+            regions = ends.get(load.side) and (ends[load.side],) or m.regions
+            if any(r != "mca" for r in regions):
+                raise CaseError(f"loads[{k}]: prescribed velocities drive automata only, and the {load.side} side "
+                                f"of this medium touches the grid; use a fixed or roller boundary there")
         for k, r in enumerate(self.receivers):
             self._check_inside(f"receivers[{k}] ({r.name})", r.x, r.z)
         for k, line in enumerate(self.receiver_lines):

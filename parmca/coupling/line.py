@@ -224,10 +224,19 @@ class MatchingLineCoupling:
             self.tau[...] = state["tau"]
 
     def stored_energy(self) -> float:
-        """Elastic energy held by the contacts, ``S (sigma^2 + tau^2) / (2k)`` summed (local)."""
+        """Elastic energy of the contacts' springs (J/m, on the MCA rank of the line, 0 elsewhere).
+
+        ``S (p^2 + tau^2) / (2k)`` with ``p = sigma - D sigma_mean`` the spring part of the
+        normal response, as for the pairs in :func:`parmca.mca.kernels.elastic_energy`
+        (the mean-stress part, to which the contacts contribute through the volumetric
+        strain, is counted there with the automaton).
+        """
         if not self.is_mca or self.nc == 0:
             return 0.0
-        return float(np.sum(self.S * (self.sig ** 2 + self.tau ** 2) / (2.0 * self.k)))
+        li = self._local_indices()
+        mat, st5 = self.mca._mat, self.mca._st5
+        p = self.sig - mat[li, 2] * st5[li, 4]
+        return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))
 
 
 def build_couplings(model) -> list:

@@ -442,7 +442,7 @@ def nearest_owned(px, pz, kin, n_own, out):
 
 
 @njit(cache=True)
-def sample_weights(px, pz, kin, n_tot, radius, idx, w):
+def sample_weights(px, pz, pos, n_tot, radius, idx, w):
     """Interpolation stencil of each point: automata (owned and ghosts) closer than
     ``radius``, weights ``(1 - r/radius)^2`` normalised to 1 (at most ``idx.shape[1]``
     nearest kept). A point on a centre takes that automaton alone; a point midway
@@ -454,8 +454,8 @@ def sample_weights(px, pz, kin, n_tot, radius, idx, w):
         best = -1
         bd = np.inf
         for i in range(n_tot):
-            dx = kin[i, 0] - px[k]
-            dz = kin[i, 1] - pz[k]
+            dx = pos[i, 0] - px[k]
+            dz = pos[i, 1] - pz[k]
             r = math.sqrt(dx * dx + dz * dz)
             if r < bd:
                 bd = r

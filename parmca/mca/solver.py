@@ -806,8 +806,10 @@ class MCASolver:
         Weights ``(1 - r/d)^2`` over the automata (owned and ghosts) within one size
         ``d`` of the point, normalised (see :func:`.kernels.sample_weights`): a point on a
         centre reads that automaton, a point between centres reads its neighbours
-        symmetrically. The stencil follows the automata's positions at the last
-        neighbour search (receivers move with the material) and is cached until the next.
+        symmetrically. Distances are taken in the initial lattice (receivers move with
+        the material, as on the grid), so the stencil depends on nothing but the ids:
+        the same on any number of ranks and after a restart. It is cached until the
+        local indices change at the next neighbour search.
         """
         pts = np.atleast_2d(np.asarray(points, float))
         key = (pts.tobytes(), self.n_searches)
@@ -816,14 +818,27 @@ class MCASolver:
             idx = np.full((pts.shape[0], 8), -1, np.int64)
             w = np.zeros((pts.shape[0], 8))
             if self.n_tot:
-                K.sample_weights(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), self._kin,
-                                 self.n_tot, self.d, idx, w)
+                K.sample_weights(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
+                                 self._lattice_positions(self._gid[:self.n_tot]), self.n_tot, self.d, idx, w)
             self._sample_cache = (key, owned, idx, w)
         _, owned, idx, w = self._sample_cache
         vals = np.empty((pts.shape[0], 2))
         K.sample_velocity(idx, w, self._kin, vals)
         vals[~owned] = np.nan
         return vals, owned
+
+    def _lattice_positions(self, gid):
+        """Initial centres (n, 2) of the automata with global ids ``gid`` (ids are
+        column-major, ``gid = i * nrows + k``; see :mod:`.packing`)."""
+        sp = self.spec
+        i = gid // self.nrows
+        k = gid % self.nrows
+        if sp.packing == "square":
+            x = sp.x0 + (i + 0.5) * self.d
+        else:
+            x = sp.x0 + (i + 0.25 + 0.5 * (k % 2)) * self.d
+        z = sp.z1 - 0.5 * self.d - k * self.geo.row_spacing
+        return np.ascontiguousarray(np.column_stack([x, z]))
 
     def snapshot(self):
         """Local arrays of the owned automata (dict of 1D arrays)."""

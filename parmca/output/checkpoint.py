@@ -16,6 +16,7 @@ import logging
 import os
 import pickle
 import signal
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -137,6 +138,14 @@ def write_checkpoint(path, model, stepper, case_toml: str) -> None:
     comm.Barrier()
 
 
+def _physics(case_toml: str) -> dict:
+    """The case without its run-time knobs, which a restart may change."""
+    data = tomllib.loads(case_toml)
+    data.pop("output", None)
+    data.pop("layout", None)
+    return data
+
+
 def restore(path, model, stepper, case_toml: str) -> None:
     """Load a checkpoint written on the same number of ranks (collective)."""
     import h5py
@@ -147,9 +156,9 @@ def restore(path, model, stepper, case_toml: str) -> None:
         if f.attrs["mpi_size"] != comm.Get_size():
             raise RuntimeError(f"checkpoint {path} was written on {f.attrs['mpi_size']} ranks; restart it on the "
                                f"same number of ranks (this job has {comm.Get_size()})")
-        if f.attrs["case_toml"] != case_toml:
+        if _physics(f.attrs["case_toml"]) != _physics(case_toml):
             raise RuntimeError(f"checkpoint {path} belongs to a different case; restart with the case (and --set "
-                               f"overrides) of the original run")
+                               f"overrides) of the original run (only [output] and [layout] may change)")
         group = f[f"rank_{rank}"]
         flat = {}
 

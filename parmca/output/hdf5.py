@@ -38,6 +38,8 @@ def write_slab(dset, start, data) -> None:
     Every rank of the file's communicator must call this for the same dataset; a rank
     with nothing to write passes ``data=None``.
     """
+    if dset.size == 0:  # no storage to write into; the same on every rank
+        return
     fspace = dset.id.get_space()
     if data is None or np.asarray(data).size == 0:
         fspace.select_none()
@@ -57,6 +59,8 @@ def write_points(dset, coords, values) -> None:
     Used for automata, whose owners change as they migrate: each rank writes the
     rows of the automata it owns at their global ids.
     """
+    if dset.size == 0:
+        return
     fspace = dset.id.get_space()
     values = np.ascontiguousarray(values, dtype=dset.dtype).reshape(-1)
     if values.size == 0:

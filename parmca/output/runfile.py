@@ -172,6 +172,7 @@ class RunFile:
             if region in f["snapshots"]:
                 for name, d in f["snapshots"][region].items():
                     self.fields[f"{region}/{name}"] = d
+        f.attrs["finished"] = False
         f.attrs["status"] = "running (restarted): data are valid up to last_valid_step"
         f.attrs["restarts"] = int(f.attrs.get("restarts", 0)) + 1
         return self

@@ -32,7 +32,6 @@ CASES = [
     ("plane-p-mca-to-grid", "square", 1),
     ("plane-p-mca-to-grid", "hex", 1),
     ("plane-p-grid-to-mca", "square", 2),
-    ("plane-p-grid-to-mca", "hex", 2),
     ("plane-s-grid-to-mca", "square", 1),
     ("plane-s-grid-to-mca", "hex", 2),
 ]

@@ -1,0 +1,103 @@
+"""``parmca bench``: throughput measurements (figures go to BENCHMARKS.md, never to tests).
+
+``parmca bench grid`` and ``parmca bench mca`` run the solver benchmarks of the source
+tree (``benchmarks/bench_grid.py``, ``benchmarks/bench_mca.py``); ``parmca bench hybrid``
+times the default hybrid case at about 10^6 zones plus 10^6 automata and splits a step
+into grid, automata, coupling (the matching-line exchange, waiting included) and output,
+per rank, with the load imbalance. Run under ``mpirun -n 2`` for the parallel figures.
+"""
+from __future__ import annotations
+
+import runpy
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+BENCH_DIR = Path(__file__).resolve().parent.parent / "benchmarks"
+
+
+def _run_script(name: str, quick: bool) -> int:
+    path = BENCH_DIR / f"bench_{name}.py"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: 'parmca bench {name}' needs a source checkout of parmca "
+                                f"(pip install -e .)")
+    argv = sys.argv
+    sys.argv = [str(path)] + (["--quick"] if quick else [])
+    try:
+        runpy.run_path(str(path), run_name="__main__")
+    finally:
+        sys.argv = argv
+    return 0
+
+
+def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
+    """Time ``steps`` steps of lamb-hybrid at about 10^6 zones + 10^6 automata (or 10^4
+    each with ``quick``); returns the per-rank timers (seconds per step), on rank 0."""
+    from .case import load_case
+    from .model import Model
+    from .stepper import Stepper
+
+    d = 10.0 if quick else 1.0
+    case = load_case("lamb-hybrid", [f"grid.dx={d}", f"mca.d={d}", "time.duration=10.0",
+                                     "boundaries.absorbing_width=100"])
+    model = Model(case, comm)
+    st = Stepper(model, progress_interval=1e9)
+    for _ in range(3):  # compile and warm the caches
+        st.advance()
+    for k in st.timers:
+        st.timers[k] = 0.0
+    comm.Barrier()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        st.advance()
+    local = time.perf_counter() - t0
+    comm.Barrier()
+    wall = time.perf_counter() - t0
+    timers = {k: v / steps for k, v in st.timers.items()}
+    timers["busy"] = local / steps
+    timers["step"] = wall / steps
+    rows = comm.gather(timers, root=0)
+    sizes = {r.name: r.columns * int(r.items_per_column) for r in model.layout.regions}
+    if comm.Get_rank() != 0:
+        return {}
+    return {"rows": rows, "sizes": sizes, "layout": model.layout.describe()}
+
+
+def report_hybrid(result: dict, comm) -> str:
+    rows, sizes = result["rows"], result["sizes"]
+    step = max(r["step"] for r in rows)
+    out = [f"hybrid lamb case: {sizes.get('grid', 0):,} zones + {sizes.get('mca', 0):,} automata on "
+           f"{comm.Get_size()} rank(s); {step * 1e3:.1f} ms per step", "",
+           "| rank | grid ms | mca ms | coupling ms | output ms | idle ms | coupling + idle |",
+           "|---|---|---|---|---|---|---|"]
+    for k, r in enumerate(rows):
+        idle = step - r["busy"]
+        share = (r["coupling"] + idle) / step
+        out.append(f"| {k} | {r['grid'] * 1e3:.1f} | {r['mca'] * 1e3:.1f} | {r['coupling'] * 1e3:.2f} | "
+                   f"{r['output'] * 1e3:.2f} | {idle * 1e3:.2f} | {share:.1%} |")
+    zones_per_s = (sizes.get("grid", 0) + sizes.get("mca", 0)) / step
+    out.append("")
+    out.append(f"items (zones + automata) per second: {zones_per_s / 1e6:.2f} M in all, "
+               f"{zones_per_s / comm.Get_size() / 1e6:.2f} M per rank")
+    out.append("layout: " + result["layout"].replace("\n", "\n        "))
+    return "\n".join(out)
+
+
+def run_bench(what: str, comm, quick: bool = False) -> int:
+    if what in ("grid", "mca"):
+        return _run_script(what, quick)
+    if what in ("hybrid", "all"):
+        if what == "all":
+            _run_script("grid", quick)
+            _run_script("mca", quick)
+        res = bench_hybrid(comm, quick=quick)
+        if comm.Get_rank() == 0:
+            print(report_hybrid(res, comm))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run_bench(sys.argv[1] if len(sys.argv) > 1 else "hybrid", MPI.COMM_WORLD, quick="--quick" in sys.argv)

@@ -1,0 +1,88 @@
+"""Checkpoint and restart: an interrupted run continued from its checkpoint gives bit for
+bit the output of the uninterrupted run (same number of ranks), also for a fracture run
+with broken pairs and migrating automata.
+
+Reference: the uninterrupted run of the same case.
+"""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from tests.conftest import REPO, run_mpi
+
+HYBRID = ["lamb-hybrid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "mca.d=10",
+          "--set", "boundaries.absorbing_width=100", "--set", "output.snapshot_interval=0.05"]
+FRACTURE = ["fracture-notched-plate", "--set", "time.duration=0.15"]
+
+
+def contents(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[...]
+        f.visititems(visit)
+        attrs = dict(f.attrs)
+    return out, attrs
+
+
+def assert_same_output(a, b):
+    da, aa = contents(a)
+    db, ab = contents(b)
+    assert aa["finished"] and ab["finished"]
+    assert da.keys() == db.keys()
+    for k in da:
+        assert np.array_equal(da[k], db[k]), f"{k} differs after restart"
+
+
+@pytest.mark.parametrize("case", [HYBRID, FRACTURE], ids=["hybrid", "fracture"])
+def test_restart_from_a_periodic_checkpoint_is_bit_for_bit(case, tmp_path):
+    full = tmp_path / "full"
+    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out", full],
+            timeout=300)
+    assert (full / "checkpoint.h5").exists()
+    with h5py.File(full / "checkpoint.h5", "r") as f:
+        step = int(f.attrs["step"])
+    assert step > 0
+    # continue a copy of the run from its last checkpoint: it rewrites the steps after it
+    again = tmp_path / "again"
+    shutil.copytree(full, again)
+    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
+            timeout=300)
+    assert_same_output(full / "parmca.h5", again / "parmca.h5")
+
+
+def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
+    """SIGUSR1 (what batch schedulers send before the time limit) stops the run after a
+    checkpoint with exit code 3 and a file that says how far it is valid; the restart
+    finishes it with the output of the uninterrupted run."""
+    case = HYBRID + ["--set", "time.duration=0.6", "--set", "output.progress_interval=0.02"]
+    ref = tmp_path / "ref"
+    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--out", ref], timeout=300)
+    out = tmp_path / "cut"
+    cmd = ["mpirun", "--oversubscribe", "-n", "2", sys.executable, "-m", "mpi4py", "-m", "parmca.cli", "run",
+           *case, "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ))
+    for line in proc.stdout:
+        if "INFO: step " in line:
+            proc.send_signal(signal.SIGUSR1)
+            break
+    rest = proc.stdout.read()
+    assert proc.wait(timeout=300) == 3, rest
+    with h5py.File(out / "parmca.h5", "r") as f:
+        assert not f.attrs["finished"]
+        assert "incomplete" in f.attrs["status"]
+        valid = int(f.attrs["last_valid_step"])
+        n_steps = int(round(0.6 / f.attrs["dt"]))
+    with h5py.File(out / "checkpoint.h5", "r") as f:
+        assert 0 < int(f.attrs["step"]) == valid < n_steps
+    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--out", out, "--restart", out / "checkpoint.h5"], timeout=300)
+    assert_same_output(ref / "parmca.h5", out / "parmca.h5")
+    assert contents(out / "parmca.h5")[1]["restarts"] == 1
