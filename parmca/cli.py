@@ -1,5 +1,8 @@
 """The ``parmca`` command: run, cases, show, check, bench.
 
+Environment: ``PARMCA_DEBUG=1`` prints tracebacks; ``PARMCA_FTZ=0`` keeps subnormal
+floating-point numbers (flush-to-zero is on by default, on every rank).
+
 ``main()`` is the console-script entry point. It is not run through
 ``python -m mpi4py``, so it catches every exception itself: a bad case (the same on
 every rank) exits cleanly with one line from rank 0; anything else prints the rank and
@@ -110,6 +113,11 @@ def main(argv=None) -> int:
     from .log import setup_logging
 
     setup_logging(comm)
+    if os.environ.get("PARMCA_FTZ", "1") != "0":
+        # Subnormal numbers in the quiet field ahead of a wavefront cost ~25% of a step;
+        # flushing them to zero changes nothing above 1e-300 (see parmca/grid/fpu.py).
+        from .grid.fpu import enable_flush_to_zero
+        enable_flush_to_zero(True)
     try:
         code = _dispatch(args, comm)
     except (CaseError, LayoutError) as exc:

@@ -29,8 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from mpi4py import MPI
 
-#: Measured cost of one item per step relative to a grid zone (see BENCHMARKS.md).
-COST_PER_ITEM = {"grid": 1.0, "mca": 2.5}
+#: Measured cost of one item per step relative to a grid zone: ``parmca bench hybrid``
+#: at 10^6 zones + 10^6 square automata gives 15 ms for the zones and 59 ms for the
+#: automata per step on 2 ranks (BENCHMARKS.md).
+COST_PER_ITEM = {"grid": 1.0, "mca": 4.0}
 
 #: Fewest columns a rank may own in a region; below that the ghost strips of both
 #: neighbours would overlap.

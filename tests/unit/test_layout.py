@@ -34,7 +34,7 @@ def test_shared_placement_balances_any_cost_ratio():
 
 
 def test_split_placement_sizes_groups_by_cost():
-    # mca costs 2.5x per item: 250 grid columns vs 100 mca columns is an exact 1:1 split
+    # mca costs COST_PER_ITEM["mca"] per item: this many grid columns vs 100 mca columns is a 1:1 split
     grid_cols = int(100 * COST_PER_ITEM["mca"] / COST_PER_ITEM["grid"])
     lay = Layout(None, hybrid(grid_cols, 100), "auto", size=2)
     assert lay.chosen == "split"
