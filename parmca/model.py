@@ -225,6 +225,22 @@ class Model:
                     out.append(k)
         return out
 
+    def _region_sources(self, name, force_cls, plane_wave):
+        """The solver loads of region ``name``: forces first, then plane waves (the order
+        in which the solver reports them), remembering which case source each is."""
+        forces, waves, order_f, order_w = [], [], [], []
+        for k in self._sources_for(name):
+            s = self.case.sources[k]
+            if s.kind == "force":
+                forces.append(force_cls(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
+                                        magnitude=s.magnitude, stf=time_function(s)))
+                order_f.append(k)
+            else:
+                waves.append(plane_wave(s))
+                order_w.append(k)
+        self._source_owner[name] = order_f + order_w
+        return forces, waves
+
     def _build_grid(self):
         from .grid import Force, GridSolver, GridSpec, PlaneWave
 
@@ -242,18 +258,11 @@ class Model:
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass)
-        forces, waves, order = [], [], []
-        for k in self._sources_for("grid"):
-            s = c.sources[k]
-            if s.kind == "force":
-                forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
-                                    magnitude=s.magnitude, stf=time_function(s)))
-            else:
-                axis, sign = grid_traction_axis(s.side, s.component)
-                waves.append(PlaneWave(side=s.side, component=axis, magnitude=sign * s.magnitude,
-                                       stf=time_function(s)))
-            order.append(k)
-        self._source_owner["grid"] = order
+        def plane_wave(s):
+            axis, sign = grid_traction_axis(s.side, s.component)
+            return PlaneWave(side=s.side, component=axis, magnitude=sign * s.magnitude, stf=time_function(s))
+
+        forces, waves = self._region_sources("grid", Force, plane_wave)
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 
     def _build_mca(self):
@@ -272,17 +281,11 @@ class Model:
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
                        sigma_t=material("sigma_t"), friction=material("friction"),
                        boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width)
-        forces, waves, order = [], [], []
-        for k in self._sources_for("mca"):
-            s = c.sources[k]
-            if s.kind == "force":
-                forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
-                                    magnitude=s.magnitude, stf=time_function(s)))
-            else:
-                waves.append(PlaneWave(side=s.side, component="normal" if s.component == "normal" else "shear",
-                                       magnitude=s.magnitude, stf=time_function(s)))
-            order.append(k)
-        self._source_owner["mca"] = order
+        def plane_wave(s):
+            return PlaneWave(side=s.side, component="normal" if s.component == "normal" else "shear",
+                             magnitude=s.magnitude, stf=time_function(s))
+
+        forces, waves = self._region_sources("mca", Force, plane_wave)
         solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
         for load in c.loads:
             solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),
