@@ -1,7 +1,9 @@
 """The ``parmca`` command: run, cases, show, check, bench.
 
 Environment: ``PARMCA_DEBUG=1`` prints tracebacks; ``PARMCA_FTZ=0`` keeps subnormal
-floating-point numbers (flush-to-zero is on by default, on every rank).
+floating-point numbers (flush-to-zero is on by default, on every rank). Under MPI each
+rank compiles into its own numba cache, a folder ``rankR`` below ``NUMBA_CACHE_DIR``
+(default: the system's temporary folder).
 
 ``main()`` is the console-script entry point. It is not run through
 ``python -m mpi4py``, so it catches every exception itself: a bad case (the same on
@@ -108,6 +110,14 @@ def main(argv=None) -> int:
 
     comm = MPI.COMM_WORLD
     rank, size = comm.Get_rank(), comm.Get_size()
+    if size > 1:
+        # Ranks compiling into one numba cache at once can corrupt it (numba issues 10434,
+        # 7952): each rank keeps its own folder, below NUMBA_CACHE_DIR when that is set.
+        import getpass
+        import tempfile
+        base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(tempfile.gettempdir(),
+                                                                 f"parmca-numba-{getpass.getuser()}")
+        os.environ["NUMBA_CACHE_DIR"] = os.path.join(base, f"rank{rank}")
     from .case import CaseError
     from .layout import LayoutError
     from .log import setup_logging
