@@ -8,7 +8,7 @@ from .model import HEX_ROW, region_extents, time_step
 from .sources import dominant_frequency
 
 #: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).
-BYTES_PER_ZONE = 200
+BYTES_PER_ZONE = 137
 BYTES_PER_AUTOMATON = 600
 
 

@@ -375,14 +375,37 @@ class Model:
         for k, line in enumerate(self.couplings):
             line.set_state(state.get(f"coupling_{k}", {}))
 
-    def energy(self) -> dict:
-        """Global energies (collective over the whole run)."""
-        out = {}
-        for name in ("grid", "mca"):
-            if name not in self.case.medium.regions:
-                continue
-            s = self.solvers.get(name)
-            vals = s.energies() if s is not None else {}
-            for k, v in vals.items():
-                out[f"{name}_{k}"] = v
-        return out
+    #: names of the energy terms written to /diagnostics/energy (J/m)
+    ENERGY_TERMS = ("grid_kinetic", "grid_strain", "mca_kinetic", "mca_rotational", "mca_elastic", "contacts")
+
+    def track_energy(self, on: bool) -> None:
+        """Whether the automata evaluate their stored elastic energy in the next step."""
+        m = self.solvers.get("mca")
+        if m is not None:
+            m.track_energy = bool(on)
+
+    def energy_terms(self) -> dict:
+        """Energies of the whole medium (J/m), the same on every rank (collective).
+
+        Grid: kinetic at the current half step and strain (incl. hourglass) energy of the
+        zones; automata: the time-centred kinetic and rotational energies and the stored
+        elastic energy of the pairs at the start of the last step (one step earlier);
+        contacts: the elastic energy of the matching-line contacts. Each term is taken once, from the first rank of
+        its region, then summed over the run.
+        """
+        local = np.zeros(len(self.ENERGY_TERMS))
+        g = self.solvers.get("grid")
+        if g is not None:
+            ke, se = g.kinetic_energy(), g.strain_energy()
+            if self.layout.strip("grid").index == 0:
+                local[0], local[1] = ke, se
+        m = self.solvers.get("mca")
+        if m is not None:
+            e = m.energies()
+            if self.layout.strip("mca").index == 0:
+                local[2:5] = e["kinetic"], e["rotational"], e["elastic"]
+        for line in self.couplings:
+            local[5] += line.stored_energy()
+        total = np.zeros_like(local)
+        self.comm.Allreduce(local, total, op=MPI.SUM)
+        return dict(zip(self.ENERGY_TERMS, total))

@@ -86,7 +86,7 @@ def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None,
                           layout_text=model.layout.describe(), receiver_names=names, receiver_positions=positions,
                           source_positions=model.source_positions, n_samples=stepper.cadence.n_samples,
                           n_snapshots=stepper.cadence.n_snapshots, dt=model.dt, command_line=command_line,
-                          **model.output_shapes())
+                          energy_terms=model.ENERGY_TERMS, **model.output_shapes())
         model.write_static(runfile)
     else:
         if not path.is_file():

@@ -97,6 +97,8 @@ class Stepper:
         t = self.step * dt
         tm = self.timers
         sampling = self.step % self.cadence.sample_every == 0
+        # the automata's stored energy costs a pass and an exchange: only for snapshots
+        m.track_energy((self.step + 1) % self.cadence.snapshot_every == 0)
         if sampling:
             before = self.receiver.sample(m.regions)
         if not m.couplings:
@@ -149,6 +151,7 @@ class Stepper:
         idx = self.step // self.cadence.snapshot_every
         self.runfile.write_snapshot_meta(idx, self.step * self.dt, self.step)
         self.model.write_snapshot(self.runfile, idx)
+        self.runfile.write_energy(idx, self.step * self.dt, self.model.energy_terms())
 
     def flush(self) -> None:
         """Write receiver samples taken since the last flush and mark the file valid."""

@@ -75,7 +75,8 @@ class RunFile:
 
     def __init__(self, path, comm, *, case_toml: str, case_name: str, layout_text: str, receiver_names,
                  receiver_positions, source_positions, n_samples: int, n_snapshots: int, grid_nodes=None,
-                 grid_zones=None, mca_count=None, dt: float, command_line: str | None = None, extra_attrs=None):
+                 grid_zones=None, mca_count=None, dt: float, command_line: str | None = None, extra_attrs=None,
+                 energy_terms=()):
         self.comm = comm
         self.path = Path(path)
         self.f = f = hdf5.open_parallel(self.path, "w", comm)
@@ -150,6 +151,14 @@ class RunFile:
                                       ("broken", "1", "number of unlinked (broken) pairs of the automaton")):
                 self.fields[f"mca/{name}"] = hdf5.create(m, name, (n_snapshots, mca_count), units=units,
                                                          description=desc, dims=("snapshot", "automaton"))
+        diag = f.create_group("diagnostics/energy")
+        diag.attrs["description"] = ("energy of the medium at the snapshot times (J/m per unit thickness); "
+                                     "see parmca.model.Model.energy_terms for each term")
+        self.energy = {"time": hdf5.create(diag, "time", (n_snapshots,), units="s", description="snapshot times",
+                                           dims=("snapshot",))}
+        for name in energy_terms:
+            self.energy[name] = hdf5.create(diag, name, (n_snapshots,), units="J/m",
+                                            description=name.replace("_", " ") + " energy", dims=("snapshot",))
         f.flush()
         root = comm.Get_rank() == 0
         hdf5.write_slab(self.rec_pos, (0, 0), np.asarray(receiver_positions).reshape(-1, 2) if root else None)
@@ -167,6 +176,7 @@ class RunFile:
         self.rec_time, self.rec_vel = f["receivers/time"], f["receivers/velocity"]
         self.src_force = f["sources/force"]
         self.snap_time, self.snap_step = f["snapshots/time"], f["snapshots/step"]
+        self.energy = dict(f["diagnostics/energy"].items())
         self.fields = {}
         for region in ("grid", "mca"):
             if region in f["snapshots"]:
@@ -193,6 +203,13 @@ class RunFile:
         root = self.comm.Get_rank() == 0
         hdf5.write_slab(self.snap_time, (index,), np.array([time]) if root else None)
         hdf5.write_slab(self.snap_step, (index,), np.array([step]) if root else None)
+
+    def write_energy(self, index: int, time: float, terms: dict) -> None:
+        """Energy terms of snapshot ``index`` (the same values on every rank)."""
+        root = self.comm.Get_rank() == 0
+        hdf5.write_slab(self.energy["time"], (index,), np.array([time]) if root else None)
+        for name, value in terms.items():
+            hdf5.write_slab(self.energy[name], (index,), np.array([value]) if root else None)
 
     def write_grid_field(self, name: str, index: int, column_start: int, data) -> None:
         """Every rank: its owned columns of a grid field (``data=None`` if it owns none)."""

@@ -62,6 +62,7 @@ def test_energy_crossing_the_line_is_conserved():
     model = Model(case, MPI.COMM_SELF)
     g, a = model.solvers["grid"], model.solvers["mca"]
     line = model.couplings[0]
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
     st = Stepper(model, progress_interval=1e9)
     o = g.owned_node_slice
     mass = g.node_mass[o]
@@ -88,5 +89,4 @@ def test_energy_crossing_the_line_is_conserved():
     transmitted = e_mca[n2] - e_mca[n1]
     assert transmitted > 0.5 * e_grid[n1], "the pulse did not cross"
     balance = (e_grid[n2] - e_grid[n1]) + (e_mca[n2] - e_mca[n1]) + (e_c[n2] - e_c[n1])
-    print(f"energy balance {balance:.4g} of {transmitted:.4g} J/m; grid at n1 {e_grid[n1]:.4g}, contacts {e_c[n2]:.3g}")
     assert abs(balance) < 1e-3 * transmitted, f"energy balance {balance:.4g} of {transmitted:.4g} J/m"

@@ -33,6 +33,7 @@ CASES = [
     ("plane-p-mca-to-grid", "hex", 1),
     ("plane-p-grid-to-mca", "square", 2),
     ("plane-s-grid-to-mca", "square", 1),
+    ("plane-s-mca-to-grid", "square", 1),
     ("plane-s-grid-to-mca", "hex", 2),
 ]
 
