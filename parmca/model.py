@@ -369,6 +369,45 @@ class Model:
             state[f"coupling_{k}"] = line.get_state()
         return state
 
+    def redistribute_state(self, states: list) -> dict:
+        """This rank's state from the states of all ranks of a run on another rank count.
+
+        Grid: the owned columns of the concatenated column arrays. Automata: the records
+        whose position at the last neighbour search lies in this rank's strip, with every
+        pair record (the solver keeps those touching its automata and dedupes the copies
+        that straddled strips). Contacts: the state of the old owner of the line.
+        """
+        out = {}
+        grid_parts = sorted((s["grid"] for s in states if "grid" in s), key=lambda g: int(g["node_columns"][0]))
+        if "grid" in self.solvers and grid_parts:
+            g = self.solvers["grid"]
+            a, b = g.owned_node_columns
+            za, zb = g.owned_zone_columns
+            st = {"node_columns": np.array([a, b]), "zone_columns": np.array([za, zb])}
+            for key in grid_parts[0]:
+                if key in ("node_columns", "zone_columns"):
+                    continue
+                whole = np.concatenate([p[key] for p in grid_parts])
+                first = int(grid_parts[0]["node_columns" if key.startswith("node") else "zone_columns"][0])
+                lo, hi = (a, b) if key.startswith("node") else (za, zb)
+                st[key] = whole[lo - first:hi - first]
+            out["grid"] = st
+        mca_parts = [s["mca"] for s in states if "mca" in s]
+        if "mca" in self.solvers and mca_parts:
+            m = self.solvers["mca"]
+            aut = np.concatenate([p["aut"] for p in mca_parts])
+            xref = aut[:, 28]
+            mine = (xref >= m.x_lo) & (xref < m.x_hi)
+            first = m.strip.index == 0
+            out["mca"] = {"aut": aut[mine], "pairs": np.concatenate([p["pairs"] for p in mca_parts]),
+                          "steps": mca_parts[0]["steps"], "t": mca_parts[0]["t"],
+                          "broken_log": [b for p in mca_parts for b in p["broken_log"]] if first else [],
+                          "groups": mca_parts[0]["groups"], "ke": (0.0, 0.0, 0.0)}
+        for k, line in enumerate(self.couplings):
+            held = [s[f"coupling_{k}"] for s in states if s.get(f"coupling_{k}")]
+            out[f"coupling_{k}"] = held[0] if held else {}
+        return out
+
     def set_state(self, state: dict) -> None:
         for name, s in self.solvers.items():
             s.set_state(state[name])

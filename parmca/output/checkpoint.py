@@ -1,5 +1,7 @@
 """Checkpoints: every N steps and on SIGTERM/SIGUSR1, written so a crash never destroys the last one.
 
+A checkpoint restarts on any number of ranks; on the number that wrote it each rank
+reads only its own part.
 A checkpoint is an HDF5 file written collectively to ``checkpoint.h5.partial`` and
 renamed to ``checkpoint.h5`` by rank 0 only after every rank has closed it, so the
 previous checkpoint survives any failure while writing. It holds every rank's
@@ -146,28 +148,19 @@ def _physics(case_toml: str) -> dict:
     return data
 
 
-def restore(path, model, stepper, case_toml: str) -> None:
-    """Load a checkpoint written on the same number of ranks (collective)."""
+def _read_group(group) -> dict:
     import h5py
 
-    comm = model.comm
-    rank = comm.Get_rank()
-    with h5py.File(path, "r", driver="mpio", comm=comm) as f:
-        if f.attrs["mpi_size"] != comm.Get_size():
-            raise RuntimeError(f"checkpoint {path} was written on {f.attrs['mpi_size']} ranks; restart it on the "
-                               f"same number of ranks (this job has {comm.Get_size()})")
-        if _physics(f.attrs["case_toml"]) != _physics(case_toml):
-            raise RuntimeError(f"checkpoint {path} belongs to a different case; restart with the case (and --set "
-                               f"overrides) of the original run (only [output] and [layout] may change)")
-        group = f[f"rank_{rank}"]
-        flat = {}
+    flat = {}
 
-        def visit(name, obj):
-            if isinstance(obj, h5py.Dataset):
-                flat[name] = obj.attrs["value"] if obj.shape == () else obj[...]
-        group.visititems(visit)
-        stepper.step = int(f.attrs["step"])
-        stepper._flushed = int(f.attrs["flushed"])
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            flat[name] = obj.attrs["value"] if obj.shape == () else obj[...]
+    group.visititems(visit)
+    return flat
+
+
+def _unflatten(flat: dict) -> dict:
     state = {}
     for k, v in flat.items():
         if k.startswith("stepper/"):
@@ -180,6 +173,36 @@ def restore(path, model, stepper, case_toml: str) -> None:
             node[parts[-1][:-len(PICKLED)]] = pickle.loads(np.asarray(v, dtype=np.uint8).tobytes())
         else:
             node[parts[-1]] = v
+    return state
+
+
+def restore(path, model, stepper, case_toml: str) -> None:
+    """Load a checkpoint (collective).
+
+    On the number of ranks that wrote it, every rank reads its own state. On another
+    number, every rank reads all of them and takes its share
+    (:meth:`parmca.model.Model.redistribute_state`): the grid by columns, the automata
+    by the strip their position at the last neighbour search falls in, which is where an
+    uninterrupted run on this number of ranks would have them.
+    """
+    import h5py
+
+    comm = model.comm
+    rank = comm.Get_rank()
+    with h5py.File(path, "r", driver="mpio", comm=comm) as f:
+        if _physics(f.attrs["case_toml"]) != _physics(case_toml):
+            raise RuntimeError(f"checkpoint {path} belongs to a different case; restart with the case (and --set "
+                               f"overrides) of the original run (only [output] and [layout] may change)")
+        written_on = int(f.attrs["mpi_size"])
+        if written_on == comm.Get_size():
+            flat = _read_group(f[f"rank_{rank}"])
+            state = _unflatten(flat)
+        else:
+            parts = [_read_group(f[f"rank_{r}"]) for r in range(written_on)]
+            flat = parts[0]
+            state = model.redistribute_state([_unflatten(p) for p in parts])
+        stepper.step = int(f.attrs["step"])
+        stepper._flushed = int(f.attrs["flushed"])
     model.set_state(state)
     if stepper.trace is not None:
         stepper.trace[...] = flat["stepper/trace"]

@@ -32,13 +32,18 @@ def contents(path):
     return out, attrs
 
 
-def assert_same_output(a, b):
+def assert_same_output(a, b, energy_rtol=0.0):
+    """Every dataset equal bit for bit; the energy sums to ``energy_rtol`` (sums over
+    ranks are added in another order when the rank count changes)."""
     da, aa = contents(a)
     db, ab = contents(b)
     assert aa["finished"] and ab["finished"]
     assert da.keys() == db.keys()
     for k in da:
-        assert np.array_equal(da[k], db[k]), f"{k} differs after restart"
+        if k.startswith("diagnostics/energy/") and energy_rtol:
+            np.testing.assert_allclose(db[k], da[k], rtol=energy_rtol, atol=0, err_msg=k)
+        else:
+            assert np.array_equal(da[k], db[k]), f"{k} differs after restart"
 
 
 @pytest.mark.parametrize("case", [HYBRID, FRACTURE], ids=["hybrid", "fracture"])
@@ -86,3 +91,20 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
     run_mpi(2, ["-m", "parmca.cli", "run", *case, "--out", out, "--restart", out / "checkpoint.h5"], timeout=300)
     assert_same_output(ref / "parmca.h5", out / "parmca.h5")
     assert contents(out / "parmca.h5")[1]["restarts"] == 1
+
+
+@pytest.mark.parametrize("case, nranks", [(HYBRID, 1), (HYBRID, 3), (FRACTURE, 1), (FRACTURE, 4)],
+                         ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4"])
+def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, tmp_path):
+    """A checkpoint written on 2 ranks continues on 1, 3 or 4: the grid is reassembled by
+    columns and the automata by their strip at the last neighbour search, and since every
+    result is independent of the rank count the output is still bit for bit that of the
+    uninterrupted 2-rank run; only the energy totals, sums over ranks, agree to 1e-12."""
+    full = tmp_path / "full"
+    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out", full],
+            timeout=300)
+    again = tmp_path / "again"
+    shutil.copytree(full, again)
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
+            timeout=300)
+    assert_same_output(full / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
