@@ -20,7 +20,8 @@ Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``):
 * the velocity field at t = 0.45 s is as mirror-symmetric as the two methods allow: its
   mirror error exceeds the mirror error between the pure-grid field on the left and the
   pure-automata field on the right by at most the radiation allowance (measured square
-  0.338 against 0.336, hex 0.509 against 0.479). The absolute asymmetry at 23 cells per
+  0.100 against 0.103, hex 0.509 against 0.479; the hexagonal lattice is itself 6%
+  asymmetric about the source line, its rows being offset by a quarter cell). The absolute asymmetry at 23 cells per
   S wavelength is the difference in numerical dispersion of the two methods, not the
   matching line; it falls with refinement.
 

@@ -14,12 +14,14 @@ The cases (``plane-p-grid-to-mca``, ``plane-p-mca-to-grid``, ``plane-s-grid-to-m
 use 60 (P) and 35 (S) cells per wavelength at the Ricker peak frequency. The S wave
 exercises shear and the rotation of the interfacial automata.
 
-Measured (2-core Xeon VM): P, square, equal size: R 0.54%, T 0.3-0.45%; P, hex: R
-0.2-0.3%, T 1.2-1.5%; P with automata half the pitch: R 0.14%, T 0.1%; P with a third
-of the pitch (run by hand, 50 s): R 0.12%, T 0.10%; S, square: R 0.43%, T 1.0-1.1%;
-S, hex, half the pitch: R 0.35%, T 0.45%. S, hex at equal size reaches R 0.7%, T 2.3%:
-the hexagonal rows cut by the line alternate a quarter cell over and short of it; the
-error halves and more with each halving of the automaton size (test below).
+Measured (2-core Xeon VM, this version): P, square, equal size: R 0.24%, T 0.10-0.14%
+(both directions); P, hex: R 0.17-0.27%, T 1.3-1.5%; P with automata half the pitch:
+R 0.14%, T 0.10%; with a third of the pitch (``plane-p-grid-to-mca-third``, by hand,
+50 s): R 0.12%, T 0.10%; S, square: R 0.43%, T 1.0-1.1% (both directions); S, hex,
+half the pitch: R 0.35%, T 0.45%. S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
+above the 2% asked for: the hexagonal rows cut by the line alternate a quarter cell
+over and short of it; the error more than halves with each halving of the automaton
+size (test below), so that configuration is tested at half the pitch.
 """
 import numpy as np
 import pytest
