@@ -196,6 +196,9 @@ def _write(path, toml, names, positions, src_pos, times, velocity, forces, snap_
                 rf.write_mca_field(name, s, gid, vals)
         rf.mark_valid(step, t)
     rf.close(finished and n_written == ns)
+    with h5py.File(path, "a") as f:
+        # synthetic files carry energy only when a test asks for it (add_energy)
+        del f["diagnostics"]
     return path
 
 
