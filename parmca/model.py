@@ -76,15 +76,11 @@ def time_step(case) -> tuple[float, int]:
     return case.time.duration / n, n
 
 
-def zone_materials(case, xc, zc):
-    """Per-point material property arrays (rho, vp, vs, yield_stress, sigma_c, sigma_t, friction)."""
-    mats = case.material_list()
-    idx = case.material_at(xc, zc)
-    props = {}
-    for key in ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction"):
-        table = np.array([getattr(m, key) for m in mats])
-        props[key] = table[idx]
-    return props
+def material_field(case, key: str):
+    """Property ``key`` (``rho``, ``vp``, ``vs``, ``yield_stress``, ...) of the case's
+    materials as a function of position: ``f(x, z)`` for arrays of points."""
+    table = np.array([getattr(m, key) for m in case.material_list()])
+    return lambda x, z: table[case.material_at(np.asarray(x), np.asarray(z))]
 
 
 def region_boundaries(case, name: str) -> dict:
@@ -251,9 +247,9 @@ class Model:
         xc = ext.x_min + (np.arange(nx) + 0.5) * dx
         zc = -c.medium.depth + (np.arange(nz) + 0.5) * dx
         X, Z = np.meshgrid(xc, zc, indexing="ij")
-        props = zone_materials(c, X, Z)
-        spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=-c.medium.depth, rho=props["rho"], vp=props["vp"],
-                        vs=props["vs"], yield_stress=props["yield_stress"],
+        zone = {key: material_field(c, key)(X, Z) for key in ("rho", "vp", "vs", "yield_stress")}
+        spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=-c.medium.depth, rho=zone["rho"], vp=zone["vp"],
+                        vs=zone["vs"], yield_stress=zone["yield_stress"],
                         boundaries=region_boundaries(c, "grid"),
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
@@ -270,11 +266,7 @@ class Model:
 
         c = self.case
         ext = next(r for r in self.layout.regions if r.name == "mca")
-        mats = c.material_list()
-
-        def material(key):
-            table = np.array([getattr(m, key) for m in mats])
-            return lambda x, z: table[c.material_at(np.asarray(x), np.asarray(z))]
+        material = lambda key: material_field(c, key)  # noqa: E731
 
         spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=-c.medium.depth, z1=0.0,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),

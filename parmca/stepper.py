@@ -4,9 +4,11 @@ One step of a run, with velocities at half steps (leapfrog) in both regions:
 
 1. every region computes its forces from the state at ``t_n`` (grid: zone stresses,
    hourglass, sources; MCA: pair forces and torques);
-2. the matching lines exchange interface forces and masses, so that each interface
-   node and its interfacial automaton move as one material point (paper steps 2, 3, 5);
-3. every region advances velocities to ``t_{n+1/2}`` and positions to ``t_{n+1}``;
+2. the matching lines add the contacts' forces to the interfacial automata and their
+   reactions to the interface nodes (paper steps 2 and 5, :mod:`parmca.coupling`);
+3. every region advances velocities to ``t_{n+1/2}``; the matching lines hand the
+   interface nodes' new velocities to the automata (paper step 3); every region
+   advances positions to ``t_{n+1}``;
 4. every region updates its internal state (grid: strain rates, stresses; MCA: pair
    responses, fracture, contacts, migration) for the next step.
 
@@ -123,16 +125,16 @@ class Stepper:
                 getattr(r, method)(*args)
                 tm[r.name] += clock() - c0
 
+        def couple(method):
+            c0 = clock()
+            for line in m.couplings:
+                getattr(line, method)()
+            tm["coupling"] += clock() - c0
+
         phase("compute_forces", t)
-        c0 = clock()
-        for line in m.couplings:
-            line.exchange_forces()
-        tm["coupling"] += clock() - c0
+        couple("exchange_forces")
         phase("advance_velocity", dt)
-        c0 = clock()
-        for line in m.couplings:
-            line.exchange_velocities()
-        tm["coupling"] += clock() - c0
+        couple("exchange_velocities")
         phase("advance_position", dt)
         phase("update_internal", dt)
 

@@ -125,9 +125,9 @@ class MatchingLineCoupling:
         self.nodes = np.stack([kz, (self.nz + 1) + kz, kz + 1, (self.nz + 1) + kz + 1], axis=1).astype(np.int64)
         self.weights = np.ascontiguousarray(np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta,
                                                       xi * eta], axis=1))
-        mats = case.material_list()
-        midx = case.material_at(rows[:, 1], rows[:, 2]) if nc else np.zeros(0, np.int64)
-        G = np.array([m.rho * m.vs ** 2 for m in mats])[midx] if nc else np.zeros(0)
+        from ..model import material_field
+        xz = (rows[:, 1], rows[:, 2])
+        G = material_field(case, "rho")(*xz) * material_field(case, "vs")(*xz) ** 2
         self.S = np.full(nc, geo.contact)
         self.q = np.full(nc, geo.q)
         self.k = 2.0 * G / geo.q
