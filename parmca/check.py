@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from .layout import Layout
-from .model import HEX_ROW, region_extents, time_step
+from .model import HEX_ROW, region_dts, region_extents, substeps, time_step
 from .sources import dominant_frequency
 
 #: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).
@@ -24,6 +24,12 @@ def check_report(case, comm, ranks=None) -> str:
     lay = layout_for(case, ranks)
     lines = [f"case {case.case.name}: {case.case.description}", "valid."]
     lines.append(f"time step        dt = {dt:.6g} s ({n_steps} steps to t = {case.time.duration:g} s)")
+    ns = substeps(case)
+    limits = ", ".join(f"{name} {v:.4g} s" for name, v in region_dts(case).items())
+    lines.append(f"stable steps     {limits} (Courant factors included)")
+    if ns > 1:
+        lines.append(f"sub-steps        {ns} automaton steps of {dt / ns:.6g} s per grid step "
+                     f"(with the grid's two node columns at the matching line)")
     vs_min = min(m.vs for m in case.materials.values())
     freqs = [dominant_frequency(s) for s in case.sources]
     items, mem = 0, 0
@@ -36,7 +42,7 @@ def check_report(case, comm, ranks=None) -> str:
             size, what = case.mca.d, "automata"
             n = r.columns * int(r.items_per_column)
             mem += n * BYTES_PER_AUTOMATON
-        items += n
+        items += n * (ns if r.name == "mca" else 1)
         extra = ""
         if freqs:
             lam = vs_min / max(freqs)
@@ -49,6 +55,6 @@ def check_report(case, comm, ranks=None) -> str:
     lines.append(f"receivers        {nrec}")
     lines.append(f"memory estimate  {mem / 2**20:.1f} MiB in total, {mem / ranks / 2**20:.1f} MiB per rank")
     lines.append("layout           " + lay.describe().replace("\n", "\n                 "))
-    work = n_steps * items
+    work = n_steps * items  # automata counted once per sub-step
     lines.append(f"work             {work:.3g} item-steps")
     return "\n".join(lines)

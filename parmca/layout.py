@@ -59,6 +59,9 @@ class RegionExtent:
         Zones or automata per column, for the expected cost.
     x_min, x_max : float
         Extent along x in metres, used to find matching lines.
+    substeps : int
+        Steps the region takes per step of the run (automata smaller than the grid
+        pitch take several), a factor on its cost.
     """
 
     name: str
@@ -66,10 +69,16 @@ class RegionExtent:
     items_per_column: float
     x_min: float
     x_max: float
+    substeps: int = 1
+
+    @property
+    def item_cost(self) -> float:
+        """Expected cost of one item per step of the run, in grid-zone updates."""
+        return COST_PER_ITEM[self.name] * self.substeps
 
     @property
     def cost(self) -> float:
-        return COST_PER_ITEM[self.name] * self.columns * self.items_per_column
+        return self.item_cost * self.columns * self.items_per_column
 
 
 @dataclass(frozen=True)
@@ -285,7 +294,7 @@ class Layout:
         for r in self.regions:
             members = self.groups[r.name]
             for k, (a, b) in zip(members, split_columns(r.columns, len(members))):
-                load[k] += COST_PER_ITEM[r.name] * (b - a) * r.items_per_column
+                load[k] += r.item_cost * (b - a) * r.items_per_column
         return load
 
     def describe(self) -> str:

@@ -35,7 +35,7 @@ def region_extents(case) -> list:
             out.append(RegionExtent("grid", int(round((x1 - x0) / dx)), int(round(case.medium.depth / dx)), x0, x1))
         else:
             d = case.mca.d
-            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1))
+            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1, substeps(case)))
     return out
 
 
@@ -43,8 +43,8 @@ def make_layout(case, comm) -> Layout:
     return Layout(comm, region_extents(case), case.layout.placement)
 
 
-def stable_dt(case) -> float:
-    """The common time step: the smallest stable step of the regions present.
+def region_dts(case) -> dict:
+    """The stable step of each region of the case, ``{name: dt}``.
 
     Grid: ``grid.courant * dx / vp_max`` (Courant condition of Wilkins' scheme, see
     :meth:`parmca.grid.GridSolver.stable_dt`); MCA: ``mca.courant * 2 / omega_max``
@@ -56,21 +56,41 @@ def stable_dt(case) -> float:
     mats = case.material_list()
     vp = np.array([m.vp for m in mats])
     vs = np.array([m.vs for m in mats])
-    dts = []
+    out = {}
     if "grid" in case.medium.regions:
-        dts.append(case.grid.courant * case.grid.dx / vp.max())
+        out["grid"] = case.grid.courant * case.grid.dx / vp.max()
     if "mca" in case.medium.regions:
-        dts.append(rule_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant))
-    return min(dts)
+        out["mca"] = rule_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant)
+    return out
+
+
+def substeps(case) -> int:
+    """MCA sub-steps per grid step: ``mca.substeps``, or the size ratio ``dx / d`` when 0
+    (the paper: automata smaller than the pitch take several steps); 1 without both regions."""
+    if not ("grid" in case.medium.regions and "mca" in case.medium.regions):
+        return 1
+    return case.mca.substeps or max(1, int(round(case.grid.dx / case.mca.d)))
+
+
+def stable_dt(case) -> float:
+    """The stable (grid) step of the case: the smallest of the regions' stable steps, the
+    automata's counted ``substeps(case)`` times (:func:`region_dts`)."""
+    dts = region_dts(case)
+    m = substeps(case)
+    return min(dt * (m if name == "mca" else 1) for name, dt in dts.items())
 
 
 def time_step(case) -> tuple[float, int]:
-    """(dt, number of steps) for the case, with the user's ``time.dt`` checked against stability."""
+    """(dt, number of steps) for the case, with the user's ``time.dt`` checked against stability.
+
+    With sub-steps ``dt`` is the grid's step; the automata advance by ``dt / substeps(case)``.
+    """
     dt = stable_dt(case)
     if case.time.dt > 0:
         if case.time.dt > dt * (1 + 1e-12):
             raise CaseError(f"time.dt = {case.time.dt:g} s is unstable: the stable step is {dt:.4g} s "
-                            f"(Courant factors grid.courant / mca.courant); set time.dt <= {dt:.4g} or 0 for automatic")
+                            f"(Courant factors grid.courant / mca.courant, mca.substeps = {substeps(case)}); "
+                            f"set time.dt <= {dt:.4g} or 0 for automatic")
         dt = case.time.dt
     n = int(math.ceil(case.time.duration / dt - 1e-9))
     return case.time.duration / n, n
@@ -115,6 +135,17 @@ def grid_traction_axis(side: str, component: str) -> tuple[str, float]:
     return ("z", 1.0) if side in ("left", "right") else ("x", 1.0)
 
 
+class RegionPhases:
+    """Four phase methods of (part of) a region under the names the time loop uses."""
+
+    def __init__(self, name, compute_forces, advance_velocity, advance_position, update_internal):
+        self.name = name
+        self.compute_forces = compute_forces
+        self.advance_velocity = advance_velocity
+        self.advance_position = advance_position
+        self.update_internal = update_internal
+
+
 class RegionStep:
     """The phase methods of one region solver under the names the time loop uses."""
 
@@ -126,6 +157,10 @@ class RegionStep:
         self.advance_position = solver.advance_position
         self.update_internal = internal
         self._claims = claims
+        if name == "grid":
+            #: the sub-step phases of the grid's edge at a matching line (same names)
+            self.fine = RegionPhases(name, solver.fine_compute_forces, solver.fine_advance_velocity,
+                                     solver.fine_advance_position, solver.fine_update_stress)
 
     def sample_velocity(self, points):
         """The solver's samples, restricted to the points this region claims (a point on
@@ -156,6 +191,8 @@ class Model:
         self.comm = comm
         self.layout = make_layout(case, comm)
         self.dt, self.n_steps = time_step(case)
+        #: MCA sub-steps per step (1: one common step)
+        self.substeps = substeps(case)
         self.source_positions = np.array([(s.x, s.z) if s.kind == "force" else self._plane_wave_centre(s)
                                           for s in case.sources], dtype=float).reshape(-1, 2)
         self.regions = []
@@ -175,6 +212,9 @@ class Model:
                                    self._claims(name)) for name, s in self.solvers.items()]
         from .coupling import build_couplings
         self.couplings = build_couplings(self)
+        if self.substeps > 1 and "grid" in self.solvers:
+            for line in self.layout.matching_lines:
+                self.solvers["grid"].subcycle_edge("right" if line.grid_side == "left" else "left", self.substeps)
         self._check_solver_dt()
 
     def _claims(self, name: str):
@@ -287,12 +327,16 @@ class Model:
     def _check_solver_dt(self):
         worst = np.array([math.inf])
         for name, s in self.solvers.items():
-            worst[0] = min(worst[0], s.stable_dt(self.case.grid.courant if name == "grid" else self.case.mca.courant))
+            if name == "grid":
+                worst[0] = min(worst[0], s.stable_dt(self.case.grid.courant))
+            else:
+                worst[0] = min(worst[0], self.substeps * s.stable_dt(self.case.mca.courant))
         # the solvers' stable_dt is collective over their own region ranks only
         out = np.empty(1)
         self.comm.Allreduce(worst, out, op=MPI.MIN)
         if self.dt > out[0] * (1 + 1e-9):
-            raise RuntimeError(f"internal: dt {self.dt:g} exceeds a solver's stable step {out[0]:g}")
+            raise RuntimeError(f"internal: dt {self.dt:g} exceeds a solver's stable step {out[0]:g} "
+                               f"(automata: times {self.substeps} sub-steps)")
 
     # -- per-step services ---------------------------------------------------------
     def applied_source_forces(self, t: float) -> np.ndarray:

@@ -14,6 +14,15 @@ One step of a run, with velocities at half steps (leapfrog) in both regions:
 
 Grid and MCA work of a rank that holds both is done in the same pass, which gives the
 same result as doing the grid first: the regions interact only through step 2.
+
+With automata smaller than the grid pitch the automata take ``substeps`` steps of
+``h = dt / substeps`` per grid step (:func:`parmca.model.substeps`), and so do the two
+grid node columns at the matching line and the zones touching them
+(:meth:`parmca.grid.GridSolver.subcycle_edge`): the rest of the grid does steps 1, 3
+with ``dt``, then steps 1-4 run ``substeps`` times for the automata, the contacts and
+the grid's edge, then the grid's other zones take step 4. Every force on an automaton or
+a fine node is then evaluated at its own sub-step; the coarse grid meets the fine edge
+only through the zones of the edge, whose stress it reads at the whole steps.
 """
 from __future__ import annotations
 
@@ -108,35 +117,64 @@ class Stepper:
                 c0 = time.perf_counter()
                 r.solver.step(dt, t)
                 tm[r.name] += time.perf_counter() - c0
+        elif m.substeps > 1:
+            after = self._subcycled_step(t, sampling)
         else:
             self._coupled_step(t)
-        if sampling:
+        if sampling and not m.substeps > 1:
             after = self.receiver.sample(m.regions)
+        if sampling:
             self._record(self.step // self.cadence.sample_every, t, before, after)
         self.step += 1
 
+    def _phase(self, method, *args, regions=None):
+        for r in self.model.regions if regions is None else regions:
+            c0 = time.perf_counter()
+            getattr(r, method)(*args)
+            self.timers[r.name] += time.perf_counter() - c0
+
+    def _couple(self, method):
+        c0 = time.perf_counter()
+        for line in self.model.couplings:
+            getattr(line, method)()
+        self.timers["coupling"] += time.perf_counter() - c0
+
     def _coupled_step(self, t: float) -> None:
-        m, dt, tm = self.model, self.dt, self.timers
-        clock = time.perf_counter
+        dt = self.dt
+        self._phase("compute_forces", t)
+        self._couple("exchange_forces")
+        self._phase("advance_velocity", dt)
+        self._couple("exchange_velocities")
+        self._phase("advance_position", dt)
+        self._phase("update_internal", dt)
 
-        def phase(method, *args):
-            for r in m.regions:
-                c0 = clock()
-                getattr(r, method)(*args)
-                tm[r.name] += clock() - c0
+    def _subcycled_step(self, t: float, sampling: bool):
+        """One grid step with ``substeps`` automaton steps (see the module docstring).
 
-        def couple(method):
-            c0 = clock()
-            for line in m.couplings:
-                getattr(line, method)()
-            tm["coupling"] += clock() - c0
-
-        phase("compute_forces", t)
-        couple("exchange_forces")
-        phase("advance_velocity", dt)
-        couple("exchange_velocities")
-        phase("advance_position", dt)
-        phase("update_internal", dt)
+        Returns the receiver sample taken after the first sub-step (the half steps after
+        ``t`` are ``t + dt/2`` for the coarse grid and ``t + h/2`` for the automata and the
+        grid's edge), or None when not ``sampling``.
+        """
+        m, dt = self.model, self.dt
+        ns = m.substeps
+        h = dt / ns
+        grid = [r for r in m.regions if r.name == "grid"]
+        fine = [r.fine if r.name == "grid" else r for r in m.regions]
+        self._phase("compute_forces", t, regions=grid)
+        self._phase("advance_velocity", dt, regions=grid)
+        self._phase("advance_position", dt, regions=grid)
+        after = None
+        for k in range(ns):
+            self._phase("compute_forces", t + k * h, regions=fine)
+            self._couple("exchange_forces")
+            self._phase("advance_velocity", h, regions=fine)
+            self._couple("exchange_velocities")
+            self._phase("advance_position", h, regions=fine)
+            self._phase("update_internal", h, regions=fine)
+            if k == 0 and sampling:
+                after = self.receiver.sample(m.regions)
+        self._phase("update_internal", dt, regions=grid)
+        return after
 
     def _record(self, k: int, t: float, before, after) -> None:
         """Receivers at whole steps: the mean of the half-step velocities around ``t``."""

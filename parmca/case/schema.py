@@ -114,6 +114,8 @@ class MCASettings:
     packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
     courant: float = setting(0.8, doc="fraction of the automata's stability limit 2/omega_max "
                              "(translational and rotational modes)", gt=0.0, le=1.0)
+    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d; "
+                            "1: one common step, the automata's)", ge=0, le=64)
 
 
 @dataclass(frozen=True)

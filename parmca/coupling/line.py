@@ -36,7 +36,11 @@ Step order (the paper's five steps, in one leapfrog with a common time step):
 
 With automata smaller than the grid pitch (``dx = m d``) the contacts of the column
 next to the line fall between nodes and are interpolated along the grid edge (the
-paper's Fig. 1a); both regions then advance with the automata's (smaller) stable step.
+paper's Fig. 1a). The automata then take ``mca.substeps`` (default ``m``) steps per
+grid step, and so do the two interface node columns and the zones touching them
+(:meth:`parmca.grid.GridSolver.subcycle_edge`), so that both ends of every contact move
+with the same sub-step; steps 1-5 above run once per sub-step for them
+(:meth:`parmca.stepper.Stepper._subcycled_step`).
 
 Only two ranks take part: the owner of the grid node columns next to the line and the
 owner of the automata next to it. They exchange ``2 (nz+1)`` force and velocity

@@ -164,6 +164,12 @@ class GridSolver:
         self._j1 = self.n_zones_owned + 1
         self._jin0 = 1
         self._jin1 = self.n_zones_owned + (1 if self.last else 0)
+        # the part advanced with the common step: all of it unless :meth:`subcycle_edge`
+        # hands the columns at a matching line to sub-steps
+        self._fine = None
+        self._ci0, self._ci1 = self._i0, self._i1      # node forces and velocities
+        self._pi0, self._pi1 = self._i0, self._i1      # node positions
+        self._zc0, self._zc1 = 0, nzc                  # zone stresses
 
     # -- set-up ------------------------------------------------------------------------
     def _setup_sources(self):
@@ -252,7 +258,7 @@ class GridSolver:
         unconditionally stable than ``-c v^{n-1/2}``.  Purely local: no communication.
         """
         self._source_forces(t)
-        K.node_forces(self._Z, self.node_force, self._i0, self._i1, self.nz, self._ext_idx, self._ext_f, self._ecol)
+        K.node_forces(self._Z, self.node_force, self._ci0, self._ci1, self.nz, self._ext_idx, self._ext_f, self._ecol)
 
     def advance_velocity(self, dt: float) -> None:
         """Velocity update of the owned nodes with the absorbing dashpots, strips and walls.
@@ -261,13 +267,13 @@ class GridSolver:
         dashpot of an absorbing edge node (0 elsewhere), centred in time so that it is
         unconditionally stable; ``g`` the Cerjan strip factor times the wall mask.
         """
-        K.advance_velocity(self._P, self.node_force, self.node_mass, self._i0, self._i1, self.nz,
+        K.advance_velocity(self._P, self.node_force, self.node_mass, self._ci0, self._ci1, self.nz,
                            dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
                            self._dbot, self._dtop)
 
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes."""
-        K.advance_position(self._P, self._i0, self._i1, self.nz, dt)
+        K.advance_position(self._P, self._pi0, self._pi1, self.nz, dt)
 
     def update_stress(self, dt: float) -> None:
         """Zone stress update from the new velocities, with the halo exchange.
@@ -282,6 +288,7 @@ class GridSolver:
         self._edge_zones(dt)
 
     def _zones(self, dt, j0, j1):
+        j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
         if j1 > j0:
             K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self.nz, dt, self._v0,
                         self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
@@ -307,6 +314,9 @@ class GridSolver:
         and travel to the neighbours while the sweep runs; the edge zone columns,
         which need the neighbours' columns, come last.
         """
+        if self._fine is not None:
+            raise RuntimeError("step() advances everything with one step; with sub-steps at a matching line "
+                               "use the phase methods (parmca.stepper)")
         self._source_forces(t)
         i0, i1 = self._i0, self._i1
         zlo, zhi = self._jin0, self._jin1
@@ -323,6 +333,103 @@ class GridSolver:
         self._zones(dt, max(zlo, i1 - 2), zhi)
         self._halo.finish()
         self._edge_zones(dt)
+
+    # -- sub-steps at a matching line ---------------------------------------------------
+    def subcycle_edge(self, side: str, substeps: int) -> None:
+        """Hand the grid's edge at a matching line to ``substeps`` sub-steps per step.
+
+        The two node columns next to the line carry the contacts with the automata,
+        which are stiff and light; they are integrated with the automata's sub-step
+        ``h = dt / substeps`` (Belytschko, Yen & Mullen 1979, mixed-time nodal
+        partition), together with the two zone columns that touch them, so that every
+        force on a fine node is current.  The rest of the grid keeps the step ``dt``.
+        The first coarse node column (``boundary``) is the only link: its velocity
+        ``v^{n+1/2}`` is constant over the sub-steps (the leapfrog's displacement is
+        linear in time), its position is advanced by ``h v`` in every sub-step so that
+        the fine zones see the interpolated geometry, and it feels the fine zones'
+        stress at the whole steps ``t_n``, like any coarse node.
+
+        After :meth:`compute_forces`, :meth:`advance_velocity` and
+        :meth:`advance_position` (which now leave out the fine columns and the
+        boundary column's position), call per sub-step :meth:`fine_compute_forces`,
+        :meth:`fine_advance_velocity`, :meth:`fine_advance_position` and
+        :meth:`fine_update_stress`, then :meth:`update_stress` for the coarse zones.
+        Ranks whose strip does not reach ``side`` keep only the coarse part.
+
+        Parameters
+        ----------
+        side : {'left', 'right'}
+            The grid's side on the matching line.
+        substeps : int
+            Sub-steps per step (>= 2; 1 needs no split).
+        """
+        if side not in ("left", "right"):
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        if substeps < 2:
+            raise ValueError(f"substeps must be >= 2, got {substeps}")
+        if self._fine is not None:
+            raise RuntimeError("subcycle_edge was already called on this solver")
+        mine = self.last if side == "right" else self.first
+        if not mine:
+            return
+        if self.n_zones_owned < 4:
+            raise ValueError(f"the strip at the matching line holds {self.n_zones_owned} zone columns; "
+                             f"sub-steps need at least 4")
+        nzo = self.n_zones_owned
+        if side == "right":
+            nodes, boundary, zones = (self._i1 - 2, self._i1), self._i1 - 3, (nzo - 1, nzo + 1)
+            self._ci1 = self._i1 - 2
+            self._pi1 = self._i1 - 3
+            self._zc1 = nzo - 1
+        else:
+            nodes, boundary, zones = (self._i0, self._i0 + 2), self._i0 + 2, (1, 3)
+            self._ci0 = self._i0 + 2
+            self._pi0 = self._i0 + 3
+            self._zc0 = 3
+        # Cerjan factors act once per update: the m sub-steps together damp as one step
+        root = 1.0 / substeps
+        self._fine = dict(nodes=nodes, boundary=boundary, zones=zones, substeps=substeps,
+                          colfac=np.ascontiguousarray(self._colfac ** root),
+                          rowfac=np.ascontiguousarray(self._rowfac ** root),
+                          zcolfac=np.ascontiguousarray(self._zcolfac ** root),
+                          zrowfac=np.ascontiguousarray(self._zrowfac ** root))
+
+    @property
+    def substeps(self) -> int:
+        """Sub-steps of the columns at a matching line on this rank (1: none)."""
+        return 1 if self._fine is None else self._fine["substeps"]
+
+    def fine_compute_forces(self, t: float) -> None:
+        """Forces at sub-step time ``t`` on the fine node columns (no-op without them)."""
+        f = self._fine
+        if f is None:
+            return
+        self._source_forces(t)
+        K.node_forces(self._Z, self.node_force, *f["nodes"], self.nz, self._ext_idx, self._ext_f, self._ecol)
+
+    def fine_advance_velocity(self, h: float) -> None:
+        """Velocity sub-step of the fine node columns."""
+        f = self._fine
+        if f is None:
+            return
+        K.advance_velocity(self._P, self.node_force, self.node_mass, *f["nodes"], self.nz, h, f["colfac"],
+                           f["rowfac"], self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop)
+
+    def fine_advance_position(self, h: float) -> None:
+        """Position sub-step of the fine node columns and of the boundary column."""
+        f = self._fine
+        if f is None:
+            return
+        a, b = f["nodes"]
+        K.advance_position(self._P, min(a, f["boundary"]), max(b, f["boundary"] + 1), self.nz, h)
+
+    def fine_update_stress(self, h: float) -> None:
+        """Stress sub-step of the zone columns touching the fine nodes (no communication)."""
+        f = self._fine
+        if f is None:
+            return
+        K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, *f["zones"], self.nz, h, self._v0,
+                    self._c0sq, self._c1, self._kappa4, f["zcolfac"], f["zrowfac"])
 
     def refresh_ghosts(self) -> None:
         """Fill all ghost columns from the neighbours (after editing owned state by hand)."""

@@ -2,7 +2,8 @@
 
 Reference: the 1-rank run of the same case. Both solvers sum every force in a fixed
 order and the matching-line contacts are evaluated by one rank in one order, so the
-receiver traces and all snapshot fields must agree bit for bit.
+receiver traces and all snapshot fields must agree bit for bit; also with automata half
+the grid pitch, two automaton sub-steps per grid step.
 """
 import h5py
 import numpy as np
@@ -14,8 +15,12 @@ CASE = ["lamb-hybrid", "--set", "time.duration=0.25", "--set", "grid.dx=10", "--
         "--set", "boundaries.absorbing_width=100", "--set", "output.snapshot_interval=0.05"]
 
 
-def run(nranks, out, placement):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, "--set", f"layout.placement={placement}",
+#: automata half the pitch: two sub-steps per grid step
+SUBSTEPS = ["--set", "mca.d=5", "--set", "boundaries.absorbing_width=60", "--set", "time.duration=0.15"]
+
+
+def run(nranks, out, placement, extra=()):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, *extra, "--set", f"layout.placement={placement}",
                      "--out", out], timeout=300)
     with h5py.File(out / "parmca.h5", "r") as f:
         assert f.attrs["finished"]
@@ -38,3 +43,16 @@ def test_hybrid_rank_count_invariance(serial, nranks, placement, tmp_path):
     assert np.abs(serial["receivers"]).max() > 0
     for key, ref in serial.items():
         assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement})"
+
+
+@pytest.fixture(scope="module")
+def serial_substeps(tmp_path_factory):
+    return run(1, tmp_path_factory.mktemp("serial_sub"), "auto", SUBSTEPS)
+
+
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split"), (4, "shared")])
+def test_hybrid_with_substeps_rank_count_invariance(serial_substeps, nranks, placement, tmp_path):
+    got = run(nranks, tmp_path, placement, SUBSTEPS)
+    assert np.abs(serial_substeps["receivers"]).max() > 0
+    for key, ref in serial_substeps.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, sub-steps)"

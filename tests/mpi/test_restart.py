@@ -1,6 +1,6 @@
 """Checkpoint and restart: an interrupted run continued from its checkpoint gives bit for
 bit the output of the uninterrupted run (same number of ranks), also for a fracture run
-with broken pairs and migrating automata.
+with broken pairs and migrating automata, and for a hybrid run with automaton sub-steps.
 
 Reference: the uninterrupted run of the same case.
 """
@@ -19,6 +19,8 @@ from tests.conftest import REPO, run_mpi
 HYBRID = ["lamb-hybrid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "mca.d=10",
           "--set", "boundaries.absorbing_width=100", "--set", "output.snapshot_interval=0.05"]
 FRACTURE = ["fracture-notched-plate", "--set", "time.duration=0.15"]
+#: automata half the pitch: the checkpoint falls between grid steps of two sub-steps each
+SUBSTEPS = HYBRID + ["--set", "mca.d=5", "--set", "boundaries.absorbing_width=60"]
 
 
 def contents(path):
@@ -46,7 +48,7 @@ def assert_same_output(a, b, energy_rtol=0.0):
             assert np.array_equal(da[k], db[k]), f"{k} differs after restart"
 
 
-@pytest.mark.parametrize("case", [HYBRID, FRACTURE], ids=["hybrid", "fracture"])
+@pytest.mark.parametrize("case", [HYBRID, FRACTURE, SUBSTEPS], ids=["hybrid", "fracture", "substeps"])
 def test_restart_from_a_periodic_checkpoint_is_bit_for_bit(case, tmp_path):
     full = tmp_path / "full"
     run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out", full],

@@ -5,7 +5,7 @@ import numpy as np
 from mpi4py import MPI
 
 from parmca.case import load_case
-from parmca.model import time_step
+from parmca.model import substeps, time_step
 from parmca.run import simulate
 
 _cache: dict = {}
@@ -28,12 +28,20 @@ def run(name: str, overrides=(), dt: float | None = None):
 def hybrid_and_reference(name: str, overrides=(), region: str | None = None):
     """The hybrid run and the same case with the whole medium made of one region
     (default: the region holding the source), both with the hybrid's time step so that
-    the traces compare sample by sample."""
+    the traces compare sample by sample. With sub-steps an automata reference takes the
+    automata's step and is sampled at the hybrid's (grid) steps."""
     case = load_case(name, overrides)
     dt, _ = time_step(case)
     region = region or case.medium.regions[0]
     hyb = run(name, overrides, dt)
-    ref = run(name, tuple(overrides) + (f'medium.regions=["{region}"]', "medium.matching_lines=[]"), dt)
+    alone = (f'medium.regions=["{region}"]', "medium.matching_lines=[]")
+    m = substeps(case) if region == "mca" else 1
+    if m > 1:
+        ref = run(name, tuple(overrides) + alone + (f"output.receiver_interval={dt!r}",), dt / m)
+        assert np.allclose(ref[1], hyb[1], rtol=0, atol=1e-9 * dt)
+        ref = (ref[0], hyb[1], ref[2], ref[3])
+    else:
+        ref = run(name, tuple(overrides) + alone, dt)
     return hyb, ref
 
 

@@ -47,18 +47,22 @@ def test_momentum_is_conserved_to_round_off(packing):
     assert np.all(np.abs(p1 - p0) < 1e-12 * scale), f"momentum change {p1 - p0} of scale {scale:.3g}"
 
 
-def test_energy_crossing_the_line_is_conserved():
+@pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "substeps"])
+def test_energy_crossing_the_line_is_conserved(d):
     """A plane P pulse passes from the grid into the automata of a closed block (free
-    sides, nothing absorbs). Between a time when the pulse is wholly in the grid and one
+    sides, nothing absorbs), with automata of the grid's pitch or half of it (two
+    sub-steps per grid step). Between a time when the pulse is wholly in the grid and one
     when it is wholly in the automata, the energy the grid loses is what the automata and
     the contacts gain, within 0.1% of the transmitted energy.
 
     Energies at whole steps t_n: kinetic energies time-centred (1/2 m v(n-1/2).v(n+1/2)),
     grid strain energy and the automata's exact stored energy (pairs, mean stress,
-    contacts) of the state at t_n.
+    contacts) of the state at t_n. Measured: -5.2e-4 (equal size) and 5.9e-4 (two
+    sub-steps) of the transmitted energy.
     """
     case = load_case("plane-p-grid-to-mca", ("medium.x_min=-900.0", "medium.x_max=900.0", "medium.depth=400.0",
-                                             "boundaries.right=free", "receivers=[]", "time.duration=0.62"))
+                                             "boundaries.right=free", "receivers=[]", "time.duration=0.62",
+                                             f"mca.d={d!r}"))
     model = Model(case, MPI.COMM_SELF)
     g, a = model.solvers["grid"], model.solvers["mca"]
     line = model.couplings[0]
@@ -89,4 +93,60 @@ def test_energy_crossing_the_line_is_conserved():
     transmitted = e_mca[n2] - e_mca[n1]
     assert transmitted > 0.5 * e_grid[n1], "the pulse did not cross"
     balance = (e_grid[n2] - e_grid[n1]) + (e_mca[n2] - e_mca[n1]) + (e_c[n2] - e_c[n1])
+    print(f"d = {d:g} m: energy balance {balance / transmitted:.2e} of the transmitted energy")
     assert abs(balance) < 1e-3 * transmitted, f"energy balance {balance:.4g} of {transmitted:.4g} J/m"
+
+
+def _random_block(packing, ratio, extra=()):
+    """A closed hybrid block (free sides) with random velocities on every node and automaton:
+    all modes up to the grid's and the automata's highest are excited."""
+    case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}",
+                                                          "time.duration=4.0") + tuple(extra))
+    model = Model(case, MPI.COMM_SELF)
+    rng = np.random.default_rng(7)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    g.node_velocity[g.owned_node_slice] = rng.normal(0, 1e-3, g.node_velocity[g.owned_node_slice].shape)
+    g.refresh_ghosts()
+    a.velocity[:] = rng.normal(0, 1e-3, a.velocity.shape)
+    a.omega[:] = rng.normal(0, 1e-3, a.omega.shape)
+    a.exchange_ghosts()
+    model.track_energy(True)
+    return model
+
+
+@pytest.mark.parametrize("packing, ratio", [("square", 2), ("hex", 3)])
+def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio):
+    """Automata ``1/ratio`` of the pitch take ``ratio`` sub-steps per grid step, with the
+    grid's two node columns at the line (:meth:`parmca.grid.GridSolver.subcycle_edge`).
+    Multi-time-step schemes can be weakly unstable where the coarse step resonates with
+    fast modes, so the test excites every mode (random velocities) in a closed block with
+    no damping at all (hourglass viscosity 0) and runs 3000 grid steps.
+
+    Reference: energy and momentum conservation. The energy (grid kinetic + strain,
+    automata kinetic + rotational + stored, contacts) stays within 5% of its value after
+    100 steps and shows no growth: measured 2.7% (square, 2 sub-steps) and 2.7% (hex, 3),
+    while the common step (``mca.substeps=1``) gives 3.7%: this is the fluctuation of the
+    energy measure for a field at the highest frequencies, not a drift; 12000 steps give
+    3.4%. Momentum is no longer exact: the first coarse node column reads the fine zones'
+    stress at whole steps, while the fine nodes read it at every sub-step. The error is
+    bounded, of order ``dt`` times the zone forces, and does not accumulate: measured at
+    most 2.4e-3 (square) and 2.9e-3 (hex) of ``sum m |v|`` over 3000 steps and 2.4e-3 over
+    12000.
+    """
+    model = _random_block(packing, ratio, ("grid.hourglass=0.0",))
+    assert model.substeps == ratio
+    st = Stepper(model, progress_interval=1e9)
+    g = model.solvers["grid"]
+    p0 = momentum(model)
+    scale = np.abs(g.node_mass).sum() * 1e-3
+    for _ in range(100):
+        st.advance()
+    e0 = sum(model.energy_terms().values())
+    dev, dp = 0.0, 0.0
+    for n in range(3000):
+        st.advance()
+        if (n + 1) % 100 == 0:
+            dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
+            dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
+    assert dp < 5e-3, f"momentum changes by {dp:.3g} of sum m|v|"

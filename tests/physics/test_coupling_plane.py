@@ -14,11 +14,17 @@ The cases (``plane-p-grid-to-mca``, ``plane-p-mca-to-grid``, ``plane-s-grid-to-m
 use 60 (P) and 35 (S) cells per wavelength at the Ricker peak frequency. The S wave
 exercises shear and the rotation of the interfacial automata.
 
+Automata smaller than the pitch take ``dx / d`` sub-steps per grid step (the default
+``mca.substeps = 0``); the pure-automata reference then runs at the automata's step.
+
 Measured (2-core Xeon VM, this version): P, square, equal size: R 0.24%, T 0.10-0.14%
-(both directions); P, hex: R 0.17-0.27%, T 1.3-1.5%; P with automata half the pitch:
-R 0.14%, T 0.10%; with a third of the pitch (``plane-p-grid-to-mca-third``, by hand,
-50 s): R 0.12%, T 0.10%; S, square: R 0.43%, T 1.0-1.1% (both directions); S, hex,
-half the pitch: R 0.35%, T 0.45%. S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
+(both directions); P, hex: R 0.17-0.27%, T 1.3-1.5%. Half the pitch, 2 sub-steps: P,
+square, grid to MCA R 0.19%, T 0.13%, MCA to grid R 0.19%, T 0.10%; P, hex, R 0.18%,
+T 0.19% and R 0.18%, T 0.35%; S, square, R 0.41%, T 0.70% and R 0.38%, T 0.64%; S, hex,
+R 0.37%, T 0.40% and R 0.36%, T 0.47% (the MCA-to-grid S cases and hex P by hand, 1-2
+minutes each). A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.19%,
+T 0.16%. S, square, equal size: R 0.43%, T 1.0-1.1% (both directions).
+S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
 above the 2% asked for: the hexagonal rows cut by the line alternate a quarter cell
 over and short of it; the error more than halves with each halving of the automaton
 size (test below), so that configuration is tested at half the pitch.
@@ -34,14 +40,16 @@ CASES = [
     ("plane-p-mca-to-grid", "square", 1),
     ("plane-p-mca-to-grid", "hex", 1),
     ("plane-p-grid-to-mca", "square", 2),
+    ("plane-p-grid-to-mca", "hex", 2),
+    ("plane-p-mca-to-grid", "square", 2),
     ("plane-s-grid-to-mca", "square", 1),
     ("plane-s-mca-to-grid", "square", 1),
     ("plane-s-grid-to-mca", "hex", 2),
 ]
 
 
-def crossing_metrics(name, packing, ratio):
-    over = (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}")
+def crossing_metrics(name, packing, ratio, extra=()):
+    over = (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}", *extra)
     (case, t, vh, _), (_, tr, vr, _) = hybrid_and_reference(name, over)
     assert np.array_equal(t, tr)
     src = case.sources[0]
@@ -76,8 +84,10 @@ def test_plane_wave_crosses_the_matching_line_unchanged(name, packing, ratio):
 def test_interface_error_falls_with_automaton_size():
     """The residual reflection and transmission error is discretisation error: halving
     the automata (pitch / size = 2) at least halves both for the S wave in hex packing,
-    the hardest configuration."""
+    the hardest configuration. Both runs take one common step (``mca.substeps=1``), so
+    that only the spatial discretisation changes (measured: R 0.72% -> 0.35%, T 2.6% ->
+    0.45%; the sub-stepped run of the table above gives R 0.37%, T 0.40%)."""
     r1, t1 = crossing_metrics("plane-s-grid-to-mca", "hex", 1)
-    r2, t2 = crossing_metrics("plane-s-grid-to-mca", "hex", 2)
+    r2, t2 = crossing_metrics("plane-s-grid-to-mca", "hex", 2, ("mca.substeps=1",))
     assert max(r2.values()) < 0.5 * max(r1.values())
     assert max(t2.values()) < 0.5 * max(t1.values())
