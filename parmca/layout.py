@@ -1,7 +1,8 @@
 """Which rank holds what: regions over ranks, strip decompositions, matching-line partners.
 
 A parmca medium is made of regions laid side by side along x (continuum grid and
-movable cellular automata), separated by vertical matching lines. Each region is cut
+movable cellular automata), separated by vertical matching lines, or stacked from the
+top down, separated by horizontal matching lines. Each region is cut
 into vertical strips of columns (zone columns of the grid, automaton columns of the
 MCA packing); a rank owns one contiguous strip of a region and talks to the ranks that
 own the neighbouring strips through a 1D Cartesian sub-communicator.
@@ -62,6 +63,9 @@ class RegionExtent:
     substeps : int
         Steps the region takes per step of the run (automata smaller than the grid
         pitch take several), a factor on its cost.
+    z_min, z_max : float
+        Extent along z in metres (regions stacked from the top down meet at
+        horizontal matching lines).
     """
 
     name: str
@@ -70,6 +74,8 @@ class RegionExtent:
     x_min: float
     x_max: float
     substeps: int = 1
+    z_min: float = 0.0
+    z_max: float = 0.0
 
     @property
     def item_cost(self) -> float:
@@ -147,6 +153,22 @@ class MatchingLine:
     grid_side: str  # "left" or "right" of the line
     grid_rank: int
     mca_rank: int
+
+
+@dataclass(frozen=True)
+class HorizontalMatchingLine:
+    """A horizontal line z = ``z`` where a grid region meets an MCA region, both spanning
+    the same x range.
+
+    Every rank of each region owns a piece of the line: ``grid_ranks`` and ``mca_ranks``
+    (ranks in the layout's communicator, left to right) exchange the interface data of
+    the x ranges they share (:mod:`parmca.coupling.horizontal`).
+    """
+
+    z: float
+    grid_side: str  # "above" or "below" the line
+    grid_ranks: tuple
+    mca_ranks: tuple
 
 
 def split_columns(columns: int, parts: int) -> tuple:
@@ -269,6 +291,16 @@ class Layout:
         for a, b in zip(self.regions[:-1], self.regions[1:]):
             if {a.name, b.name} != {"grid", "mca"}:
                 continue
+            tol = 1e-9 * max(1.0, abs(a.x_min), abs(a.x_max))
+            if np.isclose(a.x_min, b.x_min, rtol=0, atol=tol) and np.isclose(a.x_max, b.x_max, rtol=0, atol=tol):
+                tol = 1e-9 * max(1.0, abs(a.z_min))
+                # stacked from the top down: a above b
+                if not np.isclose(a.z_min, b.z_max, rtol=0, atol=tol):
+                    raise LayoutError(f"regions {a.name} and {b.name} do not touch: z_min = {a.z_min} vs "
+                                      f"z_max = {b.z_max}")
+                lines.append(HorizontalMatchingLine(a.z_min, "above" if a.name == "grid" else "below",
+                                                    tuple(self.groups["grid"]), tuple(self.groups["mca"])))
+                continue
             if not np.isclose(a.x_max, b.x_min, rtol=0, atol=1e-9 * max(1.0, abs(a.x_max))):
                 raise LayoutError(f"regions {a.name} and {b.name} do not touch: x_max = {a.x_max} vs x_min = {b.x_min}")
             grid, mca = (a, b) if a.name == "grid" else (b, a)
@@ -306,6 +338,11 @@ class Layout:
                               for k, (a, b) in zip(members, split_columns(r.columns, len(members))))
             lines.append(f"  {r.name}: {r.columns} columns x {r.items_per_column:g} items; {parts}")
         for m in self.matching_lines:
+            if isinstance(m, HorizontalMatchingLine):
+                lines.append(f"  matching line z = {m.z:g} m: grid {m.grid_side}, grid ranks "
+                             f"{', '.join(map(str, m.grid_ranks))} <-> mca ranks {', '.join(map(str, m.mca_ranks))} "
+                             f"(each pair sharing an x range)")
+                continue
             lines.append(f"  matching line x = {m.x:g} m: grid on the {m.grid_side}, "
                          f"grid rank {m.grid_rank} <-> mca rank {m.mca_rank}")
         load = self.expected_load()

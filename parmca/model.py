@@ -17,25 +17,46 @@ from .sources import StepSource, time_function
 HEX_ROW = math.sqrt(3.0) / 2.0
 
 
+def mca_bounds(case) -> tuple[float, float]:
+    """(z0, z1) of the automata's packing (:class:`parmca.mca.MCASpec`): the region's extent,
+    widened by ``d/2 - sqrt(3)/4 d`` on the side of a horizontal matching line for
+    hexagonal automata. The packing keeps rows whose centre lies at least ``d/2`` inside
+    (the apothem), but a hexagonal row fills a band of only ``sqrt(3)/2 d``: the row next
+    to the line must lie half a row from it, so that its pairs' contact points across
+    the line lie on the line. Below the line the rows are laid from it (``z1`` raised);
+    above it they are laid from the surface, and the layer height makes them fit
+    (:meth:`parmca.case.schema.Case.check`)."""
+    z0, z1 = case.medium.region_depths("mca")
+    m = case.medium
+    if m.stacking == "z" and len(m.regions) > 1 and case.mca.packing == "hex":
+        shift = 0.5 * case.mca.d * (1.0 - HEX_ROW)
+        if m.regions[-1] == "mca":
+            z1 += shift
+        else:
+            z0 -= shift
+    return z0, z1
+
+
 def mca_rows(case) -> int:
-    """Automaton rows across the depth for the case's packing."""
-    d = case.mca.d
-    if case.mca.packing == "square":
-        return int(round(case.medium.depth / d))
-    return int(math.floor(case.medium.depth / (HEX_ROW * d) + 1e-9))
+    """Automaton rows across the height of the automata region for the case's packing."""
+    from .mca.packing import n_rows
+    return n_rows(case.mca.packing, case.mca.d, *mca_bounds(case))
 
 
 def region_extents(case) -> list:
-    """The :class:`RegionExtent` of every region of the case, left to right."""
+    """The :class:`RegionExtent` of every region of the case, in the order of the case."""
     out = []
     for name in case.medium.regions:
         x0, x1 = case.medium.region_extent(name)
+        z0, z1 = case.medium.region_depths(name)
         if name == "grid":
             dx = case.grid.dx
-            out.append(RegionExtent("grid", int(round((x1 - x0) / dx)), int(round(case.medium.depth / dx)), x0, x1))
+            out.append(RegionExtent("grid", int(round((x1 - x0) / dx)), int(round((z1 - z0) / dx)), x0, x1,
+                                    z_min=z0, z_max=z1))
         else:
             d = case.mca.d
-            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1, substeps(case)))
+            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1, substeps(case),
+                                    z_min=z0, z_max=z1))
     return out
 
 
@@ -66,8 +87,11 @@ def region_dts(case) -> dict:
 
 def substeps(case) -> int:
     """MCA sub-steps per grid step: ``mca.substeps``, or the size ratio ``dx / d`` when 0
-    (the paper: automata smaller than the pitch take several steps); 1 without both regions."""
+    (the paper: automata smaller than the pitch take several steps); 1 without both regions
+    and, when 0, on a horizontal matching line (sub-steps are built for vertical ones)."""
     if not ("grid" in case.medium.regions and "mca" in case.medium.regions):
+        return 1
+    if case.medium.stacking == "z" and not case.mca.substeps:
         return 1
     return case.mca.substeps or max(1, int(round(case.grid.dx / case.mca.d)))
 
@@ -109,10 +133,11 @@ def region_boundaries(case, name: str) -> dict:
     b = case.boundaries.as_dict()
     regions = case.medium.regions
     k = regions.index(name)
+    first, last = ("left", "right") if case.medium.stacking == "x" else ("top", "bottom")
     if k > 0:
-        b["left"] = "free"
+        b[first] = "free"
     if k < len(regions) - 1:
-        b["right"] = "free"
+        b[last] = "free"
     return b
 
 
@@ -166,7 +191,7 @@ class RegionStep:
         """The solver's samples, restricted to the points this region claims (a point on
         a matching line belongs to the grid)."""
         points = np.asarray(points)
-        claimed = self._claims(points[:, 0])
+        claimed = self._claims(points)
         values = np.zeros((len(points), 2))
         owned = np.zeros(len(points), dtype=bool)
         if claimed.any():
@@ -218,18 +243,11 @@ class Model:
         self._check_solver_dt()
 
     def _claims(self, name: str):
-        """Which x a region answers for: its extent, the matching lines going to the grid."""
-        x0, x1 = self.case.medium.region_extent(name)
+        """Which points ``(n, 2)`` a region answers for: its extent, the matching lines
+        going to the grid (:meth:`parmca.case.schema.Medium.region_at`)."""
         m = self.case.medium
-        tol = 1e-9 * max(1.0, abs(m.x_max - m.x_min))
-        lo_closed = name == "grid" or x0 <= m.x_min + tol
-        hi_closed = name == "grid" or x1 >= m.x_max - tol
-
-        def claims(x):
-            above = x >= x0 - tol if lo_closed else x > x0 + tol
-            below = x <= x1 + tol if hi_closed else x < x1 - tol
-            return above & below
-        return claims
+        k = m.regions.index(name)
+        return lambda p: m.region_at(p[:, 0], p[:, 1]) == k
 
     def _plane_wave_centre(self, s):
         m = self.case.medium
@@ -246,19 +264,15 @@ class Model:
         """
         m = self.case.medium
         out = []
+        along = ("top", "bottom") if m.stacking == "x" else ("left", "right")
+        first, last = ("left", "right") if m.stacking == "x" else ("top", "bottom")
+        mine = m.regions.index(name)
         for k, s in enumerate(self.case.sources):
             if s.kind == "force":
-                x0, x1 = m.region_extent(name)
-                on_line = any(abs(s.x - x) < 1e-9 for x in m.matching_lines)
-                if on_line:
-                    if name == "grid":
-                        out.append(k)
-                elif x0 <= s.x <= x1:
+                if int(m.region_at(s.x, s.z)) == mine:
                     out.append(k)
-            else:
-                if s.side in ("top", "bottom") or (s.side == "left" and m.regions[0] == name) or (
-                        s.side == "right" and m.regions[-1] == name):
-                    out.append(k)
+            elif s.side in along or (s.side == first and mine == 0) or (s.side == last and mine == len(m.regions) - 1):
+                out.append(k)
         return out
 
     def _region_sources(self, name, force_cls, plane_wave):
@@ -285,10 +299,10 @@ class Model:
         dx = c.grid.dx
         nx, nz = ext.columns, int(ext.items_per_column)
         xc = ext.x_min + (np.arange(nx) + 0.5) * dx
-        zc = -c.medium.depth + (np.arange(nz) + 0.5) * dx
+        zc = ext.z_min + (np.arange(nz) + 0.5) * dx
         X, Z = np.meshgrid(xc, zc, indexing="ij")
         zone = {key: material_field(c, key)(X, Z) for key in ("rho", "vp", "vs", "yield_stress")}
-        spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=-c.medium.depth, rho=zone["rho"], vp=zone["vp"],
+        spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=ext.z_min, rho=zone["rho"], vp=zone["vp"],
                         vs=zone["vs"], yield_stress=zone["yield_stress"],
                         boundaries=region_boundaries(c, "grid"),
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
@@ -308,7 +322,8 @@ class Model:
         ext = next(r for r in self.layout.regions if r.name == "mca")
         material = lambda key: material_field(c, key)  # noqa: E731
 
-        spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=-c.medium.depth, z1=0.0,
+        z0, z1 = mca_bounds(c)
+        spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=z0, z1=z1,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
                        sigma_t=material("sigma_t"), friction=material("friction"),
@@ -350,7 +365,7 @@ class Model:
             f = np.asarray(solver.applied_source_force(t)).reshape(-1, 2)
             if self.layout.strip(name).index == 0:
                 for j, k in enumerate(self._source_owner[name]):
-                    local[k] = f[j]
+                    local[k] += f[j]  # a side load may act on both regions
         out = np.zeros_like(local)
         self.comm.Reduce(local, out, op=MPI.SUM, root=0)
         return out
@@ -411,7 +426,7 @@ class Model:
         Grid: the owned columns of the concatenated column arrays. Automata: the records
         whose position at the last neighbour search lies in this rank's strip, with every
         pair record (the solver keeps those touching its automata and dedupes the copies
-        that straddled strips). Contacts: the state of the old owner of the line.
+        that straddled strips). Contacts: each coupling's ``redistribute_state``.
         """
         out = {}
         grid_parts = sorted((s["grid"] for s in states if "grid" in s), key=lambda g: int(g["node_columns"][0]))
@@ -440,8 +455,7 @@ class Model:
                           "broken_log": [b for p in mca_parts for b in p["broken_log"]] if first else [],
                           "groups": mca_parts[0]["groups"], "ke": (0.0, 0.0, 0.0)}
         for k, line in enumerate(self.couplings):
-            held = [s[f"coupling_{k}"] for s in states if s.get(f"coupling_{k}")]
-            out[f"coupling_{k}"] = held[0] if held else {}
+            out[f"coupling_{k}"] = line.redistribute_state([s.get(f"coupling_{k}", {}) for s in states])
         return out
 
     def set_state(self, state: dict) -> None:

@@ -112,6 +112,11 @@ class RunData:
         return list(self.medium.get("regions", ["grid"]))
 
     @property
+    def stacking(self) -> str:
+        """'x': regions left to right, vertical matching lines; 'z': top down, horizontal."""
+        return str(self.medium.get("stacking", "x"))
+
+    @property
     def matching_lines(self) -> list:
         return [float(v) for v in self.medium.get("matching_lines", [])]
 

@@ -56,6 +56,9 @@ def plane_wave_coefficients(run):
     src = plane_wave_source(run)
     if src is None:
         return {"reason": "no plane_wave source"}
+    if run.stacking == "z":
+        return {"reason": "the matching lines are horizontal (medium.stacking = 'z'); this analysis is for "
+                          "vertical ones (tests/physics/test_coupling_horizontal.py measures horizontal lines)"}
     if src.side not in ("left", "right"):
         return {"reason": f"the plane wave enters from the {src.side}: it runs along the matching lines"}
     if not run.matching_lines:
@@ -156,7 +159,7 @@ def symmetry_axis(run, axis=None):
     tol = 0.5 * np.nanmin([_data.grid_spacing(run) if run.grid is not None else np.inf,
                            _data.automaton_size(run) if run.mca is not None else np.inf, 1e300])
     for s in run.sources:
-        if s.kind != "force":
+        if s.kind != "force" or run.stacking == "z":
             continue
         for xm in run.matching_lines:
             if abs(s.x - xm) <= tol:

@@ -88,8 +88,8 @@ def draw_snapshot(ax, run, index: int, field: str, norm, cmap, *, fronts: bool =
             marker_size = _marker_size(ax, _data.automaton_size(run))
         out["scatter"] = ax.scatter(run.mca["x"][index], run.mca["z"][index], c=mvals, s=marker_size, norm=norm,
                                     cmap=cmap, linewidths=0, marker="o", rasterized=True)
-    for xm in run.matching_lines:
-        ax.axvline(xm, color="0.3", ls="--", lw=0.8)
+    for line in run.matching_lines:
+        (ax.axhline if run.stacking == "z" else ax.axvline)(line, color="0.3", ls="--", lw=0.8)
     if run.src_position.size:
         ax.plot(run.src_position[:, 0], run.src_position[:, 1], ls="none", marker="*", ms=10, mfc="gold",
                 mec="k", mew=0.6, clip_on=False, label="source")

@@ -60,14 +60,18 @@ class Material:
 
 @dataclass(frozen=True)
 class Medium:
-    """Geometry of the medium and its regions, left to right."""
+    """Geometry of the medium and its regions (left to right, or top to bottom)."""
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
     depth: float = setting(1000.0, unit="m", doc="the medium spans -depth <= z <= 0", gt=0.0)
-    regions: tuple[str, ...] = setting(("grid",), doc="region kinds from left to right: 'grid' and/or 'mca'")
+    regions: tuple[str, ...] = setting(("grid",), doc="region kinds in the order of 'stacking': 'grid' and/or 'mca'")
+    stacking: str = setting("x", doc="'x': regions from left to right, vertical matching lines at x = "
+                            "matching_lines; 'z': regions from the top down, horizontal matching lines at "
+                            "z = matching_lines (negative, decreasing)", choices=("x", "z"))
     matching_lines: tuple[float, ...] = setting((), unit="m",
-                                                doc="x of the vertical matching line between consecutive regions")
+                                                doc="x (stacking 'x') or z (stacking 'z') of the matching line "
+                                                    "between consecutive regions")
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
 
     def check(self, where: str) -> None:
@@ -83,16 +87,46 @@ class Medium:
         if len(self.matching_lines) != len(self.regions) - 1:
             raise CaseError(f"{where}.matching_lines needs {len(self.regions) - 1} value(s) for "
                             f"{len(self.regions)} region(s), got {len(self.matching_lines)}")
-        edges = (self.x_min, *self.matching_lines, self.x_max)
-        if any(not b > a for a, b in zip(edges[:-1], edges[1:])):
-            raise CaseError(f"{where}.matching_lines = {list(self.matching_lines)} must lie strictly between "
-                            f"x_min = {self.x_min:g} and x_max = {self.x_max:g}, increasing")
+        if self.stacking == "x":
+            edges = (self.x_min, *self.matching_lines, self.x_max)
+            if any(not b > a for a, b in zip(edges[:-1], edges[1:])):
+                raise CaseError(f"{where}.matching_lines = {list(self.matching_lines)} must lie strictly between "
+                                f"x_min = {self.x_min:g} and x_max = {self.x_max:g}, increasing")
+        else:
+            edges = (0.0, *self.matching_lines, -self.depth)
+            if any(not b < a for a, b in zip(edges[:-1], edges[1:])):
+                raise CaseError(f"{where}.matching_lines = {list(self.matching_lines)} must lie strictly between "
+                                f"z = 0 and z = -depth = {-self.depth:g} (stacking 'z'), decreasing")
 
     def region_extent(self, name: str) -> tuple[float, float]:
         """(x_min, x_max) of region ``name``."""
+        if self.stacking == "z":
+            return self.x_min, self.x_max
         k = self.regions.index(name)
         edges = (self.x_min, *self.matching_lines, self.x_max)
         return edges[k], edges[k + 1]
+
+    def region_depths(self, name: str) -> tuple[float, float]:
+        """(z_min, z_max) of region ``name``."""
+        if self.stacking == "x":
+            return -self.depth, 0.0
+        k = self.regions.index(name)
+        edges = (0.0, *self.matching_lines, -self.depth)
+        return edges[k + 1], edges[k]
+
+    def region_at(self, x, z):
+        """Index into :attr:`regions` of the region holding points (x, z) (arrays); a point
+        on a matching line belongs to the grid."""
+        import numpy as np
+        x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+        if len(self.regions) == 1:
+            return np.zeros(x.shape, dtype=np.int64)
+        coord = x if self.stacking == "x" else -z
+        line = self.matching_lines[0] if self.stacking == "x" else -self.matching_lines[0]
+        first = coord < line
+        on = np.isclose(coord, line, rtol=0.0, atol=1e-9 * max(1.0, abs(line)))
+        grid = self.regions.index("grid")
+        return np.where(on, grid, np.where(first, 0, 1)).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -114,8 +148,9 @@ class MCASettings:
     packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
     courant: float = setting(0.8, doc="fraction of the automata's stability limit 2/omega_max "
                              "(translational and rotational modes)", gt=0.0, le=1.0)
-    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d; "
-                            "1: one common step, the automata's)", ge=0, le=64)
+    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d "
+                            "on a vertical matching line, 1 on a horizontal one; 1: one common step, the "
+                            "automata's)", ge=0, le=64)
 
 
 @dataclass(frozen=True)
@@ -274,9 +309,28 @@ class Case:
                                     f"{mat.vp / mat.vs:.4f}); the many-body automata model needs 0 <= nu < 0.5, "
                                     f"i.e. vp >= sqrt(2) vs = {math.sqrt(2) * mat.vs:.1f} m/s")
         if "grid" in m.regions:
-            self._check_cells("grid.dx", self.grid.dx, *m.region_extent("grid"))
+            self._check_cells("grid.dx", self.grid.dx, "grid")
         if "mca" in m.regions:
-            self._check_cells("mca.d", self.mca.d, *m.region_extent("mca"))
+            # hexagonal rows are sqrt(3)/2 d apart: on a horizontal line the height counts rows (below)
+            self._check_cells("mca.d", self.mca.d, "mca",
+                              width_only=m.stacking == "z" and self.mca.packing == "hex" and len(m.regions) > 1)
+        if m.stacking == "z" and len(m.regions) > 1 and m.regions[0] == "mca" and self.mca.packing == "hex":
+            # rows are counted from the surface (centre d/2 below it, sqrt(3)/2 d apart); the
+            # row on the line must have its centre half a row above it, so that its six
+            # pairs' contact points across the line lie on the line
+            z0, z1 = m.region_depths("mca")
+            row = math.sqrt(3.0) / 2.0 * self.mca.d
+            n = (z1 - z0 - 0.5 * self.mca.d) / row + 0.5
+            if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 2:
+                fit = 0.5 * self.mca.d + (max(2, round(n)) - 0.5) * row
+                raise CaseError(f"medium.matching_lines: hexagonal automata above a horizontal matching line need "
+                                f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
+                                f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
+                                f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
+        if m.stacking == "z" and len(m.regions) > 1 and self.mca.substeps > 1:
+            raise CaseError(f"mca.substeps = {self.mca.substeps}: sub-steps are implemented for vertical matching "
+                            f"lines (medium.stacking = 'x'); on a horizontal line the regions take one common step "
+                            f"(mca.substeps = 0 or 1)")
         if "grid" in m.regions and "mca" in m.regions:
             ratio = self.grid.dx / self.mca.d
             if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
@@ -286,7 +340,8 @@ class Case:
             if s.kind == "force":
                 self._check_inside(f"sources[{k}]", s.x, s.z)
         for k, load in enumerate(self.loads):
-            ends = {"left": m.regions[0], "right": m.regions[-1]}
+            ends = {"left": m.regions[0], "right": m.regions[-1]} if m.stacking == "x" else \
+                {"top": m.regions[0], "bottom": m.regions[-1]}
             regions = ends.get(load.side) and (ends[load.side],) or m.regions
             if any(r != "mca" for r in regions):
                 raise CaseError(f"loads[{k}]: prescribed velocities drive automata only, and the {load.side} side "
@@ -297,9 +352,10 @@ class Case:
             self._check_inside(f"receiver_lines[{k}] ({line.name}) start", line.x_start, line.z_start)
             self._check_inside(f"receiver_lines[{k}] ({line.name}) end", line.x_end, line.z_end)
 
-    def _check_cells(self, key, size, x0, x1):
+    def _check_cells(self, key, size, region, width_only=False):
         m = self.medium
-        for what, length in (("width", x1 - x0), ("depth", m.depth)):
+        (x0, x1), (z0, z1) = m.region_extent(region), m.region_depths(region)
+        for what, length in (("width", x1 - x0), ("height", z1 - z0))[:1 if width_only else 2]:
             n = length / size
             if abs(n - round(n)) > 1e-6 * max(1.0, n):
                 raise CaseError(f"{key} = {size:g} m does not divide the region {what} {length:g} m "

@@ -5,17 +5,13 @@ from numba import njit
 
 
 @njit(cache=True)
-def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, weights, nodes, reaction):
-    """Forces of the matching-line contacts on their automata and, opposite, on the grid.
+def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, cforce):
+    """Forces of the matching-line contacts on their automata.
 
     Contact c acts on automaton ``li[c]`` like one half of an MCA pair of normal
-    ``cn[c]`` (automaton -> contact point): force ``S (sigma n + tau t)``, torque
-    ``q S tau``, and its share of the averaged stress. The reaction ``-S (sigma n + tau t)``
-    is spread on the grid nodes ``nodes[c, :]`` with the interpolation weights
-    ``weights[c, :]`` that carry the grid's motion to the contact point (the transpose,
-    so that the power exchanged is the same on both sides).
+    ``cn[c]`` (automaton -> contact point): force ``S (sigma n + tau t)`` (also stored in
+    ``cforce[c]``), torque ``q S tau``, and its share of the averaged stress.
     """
-    reaction[:, :] = 0.0
     for c in range(nc):
         a = li[c]
         nx = cn[c, 0]
@@ -32,9 +28,25 @@ def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, 
         st5[a, 1] += w * (s * nz * nz + t * nx * nz)
         st5[a, 2] += w * (s * nx * nz + 0.5 * t * (nx * nx - nz * nz))
         st5[a, 3] = 3.0 * st5[a, 4] - st5[a, 0] - st5[a, 1]
+        cforce[c, 0] = fx
+        cforce[c, 1] = fz
+
+
+@njit(cache=True)
+def spread_reactions(nc, cforce, weights, nodes, reaction):
+    """The contacts' reactions ``-cforce[c]`` on the grid nodes ``nodes[c, :]`` (index -1:
+    a node of another rank, skipped), with the interpolation weights that carry the
+    grid's motion to the contact point (the transpose, so that the power exchanged is
+    the same on both sides). Summed per node in contact order, from zero."""
+    reaction[:, :] = 0.0
+    for c in range(nc):
+        fx = cforce[c, 0]
+        fz = cforce[c, 1]
         for j in range(4):
-            reaction[nodes[c, j], 0] -= weights[c, j] * fx
-            reaction[nodes[c, j], 1] -= weights[c, j] * fz
+            n = nodes[c, j]
+            if n >= 0:
+                reaction[n, 0] -= weights[c, j] * fx
+                reaction[n, 1] -= weights[c, j] * fz
 
 
 @njit(cache=True)

@@ -142,6 +142,7 @@ class MatchingLineCoupling:
         self.dr = np.zeros(nc)
         self.dl = np.zeros(nc)
         self._reaction = np.zeros((nn, 2))
+        self._cforce = np.zeros((nc, 2))
         self._vnode = np.zeros((nn, 2))
         self._recv_force = np.zeros((nn, 2))
         self._li = None
@@ -180,7 +181,8 @@ class MatchingLineCoupling:
             li = self._local_indices()
             m = self.mca
             K.contact_forces(self.nc, li, self.n, self.S, self.q, self.qs_over_a, self.sig, self.tau, m.force,
-                             m.torque, m._st5, self.weights, self.nodes, self._reaction)
+                             m.torque, m._st5, self._cforce)
+            K.spread_reactions(self.nc, self._cforce, self.weights, self.nodes, self._reaction)
             if not self.is_grid:
                 reqs.append(self.comm.Isend(self._reaction, dest=self.line.grid_rank,
                                             tag=_TAG_FORCE + 10 * self.index))
@@ -222,6 +224,13 @@ class MatchingLineCoupling:
     def get_state(self) -> dict:
         return {"sig": self.sig.copy(), "tau": self.tau.copy()} if self.is_mca else {}
 
+    @staticmethod
+    def redistribute_state(states: list) -> dict:
+        """This rank's state from the :meth:`get_state` of every rank of another run: the
+        old line owner's (only the MCA rank of the line uses it)."""
+        held = [s for s in states if s]
+        return held[0] if held else {}
+
     def set_state(self, state: dict) -> None:
         if self.is_mca:
             self.sig[...] = state["sig"]
@@ -244,5 +253,10 @@ class MatchingLineCoupling:
 
 
 def build_couplings(model) -> list:
-    """One :class:`MatchingLineCoupling` per matching line of the layout."""
-    return [MatchingLineCoupling(model, line, k) for k, line in enumerate(model.layout.matching_lines)]
+    """One coupling per matching line of the layout: :class:`MatchingLineCoupling` for a
+    vertical line, :class:`parmca.coupling.horizontal.HorizontalLineCoupling` for a
+    horizontal one."""
+    from ..layout import HorizontalMatchingLine
+    from .horizontal import HorizontalLineCoupling
+    return [HorizontalLineCoupling(model, line, k) if isinstance(line, HorizontalMatchingLine)
+            else MatchingLineCoupling(model, line, k) for k, line in enumerate(model.layout.matching_lines)]

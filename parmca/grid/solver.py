@@ -187,6 +187,11 @@ class GridSolver:
             cx = 1.0 if pw.component == "x" else 0.0
             for c, r, L in zip(cols, rows, length):
                 entries.append((ns + p, int(c), int(r), cx * pw.magnitude * L, (1.0 - cx) * pw.magnitude * L))
+        # total load per source from all entries, in their fixed order: the same on any
+        # number of ranks (a side load is spread over the strips)
+        self._ext_total = np.zeros((ns + len(self.plane_waves), 2))
+        for e in entries:
+            self._ext_total[e[0]] += (e[3], e[4])
         owned = [e for e in entries if lo <= e[1] < hi]
         flat = sorted({(e[1] - (lo - 1)) * (nz + 1) + e[2] for e in owned})
         pos = {f: n for n, f in enumerate(flat)}
@@ -456,10 +461,12 @@ class GridSolver:
         return self.comm.allreduce(p, op=MPI.SUM)
 
     def applied_source_force(self, t: float) -> np.ndarray:
-        """Total force (N/m) applied by each Force and PlaneWave at time ``t``, shape (nsrc, 2) (collective)."""
+        """Total force (N/m) applied by each Force and PlaneWave at time ``t``, shape (nsrc, 2).
+
+        From the whole load's weights, which every rank holds, so the value does not depend
+        on how the grid is cut (no communication)."""
         amps = np.array([stf(t) for stf in self._stfs], dtype=float)
-        local = amps[:, None] * self._ext_w.sum(axis=1) if len(self._stfs) else np.zeros((0, 2))
-        return self.comm.allreduce(local, op=MPI.SUM)
+        return amps[:, None] * self._ext_total if len(self._stfs) else np.zeros((0, 2))
 
     # -- receivers and snapshots --------------------------------------------------------
     def sample_velocity(self, points):

@@ -56,3 +56,34 @@ def test_hybrid_with_substeps_rank_count_invariance(serial_substeps, nranks, pla
     assert np.abs(serial_substeps["receivers"]).max() > 0
     for key, ref in serial_substeps.items():
         assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, sub-steps)"
+
+
+#: a horizontal matching line: automata above, grid below, a plane wave from the bottom
+HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "--set", "medium.x_max=100",
+              "--set", "medium.depth=400", "--set", "medium.matching_lines=[-200.0]", "--set", "grid.dx=10",
+              "--set", "mca.d=10", "--set", "receivers=[]", "--set", "boundaries.absorbing_width=60",
+              "--set", "time.duration=0.15", "--set", "output.snapshot_interval=0.05"]
+
+
+def run_case(nranks, out, placement, case):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *case, "--set", f"layout.placement={placement}", "--out", out],
+            timeout=300)
+    with h5py.File(out / "parmca.h5", "r") as f:
+        assert f.attrs["finished"]
+        return {f"{region}/{name}": d[...] for region in ("grid", "mca")
+                for name, d in f[f"snapshots/{region}"].items()}
+
+
+@pytest.fixture(scope="module")
+def serial_horizontal(tmp_path_factory):
+    return run_case(1, tmp_path_factory.mktemp("serial_h"), "auto", HORIZONTAL)
+
+
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (2, "split"), (3, "shared"), (4, "split")])
+def test_horizontal_line_rank_count_invariance(serial_horizontal, nranks, placement, tmp_path):
+    """Every rank of both regions shares the horizontal line; the reactions on each node
+    are summed in one global contact order, so the fields agree bit for bit."""
+    got = run_case(nranks, tmp_path, placement, HORIZONTAL)
+    assert np.abs(serial_horizontal["grid/vz"]).max() > 0 and np.abs(serial_horizontal["mca/vz"]).max() > 0
+    for key, ref in serial_horizontal.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, horizontal line)"

@@ -21,6 +21,12 @@ HYBRID = ["lamb-hybrid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "-
 FRACTURE = ["fracture-notched-plate", "--set", "time.duration=0.15"]
 #: automata half the pitch: the checkpoint falls between grid steps of two sub-steps each
 SUBSTEPS = HYBRID + ["--set", "mca.d=5", "--set", "boundaries.absorbing_width=60"]
+#: a horizontal matching line shared by every rank (automata above, grid below)
+HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "--set", "medium.x_max=100",
+              "--set", "medium.depth=400", "--set", "medium.matching_lines=[-200.0]", "--set", "grid.dx=10",
+              "--set", "mca.d=10", "--set", "receivers=[]", "--set", "boundaries.absorbing_width=60",
+              "--set", "time.duration=0.36",
+              "--set", "output.snapshot_interval=0.05"]
 
 
 def contents(path):
@@ -95,8 +101,9 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
     assert contents(out / "parmca.h5")[1]["restarts"] == 1
 
 
-@pytest.mark.parametrize("case, nranks", [(HYBRID, 1), (HYBRID, 3), (FRACTURE, 1), (FRACTURE, 4)],
-                         ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4"])
+@pytest.mark.parametrize("case, nranks", [(HYBRID, 1), (HYBRID, 3), (FRACTURE, 1), (FRACTURE, 4),
+                                          (HORIZONTAL, 3)],
+                         ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4", "horizontal-3"])
 def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, tmp_path):
     """A checkpoint written on 2 ranks continues on 1, 3 or 4: the grid is reassembled by
     columns and the automata by their strip at the last neighbour search, and since every

@@ -25,16 +25,17 @@ def run(name: str, overrides=(), dt: float | None = None):
     return _cache[key]
 
 
-def hybrid_and_reference(name: str, overrides=(), region: str | None = None):
+def hybrid_and_reference(name: str, overrides=(), region: str | None = None, reference_overrides=()):
     """The hybrid run and the same case with the whole medium made of one region
     (default: the region holding the source), both with the hybrid's time step so that
     the traces compare sample by sample. With sub-steps an automata reference takes the
-    automata's step and is sampled at the hybrid's (grid) steps."""
+    automata's step and is sampled at the hybrid's (grid) steps. ``reference_overrides``
+    apply to the reference alone (e.g. a depth the single region can fill)."""
     case = load_case(name, overrides)
     dt, _ = time_step(case)
     region = region or case.medium.regions[0]
     hyb = run(name, overrides, dt)
-    alone = (f'medium.regions=["{region}"]', "medium.matching_lines=[]")
+    alone = (f'medium.regions=["{region}"]', "medium.matching_lines=[]", *reference_overrides)
     m = substeps(case) if region == "mca" else 1
     if m > 1:
         ref = run(name, tuple(overrides) + alone + (f"output.receiver_interval={dt!r}",), dt / m)

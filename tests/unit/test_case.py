@@ -1,6 +1,7 @@
 """Case files: every error path gives one clear message naming the setting; show round-trips."""
 import tomllib
 
+import numpy as np
 import pytest
 
 from parmca.case import CaseError, builtin_names, case_toml, load_case
@@ -121,3 +122,27 @@ def test_check_report_numbers():
     dt, n = time_step(c)
     assert f"{dt:.6g}" in text and f"{n} steps" in text
     assert "cells per S wavelength" in text and "placement" in text and "MiB" in text
+
+
+HORIZONTAL = ['medium.stacking="z"', 'medium.regions=["mca", "grid"]', "medium.matching_lines=[-500.0]",
+              "grid.dx=10", "mca.d=10"]
+
+
+def test_horizontal_matching_lines_must_decrease_inside_the_medium():
+    assert "between z = 0 and z = -depth" in error_of(HORIZONTAL[:2] + ["medium.matching_lines=[100.0]"])
+
+
+def test_hex_layer_above_a_horizontal_line_needs_whole_rows():
+    msg = error_of(HORIZONTAL + ["mca.packing=hex"])
+    assert "d/2 + (n - 1/2) sqrt(3)/2 d" in msg and "nearest" in msg
+    # the suggested height is accepted (with a grid height that dx divides)
+    fit = float(5.0 + (round((500.0 - 5.0) / (np.sqrt(3) / 2 * 10) + 0.5) - 0.5) * np.sqrt(3) / 2 * 10)
+    load_case("lamb-grid", HORIZONTAL[:3] + ["mca.d=10", "grid.dx=10", "mca.packing=hex",
+                                           f"medium.matching_lines=[{-fit!r}]", f"medium.depth={fit + 500.0!r}"])
+
+
+def test_substeps_are_refused_on_a_horizontal_line():
+    assert "sub-steps are implemented for vertical" in error_of(HORIZONTAL + ["mca.substeps=2"])
+    c = load_case("lamb-grid", HORIZONTAL[:4] + ["mca.d=5"])
+    from parmca.model import substeps
+    assert substeps(c) == 1  # automatic: one common step on a horizontal line

@@ -61,3 +61,15 @@ def test_regions_must_touch():
 def test_bad_placement_name():
     with pytest.raises(LayoutError, match="allowed: auto, shared, split"):
         Layout(None, hybrid(10, 10), "round-robin", size=2)
+
+
+def test_stacked_regions_meet_at_a_horizontal_line():
+    from parmca.layout import HorizontalMatchingLine
+    regions = [RegionExtent("mca", 80, 50, -400.0, 400.0, z_min=-500.0, z_max=0.0),
+               RegionExtent("grid", 80, 50, -400.0, 400.0, z_min=-1000.0, z_max=-500.0)]
+    lay = Layout(None, regions, "split", size=4)
+    (line,) = lay.matching_lines
+    assert isinstance(line, HorizontalMatchingLine)
+    assert line.z == -500.0 and line.grid_side == "below"
+    assert set(line.grid_ranks) | set(line.mca_ranks) == {0, 1, 2, 3}
+    assert "matching line z = -500 m: grid below" in lay.describe()
