@@ -3,8 +3,11 @@
 ``parmca bench grid`` and ``parmca bench mca`` run the solver benchmarks of the source
 tree (``benchmarks/bench_grid.py``, ``benchmarks/bench_mca.py``); ``parmca bench hybrid``
 times the default hybrid case at about 10^6 zones plus 10^6 automata and splits a step
-into grid, automata, coupling (the matching-line exchange, waiting included) and output,
-per rank, with the load imbalance. Run under ``mpirun -n 2`` for the parallel figures.
+into grid, automata, coupling (the matching-line exchange, waiting included), the halo
+exchanges inside the two regions' times, and output (one snapshot with its receiver
+flush, written to a scratch run file, and its share per step at the case's snapshot
+cadence), per rank, with the load imbalance. Run under ``mpirun -n 2`` for the
+parallel figures.
 """
 from __future__ import annotations
 
@@ -36,8 +39,12 @@ def _run_script(name: str, quick: bool) -> int:
 def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
     """Time ``steps`` steps of lamb-hybrid at about 10^6 zones + 10^6 automata (or 10^4
     each with ``quick``); returns the per-rank timers (seconds per step), on rank 0."""
-    from .case import load_case
+    import tempfile
+
+    from .case import case_toml, load_case
+    from .halo import halo_clock
     from .model import Model
+    from .output.runfile import RunFile
     from .stepper import Stepper
 
     d = 10.0 if quick else 1.0
@@ -49,6 +56,7 @@ def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
         st.advance()
     for k in st.timers:
         st.timers[k] = 0.0
+    halo_clock.reset()
     comm.Barrier()
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -57,13 +65,36 @@ def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
     comm.Barrier()
     wall = time.perf_counter() - t0
     timers = {k: v / steps for k, v in st.timers.items()}
+    timers["halo"] = halo_clock.seconds / steps
     timers["busy"] = local / steps
     timers["step"] = wall / steps
+    # output: one snapshot and its receiver flush into a scratch file, as a run writes them
+    scratch = tempfile.mkdtemp(prefix="parmca-bench-") if comm.Get_rank() == 0 else None
+    scratch = comm.bcast(scratch, root=0)
+    names, positions = case.receiver_points()
+    runfile = RunFile(Path(scratch) / "bench.h5", comm, case_toml=case_toml(case), case_name=case.case.name,
+                      layout_text=model.layout.describe(), receiver_names=names, receiver_positions=positions,
+                      source_positions=model.source_positions, n_samples=st.cadence.n_samples,
+                      n_snapshots=st.cadence.n_snapshots, dt=model.dt, command_line="parmca bench hybrid",
+                      energy_terms=model.ENERGY_TERMS, **model.output_shapes())
+    st.runfile = runfile
+    comm.Barrier()
+    o0 = time.perf_counter()
+    st.write_snapshot()
+    st.flush()
+    comm.Barrier()
+    timers["snapshot"] = time.perf_counter() - o0
+    timers["output"] = timers["snapshot"] / st.cadence.snapshot_every
+    runfile.close(False, "benchmark scratch file")
+    comm.Barrier()
+    if comm.Get_rank() == 0:
+        import shutil
+        shutil.rmtree(scratch, ignore_errors=True)
     rows = comm.gather(timers, root=0)
     sizes = {r.name: r.columns * int(r.items_per_column) for r in model.layout.regions}
     if comm.Get_rank() != 0:
         return {}
-    return {"rows": rows, "sizes": sizes, "layout": model.layout.describe()}
+    return {"rows": rows, "sizes": sizes, "layout": model.layout.describe(), "snapshot_every": st.cadence.snapshot_every}
 
 
 def report_hybrid(result: dict, comm) -> str:
@@ -71,13 +102,17 @@ def report_hybrid(result: dict, comm) -> str:
     step = max(r["step"] for r in rows)
     out = [f"hybrid lamb case: {sizes.get('grid', 0):,} zones + {sizes.get('mca', 0):,} automata on "
            f"{comm.Get_size()} rank(s); {step * 1e3:.1f} ms per step", "",
-           "| rank | grid ms | mca ms | coupling ms | output ms | idle ms | coupling + idle |",
-           "|---|---|---|---|---|---|---|"]
+           "| rank | grid ms | mca ms | of which halo ms | coupling ms | output ms per step | idle ms | "
+           "coupling + idle |",
+           "|---|---|---|---|---|---|---|---|"]
     for k, r in enumerate(rows):
         idle = step - r["busy"]
         share = (r["coupling"] + idle) / step
-        out.append(f"| {k} | {r['grid'] * 1e3:.1f} | {r['mca'] * 1e3:.1f} | {r['coupling'] * 1e3:.2f} | "
-                   f"{r['output'] * 1e3:.2f} | {idle * 1e3:.2f} | {share:.1%} |")
+        out.append(f"| {k} | {r['grid'] * 1e3:.1f} | {r['mca'] * 1e3:.1f} | {r['halo'] * 1e3:.2f} | "
+                   f"{r['coupling'] * 1e3:.2f} | {r['output'] * 1e3:.3f} | {idle * 1e3:.2f} | {share:.1%} |")
+    out.append("")
+    out.append(f"output: one snapshot with its receiver flush takes {rows[0]['snapshot'] * 1e3:.0f} ms, written "
+               f"every {result['snapshot_every']} steps (the case's snapshot interval)")
     zones_per_s = (sizes.get("grid", 0) + sizes.get("mca", 0)) / step
     out.append("")
     out.append(f"items (zones + automata) per second: {zones_per_s / 1e6:.2f} M in all, "

@@ -14,6 +14,7 @@ and is sent without packing.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,22 @@ from mpi4py import MPI
 # (a periodic pair of two ranks), which would otherwise match the wrong messages.
 _TAG_TO_RIGHT = 11
 _TAG_TO_LEFT = 12
+
+
+class HaloClock:
+    """Wall time this rank spends in halo exchanges (posting, packing and waiting), for
+    ``parmca bench hybrid``; the grid's and the automata's exchanges both add to
+    :data:`halo_clock`."""
+
+    def __init__(self):
+        self.seconds = 0.0
+
+    def reset(self) -> None:
+        self.seconds = 0.0
+
+
+#: the process's halo clock (one per rank)
+halo_clock = HaloClock()
 
 
 @dataclass
@@ -64,6 +81,7 @@ class StripExchange:
         """Post the sends and receives; the caller may compute while they travel."""
         if self._pending is not None:
             raise RuntimeError("StripExchange.start called twice without finish")
+        c0 = time.perf_counter()
         reqs, rl, rr, dl, dr = [], [], [], [], []
         for a in arrays:
             n = a.shape[0] - 2 * ghost
@@ -87,12 +105,14 @@ class StripExchange:
             dr.append(dst_r)
         self._pending = _Pending(reqs, rl, rr, dl, dr)
         self._accumulate = accumulate
+        halo_clock.seconds += time.perf_counter() - c0
 
     def finish(self) -> None:
         """Wait for the transfers and place (or add) what arrived."""
         p = self._pending
         if p is None:
             return
+        c0 = time.perf_counter()
         MPI.Request.Waitall(p.requests)
         have_l = self.left != MPI.PROC_NULL
         have_r = self.right != MPI.PROC_NULL
@@ -108,6 +128,7 @@ class StripExchange:
                 if have_r:
                     dst_r[...] = buf_r
         self._pending = None
+        halo_clock.seconds += time.perf_counter() - c0
 
     def exchange(self, arrays, ghost: int, accumulate: bool = False) -> None:
         """Blocking form of :meth:`start` + :meth:`finish`."""

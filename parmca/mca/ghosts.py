@@ -7,8 +7,12 @@ are allocated once per search and the per-step exchange allocates nothing.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from mpi4py import MPI
+
+from ..halo import halo_clock
 
 _TAG_TO_RIGHT = 31
 _TAG_TO_LEFT = 32
@@ -42,6 +46,7 @@ class GhostPlan:
         """Copy the band rows of every array into the neighbours' ghost rows."""
         if not self.active:
             return
+        c0 = time.perf_counter()
         reqs = []
         n0 = self.n_own
         for arr in arrays:
@@ -56,3 +61,4 @@ class GhostPlan:
                 np.take(arr, self.send_right, axis=0, out=br)
                 reqs.append(self.comm.Isend(br, dest=self.right, tag=_TAG_TO_RIGHT))
         MPI.Request.Waitall(reqs)
+        halo_clock.seconds += time.perf_counter() - c0

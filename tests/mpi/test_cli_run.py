@@ -38,4 +38,5 @@ def test_cases_and_check():
 def test_hybrid_benchmark_runs(tmp_path):
     """A smoke run of the benchmark (its figures go to BENCHMARKS.md, not here)."""
     proc = run_mpi(2, ["-m", "parmca.cli", "bench", "hybrid", "--quick"], timeout=300)
-    assert "coupling + idle" in proc.stdout
+    assert "coupling + idle" in proc.stdout and "of which halo ms" in proc.stdout
+    assert "one snapshot with its receiver flush takes" in proc.stdout
