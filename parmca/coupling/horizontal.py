@@ -41,7 +41,7 @@ from mpi4py import MPI
 from ..layout import split_columns
 from ..mca.packing import centres, geometry
 from . import kernels as K
-from .line import lattice_directions
+from .line import ContactSet, lattice_directions
 
 _TAG_FORCE = 401
 _TAG_VELOCITY = 402
@@ -58,7 +58,7 @@ def _node_owner(bounds, nx):
     return owner
 
 
-class HorizontalLineCoupling:
+class HorizontalLineCoupling(ContactSet):
     """The coupling of one horizontal matching line (collective construction).
 
     Parameters
@@ -70,7 +70,7 @@ class HorizontalLineCoupling:
     """
 
     def __init__(self, model, line, index: int = 0):
-        from ..model import material_field, mca_bounds
+        from ..model import mca_bounds
 
         case = model.case
         self.comm = model.comm
@@ -144,7 +144,6 @@ class HorizontalLineCoupling:
         # -- this rank as an MCA rank: its contacts and their node block ----------------
         mine = np.nonzero(c_owner == rank)[0] if self.is_mca else np.zeros(0, np.int64)
         self.mine = mine
-        self.nc = len(mine)
         self.gid = gid_all[mine]
         self.n = np.ascontiguousarray(n_all[mine])
         self.weights = np.ascontiguousarray(w_all[mine])
@@ -154,18 +153,7 @@ class HorizontalLineCoupling:
         self.nodes = np.array([[2 * pos[int(c)] + int(s) for c, s in zip(cc, ss)]
                                for cc, ss in zip(self._ncol[mine], self._nslot[mine])], dtype=np.int64).reshape(-1, 4)
         self._vnode = np.zeros((2 * len(cols), 2))
-        xz = (rows[mine, 1], rows[mine, 2])
-        G = material_field(case, "rho")(*xz) * material_field(case, "vs")(*xz) ** 2
-        self.S = np.full(self.nc, geo.contact)
-        self.q = np.full(self.nc, geo.q)
-        self.k = 2.0 * G / geo.q
-        self.qs_over_a = self.q * self.S / geo.area
-        self.s_over_a = self.S / geo.area
-        self.sig = np.zeros(self.nc)
-        self.tau = np.zeros(self.nc)
-        self.dr = np.zeros(self.nc)
-        self.dl = np.zeros(self.nc)
-        self._cforce = np.zeros((self.nc, 2))
+        self._init_contacts(case, geo, rows[mine, 1], rows[mine, 2])
         # velocities in: from each grid rank, the needed columns it owns
         self._v_in = []  # (source rank, positions in cols, buffer)
         if self.is_mca:
@@ -205,24 +193,11 @@ class HorizontalLineCoupling:
                 if len(cols_r):
                     lc = np.array([self.grid.local_node_index(c) for c in cols_r], dtype=np.int64)
                     self._v_out.append((r, lc, np.zeros((len(lc), 2, 2))))
-        self._li = None
-        self._li_key = None
         if self.is_mca:
             self.mca.interface = self
             self.mca.register_interface_slots(self.gid, self.n)
 
     # -- helpers -------------------------------------------------------------------
-    def _local_indices(self):
-        key = self.mca.n_searches
-        if self._li_key != key:
-            li = self.mca.local_index(self.gid)
-            if np.any(li < 0):
-                raise RuntimeError("an automaton of the horizontal matching line left the MCA rank that owned it "
-                                   "at the start; the interfacial row must stay within its strips")
-            self._li = li.astype(np.int64)
-            self._li_key = key
-        return self._li
-
     def _exchange(self, outgoing, incoming, tag):
         """Non-blocking pairwise exchange; buffers to this rank itself are copied."""
         rank = self.comm.Get_rank()
@@ -241,10 +216,8 @@ class HorizontalLineCoupling:
     # -- the step --------------------------------------------------------------------
     def exchange_forces(self) -> None:
         """Contact forces on the automata and their reactions on the interface nodes."""
-        if self.is_mca and self.nc:
-            m = self.mca
-            K.contact_forces(self.nc, self._local_indices(), self.n, self.S, self.q, self.qs_over_a, self.sig,
-                             self.tau, m.force, m.torque, m._st5, self._cforce)
+        if self.is_mca:
+            self._apply_contact_forces()
         for _, sel, buf in self._f_out:
             buf[...] = self._cforce[sel]
         self._exchange(self._f_out, self._f_in, self._tag_f)
@@ -268,15 +241,6 @@ class HorizontalLineCoupling:
             self._vnode[2 * sel] = buf[:, 0]
             self._vnode[2 * sel + 1] = buf[:, 1]
 
-    def on_mean_strain(self, solver, dt: float) -> None:
-        """Called by the MCA solver between its volumetric strain and its pair responses."""
-        if not self.nc:
-            return
-        li = self._local_indices()
-        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, self.weights, self.nodes, self._vnode,
-                         solver._kin, solver._mat, dt, self.dr, self.dl, solver._dth, solver._st5)
-        K.contact_stress(self.nc, li, self.k, solver._mat, solver._dth, self.dr, self.dl, self.sig, self.tau)
-
     # -- restart and diagnostics ---------------------------------------------------------
     def get_state(self) -> dict:
         if not self.is_mca:
@@ -298,13 +262,3 @@ class HorizontalLineCoupling:
         idx = np.array([where[int(c)] for c in self.mine], dtype=np.int64)
         self.sig[...] = state["sig"][idx]
         self.tau[...] = state["tau"][idx]
-
-    def stored_energy(self) -> float:
-        """Elastic energy of this rank's contacts' springs (J/m); see
-        :meth:`parmca.coupling.line.MatchingLineCoupling.stored_energy`."""
-        if not self.is_mca or self.nc == 0:
-            return 0.0
-        li = self._local_indices()
-        mat, st5 = self.mca._mat, self.mca._st5
-        p = self.sig - mat[li, 2] * st5[li, 4]
-        return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))

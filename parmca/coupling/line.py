@@ -67,7 +67,78 @@ def lattice_directions(packing: str) -> np.ndarray:
     return np.column_stack([np.cos(ang), np.sin(ang)])
 
 
-class MatchingLineCoupling:
+class ContactSet:
+    """The contacts of a matching line held by this rank: their springs, their share of
+    the interfacial automata's strain and stress, and their stored energy.
+
+    Subclasses set :attr:`gid` (automata), :attr:`n` (unit normals towards the missing
+    sites), :attr:`weights`/:attr:`nodes` (interpolation on the rank's node block
+    ``_vnode``), :attr:`mca` (the MCA solver or None) and call :meth:`_init_contacts`.
+    """
+
+    def _init_contacts(self, case, geo, x, z) -> None:
+        """Spring constants and state of the contacts of automata centred at (x, z)."""
+        from ..model import material_field
+        nc = len(x)
+        self.nc = nc
+        G = material_field(case, "rho")(x, z) * material_field(case, "vs")(x, z) ** 2
+        self.S = np.full(nc, geo.contact)
+        self.q = np.full(nc, geo.q)
+        self.k = 2.0 * G / geo.q
+        self.qs_over_a = self.q * self.S / geo.area
+        self.s_over_a = self.S / geo.area
+        self.sig = np.zeros(nc)
+        self.tau = np.zeros(nc)
+        self.dr = np.zeros(nc)
+        self.dl = np.zeros(nc)
+        self._cforce = np.zeros((nc, 2))
+        self._li = None
+        self._li_key = None
+
+    def _local_indices(self):
+        key = self.mca.n_searches
+        if self._li_key != key:
+            li = self.mca.local_index(self.gid)
+            if np.any(li < 0):
+                raise RuntimeError("an automaton of the matching line left the MCA rank that owned it at the "
+                                   "start; the interfacial automata must stay within their strips")
+            self._li = li.astype(np.int64)
+            self._li_key = key
+        return self._li
+
+    def on_mean_strain(self, solver, dt: float) -> None:
+        """Called by the MCA solver between its volumetric strain and its pair responses."""
+        if not self.nc:
+            return
+        li = self._local_indices()
+        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, self.weights, self.nodes, self._vnode,
+                         solver._kin, solver._mat, dt, self.dr, self.dl, solver._dth, solver._st5)
+        K.contact_stress(self.nc, li, self.k, solver._mat, solver._dth, self.dr, self.dl, self.sig, self.tau)
+
+    def _apply_contact_forces(self) -> None:
+        """The contacts' forces on this rank's automata (kept in ``_cforce`` for the grid)."""
+        if self.nc:
+            m = self.mca
+            K.contact_forces(self.nc, self._local_indices(), self.n, self.S, self.q, self.qs_over_a, self.sig,
+                             self.tau, m.force, m.torque, m._st5, self._cforce)
+
+    def stored_energy(self) -> float:
+        """Elastic energy of this rank's contacts' springs (J/m; 0 off the MCA side).
+
+        ``S (p^2 + tau^2) / (2k)`` with ``p = sigma - D sigma_mean`` the spring part of the
+        normal response, as for the pairs in :func:`parmca.mca.kernels.elastic_energy`
+        (the mean-stress part, to which the contacts contribute through the volumetric
+        strain, is counted there with the automaton).
+        """
+        if self.mca is None or self.nc == 0:
+            return 0.0
+        li = self._local_indices()
+        mat, st5 = self.mca._mat, self.mca._st5
+        p = self.sig - mat[li, 2] * st5[li, 4]
+        return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))
+
+
+class MatchingLineCoupling(ContactSet):
     """The coupling of one matching line (collective construction over the run's ranks).
 
     Parameters
@@ -119,8 +190,6 @@ class MatchingLineCoupling:
         self.n = np.ascontiguousarray(rows[:, 3:5])
         cx = rows[:, 1] + geo.q * rows[:, 3]
         cz = rows[:, 2] + geo.q * rows[:, 4]
-        nc = len(rows)
-        self.nc = nc
         # bilinear weights on the node block: column 0 = inner, 1 = on the line
         xi = (cx - x_inner) / (x_line - x_inner)
         sz = np.clip((cz - z0) / dx, 0.0, self.nz)
@@ -129,24 +198,10 @@ class MatchingLineCoupling:
         self.nodes = np.stack([kz, (self.nz + 1) + kz, kz + 1, (self.nz + 1) + kz + 1], axis=1).astype(np.int64)
         self.weights = np.ascontiguousarray(np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta,
                                                       xi * eta], axis=1))
-        from ..model import material_field
-        xz = (rows[:, 1], rows[:, 2])
-        G = material_field(case, "rho")(*xz) * material_field(case, "vs")(*xz) ** 2
-        self.S = np.full(nc, geo.contact)
-        self.q = np.full(nc, geo.q)
-        self.k = 2.0 * G / geo.q
-        self.qs_over_a = self.q * self.S / geo.area
-        self.s_over_a = self.S / geo.area
-        self.sig = np.zeros(nc)
-        self.tau = np.zeros(nc)
-        self.dr = np.zeros(nc)
-        self.dl = np.zeros(nc)
+        self._init_contacts(case, geo, rows[:, 1], rows[:, 2])
         self._reaction = np.zeros((nn, 2))
-        self._cforce = np.zeros((nc, 2))
         self._vnode = np.zeros((nn, 2))
         self._recv_force = np.zeros((nn, 2))
-        self._li = None
-        self._li_key = None
         self._req = []
         self.grid = model.solvers.get("grid") if self.is_grid else None
         self.mca = model.solvers.get("mca") if self.is_mca else None
@@ -158,17 +213,6 @@ class MatchingLineCoupling:
             self.mca.register_interface_slots(self.gid, self.n)
 
     # -- helpers -------------------------------------------------------------------
-    def _local_indices(self):
-        key = self.mca.n_searches
-        if self._li_key != key:
-            li = self.mca.local_index(self.gid)
-            if np.any(li < 0):
-                raise RuntimeError("an automaton of the matching line left the rank that owns the line; "
-                                   "the interfacial column must stay within the first MCA strip")
-            self._li = li.astype(np.int64)
-            self._li_key = key
-        return self._li
-
     def _grid_block(self, array):
         """(2 (nz+1), 2) view-copy of the two interface node columns of a grid node array."""
         return np.concatenate([array[c] for c in self._grid_cols])
@@ -178,10 +222,7 @@ class MatchingLineCoupling:
         """Contact forces on the automata and their reactions on the interface nodes."""
         reqs = []
         if self.is_mca:
-            li = self._local_indices()
-            m = self.mca
-            K.contact_forces(self.nc, li, self.n, self.S, self.q, self.qs_over_a, self.sig, self.tau, m.force,
-                             m.torque, m._st5, self._cforce)
+            self._apply_contact_forces()
             K.spread_reactions(self.nc, self._cforce, self.weights, self.nodes, self._reaction)
             if not self.is_grid:
                 reqs.append(self.comm.Isend(self._reaction, dest=self.line.grid_rank,
@@ -213,13 +254,6 @@ class MatchingLineCoupling:
         if self.is_mca and not self.is_grid:
             self._req_v.Wait()
 
-    def on_mean_strain(self, solver, dt: float) -> None:
-        """Called by the MCA solver between its volumetric strain and its pair responses."""
-        li = self._local_indices()
-        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, self.weights, self.nodes, self._vnode,
-                         solver._kin, solver._mat, dt, self.dr, self.dl, solver._dth, solver._st5)
-        K.contact_stress(self.nc, li, self.k, solver._mat, solver._dth, self.dr, self.dl, self.sig, self.tau)
-
     # -- restart and diagnostics ---------------------------------------------------------
     def get_state(self) -> dict:
         return {"sig": self.sig.copy(), "tau": self.tau.copy()} if self.is_mca else {}
@@ -235,21 +269,6 @@ class MatchingLineCoupling:
         if self.is_mca:
             self.sig[...] = state["sig"]
             self.tau[...] = state["tau"]
-
-    def stored_energy(self) -> float:
-        """Elastic energy of the contacts' springs (J/m, on the MCA rank of the line, 0 elsewhere).
-
-        ``S (p^2 + tau^2) / (2k)`` with ``p = sigma - D sigma_mean`` the spring part of the
-        normal response, as for the pairs in :func:`parmca.mca.kernels.elastic_energy`
-        (the mean-stress part, to which the contacts contribute through the volumetric
-        strain, is counted there with the automaton).
-        """
-        if not self.is_mca or self.nc == 0:
-            return 0.0
-        li = self._local_indices()
-        mat, st5 = self.mca._mat, self.mca._st5
-        p = self.sig - mat[li, 2] * st5[li, 4]
-        return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))
 
 
 def build_couplings(model) -> list:

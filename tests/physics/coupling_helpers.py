@@ -48,3 +48,15 @@ def hybrid_and_reference(name: str, overrides=(), region: str | None = None, ref
 
 def window(t, centre, half_width):
     return np.abs(t - centre) < half_width
+
+
+def randomise_velocities(model, seed: int = 7, scale: float = 1e-3) -> None:
+    """Random velocities on every grid node and automaton (and automaton spins), ghosts
+    filled: a field with every mode up to the highest excited."""
+    rng = np.random.default_rng(seed)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    g.node_velocity[g.owned_node_slice] = rng.normal(0, scale, g.node_velocity[g.owned_node_slice].shape)
+    g.refresh_ghosts()
+    a.velocity[:] = rng.normal(0, scale, a.velocity.shape)
+    a.omega[:] = rng.normal(0, scale, a.omega.shape)
+    a.exchange_ghosts()

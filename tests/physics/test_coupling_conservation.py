@@ -15,6 +15,7 @@ from mpi4py import MPI
 from parmca.case import load_case
 from parmca.model import Model
 from parmca.stepper import Stepper
+from tests.physics.coupling_helpers import randomise_velocities
 
 FREE_BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=100.0", "boundaries.left=free",
               "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
@@ -30,13 +31,8 @@ def momentum(model):
 def test_momentum_is_conserved_to_round_off(packing):
     case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (f"mca.packing={packing}",))
     model = Model(case, MPI.COMM_SELF)
-    rng = np.random.default_rng(7)
+    randomise_velocities(model)
     g, a = model.solvers["grid"], model.solvers["mca"]
-    g.node_velocity[g.owned_node_slice] = rng.normal(0, 1e-3, g.node_velocity[g.owned_node_slice].shape)
-    g.refresh_ghosts()
-    a.velocity[:] = rng.normal(0, 1e-3, a.velocity.shape)
-    a.omega[:] = rng.normal(0, 1e-3, a.omega.shape)
-    a.exchange_ghosts()
     st = Stepper(model, progress_interval=1e9)
     p0 = momentum(model)
     scale = np.abs(g.node_mass).sum() * 1e-3
@@ -103,13 +99,7 @@ def _random_block(packing, ratio, extra=()):
     case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}",
                                                           "time.duration=4.0") + tuple(extra))
     model = Model(case, MPI.COMM_SELF)
-    rng = np.random.default_rng(7)
-    g, a = model.solvers["grid"], model.solvers["mca"]
-    g.node_velocity[g.owned_node_slice] = rng.normal(0, 1e-3, g.node_velocity[g.owned_node_slice].shape)
-    g.refresh_ghosts()
-    a.velocity[:] = rng.normal(0, 1e-3, a.velocity.shape)
-    a.omega[:] = rng.normal(0, 1e-3, a.omega.shape)
-    a.exchange_ghosts()
+    randomise_velocities(model)
     model.track_energy(True)
     return model
 

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from parmca.case import load_case
-from tests.physics.coupling_helpers import hybrid_and_reference, window
+from tests.physics.coupling_helpers import hybrid_and_reference, randomise_velocities, window
 
 #: hexagonal layer of n = 138 rows above the line: d/2 + 137.5 sqrt(3)/2 d with d = 5 m
 HEX_LAYER = float(2.5 + 137.5 * np.sqrt(3.0) / 2.0 * 5.0)
@@ -105,13 +105,8 @@ def test_momentum_is_conserved_to_round_off(packing, name):
                             "medium.matching_lines=[-100.0]", "boundaries.top=free", "boundaries.bottom=free",
                             "sources=[]", "receivers=[]", "time.duration=0.25", f"mca.packing={packing}"))
     model = Model(case, MPI.COMM_SELF)
-    rng = np.random.default_rng(7)
+    randomise_velocities(model)
     g, a = model.solvers["grid"], model.solvers["mca"]
-    g.node_velocity[g.owned_node_slice] = rng.normal(0, 1e-3, g.node_velocity[g.owned_node_slice].shape)
-    g.refresh_ghosts()
-    a.velocity[:] = rng.normal(0, 1e-3, a.velocity.shape)
-    a.omega[:] = rng.normal(0, 1e-3, a.omega.shape)
-    a.exchange_ghosts()
     st = Stepper(model, progress_interval=1e9)
     p0 = momentum(model)
     scale = np.abs(g.node_mass).sum() * 1e-3
