@@ -67,6 +67,35 @@ def velocity_factors(spec: GridSpec, gcols: np.ndarray):
     return np.ascontiguousarray(col), np.ascontiguousarray(row)
 
 
+def wall_masks(spec: GridSpec, gcols: np.ndarray):
+    """0/1 wall masks alone: column (len(gcols), 2) and row (nz+1, 2) factors.
+
+    The same masks as in :func:`velocity_factors`, without the Cerjan factors: the
+    corrected mass needs the acceleration of a constrained component (0), not its
+    damping.
+    """
+    b = spec.boundaries
+    nx, nz = spec.nx, spec.nz
+    col = np.ones((len(gcols), 2))
+    row = np.ones((nz + 1, 2))
+    for side, normal in (("left", 0), ("right", 0), ("bottom", 1), ("top", 1)):
+        kind = b[side]
+        if kind not in ("fixed", "roller"):
+            continue
+        m = np.zeros(2)
+        if kind == "roller":
+            m[1 - normal] = 1.0
+        if side == "left":
+            col[gcols == 0] *= m
+        elif side == "right":
+            col[gcols == nx] *= m
+        elif side == "bottom":
+            row[0] *= m
+        else:
+            row[nz] *= m
+    return np.ascontiguousarray(col), np.ascontiguousarray(row)
+
+
 def dashpots(spec: GridSpec, gcols: np.ndarray):
     """Dashpot coefficient tables ``(dleft, dright, dbot, dtop)``.
 

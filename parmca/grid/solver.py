@@ -35,7 +35,7 @@ from mpi4py import MPI
 
 from ..halo import StripExchange
 from . import kernels as K
-from .boundaries import dashpots, stress_factors, velocity_factors
+from .boundaries import dashpots, stress_factors, velocity_factors, wall_masks
 from .sources import force_weights, plane_wave_nodes
 from .spec import Force, GridSpec, PlaneWave
 
@@ -141,6 +141,17 @@ class GridSolver:
         # boundary tables
         self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
         self._zcolfac, self._zrowfac = stress_factors(spec, gzones)
+        # dispersion-corrected mass: zone masses padded with zero rows (and zero for the
+        # dummy columns beyond the edges), wall masks, a0 = F/m of the columns around
+        # the halo (acc) and the sweep's three-column ring buffer, both with a zero row
+        # above and below (see kernels.py)
+        self.corrected_mass = spec.mass == "corrected"
+        self._alpha36 = spec.blend / 36.0
+        self._zmass = np.ascontiguousarray(zm)
+        self._cmask, rmask = wall_masks(spec, self._gnodes)
+        self._rmask = np.ascontiguousarray(rmask.T)
+        self._acc = np.zeros((nnc, 2, nz + 3))
+        self._ring = np.zeros((3, 2, nz + 3))
         self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
         self._rowfac = np.ascontiguousarray(self._rowfac.T)
         self._dleft = np.ascontiguousarray(self._dleft.T)
@@ -155,6 +166,7 @@ class GridSolver:
 
         self._setup_sources()
         self._halo = StripExchange(self.comm, strip.left, strip.right)
+        self._ahalo = StripExchange(self.comm, strip.left, strip.right)
         self._c0sq = spec.viscosity_quadratic ** 2
         self._c1 = spec.viscosity_linear
         self._kappa4 = 0.25 * spec.hourglass
@@ -231,13 +243,24 @@ class GridSolver:
 
         ``l = sqrt(2) A / max(diagonal)`` is the zone size (``dx`` for a square zone)
         on the current geometry, ``c_p`` the zone's P speed; the minimum is taken over
-        all ranks.  On square zones the scheme's fastest mode is the 1D two-zone mode
-        (``omega = 2 c_p / dx``), so it is stable up to ``courant = 1``; checked with a
-        random field, absorbing/fixed/free sides and hourglass 0 to 0.5: stable at
-        0.98, unstable at 1.05.  The explicit hourglass viscosity alone needs
-        ``4 hourglass courant < 2``.  0.5 (the default) leaves margin for distorted
-        zones.
+        all ranks.  On square zones the lumped scheme's fastest mode is the 1D two-zone
+        mode (``omega = 2 c_p / dx``), so it is stable up to ``courant = 1``; checked
+        with a random field, absorbing/fixed/free sides and hourglass 0 to 0.5: stable
+        at 0.98, unstable at 1.05.  The corrected mass raises that mode's frequency and
+        lowers the limit to ``1 / sqrt(1 + 2 alpha / 3)``; the explicit hourglass
+        viscosity needs ``4 hourglass courant (1 + 8 alpha / 9) < 2``
+        (:attr:`GridSpec.courant_limit` is the smaller of the two).  0.5 (the
+        default) leaves margin for distorted zones.
+
+        Raises
+        ------
+        ValueError
+            If ``courant`` exceeds :attr:`GridSpec.courant_limit`.
         """
+        limit = self.spec.courant_limit
+        if courant > limit * (1.0 + 1e-12):
+            raise ValueError(f"courant = {courant:g} exceeds the stability limit {limit:.4g} of this grid "
+                             f"(mass = {self.spec.mass!r}, blend {self.spec.blend:g}, hourglass {self.spec.hourglass:g})")
         t = K.min_transit_time(self._P, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
         return courant * self.comm.allreduce(t, op=MPI.MIN)
 
@@ -260,10 +283,30 @@ class GridSolver:
         ``v_new = ((v (m - c dt/2) + dt F) / (m + c dt/2)) * g``: ``c`` the Lysmer
         dashpot of an absorbing edge node (0 elsewhere), centred in time so that it is
         unconditionally stable; ``g`` the Cerjan strip factor times the wall mask.
+        With the corrected mass ``F`` becomes ``m a``, ``a = a0 + alpha M_L^-1 (M_L -
+        M_C) a0`` with ``a0 = F / m`` (see :mod:`.kernels`); ``a0`` of the edge
+        columns is exchanged with the neighbours first (collective over the strip).
         """
+        if self.corrected_mass:
+            K.accel_from_force(self.node_force, self.node_mass, self._i0, self._i1, self.nz, self._cmask,
+                               self._rmask, self._acc)
+            self._ahalo.exchange((self._acc,), 1)
+            self._corrected_update(dt, self._i0, self._i1, False)
+            return
         K.advance_velocity(self._P, self.node_force, self.node_mass, self._i0, self._i1, self.nz,
                            dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
                            self._dbot, self._dtop)
+
+    def _corrected_update(self, dt, i0, i1, move):
+        if i1 > i0:
+            K.corrected_update(self._P, self.node_mass, self._zmass, i0, i1, self.nz, dt, self._alpha36, self._acc,
+                               self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
+                               self._colfac, self._rowfac, move)
+
+    def _accel(self, a, b):
+        if b > a:
+            K.accel_columns(self._Z, self.node_mass, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
+                            self._cmask, self._rmask, self._acc)
 
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes."""
@@ -307,6 +350,9 @@ class GridSolver:
         and travel to the neighbours while the sweep runs; the edge zone columns,
         which need the neighbours' columns, come last.
         """
+        if self.corrected_mass:
+            self._step_corrected(dt, t)
+            return
         self._source_forces(t)
         i0, i1 = self._i0, self._i1
         zlo, zhi = self._jin0, self._jin1
@@ -320,6 +366,39 @@ class GridSolver:
         # interior node columns, each followed by the zone column behind it
         self._sweep(dt, i0 + 1, i1 - 1, zlo, zhi)
         # interior zone columns not yet done: those whose right node column is i1 - 1
+        self._zones(dt, max(zlo, i1 - 2), zhi)
+        self._halo.finish()
+        self._edge_zones(dt)
+
+    def _step_corrected(self, dt: float, t: float) -> None:
+        """:meth:`step` with the corrected mass (bit-for-bit its phases in order).
+
+        Node column ``i`` needs ``a0`` of columns ``i - 1 .. i + 1``, so ``a0`` of the
+        two owned edge columns and of their inner neighbours is computed first (from
+        zone stresses not yet updated) and the edge values are exchanged: one more
+        small message each way per step, before the edge node columns move and travel
+        as in the lumped step.  The interior sweep carries ``a0`` in a three-column
+        ring buffer, so it still passes through memory once.
+        """
+        self._source_forces(t)
+        i0, i1 = self._i0, self._i1
+        zlo, zhi = self._jin0, self._jin1
+        lo_end = min(i0 + 2, i1)
+        cut = max(i1 - 2, lo_end)
+        self._accel(i0, lo_end)
+        self._accel(cut, i1)
+        self._ahalo.exchange((self._acc,), 1)
+        self._corrected_update(dt, i0, i0 + 1, True)
+        if i1 - 1 > i0:
+            self._corrected_update(dt, i1 - 1, i1, True)
+        self._halo.start((self._P,), 1)
+        if i1 - 1 > i0 + 1:
+            K.sweep_corrected(self._P, self._Z, self.node_mass, self._zmass, self._zidx, self._mtab, self._mcol,
+                              i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring, self._acc,
+                              self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
+                              self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask, self._rmask,
+                              self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._zcolfac,
+                              self._zrowfac)
         self._zones(dt, max(zlo, i1 - 2), zhi)
         self._halo.finish()
         self._edge_zones(dt)

@@ -26,6 +26,10 @@ DEFAULT_HOURGLASS_STIFFNESS = 1.0
 #: Default Cerjan sponge coefficient ``a`` (per zone): damping factor
 #: ``exp(-(a (w - j))^2)`` at the ``j``-th zone of a ``w``-zone strip.
 DEFAULT_ABSORBING_STRENGTH = 0.015
+#: Node mass treatments (see :class:`GridSpec`).
+MASS_KINDS = ("lumped", "corrected")
+#: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`).
+DEFAULT_MASS_BLEND = 0.5
 
 
 def _field(name, value, shape):
@@ -94,6 +98,21 @@ class GridSpec:
         element gives it instead of none.  It matters for surface waves: on Lamb's
         problem at 20 zones per S wavelength and 5 wavelengths the misfit falls from
         0.82 (s = 0) to 0.33 (s = 1).
+    mass : {"lumped", "corrected"}
+        Node mass treatment.  ``"lumped"`` (Wilkins): a quarter of each adjacent
+        zone's mass, diagonal.  ``"corrected"``: the dispersion-corrected blend
+        ``M = M_L - alpha (M_L - M_C)`` of the lumped and the consistent (bilinear)
+        mass matrices (Marfurt 1984; Krenk 2001), applied explicitly with one Neumann
+        term of its inverse, ``a = M_L^-1 F + alpha M_L^-1 (M_L - M_C) M_L^-1 F``.
+        The lumped mass makes waves slow by ``(k h)^2 / 24``, the consistent mass fast
+        by ``(k h)^2 / 12`` and leapfrog fast by ``C^2 (k h)^2 / 24`` (``C = c dt /
+        dx``), so ``alpha = (1 - C^2) / 2`` removes the second-order phase error of a
+        wave of Courant number ``C`` along the grid axes: the scheme becomes fourth
+        order in the phase speed.  The stability limit drops to ``courant <=
+        1 / sqrt(1 + 2 alpha / 3)`` (:attr:`courant_limit`).
+    mass_blend : float
+        The blend ``alpha`` of ``mass = "corrected"`` (dimensionless, ``0 <= alpha <=
+        1``; 0 is the lumped scheme; ignored when ``mass = "lumped"``).
     """
 
     nx: int
@@ -112,6 +131,8 @@ class GridSpec:
     viscosity_linear: float = 0.0
     hourglass: float = DEFAULT_HOURGLASS
     hourglass_stiffness: float = DEFAULT_HOURGLASS_STIFFNESS
+    mass: str = "lumped"
+    mass_blend: float = DEFAULT_MASS_BLEND
 
     def __post_init__(self):
         for name in ("nx", "nz"):
@@ -172,6 +193,36 @@ class GridSpec:
             raise ValueError(f"GridSpec.hourglass = {self.hourglass!r}: must lie in [0, 1]")
         if not (np.isfinite(self.hourglass_stiffness) and 0 <= self.hourglass_stiffness <= 2):
             raise ValueError(f"GridSpec.hourglass_stiffness = {self.hourglass_stiffness!r}: must lie in [0, 2]")
+        if self.mass not in MASS_KINDS:
+            raise ValueError(f"GridSpec.mass = {self.mass!r}; allowed: {', '.join(MASS_KINDS)}")
+        if not (np.isfinite(self.mass_blend) and 0 <= self.mass_blend <= 1):
+            raise ValueError(f"GridSpec.mass_blend = {self.mass_blend!r}: must lie in [0, 1]")
+
+    @property
+    def blend(self) -> float:
+        """The mass blend in effect: ``mass_blend`` for ``"corrected"``, 0 for ``"lumped"``."""
+        return float(self.mass_blend) if self.mass == "corrected" else 0.0
+
+    @property
+    def courant_limit(self) -> float:
+        """Largest stable Courant number ``c_p dt / dx`` on square zones.
+
+        Lumped mass: 1, set by the two-zone mode ``omega = 2 c_p / dx`` (odd along
+        one axis, even along the other).  The corrected mass multiplies ``omega^2`` of a
+        mode by ``1 + alpha B`` with ``B = 1 - (2 + cos kx dx)(2 + cos kz dx) / 9``
+        the symbol of ``M_L^-1 (M_L - M_C)``: ``B = 2/3`` for that mode, so the limit
+        is ``1 / sqrt(1 + 2 alpha / 3)`` (0.866 at alpha = 0.5).  The checkerboard
+        (``B = 8/9``) is held only by the hourglass stiffness, at most 7/12 of that
+        mode's ``omega^2``, and stays below it; the explicit hourglass viscosity
+        needs ``4 kappa C (1 + 8 alpha / 9) < 2``.  Measured with a random field
+        (tests/physics/test_grid_waves.py): stable at 0.98 of this limit, unstable
+        at 1.05 of it.
+        """
+        a = self.blend
+        limit = 1.0 / np.sqrt(1.0 + 2.0 * a / 3.0)
+        if self.hourglass > 0:
+            limit = min(limit, 0.5 / (self.hourglass * (1.0 + 8.0 * a / 9.0)))
+        return float(limit)
 
     # -- derived material ----------------------------------------------------------
     @property

@@ -156,3 +156,73 @@ def test_restart_continues_bit_for_bit():
         b.step(dt, n * dt)
     assert np.array_equal(a.node_velocity[a.owned_node_slice], b.node_velocity[b.owned_node_slice])
     assert np.array_equal(a.zone_state[a.owned_zone_slice], b.zone_state[b.owned_zone_slice])
+
+
+# -- dispersion-corrected mass --------------------------------------------------------
+def assembled_mass_difference(spec):
+    """``M_L - M_C`` (per component) assembled in numpy from the bilinear element mass
+    ``m_z/36 [[4,2,1,2],[2,4,2,1],[1,2,4,2],[2,1,2,4]]`` and lumped ``m_z/4``; nodes
+    numbered ``i (nz+1) + k``."""
+    nx, nz = spec.nx, spec.nz
+    nk = nz + 1
+    me = np.array([[4, 2, 1, 2], [2, 4, 2, 1], [1, 2, 4, 2], [2, 1, 2, 4]]) / 36.0
+    d = np.zeros(((nx + 1) * nk, (nx + 1) * nk))
+    for j in range(nx):
+        for k in range(nz):
+            mz = spec.rho[j, k] * spec.dx ** 2
+            nodes = [j * nk + k, (j + 1) * nk + k, (j + 1) * nk + k + 1, j * nk + k + 1]
+            d[np.ix_(nodes, nodes)] += mz * (np.eye(4) / 4.0 - me)
+    return d
+
+
+def test_corrected_mass_is_the_neumann_term_of_the_blended_mass():
+    """One corrected step from rest is ``v = dt (M_L^-1 + alpha M_L^-1 (M_L - M_C) M_L^-1) F``,
+    with ``M_L - M_C`` assembled independently; its columns sum to zero (momentum)."""
+    rng = np.random.default_rng(3)
+    rho = rng.uniform(1500.0, 2500.0, (7, 5))
+    spec = GridSpec(nx=7, nz=5, dx=2.0, rho=rho, vp=VP, vs=VS, mass="corrected", mass_blend=0.4,
+                    boundaries=dict(left="free", right="free", bottom="free", top="free"))
+    s = GridSolver(spec, serial_strip(spec))
+    d = assembled_mass_difference(spec)
+    assert np.abs(d.sum(axis=0)).max() < 1e-9 * np.abs(d).max()
+    # a random stress state gives random node forces
+    o, z = s.owned_node_slice, s.owned_zone_slice
+    s.zone_state[z] = rng.normal(0.0, 1e5, s.zone_state[z].shape)
+    s.update_stress(0.0)  # corner forces from the state (dt = 0: state unchanged)
+    s.compute_forces(0.0)
+    f = s.node_force[o].reshape(-1, 2)
+    m = s.node_mass[o].reshape(-1)
+    dt = 1e-4
+    s.advance_velocity(dt)
+    a0 = f / m[:, None]
+    expected = dt * (a0 + 0.4 * (d @ a0) / m[:, None])
+    got = s.node_velocity[o].reshape(-1, 2)
+    assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+    # momentum: sum m v = dt sum F to round-off
+    assert np.allclose((m[:, None] * got).sum(axis=0), dt * f.sum(axis=0), atol=1e-12 * dt * np.abs(f).sum())
+
+
+def test_corrected_fused_step_equals_phases_bit_for_bit():
+    def ricker(t):
+        a = (np.pi * 50 * (t - 0.03)) ** 2
+        return (1 - 2 * a) * np.exp(-a)
+
+    spec_kw = dict(boundaries=dict(left="absorbing", right="roller", bottom="fixed", top="free"),
+                   absorbing_width=3, viscosity_quadratic=2.0, viscosity_linear=0.1, mass="corrected")
+    forces = [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=ricker),
+              Force(x=11.0, z=2.0, direction=(1.0, 0.0), magnitude=1e6, stf=ricker)]
+    spec = GridSpec(nx=12, nz=10, dx=1.0, rho=RHO, vp=VP, vs=VS, z0=-4.0, **spec_kw)
+    a = GridSolver(spec, serial_strip(spec), forces=forces)
+    b = GridSolver(spec, serial_strip(spec), forces=forces)
+    dt = a.stable_dt()
+    for n in range(60):
+        t = n * dt
+        a.step(dt, t)
+        b.compute_forces(t)
+        b.advance_velocity(dt)
+        b.advance_position(dt)
+        b.update_stress(dt)
+    assert np.abs(a.node_velocity).max() > 0
+    assert np.array_equal(a.node_velocity, b.node_velocity)
+    assert np.array_equal(a.node_position, b.node_position)
+    assert np.array_equal(a.zone_state, b.zone_state)
