@@ -24,6 +24,11 @@ def check_report(case, comm, ranks=None) -> str:
     lay = layout_for(case, ranks)
     lines = [f"case {case.case.name}: {case.case.description}", "valid."]
     lines.append(f"time step        dt = {dt:.6g} s ({n_steps} steps to t = {case.time.duration:g} s)")
+    if "grid" in case.medium.regions:
+        g = case.grid
+        mass = f"corrected (blend {g.mass_blend:g})" if g.mass == "corrected" else "lumped"
+        lines.append(f"grid stability   courant {g.courant:g}, stable up to {g.courant_limit:.4g} "
+                     f"({mass} mass, hourglass {g.hourglass:g})")
     vs_min = min(m.vs for m in case.materials.values())
     freqs = [dominant_frequency(s) for s in case.sources]
     items, mem = 0, 0

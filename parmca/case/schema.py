@@ -100,10 +100,35 @@ class GridSettings:
     """Continuum region: Wilkins' explicit Lagrangian finite differences."""
 
     dx: float = setting(10.0, unit="m", doc="grid pitch (square zones)", gt=0.0)
-    courant: float = setting(0.5, doc="Courant number: dt = courant * dx / vp_max", gt=0.0, le=1.0)
+    courant: float = setting(0.5, doc="Courant number: dt = courant * dx / vp_max (stable up to 1 with the "
+                             "lumped mass, 1/sqrt(1 + 2 mass_blend/3) with the corrected one)", gt=0.0, le=1.0)
     hourglass: float = setting(0.05, doc="hourglass control coefficient (dimensionless)", ge=0.0, le=1.0)
     viscosity_linear: float = setting(0.0, doc="linear artificial viscosity coefficient (0: off)", ge=0.0)
     viscosity_quadratic: float = setting(0.0, doc="quadratic artificial viscosity coefficient (0: off)", ge=0.0)
+    mass: str = setting("lumped", doc="node mass: 'lumped' (Wilkins) or 'corrected' (blend of lumped and "
+                        "consistent mass, 4th-order phase; stable for courant <= 1/sqrt(1 + 2 mass_blend/3))",
+                        choices=("lumped", "corrected"))
+    mass_blend: float = setting(0.275, doc="blend alpha of mass = 'corrected' (dimensionless; 0.275 best for "
+                                "Rayleigh waves at courant 0.5, (1 - C^2)/2 for body waves of Courant number C "
+                                "along the grid axes)", ge=0.0, le=1.0)
+
+    @property
+    def courant_limit(self) -> float:
+        """Largest stable ``courant``: the formula of :func:`parmca.grid.spec.courant_limit`,
+        repeated here so that reading a case does not import the numba kernels (a unit
+        test keeps the two equal)."""
+        blend = self.mass_blend if self.mass == "corrected" else 0.0
+        limit = 1.0 / math.sqrt(1.0 + 2.0 * blend / 3.0)
+        if self.hourglass > 0:
+            limit = min(limit, 0.5 / (self.hourglass * (1.0 + 8.0 * blend / 9.0)))
+        return limit
+
+    def check(self, where: str) -> None:
+        limit = self.courant_limit
+        if self.courant > limit * (1.0 + 1e-12):
+            raise CaseError(f"{where}.courant = {self.courant:g} exceeds the stability limit {limit:.4g} of "
+                            f"{where}.mass = {self.mass!r}, {where}.mass_blend = {self.mass_blend:g}, "
+                            f"{where}.hourglass = {self.hourglass:g}; lower {where}.courant to <= {limit:.4g}")
 
 
 @dataclass(frozen=True)

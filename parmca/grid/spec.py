@@ -10,6 +10,7 @@ free surface of a half-space model.  Zone ``(i, k)`` covers
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -28,8 +29,25 @@ DEFAULT_HOURGLASS_STIFFNESS = 1.0
 DEFAULT_ABSORBING_STRENGTH = 0.015
 #: Node mass treatments (see :class:`GridSpec`).
 MASS_KINDS = ("lumped", "corrected")
-#: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`).
-DEFAULT_MASS_BLEND = 0.5
+#: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`): the
+#: best for Lamb's problem at courant 0.5 (tests/physics/test_grid_lamb.py).
+DEFAULT_MASS_BLEND = 0.275
+
+
+def courant_limit(blend: float, hourglass: float) -> float:
+    """Largest stable Courant number ``c_p dt / dx`` on square zones (see :attr:`GridSpec.courant_limit`).
+
+    Parameters
+    ----------
+    blend : float
+        Mass blend ``alpha`` in effect (0 for the lumped mass).
+    hourglass : float
+        Viscous hourglass coefficient ``kappa``.
+    """
+    limit = 1.0 / math.sqrt(1.0 + 2.0 * blend / 3.0)
+    if hourglass > 0:
+        limit = min(limit, 0.5 / (hourglass * (1.0 + 8.0 * blend / 9.0)))
+    return limit
 
 
 def _field(name, value, shape):
@@ -218,11 +236,7 @@ class GridSpec:
         (tests/physics/test_grid_waves.py): stable at 0.98 of this limit, unstable
         at 1.05 of it.
         """
-        a = self.blend
-        limit = 1.0 / np.sqrt(1.0 + 2.0 * a / 3.0)
-        if self.hourglass > 0:
-            limit = min(limit, 0.5 / (self.hourglass * (1.0 + 8.0 * a / 9.0)))
-        return float(limit)
+        return courant_limit(self.blend, self.hourglass)
 
     # -- derived material ----------------------------------------------------------
     @property

@@ -40,7 +40,9 @@ def stf(t):
     return ricker(t, F0, T0)
 
 
-def simulate(zones_per_wavelength):
+def simulate(zones_per_wavelength, mass="lumped", blend=0.5, distances=(5,), courant=0.5, **spec_kw):
+    """Surface velocity traces at receivers ``distances`` (in lambda) and the references."""
+    R = max(distances) * LAM
     dx = LAM / zones_per_wavelength
     cr = rayleigh_speed(VP, VS)
     t_end = R / cr + T0 + 1.5 / F0
@@ -49,21 +51,24 @@ def simulate(zones_per_wavelength):
     depth = 1.02 * np.sqrt((VP * t_end) ** 2 - R ** 2) / 2
     nx, nz = int(np.ceil(width / dx)), int(np.ceil(depth / dx))
     spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=0.0, z0=-nz * dx, rho=RHO, vp=VP, vs=VS, absorbing_width=20,
-                    boundaries=dict(left="roller", right="absorbing", bottom="absorbing", top="free"))
+                    boundaries=dict(left="roller", right="absorbing", bottom="absorbing", top="free"),
+                    mass=mass, mass_blend=blend, **spec_kw)
     s = GridSolver(spec, serial_strip(spec),
                    forces=[Force(x=0.0, z=0.0, width=0.0, direction=(0.0, -1.0), magnitude=0.5, stf=stf)])
-    dt = s.stable_dt(0.5)
+    dt = s.stable_dt(courant)
     nt = int(np.ceil(t_end / dt))
-    trace = np.empty((nt, 2))
-    rec = np.array([[R, 0.0]])
+    rec = np.array([[d * LAM, 0.0] for d in distances])
+    trace = np.empty((nt, len(rec), 2))
     for n in range(nt):
         s.step(dt, n * dt)
-        trace[n] = s.sample_velocity(rec)[0][0]
+        trace[n] = s.sample_velocity(rec)[0]
     # velocities are sampled at the half steps (n + 1/2) dt
     t_half = np.arange(2 * nt + 1) * (0.5 * dt)
-    vx, vz = lamb_surface_velocity(np.array([R]), t_half, rho=RHO, vp=VP, vs=VS, force=1.0, stf=stf)
+    vx, vz = lamb_surface_velocity(rec[:, 0], t_half, rho=RHO, vp=VP, vs=VS, force=1.0, stf=stf)
     t = t_half[1::2][:nt]
-    return t, trace, vx[0, 1::2][:nt], vz[0, 1::2][:nt]
+    if len(distances) == 1:
+        return t, trace[:, 0], vx[0, 1::2][:nt], vz[0, 1::2][:nt]
+    return t, trace, vx[:, 1::2][:, :nt].T, vz[:, 1::2][:, :nt].T
 
 
 @pytest.fixture(scope="module")

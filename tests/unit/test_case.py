@@ -121,3 +121,26 @@ def test_check_report_numbers():
     dt, n = time_step(c)
     assert f"{dt:.6g}" in text and f"{n} steps" in text
     assert "cells per S wavelength" in text and "placement" in text and "MiB" in text
+
+
+def test_corrected_mass_courant_above_its_limit_names_the_keys():
+    msg = error_of(["grid.mass=corrected", "grid.mass_blend=0.5", "grid.courant=0.9"])
+    assert "grid.courant = 0.9" in msg and "grid.mass_blend = 0.5" in msg and "0.866" in msg
+    load_case("lamb-grid", ["grid.mass=lumped", "grid.courant=0.9"])  # the lumped mass is stable there
+    with pytest.raises(CaseError, match="grid.mass"):
+        load_case("lamb-grid", ["grid.mass=consistent"])
+
+
+@pytest.mark.parametrize("mass, blend, hourglass", [("lumped", 0.5, 0.05), ("corrected", 0.275, 0.05),
+                                                     ("corrected", 1.0, 0.6), ("corrected", 0.0, 0.0)])
+def test_case_and_grid_agree_on_the_courant_limit(mass, blend, hourglass):
+    from parmca.grid.spec import GridSpec
+    c = load_case("lamb-grid", [f"grid.mass={mass}", f"grid.mass_blend={blend}", f"grid.hourglass={hourglass}",
+                                "grid.courant=0.1"])
+    spec = GridSpec(nx=4, nz=4, dx=1.0, absorbing_width=0, mass=mass, mass_blend=blend, hourglass=hourglass)
+    assert c.grid.courant_limit == spec.courant_limit
+
+
+def test_check_report_states_the_grid_stability_limit():
+    text = check_report(load_case("lamb-grid"), None, ranks=1)
+    assert "courant 0.5, stable up to 0.9193 (corrected (blend 0.275) mass" in text
