@@ -1,6 +1,7 @@
 """A small Lamb-like case run on any number of ranks; rank 0 writes the receiver traces.
 
-Usage: ``mpirun -n N python -m mpi4py tests/mpi/grid_parallel_case.py OUT.npz``
+Usage: ``mpirun -n N python -m mpi4py tests/mpi/grid_parallel_case.py OUT.npz [MASS]``
+(``MASS``: ``lumped``, the default, or ``corrected``)
 
 Writes ``traces`` (nt, nrec, 2) summed over ranks from :meth:`GridSolver.sample_velocity`
 and the final ``vx``, ``vz``, ``pressure`` fields gathered on rank 0.
@@ -26,11 +27,16 @@ def build(comm, spec, strip):
     return GridSolver(spec, strip, forces=forces, plane_waves=waves)
 
 
-def main(out):
+def main(out, mass="lumped"):
     comm = MPI.COMM_WORLD
-    spec = GridSpec(nx=48, nz=30, dx=1.0, x0=0.0, z0=-30.0, rho=2200.0, vp=2400.0, vs=1300.0,
+    # the corrected mass also gets a fixed bottom and a heterogeneous density, so that
+    # wall masks and unequal zone masses cross the rank boundaries
+    extra = {} if mass == "lumped" else dict(
+        mass="corrected", rho=2200.0 + 300.0 * np.sin(np.arange(48)[:, None] * 0.7 + np.arange(30)[None, :]))
+    bottom = "absorbing" if mass == "lumped" else "fixed"
+    spec = GridSpec(nx=48, nz=30, dx=1.0, x0=0.0, z0=-30.0, **{"rho": 2200.0, **extra}, vp=2400.0, vs=1300.0,
                     absorbing_width=8, viscosity_quadratic=1.5, viscosity_linear=0.05,
-                    boundaries=dict(left="absorbing", right="absorbing", bottom="absorbing", top="free"))
+                    boundaries=dict(left="absorbing", right="absorbing", bottom=bottom, top="free"))
     # compile (and write the numba cache) on one rank before the others start
     if comm.rank == 0:
         warm = build(MPI.COMM_SELF, spec, serial_strip(spec))
@@ -58,4 +64,4 @@ def main(out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    main(*sys.argv[1:])

@@ -11,13 +11,16 @@ import pytest
 from tests.conftest import run_mpi
 
 
-@pytest.fixture(scope="module")
-def results(tmp_path_factory):
-    d = tmp_path_factory.mktemp("grid_parallel")
+@pytest.fixture(scope="module", params=["lumped", "corrected"])
+def results(request, tmp_path_factory):
+    """1, 2 and 4-rank results of the lumped and the corrected mass (which exchanges
+    ``F/m`` of the edge node columns as well)."""
+    mass = request.param
+    d = tmp_path_factory.mktemp(f"grid_parallel_{mass}")
     out = {}
     for n in (1, 2, 4):
         f = d / f"case_{n}.npz"
-        run_mpi(n, ["tests/mpi/grid_parallel_case.py", f], timeout=240)
+        run_mpi(n, ["tests/mpi/grid_parallel_case.py", f, mass], timeout=240)
         out[n] = dict(np.load(f))
     return out
 
