@@ -574,6 +574,28 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
 
 
 @njit(**_OPTS)
+def mass_difference_energy(P, zmass, j0, j1, nz):
+    """``sum over zones j0 <= j < j1 of v_z . (M_L - M_C)_z v_z`` (both components, kg m^2/s^2 per m).
+
+    Written as ``(m_z / 36) (2 sum_edges + sum_diagonals) |v_a - v_b|^2`` (the element
+    matrix has zero row sums), so it is >= 0 and exact for a uniform velocity.
+    """
+    e = 0.0
+    for j in range(j0, j1):
+        for k in range(nz):
+            w = 0.0
+            for c in (2, 3):
+                v0 = P[j, c, k]
+                v1 = P[j + 1, c, k]
+                v2 = P[j + 1, c, k + 1]
+                v3 = P[j, c, k + 1]
+                w += 2.0 * ((v0 - v1) ** 2 + (v1 - v2) ** 2 + (v2 - v3) ** 2 + (v3 - v0) ** 2)
+                w += (v0 - v2) ** 2 + (v1 - v3) ** 2
+            e += zmass[j, k + 1] * w
+    return e / 36.0
+
+
+@njit(**_OPTS)
 def zone_fields(Z, j0, j1, nz, pressure, von_mises):
     """Pressure P (Pa, without q) and von Mises stress sqrt(3 J2) of zone columns j0..j1."""
     for j in range(j0, j1):

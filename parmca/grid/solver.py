@@ -409,10 +409,21 @@ class GridSolver:
 
     # -- diagnostics -------------------------------------------------------------------
     def kinetic_energy(self) -> float:
-        """``sum 1/2 m v^2`` over all nodes (J/m), velocities at the current half step (collective)."""
+        """Kinetic energy (J/m) at the current half step (collective).
+
+        Lumped mass: ``sum 1/2 m v^2`` over all nodes.  Corrected mass: ``1/2 v . (M_L -
+        alpha (M_L - M_C)) v``, the blended mass the scheme inverts to first order; it
+        differs from the energy the leapfrog keeps exactly (with ``M_L (M_L + alpha
+        (M_L - M_C))^-1 M_L``) only at ``alpha^2 (k h)^4``, where ``sum 1/2 m v^2``
+        would be off at ``alpha (k h)^2`` (tests/physics/test_grid_energy.py).  Uses the
+        ghost node columns, which :meth:`step` leaves up to date.
+        """
         o = self.owned_node_slice
         v = self.node_velocity[o]
         e = 0.5 * float(np.sum(self.node_mass[o] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
+        if self.corrected_mass:
+            e -= 0.5 * self.spec.blend * K.mass_difference_energy(self._P, self._zmass, 1, 1 + self.n_zones_owned,
+                                                                  self.nz)
         return self.comm.allreduce(e, op=MPI.SUM)
 
     def strain_energy(self) -> float:

@@ -6,6 +6,11 @@ Belytschko, Liu & Moran, *Nonlinear Finite Elements*, sec. 6.2.3 energy balance)
 ``W = sum A (S:S/4G + P^2/2K)``.  The only departures are geometric nonlinearity (tiny
 here) and the dissipative terms: hourglass viscosity and artificial viscosity.
 
+With the corrected mass the step is ``v^{n+1/2} = v^{n-1/2} + dt W F`` with the
+symmetric ``W = M_L^-1 + alpha M_L^-1 (M_L - M_C) M_L^-1`` (restricted to the free
+components), so the conserved energy has ``W^-1 = M_L (M_L + alpha (M_L - M_C))^-1 M_L``
+in place of the lumped ``M_L``; the test assembles it in numpy.
+
 The damping check uses the exact P eigenmode of a box with roller walls,
 ``v = (sin(k x) cos(k z), cos(k x) sin(k z))`` (irrotational, zero shear traction on the
 walls), which has a non-zero hourglass component on the grid because it is oblique.
@@ -54,6 +59,73 @@ def test_closed_box_conserves_energy(walls):
         s0 = GridSolver(spec, serial_strip(spec))
         gaussian_bump(s0)
         assert np.all(np.abs(s.momentum() - s0.momentum()) < 1e-12 * scale)
+
+def assembled_difference(spec):
+    """``M_L - M_C`` of one component, assembled from the bilinear element mass."""
+    nx, nz = spec.nx, spec.nz
+    nk = nz + 1
+    me = np.array([[4, 2, 1, 2], [2, 4, 2, 1], [1, 2, 4, 2], [2, 1, 2, 4]]) / 36.0
+    d = np.zeros(((nx + 1) * nk, (nx + 1) * nk))
+    for j in range(nx):
+        for k in range(nz):
+            nodes = [j * nk + k, (j + 1) * nk + k, (j + 1) * nk + k + 1, j * nk + k + 1]
+            d[np.ix_(nodes, nodes)] += spec.rho[j, k] * spec.dx ** 2 * (np.eye(4) / 4.0 - me)
+    return d
+
+
+def effective_mass(spec, s):
+    """Per component, ``W^-1`` on the free components (constrained ones kept at 0) of
+    the corrected mass, from an independently assembled ``M_L - M_C``."""
+    d = assembled_difference(spec)
+    ml = s.node_mass[s.owned_node_slice].reshape(-1)
+    free = s._cmask[s.owned_node_slice][:, None, :] * s._rmask.T[None, :, :]  # (nx+1, nk, 2) 0/1
+    out = []
+    for c in range(2):
+        f = free[..., c].reshape(-1) > 0
+        w = np.zeros_like(d)
+        sub = np.ix_(f, f)
+        w[sub] = ml[f][:, None] * np.linalg.solve(np.diag(ml[f]) + spec.blend * d[sub], np.diag(ml[f]))
+        out.append(w)
+    return out
+
+
+@pytest.mark.parametrize("walls", ["fixed", "free"])
+def test_corrected_mass_conserves_its_energy_and_momentum(walls):
+    spec = GridSpec(nx=40, nz=36, dx=1.0, rho=RHO, vp=VP, vs=VS, hourglass=0.0, absorbing_width=0,
+                    mass="corrected", boundaries={side: walls for side in ("left", "right", "bottom", "top")})
+    s = GridSolver(spec, serial_strip(spec))
+    gaussian_bump(s)
+    weff = effective_mass(spec, s)
+    d = assembled_difference(spec)
+    mblend = np.diag(s.node_mass[s.owned_node_slice].reshape(-1)) - spec.blend * d
+    o = s.owned_node_slice
+    dt = s.stable_dt(0.5)
+    nsteps = 2000
+    e, e_lumped, e_blend = np.empty(nsteps), np.empty(nsteps), np.empty(nsteps)
+    m = s.node_mass[o]
+    p0 = s.momentum()
+    for n in range(nsteps):
+        w = s.strain_energy()
+        v_old = s.node_velocity[o].reshape(-1, 2).copy()
+        s.step(dt, n * dt)
+        v_new = s.node_velocity[o].reshape(-1, 2)
+        e[n] = w + 0.5 * sum(v_old[:, c] @ weff[c] @ v_new[:, c] for c in range(2))
+        e_lumped[n] = w + 0.5 * np.sum(m.reshape(-1, 1) * v_old * v_new)
+        e_blend[n] = w + 0.5 * sum(v_old[:, c] @ mblend @ v_new[:, c] for c in range(2))
+    drift = np.max(np.abs(e / e[0] - 1.0))
+    drift_lumped = np.max(np.abs(e_lumped / e_lumped[0] - 1.0))
+    drift_blend = np.max(np.abs(e_blend / e_blend[0] - 1.0))
+    print(f"corrected mass, {walls} box, 2000 steps: max |E/E0 - 1| = {drift:.2e} "
+          f"(with the lumped kinetic energy: {drift_lumped:.2e}; "
+          f"with the blended mass M_L - alpha (M_L - M_C) of GridSolver.kinetic_energy: {drift_blend:.2e})")
+    assert drift < 1e-3
+    assert drift_blend < 0.2 * drift_lumped
+    v = s.node_velocity[o].reshape(-1, 2)
+    assert s.kinetic_energy() == pytest.approx(0.5 * sum(v[:, c] @ mblend @ v[:, c] for c in range(2)), rel=1e-12)
+    if walls == "free":  # rows of M_L - M_C sum to zero: sum m_L v is kept
+        scale = np.sum(m * np.abs(s.node_velocity[o]).max())
+        assert np.all(np.abs(s.momentum() - p0) < 1e-12 * scale)
+
 
 def mode_amplitude_after(periods, **kw):
     n = 40
