@@ -26,9 +26,10 @@ def momentum(model):
     return g.momentum() + (a.mass[:, None] * a.velocity).sum(axis=0)
 
 
-@pytest.mark.parametrize("packing", ["square", "hex"])
-def test_momentum_is_conserved_to_round_off(packing):
-    case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (f"mca.packing={packing}",))
+@pytest.mark.parametrize("packing, mass", [("square", "lumped"), ("hex", "lumped"), ("square", "corrected")])
+def test_momentum_is_conserved_to_round_off(packing, mass):
+    """Also with the corrected grid mass, whose ``M_L - M_C`` has zero column sums."""
+    case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (f"mca.packing={packing}", f"grid.mass={mass}"))
     model = Model(case, MPI.COMM_SELF)
     rng = np.random.default_rng(7)
     g, a = model.solvers["grid"], model.solvers["mca"]

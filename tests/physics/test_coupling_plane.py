@@ -40,8 +40,8 @@ CASES = [
 ]
 
 
-def crossing_metrics(name, packing, ratio):
-    over = (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}")
+def crossing_metrics(name, packing, ratio, extra=()):
+    over = (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}", *extra)
     (case, t, vh, _), (_, tr, vr, _) = hybrid_and_reference(name, over)
     assert np.array_equal(t, tr)
     src = case.sources[0]
@@ -68,6 +68,18 @@ def crossing_metrics(name, packing, ratio):
 @pytest.mark.parametrize("name, packing, ratio", CASES)
 def test_plane_wave_crosses_the_matching_line_unchanged(name, packing, ratio):
     refl, trans = crossing_metrics(name, packing, ratio)
+    assert refl and trans
+    assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
+    assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
+
+
+@pytest.mark.parametrize("name", ["plane-p-grid-to-mca", "plane-s-mca-to-grid"])
+def test_plane_wave_crosses_unchanged_with_the_corrected_grid_mass(name):
+    """``grid.mass = "corrected"`` with a matching line: the contact reactions enter the
+    interface nodes' ``F`` before ``a0 = F / m``, so the line stays invisible; the
+    reference is the corrected grid (or the automata) alone."""
+    refl, trans = crossing_metrics(name, "square", 1, ("grid.mass=corrected",))
+    print(f"{name}, corrected grid mass: R {100 * max(refl.values()):.2f}%, T {100 * max(trans.values()):.2f}%")
     assert refl and trans
     assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
     assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
