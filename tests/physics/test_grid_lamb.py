@@ -10,17 +10,39 @@ a vertical load: vx is odd, vz even), loaded with half the force; right and bott
 are absorbing and far enough that no reflection of the direct P wave reaches the
 receiver within the window.  Receiver at 5 lambda on the surface.
 
-What it shows (measured, 2-core Xeon, default hourglass 0.1 and hourglass_stiffness 1):
-misfit of vz (vx) at 5 lambda is 0.327 (0.325) at 20 zones per lambda and 0.083 (0.083)
-at 40, i.e. it falls by 3.9x for a halving of dx: the scheme's second order.  The misfit
-is dispersion: it grows linearly with distance (0.07, 0.14, 0.33 at 1, 2, 5 lambda at 20
-zones per lambda), the Ricker velocity spectrum reaching 2 f0 (10 zones per wavelength).
-Without the elastic hourglass stiffness (viscous control only) the bilinear,
-bending-like part of the Rayleigh wave had no stiffness and the misfits were 0.83 and
-0.215.  A 5% misfit at 5 lambda needs about 50 zones per lambda with this
-second-order scheme.  Arrival times are much
-better than the waveform: the P onset and the Rayleigh peak lie within 0.5% of the
-reference at 40 zones per lambda.
+What it shows (measured, 2-core Xeon, default hourglass 0.1 and hourglass_stiffness 1,
+courant 0.5):
+
+Lumped mass (Wilkins): misfit of vz (vx) at 5 lambda is 0.327 (0.325) at 20 zones per
+lambda and 0.083 (0.083) at 40, i.e. it falls by 3.9x for a halving of dx: the scheme's
+second order.  The misfit is dispersion: it grows linearly with distance (0.07, 0.14,
+0.33, 0.59 at 1, 2, 5, 10 lambda at 20 zones per lambda), the Ricker velocity spectrum
+reaching 2 f0 (10 zones per wavelength).  Without the elastic hourglass stiffness
+(viscous control only) the bilinear, bending-like part of the Rayleigh wave had no
+stiffness and the misfits were 0.83 and 0.215.  A 5% misfit at 5 lambda needs about 50
+zones per lambda with this second-order scheme.  Arrival times are much better than
+the waveform: the P onset and the Rayleigh peak lie within 0.5% of the reference at 40
+zones per lambda.
+
+Corrected mass (``mass = "corrected"``, blend 0.275, the default): misfit vz (vx)
+
+=============  ==============  ==============  ==============
+zones/lambda   5 lambda        10 lambda       20 lambda
+=============  ==============  ==============  ==============
+20             0.032 (0.047)   0.066 (0.079)   0.124 (0.135)
+40             0.007 (0.010)   0.015 (0.018)   0.031 (0.033)
+=============  ==============  ==============  ==============
+
+(20 lambda by hand), 4.0-4.7x per halving of dx.  The blend is the Rayleigh wave's:
+the discrete half-space's Rayleigh mode has no (k h)^2 phase error at alpha = 0.25-0.275
+(tests/physics/test_grid_dispersion.py), well below the (1 - C^2)/2 = 0.46 of S waves
+along the axes, because its depth dependence is evanescent and the grid errs the other
+way on it; the scan at 20 zones, 5 lambda gives vz 0.152, 0.040, 0.032, 0.047, 0.098
+at alpha 0.4, 0.25, 0.275, 0.3, 0.35 (vx 0.152, 0.053, 0.047, 0.058, 0.101).  What is left at 20 zones is largely the viscous
+hourglass damping of the Rayleigh wave's bilinear part: with hourglass 0 the misfits
+are 0.010 (0.019), 0.024 (0.029), 0.046 (0.049) at 5, 10, 20 lambda (0.018 (0.033),
+0.040 (0.052), 0.077 (0.088) with the case default hourglass 0.05); the lumped mass
+hardly notices (0.337 (0.331) at hourglass 0).
 """
 import numpy as np
 import pytest
@@ -76,6 +98,17 @@ def runs():
     return {n: simulate(n) for n in (20, 40)}
 
 
+@pytest.fixture(scope="module")
+def corrected_runs():
+    return {n: simulate(n, mass="corrected", blend=0.275, distances=(5, 10)) for n in (20, 40)}
+
+
+def misfits(run):
+    t, tr, vx, vz = run
+    return np.array([[normalised_l2_misfit(tr[:, r, c], (vx, vz)[c][:, r]) for c in (0, 1)]
+                     for r in range(tr.shape[1])])
+
+
 def test_lamb_misfit_falls_at_second_order(runs):
     mis = {}
     for n, (t, tr, vx, vz) in runs.items():
@@ -85,6 +118,26 @@ def test_lamb_misfit_falls_at_second_order(runs):
         assert mis[20][c] < 0.40
         assert mis[40][c] < 0.10
         assert mis[20][c] / mis[40][c] > 3.0  # 4 for a second-order scheme
+
+
+def test_corrected_mass_lamb_misfit_below_5_percent_at_20_zones(corrected_runs):
+    """The issue's target: < 5% at 20 zones per lambda, 5 lambda out, falling with dx
+    faster than second order; and at 10 lambda within 8%."""
+    mis = {n: misfits(run) for n, run in corrected_runs.items()}
+    for n, m in mis.items():
+        for r, d in enumerate((5, 10)):
+            print(f"corrected mass, {n} zones/lambda at r = {d} lambda: misfit vx {m[r, 0]:.4f}, vz {m[r, 1]:.4f}")
+    assert np.all(mis[20][0] < 0.05)
+    assert np.all(mis[20][1] < 0.085)
+    assert np.all(mis[40] < 0.02)
+    assert np.all(mis[20] / mis[40] > 4.0)
+
+
+def test_corrected_mass_without_hourglass_viscosity():
+    """The remaining misfit at 20 zones is mostly the viscous hourglass damping."""
+    m = misfits(simulate(20, mass="corrected", blend=0.275, distances=(5, 10), hourglass=0.0))
+    print(f"corrected mass, hourglass 0, 20 zones/lambda: misfit vx, vz at 5 lambda {m[0]}, at 10 lambda {m[1]}")
+    assert np.all(m[0] < 0.025) and np.all(m[1] < 0.035)
 
 
 def test_lamb_arrivals_where_theory_puts_them(runs):
