@@ -7,7 +7,9 @@ ranks of the run (and, under mpirun, on one rank alone for the parallel efficien
 bytes per zone, cost per step against zone count (1e4 .. 1e7) and the effect of
 flush-to-zero on a wave running into a field of zeros (subnormals).
 Options: ``--n 2000`` grid side for the throughput/efficiency case, ``--steps 20``,
-``--quick`` (small sizes, for a smoke run).
+``--quick`` (small sizes, for a smoke run), ``--mass corrected`` (every case with the
+dispersion-corrected mass), ``--compare-mass`` (only the elastic step with the lumped
+and the corrected mass, alternately, and their ratio).
 """
 from __future__ import annotations
 
@@ -22,9 +24,9 @@ from parmca.grid.fpu import enable_flush_to_zero, flush_to_zero_enabled
 from parmca.layout import Layout, RegionExtent
 
 
-def make(comm, nx, nz, with_source=False):
+def make(comm, nx, nz, with_source=False, mass="lumped"):
     spec = GridSpec(nx=nx, nz=nz, dx=1.0, z0=-float(nz), rho=2500.0, vp=4000.0, vs=2300.0,
-                    absorbing_width=min(20, nx // 4, nz // 2))
+                    absorbing_width=min(20, nx // 4, nz // 2), mass=mass)
     strip = Layout(comm, [RegionExtent("grid", nx, nz, spec.x0, spec.x1)]).strip("grid")
     forces = ()
     if with_source:
@@ -65,6 +67,8 @@ def main():
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--mass", choices=("lumped", "corrected"), default="lumped")
+    ap.add_argument("--compare-mass", action="store_true")
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
     size, rank = comm.size, comm.rank
@@ -76,8 +80,26 @@ def main():
             rows.append("| " + " | ".join(str(c) for c in cols) + " |")
 
     enable_flush_to_zero(True)
+    if args.compare_mass:
+        # alternate the two, so that drift of a shared machine hits both alike
+        best = {"lumped": np.inf, "corrected": np.inf}
+        for _ in range(3):
+            for mass in best:
+                s = make(comm, n, n, mass=mass)
+                best[mass] = min(best[mass], time_steps(comm, s, args.steps))
+                del s
+        for mass, t in best.items():
+            out(f"elastic step {n}x{n}, {size} rank(s), {mass} mass (best of 3)", f"{t * 1e3:.1f} ms/step",
+                f"{n * n / t / size / 1e6:.1f} M zone-updates/s/core")
+        out("corrected / lumped", f"{best['corrected'] / best['lumped']:.3f}", "")
+        if rank == 0:
+            print("| case | time | rate |")
+            print("|---|---|---|")
+            print("\n".join(rows))
+        return
+    mk = lambda c, nx, nz, **kw: make(c, nx, nz, mass=args.mass, **kw)  # noqa: E731
     # throughput and efficiency
-    s = make(comm, n, n)
+    s = mk(comm, n, n)
     t_par = time_steps(comm, s, args.steps)
     zones = n * n
     bpz = comm.allreduce(array_bytes(s)) / zones
@@ -87,7 +109,7 @@ def main():
     if size > 1:
         t_ser = None
         if rank == 0:
-            s1 = make(MPI.COMM_SELF, n, n)
+            s1 = mk(MPI.COMM_SELF, n, n)
             t_ser = time_steps(MPI.COMM_SELF, s1, args.steps)
             del s1
         t_ser = comm.bcast(t_ser)
@@ -99,7 +121,7 @@ def main():
     # cost per step against zone count
     sides = [100, 316, 1000] if args.quick else [100, 316, 1000, 3162]
     for side in sides:
-        s = make(comm, side, side)
+        s = mk(comm, side, side)
         steps = max(3, int(2e8 / side ** 2)) if not args.quick else 5
         steps = min(steps, 200)
         t = time_steps(comm, s, steps)
@@ -113,7 +135,7 @@ def main():
     times = {}
     for ftz in (False, True):
         enable_flush_to_zero(ftz)
-        s = make(comm, side, side, with_source=True)
+        s = mk(comm, side, side, with_source=True)
         dt = s.stable_dt()
         s.step(dt, 0.0)
         comm.Barrier()

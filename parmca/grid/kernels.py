@@ -408,17 +408,21 @@ def _accel_column(Z, mass, i, nz, ecol, cmx, cmz, rowmask, out):
     ``F`` is the same sum as in :func:`_node_column`; ``cmx, cmz`` the column's and
     ``rowmask`` (2, nk) the rows' 0/1 wall masks.
     """
+    # one division per node (1/m), shared by both components
     k = 0
-    out[0, 1] = (_north(Z, i, k, 0) + ecol[0, k]) / mass[i, k] * (cmx * rowmask[0, k])
-    out[1, 1] = (_north(Z, i, k, 1) + ecol[1, k]) / mass[i, k] * (cmz * rowmask[1, k])
+    im = 1.0 / mass[i, k]
+    out[0, 1] = ((_north(Z, i, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
+    out[1, 1] = ((_north(Z, i, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
     for k in range(1, nz):
         fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
         fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
-        out[0, k + 1] = fx / mass[i, k] * (cmx * rowmask[0, k])
-        out[1, k + 1] = fz / mass[i, k] * (cmz * rowmask[1, k])
+        im = 1.0 / mass[i, k]
+        out[0, k + 1] = (fx * im) * (cmx * rowmask[0, k])
+        out[1, k + 1] = (fz * im) * (cmz * rowmask[1, k])
     k = nz
-    out[0, k + 1] = (_south(Z, i, k, 0) + ecol[0, k]) / mass[i, k] * (cmx * rowmask[0, k])
-    out[1, k + 1] = (_south(Z, i, k, 1) + ecol[1, k]) / mass[i, k] * (cmz * rowmask[1, k])
+    im = 1.0 / mass[i, k]
+    out[0, k + 1] = ((_south(Z, i, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
+    out[1, k + 1] = ((_south(Z, i, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
 
 
 @njit(**_OPTS, inline="always")
@@ -436,6 +440,26 @@ def _correction(aL, aC, aR, c, p, m_sw, m_se, m_nw, m_ne):
                + _zone_term(m_ne, s, aR[c, p], aC[c, p + 1], aR[c, p + 1])))
 
 
+@njit(**_OPTS, inline="always")
+def _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, cx, cz, facx, facz, move):
+    p = k + 1
+    m = mass[i, k]
+    m_sw = zmass[i - 1, k]
+    m_se = zmass[i, k]
+    m_nw = zmass[i - 1, k + 1]
+    m_ne = zmass[i, k + 1]
+    am = alpha36 / m
+    ax = aC[0, p] + am * _correction(aL, aC, aR, 0, p, m_sw, m_se, m_nw, m_ne)
+    az = aC[1, p] + am * _correction(aL, aC, aR, 1, p, m_sw, m_se, m_nw, m_ne)
+    vx = _dashpot_update(P[i, 2, k], m * ax, m, cx, dt, facx)
+    vz = _dashpot_update(P[i, 3, k], m * az, m, cz, dt, facz)
+    P[i, 2, k] = vx
+    P[i, 3, k] = vz
+    if move:
+        P[i, 0, k] = P[i, 0, k] + dt * vx
+        P[i, 1, k] = P[i, 1, k] + dt * vz
+
+
 @njit(**_OPTS)
 def _corrected_column(P, mass, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol, dbot, dtop, cfx, cfz, rowfac, move):
     """Velocity (n+1/2) and, if ``move``, position (n+1) of node column ``i`` with the corrected mass.
@@ -443,30 +467,18 @@ def _corrected_column(P, mass, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol, dbot
     ``aL, aC, aR`` are the ``a0`` columns ``i - 1, i, i + 1``; the zones are summed in
     the fixed order ``(SW + SE) + (NW + NE)``, so the result does not depend on the
     decomposition.  The dashpots stay centred on the lumped diagonal, as in
-    :func:`_dashpot_update`, with ``m a`` in place of ``F``.
+    :func:`_dashpot_update`, with ``m a`` in place of ``F``.  The bottom and top nodes
+    are peeled off so that the loop over the rows has no branch and vectorises.
     """
-    for k in range(nz + 1):
-        p = k + 1
-        m_sw = zmass[i - 1, k]
-        m_se = zmass[i, k]
-        m_nw = zmass[i - 1, k + 1]
-        m_ne = zmass[i, k + 1]
-        m = mass[i, k]
-        cx = dcol[0, k]
-        cz = dcol[1, k]
-        if k == 0:
-            cx += dbot[i, 0]
-            cz += dbot[i, 1]
-        if k == nz:
-            cx += dtop[i, 0]
-            cz += dtop[i, 1]
-        ax = aC[0, p] + alpha36 * _correction(aL, aC, aR, 0, p, m_sw, m_se, m_nw, m_ne) / m
-        az = aC[1, p] + alpha36 * _correction(aL, aC, aR, 1, p, m_sw, m_se, m_nw, m_ne) / m
-        P[i, 2, k] = _dashpot_update(P[i, 2, k], m * ax, m, cx, dt, cfx * rowfac[0, k])
-        P[i, 3, k] = _dashpot_update(P[i, 3, k], m * az, m, cz, dt, cfz * rowfac[1, k])
-        if move:
-            P[i, 0, k] = P[i, 0, k] + dt * P[i, 2, k]
-            P[i, 1, k] = P[i, 1, k] + dt * P[i, 3, k]
+    k = 0
+    _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1],
+                    cfx * rowfac[0, k], cfz * rowfac[1, k], move)
+    for k in range(1, nz):
+        _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+                        cfx * rowfac[0, k], cfz * rowfac[1, k], move)
+    k = nz
+    _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1],
+                    cfx * rowfac[0, k], cfz * rowfac[1, k], move)
 
 
 @njit(**_OPTS)
@@ -487,8 +499,9 @@ def accel_from_force(force, mass, i0, i1, nz, cmask, rowmask, acc):
     (the phase path, where the coupling may have added forces to ``force``)."""
     for i in range(i0, i1):
         for k in range(nz + 1):
-            acc[i, 0, k + 1] = force[i, k, 0] / mass[i, k] * (cmask[i, 0] * rowmask[0, k])
-            acc[i, 1, k + 1] = force[i, k, 1] / mass[i, k] * (cmask[i, 1] * rowmask[1, k])
+            im = 1.0 / mass[i, k]  # as in _accel_column, bit for bit
+            acc[i, 0, k + 1] = (force[i, k, 0] * im) * (cmask[i, 0] * rowmask[0, k])
+            acc[i, 1, k + 1] = (force[i, k, 1] * im) * (cmask[i, 1] * rowmask[1, k])
 
 
 @njit(**_OPTS)
