@@ -67,7 +67,12 @@ class GridSolver:
         ``node_force`` is complete on the owned nodes after :meth:`compute_forces`
         (:meth:`step` uses a fused kernel and does not store it).
     node_mass : ndarray (nnc, nz+1)
-        Lumped mass (kg/m): a quarter of each adjacent zone's mass, constant.
+        Lumped mass ``M_L`` (kg/m): a quarter of each adjacent zone's mass, constant.
+        With ``spec.mass = "corrected"`` the scheme's mass is the blend ``M_L - alpha
+        (M_L - M_C)`` (not diagonal; see :class:`GridSpec`); ``sum node_mass v`` is
+        still the momentum.
+    corrected_mass : bool
+        True when ``spec.mass == "corrected"``.
     owned_node_columns : (int, int)
         Global ``[start, stop)`` of the owned node columns.
     zone_state : ndarray (nzc, nz, 4)

@@ -117,20 +117,28 @@ class GridSpec:
         problem at 20 zones per S wavelength and 5 wavelengths the misfit falls from
         0.82 (s = 0) to 0.33 (s = 1).
     mass : {"lumped", "corrected"}
-        Node mass treatment.  ``"lumped"`` (Wilkins): a quarter of each adjacent
-        zone's mass, diagonal.  ``"corrected"``: the dispersion-corrected blend
-        ``M = M_L - alpha (M_L - M_C)`` of the lumped and the consistent (bilinear)
-        mass matrices (Marfurt 1984; Krenk 2001), applied explicitly with one Neumann
-        term of its inverse, ``a = M_L^-1 F + alpha M_L^-1 (M_L - M_C) M_L^-1 F``.
-        The lumped mass makes waves slow by ``(k h)^2 / 24``, the consistent mass fast
-        by ``(k h)^2 / 12`` and leapfrog fast by ``C^2 (k h)^2 / 24`` (``C = c dt /
-        dx``), so ``alpha = (1 - C^2) / 2`` removes the second-order phase error of a
-        wave of Courant number ``C`` along the grid axes: the scheme becomes fourth
-        order in the phase speed.  The stability limit drops to ``courant <=
-        1 / sqrt(1 + 2 alpha / 3)`` (:attr:`courant_limit`).
+        Node mass treatment.  ``"lumped"`` (Wilkins, the default): a quarter of each
+        adjacent zone's mass, diagonal.  ``"corrected"``: the dispersion-corrected
+        blend ``M = M_L - alpha (M_L - M_C)`` of the lumped and the consistent
+        (bilinear) mass matrices (Marfurt 1984, Geophysics 49; Krenk 2001, CMAME 191),
+        applied explicitly with one Neumann term of its inverse, ``a = M_L^-1 F + alpha
+        M_L^-1 (M_L - M_C) M_L^-1 F`` (error ``O((k h)^4)``); ``M_L - M_C`` is
+        assembled zone by zone from the initial geometry, so boundaries need nothing
+        and momentum is exact (its rows sum to zero).  Along the grid axes the lumped
+        mass makes waves slow by ``(k h)^2 / 24``, the consistent mass fast by ``(k
+        h)^2 / 24`` and leapfrog fast by ``C^2 (k h)^2 / 24`` (``C = c dt / dx`` of the
+        wave): the blend errs by ``(2 alpha - 1 + C^2) (k h)^2 / 24``, so ``alpha =
+        (1 - C^2) / 2`` makes body waves fourth order
+        (0.46 for S, 0.375 for P at courant 0.5; tests/physics/test_grid_waves.py).
+        The Rayleigh wave wants less, 0.25-0.275 (tests/physics/test_grid_dispersion.py),
+        and Lamb's problem at courant 0.5 is best at 0.275 (misfit 0.33 -> 0.032 at 20
+        zones per S wavelength, 5 wavelengths out; tests/physics/test_grid_lamb.py).
+        Costs one more halo message per step and ~10-30% more time per step
+        (BENCHMARKS.md); the stability limit drops to ``courant <= 1 / sqrt(1 + 2
+        alpha / 3)`` (:attr:`courant_limit`).
     mass_blend : float
         The blend ``alpha`` of ``mass = "corrected"`` (dimensionless, ``0 <= alpha <=
-        1``; 0 is the lumped scheme; ignored when ``mass = "lumped"``).
+        1``, default 0.275; ignored when ``mass = "lumped"``).
     """
 
     nx: int
