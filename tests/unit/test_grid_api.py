@@ -20,6 +20,8 @@ from parmca.grid.fpu import enable_flush_to_zero, flush_to_zero_enabled
     (dict(absorbing_width=9), "absorbing_width"),
     (dict(dx=0.0), "dx"),
     (dict(rho=np.ones((3, 3))), "rho"),
+    (dict(mass="consistent"), "mass"),
+    (dict(mass="corrected", mass_blend=1.5), "mass_blend"),
 ])
 def test_spec_rejects_bad_values_naming_the_field(kw, field):
     base = dict(nx=10, nz=8, dx=1.0, absorbing_width=2)

@@ -138,11 +138,12 @@ def test_fused_step_equals_phases_bit_for_bit():
     assert np.array_equal(a.zone_state, b.zone_state)
 
 
-def test_restart_continues_bit_for_bit():
+@pytest.mark.parametrize("mass", ["lumped", "corrected"])
+def test_restart_continues_bit_for_bit(mass):
     def stf(t):
         return np.sin(300 * t) ** 2 if t < np.pi / 300 else 0.0
 
-    spec = GridSpec(nx=10, nz=8, dx=1.0, rho=RHO, vp=VP, vs=VS, absorbing_width=3)
+    spec = GridSpec(nx=10, nz=8, dx=1.0, rho=RHO, vp=VP, vs=VS, absorbing_width=3, mass=mass)
     forces = [Force(x=5.0, z=8.0, magnitude=1e5, stf=stf)]
     a = GridSolver(spec, serial_strip(spec), forces=forces)
     dt = a.stable_dt()
