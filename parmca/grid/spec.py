@@ -35,7 +35,8 @@ DEFAULT_MASS_BLEND = 0.275
 
 
 def courant_limit(blend: float, hourglass: float) -> float:
-    """Largest stable Courant number ``c_p dt / dx`` on square zones (see :attr:`GridSpec.courant_limit`).
+    """Largest stable Courant number ``c_p dt / dx`` on square zones with the hourglass
+    stiffness of the case schema (``hourglass_stiffness <= 1``; see :attr:`GridSpec.courant_limit`).
 
     Parameters
     ----------
@@ -238,13 +239,23 @@ class GridSpec:
         mode by ``1 + alpha B`` with ``B = 1 - (2 + cos kx dx)(2 + cos kz dx) / 9``
         the symbol of ``M_L^-1 (M_L - M_C)``: ``B = 2/3`` for that mode, so the limit
         is ``1 / sqrt(1 + 2 alpha / 3)`` (0.866 at alpha = 0.5).  The checkerboard
-        (``B = 8/9``) is held only by the hourglass stiffness, at most 7/12 of that
-        mode's ``omega^2``, and stays below it; the explicit hourglass viscosity
-        needs ``4 kappa C (1 + 8 alpha / 9) < 2``.  Measured with a random field
-        (tests/physics/test_grid_waves.py): stable at 0.98 of this limit, unstable
-        at 1.05 of it.
+        (``B = 8/9``) is held by the hourglass stiffness alone, ``omega^2 = (4/3) s (K
+        + 7 G / 3) (1 + 8 alpha / 9) / (rho dx^2)``, which stays below the two-zone
+        mode for ``hourglass_stiffness s <= 1`` but can pass it for larger ``s`` (also
+        with the lumped mass, at low Poisson ratio); the explicit hourglass viscosity
+        needs ``4 kappa C (1 + 8 alpha / 9) < 2``.  The smallest of the three, over
+        the zones.  Checked against the maximum frequency over the Brillouin zone of the
+        kernels' own stencil (tests/physics/test_grid_dispersion.py) and with random
+        fields (tests/physics/test_grid_waves.py: stable at 0.98 of it, unstable at
+        1.05).
         """
-        return courant_limit(self.blend, self.hourglass)
+        limit = courant_limit(self.blend, self.hourglass)
+        if self.hourglass_stiffness > 0:
+            k, g = self.bulk_modulus, self.shear_modulus
+            x = (4.0 / 3.0 * self.hourglass_stiffness * (k + 7.0 / 3.0 * g) / (self.rho * self.vp ** 2)
+                 * (1.0 + 8.0 * self.blend / 9.0))
+            limit = min(limit, float(np.min(2.0 / np.sqrt(x))))
+        return limit
 
     # -- derived material ----------------------------------------------------------
     @property

@@ -147,3 +147,25 @@ def test_highest_frequency_sets_the_courant_limit(ke, alpha):
     wmax = max(bulk_omegas(ke, a, b, alpha)[1] for a in th for b in th)
     spec = GridSpec(nx=4, nz=4, dx=1.0, absorbing_width=0, hourglass=0.0, mass="corrected", mass_blend=alpha)
     assert 2.0 / (wmax / VP) == pytest.approx(spec.courant_limit, rel=1e-9)
+
+
+def test_stiff_hourglass_checkerboard_limit():
+    """With hourglass_stiffness 2 and alpha 1 at vs/vp = 0.65 the checkerboard is the
+    fastest mode; :attr:`GridSpec.courant_limit` knows it (0.747, not 0.775)."""
+    vs = 0.65 * VP
+    spec = GridSpec(nx=4, nz=2, dx=1.0, rho=RHO, vp=VP, vs=vs, hourglass=0.0, absorbing_width=0,
+                    hourglass_stiffness=2.0, mass="corrected", mass_blend=1.0,
+                    boundaries={s: "free" for s in ("left", "right", "bottom", "top")})
+    ke = np.zeros((8, 8))
+    eps = 1e-7
+    for a, (i, k) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):
+        for c in range(2):
+            s = GridSolver(spec, serial_strip(spec))
+            s.node_velocity[s.local_node_index(i), k, c] = 1.0
+            s.update_stress(eps)
+            f0, f1, q2 = np.split(s.zone_force_tensor[s.owned_zone_slice][0, 0], 3)
+            ke[:, 2 * a + c] = -np.concatenate([f0, f1, q2 - f0, -(f1 + q2)]) / eps
+    th = np.linspace(0.0, np.pi, 41)
+    wmax = max(bulk_omegas(ke, a, b, 1.0)[1] for a in th for b in th)
+    assert 2.0 / (wmax / VP) == pytest.approx(spec.courant_limit, rel=1e-6)
+    assert spec.courant_limit < 0.98 / np.sqrt(1.0 + 2.0 / 3.0)
