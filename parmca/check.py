@@ -9,6 +9,8 @@ from .sources import dominant_frequency
 
 #: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).
 BYTES_PER_ZONE = 137
+#: Extra per zone with ``grid.mass = "corrected"``: zone masses (8 B) and F/m per node (16 B).
+BYTES_PER_ZONE_CORRECTED = 24
 BYTES_PER_AUTOMATON = 600
 
 
@@ -36,7 +38,7 @@ def check_report(case, comm, ranks=None) -> str:
         if r.name == "grid":
             size, what = case.grid.dx, "zones"
             n = r.columns * int(r.items_per_column)
-            mem += n * BYTES_PER_ZONE
+            mem += n * (BYTES_PER_ZONE + (BYTES_PER_ZONE_CORRECTED if case.grid.mass == "corrected" else 0))
         else:
             size, what = case.mca.d, "automata"
             n = r.columns * int(r.items_per_column)

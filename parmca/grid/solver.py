@@ -152,10 +152,12 @@ class GridSolver:
         # above and below (see kernels.py)
         self.corrected_mass = spec.mass == "corrected"
         self._alpha36 = spec.blend / 36.0
-        self._zmass = np.ascontiguousarray(zm)
+        # (the lumped step keeps its memory: small dummies instead)
+        full = self.corrected_mass
+        self._zmass = np.ascontiguousarray(zm) if full else np.zeros((1, 1))
         self._cmask, rmask = wall_masks(spec, self._gnodes)
         self._rmask = np.ascontiguousarray(rmask.T)
-        self._acc = np.zeros((nnc, 2, nz + 3))
+        self._acc = np.zeros((nnc if full else 1, 2, nz + 3))
         self._ring = np.zeros((3, 2, nz + 3))
         self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
         self._rowfac = np.ascontiguousarray(self._rowfac.T)

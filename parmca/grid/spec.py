@@ -134,8 +134,8 @@ class GridSpec:
         The Rayleigh wave wants less, 0.25-0.275 (tests/physics/test_grid_dispersion.py),
         and Lamb's problem at courant 0.5 is best at 0.275 (misfit 0.33 -> 0.032 at 20
         zones per S wavelength, 5 wavelengths out; tests/physics/test_grid_lamb.py).
-        Costs one more halo message per step and ~10-30% more time per step
-        (BENCHMARKS.md); the stability limit drops to ``courant <= 1 / sqrt(1 + 2
+        Costs one more halo message per step and 12% (1 rank) to 18% (2 ranks)
+        more time per step at 2000 x 2000 zones (BENCHMARKS.md); the stability limit drops to ``courant <= 1 / sqrt(1 + 2
         alpha / 3)`` (:attr:`courant_limit`).
     mass_blend : float
         The blend ``alpha`` of ``mass = "corrected"`` (dimensionless, ``0 <= alpha <=
