@@ -18,7 +18,8 @@ is the grid above.
 Measured (2-core Xeon VM, this version), reflected R / transmitted T: P, square, both
 ways 0.24% / 0.14%; S, square, both ways 0.43% / 1.1%; P, hex,
 grid to MCA 0.21% / 0.88%, MCA to grid 0.21% / 0.93%; S, hex, grid to MCA 0.43% /
-1.8%, MCA to grid 0.44% / 1.4%. Sub-steps are not built for horizontal lines: automata
+1.8%, MCA to grid 0.44% / 1.4%; with the grid's corrected mass (``grid.mass =
+"corrected"``), P grid to MCA 0.22% / 0.18%, S MCA to grid 0.37% / 0.96%. Sub-steps are not built for horizontal lines: automata
 smaller than the pitch take the common step there (``mca.substeps = 0`` means 1).
 """
 import numpy as np
@@ -76,6 +77,10 @@ CASES = {
     "s-mca-to-grid-hex": ("plane-s-grid-to-mca-horizontal",
                           ("mca.packing=hex", f"medium.matching_lines=[{-HEX_LAYER!r}]",
                            f"medium.depth={HEX_LAYER + 600.0!r}") + FROM_TOP, ("medium.depth=1200.0",)),
+    # the grid's dispersion-corrected mass: the line's reactions enter F before F/m
+    "p-grid-to-mca-square-corrected": ("plane-p-grid-to-mca-horizontal", ("grid.mass=corrected",), ()),
+    "s-mca-to-grid-square-corrected": ("plane-s-grid-to-mca-horizontal",
+                                       ('medium.regions=["grid", "mca"]', "grid.mass=corrected"), ()),
 }
 
 

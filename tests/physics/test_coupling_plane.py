@@ -27,7 +27,9 @@ T 0.16%. S, square, equal size: R 0.43%, T 1.0-1.1% (both directions).
 S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
 above the 2% asked for: the hexagonal rows cut by the line alternate a quarter cell
 over and short of it; the error more than halves with each halving of the automaton
-size (test below), so that configuration is tested at half the pitch.
+size (test below), so that configuration is tested at half the pitch. With the grid's
+dispersion-corrected mass (``grid.mass = "corrected"``, square, equal size): P grid to
+MCA R 0.22%, T 0.17%; S MCA to grid R 0.37%, T 0.96%.
 """
 import numpy as np
 import pytest
