@@ -87,3 +87,20 @@ def test_horizontal_line_rank_count_invariance(serial_horizontal, nranks, placem
     assert np.abs(serial_horizontal["grid/vz"]).max() > 0 and np.abs(serial_horizontal["mca/vz"]).max() > 0
     for key, ref in serial_horizontal.items():
         assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, horizontal line)"
+
+
+#: the grid's dispersion-corrected mass (its phase path exchanges F/m of the edge columns)
+CORRECTED = ["--set", "grid.mass=corrected"]
+
+
+@pytest.fixture(scope="module")
+def serial_corrected(tmp_path_factory):
+    return run(1, tmp_path_factory.mktemp("serial_corr"), "auto", CORRECTED)
+
+
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split")])
+def test_hybrid_with_corrected_grid_mass_rank_count_invariance(serial_corrected, nranks, placement, tmp_path):
+    got = run(nranks, tmp_path, placement, CORRECTED)
+    assert np.abs(serial_corrected["receivers"]).max() > 0
+    for key, ref in serial_corrected.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, corrected mass)"
