@@ -9,6 +9,8 @@ from .sources import dominant_frequency
 
 #: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).
 BYTES_PER_ZONE = 137
+#: Extra per zone with ``grid.mass = "corrected"``: zone masses (8 B) and F/m per node (16 B).
+BYTES_PER_ZONE_CORRECTED = 24
 BYTES_PER_AUTOMATON = 600
 
 
@@ -24,6 +26,11 @@ def check_report(case, comm, ranks=None) -> str:
     lay = layout_for(case, ranks)
     lines = [f"case {case.case.name}: {case.case.description}", "valid."]
     lines.append(f"time step        dt = {dt:.6g} s ({n_steps} steps to t = {case.time.duration:g} s)")
+    if "grid" in case.medium.regions:
+        g = case.grid
+        mass = f"corrected (blend {g.mass_blend:g})" if g.mass == "corrected" else "lumped"
+        lines.append(f"grid stability   courant {g.courant:g}, stable up to {g.courant_limit:.4g} "
+                     f"({mass} mass, hourglass {g.hourglass:g})")
     ns = substeps(case)
     limits = ", ".join(f"{name} {v:.4g} s" for name, v in region_dts(case).items())
     lines.append(f"stable steps     {limits} (Courant factors included)")
@@ -37,7 +44,7 @@ def check_report(case, comm, ranks=None) -> str:
         if r.name == "grid":
             size, what = case.grid.dx, "zones"
             n = r.columns * int(r.items_per_column)
-            mem += n * BYTES_PER_ZONE
+            mem += n * (BYTES_PER_ZONE + (BYTES_PER_ZONE_CORRECTED if case.grid.mass == "corrected" else 0))
         else:
             size, what = case.mca.d, "automata"
             n = r.columns * int(r.items_per_column)

@@ -10,6 +10,7 @@ free surface of a half-space model.  Zone ``(i, k)`` covers
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -26,6 +27,28 @@ DEFAULT_HOURGLASS_STIFFNESS = 1.0
 #: Default Cerjan sponge coefficient ``a`` (per zone): damping factor
 #: ``exp(-(a (w - j))^2)`` at the ``j``-th zone of a ``w``-zone strip.
 DEFAULT_ABSORBING_STRENGTH = 0.015
+#: Node mass treatments (see :class:`GridSpec`).
+MASS_KINDS = ("lumped", "corrected")
+#: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`): the
+#: best for Lamb's problem at courant 0.5 (tests/physics/test_grid_lamb.py).
+DEFAULT_MASS_BLEND = 0.275
+
+
+def courant_limit(blend: float, hourglass: float) -> float:
+    """Largest stable Courant number ``c_p dt / dx`` on square zones with the hourglass
+    stiffness of the case schema (``hourglass_stiffness <= 1``; see :attr:`GridSpec.courant_limit`).
+
+    Parameters
+    ----------
+    blend : float
+        Mass blend ``alpha`` in effect (0 for the lumped mass).
+    hourglass : float
+        Viscous hourglass coefficient ``kappa``.
+    """
+    limit = 1.0 / math.sqrt(1.0 + 2.0 * blend / 3.0)
+    if hourglass > 0:
+        limit = min(limit, 0.5 / (hourglass * (1.0 + 8.0 * blend / 9.0)))
+    return limit
 
 
 def _field(name, value, shape):
@@ -94,6 +117,29 @@ class GridSpec:
         element gives it instead of none.  It matters for surface waves: on Lamb's
         problem at 20 zones per S wavelength and 5 wavelengths the misfit falls from
         0.82 (s = 0) to 0.33 (s = 1).
+    mass : {"lumped", "corrected"}
+        Node mass treatment.  ``"lumped"`` (Wilkins, the default): a quarter of each
+        adjacent zone's mass, diagonal.  ``"corrected"``: the dispersion-corrected
+        blend ``M = M_L - alpha (M_L - M_C)`` of the lumped and the consistent
+        (bilinear) mass matrices (Marfurt 1984, Geophysics 49; Krenk 2001, CMAME 191),
+        applied explicitly with one Neumann term of its inverse, ``a = M_L^-1 F + alpha
+        M_L^-1 (M_L - M_C) M_L^-1 F`` (error ``O((k h)^4)``); ``M_L - M_C`` is
+        assembled zone by zone from the initial geometry, so boundaries need nothing
+        and momentum is exact (its rows sum to zero).  Along the grid axes the lumped
+        mass makes waves slow by ``(k h)^2 / 24``, the consistent mass fast by ``(k
+        h)^2 / 24`` and leapfrog fast by ``C^2 (k h)^2 / 24`` (``C = c dt / dx`` of the
+        wave): the blend errs by ``(2 alpha - 1 + C^2) (k h)^2 / 24``, so ``alpha =
+        (1 - C^2) / 2`` makes body waves fourth order
+        (0.46 for S, 0.375 for P at courant 0.5; tests/physics/test_grid_waves.py).
+        The Rayleigh wave wants less, 0.25-0.275 (tests/physics/test_grid_dispersion.py),
+        and Lamb's problem at courant 0.5 is best at 0.275 (misfit 0.33 -> 0.032 at 20
+        zones per S wavelength, 5 wavelengths out; tests/physics/test_grid_lamb.py).
+        Costs one more halo message per step and 12% (1 rank) to 18% (2 ranks)
+        more time per step at 2000 x 2000 zones (BENCHMARKS.md); the stability limit drops to ``courant <= 1 / sqrt(1 + 2
+        alpha / 3)`` (:attr:`courant_limit`).
+    mass_blend : float
+        The blend ``alpha`` of ``mass = "corrected"`` (dimensionless, ``0 <= alpha <=
+        1``, default 0.275; ignored when ``mass = "lumped"``).
     """
 
     nx: int
@@ -112,6 +158,8 @@ class GridSpec:
     viscosity_linear: float = 0.0
     hourglass: float = DEFAULT_HOURGLASS
     hourglass_stiffness: float = DEFAULT_HOURGLASS_STIFFNESS
+    mass: str = "lumped"
+    mass_blend: float = DEFAULT_MASS_BLEND
 
     def __post_init__(self):
         for name in ("nx", "nz"):
@@ -172,6 +220,42 @@ class GridSpec:
             raise ValueError(f"GridSpec.hourglass = {self.hourglass!r}: must lie in [0, 1]")
         if not (np.isfinite(self.hourglass_stiffness) and 0 <= self.hourglass_stiffness <= 2):
             raise ValueError(f"GridSpec.hourglass_stiffness = {self.hourglass_stiffness!r}: must lie in [0, 2]")
+        if self.mass not in MASS_KINDS:
+            raise ValueError(f"GridSpec.mass = {self.mass!r}; allowed: {', '.join(MASS_KINDS)}")
+        if not (np.isfinite(self.mass_blend) and 0 <= self.mass_blend <= 1):
+            raise ValueError(f"GridSpec.mass_blend = {self.mass_blend!r}: must lie in [0, 1]")
+
+    @property
+    def blend(self) -> float:
+        """The mass blend in effect: ``mass_blend`` for ``"corrected"``, 0 for ``"lumped"``."""
+        return float(self.mass_blend) if self.mass == "corrected" else 0.0
+
+    @property
+    def courant_limit(self) -> float:
+        """Largest stable Courant number ``c_p dt / dx`` on square zones.
+
+        Lumped mass: 1, set by the two-zone mode ``omega = 2 c_p / dx`` (odd along
+        one axis, even along the other).  The corrected mass multiplies ``omega^2`` of a
+        mode by ``1 + alpha B`` with ``B = 1 - (2 + cos kx dx)(2 + cos kz dx) / 9``
+        the symbol of ``M_L^-1 (M_L - M_C)``: ``B = 2/3`` for that mode, so the limit
+        is ``1 / sqrt(1 + 2 alpha / 3)`` (0.866 at alpha = 0.5).  The checkerboard
+        (``B = 8/9``) is held by the hourglass stiffness alone, ``omega^2 = (4/3) s (K
+        + 7 G / 3) (1 + 8 alpha / 9) / (rho dx^2)``, which stays below the two-zone
+        mode for ``hourglass_stiffness s <= 1`` but can pass it for larger ``s`` (also
+        with the lumped mass, at low Poisson ratio); the explicit hourglass viscosity
+        needs ``4 kappa C (1 + 8 alpha / 9) < 2``.  The smallest of the three, over
+        the zones.  Checked against the maximum frequency over the Brillouin zone of the
+        kernels' own stencil (tests/physics/test_grid_dispersion.py) and with random
+        fields (tests/physics/test_grid_waves.py: stable at 0.98 of it, unstable at
+        1.05).
+        """
+        limit = courant_limit(self.blend, self.hourglass)
+        if self.hourglass_stiffness > 0:
+            k, g = self.bulk_modulus, self.shear_modulus
+            x = (4.0 / 3.0 * self.hourglass_stiffness * (k + 7.0 / 3.0 * g) / (self.rho * self.vp ** 2)
+                 * (1.0 + 8.0 * self.blend / 9.0))
+            limit = min(limit, float(np.min(2.0 / np.sqrt(x))))
+        return limit
 
     # -- derived material ----------------------------------------------------------
     @property

@@ -27,7 +27,9 @@ T 0.16%. S, square, equal size: R 0.43%, T 1.0-1.1% (both directions).
 S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
 above the 2% asked for: the hexagonal rows cut by the line alternate a quarter cell
 over and short of it; the error more than halves with each halving of the automaton
-size (test below), so that configuration is tested at half the pitch.
+size (test below), so that configuration is tested at half the pitch. With the grid's
+dispersion-corrected mass (``grid.mass = "corrected"``, square, equal size): P grid to
+MCA R 0.22%, T 0.17%; S MCA to grid R 0.37%, T 0.96%.
 """
 import numpy as np
 import pytest
@@ -76,6 +78,18 @@ def crossing_metrics(name, packing, ratio, extra=()):
 @pytest.mark.parametrize("name, packing, ratio", CASES)
 def test_plane_wave_crosses_the_matching_line_unchanged(name, packing, ratio):
     refl, trans = crossing_metrics(name, packing, ratio)
+    assert refl and trans
+    assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
+    assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
+
+
+@pytest.mark.parametrize("name", ["plane-p-grid-to-mca", "plane-s-mca-to-grid"])
+def test_plane_wave_crosses_unchanged_with_the_corrected_grid_mass(name):
+    """``grid.mass = "corrected"`` with a matching line: the contact reactions enter the
+    interface nodes' ``F`` before ``a0 = F / m``, so the line stays invisible; the
+    reference is the corrected grid (or the automata) alone."""
+    refl, trans = crossing_metrics(name, "square", 1, ("grid.mass=corrected",))
+    print(f"{name}, corrected grid mass: R {100 * max(refl.values()):.2f}%, T {100 * max(trans.values()):.2f}%")
     assert refl and trans
     assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
     assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
