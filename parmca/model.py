@@ -87,11 +87,8 @@ def region_dts(case) -> dict:
 
 def substeps(case) -> int:
     """MCA sub-steps per grid step: ``mca.substeps``, or the size ratio ``dx / d`` when 0
-    (the paper: automata smaller than the pitch take several steps); 1 without both regions
-    and, when 0, on a horizontal matching line (sub-steps are built for vertical ones)."""
+    (the paper: automata smaller than the pitch take several steps); 1 without both regions."""
     if not ("grid" in case.medium.regions and "mca" in case.medium.regions):
-        return 1
-    if case.medium.stacking == "z" and not case.mca.substeps:
         return 1
     return case.mca.substeps or max(1, int(round(case.grid.dx / case.mca.d)))
 
@@ -238,8 +235,9 @@ class Model:
         from .coupling import build_couplings
         self.couplings = build_couplings(self)
         if self.substeps > 1 and "grid" in self.solvers:
+            edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
             for line in self.layout.matching_lines:
-                self.solvers["grid"].subcycle_edge("right" if line.grid_side == "left" else "left", self.substeps)
+                self.solvers["grid"].subcycle_edge(edge[line.grid_side], self.substeps)
         self._check_solver_dt()
 
     def _claims(self, name: str):

@@ -173,9 +173,8 @@ class MCASettings:
     packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
     courant: float = setting(0.8, doc="fraction of the automata's stability limit 2/omega_max "
                              "(translational and rotational modes)", gt=0.0, le=1.0)
-    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d "
-                            "on a vertical matching line, 1 on a horizontal one; 1: one common step, the "
-                            "automata's)", ge=0, le=64)
+    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d; "
+                            "1: one common step, the automata's)", ge=0, le=64)
 
 
 @dataclass(frozen=True)
@@ -352,10 +351,6 @@ class Case:
                                 f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
                                 f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
                                 f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
-        if m.stacking == "z" and len(m.regions) > 1 and self.mca.substeps > 1:
-            raise CaseError(f"mca.substeps = {self.mca.substeps}: sub-steps are implemented for vertical matching "
-                            f"lines (medium.stacking = 'x'); on a horizontal line the regions take one common step "
-                            f"(mca.substeps = 0 or 1)")
         if "grid" in m.regions and "mca" in m.regions and self.grid.mass == "corrected" and m.stacking == "x":
             # the same count as parmca.model.substeps (not imported: it would load the solvers)
             ns = self.mca.substeps or max(1, int(round(self.grid.dx / self.mca.d)))

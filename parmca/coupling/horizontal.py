@@ -31,7 +31,9 @@ result does not depend on how the line is cut. Per step, each MCA rank sends the
 contact forces to the grid ranks whose node columns they touch, and each grid rank sends
 the two node rows' velocities to the MCA ranks whose contacts use them, all with
 non-blocking messages between the pairs of ranks that share an x range (a rank that is
-on both sides copies). The step order is that of the vertical line.
+on both sides copies). The step order is that of the vertical line; automata smaller
+than the pitch take sub-steps with the grid's two node rows at the line
+(:meth:`parmca.grid.GridSolver.subcycle_edge`), the exchange running once per sub-step.
 """
 from __future__ import annotations
 

@@ -186,9 +186,12 @@ class GridSolver:
         # the part advanced with the common step: all of it unless :meth:`subcycle_edge`
         # hands the columns at a matching line to sub-steps
         self._fine = None
-        self._ci0, self._ci1 = self._i0, self._i1      # node forces and velocities
+        self._ci0, self._ci1 = self._i0, self._i1      # node forces and velocities (columns)
         self._pi0, self._pi1 = self._i0, self._i1      # node positions
         self._zc0, self._zc1 = 0, nzc                  # zone stresses
+        self._ck0, self._ck1 = 0, nz + 1               # the same for rows
+        self._pk0, self._pk1 = 0, nz + 1
+        self._zk0, self._zk1 = 0, nz
 
     # -- set-up ------------------------------------------------------------------------
     def _setup_sources(self):
@@ -311,8 +314,8 @@ class GridSolver:
             self._ahalo.exchange((self._acc,), 1)
             self._corrected_update(dt, self._i0, self._i1, False)
             return
-        K.advance_velocity(self._P, self.node_force, self.node_mass, self._ci0, self._ci1, self.nz,
-                           dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
+        K.advance_velocity(self._P, self.node_force, self.node_mass, self._ci0, self._ci1, self._ck0, self._ck1,
+                           self.nz, dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
                            self._dbot, self._dtop)
 
     def _corrected_update(self, dt, i0, i1, move):
@@ -328,7 +331,7 @@ class GridSolver:
 
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes."""
-        K.advance_position(self._P, self._pi0, self._pi1, self.nz, dt)
+        K.advance_position(self._P, self._pi0, self._pi1, self._pk0, self._pk1, dt)
 
     def update_stress(self, dt: float) -> None:
         """Zone stress update from the new velocities, with the halo exchange.
@@ -345,8 +348,8 @@ class GridSolver:
     def _zones(self, dt, j0, j1):
         j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
         if j1 > j0:
-            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self.nz, dt, self._v0,
-                        self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
+            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self._zk0, self._zk1, dt,
+                        self._v0, self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
 
     def _edge_zones(self, dt):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -429,33 +432,36 @@ class GridSolver:
     def subcycle_edge(self, side: str, substeps: int) -> None:
         """Hand the grid's edge at a matching line to ``substeps`` sub-steps per step.
 
-        The two node columns next to the line carry the contacts with the automata,
-        which are stiff and light; they are integrated with the automata's sub-step
-        ``h = dt / substeps`` (Belytschko, Yen & Mullen 1979, mixed-time nodal
-        partition), together with the two zone columns that touch them, so that every
-        force on a fine node is current.  The rest of the grid keeps the step ``dt``.
-        The first coarse node column (``boundary``) is the only link: its velocity
-        ``v^{n+1/2}`` is constant over the sub-steps (the leapfrog's displacement is
-        linear in time), its position is advanced by ``h v`` in every sub-step so that
-        the fine zones see the interpolated geometry, and it feels the fine zones'
-        stress at the whole steps ``t_n``, like any coarse node.
+        The two node columns (``side`` left or right: a vertical line) or node rows (top
+        or bottom: a horizontal line) next to the line carry the contacts with the
+        automata, which are stiff and light; they are integrated with the automata's
+        sub-step ``h = dt / substeps`` (Belytschko, Yen & Mullen 1979, mixed-time nodal
+        partition), together with the two zone columns (rows) that touch them, so that
+        every force on a fine node is current.  The rest of the grid keeps the step
+        ``dt``.  The first coarse node column (row), the ``boundary``, is the only link:
+        its velocity ``v^{n+1/2}`` is constant over the sub-steps (the leapfrog's
+        displacement is linear in time), its position is advanced by ``h v`` in every
+        sub-step so that the fine zones see the interpolated geometry, and it feels the
+        fine zones' stress at the whole steps ``t_n``, like any coarse node.
 
         After :meth:`compute_forces`, :meth:`advance_velocity` and
-        :meth:`advance_position` (which now leave out the fine columns and the
-        boundary column's position), call per sub-step :meth:`fine_compute_forces`,
+        :meth:`advance_position` (which now leave out the fine nodes and the boundary's
+        position), call per sub-step :meth:`fine_compute_forces`,
         :meth:`fine_advance_velocity`, :meth:`fine_advance_position` and
         :meth:`fine_update_stress`, then :meth:`update_stress` for the coarse zones.
-        Ranks whose strip does not reach ``side`` keep only the coarse part.
+        A column strip lies on one rank (ranks whose strip does not reach ``side`` keep
+        only the coarse part); a row band crosses every rank, which then trade their
+        edge columns at every sub-step (collective over the strip).
 
         Parameters
         ----------
-        side : {'left', 'right'}
+        side : {'left', 'right', 'top', 'bottom'}
             The grid's side on the matching line.
         substeps : int
             Sub-steps per step (>= 2; 1 needs no split).
         """
-        if side not in ("left", "right"):
-            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        if side not in ("left", "right", "top", "bottom"):
+            raise ValueError(f"side must be 'left', 'right', 'top' or 'bottom', got {side!r}")
         if self.corrected_mass:
             # the corrected mass ties each node's acceleration to its neighbours', across
             # the coarse/fine boundary, which the nodal partition cannot split
@@ -464,26 +470,37 @@ class GridSolver:
             raise ValueError(f"substeps must be >= 2, got {substeps}")
         if self._fine is not None:
             raise RuntimeError("subcycle_edge was already called on this solver")
-        mine = self.last if side == "right" else self.first
-        if not mine:
-            return
-        if self.n_zones_owned < 4:
-            raise ValueError(f"the strip at the matching line holds {self.n_zones_owned} zone columns; "
-                             f"sub-steps need at least 4")
-        nzo = self.n_zones_owned
-        if side == "right":
-            nodes, boundary, zones = (self._i1 - 2, self._i1), self._i1 - 3, (nzo - 1, nzo + 1)
-            self._ci1 = self._i1 - 2
-            self._pi1 = self._i1 - 3
-            self._zc1 = nzo - 1
+        nz = self.nz
+        cols, rows = (self._i0, self._i1), (0, nz + 1)       # fine nodes
+        zcols, zrows = (0, 0), (0, nz)                        # fine zones
+        if side in ("left", "right"):
+            if not (self.last if side == "right" else self.first):
+                return
+            if self.n_zones_owned < 4:
+                raise ValueError(f"the strip at the matching line holds {self.n_zones_owned} zone columns; "
+                                 f"sub-steps need at least 4")
+            nzo = self.n_zones_owned
+            if side == "right":
+                cols, zcols, pcols = (self._i1 - 2, self._i1), (nzo - 1, nzo + 1), (self._i1 - 3, self._i1)
+                self._ci1, self._pi1, self._zc1 = self._i1 - 2, self._i1 - 3, nzo - 1
+            else:
+                cols, zcols, pcols = (self._i0, self._i0 + 2), (1, 3), (self._i0, self._i0 + 3)
+                self._ci0, self._pi0, self._zc0 = self._i0 + 2, self._i0 + 3, 3
+            prows = rows
         else:
-            nodes, boundary, zones = (self._i0, self._i0 + 2), self._i0 + 2, (1, 3)
-            self._ci0 = self._i0 + 2
-            self._pi0 = self._i0 + 3
-            self._zc0 = 3
+            if nz < 4:
+                raise ValueError(f"the grid has {nz} zone rows; sub-steps at a horizontal line need at least 4")
+            zcols, pcols = (self._j0, self._j1), cols
+            if side == "top":
+                rows, zrows, prows = (nz - 1, nz + 1), (nz - 2, nz), (nz - 2, nz + 1)
+                self._ck1, self._pk1, self._zk1 = nz - 1, nz - 2, nz - 2
+            else:
+                rows, zrows, prows = (0, 2), (0, 2), (0, 3)
+                self._ck0, self._pk0, self._zk0 = 2, 3, 2
         # Cerjan factors act once per update: the m sub-steps together damp as one step
         root = 1.0 / substeps
-        self._fine = dict(nodes=nodes, boundary=boundary, zones=zones, substeps=substeps,
+        self._fine = dict(cols=cols, rows=rows, pcols=pcols, prows=prows, zcols=zcols, zrows=zrows,
+                          band=side in ("top", "bottom"), substeps=substeps,
                           colfac=np.ascontiguousarray(self._colfac ** root),
                           rowfac=np.ascontiguousarray(self._rowfac ** root),
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
@@ -491,39 +508,43 @@ class GridSolver:
 
     @property
     def substeps(self) -> int:
-        """Sub-steps of the columns at a matching line on this rank (1: none)."""
+        """Sub-steps of the grid's edge at a matching line on this rank (1: none)."""
         return 1 if self._fine is None else self._fine["substeps"]
 
     def fine_compute_forces(self, t: float) -> None:
-        """Forces at sub-step time ``t`` on the fine node columns (no-op without them)."""
+        """Forces at sub-step time ``t`` on the fine nodes (no-op without them)."""
         f = self._fine
         if f is None:
             return
         self._source_forces(t)
-        K.node_forces(self._Z, self.node_force, *f["nodes"], self.nz, self._ext_idx, self._ext_f, self._ecol)
+        K.node_forces_rows(self._Z, self.node_force, *f["cols"], *f["rows"], self.nz, self._ext_idx, self._ext_f,
+                           self._ecol)
 
     def fine_advance_velocity(self, h: float) -> None:
-        """Velocity sub-step of the fine node columns."""
+        """Velocity sub-step of the fine nodes."""
         f = self._fine
         if f is None:
             return
-        K.advance_velocity(self._P, self.node_force, self.node_mass, *f["nodes"], self.nz, h, f["colfac"],
-                           f["rowfac"], self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop)
+        K.advance_velocity(self._P, self.node_force, self.node_mass, *f["cols"], *f["rows"], self.nz, h,
+                           f["colfac"], f["rowfac"], self._colkind, self._dleft, self._dright, self._dzero,
+                           self._dbot, self._dtop)
 
     def fine_advance_position(self, h: float) -> None:
-        """Position sub-step of the fine node columns and of the boundary column."""
+        """Position sub-step of the fine nodes and of the boundary column (row)."""
         f = self._fine
         if f is None:
             return
-        a, b = f["nodes"]
-        K.advance_position(self._P, min(a, f["boundary"]), max(b, f["boundary"] + 1), self.nz, h)
+        K.advance_position(self._P, *f["pcols"], *f["prows"], h)
 
     def fine_update_stress(self, h: float) -> None:
-        """Stress sub-step of the zone columns touching the fine nodes (no communication)."""
+        """Stress sub-step of the zones touching the fine nodes; a row band first trades
+        the edge node columns with the neighbours (their fine rows have moved)."""
         f = self._fine
         if f is None:
             return
-        K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, *f["zones"], self.nz, h, self._v0,
+        if f["band"]:
+            self._halo.exchange((self._P,), 1)
+        K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, *f["zcols"], *f["zrows"], h, self._v0,
                     self._c0sq, self._c1, self._kappa4, f["zcolfac"], f["zrowfac"])
 
     def refresh_ghosts(self) -> None:

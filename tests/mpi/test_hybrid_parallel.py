@@ -74,19 +74,29 @@ def run_case(nranks, out, placement, case):
                 for name, d in f[f"snapshots/{region}"].items()}
 
 
+HORIZONTAL_SUBSTEPS = HORIZONTAL + ["--set", "mca.d=5"]
+
+
 @pytest.fixture(scope="module")
 def serial_horizontal(tmp_path_factory):
-    return run_case(1, tmp_path_factory.mktemp("serial_h"), "auto", HORIZONTAL)
+    return {"common": run_case(1, tmp_path_factory.mktemp("serial_h"), "auto", HORIZONTAL),
+            "substeps": run_case(1, tmp_path_factory.mktemp("serial_hs"), "auto", HORIZONTAL_SUBSTEPS)}
 
 
-@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (2, "split"), (3, "shared"), (4, "split")])
-def test_horizontal_line_rank_count_invariance(serial_horizontal, nranks, placement, tmp_path):
+@pytest.mark.parametrize("variant, nranks, placement", [("common", 2, "shared"), ("common", 2, "split"),
+                                                        ("common", 3, "shared"), ("common", 4, "split"),
+                                                        ("substeps", 2, "shared"), ("substeps", 3, "split"),
+                                                        ("substeps", 4, "shared")])
+def test_horizontal_line_rank_count_invariance(serial_horizontal, variant, nranks, placement, tmp_path):
     """Every rank of both regions shares the horizontal line; the reactions on each node
-    are summed in one global contact order, so the fields agree bit for bit."""
-    got = run_case(nranks, tmp_path, placement, HORIZONTAL)
-    assert np.abs(serial_horizontal["grid/vz"]).max() > 0 and np.abs(serial_horizontal["mca/vz"]).max() > 0
-    for key, ref in serial_horizontal.items():
-        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, horizontal line)"
+    are summed in one global contact order, so the fields agree bit for bit; also with
+    automata half the pitch, whose two sub-steps per grid step the grid's two node rows
+    at the line follow on every rank (edge columns traded at every sub-step)."""
+    got = run_case(nranks, tmp_path, placement, HORIZONTAL if variant == "common" else HORIZONTAL_SUBSTEPS)
+    ref_all = serial_horizontal[variant]
+    assert np.abs(ref_all["grid/vz"]).max() > 0 and np.abs(ref_all["mca/vz"]).max() > 0
+    for key, ref in ref_all.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, {variant})"
 
 
 #: the grid's dispersion-corrected mass (its phase path exchanges F/m of the edge columns)

@@ -94,6 +94,10 @@ def test_energy_crossing_the_line_is_conserved(d):
     assert abs(balance) < 1e-3 * transmitted, f"energy balance {balance:.4g} of {transmitted:.4g} J/m"
 
 
+#: the same block stacked from the top down: automata over the grid, a horizontal line
+HORIZONTAL = ('medium.stacking="z"', 'medium.regions=["mca", "grid"]', "medium.matching_lines=[-50.0]")
+
+
 def _random_block(packing, ratio, extra=()):
     """A closed hybrid block (free sides) with random velocities on every node and automaton:
     all modes up to the grid's and the automata's highest are excited."""
@@ -105,8 +109,9 @@ def _random_block(packing, ratio, extra=()):
     return model
 
 
-@pytest.mark.parametrize("packing, ratio", [("square", 2), ("hex", 3)])
-def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio):
+@pytest.mark.parametrize("packing, ratio, line", [("square", 2, "vertical"), ("hex", 3, "vertical"),
+                                                 ("square", 2, "horizontal")])
+def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio, line):
     """Automata ``1/ratio`` of the pitch take ``ratio`` sub-steps per grid step, with the
     grid's two node columns at the line (:meth:`parmca.grid.GridSolver.subcycle_edge`).
     Multi-time-step schemes can be weakly unstable where the coarse step resonates with
@@ -122,9 +127,9 @@ def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio):
     stress at whole steps, while the fine nodes read it at every sub-step. The error is
     bounded, of order ``dt`` times the zone forces, and does not accumulate: measured at
     most 2.4e-3 (square) and 2.9e-3 (hex) of ``sum m |v|`` over 3000 steps and 2.4e-3 over
-    12000.
+    12000. On a horizontal line (square, 2 sub-steps): energy 3.2%, momentum 2.2e-3.
     """
-    model = _random_block(packing, ratio, ("grid.hourglass=0.0",))
+    model = _random_block(packing, ratio, ("grid.hourglass=0.0",) + (HORIZONTAL if line == "horizontal" else ()))
     assert model.substeps == ratio
     st = Stepper(model, progress_interval=1e9)
     g = model.solvers["grid"]
@@ -139,5 +144,6 @@ def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio):
         if (n + 1) % 100 == 0:
             dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
             dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    print(f"{packing}, {ratio} sub-steps, {line} line: energy within {dev:.2%}, momentum error {dp:.2e}")
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 5e-3, f"momentum changes by {dp:.3g} of sum m|v|"

@@ -74,6 +74,9 @@ CASES = {
                            f"medium.depth={HEX_LAYER + 600.0!r}") + FROM_TOP, ("medium.depth=1200.0",)),
     "s-grid-to-mca-hex": ("plane-s-grid-to-mca-horizontal",
                           ("mca.packing=hex", 'medium.regions=["grid", "mca"]') + FROM_TOP, ()),
+    # automata half the pitch: two sub-steps per grid step for them and the grid's two rows
+    "p-grid-to-mca-square-half": ("plane-p-grid-to-mca-horizontal", ("mca.d=2.5",), ()),
+    "p-grid-to-mca-hex-half": ("plane-p-mca-to-grid-horizontal", ("mca.packing=hex", "mca.d=2.5") + FROM_TOP, ()),
     "s-mca-to-grid-hex": ("plane-s-grid-to-mca-horizontal",
                           ("mca.packing=hex", f"medium.matching_lines=[{-HEX_LAYER!r}]",
                            f"medium.depth={HEX_LAYER + 600.0!r}") + FROM_TOP, ("medium.depth=1200.0",)),

@@ -163,11 +163,10 @@ def test_hex_layer_above_a_horizontal_line_needs_whole_rows():
                                            f"medium.matching_lines=[{-fit!r}]", f"medium.depth={fit + 500.0!r}"])
 
 
-def test_substeps_are_refused_on_a_horizontal_line():
-    assert "sub-steps are implemented for vertical" in error_of(HORIZONTAL + ["mca.substeps=2"])
-    c = load_case("lamb-grid", HORIZONTAL[:4] + ["mca.d=5"])
+def test_substeps_on_a_horizontal_line_follow_the_size_ratio():
     from parmca.model import substeps
-    assert substeps(c) == 1  # automatic: one common step on a horizontal line
+    c = load_case("lamb-grid", HORIZONTAL + ["mca.d=5", "grid.mass=lumped"])
+    assert substeps(c) == 2
 
 
 def test_corrected_mass_refuses_sub_steps_at_a_matching_line():
