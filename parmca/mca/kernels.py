@@ -282,6 +282,195 @@ def pair_stress(npairs, pa, pb, pdr, pdl, pr, pstate, mat, dth, q, two_q, psig, 
         ptau[p] = t
 
 
+# ---------------------------------------------------------------------- fused elastic step
+# The two kernels below walk the pairs in their stored order (by (gid_a, gid_b)) and the
+# owned automata in gid order together: ``pend[i]`` is the number of pairs whose a-end
+# gid is at most gid_i, so once the pairs before ``pend[i]`` are done, every pair of
+# automaton i is (its b-end pairs have a lower a-end gid). Each pair and each automaton
+# does exactly the arithmetic of pair_kinematics / mean_strain / pair_stress /
+# pair_forces, in the same order, so the results are the same to the bit; the pairs are
+# streamed once per pass instead of once per kernel, and the partner rows an automaton
+# reads were touched a column (nrows automata) earlier, i.e. are still in cache.
+
+
+@njit(cache=True)
+def pair_cursor(n_own, npairs, gid, pa, pend):
+    """``pend[i]`` = number of pairs with gid[pa] <= gid[i] (pairs sorted by (gid_a, gid_b),
+    owned automata sorted by gid)."""
+    p = 0
+    for i in range(n_own):
+        g = gid[i]
+        while p < npairs and gid[pa[p]] <= g:
+            p += 1
+        pend[i] = p
+
+
+#: the fused kernels use IEEE division (no Python zero-division check per division; a
+#: zero distance gives inf/nan, caught at the next neighbour search, where the plain
+#: kernels raised ZeroDivisionError)
+_FUSED = dict(cache=True, error_model="numpy")
+
+
+@njit(**_FUSED)
+def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, pstate, mat, q, dt, s_over_a,
+                           two_q, alpha, dth, st5, sums):
+    """:func:`pair_kinematics` and :func:`mean_strain` in one walk over the pairs (same
+    results to the bit), and ``sums[:n_own] = 0`` for :func:`pair_stress_sums`.
+
+    Each pair adds its share ``dr G_o/(G_i + G_o)`` to the strain sum of each owned end.
+    Pairs are stored in (gid_a, gid_b) order, so every automaton receives its shares in
+    the order of its neighbours' gids, the order in which mean_strain sums them. Once the
+    pairs before ``pend[i]`` are done, automaton i has all its shares and is finalised
+    (its partners' rows were touched a column earlier, so they are still in cache).
+    """
+    for i in range(n_own):
+        dth[i] = 0.0
+    ic = 0
+    for p in range(npairs):
+        while ic < n_own and pend[ic] <= p:
+            d = s_over_a * dth[ic]
+            if alpha[ic] != 1.0:
+                d *= alpha[ic]
+            dth[ic] = d
+            st5[ic, 4] += mat[ic, 1] * d
+            for c in range(6):
+                sums[ic, c] = 0.0
+            ic += 1
+        a = pa[p]
+        b = pb[p]
+        dx = kin[b, 0] - kin[a, 0]
+        dz = kin[b, 1] - kin[a, 1]
+        r = math.sqrt(dx * dx + dz * dz)
+        nx = dx / r
+        nz = dz / r
+        mx = nx + pn[p, 0]
+        mz = nz + pn[p, 1]
+        mn = math.sqrt(mx * mx + mz * mz)
+        tx = -mz / mn
+        tz = mx / mn
+        dvx = kin[b, 2] - kin[a, 2]
+        dvz = kin[b, 3] - kin[a, 3]
+        dr = r - pr[p]
+        pdr[p] = dr
+        pdl[p] = (dvx * tx + dvz * tz - q * (kin[a, 4] + kin[b, 4])) * dt
+        pr[p] = r
+        pn[p, 0] = nx
+        pn[p, 1] = nz
+        if pstate[p] == 1 or r < two_q:
+            ga = mat[a, 0]
+            gb = mat[b, 0]
+            if a < n_own:
+                dth[a] += dr * gb / (ga + gb)
+            if b < n_own:
+                dth[b] += dr * ga / (gb + ga)
+    while ic < n_own:
+        d = s_over_a * dth[ic]
+        if alpha[ic] != 1.0:
+            d *= alpha[ic]
+        dth[ic] = d
+        st5[ic, 4] += mat[ic, 1] * d
+        for c in range(6):
+            sums[ic, c] = 0.0
+        ic += 1
+
+
+@njit(**_FUSED)
+def uniform_material(n_tot, mat):
+    """True when G, K, D and friction are the same for all ``n_tot`` automata."""
+    for i in range(1, n_tot):
+        if mat[i, 0] != mat[0, 0] or mat[i, 1] != mat[0, 1] or mat[i, 2] != mat[0, 2] or mat[i, 6] != mat[0, 6]:
+            return False
+    return True
+
+
+@njit(**_FUSED)
+def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, q, two_q, psig, ptau, sums,
+                     uniform):
+    """:func:`pair_stress` and the pair sums of :func:`pair_forces` in one walk (same
+    results to the bit; ``sums`` zeroed by :func:`kinematics_mean_strain`).
+
+    Each pair's response and its contributions (force along n and t, torque, averaged
+    stress) are computed once and added to both owned ends (the b-end with the force
+    reversed) in pair order = each automaton's neighbour-gid order. ``sums[i]`` holds the
+    unscaled sums; :func:`install_pair_sums` scales them as pair_forces does. With
+    ``uniform`` (all automata of one material, :func:`uniform_material`) the pair
+    stiffness and the mean-stress weights are the same for every pair and are computed
+    once, with the same operations (so the same values) as per pair.
+    """
+    k0 = 0.0
+    ca0 = 0.0
+    if uniform and npairs > 0:
+        g = mat[0, 0]
+        gs = g + g
+        k0 = 2.0 * g * g / (q * gs)
+        ca0 = (g / gs) * mat[0, 2] * mat[0, 1]
+    for p in range(npairs):
+        a = pa[p]
+        b = pb[p]
+        if uniform:
+            k = k0
+            ds = k * pdr[p] + ca0 * dth[a] + ca0 * dth[b]
+        else:
+            ga = mat[a, 0]
+            gb = mat[b, 0]
+            gs = ga + gb
+            k = 2.0 * ga * gb / (q * gs)
+            ds = k * pdr[p] + (gb / gs) * mat[a, 2] * mat[a, 1] * dth[a] + (ga / gs) * mat[b, 2] * mat[b, 1] * dth[b]
+        s = psig[p] + ds
+        t = ptau[p] + k * pdl[p]
+        if pstate[p] != 1:
+            if pr[p] >= two_q:
+                s = 0.0
+                t = 0.0
+            else:
+                if s > 0.0:
+                    s = 0.0
+                lim = -0.5 * (mat[a, 6] + mat[b, 6]) * s
+                if t > lim:
+                    t = lim
+                elif t < -lim:
+                    t = -lim
+        psig[p] = s
+        ptau[p] = t
+        nx = pn[p, 0]
+        nz = pn[p, 1]
+        fx = s * nx - t * nz
+        fz = s * nz + t * nx
+        sxx = s * nx * nx - t * nx * nz
+        szz = s * nz * nz + t * nx * nz
+        sxz = s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+        if a < n_own:
+            sums[a, 0] += fx
+            sums[a, 1] += fz
+            sums[a, 2] += t
+            sums[a, 3] += sxx
+            sums[a, 4] += szz
+            sums[a, 5] += sxz
+        if b < n_own:
+            sums[b, 0] += -fx
+            sums[b, 1] += -fz
+            sums[b, 2] += t
+            sums[b, 3] += sxx
+            sums[b, 4] += szz
+            sums[b, 5] += sxz
+
+
+@njit(**_FUSED)
+def install_pair_sums(n_own, sums, S, q, qs_over_a, force, torque, st5):
+    """force, torque and averaged stress from the sums of :func:`pair_stress_sums`, scaled
+    and written as pair_forces writes them."""
+    for i in range(n_own):
+        force[i, 0] = S * sums[i, 0]
+        force[i, 1] = S * sums[i, 1]
+        torque[i] = q * S * sums[i, 2]
+        sxx = sums[i, 3] * qs_over_a
+        szz = sums[i, 4] * qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sums[i, 5] * qs_over_a
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+
+
 @njit(cache=True)
 def _sigma_int(sxx, szz, sxz, syy):
     m = (sxx + szz + syy) / 3.0

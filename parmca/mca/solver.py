@@ -290,7 +290,6 @@ class MCASolver:
         self._psig = np.zeros(0)
         self._ptau = np.zeros(0)
         self._pstate = np.zeros(0, np.int8)
-        self._pgid = np.zeros((0, 2), np.int64)
 
     def _aut_records(self, idx):
         cols = [self._gid[idx, None].astype(float), self._kin[idx], self._mat[idx], self._st5[idx],
@@ -307,8 +306,15 @@ class MCASolver:
              "damage": rec[:, 30], "x_init": rec[:, 31:33]}
         return a
 
+    @property
+    def _pgid(self):
+        """(npairs, 2) gids of the pairs' ends (derived from the local indices, not stored)."""
+        n = self._npairs
+        return np.column_stack([self._gid[self._pa[:n]], self._gid[self._pb[:n]]])
+
     def _pair_records(self, sel):
-        return np.column_stack([self._pgid[sel, 0].astype(float), self._pgid[sel, 1].astype(float),
+        pg = self._pgid[sel]
+        return np.column_stack([pg[:, 0].astype(float), pg[:, 1].astype(float),
                                 self._pn[sel], self._pr[sel], self._psig[sel], self._ptau[sel],
                                 self._pstate[sel].astype(float)])
 
@@ -498,7 +504,8 @@ class MCASolver:
             pairs, la, lb = pairs[order], la[order], lb[order]
         npairs = pairs.shape[0]
         self._npairs = npairs
-        self._pgid = pairs[:, 0:2].astype(np.int64)
+        if npairs >= 2 ** 31 - 1:
+            raise ValueError("more than 2^31 - 2 pairs on one rank (int32 pair indices)")
         self._pa = la.astype(np.int32)
         self._pb = lb.astype(np.int32)
         self._pn = np.ascontiguousarray(pairs[:, 2:4])
@@ -508,12 +515,18 @@ class MCASolver:
         self._pstate = pairs[:, 7].astype(np.int8)
         self._pdr = np.zeros(npairs)
         self._pdl = np.zeros(npairs)
-        self._pbroke = np.zeros(npairs, np.int8)
+        self._pbroke = np.zeros(npairs if (self._plastic or self._fracture) else 0, np.int8)
         # CSR: entries per owned automaton sorted by the neighbour's gid
         self._ptr = np.zeros(n_own + 1, np.int64)
-        self._ent = np.empty(int((la < n_own).sum() + (lb < n_own).sum()), np.int64)
+        self._ent = np.empty(int((la < n_own).sum() + (lb < n_own).sum()), np.int32)
         K.build_csr(npairs, n_own, np.ascontiguousarray(la, np.int64), np.ascontiguousarray(lb, np.int64),
                     self._ptr, self._ent)
+        # pair cursor of the fused kernels, pair sums handed from update_pairs to compute_forces
+        self._pend = np.empty(n_own, np.int32)
+        K.pair_cursor(n_own, npairs, self._gid, self._pa, self._pend)
+        self._sums = np.empty((n_own, 6))
+        self._sums_valid = False
+        self._uniform = bool(K.uniform_material(self.n_tot, self._mat))
         self._map_loads()
         self._sample_cache = None
 
@@ -663,8 +676,14 @@ class MCASolver:
         """
         g = self.geo
         self._t = t
-        K.pair_forces(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau, g.contact, g.q,
-                      g.q * g.contact / g.area, self._st5, self.force, self.torque)
+        if self._sums_valid:
+            # the pair sums of the state update_pairs left (computed in its last pass)
+            K.install_pair_sums(self.n_own, self._sums, g.contact, g.q, g.q * g.contact / g.area, self.force,
+                                self.torque, self._st5)
+            self._sums_valid = False
+        else:
+            K.pair_forces(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau, g.contact, g.q,
+                          g.q * g.contact / g.area, self._st5, self.force, self.torque)
         if self._sidx.size:
             K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
                              g.q * g.contact / g.area, self._st5, self._cinv)
@@ -702,18 +721,25 @@ class MCASolver:
         g = self.geo
         two_q = 2.0 * g.q
         self.exchange_ghosts()
-        K.pair_kinematics(self._npairs, self._pa, self._pb, self._kin, self._pn, self._pr, self._pdr, self._pdl,
-                          g.q, dt)
-        K.mean_strain(self.n_own, self._ptr, self._ent, self._pa, self._pb, self._pdr, self._pr, self._pstate,
-                      self._mat, g.contact / g.area, two_q, self._alpha, self._dth, self._st5)
+        self._sums_valid = False
+        K.kinematics_mean_strain(self.n_own, self._npairs, self._pend, self._pa, self._pb, self._kin, self._pn,
+                                 self._pr, self._pdr, self._pdl, self._pstate, self._mat, g.q, dt, g.contact / g.area,
+                                 two_q, self._alpha, self._dth, self._st5, self._sums)
         if self.interface is not None:
             # matching-line contacts add their share to the volumetric strain of the
             # interfacial automata before the pair responses use it
             self.interface.on_mean_strain(self, dt)
         self._plan.exchange(self._dth)
-        K.pair_stress(self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr, self._pstate, self._mat,
-                      self._dth, g.q, two_q, self._psig, self._ptau)
-        if self._plastic or self._fracture:
+        if not (self._plastic or self._fracture):
+            # elastic: the pair responses and, in the same pass, the pair sums of the
+            # next compute_forces (nothing changes the pair state in between)
+            K.pair_stress_sums(self.n_own, self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr,
+                               self._pstate, self._pn, self._mat, self._dth, g.q, two_q, self._psig, self._ptau,
+                               self._sums, self._uniform)
+            self._sums_valid = True
+        else:
+            K.pair_stress(self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr, self._pstate, self._mat,
+                          self._dth, g.q, two_q, self._psig, self._ptau)
             K.averaged_stress(self.n_own, self._ptr, self._ent, self._pn, self._psig, self._ptau,
                               g.q * g.contact / g.area, self._st5)
             if self._sidx.size:
@@ -868,7 +894,6 @@ class MCASolver:
         self._set_owned(a)
         pairs = state["pairs"]
         self._npairs = pairs.shape[0]
-        self._pgid = pairs[:, 0:2].astype(np.int64)
         self._pn = np.ascontiguousarray(pairs[:, 2:4])
         self._pr = np.ascontiguousarray(pairs[:, 4])
         self._psig = np.ascontiguousarray(pairs[:, 5])
