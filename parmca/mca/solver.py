@@ -672,7 +672,11 @@ class MCASolver:
         """Pair forces, torques (``self.force``, ``self.torque``) and averaged stress at t_n.
 
         Adds the Force sources and plane waves at ``t``; with ``track_energy`` also
-        evaluates the stored elastic energy of the pair state at t_n.
+        evaluates the stored elastic energy of the pair state at t_n. When the pair state
+        is the one the last elastic :meth:`update_pairs` left, the pair sums that call
+        computed in its last pass are installed (the same values, without another walk
+        over the pairs); code that writes ``_psig``, ``_ptau`` or ``_pn`` in between must
+        set ``_sums_valid = False``.
         """
         g = self.geo
         self._t = t
