@@ -319,7 +319,7 @@ _FUSED = dict(cache=True, error_model="numpy")
 
 @njit(**_FUSED)
 def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, pstate, mat, q, dt, s_over_a,
-                           two_q, alpha, dth, st5, sums):
+                           two_q, alpha, dth, st5, sums, uniform):
     """:func:`pair_kinematics` and :func:`mean_strain` in one walk over the pairs (same
     results to the bit), and ``sums[:n_own] = 0`` for :func:`pair_stress_sums`.
 
@@ -328,7 +328,10 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
     the order of its neighbours' gids, the order in which mean_strain sums them. Once the
     pairs before ``pend[i]`` are done, automaton i has all its shares and is finalised
     (its partners' rows were touched a column earlier, so they are still in cache).
+    With ``uniform`` (:func:`uniform_material`) the shear moduli are not loaded per pair
+    (fewer bytes per column of automata to keep in cache; the same values).
     """
+    g0 = mat[0, 0] if uniform and mat.shape[0] > 0 else 0.0
     for i in range(n_own):
         dth[i] = 0.0
     ic = 0
@@ -363,8 +366,12 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         pn[p, 0] = nx
         pn[p, 1] = nz
         if pstate[p] == 1 or r < two_q:
-            ga = mat[a, 0]
-            gb = mat[b, 0]
+            if uniform:
+                ga = g0
+                gb = g0
+            else:
+                ga = mat[a, 0]
+                gb = mat[b, 0]
             if a < n_own:
                 dth[a] += dr * gb / (ga + gb)
             if b < n_own:

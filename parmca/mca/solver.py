@@ -728,7 +728,7 @@ class MCASolver:
         self._sums_valid = False
         K.kinematics_mean_strain(self.n_own, self._npairs, self._pend, self._pa, self._pb, self._kin, self._pn,
                                  self._pr, self._pdr, self._pdl, self._pstate, self._mat, g.q, dt, g.contact / g.area,
-                                 two_q, self._alpha, self._dth, self._st5, self._sums)
+                                 two_q, self._alpha, self._dth, self._st5, self._sums, self._uniform)
         if self.interface is not None:
             # matching-line contacts add their share to the volumetric strain of the
             # interfacial automata before the pair responses use it
