@@ -13,6 +13,12 @@ pairs    ``pa, pb`` local indices with gid[pa] < gid[pb]; ``pn`` (np, 2) unit ve
 CSR      ``ptr`` (n_own+1), ``ent``: entry ``c >= 0`` is pair c seen from its a-end,
          ``c < 0`` pair ``-c-1`` seen from its b-end; entries of one automaton are sorted
          by the neighbour's gid, which fixes every summation order.
+``pend``  (n_own,)  pair cursor of the fused elastic walks (:func:`kinematics_mean_strain`,
+         :func:`pair_stress_sums`): pairs before ``pend[i]`` have a-end gid <= gid_i. The
+         fused walks scatter each pair's contributions to its owned ends in pair order,
+         which is each automaton's neighbour-gid order, so they sum exactly as the CSR
+         kernels (pair_kinematics, mean_strain, pair_stress, pair_forces) do; those stay
+         in use for the first step, after a neighbour search and with plasticity/fracture.
 """
 from __future__ import annotations
 
