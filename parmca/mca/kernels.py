@@ -16,9 +16,11 @@ CSR      ``ptr`` (n_own+1), ``ent``: entry ``c >= 0`` is pair c seen from its a-
 ``pend``  (n_own,)  pair cursor of the fused elastic walks (:func:`kinematics_mean_strain`,
          :func:`pair_stress_sums`): pairs before ``pend[i]`` have a-end gid <= gid_i. The
          fused walks scatter each pair's contributions to its owned ends in pair order,
-         which is each automaton's neighbour-gid order, so they sum exactly as the CSR
-         kernels (pair_kinematics, mean_strain, pair_stress, pair_forces) do; those stay
-         in use for the first step, after a neighbour search and with plasticity/fracture.
+         which is each automaton's neighbour-gid order, so they sum exactly as the
+         per-pass kernels do: pair_forces (still used for the first step and after a
+         neighbour search), pair_stress (still used with plasticity/fracture),
+         pair_kinematics and mean_strain (kept as the reference; the solver no longer
+         calls them).
 """
 from __future__ import annotations
 
