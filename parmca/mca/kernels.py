@@ -19,8 +19,9 @@ CSR      ``ptr`` (n_own+1), ``ent``: entry ``c >= 0`` is pair c seen from its a-
          which is each automaton's neighbour-gid order, so they sum exactly as the
          per-pass kernels do: pair_forces (still used for the first step and after a
          neighbour search), pair_stress (still used with plasticity/fracture),
-         pair_kinematics and mean_strain (kept as the reference; the solver no longer
-         calls them).
+         pair_kinematics and mean_strain (the reference formulas, which the solver no
+         longer calls; tests/unit/test_mca_api.py checks the fused walk against them
+         to the bit).
 """
 from __future__ import annotations
 

@@ -119,3 +119,32 @@ def test_validation_messages():
         from parmca.mca.testing import strip_for
         from parmca.mca import MCASolver
         MCASolver(small(), strip_for(small(x1=24.0)))
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_fused_pair_walk_is_the_reference_formulas_to_the_bit(packing):
+    """:func:`kinematics_mean_strain` (the solver's fused walk) against the per-pass
+    reference kernels :func:`pair_kinematics` and :func:`mean_strain` it replaces, on a
+    block in random motion after a few steps: identical arrays."""
+    from parmca.mca import kernels as K
+
+    s = make_solver(small(packing, vp=2000.0))
+    rng = np.random.default_rng(3)
+    s.velocity[:] = rng.normal(0, 1e-2, s.velocity.shape)
+    s.omega[:] = rng.normal(0, 1e-2, s.omega.shape)
+    dt = 0.5 * s.stable_dt()
+    for n in range(5):
+        s.step(dt, n * dt)
+    g = s.geo
+    ref = {k: getattr(s, k).copy() for k in ("_pn", "_pr", "_pdr", "_pdl", "_dth", "_st5")}
+    K.pair_kinematics(s._npairs, s._pa, s._pb, s._kin, ref["_pn"], ref["_pr"], ref["_pdr"], ref["_pdl"], g.q, dt)
+    K.mean_strain(s.n_own, s._ptr, s._ent, s._pa, s._pb, ref["_pdr"], ref["_pr"], s._pstate, s._mat,
+                  g.contact / g.area, 2.0 * g.q, s._alpha, ref["_dth"], ref["_st5"])
+    K.kinematics_mean_strain(s.n_own, s._npairs, s._pend, s._pa, s._pb, s._kin, s._pn, s._pr, s._pdr, s._pdl,
+                             s._pstate, s._mat, g.q, dt, g.contact / g.area, 2.0 * g.q, s._alpha, s._dth, s._st5,
+                             s._sums, s._uniform)
+    assert np.abs(ref["_pdr"]).max() > 0 and np.abs(ref["_dth"][:s.n_own]).max() > 0
+    for k, v in ref.items():
+        got = getattr(s, k)
+        n = s.n_own if k in ("_dth", "_st5") else len(v)
+        assert np.array_equal(got[:n], v[:n]), f"{k} differs"
