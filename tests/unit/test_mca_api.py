@@ -135,6 +135,11 @@ def test_fused_pair_walk_is_the_reference_formulas_to_the_bit(packing):
     dt = 0.5 * s.stable_dt()
     for n in range(5):
         s.step(dt, n * dt)
+    # the next step up to its pair update (which starts with the ghost exchange)
+    s.compute_forces(5 * dt)
+    s.advance_velocity(dt)
+    s.advance_position(dt)
+    s.exchange_ghosts()
     g = s.geo
     ref = {k: getattr(s, k).copy() for k in ("_pn", "_pr", "_pdr", "_pdl", "_dth", "_st5")}
     K.pair_kinematics(s._npairs, s._pa, s._pb, s._kin, ref["_pn"], ref["_pr"], ref["_pdr"], ref["_pdl"], g.q, dt)
