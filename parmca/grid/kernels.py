@@ -198,10 +198,8 @@ def node_forces_rows(Z, force, i0, i1, k0, k1, nz, ext_idx, ext_f, ecol):
 
 
 @njit(**_OPTS)
-def advance_velocity(P, force, mass, i0, i1, k0, k1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero, dbot,
-                     dtop):
-    """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on the nodes
-    ``k0 <= k < k1`` of columns ``i0 <= i < i1``.
+def advance_velocity(P, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero, dbot, dtop):
+    """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on columns ``i0 <= i < i1``.
 
     ``c`` is the Lysmer dashpot coefficient of the node (0 off the absorbing edges),
     so the dashpot is centred in time and unconditionally stable.  ``colkind[i]`` is
@@ -213,7 +211,7 @@ def advance_velocity(P, force, mass, i0, i1, k0, k1, nz, dt, colfac, rowfac, col
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
         cfx = colfac[i, 0]
         cfz = colfac[i, 1]
-        for k in range(k0, k1):
+        for k in range(nz + 1):
             cx = dcol[0, k]
             cz = dcol[1, k]
             if k == 0:
@@ -228,19 +226,18 @@ def advance_velocity(P, force, mass, i0, i1, k0, k1, nz, dt, colfac, rowfac, col
 
 
 @njit(**_OPTS)
-def advance_position(P, i0, i1, k0, k1, dt):
-    """``x <- x + dt v`` on the nodes ``k0 <= k < k1`` of columns ``i0 <= i < i1``."""
+def advance_position(P, i0, i1, nz, dt):
+    """``x <- x + dt v`` on node columns ``i0 <= i < i1``."""
     for i in range(i0, i1):
-        for k in range(k0, k1):
+        for k in range(nz + 1):
             P[i, 0, k] = P[i, 0, k] + dt * P[i, 2, k]
             P[i, 1, k] = P[i, 1, k] + dt * P[i, 3, k]
 
 
 # -- zone side -------------------------------------------------------------------------
 @njit(**_OPTS)
-def _zone_column(P, Z, zidx, mtab, mcol, j, k0, k1, dt, v0, c0sq, c1, kappa4, zcf, zrowfac):
-    """Stress update of zones ``k0 <= k < k1`` of zone column ``j`` from the node state at
-    n+1/2 (velocity), n+1 (position).
+def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac):
+    """Stress update of zone column ``j`` from the node state at n+1/2 (velocity), n+1 (position).
 
     Velocity gradient from the half-step geometry ``x - dt/2 v``; strain rate ``D``
     and spin ``w = (dvx/dz - dvz/dx)/2``; Jaumann update of the deviator
@@ -258,7 +255,7 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, k0, k1, dt, v0, c0sq, c1, kappa4, zc
     """
     # material of the column into the contiguous scratch ``mcol`` (5, nz), so that the
     # main loop has no indirect loads and vectorises
-    for k in range(k0, k1):
+    for k in range(nz):
         m = zidx[j, k]
         mcol[0, k] = mtab[m, 0]
         mcol[1, k] = mtab[m, 1]
@@ -267,7 +264,7 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, k0, k1, dt, v0, c0sq, c1, kappa4, zc
         mcol[4, k] = mtab[m, 4]
         mcol[5, k] = mtab[m, 5]
     hdt = 0.5 * dt
-    for k in range(k0, k1):
+    for k in range(nz):
         x0 = P[j, 0, k]
         z0 = P[j, 1, k]
         u0 = P[j, 2, k]
@@ -378,11 +375,11 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, k0, k1, dt, v0, c0sq, c1, kappa4, zc
 
 
 @njit(**_OPTS)
-def zone_pass(P, Z, zidx, mtab, mcol, j0, j1, k0, k1, dt, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
-    """Stress update of zone rows ``k0 <= k < k1`` of zone columns ``j0 <= j < j1`` (see
-    :func:`_zone_column`)."""
+def zone_pass(P, Z, zidx, mtab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
+    """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`; a band of
+    rows is updated by passing views of the arrays that start at its first row)."""
     for j in range(j0, j1):
-        _zone_column(P, Z, zidx, mtab, mcol, j, k0, k1, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
 
 
 @njit(**_OPTS)
@@ -408,7 +405,7 @@ def sweep(P, Z, mass, zidx, mtab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, 
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_column(P, Z, zidx, mtab, mcol, j, 0, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+            _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
 
 
 # -- dispersion-corrected mass ----------------------------------------------------------
@@ -572,7 +569,7 @@ def sweep_corrected(P, Z, mass, zmass, zidx, mtab, mcol, a, b, cut, zlo, zhi, nz
                           dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, True)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_column(P, Z, zidx, mtab, mcol, j, 0, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+            _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
 
 
 # -- diagnostics -----------------------------------------------------------------------

@@ -314,9 +314,23 @@ class GridSolver:
             self._ahalo.exchange((self._acc,), 1)
             self._corrected_update(dt, self._i0, self._i1, False)
             return
-        K.advance_velocity(self._P, self.node_force, self.node_mass, self._ci0, self._ci1, self._ck0, self._ck1,
-                           self.nz, dt, self._colfac, self._rowfac, self._colkind, self._dleft, self._dright, self._dzero,
-                           self._dbot, self._dtop)
+        self._velocity_rows(dt, self._ci0, self._ci1, self._ck0, self._ck1, self._colfac, self._rowfac)
+
+    def _velocity_rows(self, dt, i0, i1, k0, k1, colfac, rowfac):
+        """:func:`.kernels.advance_velocity` on node rows ``k0 <= k < k1``: a band of rows
+        goes in as views that start at its first row (the full column keeps the
+        contiguous arrays the loops vectorise on), with the bottom and top dashpots only
+        where the band holds the edge row."""
+        nk = self.nz + 1
+        if (k0, k1) == (0, nk):
+            K.advance_velocity(self._P, self.node_force, self.node_mass, i0, i1, self.nz, dt, colfac, rowfac,
+                               self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop)
+            return
+        none = np.zeros_like(self._dbot)
+        K.advance_velocity(self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1], i0, i1,
+                           k1 - k0 - 1, dt, colfac, rowfac[:, k0:k1], self._colkind, self._dleft[:, k0:k1],
+                           self._dright[:, k0:k1], self._dzero[:, k0:k1], self._dbot if k0 == 0 else none,
+                           self._dtop if k1 == nk else none)
 
     def _corrected_update(self, dt, i0, i1, move):
         if i1 > i0:
@@ -331,7 +345,11 @@ class GridSolver:
 
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes."""
-        K.advance_position(self._P, self._pi0, self._pi1, self._pk0, self._pk1, dt)
+        self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
+
+    def _position_rows(self, dt, i0, i1, k0, k1):
+        P = self._P if (k0, k1) == (0, self.nz + 1) else self._P[:, :, k0:k1]
+        K.advance_position(P, i0, i1, k1 - k0 - 1, dt)
 
     def update_stress(self, dt: float) -> None:
         """Zone stress update from the new velocities, with the halo exchange.
@@ -348,8 +366,16 @@ class GridSolver:
     def _zones(self, dt, j0, j1):
         j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
         if j1 > j0:
-            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self._zk0, self._zk1, dt,
-                        self._v0, self._c0sq, self._c1, self._kappa4, self._zcolfac, self._zrowfac)
+            self._zone_rows(dt, j0, j1, self._zk0, self._zk1, self._zcolfac, self._zrowfac)
+
+    def _zone_rows(self, dt, j0, j1, k0, k1, zcolfac, zrowfac):
+        """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first)."""
+        if (k0, k1) == (0, self.nz):
+            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self.nz, dt, self._v0,
+                        self._c0sq, self._c1, self._kappa4, zcolfac, zrowfac)
+            return
+        K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._mcol,
+                    j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, zcolfac, zrowfac[k0:k1])
 
     def _edge_zones(self, dt):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -525,16 +551,14 @@ class GridSolver:
         f = self._fine
         if f is None:
             return
-        K.advance_velocity(self._P, self.node_force, self.node_mass, *f["cols"], *f["rows"], self.nz, h,
-                           f["colfac"], f["rowfac"], self._colkind, self._dleft, self._dright, self._dzero,
-                           self._dbot, self._dtop)
+        self._velocity_rows(h, *f["cols"], *f["rows"], f["colfac"], f["rowfac"])
 
     def fine_advance_position(self, h: float) -> None:
         """Position sub-step of the fine nodes and of the boundary column (row)."""
         f = self._fine
         if f is None:
             return
-        K.advance_position(self._P, *f["pcols"], *f["prows"], h)
+        self._position_rows(h, *f["pcols"], *f["prows"])
 
     def fine_update_stress(self, h: float) -> None:
         """Stress sub-step of the zones touching the fine nodes; a row band first trades
@@ -544,8 +568,7 @@ class GridSolver:
             return
         if f["band"]:
             self._halo.exchange((self._P,), 1)
-        K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, *f["zcols"], *f["zrows"], h, self._v0,
-                    self._c0sq, self._c1, self._kappa4, f["zcolfac"], f["zrowfac"])
+        self._zone_rows(h, *f["zcols"], *f["zrows"], f["zcolfac"], f["zrowfac"])
 
     def refresh_ghosts(self) -> None:
         """Fill all ghost columns from the neighbours (after editing owned state by hand)."""
