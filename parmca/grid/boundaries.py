@@ -50,29 +50,18 @@ def velocity_factors(spec: GridSpec, gcols: np.ndarray):
         row *= cerjan_profile(nz + 1, w, a)[:, None]
     if b["top"] == "absorbing":
         row *= cerjan_profile(nz + 1, w, a)[::-1][:, None]
-    masks = {"fixed": (0.0, 0.0), "roller_x": (0.0, 1.0), "roller_z": (1.0, 0.0)}
-    for side, normal in (("left", "x"), ("right", "x"), ("bottom", "z"), ("top", "z")):
-        kind = b[side]
-        if kind not in ("fixed", "roller"):
-            continue
-        m = masks["fixed"] if kind == "fixed" else masks["roller_" + normal]
-        if side == "left":
-            col[gcols == 0] *= m
-        elif side == "right":
-            col[gcols == nx] *= m
-        elif side == "bottom":
-            row[0] *= m
-        else:
-            row[nz] *= m
-    return np.ascontiguousarray(col), np.ascontiguousarray(row)
+    # walls multiply by exactly 0 or 1, so the product is the strip factor or 0
+    wall_col, wall_row = wall_masks(spec, gcols)
+    return np.ascontiguousarray(col * wall_col), np.ascontiguousarray(row * wall_row)
 
 
 def wall_masks(spec: GridSpec, gcols: np.ndarray):
     """0/1 wall masks alone: column (len(gcols), 2) and row (nz+1, 2) factors.
 
-    The same masks as in :func:`velocity_factors`, without the Cerjan factors: the
-    corrected mass needs the acceleration of a constrained component (0), not its
-    damping.
+    ``fixed``: both components 0; ``roller``: the normal component 0. They are part of
+    :func:`velocity_factors`; alone (without the Cerjan factors) they serve the
+    corrected mass, which needs the acceleration of a constrained component (0), not
+    its damping.
     """
     b = spec.boundaries
     nx, nz = spec.nx, spec.nz
