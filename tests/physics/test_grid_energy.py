@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from parmca.grid import GridSolver, GridSpec, serial_strip
+from tests.unit.test_grid_kernels import assembled_mass_difference
 
 RHO, VP, VS = 2500.0, 4000.0, 2300.0
 
@@ -60,23 +61,10 @@ def test_closed_box_conserves_energy(walls):
         gaussian_bump(s0)
         assert np.all(np.abs(s.momentum() - s0.momentum()) < 1e-12 * scale)
 
-def assembled_difference(spec):
-    """``M_L - M_C`` of one component, assembled from the bilinear element mass."""
-    nx, nz = spec.nx, spec.nz
-    nk = nz + 1
-    me = np.array([[4, 2, 1, 2], [2, 4, 2, 1], [1, 2, 4, 2], [2, 1, 2, 4]]) / 36.0
-    d = np.zeros(((nx + 1) * nk, (nx + 1) * nk))
-    for j in range(nx):
-        for k in range(nz):
-            nodes = [j * nk + k, (j + 1) * nk + k, (j + 1) * nk + k + 1, j * nk + k + 1]
-            d[np.ix_(nodes, nodes)] += spec.rho[j, k] * spec.dx ** 2 * (np.eye(4) / 4.0 - me)
-    return d
-
-
 def effective_mass(spec, s):
     """Per component, ``W^-1`` on the free components (constrained ones kept at 0) of
     the corrected mass, from an independently assembled ``M_L - M_C``."""
-    d = assembled_difference(spec)
+    d = assembled_mass_difference(spec)
     ml = s.node_mass[s.owned_node_slice].reshape(-1)
     free = s._cmask[s.owned_node_slice][:, None, :] * s._rmask.T[None, :, :]  # (nx+1, nk, 2) 0/1
     out = []
@@ -96,7 +84,7 @@ def test_corrected_mass_conserves_its_energy_and_momentum(walls):
     s = GridSolver(spec, serial_strip(spec))
     gaussian_bump(s)
     weff = effective_mass(spec, s)
-    d = assembled_difference(spec)
+    d = assembled_mass_difference(spec)
     mblend = np.diag(s.node_mass[s.owned_node_slice].reshape(-1)) - spec.blend * d
     o = s.owned_node_slice
     dt = s.stable_dt(0.5)

@@ -113,14 +113,13 @@ def test_hourglass_mode_is_damped_and_linear_fields_are_not():
     assert s2.kinetic_energy() > 0.9 * e0
 
 
-def test_fused_step_equals_phases_bit_for_bit():
-    def ricker(t):
-        a = (np.pi * 50 * (t - 0.03)) ** 2
-        return (1 - 2 * a) * np.exp(-a)
+def _ricker50(t):
+    a = (np.pi * 50 * (t - 0.03)) ** 2
+    return (1 - 2 * a) * np.exp(-a)
 
-    spec_kw = dict(boundaries=dict(left="absorbing", right="roller", bottom="absorbing", top="free"),
-                   absorbing_width=3, viscosity_quadratic=2.0, viscosity_linear=0.1)
-    forces = [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=ricker)]
+
+def _assert_fused_step_equals_phases(spec_kw, forces):
+    """60 fused steps against the four phases of the same spec: equal to the bit."""
     spec = GridSpec(nx=12, nz=10, dx=1.0, rho=RHO, vp=VP, vs=VS, z0=-4.0, **spec_kw)
     a = GridSolver(spec, serial_strip(spec), forces=forces)
     b = GridSolver(spec, serial_strip(spec), forces=forces)
@@ -136,6 +135,13 @@ def test_fused_step_equals_phases_bit_for_bit():
     assert np.array_equal(a.node_velocity, b.node_velocity)
     assert np.array_equal(a.node_position, b.node_position)
     assert np.array_equal(a.zone_state, b.zone_state)
+
+
+def test_fused_step_equals_phases_bit_for_bit():
+    _assert_fused_step_equals_phases(
+        dict(boundaries=dict(left="absorbing", right="roller", bottom="absorbing", top="free"),
+             absorbing_width=3, viscosity_quadratic=2.0, viscosity_linear=0.1),
+        [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=_ricker50)])
 
 
 @pytest.mark.parametrize("mass", ["lumped", "corrected"])
@@ -204,26 +210,10 @@ def test_corrected_mass_is_the_neumann_term_of_the_blended_mass():
 
 
 def test_corrected_fused_step_equals_phases_bit_for_bit():
-    def ricker(t):
-        a = (np.pi * 50 * (t - 0.03)) ** 2
-        return (1 - 2 * a) * np.exp(-a)
+    _assert_fused_step_equals_phases(
+        dict(boundaries=dict(left="absorbing", right="roller", bottom="fixed", top="free"),
+             absorbing_width=3, viscosity_quadratic=2.0, viscosity_linear=0.1, mass="corrected"),
+        [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=_ricker50),
+         Force(x=11.0, z=2.0, direction=(1.0, 0.0), magnitude=1e6, stf=_ricker50)])
 
-    spec_kw = dict(boundaries=dict(left="absorbing", right="roller", bottom="fixed", top="free"),
-                   absorbing_width=3, viscosity_quadratic=2.0, viscosity_linear=0.1, mass="corrected")
-    forces = [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=ricker),
-              Force(x=11.0, z=2.0, direction=(1.0, 0.0), magnitude=1e6, stf=ricker)]
-    spec = GridSpec(nx=12, nz=10, dx=1.0, rho=RHO, vp=VP, vs=VS, z0=-4.0, **spec_kw)
-    a = GridSolver(spec, serial_strip(spec), forces=forces)
-    b = GridSolver(spec, serial_strip(spec), forces=forces)
-    dt = a.stable_dt()
-    for n in range(60):
-        t = n * dt
-        a.step(dt, t)
-        b.compute_forces(t)
-        b.advance_velocity(dt)
-        b.advance_position(dt)
-        b.update_stress(dt)
-    assert np.abs(a.node_velocity).max() > 0
-    assert np.array_equal(a.node_velocity, b.node_velocity)
-    assert np.array_equal(a.node_position, b.node_position)
-    assert np.array_equal(a.zone_state, b.zone_state)
+
