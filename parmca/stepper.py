@@ -94,6 +94,9 @@ class Stepper:
         self.source_force = np.zeros((len(model.source_positions), ns, 2)) if root else None
         self._flushed = 0
         self.timers = {name: 0.0 for name in ("grid", "mca", "coupling", "output")}
+        # with sub-steps: what takes the grid step, and what takes the sub-steps
+        self._coarse_regions = [r for r in model.regions if r.name == "grid"]
+        self._fine_regions = [r.fine if r.name == "grid" else r for r in model.regions]
 
     # -- one step ------------------------------------------------------------------
     def advance(self) -> None:
@@ -158,8 +161,7 @@ class Stepper:
         m, dt = self.model, self.dt
         ns = m.substeps
         h = dt / ns
-        grid = [r for r in m.regions if r.name == "grid"]
-        fine = [r.fine if r.name == "grid" else r for r in m.regions]
+        grid, fine = self._coarse_regions, self._fine_regions
         self._phase("compute_forces", t, regions=grid)
         self._phase("advance_velocity", dt, regions=grid)
         self._phase("advance_position", dt, regions=grid)

@@ -164,6 +164,7 @@ class GridSolver:
         self._dleft = np.ascontiguousarray(self._dleft.T)
         self._dright = np.ascontiguousarray(self._dright.T)
         self._dzero = np.zeros((2, nz + 1))
+        self._dzero_edge = np.zeros_like(self._dbot)  # no bottom/top dashpot for a band of inner rows
         self._ecol = np.zeros((2, nz + 1))  # scratch: source forces of one column
         self._colkind = np.zeros(nnc, np.int64)
         if spec.boundaries["left"] == "absorbing":
@@ -326,7 +327,7 @@ class GridSolver:
             K.advance_velocity(self._P, self.node_force, self.node_mass, i0, i1, self.nz, dt, colfac, rowfac,
                                self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop)
             return
-        none = np.zeros_like(self._dbot)
+        none = self._dzero_edge
         K.advance_velocity(self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1], i0, i1,
                            k1 - k0 - 1, dt, colfac, rowfac[:, k0:k1], self._colkind, self._dleft[:, k0:k1],
                            self._dright[:, k0:k1], self._dzero[:, k0:k1], self._dbot if k0 == 0 else none,
