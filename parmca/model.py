@@ -86,11 +86,8 @@ def region_dts(case) -> dict:
 
 
 def substeps(case) -> int:
-    """MCA sub-steps per grid step: ``mca.substeps``, or the size ratio ``dx / d`` when 0
-    (the paper: automata smaller than the pitch take several steps); 1 without both regions."""
-    if not ("grid" in case.medium.regions and "mca" in case.medium.regions):
-        return 1
-    return case.mca.substeps or max(1, int(round(case.grid.dx / case.mca.d)))
+    """MCA sub-steps per grid step (:meth:`parmca.case.schema.Case.substeps`)."""
+    return case.substeps()
 
 
 def stable_dt(case) -> float:

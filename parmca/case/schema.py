@@ -351,9 +351,8 @@ class Case:
                                 f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
                                 f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
                                 f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
-        if "grid" in m.regions and "mca" in m.regions and self.grid.mass == "corrected" and m.stacking == "x":
-            # the same count as parmca.model.substeps (not imported: it would load the solvers)
-            ns = self.mca.substeps or max(1, int(round(self.grid.dx / self.mca.d)))
+        if self.grid.mass == "corrected":
+            ns = self.substeps()
             if ns > 1:
                 raise CaseError(f"grid.mass = 'corrected' cannot take sub-steps at the matching line "
                                 f"(mca.substeps = {self.mca.substeps}, grid.dx / mca.d = "
@@ -400,6 +399,14 @@ class Case:
                             f"x in [{m.x_min:g}, {m.x_max:g}] m, z in [{-m.depth:g}, 0] m")
 
     # -- derived quantities ------------------------------------------------------
+    def substeps(self) -> int:
+        """MCA sub-steps per grid step: ``mca.substeps``, or the size ratio ``dx / d`` when 0
+        (the paper: automata smaller than the pitch take several steps); 1 without both
+        regions."""
+        if not ("grid" in self.medium.regions and "mca" in self.medium.regions):
+            return 1
+        return self.mca.substeps or max(1, int(round(self.grid.dx / self.mca.d)))
+
     def receiver_points(self):
         """All receivers as (names, positions (n, 2)) in input order."""
         import numpy as np

@@ -173,3 +173,8 @@ def test_corrected_mass_refuses_sub_steps_at_a_matching_line():
     msg = error_of(["grid.mass=corrected", "mca.d=2.5"], case="plane-p-grid-to-mca")
     assert "grid.mass = 'corrected'" in msg and "mca.substeps = 0" in msg and "2 sub-steps" in msg
     load_case("plane-p-grid-to-mca", ["grid.mass=corrected", "mca.d=2.5", "mca.substeps=1"])
+
+
+def test_corrected_mass_refuses_sub_steps_on_a_horizontal_line_too():
+    msg = error_of(HORIZONTAL + ["mca.d=5", "grid.mass=corrected"])
+    assert "grid.mass = 'corrected'" in msg and "2 sub-steps" in msg
