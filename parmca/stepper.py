@@ -22,7 +22,8 @@ grid node columns (rows, at a horizontal line) at the matching line and the zone
 with ``dt``, then steps 1-4 run ``substeps`` times for the automata, the contacts and
 the grid's edge, then the grid's other zones take step 4. Every force on an automaton or
 a fine node is then evaluated at its own sub-step; the coarse grid meets the fine edge
-only through the zones of the edge, whose stress it reads at the whole steps.
+through its first coarse node column (row), which takes each edge zone's impulse at
+that zone's sub-steps, so that total momentum stays exact.
 """
 from __future__ import annotations
 

@@ -198,6 +198,38 @@ def node_forces_rows(Z, force, i0, i1, k0, k1, nz, ext_idx, ext_f, ecol):
 
 
 @njit(**_OPTS)
+def side_forces(Z, i0, i1, k0, k1, nz, side, out):
+    """The forces on nodes ``i0 <= i < i1``, ``k0 <= k < k1`` of the zones on one side
+    only, into ``out`` (i1 - i0, k1 - k0, 2): ``side`` 0 the west zones (SW + NW), 1 the
+    east ones (SE + NE), 2 the south ones (SW + SE), 3 the north ones (NW + NE).
+
+    For the boundary column (row) of a sub-stepped edge, whose zones on one side are
+    fine (see ``GridSolver.subcycle_edge``); each corner force is the one
+    :func:`node_forces` adds.
+    """
+    for i in range(i0, i1):
+        for k in range(k0, k1):
+            for c in range(2):
+                f = 0.0
+                if side == 0:
+                    if k > 0:
+                        f += Z[i - 1, 8 + c, k - 1] - Z[i - 1, 4 + c, k - 1]
+                    if k < nz:
+                        f += Z[i - 1, 6 + c, k]
+                elif side == 1:
+                    if k > 0:
+                        f -= Z[i, 6 + c, k - 1] + Z[i, 8 + c, k - 1]
+                    if k < nz:
+                        f += Z[i, 4 + c, k]
+                elif side == 2:
+                    if k > 0:
+                        f = _south(Z, i, k, c)
+                elif k < nz:
+                    f = _north(Z, i, k, c)
+                out[i - i0, k - k0, c] = f
+
+
+@njit(**_OPTS)
 def advance_velocity(P, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero, dbot, dtop):
     """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on columns ``i0 <= i < i1``.
 

@@ -298,6 +298,13 @@ class GridSolver:
         """
         self._source_forces(t)
         K.node_forces(self._Z, self.node_force, self._ci0, self._ci1, self.nz, self._ext_idx, self._ext_f, self._ecol)
+        f = self._fine
+        if f is not None:
+            # the boundary takes the fine zones' force for the first sub-step only; the
+            # later sub-steps' impulses follow in fine_advance_velocity
+            fb = self._boundary_side_forces()
+            self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
+            self._fine_k = 0
 
     def advance_velocity(self, dt: float) -> None:
         """Velocity update of the owned nodes with the absorbing dashpots, strips and walls.
@@ -358,11 +365,23 @@ class GridSolver:
         Posts the exchange of the owned edge node columns (positions and velocities),
         updates the zones that need no ghost node while they travel, then the two edge
         zone columns.  Afterwards everything :meth:`compute_forces` needs is in place.
+
+        With sub-steps at a matching line the coarse zones see the boundary column
+        (row) move by its mean sub-step velocity, ``(x^{n+1} - x^n) / dt``: the strain
+        increment of its actual path.
         """
+        f = self._fine
+        if f is not None:
+            vb = self._boundary_velocity()
+            last = vb.copy()
+            vb[...] = f["bvsum"] / f["substeps"]
         self._halo.start((self._P,), 1)
         self._zones(dt, self._jin0, self._jin1)
         self._halo.finish()
         self._edge_zones(dt)
+        if f is not None:
+            vb[...] = last
+            f["bvsum"][...] = 0.0
 
     def _zones(self, dt, j0, j1):
         j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
@@ -465,11 +484,17 @@ class GridSolver:
         sub-step ``h = dt / substeps`` (Belytschko, Yen & Mullen 1979, mixed-time nodal
         partition), together with the two zone columns (rows) that touch them, so that
         every force on a fine node is current.  The rest of the grid keeps the step
-        ``dt``.  The first coarse node column (row), the ``boundary``, is the only link:
-        its velocity ``v^{n+1/2}`` is constant over the sub-steps (the leapfrog's
-        displacement is linear in time), its position is advanced by ``h v`` in every
-        sub-step so that the fine zones see the interpolated geometry, and it feels the
-        fine zones' stress at the whole steps ``t_n``, like any coarse node.
+        ``dt``.  The first coarse node column (row), the ``boundary``, is the only link,
+        and it takes every zone's impulse when that zone acts, as in an asynchronous
+        variational integrator (Lew, Marsden, Ortiz & West 2003): the coarse zones'
+        ``dt F(t_n)`` and the fine zones' ``h F(t_n)`` at the whole step, then the fine
+        zones' ``h F(t_n + k h)`` at each later sub-step ``k``.  It moves by ``h v`` in
+        every sub-step, so the fine zones see its current geometry, and the coarse zones
+        see it move by its mean velocity ``(x^{n+1} - x^n) / dt``.  Every zone's
+        impulses on its corners cancel, so total momentum is conserved to round-off;
+        a boundary velocity held constant over the sub-steps, with the fine zones'
+        force read only at ``t_n`` (Belytschko, Yen & Mullen 1979), left an ``O(dt)``
+        momentum error instead.
 
         After :meth:`compute_forces`, :meth:`advance_velocity` and
         :meth:`advance_position` (which now leave out the fine nodes and the boundary's
@@ -532,6 +557,47 @@ class GridSolver:
                           rowfac=np.ascontiguousarray(self._rowfac ** root),
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
                           zrowfac=np.ascontiguousarray(self._zrowfac ** root))
+        self._fine.update(self._boundary_tables(side))
+        self._fine_k = 0
+
+    def _boundary_tables(self, side):
+        """The boundary column (row) of a sub-stepped edge: its node range, which side's
+        zones are fine (:func:`.kernels.side_forces`), and per node (ni, 2, nk) the
+        factors of its velocity update (strip and wall factor, dashpot coefficient)."""
+        nz = self.nz
+        if side == "right":
+            ib = self._i1 - 3
+            bcols, brows, zside = (ib, ib + 1), (0, nz + 1), 1
+        elif side == "left":
+            ib = self._i0 + 2
+            bcols, brows, zside = (ib, ib + 1), (0, nz + 1), 0
+        elif side == "top":
+            bcols, brows, zside = (self._i0, self._i1), (nz - 2, nz - 1), 3
+        else:
+            bcols, brows, zside = (self._i0, self._i1), (2, 3), 2
+        ii, kk = np.arange(*bcols), np.arange(*brows)
+        kind = self._colkind[ii][:, None, None]
+        c = np.where(kind == 1, self._dleft[None], np.where(kind == 2, self._dright[None], self._dzero[None]))
+        c = np.array(c[:, :, kk])
+        if kk[0] == 0:
+            c[:, :, 0] += self._dbot[ii]
+        if kk[-1] == nz:
+            c[:, :, -1] += self._dtop[ii]
+        fac = self._colfac[ii][:, :, None] * self._rowfac[:, kk][None]
+        mass = self.node_mass[ii][:, None, kk]
+        return dict(bcols=bcols, brows=brows, zside=zside, bdash=c, bfac=fac, bmass=mass,
+                    bforce=np.zeros((ii.size, kk.size, 2)), bvsum=np.zeros((ii.size, 2, kk.size)))
+
+    def _boundary_velocity(self):
+        """View (ni, 2, nk) of the boundary column's (row's) velocities."""
+        f = self._fine
+        return self._P[slice(*f["bcols"]), 2:4, slice(*f["brows"])]
+
+    def _boundary_side_forces(self):
+        """The fine zones' forces on the boundary nodes, now, into ``bforce``."""
+        f = self._fine
+        K.side_forces(self._Z, *f["bcols"], *f["brows"], self.nz, f["zside"], f["bforce"])
+        return f["bforce"]
 
     @property
     def substeps(self) -> int:
@@ -546,6 +612,8 @@ class GridSolver:
         self._source_forces(t)
         K.node_forces_rows(self._Z, self.node_force, *f["cols"], *f["rows"], self.nz, self._ext_idx, self._ext_f,
                            self._ecol)
+        if self._fine_k > 0:
+            self._boundary_side_forces()
 
     def fine_advance_velocity(self, h: float) -> None:
         """Velocity sub-step of the fine nodes."""
@@ -553,12 +621,19 @@ class GridSolver:
         if f is None:
             return
         self._velocity_rows(h, *f["cols"], *f["rows"], f["colfac"], f["rowfac"])
+        if self._fine_k > 0:
+            # the fine zones' impulse on the boundary at this sub-step, with the factors
+            # of its (coarse) velocity update
+            dt = h * f["substeps"]
+            vb = self._boundary_velocity()
+            vb += (h * f["bforce"].transpose(0, 2, 1) / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
 
     def fine_advance_position(self, h: float) -> None:
         """Position sub-step of the fine nodes and of the boundary column (row)."""
         f = self._fine
         if f is None:
             return
+        f["bvsum"] += self._boundary_velocity()
         self._position_rows(h, *f["pcols"], *f["prows"])
 
     def fine_update_stress(self, h: float) -> None:
@@ -570,6 +645,7 @@ class GridSolver:
         if f["band"]:
             self._halo.exchange((self._P,), 1)
         self._zone_rows(h, *f["zcols"], *f["zrows"], f["zcolfac"], f["zrowfac"])
+        self._fine_k += 1
 
     def refresh_ghosts(self) -> None:
         """Fill all ghost columns from the neighbours (after editing owned state by hand)."""

@@ -54,7 +54,7 @@ def test_energy_crossing_the_line_is_conserved(d):
 
     Energies at whole steps t_n: kinetic energies time-centred (1/2 m v(n-1/2).v(n+1/2)),
     grid strain energy and the automata's exact stored energy (pairs, mean stress,
-    contacts) of the state at t_n. Measured: -5.2e-4 (equal size) and 5.9e-4 (two
+    contacts) of the state at t_n. Measured: -5.2e-4 (equal size) and 3.6e-4 (two
     sub-steps) of the transmitted energy.
     """
     case = load_case("plane-p-grid-to-mca", ("medium.x_min=-900.0", "medium.x_max=900.0", "medium.depth=400.0",
@@ -120,14 +120,15 @@ def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio, line):
 
     Reference: energy and momentum conservation. The energy (grid kinetic + strain,
     automata kinetic + rotational + stored, contacts) stays within 5% of its value after
-    100 steps and shows no growth: measured 2.7% (square, 2 sub-steps) and 2.7% (hex, 3),
-    while the common step (``mca.substeps=1``) gives 3.7%: this is the fluctuation of the
-    energy measure for a field at the highest frequencies, not a drift; 12000 steps give
-    3.4%. Momentum is no longer exact: the first coarse node column reads the fine zones'
-    stress at whole steps, while the fine nodes read it at every sub-step. The error is
-    bounded, of order ``dt`` times the zone forces, and does not accumulate: measured at
-    most 2.4e-3 (square) and 2.9e-3 (hex) of ``sum m |v|`` over 3000 steps and 2.4e-3 over
-    12000. On a horizontal line (square, 2 sub-steps): energy 3.2%, momentum 2.2e-3.
+    100 steps and shows no growth: measured 3.2% (square, 2 sub-steps), 2.4% (hex, 3)
+    and 3.4% (square, 2, horizontal line), while the common step (``mca.substeps=1``)
+    gives 3.7%: this is the fluctuation of the energy measure for a field at the highest
+    frequencies, not a drift. Over 12000 steps (by hand) the largest deviation in the
+    last quarter is below that of the first (square 2: 2.6% against 3.2%; hex 3: 2.2%
+    against 2.7%; horizontal: 2.6% against 3.4%). Momentum is exact: the first coarse
+    node column takes each fine zone's impulse at the zone's own sub-steps, so every
+    impulse has its opposite; measured 5e-16 to 1.1e-15 of ``sum m |v|`` (the same
+    bound as the common step's test above).
     """
     model = _random_block(packing, ratio, ("grid.hourglass=0.0",) + (HORIZONTAL if line == "horizontal" else ()))
     assert model.substeps == ratio
@@ -146,4 +147,4 @@ def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio, line):
             dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
     print(f"{packing}, {ratio} sub-steps, {line} line: energy within {dev:.2%}, momentum error {dp:.2e}")
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
-    assert dp < 5e-3, f"momentum changes by {dp:.3g} of sum m|v|"
+    assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"

@@ -19,11 +19,11 @@ Automata smaller than the pitch take ``dx / d`` sub-steps per grid step (the def
 
 Measured (2-core Xeon VM, this version): P, square, equal size: R 0.24%, T 0.10-0.14%
 (both directions); P, hex: R 0.17-0.27%, T 1.3-1.5%. Half the pitch, 2 sub-steps: P,
-square, grid to MCA R 0.19%, T 0.13%, MCA to grid R 0.19%, T 0.10%; P, hex, R 0.18%,
-T 0.19% and R 0.18%, T 0.35%; S, square, R 0.41%, T 0.70% and R 0.38%, T 0.64%; S, hex,
-R 0.37%, T 0.40% and R 0.36%, T 0.47% (the MCA-to-grid S cases and hex P by hand, 1-2
-minutes each). A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.19%,
-T 0.16%. S, square, equal size: R 0.43%, T 1.0-1.1% (both directions).
+square, grid to MCA R 0.10%, T 0.12%, MCA to grid R 0.10%, T 0.09%; P, hex, R 0.12%,
+T 0.19% and R 0.12%, T 0.35%; S, square, R 0.29%, T 0.69% and R 0.31%, T 0.63%; S, hex,
+R 0.37%, T 0.39% and R 0.36%, T 0.47% (the MCA-to-grid S cases and hex P by hand, 1-2
+minutes each). A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.10%,
+T 0.15%. S, square, equal size: R 0.43%, T 1.0-1.1% (both directions).
 S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
 above the 2% asked for: the hexagonal rows cut by the line alternate a quarter cell
 over and short of it; the error more than halves with each halving of the automaton

@@ -217,3 +217,28 @@ def test_corrected_fused_step_equals_phases_bit_for_bit():
          Force(x=11.0, z=2.0, direction=(1.0, 0.0), magnitude=1e6, stf=_ricker50)])
 
 
+
+
+def test_side_forces_split_the_node_forces():
+    """The boundary of a sub-stepped edge takes its west/east (south/north) zones'
+    forces at different times: the two one-sided parts must add up to the node force
+    (:func:`parmca.grid.kernels.side_forces` against :func:`node_forces`, round-off)."""
+    from parmca.grid import kernels as K
+    s = make(nx=7, nz=6)
+    rng = np.random.default_rng(3)
+    s.node_velocity[:] = rng.normal(size=s.node_velocity.shape)
+    dt = s.stable_dt()
+    s.advance_position(dt)
+    s.update_stress(dt)
+    s.compute_forces(0.0)
+    i0, i1 = s.owned_node_slice.start, s.owned_node_slice.stop
+    nz = s.nz
+    full = s.node_force[i0:i1]
+    parts = np.zeros((4, i1 - i0, nz + 1, 2))
+    for side in range(4):
+        K.side_forces(s._Z, i0, i1, 0, nz + 1, nz, side, parts[side])
+    scale = np.abs(full).max()
+    assert scale > 0
+    np.testing.assert_allclose(parts[0] + parts[1], full, rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(parts[2] + parts[3], full, rtol=0, atol=1e-13 * scale)
+    assert np.abs(parts[0]).max() > 0.1 * scale and np.abs(parts[2]).max() > 0.1 * scale
