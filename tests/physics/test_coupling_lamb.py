@@ -23,7 +23,15 @@ Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``):
   0.100 against 0.103, hex 0.509 against 0.479; the hexagonal lattice is itself 6%
   asymmetric about the source line, its rows being offset by a quarter cell). The absolute asymmetry at 23 cells per
   S wavelength is the difference in numerical dispersion of the two methods, not the
-  matching line; it falls with refinement.
+  matching line; it falls with refinement. Measured by hand (square, domain widened to
+  x = +-1300 m, depth 1100 m so that the absorbing strips send nothing back into the
+  sampled field by 0.45 s): hybrid 0.027, 0.044, 0.065, 0.084 at t = 0.15, 0.25, 0.35,
+  0.45 s against 0.035, 0.049, 0.067, 0.086 for pure grid versus pure automata, growing
+  with the distance travelled as a phase-speed difference does; the hybrid's grid half
+  stays within 1.5-1.8% of the pure grid throughout. With the grid's dispersion-corrected
+  mass the difference grows (0.16 at 0.45 s, 0.19 in the top 100 m): the square
+  automata's own Rayleigh and body-wave phase errors are the larger ones, and the lumped
+  grid's partly cancel them.
 
 Case 2, source shifted 300 m into one region (``lamb-shifted-grid``,
 ``lamb-shifted-mca``): on the source side, where every wave comes straight from the
