@@ -110,3 +110,77 @@ def centres(packing: str, d: float, x0: float, x1: float, z0: float, z1: float,
         x = x0 + (i + 0.25 + 0.5 * (k % 2)) * d
     z = z1 - 0.5 * d - k * g.row_spacing
     return i * nrows + k, x, z, i, k
+
+
+def interpolation_stencil(packing: str, d: float, x0: float, z1: float, ncols: int, nrows: int, px, pz):
+    """Lattice interpolation of a field known at the initial centres: the linear
+    interpolant on the triangles of the hexagonal lattice (three centres), the bilinear
+    one on the squares of the square lattice (four centres).
+
+    Both reproduce any linear field exactly, so a receiver reads the field at its own
+    position to second order in ``d``; on a centre it reads that automaton alone. (A
+    kernel average over the automata within ``d`` is not first-order exact on the
+    hexagonal lattice: its weighted centroid lies off the point, e.g. 0.13 d to the left
+    of a point midway between two rows, which delays or advances a sampled wave by
+    0.13 d / c.) A point outside the lattice hull (within half a cell of the region's
+    edge) takes the linear function of the nearest cell (extrapolation).
+
+    Parameters
+    ----------
+    px, pz : (m,) point coordinates; needs ``ncols >= 2`` and ``nrows >= 2``.
+
+    Returns
+    -------
+    gid : int64 (m, 4) global ids of the stencil (-1 in unused slots)
+    w : float64 (m, 4) weights, summing to 1 for each point
+    """
+    px = np.asarray(px, float)
+    pz = np.asarray(pz, float)
+    if ncols < 2 or nrows < 2:
+        raise ValueError("lattice interpolation needs at least two columns and two rows of automata")
+    m = px.shape[0]
+    gid = np.full((m, 4), -1, np.int64)
+    w = np.zeros((m, 4))
+    if packing == "square":
+        s = (px - x0) / d - 0.5
+        r = (z1 - pz) / d - 0.5
+        a = np.clip(np.floor(s), 0, ncols - 2).astype(np.int64)
+        b = np.clip(np.floor(r), 0, nrows - 2).astype(np.int64)
+        al = s - a
+        be = r - b
+        cols = np.stack([a, a + 1, a, a + 1], axis=1)
+        rows = np.stack([b, b, b + 1, b + 1], axis=1)
+        w[:] = np.stack([(1 - al) * (1 - be), al * (1 - be), (1 - al) * be, al * be], axis=1)
+        gid[:] = cols * nrows + rows
+        return gid, w
+    if packing != "hex":
+        raise ValueError(f"packing = {packing!r}; allowed: 'square', 'hex'")
+    h = 0.5 * math.sqrt(3.0) * d
+    r = (z1 - 0.5 * d - pz) / h
+    b = np.clip(np.floor(r), 0, nrows - 2).astype(np.int64)
+    be = r - b
+    odd = (b % 2) == 1
+    # row b+1 is shifted by +d/2 (b even) or -d/2 (b odd) against row b; in the sheared
+    # coordinate u' = u - shift * beta the two rows' centres sit at the same integers
+    shift = np.where(odd, -0.5, 0.5)
+    u = (px - x0) / d - (0.25 + 0.5 * odd) - shift * be
+    a = np.clip(np.floor(u), 0, ncols - 2).astype(np.int64)
+    al = u - a
+    # corners A (a, b), B (a+1, b), C (a, b+1), D (a+1, b+1): the lattice edge is A-D
+    # for odd b, B-C for even b
+    A, B, C, D = a * nrows + b, (a + 1) * nrows + b, a * nrows + b + 1, (a + 1) * nrows + b + 1
+    upper = al >= be            # odd b: triangle A B D, else A C D
+    lower = al + be <= 1.0      # even b: triangle A B C, else B C D
+    k = odd & upper
+    gid[k, :3] = np.stack([A[k], B[k], D[k]], axis=1)
+    w[k, :3] = np.stack([1 - al[k], al[k] - be[k], be[k]], axis=1)
+    k = odd & ~upper
+    gid[k, :3] = np.stack([A[k], C[k], D[k]], axis=1)
+    w[k, :3] = np.stack([1 - be[k], be[k] - al[k], al[k]], axis=1)
+    k = ~odd & lower
+    gid[k, :3] = np.stack([A[k], B[k], C[k]], axis=1)
+    w[k, :3] = np.stack([1 - al[k] - be[k], al[k], be[k]], axis=1)
+    k = ~odd & ~lower
+    gid[k, :3] = np.stack([B[k], C[k], D[k]], axis=1)
+    w[k, :3] = np.stack([1 - be[k], 1 - al[k], al[k] + be[k] - 1], axis=1)
+    return gid, w

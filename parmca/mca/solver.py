@@ -70,7 +70,7 @@ from mpi4py import MPI
 
 from . import kernels as K
 from .ghosts import GhostPlan
-from .packing import centres, geometry
+from .packing import centres, geometry, interpolation_stencil
 from .surface import slot_index, surface_terms
 from .spec import MATERIAL_FIELDS, Force, MCASpec, PlaneWave, evaluate_material
 
@@ -833,23 +833,41 @@ class MCASolver:
         values : (m, 2) vx, vz at the half step (NaN where not owned)
         owned : (m,) bool, the point's x lies in this rank's strip x-range
 
-        Weights ``(1 - r/d)^2`` over the automata (owned and ghosts) within one size
-        ``d`` of the point, normalised (see :func:`.kernels.sample_weights`): a point on a
-        centre reads that automaton, a point between centres reads its neighbours
-        symmetrically. Distances are taken in the initial lattice (receivers move with
-        the material, as on the grid), so the stencil depends on nothing but the ids:
-        the same on any number of ranks and after a restart. It is cached until the
-        local indices change at the next neighbour search.
+        The lattice interpolant of :func:`.packing.interpolation_stencil` (linear on the
+        triangles of the hexagonal lattice, bilinear on the squares of the square one,
+        automata owned or ghosts): exact for linear fields, so the receiver reads the
+        field at its own position; a point on a centre reads that automaton. The lattice
+        is the initial one (receivers move with the material, as on the grid), so the
+        stencil depends on nothing but the ids: the same on any number of ranks and
+        after a restart. Where a stencil automaton is not held locally (it moved away
+        after fracture) the weights are renormalised over the others. A lattice of one
+        row or column falls back to the kernel average of
+        :func:`.kernels.sample_weights`. The stencil is cached until the local indices
+        change at the next neighbour search.
         """
         pts = np.atleast_2d(np.asarray(points, float))
         key = (pts.tobytes(), self.n_searches)
         if self._sample_cache is None or self._sample_cache[0] != key:
             owned = (pts[:, 0] >= self.x_lo) & (pts[:, 0] < self.x_hi)
-            idx = np.full((pts.shape[0], 8), -1, np.int64)
-            w = np.zeros((pts.shape[0], 8))
-            if self.n_tot:
-                K.sample_weights(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
-                                 self._lattice_positions(self._gid[:self.n_tot]), self.n_tot, self.d, idx, w)
+            if self.ncols >= 2 and self.nrows >= 2:
+                sp = self.spec
+                gid, w = interpolation_stencil(sp.packing, self.d, sp.x0, sp.z1, self.ncols, self.nrows,
+                                               pts[:, 0], pts[:, 1])
+                li = self._lookup(np.maximum(gid, 0)) if self.n_tot else np.full(gid.shape, -1)
+                idx = np.where((gid >= 0) & (li >= 0) & (li < self.n_tot), li, -1).astype(np.int64)
+                missing = np.nonzero(((gid >= 0) & (idx < 0)).any(axis=1))[0]
+                if missing.size:
+                    w[missing] = np.where(idx[missing] >= 0, w[missing], 0.0)
+                    tot = w[missing].sum(axis=1)
+                    w[missing] /= np.where(tot == 0.0, 1.0, tot)[:, None]
+                idx = np.ascontiguousarray(idx)
+                w = np.ascontiguousarray(w)
+            else:
+                idx = np.full((pts.shape[0], 8), -1, np.int64)
+                w = np.zeros((pts.shape[0], 8))
+                if self.n_tot:
+                    K.sample_weights(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
+                                     self._lattice_positions(self._gid[:self.n_tot]), self.n_tot, self.d, idx, w)
             self._sample_cache = (key, owned, idx, w)
         _, owned, idx, w = self._sample_cache
         vals = np.empty((pts.shape[0], 2))

@@ -72,8 +72,7 @@ def test_prescribed_velocity_and_local_index():
 
 
 def test_sample_velocity_interpolates_symmetrically():
-    """On a centre the automaton's own velocity; midway between two centres their mean;
-    a linear field is reproduced where the stencil is symmetric."""
+    """On a centre the automaton's own velocity; midway between two centres their mean."""
     s = make_solver(small("square"))
     s.velocity[:, 0] = s.position[:, 0]
     s.velocity[:, 1] = 2.0
@@ -83,6 +82,33 @@ def test_sample_velocity_interpolates_symmetrically():
     assert vals[1, 0] == pytest.approx(12.0, abs=1e-12)
     assert vals[2, 0] == pytest.approx(7.0, abs=1e-12)
     assert np.allclose(vals[:, 1], 2.0)
+    h = make_solver(small("hex"))
+    h.velocity[:] = np.arange(2 * h.n_own, dtype=float).reshape(-1, 2)
+    x = h.initial_position
+    i, j = 40, 41  # neighbours in one column, adjacent rows
+    assert np.hypot(*(x[i] - x[j])) == pytest.approx(1.0)
+    vals, _ = h.sample_velocity([x[i], 0.5 * (x[i] + x[j])])
+    assert np.array_equal(vals[0], h.velocity[i])
+    np.testing.assert_allclose(vals[1], 0.5 * (h.velocity[i] + h.velocity[j]), rtol=1e-13)
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_sample_velocity_is_exact_for_linear_fields(packing):
+    """The lattice interpolant reads a linear field at the point itself, anywhere in the
+    region (also within half a cell of its edges, by extrapolation from the nearest
+    cell): no offset between a receiver and what it reads. (The earlier kernel average
+    read the hexagonal lattice 0.13 d off the point, a 0.13 d / c time shift of every
+    sampled wave.)"""
+    s = make_solver(small(packing))
+    x = s.initial_position
+    s.velocity[:, 0] = 1.0 + 2.0 * x[:, 0] - 3.0 * x[:, 1]
+    s.velocity[:, 1] = -0.5 * x[:, 0] + 0.25 * x[:, 1]
+    rng = np.random.default_rng(3)
+    pts = np.column_stack([rng.uniform(0.0, 20.0, 200), rng.uniform(-12.0, 0.0, 200)])
+    vals, owned = s.sample_velocity(pts)
+    assert owned.all()
+    np.testing.assert_allclose(vals[:, 0], 1.0 + 2.0 * pts[:, 0] - 3.0 * pts[:, 1], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(vals[:, 1], -0.5 * pts[:, 0] + 0.25 * pts[:, 1], rtol=0, atol=1e-11)
 
 
 def test_restart_bit_for_bit_serial():
