@@ -17,19 +17,28 @@ exercises shear and the rotation of the interfacial automata.
 Automata smaller than the pitch take ``dx / d`` sub-steps per grid step (the default
 ``mca.substeps = 0``); the pure-automata reference then runs at the automata's step.
 
-Measured (2-core Xeon VM, this version): P, square, equal size: R 0.24%, T 0.10-0.14%
-(both directions); P, hex: R 0.17-0.27%, T 1.3-1.5%. Half the pitch, 2 sub-steps: P,
-square, grid to MCA R 0.19%, T 0.13%, MCA to grid R 0.19%, T 0.10%; P, hex, R 0.18%,
-T 0.19% and R 0.18%, T 0.35%; S, square, R 0.41%, T 0.70% and R 0.38%, T 0.64%; S, hex,
-R 0.37%, T 0.40% and R 0.36%, T 0.47% (the MCA-to-grid S cases and hex P by hand, 1-2
-minutes each). A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.19%,
-T 0.16%. S, square, equal size: R 0.43%, T 1.0-1.1% (both directions).
-S, hex at equal size reaches R 0.72%, T 2.5-2.7%,
-above the 2% asked for: the hexagonal rows cut by the line alternate a quarter cell
-over and short of it; the error more than halves with each halving of the automaton
-size (test below), so that configuration is tested at half the pitch. With the grid's
-dispersion-corrected mass (``grid.mass = "corrected"``, square, equal size): P grid to
-MCA R 0.22%, T 0.17%; S MCA to grid R 0.37%, T 0.96%.
+Transmitted pulses behind the line are read, in the automata, by the lattice
+interpolant of :meth:`parmca.mca.MCASolver.sample_velocity`, exact for linear fields.
+(The earlier kernel average read the hexagonal lattice off the receiver: at these
+receivers 0.64 m = 0.13 d before it at d = 5 m, 0.13 m behind it at d = 2.5 m, a time
+shift of the sampled pulse that was most of the hexagonal T: at equal size hex P showed
+T 1.3-1.5% and hex S T 2.5-3.0%, in both directions, for a line whose own time shift
+is 0.01 d.)
+
+Measured (2-core Xeon VM, this version), reflected R / transmitted T at 25 and 50 m:
+equal size: P, square, R 0.24%, T 0.10-0.14% (both directions); P, hex, grid to MCA
+R 0.23%, T 0.10-0.12%, MCA to grid R 0.27%, T 0.08%; S, square, R 0.43%, T 1.0-1.1%
+(both directions); S, hex, grid to MCA R 0.72%, T 0.60-0.66%, MCA to grid R 0.70%,
+T 0.65-0.76%. Half the pitch, 2 sub-steps: P, square, grid to MCA R 0.19%, T 0.12-0.13%,
+MCA to grid R 0.19%, T 0.09-0.10%; P, hex, R 0.18%, T 0.11-0.13% and R 0.18%,
+T 0.07-0.08%; S, square, R 0.41%, T 0.52-0.70% and R 0.39%, T 0.48-0.64%; S, hex,
+R 0.37%, T 0.39-0.59% and R 0.37%, T 0.34-0.51% (the half-pitch MCA-to-grid and S
+cases by hand, 1-2 minutes each). At 50 m behind the line the half-pitch S misfits are
+mostly the two methods' own dispersion: alone, the automata run ahead of the grid by
+0.9 us/m (d = 5 m) and 1.4 us/m (d = 2.5 m) at 35 grid cells per S wavelength.
+A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.19%, T 0.14-0.16%.
+With the grid's dispersion-corrected mass (``grid.mass = "corrected"``, square, equal
+size): P grid to MCA R 0.22%, T 0.11-0.18%; S MCA to grid R 0.37%, T 0.93-0.96%.
 """
 import numpy as np
 import pytest
@@ -46,6 +55,8 @@ CASES = [
     ("plane-p-mca-to-grid", "square", 2),
     ("plane-s-grid-to-mca", "square", 1),
     ("plane-s-mca-to-grid", "square", 1),
+    ("plane-s-grid-to-mca", "hex", 1),
+    ("plane-s-mca-to-grid", "hex", 1),
     ("plane-s-grid-to-mca", "hex", 2),
 ]
 
@@ -96,12 +107,15 @@ def test_plane_wave_crosses_unchanged_with_the_corrected_grid_mass(name):
 
 
 def test_interface_error_falls_with_automaton_size():
-    """The residual reflection and transmission error is discretisation error: halving
-    the automata (pitch / size = 2) at least halves both for the S wave in hex packing,
-    the hardest configuration. Both runs take one common step (``mca.substeps=1``), so
-    that only the spatial discretisation changes (measured: R 0.72% -> 0.35%, T 2.6% ->
-    0.45%; the sub-stepped run of the table above gives R 0.37%, T 0.40%)."""
+    """The residual reflection is discretisation error of the line: halving the automata
+    (pitch / size = 2) at least halves it for the S wave in hex packing, the hardest
+    configuration, and the transmitted misfit falls too. Both runs take one common step
+    (``mca.substeps=1``), so that only the spatial discretisation changes (measured: R
+    0.72% -> 0.35%, T 0.60-0.66% -> 0.40-0.60%). The transmitted misfit no longer halves:
+    at equal size it is now mostly amplitude (0.5%), and 50 m behind the line the
+    half-size automata's own dispersion enters (they run ahead of the grid by 1.4 us/m;
+    the line's own time shift is 20-30 us at equal size, 0-5 us at half size)."""
     r1, t1 = crossing_metrics("plane-s-grid-to-mca", "hex", 1)
     r2, t2 = crossing_metrics("plane-s-grid-to-mca", "hex", 2, ("mca.substeps=1",))
     assert max(r2.values()) < 0.5 * max(r1.values())
-    assert max(t2.values()) < 0.5 * max(t1.values())
+    assert max(t2.values()) < max(t1.values())
