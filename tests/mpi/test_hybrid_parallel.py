@@ -45,6 +45,17 @@ def test_hybrid_rank_count_invariance(serial, nranks, placement, tmp_path):
         assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement})"
 
 
+def test_hexagonal_receivers_rank_count_invariance(tmp_path):
+    """Hexagonal automata on three strips (split placement, 4 ranks): the surface
+    receivers at the strips' edges (x = 400 and 800 m) read the lattice interpolant from
+    owned and ghost automata, with the same ids and weights as on one rank."""
+    hexa = ["--set", "mca.packing=hex", "--set", "output.snapshot_interval=1.0"]
+    ref = run(1, tmp_path / "serial", "auto", hexa)
+    got = run(4, tmp_path / "split", "split", hexa)
+    assert np.abs(ref["receivers"]).max() > 0
+    assert np.array_equal(got["receivers"], ref["receivers"])
+
+
 @pytest.fixture(scope="module")
 def serial_substeps(tmp_path_factory):
     return run(1, tmp_path_factory.mktemp("serial_sub"), "auto", SUBSTEPS)

@@ -11,7 +11,7 @@ Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``):
   200 m and more from the source the grid-side traces differ from the pure-grid run
   (peak ratio and normalised L2) by no more than the pure-automata run differs from the
   pure grid in its own radiation 200 m from the source, plus 1%. Measured: square 1.9%
-  against 4.0%, hex 9.5% against 10.8% (the hexagonal packing's free surface answers
+  against 3.4%, hex 9.5% against 12.1% (the hexagonal packing's free surface answers
   a point load more softly);
 * the surface seismograms match the analytic solution as well as the pure runs do,
   5 to 9 wavelengths from the source: the misfit exceeds that of the pure run of the
@@ -20,8 +20,10 @@ Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``):
 * the velocity field at t = 0.45 s is as mirror-symmetric as the two methods allow: its
   mirror error exceeds the mirror error between the pure-grid field on the left and the
   pure-automata field on the right by at most the radiation allowance (measured square
-  0.100 against 0.103, hex 0.509 against 0.479; the hexagonal lattice is itself 6%
-  asymmetric about the source line, its rows being offset by a quarter cell). The absolute asymmetry at 23 cells per
+  0.100 against 0.103, hex 0.494 against 0.464; the pure hexagonal field is itself
+  0.7% asymmetric about the source line, its rows being offset by a quarter cell; it
+  read 6% while automata receivers took a kernel average whose centroid lay off the
+  point). The absolute asymmetry at 23 cells per
   S wavelength is the difference in numerical dispersion of the two methods, not the
   matching line; it falls with refinement.
 
