@@ -839,9 +839,10 @@ class MCASolver:
         field at its own position; a point on a centre reads that automaton. The lattice
         is the initial one (receivers move with the material, as on the grid), so the
         stencil depends on nothing but the ids: the same on any number of ranks and
-        after a restart. Where a stencil automaton is not held locally (it moved away
-        after fracture) the weights are renormalised over the others. A lattice of one
-        row or column falls back to the kernel average of
+        after a restart. Where a weighted stencil automaton is not held locally (it
+        moved away after fracture) the weights are renormalised over the others; in an
+        intact lattice the stencil of a point this rank owns lies within its ghost band.
+        A lattice of one row or column falls back to the kernel average of
         :func:`.kernels.sample_weights`. The stencil is cached until the local indices
         change at the next neighbour search.
         """
@@ -855,7 +856,7 @@ class MCASolver:
                                                pts[:, 0], pts[:, 1])
                 li = self._lookup(np.maximum(gid, 0)) if self.n_tot else np.full(gid.shape, -1)
                 idx = np.where((gid >= 0) & (li >= 0) & (li < self.n_tot), li, -1).astype(np.int64)
-                missing = np.nonzero(((gid >= 0) & (idx < 0)).any(axis=1))[0]
+                missing = np.nonzero(((gid >= 0) & (idx < 0) & (w != 0.0)).any(axis=1))[0]
                 if missing.size:
                     w[missing] = np.where(idx[missing] >= 0, w[missing], 0.0)
                     tot = w[missing].sum(axis=1)
