@@ -18,12 +18,13 @@ is the grid above.
 Measured (2-core Xeon VM, this version), reflected R / transmitted T: P, square, both
 ways 0.24% / 0.14%; S, square, both ways 0.43% / 1.1%; P, hex,
 grid to MCA 0.21% / 0.07%, MCA to grid 0.21% / 0.14%; S, hex, grid to MCA 0.43% /
-0.62%, MCA to grid 0.44% / 0.15%; P, hex, half the pitch, 0.18% / 0.11%; with the
+0.62%, MCA to grid 0.44% / 0.15%; half the pitch, two sub-steps: P, square, 0.10% /
+0.12%, P, hex, 0.10% / 0.10%; with the
 grid's corrected mass (``grid.mass = "corrected"``), P grid to MCA 0.22% / 0.18%, S MCA
 to grid 0.37% / 0.96%. (The hexagonal T were 0.9%, 1.8% and 1.4% while automata
 receivers read a kernel average whose centroid lay off the receiver; they now read the
-lattice interpolant, exact for linear fields.) Sub-steps are not built for horizontal lines: automata
-smaller than the pitch take the common step there (``mca.substeps = 0`` means 1).
+lattice interpolant, exact for linear fields.) Automata smaller than the pitch take
+``dx / d`` sub-steps there too, with the grid's two node rows next to the line.
 """
 import numpy as np
 import pytest

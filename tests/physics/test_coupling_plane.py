@@ -29,14 +29,14 @@ Measured (2-core Xeon VM, this version), reflected R / transmitted T at 25 and 5
 equal size: P, square, R 0.24%, T 0.10-0.14% (both directions); P, hex, grid to MCA
 R 0.23%, T 0.10-0.12%, MCA to grid R 0.27%, T 0.08%; S, square, R 0.43%, T 1.0-1.1%
 (both directions); S, hex, grid to MCA R 0.72%, T 0.60-0.66%, MCA to grid R 0.70%,
-T 0.65-0.76%. Half the pitch, 2 sub-steps: P, square, grid to MCA R 0.19%, T 0.12-0.13%,
-MCA to grid R 0.19%, T 0.09-0.10%; P, hex, R 0.18%, T 0.11-0.13% and R 0.18%,
-T 0.07-0.08%; S, square, R 0.41%, T 0.52-0.70% and R 0.39%, T 0.48-0.64%; S, hex,
-R 0.37%, T 0.39-0.59% and R 0.37%, T 0.34-0.51% (the half-pitch MCA-to-grid and S
+T 0.65-0.76%. Half the pitch, 2 sub-steps: P, square, grid to MCA R 0.10%, T 0.11-0.12%,
+MCA to grid R 0.10%, T 0.08-0.09%; P, hex, R 0.12%, T 0.11-0.13% and R 0.12%,
+T 0.06-0.07%; S, square, R 0.29%, T 0.51-0.69% and R 0.31%, T 0.47-0.63%; S, hex,
+R 0.37%, T 0.38-0.59% and R 0.36%, T 0.33-0.50% (the half-pitch MCA-to-grid and S
 cases by hand, 1-2 minutes each). At 50 m behind the line the half-pitch S misfits are
 mostly the two methods' own dispersion: alone, the automata run ahead of the grid by
 0.9 us/m (d = 5 m) and 1.4 us/m (d = 2.5 m) at 35 grid cells per S wavelength.
-A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.19%, T 0.14-0.16%.
+A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.10%, T 0.13-0.15%.
 With the grid's dispersion-corrected mass (``grid.mass = "corrected"``, square, equal
 size): P grid to MCA R 0.22%, T 0.11-0.18%; S MCA to grid R 0.37%, T 0.93-0.96%.
 """
