@@ -338,9 +338,13 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
     pairs before ``pend[i]`` are done, automaton i has all its shares and is finalised
     (its partners' rows were touched a column earlier, so they are still in cache).
     With ``uniform`` (:func:`uniform_material`) the shear moduli are not loaded per pair
-    (fewer bytes per column of automata to keep in cache; the same values).
+    and the bulk modulus not per automaton: the walk then reads no ``mat`` row (64 B per
+    automaton less from memory at sizes beyond the caches; the same values).
     """
     g0 = mat[0, 0] if uniform and mat.shape[0] > 0 else 0.0
+    # uniform: the bulk modulus of automaton 0 (equal to every automaton's): the mat rows
+    # (64 B each, one cache line) are then not streamed at all by this walk
+    k0 = mat[0, 1] if uniform and mat.shape[0] > 0 else 0.0
     for i in range(n_own):
         dth[i] = 0.0
     ic = 0
@@ -350,7 +354,7 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
             if alpha[ic] != 1.0:
                 d *= alpha[ic]
             dth[ic] = d
-            st5[ic, 4] += mat[ic, 1] * d
+            st5[ic, 4] += (k0 if uniform else mat[ic, 1]) * d
             for c in range(6):
                 sums[ic, c] = 0.0
             ic += 1
@@ -390,7 +394,7 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         if alpha[ic] != 1.0:
             d *= alpha[ic]
         dth[ic] = d
-        st5[ic, 4] += mat[ic, 1] * d
+        st5[ic, 4] += (k0 if uniform else mat[ic, 1]) * d
         for c in range(6):
             sums[ic, c] = 0.0
         ic += 1
@@ -491,6 +495,133 @@ def install_pair_sums(n_own, sums, S, q, qs_over_a, force, torque, st5):
         st5[i, 1] = szz
         st5[i, 2] = sums[i, 5] * qs_over_a
         st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+
+
+@njit(**_FUSED)
+def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, kin, extra, use_extra, mass,
+                     inertia, group, gvel, damp_idx, damp_eta, theta, xref):
+    """:func:`install_pair_sums`, the sources, :func:`advance_velocity` and
+    :func:`advance_position` in one pass over the owned automata (same results to the bit).
+
+    Used by :meth:`MCASolver.step` when the pair sums of the last elastic pair update are
+    valid: nothing can write the forces between the phases there, so the force of an
+    automaton goes from the pair sums straight into its velocity update and the
+    automaton arrays are streamed once per step instead of three times. Each automaton
+    does the arithmetic of the three kernels in their order; ``force`` and ``torque`` are
+    not stored (only the phase API, :meth:`MCASolver.compute_forces`, fills them).
+
+    Parameters
+    ----------
+    n_own : int
+    dt : float
+    sums : (n_own, 6) pair sums of :func:`pair_stress_sums`
+    S, q, qs_over_a : float
+        Contact length, half size and ``q S / A``, as for install_pair_sums.
+    st5 : (n_tot, 5) averaged stress, columns 0-3 written as install_pair_sums does
+    src_idx : (m,) int64
+        Owned automata loaded by a source, sorted (stably) by index.
+    src_val : (m, 2)
+        The source forces, for each automaton in the order of the solver's sources
+        (Force sources, then plane waves): added one by one, as compute_forces adds them.
+    kin : (n_tot, 5) x, z, vx, vz, omega (owned rows updated)
+    extra : (n_own, 2) coupling force
+    use_extra : bool
+        False when ``extra`` is known to be all +0.0: ``+ 0.0`` is added instead of the
+        loaded value (the same bits; 16 B per automaton not read).
+    mass, inertia : (n_own,)
+    group : (n_own,) int8 prescribed-velocity group (0 = free)
+    gvel : (ngroups, 2) group velocities at the half step
+    damp_idx : (nd,) int64
+        The automata with a non-zero damping rate, sorted; ``damp_eta`` (nd, 3) their
+        rates. All others have rates 0, for which :func:`advance_velocity` takes its
+        undamped branch; the (n, 3) rate array (zero away from absorbing strips) is not
+        streamed.
+    theta : (n_own,) rotation angle
+    xref : (n_own, 2) positions at the last neighbour search
+
+    Returns
+    -------
+    ke, kr : float
+        Time-centred kinetic energies, as advance_velocity returns them.
+    dmax : float
+        Largest squared move since the last search, as advance_position returns it.
+    """
+    ke = 0.0
+    kr = 0.0
+    dmax = 0.0
+    ns = src_idx.shape[0]
+    nd = damp_idx.shape[0]
+    cs = 0
+    cd = 0
+    qS = q * S
+    for i in range(n_own):
+        # install_pair_sums
+        fx = S * sums[i, 0]
+        fz = S * sums[i, 1]
+        tq = qS * sums[i, 2]
+        sxx = sums[i, 3] * qs_over_a
+        szz = sums[i, 4] * qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sums[i, 5] * qs_over_a
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+        # sources, in the order compute_forces adds them
+        while cs < ns and src_idx[cs] == i:
+            fx += src_val[cs, 0]
+            fz += src_val[cs, 1]
+            cs += 1
+        if use_extra:
+            fx += extra[i, 0]
+            fz += extra[i, 1]
+        else:
+            fx += 0.0
+            fz += 0.0
+        # advance_velocity
+        damped = cd < nd and damp_idx[cd] == i
+        e = cd
+        if damped:
+            cd += 1
+        vx0 = kin[i, 2]
+        vz0 = kin[i, 3]
+        w0 = kin[i, 4]
+        g = group[i]
+        if g > 0:
+            vx = gvel[g, 0]
+            vz = gvel[g, 1]
+            w = 0.0
+        else:
+            hx = 0.0
+            hz = 0.0
+            hr = 0.0
+            if damped:
+                hx = 0.5 * dt * damp_eta[e, 0]
+                hz = 0.5 * dt * damp_eta[e, 1]
+                hr = 0.5 * dt * damp_eta[e, 2]
+            if hx == 0.0 and hz == 0.0 and hr == 0.0:
+                vx = vx0 + dt * fx / mass[i]
+                vz = vz0 + dt * fz / mass[i]
+                w = w0 + dt * tq / inertia[i]
+            else:
+                vx = ((1.0 - hx) * vx0 + dt * fx / mass[i]) / (1.0 + hx)
+                vz = ((1.0 - hz) * vz0 + dt * fz / mass[i]) / (1.0 + hz)
+                w = ((1.0 - hr) * w0 + dt * tq / inertia[i]) / (1.0 + hr)
+        ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
+        kr += 0.5 * inertia[i] * w0 * w
+        kin[i, 2] = vx
+        kin[i, 3] = vz
+        kin[i, 4] = w
+        # advance_position
+        x = kin[i, 0] + dt * vx
+        z = kin[i, 1] + dt * vz
+        kin[i, 0] = x
+        kin[i, 1] = z
+        theta[i] += dt * w
+        dx = x - xref[i, 0]
+        dz = z - xref[i, 1]
+        d2 = dx * dx + dz * dz
+        if d2 > dmax:
+            dmax = d2
+    return ke, kr, dmax
 
 
 @njit(cache=True)

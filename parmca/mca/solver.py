@@ -281,6 +281,14 @@ class MCASolver:
         self.n_own = order.size
         self.force = np.zeros((self.n_own, 2))
         self.torque = np.zeros(self.n_own)
+        # the damped automata and their rates, for the fused step (the full (n, 3) rate
+        # array is zero away from absorbing strips: not streamed there)
+        self._damp_idx = np.nonzero(np.any(self._eta != 0.0, axis=1))[0].astype(np.int64)
+        self._damp_eta = np.ascontiguousarray(self._eta[self._damp_idx])
+        # extra_force is read by the fused step only once it may be non-zero (handed out
+        # through the property, or non-zero / negative zero in migrated or restored rows)
+        self._extra_used = getattr(self, "_extra_used", False) or bool(
+            np.any(self._extra != 0.0) or np.any(np.signbit(self._extra)))
 
     def _empty_pairs(self):
         self._pa = np.zeros(0, np.int32)
@@ -578,6 +586,7 @@ class MCASolver:
     @property
     def extra_force(self):
         """(n_own, 2) extra force added in advance_velocity (coupling hook)."""
+        self._extra_used = True  # from now on the fused step reads it
         return self._extra
 
     @property
@@ -771,11 +780,65 @@ class MCASolver:
             self._broken_log.append(np.column_stack([self._pgid[p[mine]], np.full(mine.sum(), self.steps)]))
 
     def step(self, dt, t):
-        """One full step from t_n = t to t_n + dt (the four phases in order)."""
-        self.compute_forces(t)
-        self.advance_velocity(dt)
-        self.advance_position(dt)
+        """One full step from t_n = t to t_n + dt (the four phases in order).
+
+        When the pair sums of the last elastic :meth:`update_pairs` are valid (every
+        elastic step but the first and those after a neighbour search), the first three
+        phases run as one pass over the automata (:func:`.kernels.advance_automata`):
+        nothing can act between them here, and the results are those of the phases to
+        the bit. ``force`` and ``torque`` are then not filled; the phase API
+        (:meth:`compute_forces` ...) does fill them, for couplings that add to them.
+        """
+        if not self._sums_valid:
+            self.compute_forces(t)
+            self.advance_velocity(dt)
+            self.advance_position(dt)
+            self.update_pairs(dt)
+            return
+        g = self.geo
+        self._t = t
+        src_idx, src_val = self._source_terms(t)
+        gv = self._group_velocities(t + 0.5 * dt)
+        self._ke_c, self._kr_c, self._dmax2 = K.advance_automata(
+            self.n_own, dt, self._sums, g.contact, g.q, g.q * g.contact / g.area, self._st5, src_idx, src_val,
+            self._kin, self._extra, self._extra_used, self._mass, self._inertia, self._group, gv, self._damp_idx,
+            self._damp_eta, self._theta, self._xref)
+        self._sums_valid = False
+        # as compute_forces does after the install (independent of the velocities)
+        if self._sidx.size:
+            K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
+                             g.q * g.contact / g.area, self._st5, self._cinv)
+        if self.track_energy:
+            self._plan.exchange(self._st5)
+            self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
+                                          self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
         self.update_pairs(dt)
+
+    def _source_terms(self, t):
+        """The source forces at ``t`` as (index, value) lists for :func:`.kernels.advance_automata`.
+
+        The values are computed with the expressions of :meth:`compute_forces`; a stable
+        sort by automaton keeps, for each automaton, the order in which compute_forces
+        adds them (Force sources, then plane waves). A few entries per source: the
+        Python loop is over sources, not automata.
+        """
+        idx, val = [], []
+        for f, (li, w) in zip(self._forces, self._src_local):
+            if li.size:
+                amp = f.magnitude * float(f.stf(t))
+                idx.append(li)
+                val.append(np.column_stack([amp * f.direction[0] * w, amp * f.direction[1] * w]))
+        for pw, (li, L, direction) in zip(self._plane_waves, self._plane_local):
+            if li.size:
+                amp = pw.magnitude * float(pw.stf(t))
+                idx.append(li)
+                val.append(np.column_stack([amp * direction[0] * L, amp * direction[1] * L]))
+        if not idx:
+            return np.zeros(0, np.int64), np.zeros((0, 2))
+        idx = np.concatenate(idx).astype(np.int64)
+        val = np.concatenate(val)
+        o = np.argsort(idx, kind="stable")
+        return np.ascontiguousarray(idx[o]), np.ascontiguousarray(val[o])
 
     # ------------------------------------------------------------------ diagnostics
     def _sum(self, v):
