@@ -4,7 +4,10 @@ usage:  python benchmarks/bench_mca.py [--sizes 1e4,1e5,1e6] [--steps 20]
         mpirun -n 2 python -m mpi4py benchmarks/bench_mca.py --sizes 1e6
 With more than one rank each case is first run by rank 0 alone (COMM_SELF, the others
 waiting), then by all ranks, and the parallel efficiency
-``rate(P ranks) / rate(1 rank)`` (per core) is reported. Also: cost of one neighbour
+``rate(P ranks) / rate(1 rank)`` (per core) is reported. Steps are timed through
+``MCASolver.step`` (the path a run takes). Also: ns per automaton-update, the log-log
+slope of the step time against the number of automata (1 = linear cost, with two or
+more sizes), the cost of one neighbour
 search with migration (``_rebuild``), bytes per automaton (all per-automaton and
 per-pair arrays incl. ghosts and the CSR, divided by owned automata). Prints a
 markdown table.
@@ -38,30 +41,21 @@ def nbytes(s):
 
 
 def time_steps(s, steps):
+    """Mean wall time of ``s.step`` (the path a run takes: fused automaton pass)."""
     dt = s.stable_dt(0.9)
-    s.step(dt, 0.0)  # warm-up (compilation)
+    s.step(dt, 0.0)  # warm-up: compilation of the first step (pair forces) ...
+    s.step(dt, dt)  # ... and of the next ones (fused automaton pass)
     s.comm.Barrier()
-    ph = {"forces": 0.0, "advance": 0.0, "update": 0.0}
     t0 = time.perf_counter()
     for k in range(steps):
-        a = time.perf_counter()
-        s.compute_forces(k * dt)
-        b = time.perf_counter()
-        s.advance_velocity(dt)
-        s.advance_position(dt)
-        c = time.perf_counter()
-        s.update_pairs(dt)
-        ph["forces"] += b - a
-        ph["advance"] += c - b
-        ph["update"] += time.perf_counter() - c
+        s.step(dt, (k + 2) * dt)
     s.comm.Barrier()
-    el = time.perf_counter() - t0
-    return el / steps, {k: v / steps for k, v in ph.items()}
+    return (time.perf_counter() - t0) / steps
 
 
 def bench(comm, packing, n, steps):
     s = build(comm, packing, n)
-    t_step, ph = time_steps(s, steps)
+    t_step = time_steps(s, steps)
     comm.Barrier()
     t0 = time.perf_counter()
     s._rebuild()
@@ -71,7 +65,7 @@ def bench(comm, packing, n, steps):
     b = comm.allreduce(nbytes(s)) / n_all
     rate = n_all / t_step / comm.Get_size()
     return dict(packing=packing, n=n_all, ranks=comm.Get_size(), t_step=t_step, rate=rate, rebuild=t_rb,
-                bytes=b, pairs=npairs / n_all, **ph)
+                bytes=b, pairs=npairs / n_all)
 
 
 def main():
@@ -98,15 +92,22 @@ def main():
                 rp["eff"] = rp["rate"] / r1["rate"]
             rows.append(rp)
     if rank == 0:
-        print("| packing | automata | ranks | pairs/aut | step (ms) | forces / advance / update (ms) | "
+        print("| packing | automata | ranks | pairs/aut | step (ms) | ns per aut-update | "
               "M aut-updates/s/core | search+migration (ms) | bytes/aut | par. eff. |")
         print("|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
             eff = f"{100 * r['eff']:.0f}%" if "eff" in r else "-"
             print(f"| {r['packing']} | {r['n']} | {r['ranks']} | {r['pairs']:.2f} | {1e3 * r['t_step']:.2f} | "
-                  f"{1e3 * r['forces']:.2f} / {1e3 * r['advance']:.2f} / {1e3 * r['update']:.2f} | "
+                  f"{1e9 * r['t_step'] * r['ranks'] / r['n']:.1f} | "
                   f"{r['rate'] / 1e6:.2f} | {1e3 * r['rebuild']:.0f} | {r['bytes']:.0f} | {eff} |")
-
+        # scaling: log-log slope of the cost per step against the number of automata
+        # (1 = linear), least squares over the sizes of each packing at this rank count
+        for packing in a.packings.split(","):
+            rs = [r for r in rows if r["packing"] == packing and r["ranks"] == size]
+            if len(rs) > 1:
+                lx = np.log([r["n"] for r in rs])
+                ly = np.log([r["t_step"] for r in rs])
+                print(f"{packing}: log-log slope of step time vs automata = {np.polyfit(lx, ly, 1)[0]:.3f}")
 
 if __name__ == "__main__":
     main()
