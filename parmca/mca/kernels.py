@@ -320,6 +320,18 @@ def pair_cursor(n_own, npairs, gid, pa, pend):
         pend[i] = p
 
 
+@njit(cache=True)
+def first_pairs(n_own, ptr, ent, pfirst):
+    """``pfirst[i]`` = the first pair (in pair order) of owned automaton i, -1 if it has
+    none: the pair of its first CSR entry (entries are in pair order)."""
+    for i in range(n_own):
+        if ptr[i] < ptr[i + 1]:
+            c = ent[ptr[i]]
+            pfirst[i] = c if c >= 0 else -c - 1
+        else:
+            pfirst[i] = -1
+
+
 #: the fused kernels use IEEE division (no Python zero-division check per division; a
 #: zero distance gives inf/nan, caught at the next neighbour search, where the plain
 #: kernels raised ZeroDivisionError)
@@ -328,9 +340,9 @@ _FUSED = dict(cache=True, error_model="numpy")
 
 @njit(**_FUSED)
 def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, pstate, mat, q, dt, s_over_a,
-                           two_q, alpha, dth, st5, sums, uniform):
+                           two_q, alpha, dth, st5, uniform, pfirst):
     """:func:`pair_kinematics` and :func:`mean_strain` in one walk over the pairs (same
-    results to the bit), and ``sums[:n_own] = 0`` for :func:`pair_stress_sums`.
+    results to the bit).
 
     Each pair adds its share ``dr G_o/(G_i + G_o)`` to the strain sum of each owned end.
     Pairs are stored in (gid_a, gid_b) order, so every automaton receives its shares in
@@ -340,26 +352,30 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
     With ``uniform`` (:func:`uniform_material`) the shear moduli are not loaded per pair
     and the bulk modulus not per automaton: the walk then reads no ``mat`` row (64 B per
     automaton less from memory at sizes beyond the caches; the same values).
+
+    ``pfirst[i]`` (:func:`first_pairs`) is the first pair of owned automaton i (-1:
+    none): its strain sum is set to zero there, in the walk, instead of in a pass of its
+    own before it (the same sums: every share is added after the zero, in pair order).
     """
     g0 = mat[0, 0] if uniform and mat.shape[0] > 0 else 0.0
     # uniform: the bulk modulus of automaton 0 (equal to every automaton's): the mat rows
     # (64 B each, one cache line) are then not streamed at all by this walk
     k0 = mat[0, 1] if uniform and mat.shape[0] > 0 else 0.0
-    for i in range(n_own):
-        dth[i] = 0.0
     ic = 0
     for p in range(npairs):
         while ic < n_own and pend[ic] <= p:
-            d = s_over_a * dth[ic]
+            d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
             if alpha[ic] != 1.0:
                 d *= alpha[ic]
             dth[ic] = d
             st5[ic, 4] += (k0 if uniform else mat[ic, 1]) * d
-            for c in range(6):
-                sums[ic, c] = 0.0
             ic += 1
         a = pa[p]
         b = pb[p]
+        if a < n_own and pfirst[a] == p:
+            dth[a] = 0.0
+        if b < n_own and pfirst[b] == p:
+            dth[b] = 0.0
         dx = kin[b, 0] - kin[a, 0]
         dz = kin[b, 1] - kin[a, 1]
         r = math.sqrt(dx * dx + dz * dz)
@@ -390,13 +406,11 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
             if b < n_own:
                 dth[b] += dr * ga / (gb + ga)
     while ic < n_own:
-        d = s_over_a * dth[ic]
+        d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
         if alpha[ic] != 1.0:
             d *= alpha[ic]
         dth[ic] = d
         st5[ic, 4] += (k0 if uniform else mat[ic, 1]) * d
-        for c in range(6):
-            sums[ic, c] = 0.0
         ic += 1
 
 
@@ -411,9 +425,14 @@ def uniform_material(n_tot, mat):
 
 @njit(**_FUSED)
 def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, q, two_q, psig, ptau, sums,
-                     uniform):
+                     uniform, pfirst):
     """:func:`pair_stress` and the pair sums of :func:`pair_forces` in one walk (same
-    results to the bit; ``sums`` zeroed by :func:`kinematics_mean_strain`).
+    results to the bit).
+
+    The first pair of an automaton (``pfirst``, :func:`first_pairs`) stores
+    ``0.0 + contribution`` (exactly what adding it to a zeroed row gives, -0.0 included)
+    instead of adding to the row: the rows need no zeroing pass (the rows of automata
+    without pairs are zero from the allocation and never written).
 
     Each pair's response and its contributions (force along n and t, torque, averaged
     stress) are computed once and added to both owned ends (the b-end with the force
@@ -466,19 +485,35 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
         szz = s * nz * nz + t * nx * nz
         sxz = s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
         if a < n_own:
-            sums[a, 0] += fx
-            sums[a, 1] += fz
-            sums[a, 2] += t
-            sums[a, 3] += sxx
-            sums[a, 4] += szz
-            sums[a, 5] += sxz
+            if pfirst[a] == p:
+                sums[a, 0] = 0.0 + fx
+                sums[a, 1] = 0.0 + fz
+                sums[a, 2] = 0.0 + t
+                sums[a, 3] = 0.0 + sxx
+                sums[a, 4] = 0.0 + szz
+                sums[a, 5] = 0.0 + sxz
+            else:
+                sums[a, 0] += fx
+                sums[a, 1] += fz
+                sums[a, 2] += t
+                sums[a, 3] += sxx
+                sums[a, 4] += szz
+                sums[a, 5] += sxz
         if b < n_own:
-            sums[b, 0] += -fx
-            sums[b, 1] += -fz
-            sums[b, 2] += t
-            sums[b, 3] += sxx
-            sums[b, 4] += szz
-            sums[b, 5] += sxz
+            if pfirst[b] == p:
+                sums[b, 0] = 0.0 + -fx
+                sums[b, 1] = 0.0 + -fz
+                sums[b, 2] = 0.0 + t
+                sums[b, 3] = 0.0 + sxx
+                sums[b, 4] = 0.0 + szz
+                sums[b, 5] = 0.0 + sxz
+            else:
+                sums[b, 0] += -fx
+                sums[b, 1] += -fz
+                sums[b, 2] += t
+                sums[b, 3] += sxx
+                sums[b, 4] += szz
+                sums[b, 5] += sxz
 
 
 @njit(**_FUSED)

@@ -532,7 +532,9 @@ class MCASolver:
         # pair cursor of the fused kernels, pair sums handed from update_pairs to compute_forces
         self._pend = np.empty(n_own, np.int32)
         K.pair_cursor(n_own, npairs, self._gid, self._pa, self._pend)
-        self._sums = np.empty((n_own, 6))
+        self._pfirst = np.empty(n_own, np.int32)
+        K.first_pairs(n_own, self._ptr, self._ent, self._pfirst)
+        self._sums = np.zeros((n_own, 6))
         self._sums_valid = False
         self._uniform = bool(K.uniform_material(self.n_tot, self._mat))
         self._map_loads()
@@ -737,7 +739,7 @@ class MCASolver:
         self._sums_valid = False
         K.kinematics_mean_strain(self.n_own, self._npairs, self._pend, self._pa, self._pb, self._kin, self._pn,
                                  self._pr, self._pdr, self._pdl, self._pstate, self._mat, g.q, dt, g.contact / g.area,
-                                 two_q, self._alpha, self._dth, self._st5, self._sums, self._uniform)
+                                 two_q, self._alpha, self._dth, self._st5, self._uniform, self._pfirst)
         if self.interface is not None:
             # matching-line contacts add their share to the volumetric strain of the
             # interfacial automata before the pair responses use it
@@ -748,7 +750,7 @@ class MCASolver:
             # next compute_forces (nothing changes the pair state in between)
             K.pair_stress_sums(self.n_own, self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr,
                                self._pstate, self._pn, self._mat, self._dth, g.q, two_q, self._psig, self._ptau,
-                               self._sums, self._uniform)
+                               self._sums, self._uniform, self._pfirst)
             self._sums_valid = True
         else:
             K.pair_stress(self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr, self._pstate, self._mat,

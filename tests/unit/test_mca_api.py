@@ -147,7 +147,7 @@ def test_fused_pair_walk_is_the_reference_formulas_to_the_bit(packing):
                   g.contact / g.area, 2.0 * g.q, s._alpha, ref["_dth"], ref["_st5"])
     K.kinematics_mean_strain(s.n_own, s._npairs, s._pend, s._pa, s._pb, s._kin, s._pn, s._pr, s._pdr, s._pdl,
                              s._pstate, s._mat, g.q, dt, g.contact / g.area, 2.0 * g.q, s._alpha, s._dth, s._st5,
-                             s._sums, s._uniform)
+                             s._uniform, s._pfirst)
     assert np.abs(ref["_pdr"]).max() > 0 and np.abs(ref["_dth"][:s.n_own]).max() > 0
     for k, v in ref.items():
         got = getattr(s, k)
