@@ -22,6 +22,14 @@ CSR      ``ptr`` (n_own+1), ``ent``: entry ``c >= 0`` is pair c seen from its a-
          pair_kinematics and mean_strain (the reference formulas, which the solver no
          longer calls; tests/unit/test_mca_api.py checks the fused walk against them
          to the bit).
+``pfirst`` (n_own,)  first pair of each owned automaton (:func:`first_pairs`): the fused
+         walks start an automaton's sums there instead of zeroing them in a pass of
+         their own.
+
+Elastic step of :meth:`MCASolver.step`: the two fused pair walks, then ONE pass over the
+automata, :func:`advance_automata` (pair-sum install, sources, velocity, position),
+instead of install_pair_sums, advance_velocity and advance_position; the phase API
+(which couplings use to add forces in between) keeps these three.
 """
 from __future__ import annotations
 
@@ -396,15 +404,19 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         pn[p, 1] = nz
         if pstate[p] == 1 or r < two_q:
             if uniform:
-                ga = g0
-                gb = g0
+                # both shares are dr * g0 / (g0 + g0): one division, not two
+                sh = dr * g0 / (g0 + g0)
+                if a < n_own:
+                    dth[a] += sh
+                if b < n_own:
+                    dth[b] += sh
             else:
                 ga = mat[a, 0]
                 gb = mat[b, 0]
-            if a < n_own:
-                dth[a] += dr * gb / (ga + gb)
-            if b < n_own:
-                dth[b] += dr * ga / (gb + ga)
+                if a < n_own:
+                    dth[a] += dr * gb / (ga + gb)
+                if b < n_own:
+                    dth[b] += dr * ga / (gb + ga)
     while ic < n_own:
         d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
         if alpha[ic] != 1.0:
