@@ -22,6 +22,14 @@ CSR      ``ptr`` (n_own+1), ``ent``: entry ``c >= 0`` is pair c seen from its a-
          pair_kinematics and mean_strain (the reference formulas, which the solver no
          longer calls; tests/unit/test_mca_api.py checks the fused walk against them
          to the bit).
+``pfirst`` (n_own,)  first pair of each owned automaton (:func:`first_pairs`): the fused
+         walks start an automaton's sums there instead of zeroing them in a pass of
+         their own.
+
+Elastic step of :meth:`MCASolver.step`: the two fused pair walks, then ONE pass over the
+automata, :func:`advance_automata` (pair-sum install, sources, velocity, position),
+instead of install_pair_sums, advance_velocity and advance_position; the phase API
+(which couplings use to add forces in between) keeps these three.
 """
 from __future__ import annotations
 
@@ -320,6 +328,18 @@ def pair_cursor(n_own, npairs, gid, pa, pend):
         pend[i] = p
 
 
+@njit(cache=True)
+def first_pairs(n_own, ptr, ent, pfirst):
+    """``pfirst[i]`` = the first pair (in pair order) of owned automaton i, -1 if it has
+    none: the pair of its first CSR entry (entries are in pair order)."""
+    for i in range(n_own):
+        if ptr[i] < ptr[i + 1]:
+            c = ent[ptr[i]]
+            pfirst[i] = c if c >= 0 else -c - 1
+        else:
+            pfirst[i] = -1
+
+
 #: the fused kernels use IEEE division (no Python zero-division check per division; a
 #: zero distance gives inf/nan, caught at the next neighbour search, where the plain
 #: kernels raised ZeroDivisionError)
@@ -328,9 +348,9 @@ _FUSED = dict(cache=True, error_model="numpy")
 
 @njit(**_FUSED)
 def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, pstate, mat, q, dt, s_over_a,
-                           two_q, alpha, dth, st5, sums, uniform):
+                           two_q, alpha, dth, st5, uniform, pfirst):
     """:func:`pair_kinematics` and :func:`mean_strain` in one walk over the pairs (same
-    results to the bit), and ``sums[:n_own] = 0`` for :func:`pair_stress_sums`.
+    results to the bit).
 
     Each pair adds its share ``dr G_o/(G_i + G_o)`` to the strain sum of each owned end.
     Pairs are stored in (gid_a, gid_b) order, so every automaton receives its shares in
@@ -338,24 +358,32 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
     pairs before ``pend[i]`` are done, automaton i has all its shares and is finalised
     (its partners' rows were touched a column earlier, so they are still in cache).
     With ``uniform`` (:func:`uniform_material`) the shear moduli are not loaded per pair
-    (fewer bytes per column of automata to keep in cache; the same values).
+    and the bulk modulus not per automaton: the walk then reads no ``mat`` row (64 B per
+    automaton less from memory at sizes beyond the caches; the same values).
+
+    ``pfirst[i]`` (:func:`first_pairs`) is the first pair of owned automaton i (-1:
+    none): its strain sum is set to zero there, in the walk, instead of in a pass of its
+    own before it (the same sums: every share is added after the zero, in pair order).
     """
     g0 = mat[0, 0] if uniform and mat.shape[0] > 0 else 0.0
-    for i in range(n_own):
-        dth[i] = 0.0
+    # uniform: the bulk modulus of automaton 0 (equal to every automaton's): the mat rows
+    # (64 B each, one cache line) are then not streamed at all by this walk
+    k0 = mat[0, 1] if uniform and mat.shape[0] > 0 else 0.0
     ic = 0
     for p in range(npairs):
         while ic < n_own and pend[ic] <= p:
-            d = s_over_a * dth[ic]
+            d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
             if alpha[ic] != 1.0:
                 d *= alpha[ic]
             dth[ic] = d
-            st5[ic, 4] += mat[ic, 1] * d
-            for c in range(6):
-                sums[ic, c] = 0.0
+            st5[ic, 4] += (k0 if uniform else mat[ic, 1]) * d
             ic += 1
         a = pa[p]
         b = pb[p]
+        if a < n_own and pfirst[a] == p:
+            dth[a] = 0.0
+        if b < n_own and pfirst[b] == p:
+            dth[b] = 0.0
         dx = kin[b, 0] - kin[a, 0]
         dz = kin[b, 1] - kin[a, 1]
         r = math.sqrt(dx * dx + dz * dz)
@@ -376,23 +404,25 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         pn[p, 1] = nz
         if pstate[p] == 1 or r < two_q:
             if uniform:
-                ga = g0
-                gb = g0
+                # both shares are dr * g0 / (g0 + g0): one division, not two
+                sh = dr * g0 / (g0 + g0)
+                if a < n_own:
+                    dth[a] += sh
+                if b < n_own:
+                    dth[b] += sh
             else:
                 ga = mat[a, 0]
                 gb = mat[b, 0]
-            if a < n_own:
-                dth[a] += dr * gb / (ga + gb)
-            if b < n_own:
-                dth[b] += dr * ga / (gb + ga)
+                if a < n_own:
+                    dth[a] += dr * gb / (ga + gb)
+                if b < n_own:
+                    dth[b] += dr * ga / (gb + ga)
     while ic < n_own:
-        d = s_over_a * dth[ic]
+        d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
         if alpha[ic] != 1.0:
             d *= alpha[ic]
         dth[ic] = d
-        st5[ic, 4] += mat[ic, 1] * d
-        for c in range(6):
-            sums[ic, c] = 0.0
+        st5[ic, 4] += (k0 if uniform else mat[ic, 1]) * d
         ic += 1
 
 
@@ -407,9 +437,14 @@ def uniform_material(n_tot, mat):
 
 @njit(**_FUSED)
 def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, q, two_q, psig, ptau, sums,
-                     uniform):
+                     uniform, pfirst):
     """:func:`pair_stress` and the pair sums of :func:`pair_forces` in one walk (same
-    results to the bit; ``sums`` zeroed by :func:`kinematics_mean_strain`).
+    results to the bit).
+
+    The first pair of an automaton (``pfirst``, :func:`first_pairs`) stores
+    ``0.0 + contribution`` (exactly what adding it to a zeroed row gives, -0.0 included)
+    instead of adding to the row: the rows need no zeroing pass (the rows of automata
+    without pairs are zero from the allocation and never written).
 
     Each pair's response and its contributions (force along n and t, torque, averaged
     stress) are computed once and added to both owned ends (the b-end with the force
@@ -462,19 +497,35 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
         szz = s * nz * nz + t * nx * nz
         sxz = s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
         if a < n_own:
-            sums[a, 0] += fx
-            sums[a, 1] += fz
-            sums[a, 2] += t
-            sums[a, 3] += sxx
-            sums[a, 4] += szz
-            sums[a, 5] += sxz
+            if pfirst[a] == p:
+                sums[a, 0] = 0.0 + fx
+                sums[a, 1] = 0.0 + fz
+                sums[a, 2] = 0.0 + t
+                sums[a, 3] = 0.0 + sxx
+                sums[a, 4] = 0.0 + szz
+                sums[a, 5] = 0.0 + sxz
+            else:
+                sums[a, 0] += fx
+                sums[a, 1] += fz
+                sums[a, 2] += t
+                sums[a, 3] += sxx
+                sums[a, 4] += szz
+                sums[a, 5] += sxz
         if b < n_own:
-            sums[b, 0] += -fx
-            sums[b, 1] += -fz
-            sums[b, 2] += t
-            sums[b, 3] += sxx
-            sums[b, 4] += szz
-            sums[b, 5] += sxz
+            if pfirst[b] == p:
+                sums[b, 0] = 0.0 + -fx
+                sums[b, 1] = 0.0 + -fz
+                sums[b, 2] = 0.0 + t
+                sums[b, 3] = 0.0 + sxx
+                sums[b, 4] = 0.0 + szz
+                sums[b, 5] = 0.0 + sxz
+            else:
+                sums[b, 0] += -fx
+                sums[b, 1] += -fz
+                sums[b, 2] += t
+                sums[b, 3] += sxx
+                sums[b, 4] += szz
+                sums[b, 5] += sxz
 
 
 @njit(**_FUSED)
@@ -491,6 +542,133 @@ def install_pair_sums(n_own, sums, S, q, qs_over_a, force, torque, st5):
         st5[i, 1] = szz
         st5[i, 2] = sums[i, 5] * qs_over_a
         st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+
+
+@njit(**_FUSED)
+def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, kin, extra, use_extra, mass,
+                     inertia, group, gvel, damp_idx, damp_eta, theta, xref):
+    """:func:`install_pair_sums`, the sources, :func:`advance_velocity` and
+    :func:`advance_position` in one pass over the owned automata (same results to the bit).
+
+    Used by :meth:`MCASolver.step` when the pair sums of the last elastic pair update are
+    valid: nothing can write the forces between the phases there, so the force of an
+    automaton goes from the pair sums straight into its velocity update and the
+    automaton arrays are streamed once per step instead of three times. Each automaton
+    does the arithmetic of the three kernels in their order; ``force`` and ``torque`` are
+    not stored (only the phase API, :meth:`MCASolver.compute_forces`, fills them).
+
+    Parameters
+    ----------
+    n_own : int
+    dt : float
+    sums : (n_own, 6) pair sums of :func:`pair_stress_sums`
+    S, q, qs_over_a : float
+        Contact length, half size and ``q S / A``, as for install_pair_sums.
+    st5 : (n_tot, 5) averaged stress, columns 0-3 written as install_pair_sums does
+    src_idx : (m,) int64
+        Owned automata loaded by a source, sorted (stably) by index.
+    src_val : (m, 2)
+        The source forces, for each automaton in the order of the solver's sources
+        (Force sources, then plane waves): added one by one, as compute_forces adds them.
+    kin : (n_tot, 5) x, z, vx, vz, omega (owned rows updated)
+    extra : (n_own, 2) coupling force
+    use_extra : bool
+        False when ``extra`` is known to be all +0.0: ``+ 0.0`` is added instead of the
+        loaded value (the same bits; 16 B per automaton not read).
+    mass, inertia : (n_own,)
+    group : (n_own,) int8 prescribed-velocity group (0 = free)
+    gvel : (ngroups, 2) group velocities at the half step
+    damp_idx : (nd,) int64
+        The automata with a non-zero damping rate, sorted; ``damp_eta`` (nd, 3) their
+        rates. All others have rates 0, for which :func:`advance_velocity` takes its
+        undamped branch; the (n, 3) rate array (zero away from absorbing strips) is not
+        streamed.
+    theta : (n_own,) rotation angle
+    xref : (n_own, 2) positions at the last neighbour search
+
+    Returns
+    -------
+    ke, kr : float
+        Time-centred kinetic energies, as advance_velocity returns them.
+    dmax : float
+        Largest squared move since the last search, as advance_position returns it.
+    """
+    ke = 0.0
+    kr = 0.0
+    dmax = 0.0
+    ns = src_idx.shape[0]
+    nd = damp_idx.shape[0]
+    cs = 0
+    cd = 0
+    qS = q * S
+    for i in range(n_own):
+        # install_pair_sums
+        fx = S * sums[i, 0]
+        fz = S * sums[i, 1]
+        tq = qS * sums[i, 2]
+        sxx = sums[i, 3] * qs_over_a
+        szz = sums[i, 4] * qs_over_a
+        st5[i, 0] = sxx
+        st5[i, 1] = szz
+        st5[i, 2] = sums[i, 5] * qs_over_a
+        st5[i, 3] = 3.0 * st5[i, 4] - sxx - szz
+        # sources, in the order compute_forces adds them
+        while cs < ns and src_idx[cs] == i:
+            fx += src_val[cs, 0]
+            fz += src_val[cs, 1]
+            cs += 1
+        if use_extra:
+            fx += extra[i, 0]
+            fz += extra[i, 1]
+        else:
+            fx += 0.0
+            fz += 0.0
+        # advance_velocity
+        damped = cd < nd and damp_idx[cd] == i
+        e = cd
+        if damped:
+            cd += 1
+        vx0 = kin[i, 2]
+        vz0 = kin[i, 3]
+        w0 = kin[i, 4]
+        g = group[i]
+        if g > 0:
+            vx = gvel[g, 0]
+            vz = gvel[g, 1]
+            w = 0.0
+        else:
+            hx = 0.0
+            hz = 0.0
+            hr = 0.0
+            if damped:
+                hx = 0.5 * dt * damp_eta[e, 0]
+                hz = 0.5 * dt * damp_eta[e, 1]
+                hr = 0.5 * dt * damp_eta[e, 2]
+            if hx == 0.0 and hz == 0.0 and hr == 0.0:
+                vx = vx0 + dt * fx / mass[i]
+                vz = vz0 + dt * fz / mass[i]
+                w = w0 + dt * tq / inertia[i]
+            else:
+                vx = ((1.0 - hx) * vx0 + dt * fx / mass[i]) / (1.0 + hx)
+                vz = ((1.0 - hz) * vz0 + dt * fz / mass[i]) / (1.0 + hz)
+                w = ((1.0 - hr) * w0 + dt * tq / inertia[i]) / (1.0 + hr)
+        ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
+        kr += 0.5 * inertia[i] * w0 * w
+        kin[i, 2] = vx
+        kin[i, 3] = vz
+        kin[i, 4] = w
+        # advance_position
+        x = kin[i, 0] + dt * vx
+        z = kin[i, 1] + dt * vz
+        kin[i, 0] = x
+        kin[i, 1] = z
+        theta[i] += dt * w
+        dx = x - xref[i, 0]
+        dz = z - xref[i, 1]
+        d2 = dx * dx + dz * dz
+        if d2 > dmax:
+            dmax = d2
+    return ke, kr, dmax
 
 
 @njit(cache=True)
