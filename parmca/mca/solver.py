@@ -702,16 +702,10 @@ class MCASolver:
         if self._sidx.size:
             K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
                              g.q * g.contact / g.area, self._st5, self._cinv)
-        for f, (li, w) in zip(self._forces, self._src_local):
-            if li.size:
-                amp = f.magnitude * float(f.stf(t))
-                self.force[li, 0] += amp * f.direction[0] * w
-                self.force[li, 1] += amp * f.direction[1] * w
-        for pw, (li, L, direction) in zip(self._plane_waves, self._plane_local):
-            if li.size:
-                amp = pw.magnitude * float(pw.stf(t))
-                self.force[li, 0] += amp * direction[0] * L
-                self.force[li, 1] += amp * direction[1] * L
+        src_idx, src_val = self._source_terms(t)
+        if src_idx.size:
+            # unbuffered, in list order: each automaton adds its sources in their order
+            np.add.at(self.force, src_idx, src_val)
         if self.track_energy:
             self._plan.exchange(self._st5)  # ghosts' mean stress enters the pair energy
             self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
@@ -819,10 +813,10 @@ class MCASolver:
     def _source_terms(self, t):
         """The source forces at ``t`` as (index, value) lists for :func:`.kernels.advance_automata`.
 
-        The values are computed with the expressions of :meth:`compute_forces`; a stable
-        sort by automaton keeps, for each automaton, the order in which compute_forces
-        adds them (Force sources, then plane waves). A few entries per source: the
-        Python loop is over sources, not automata.
+        A stable sort by automaton keeps, for each automaton, the order of the sources
+        (Force sources, then plane waves), in which both :meth:`compute_forces` and the
+        fused step add them. A few entries per source: the Python loop is over sources,
+        not automata.
         """
         idx, val = [], []
         for f, (li, w) in zip(self._forces, self._src_local):
