@@ -269,25 +269,6 @@ def mean_strain(n_own, ptr, ent, pa, pb, pdr, pr, pstate, mat, s_over_a, two_q, 
         st5[i, 4] += mat[i, 1] * d
 
 
-@njit(cache=True, inline="always")
-def _pair_law(s, t, state, pr, p, two_q, mat, a, b):
-    """Trial response ``(s, t)`` of pair (a, b) -> its response: linked pairs (``state
-    == 1``) keep it; unlinked ones carry nothing when apart (``pr[p] >= 2q``), otherwise
-    compression only and ``|t| <= mu |s|``, mu the mean of the two frictions (distance
-    and frictions are read only here, so the walks load neither for linked pairs)."""
-    if state != 1:
-        if pr[p] >= two_q:
-            return 0.0, 0.0
-        if s > 0.0:
-            s = 0.0
-        lim = -0.5 * (mat[a, 6] + mat[b, 6]) * s
-        if t > lim:
-            t = lim
-        elif t < -lim:
-            t = -lim
-    return s, t
-
-
 @njit(cache=True)
 def pair_stress(npairs, pa, pb, pdr, pdl, pr, pstate, mat, dth, q, two_q, psig, ptau):
     """Many-body pair response, symmetric in the two automata (sigma_ij = sigma_ji).
@@ -306,7 +287,20 @@ def pair_stress(npairs, pa, pb, pdr, pdl, pr, pstate, mat, dth, q, two_q, psig, 
         gs = ga + gb
         k = 2.0 * ga * gb / (q * gs)
         ds = k * pdr[p] + (gb / gs) * mat[a, 2] * mat[a, 1] * dth[a] + (ga / gs) * mat[b, 2] * mat[b, 1] * dth[b]
-        s, t = _pair_law(psig[p] + ds, ptau[p] + k * pdl[p], pstate[p], pr, p, two_q, mat, a, b)
+        s = psig[p] + ds
+        t = ptau[p] + k * pdl[p]
+        if pstate[p] != 1:
+            if pr[p] >= two_q:
+                s = 0.0
+                t = 0.0
+            else:
+                if s > 0.0:
+                    s = 0.0
+                lim = -0.5 * (mat[a, 6] + mat[b, 6]) * s
+                if t > lim:
+                    t = lim
+                elif t < -lim:
+                    t = -lim
         psig[p] = s
         ptau[p] = t
 
@@ -479,7 +473,20 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
             gs = ga + gb
             k = 2.0 * ga * gb / (q * gs)
             ds = k * pdr[p] + (gb / gs) * mat[a, 2] * mat[a, 1] * dth[a] + (ga / gs) * mat[b, 2] * mat[b, 1] * dth[b]
-        s, t = _pair_law(psig[p] + ds, ptau[p] + k * pdl[p], pstate[p], pr, p, two_q, mat, a, b)
+        s = psig[p] + ds
+        t = ptau[p] + k * pdl[p]
+        if pstate[p] != 1:
+            if pr[p] >= two_q:
+                s = 0.0
+                t = 0.0
+            else:
+                if s > 0.0:
+                    s = 0.0
+                lim = -0.5 * (mat[a, 6] + mat[b, 6]) * s
+                if t > lim:
+                    t = lim
+                elif t < -lim:
+                    t = -lim
         psig[p] = s
         ptau[p] = t
         nx = pn[p, 0]
