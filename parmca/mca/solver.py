@@ -24,11 +24,14 @@ force tau_ij (Pa, TENSION POSITIVE), contact length S and q = d/2. Per step:
   ``W = sum_pairs S (p^2 + tau^2)/(2k) + sum_i D_i A sigma_mean_i^2/(2 K_i)``
   (p = sigma minus its mean-stress part); that is what :meth:`energies` reports as
   "elastic" (not accumulated work).
-* Free surface (``MCASpec.surface_correction``, off by default): automata with missing
-  lattice slots scale their volumetric strain by a factor ``alpha_i`` calibrated on
-  the uniform traction-free state (stored energy ``D A sigma_mean^2/(2 K alpha)``, still
-  conservative) and report ``sym(T M^-1)`` as averaged stress; slots filled by a
-  coupling (:meth:`register_interface_slots`) count as present. See :mod:`.surface`.
+* Free surface (``MCASpec.surface_correction``, off by default in the library, on by
+  default in case files): automata with missing lattice slots scale their volumetric
+  strain by a factor ``alpha_i`` calibrated on the uniform traction-free state (stored
+  energy ``D A sigma_mean^2/(2 K alpha)``, still conservative) and report
+  ``sym(T C)`` as averaged stress; on the hexagonal packing the linked pairs along a
+  free row also carry the missing slots' in-plane force (springs ``f k``, elastic
+  regions only). Slots filled by a coupling (:meth:`register_interface_slots`) count
+  as present. See :mod:`.surface`.
 * Plasticity (von Mises, automaton level), fracture (Drucker-Prager per pair) and
   unlinked contacts (compression only + Coulomb friction): see :mod:`.kernels`.
 
@@ -71,7 +74,7 @@ from mpi4py import MPI
 from . import kernels as K
 from .ghosts import GhostPlan
 from .packing import centres, geometry, interpolation_stencil
-from .surface import slot_index, surface_terms
+from .surface import membrane_factor, membrane_pairs, slot_index, surface_terms
 from .spec import MATERIAL_FIELDS, Force, MCASpec, PlaneWave, evaluate_material
 
 #: columns of the automaton migration record
@@ -477,7 +480,7 @@ class MCASolver:
         if self.spec.surface_correction:
             self._alpha, self._sidx, self._cinv = surface_terms(
                 self.spec.packing, self.geo, self.ncols, self.nrows, self._gid[:self.n_own],
-                self._mat[:self.n_own], self._interface_slots)
+                self._mat[:self.n_own], self._interface_slots, self.spec.boundaries, self.spec.coupled_sides)
         else:
             n = self.n_own
             self._alpha = np.ones(n)
@@ -539,6 +542,38 @@ class MCASolver:
         self._uniform = bool(K.uniform_material(self.n_tot, self._mat))
         self._map_loads()
         self._sample_cache = None
+        self._membrane_setup()
+
+    def _membrane_setup(self):
+        """Pairs along a corrected surface row and their spring factors (see :mod:`.surface`);
+        linked pairs of an elastic region, which stay linked."""
+        self._memb = np.zeros(0, np.int64)
+        self._memb_f = np.zeros(0)
+        if not self.spec.surface_correction or self._npairs == 0 or self._plastic or self._fracture:
+            # an elastic correction: with strength criteria the pairs keep the plain
+            # springs, whose stress the criteria compare with the material's strength
+            return
+        n = self._npairs
+        mask = membrane_pairs(self.spec.packing, self.ncols, self.nrows, self._gid[self._pa[:n]],
+                              self._gid[self._pb[:n]], self._pstate[:n] == K.LINKED, self.spec.boundaries,
+                              self.spec.coupled_sides)
+        self._memb = np.nonzero(mask)[0]
+        self._memb_f = membrane_factor(self.spec.packing, self._mat[self._pa[self._memb]],
+                                       self._mat[self._pb[self._memb]])
+
+    def _membrane_energy(self):
+        """Correction of :func:`.kernels.elastic_energy` for the stiffer surface-row springs:
+        their stored energy is ``S p^2 / (2 f k)``, not ``S p^2 / (2 k)``."""
+        own = self._pa[self._memb] < self.n_own  # each pair counted once, by its a-end's rank
+        m, f = self._memb[own], self._memb_f[own]
+        if m.size == 0:
+            return 0.0
+        a, b, mat, st5 = self._pa[m], self._pb[m], self._mat, self._st5
+        ga, gb = mat[a, 0], mat[b, 0]
+        gs = ga + gb
+        k = 2.0 * ga * gb / (self.geo.q * gs)
+        p = self._psig[m] - (gb / gs) * mat[a, 2] * st5[a, 4] - (ga / gs) * mat[b, 2] * st5[b, 4]
+        return float((self.geo.contact * p * p / (2.0 * k) * (1.0 / f - 1.0)).sum())
 
     def _map_loads(self):
         self._src_local = []
@@ -710,6 +745,8 @@ class MCASolver:
             self._plan.exchange(self._st5)  # ghosts' mean stress enters the pair energy
             self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
                                           self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
+            if self._memb.size:
+                self._e_el += self._membrane_energy()
 
     def advance_velocity(self, dt):
         """v(n-1/2) -> v(n+1/2) from ``force + extra_force`` (damping, prescribed groups)."""
@@ -739,6 +776,10 @@ class MCASolver:
             # interfacial automata before the pair responses use it
             self.interface.on_mean_strain(self, dt)
         self._plan.exchange(self._dth)
+        if self._memb.size:
+            # the surface-row springs see f times their elongation (the volumetric strain
+            # above has used the plain one): a spring f times stiffer, see .surface
+            self._pdr[self._memb] *= self._memb_f
         if not (self._plastic or self._fracture):
             # elastic: the pair responses and, in the same pass, the pair sums of the
             # next compute_forces (nothing changes the pair state in between)
@@ -808,6 +849,8 @@ class MCASolver:
             self._plan.exchange(self._st5)
             self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
                                           self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
+            if self._memb.size:
+                self._e_el += self._membrane_energy()
         self.update_pairs(dt)
 
     def _source_terms(self, t):

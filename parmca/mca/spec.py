@@ -82,10 +82,17 @@ class MCASpec:
         ``d (1 + skin)``, the search (and migration) is redone when an automaton has
         moved more than ``skin d / 2`` since the last one.
     surface_correction : bool
-        Free-surface correction of the automata with missing lattice slots (volumetric
-        strain factor and averaged stress, see :mod:`parmca.mca.surface`); False gives
-        the plain pair sums (default: the correction is exact for a uniform
-        traction-free state but did not improve Lamb's problem, see the module).
+        Free-surface correction of the automata with missing lattice slots on free and
+        absorbing sides (volumetric strain factor, averaged stress and, on hexagonal
+        rows in elastic regions, the in-plane force of the missing slots; see
+        :mod:`parmca.mca.surface`). It is exact for uniform traction-free states and
+        makes the Rayleigh wave's phase error second order in ``d`` (without it, first
+        order on both packings). False (the default here, the plain MCA model of the
+        literature) gives the plain pair sums; case files default to True
+        (``mca.surface_correction``).
+    coupled_sides : tuple of str
+        Sides on a matching line (their slots are filled by the coupling's contacts):
+        the free-surface correction leaves them alone. Set by the hybrid model.
     """
 
     packing: str = "hex"
@@ -106,6 +113,7 @@ class MCASpec:
     absorbing_reflection: float = 1e-3
     skin: float = 0.25
     surface_correction: bool = False
+    coupled_sides: tuple = ()
 
     def __post_init__(self):
         if self.packing not in PACKINGS:
@@ -125,6 +133,9 @@ class MCASpec:
         bad = set(self.boundaries) - set(SIDES)
         if bad:
             raise ValueError(f"MCASpec.boundaries has unknown side(s) {sorted(bad)}; allowed: {', '.join(SIDES)}")
+        bad = set(self.coupled_sides) - set(SIDES)
+        if bad:
+            raise ValueError(f"MCASpec.coupled_sides has unknown side(s) {sorted(bad)}; allowed: {', '.join(SIDES)}")
         for s, k in self.boundaries.items():
             if k not in BOUNDARY_KINDS:
                 raise ValueError(f"MCASpec.boundaries[{s!r}] = {k!r}; allowed: {', '.join(BOUNDARY_KINDS)}")

@@ -54,6 +54,46 @@ adds its contacts' volumetric strain and averaged stress after the solver's sums
 coefficient 1, and a partial correction would break the conservative form there (one
 corner automaton per matching line, the one at the free surface).
 
+Membrane force of the hexagonal rows (pairs along the surface)
+--------------------------------------------------------------
+With the volumetric strain right, every present pair of a surface row carries its bulk
+force in a traction-free state, so what the row lacks is the force of its missing
+slots. On the square packing the missing slot is normal to the surface and carries
+``sigma nu = 0``: nothing is lost. On the hexagonal packing the two missing slots of
+a top (bottom) row point at +-60 deg from the surface and carry ``sigma n``, whose
+component along the surface is part of the layer's membrane (in-plane) force: for
+``sigma = E' e t t`` (``E' = 4G(lambda+G)/(lambda+2G)``) the row transmits 1/6 of a
+row's force less than the bulk through any cut across it, i.e. the surface row has
+the mass of a full row but the in-plane stiffness of 5/6 of one. That makes the
+Rayleigh wave slow with an error of order ``d / wavelength`` (first order in ``d``;
+the other discretisation errors are second order).
+
+The missing force is put back into the pairs that lie along the surface, the linked
+pairs between neighbours of the same surface row (:func:`membrane_pairs`): their
+spring (the ``k dr`` term) is stiffer by the factor ::
+
+    f = 1 + (1 + kappa) s2 / 2,   s2 = sum_missing (n . t)^2
+
+(``s2 = 1/2`` for hexagonal rows, 0 for square ones; ``f = 4/3`` at ``nu = 1/4``). For
+the traction-free state ``eps = e (t t - kappa nu nu)`` the surface pair's extra force
+``(f - 1) 2 G e S`` is then exactly the missing slots' in-plane force
+``(q S / d) s2 E' e`` (``E' = 2 G (1 + kappa)``). It is a stiffer linear spring: the
+model stays conservative (the stored energy of those pairs is ``S p^2 / (2 f k)``) and,
+acting on pair forces only, keeps momentum to round-off. The averaged stress of the
+row still reports the continuum stress: the extra pair force is part of ``T``, and
+``C`` is the inverse of ``M + M_t`` with ``M_t = (q S/A) s2 t t`` (the present slots
+plus the in-plane share the surface pairs now carry). With the correction the
+Rayleigh wave's phase error on the hexagonal packing converges at second order (in
+parmca's Lamb tests its vz lag falls 3.9x when ``d`` halves, against 2.4x without).
+The vertical sides of the hexagonal packing have no pairs along the side (their
+in-column neighbours are at +-60 deg), so they keep the volumetric and stress terms
+only.
+
+Sides
+-----
+Only free and absorbing sides are corrected (both are traction-free in a uniform
+state); fixed sides and slots on a matching line (registered slots) are not.
+
 Corner automata (on a column side and a row side of the region) are left uncorrected:
 with two free faces there is no uniform traction-free state to calibrate on. Crack
 faces (pairs broken by fracture) are NOT corrected: the slots are those of the
@@ -101,12 +141,69 @@ def neighbour_site(packing: str, col, row, slot):
     return col + dc, row + dr
 
 
-def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
+#: boundary kinds whose uniform states are traction-free (see "Sides" above)
+CORRECTED_KINDS = ("free", "absorbing")
+
+
+def correctable_sides(sides=None, coupled=()) -> set:
+    """The sides (left/right/top/bottom) that are corrected, from ``side -> kind`` and
+    the sides on a matching line (``coupled``, never corrected)."""
+    sides = sides or {}
+    return {s for s in ("left", "right", "top", "bottom")
+            if sides.get(s, "free") in CORRECTED_KINDS and s not in coupled}
+
+
+def kappa(mat):
+    """``lambda / (lambda + 2G)`` of material rows ``mat`` (columns G, K, ...)."""
+    G, Kb = mat[..., 0], mat[..., 1]
+    lam = Kb - 2.0 * G / 3.0
+    return lam / (lam + 2.0 * G)
+
+
+def row_side_s2(packing: str) -> float:
+    """``sum_missing (n . t)^2`` of a top (or bottom) row automaton: 1/2 hex, 0 square."""
+    ang = lattice_angles(packing)
+    up = np.sin(ang) > 1e-9
+    s2 = float((np.cos(ang[up]) ** 2).sum())
+    return s2 if s2 > 1e-12 else 0.0  # square: cos^2(90 deg) is round-off
+
+
+def membrane_factor(packing: str, mat_a, mat_b):
+    """Spring factor ``f`` of linked pairs along a surface row (module docstring) for
+    pairs between material rows ``mat_a`` and ``mat_b``: the mean of the two ends' factors."""
+    s2 = row_side_s2(packing)
+    return 1.0 + 0.25 * s2 * ((1.0 + kappa(mat_a)) + (1.0 + kappa(mat_b)))
+
+
+def membrane_pairs(packing, ncols, nrows, ga, gb, linked, sides=None, coupled=()):
+    """Mask of the pairs (end gids ``ga``, ``gb``) along a corrected surface row: linked,
+    both ends in the top (bottom) row of a free or absorbing side that is not on a
+    matching line (``coupled``), neighbouring columns. All False for the square packing
+    (nothing to put back, see the module docstring).
+
+    A row's end automaton on a vertical matching line keeps its pair: its upward slots
+    are missing like those of the rest of the row (the coupling fills only the slots
+    towards the grid). The selection uses the lattice only (gids, sides), so every rank
+    that holds a pair makes the same choice."""
+    ga = np.asarray(ga, np.int64)
+    gb = np.asarray(gb, np.int64)
+    if row_side_s2(packing) == 0.0 or nrows < 2:
+        return np.zeros(ga.shape, bool)
+    ok = correctable_sides(sides, coupled)
+    rows = [r for r, side in ((0, "top"), (nrows - 1, "bottom")) if side in ok]
+    ra, rb = ga % nrows, gb % nrows
+    ca, cb = ga // nrows, gb // nrows
+    return np.isin(ra, rows) & (ra == rb) & (np.abs(ca - cb) == 1) & np.asarray(linked, bool)
+
+
+def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=None, coupled=()):
     """Per-automaton correction of the automata ``gid`` (owned, local order).
 
     Returns ``alpha`` (n,) (1 in the bulk), ``sidx`` (m,) local indices of the corrected
-    automata and ``cinv`` (m, 3) xx, zz, xz of their ``M^{-1}``.
-    ``registered``: set of (gid, slot) filled by a coupling.
+    automata and ``cinv`` (m, 3) xx, zz, xz of their ``(M + M_t)^{-1}``.
+    ``registered``: set of (gid, slot) filled by a coupling; ``sides``: side -> boundary
+    kind (default free): only free and absorbing sides are corrected, and none of the
+    ``coupled`` ones (on a matching line).
     """
     n = gid.size
     alpha = np.ones(n)
@@ -120,9 +217,12 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
     row = gid % nrows
     side_c = (col == 0) | (col == ncols - 1)
     side_r = (row == 0) | (row == nrows - 1)
+    ok = correctable_sides(sides, coupled)
+    on_ok = (((col == 0) & ("left" in ok)) | ((col == ncols - 1) & ("right" in ok))
+             | ((row == 0) & ("top" in ok)) | ((row == nrows - 1) & ("bottom" in ok)))
     # corners (on a column side and a row side) have two free faces: no uniform
     # traction-free state to calibrate on, left uncorrected
-    cand = np.nonzero(side_c ^ side_r)[0]
+    cand = np.nonzero((side_c ^ side_r) & on_ok)[0]
     if cand.size == 0:
         return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     ang = lattice_angles(packing)
@@ -153,8 +253,15 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None):
         M = w * (nn[:, :, None] * nn[:, None, :]).sum(axis=0)
         if abs(np.linalg.det(M)) < 1e-12:
             continue  # a one-automaton-wide region: left uncorrected
-        Minv = np.linalg.inv(M)
         ii = idx[code == c]
+        Mc = M.copy()
+        if side_r[ii[0]] and pres[0] and pres[ns // 2]:
+            # a surface row with both in-row pairs, which carry the missing slots'
+            # in-plane force (membrane_pairs): T gains (q S/A) s2 sigma_tt t t
+            s2 = float((nvec[~pres, 0] ** 2).sum())
+            if s2 > 1e-12:  # square rows: the missing slot is normal to the row
+                Mc[0, 0] += w * s2
+        Minv = np.linalg.inv(Mc)
         G, Kb = mat[ii, 0], mat[ii, 1]
         lam = Kb - 2.0 * G / 3.0
         kap = lam / (lam + 2.0 * G)

@@ -26,15 +26,25 @@ receivers' depth (``lamb_velocity(x, -d/2)``, test below) the misfits are hex 0.
 vz 0.097); most of the square's apparent surface error was this comparison. Bounds
 0.42 / 0.115 (~20% margin).
 
-Free-surface correction (``MCASpec(surface_correction=True)``, parmca/mca/surface.py):
-exact for a uniform traction-free state (tests/physics/test_mca_surface.py) but it
-does NOT improve this case: hex unchanged (its factor is exactly 1 at nu = 1/4),
-square 0.177 against the surface reference and 0.148 at depth (the softer top-row
-volumetric term makes the Rayleigh wave 0.6% slow instead of 0.3%). The remaining hex
-error is not in the volumetric strain: the top row lacks the energy of its two
-missing half pairs (1/6 of the cell's energy in the traction-free state), a surface
-layer with full mass and too little stiffness, i.e. a slow Rayleigh wave. So the
-default stays off and these bounds are for the default model.
+The bounds above are for the plain model (``MCASpec`` default). Free-surface
+correction (``MCASpec(surface_correction=True)``, parmca/mca/surface.py, the default of
+case files): exact for the uniform traction-free states (tests/physics/test_mca_surface.py),
+and it makes the Rayleigh wave's phase error second order in ``d``, which the plain
+model's is not on either packing (convergence test below; vz lag growth per metre
+from 30 to 60 m):
+
+=========  ============================  ============================
+packing    corrected, d = 1 -> 1/2       plain, d = 1 -> 1/2
+=========  ============================  ============================
+hex        8.70 -> 2.10 us/m (4.2x)      17.6 -> 7.21 us/m (2.4x)
+square     5.79 -> 1.29 us/m (4.5x)      2.50 -> -0.59 us/m (sign change)
+=========  ============================  ============================
+
+The plain hexagonal surface row lacks the in-plane force of its two missing slots
+(1/6 of a row: full mass, too little stiffness, slow); the plain square row counts
+half the vertical strain in its volumetric sum and is too stiff (fast), which at
+25 automata per wavelength happens to cancel most of its (slow) dispersion: hence its
+smaller misfit at this one size.
 """
 import math
 
@@ -56,11 +66,12 @@ BOUND = {"hex": 0.40, "square": 0.20}
 BOUND_DEPTH = {"hex": 0.42, "square": 0.115}
 
 
-def simulate(packing, many_body=True):
-    x0 = -120.5 if packing == "square" else -120.25
-    spec = MCASpec(packing=packing, d=1.0, x0=x0, x1=x0 + 240, z0=-90.0, z1=0.0, rho=RHO, vp=VP, vs=VS,
+def simulate(packing, many_body=True, d=1.0, surface_correction=False):
+    # a top-row centre on the load at x = 0
+    x0 = -120.0 - (0.5 if packing == "square" else 0.25) * d
+    spec = MCASpec(packing=packing, d=d, x0=x0, x1=x0 + 240, z0=-90.0, z1=0.0, rho=RHO, vp=VP, vs=VS,
                    boundaries={"left": "absorbing", "right": "absorbing", "bottom": "absorbing"},
-                   absorbing_width=25.0)
+                   absorbing_width=25.0, surface_correction=surface_correction)
     stf = lambda t: ricker(t, F0, T0)
     s = make_solver(spec, forces=(Force(x=0.0, z=0.0, width=0.0, direction=(0.0, -1.0), magnitude=FORCE, stf=stf),))
     s.track_energy = False
@@ -69,7 +80,7 @@ def simulate(packing, many_body=True):
     dt = s.stable_dt(0.9)
     tmax = T0 + REC.max() / (0.9 * VS) + 1.5 / F0
     nsteps = int(tmax / dt)
-    pts = np.column_stack([REC, np.full(REC.size, -0.5)])
+    pts = np.column_stack([REC, np.full(REC.size, -0.5 * d)])
     vel = np.empty((REC.size, 2, nsteps))
     for n in range(nsteps):
         s.step(dt, n * dt)
@@ -77,17 +88,17 @@ def simulate(packing, many_body=True):
         vel[:, :, n] = v
     t = np.arange(nsteps) * dt
     rx, rz = lamb_surface_velocity(REC, t, rho=RHO, vp=VP, vs=VS, force=FORCE, stf=lambda tt: stf(tt + 0.5 * dt))
-    dx, dz = lamb_velocity(REC, -0.5, t, rho=RHO, vp=VP, vs=VS, force=FORCE, stf=lambda tt: stf(tt + 0.5 * dt))
+    dx, dz = lamb_velocity(REC, -0.5 * d, t, rho=RHO, vp=VP, vs=VS, force=FORCE, stf=lambda tt: stf(tt + 0.5 * dt))
     return vel, rx, rz, dx, dz
 
 
 _cache = {}
 
 
-def misfit(packing, many_body=True):
-    key = (packing, many_body)
+def misfit(packing, many_body=True, d=1.0, surface_correction=False):
+    key = (packing, many_body, d, surface_correction)
     if key not in _cache:
-        vel, rx, rz, dx, dz = simulate(packing, many_body)
+        vel, rx, rz, dx, dz = simulate(packing, many_body, d, surface_correction)
         _cache[key] = (normalised_l2_misfit(vel[:, 0], rx), normalised_l2_misfit(vel[:, 1], rz),
                        normalised_l2_misfit(vel, np.stack([rx, rz], axis=1)),
                        normalised_l2_misfit(vel, np.stack([dx, dz], axis=1)))
@@ -112,3 +123,53 @@ def test_lamb_control_without_many_body_term():
     m = misfit("hex", many_body=False)[2]
     print(f"Lamb hex without many-body term: misfit {m:.3f}")
     assert m > 3 * BOUND["hex"]
+
+
+def lag(a, b, dt):
+    """Time (s) by which trace a lags trace b: peak of their cross-correlation, refined
+    by a parabola through the three samples around it."""
+    c = np.correlate(a, b, "full")
+    k = int(np.argmax(c))
+    y0, y1, y2 = c[k - 1], c[k], c[k + 1]
+    return (k - (len(b) - 1) + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)) * dt
+
+
+_slopes = {}
+
+
+def rayleigh_slowness_error(packing, d, surface_correction):
+    """Growth of the vz lag behind the reference (at the receivers' depth) from the
+    receiver at 30 m to the one at 60 m, per metre (s/m): the phase-speed error of the
+    Rayleigh pulse, free of the constant offsets the load's representation gives."""
+    key = (packing, d, surface_correction)
+    if key not in _slopes:
+        vel, rx, rz, dx, dz = simulate(packing, True, d, surface_correction)
+        dt = (T0 + REC.max() / (0.9 * VS) + 1.5 / F0) / vel.shape[2]
+        lags = [lag(vel[k, 1], dz[k], dt) for k in (1, 3)]
+        _slopes[key] = (lags[1] - lags[0]) / (REC[3] - REC[1])
+    return _slopes[key]
+
+
+@pytest.mark.parametrize("packing", ["hex", "square"])
+def test_lamb_converges_at_second_order_with_the_surface_correction(packing):
+    """Convergence study of the Rayleigh wave's phase speed: the same half-space, load
+    and receivers with automata of size 1 and 1/2 (25 and 50 per S wavelength at f0).
+    Second order gives a ratio of 4 between the two errors, first order 2; the bound 3
+    separates them. With the free-surface correction (parmca/mca/surface.py) both
+    packings converge at second order. Controls, the plain model: the hexagonal surface
+    rows lack 1/6 of a row's in-plane force (first order, slow); the square ones count
+    only half the vertical strain in their volumetric sum and are too stiff (first
+    order, fast: its error changes sign between the two sizes).
+    """
+    e1 = rayleigh_slowness_error(packing, 1.0, True)
+    e2 = rayleigh_slowness_error(packing, 0.5, True)
+    p1 = rayleigh_slowness_error(packing, 1.0, False)
+    p2 = rayleigh_slowness_error(packing, 0.5, False)
+    print(f"Lamb {packing}: Rayleigh lag per metre (us/m) corrected {1e6 * e1:.3f} -> {1e6 * e2:.3f}, "
+          f"plain {1e6 * p1:.3f} -> {1e6 * p2:.3f}")
+    assert e1 > 0 and e2 > 0
+    assert e1 / e2 > 3.0
+    if packing == "hex":
+        assert 0 < p1 / p2 < 3.0
+    else:
+        assert p2 < 0 < p1

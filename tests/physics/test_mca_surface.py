@@ -123,3 +123,44 @@ def test_correction_conservative_and_within_dt_rule(packing, ratio):
     w = np.linalg.eigvalsh(0.5 * (A + A.T))
     assert w.min() > -1e-6 * w.max()
     assert s.stable_dt(courant=1.0) <= 2.0 / np.sqrt(w.max())
+
+
+def cut_force(s, xc):
+    """Horizontal force the automata right of the line x = xc exert on those left of it,
+    summed over the pairs that cross it (tension positive)."""
+    n = s._npairs
+    a, b = s._pa[:n], s._pb[:n]
+    x = np.concatenate([s.position[:, 0], s._kin[s.n_own:, 0]])
+    cross = (x[a] < xc) != (x[b] < xc)
+    sign = np.where(x[a] < xc, 1.0, -1.0)  # force on the left end: +pair force on a
+    nx, nz = s._pn[:n, 0], s._pn[:n, 1]
+    fx = s.geo.contact * (s._psig[:n] * nx - s._ptau[:n] * nz)
+    return float((sign * fx)[cross].sum())
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
+def test_surface_rows_carry_the_membrane_force(packing, nu):
+    """The force through a vertical cut of a free layer in the traction-free state is
+    sigma_xx times the layer's thickness (rows x row spacing): with the correction the
+    two free rows carry a full row's in-plane force each. The tolerance is the
+    round-off of the strain increments (3e-9 strains on unit lengths).
+
+    Controls at nu = 1/4, without the correction: the hexagonal packing lacks exactly
+    1/6 of a row at each free face (the in-plane force of its two missing slots; its
+    volumetric factor is 1 there, so that is all); the square packing's plain
+    volumetric sum overcounts (theta = e_xx + e_zz/2) and its free rows are too stiff.
+    """
+    s, ref, mean, top = top_row_state(packing, nu, True)
+    thickness = s.nrows * s.geo.row_spacing
+    xc = 0.5 * (s.spec.x0 + s.spec.x1) + 0.1
+    got = cut_force(s, xc) / (ref[0] * thickness)
+    assert abs(got - 1.0) < 1e-6, f"{packing} nu={nu}: {got:.12f}"
+    if nu == 0.25:
+        s, ref, mean, top = top_row_state(packing, nu, False)
+        got = cut_force(s, xc) / (ref[0] * thickness)
+        if packing == "hex":
+            deficit = 2 * s.geo.row_spacing / 6.0 / thickness
+            assert abs(got - (1.0 - deficit)) < 1e-6, f"uncorrected hex: {got:.12f}"
+        else:
+            assert got > 1.0 + 1e-3, f"uncorrected square: {got:.12f}"
