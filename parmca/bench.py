@@ -48,7 +48,9 @@ def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
     from .stepper import Stepper
 
     d = 10.0 if quick else 1.0
+    # the benchmark's own domain (2400 m x 800 m), whatever the case file's
     case = load_case("lamb-hybrid", [f"grid.dx={d}", f"mca.d={d}", "time.duration=10.0",
+                                     "medium.x_min=-1200.0", "medium.x_max=1200.0", "medium.depth=800.0",
                                      "boundaries.absorbing_width=100"])
     model = Model(case, comm)
     st = Stepper(model, progress_interval=1e9)

@@ -125,14 +125,17 @@ def region_boundaries(case, name: str) -> dict:
     """Boundary kinds of a region's sides; a side on a matching line is left free (the
     coupling supplies the forces there)."""
     b = case.boundaries.as_dict()
+    for side in coupled_sides(case, name):
+        b[side] = "free"
+    return b
+
+
+def coupled_sides(case, name: str) -> tuple:
+    """The sides of region ``name`` that lie on a matching line."""
     regions = case.medium.regions
     k = regions.index(name)
     first, last = ("left", "right") if case.medium.stacking == "x" else ("top", "bottom")
-    if k > 0:
-        b[first] = "free"
-    if k < len(regions) - 1:
-        b[last] = "free"
-    return b
+    return tuple(s for s, on in ((first, k > 0), (last, k < len(regions) - 1)) if on)
 
 
 def _layer(medium, load):
@@ -322,7 +325,8 @@ class Model:
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
                        sigma_t=material("sigma_t"), friction=material("friction"),
-                       boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width)
+                       boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width,
+                       surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"))
         def plane_wave(s):
             return PlaneWave(side=s.side, component="normal" if s.component == "normal" else "shear",
                              magnitude=s.magnitude, stf=time_function(s))

@@ -175,6 +175,9 @@ class MCASettings:
                              "(translational and rotational modes)", gt=0.0, le=1.0)
     substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d; "
                             "1: one common step, the automata's)", ge=0, le=64)
+    surface_correction: bool = setting(True, doc="free-surface correction of the automata with missing lattice "
+                                       "slots (exact for uniform traction-free states; makes the Rayleigh wave's "
+                                       "phase error second order in d); false: the plain MCA pair sums")
 
 
 @dataclass(frozen=True)
