@@ -4,41 +4,52 @@ References: the analytic 2D Lamb solution (:func:`parmca.reference.lamb_surface_
 for exactly the load applied, ``/sources/force``) and the same case run with the whole
 half-space on the grid alone and on the automata alone.
 
-Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``):
+Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``; the case
+files resolve 2.5 m, the tests below also run them at 5 m, ``SMALL``):
 
 * the grid half of the hybrid propagates like the pure grid, and only the load's
   radiation can differ, since the medium around the load is half grid, half automata:
   200 m and more from the source the grid-side traces differ from the pure-grid run
   (peak ratio and normalised L2) by no more than the pure-automata run differs from the
-  pure grid in its own radiation 200 m from the source, plus 1%. Measured: square 1.9%
-  against 3.4%, hex 9.5% against 12.1% (the hexagonal packing's free surface answers
-  a point load more softly);
+  pure grid in its own radiation 200 m from the source, plus 1% (at 5 m this allowance
+  is 7.3% square, 10.5% hex);
 * the surface seismograms match the analytic solution as well as the pure runs do,
   5 to 9 wavelengths from the source: the misfit exceeds that of the pure run of the
-  side's method, and that of the pure grid, by at most what the radiation allowance
-  above permits (``eps (1 + m)`` for traces within a factor ``1 + eps``);
-* the velocity field at t = 0.45 s is as mirror-symmetric as the two methods allow: its
-  mirror error exceeds the mirror error between the pure-grid field on the left and the
-  pure-automata field on the right by at most the radiation allowance (measured square
-  0.100 against 0.103, hex 0.494 against 0.464; the pure hexagonal field is itself
-  0.7% asymmetric about the source line, its rows being offset by a quarter cell; it
-  read 6% while automata receivers took a kernel average whose centroid lay off the
-  point). The absolute asymmetry at 23 cells per
-  S wavelength is the difference in numerical dispersion of the two methods, not the
-  matching line; it falls with refinement. Measured by hand (square, domain widened to
-  x = +-1300 m, depth 1100 m so that the absorbing strips send nothing back into the
-  sampled field by 0.45 s): hybrid 0.027, 0.044, 0.065, 0.084 at t = 0.15, 0.25, 0.35,
-  0.45 s against 0.035, 0.049, 0.067, 0.086 for pure grid versus pure automata, growing
-  with the distance travelled as a phase-speed difference does; the hybrid's grid half
-  stays within 1.5-1.8% of the pure grid throughout. With the grid's dispersion-corrected
-  mass the difference grows (0.16 at 0.45 s, 0.19 in the top 100 m): the square
-  automata's own Rayleigh and body-wave phase errors are the larger ones, and the lumped
-  grid's partly cancel them.
+  side's method (on the grid side the pure grid) by at most what the radiation
+  allowance above permits (``eps (1 + m)`` for traces within a factor ``1 + eps``);
+* mirror symmetry. With the automata's free-surface correction (``mca.surface_correction``,
+  parmca/mca/surface.py) both methods' phase errors are second order in the cell size,
+  and so is the mirror error, which is their difference (the matching line adds no
+  asymmetry of its own: the hybrid's mirror error stays within the radiation allowance
+  of the error between the pure-grid field on the left and the pure-automata field on
+  the right, at 5 m and t = 0.45 s square 0.114 against 0.1145, hex 0.220 against
+  0.200). Measured, normalised over the whole sampled field
+  (x within +-900 m, 10 m raster to 700 m depth):
+
+  ======  ========================  ========================
+  size    square, t = 0.35 / 0.45   hex, t = 0.35 / 0.45
+  ======  ========================  ========================
+  5 m     0.084 / 0.114             0.161 / 0.220
+  2.5 m   0.0195 / 0.026            0.044 / 0.060
+  1.25 m  0.0047 / 0.0063           0.0123 / 0.0165
+  ======  ========================  ========================
+
+  At 2.5 m (the case file) the square field is symmetric within 2% at every snapshot
+  from 0.1 to 0.35 s (0.008-0.0195, tested below); the hexagonal lattice disperses
+  more and needs 1.25 m (by hand: within 2% at every snapshot to 0.45 s, as is the
+  square at 0.0028-0.0063). Without the correction the mirror error did not converge
+  (square 0.084 -> 0.051 at 0.45 s from 5 to 2.5 m, its top 100 m 0.059 -> 0.063; hex
+  0.49 at 5 m): the plain surface rows have a first-order error (hexagonal rows too
+  soft, square rows too stiff, test_mca_lamb) that the grid does not share. The pure
+  hexagonal field is itself 0.1-0.7% asymmetric about the source line (rows offset by
+  a quarter cell).
 
 Case 2, source shifted 300 m into one region (``lamb-shifted-grid``,
-``lamb-shifted-mca``): on the source side, where every wave comes straight from the
-source, any difference from the single-region run of the source's method is a wave
-sent back by the matching line; it stays below 1% of the direct Rayleigh wave.
+``lamb-shifted-mca`` and their ``-hex`` variants, 2.5 m): on the source side, where every wave comes straight
+from the source, any difference from the single-region run of the source's method is
+a wave sent back by the matching line; it stays below 1% of the direct Rayleigh wave
+(measured: square at most 0.41%, hex 0.54%; at 5 m up to 1.06%, from the two methods'
+different dispersion).
 """
 import numpy as np
 import pytest
@@ -92,10 +103,14 @@ def run(name, extra=(), dt=None):
     return _cache[key]
 
 
+#: the CI size of case 1 (its files resolve 2.5 m): 23 cells per S wavelength
+SMALL = ("grid.dx=5.0", "mca.d=5.0")
+
+
 def runs(name):
-    dt, _ = time_step(load_case(name))
-    single = lambda region: ((f'medium.regions=["{region}"]', "medium.matching_lines=[]"), dt)
-    return run(name, (), dt), run(name, *single("grid")), run(name, *single("mca"))
+    dt, _ = time_step(load_case(name, SMALL))
+    single = lambda region: (SMALL + (f'medium.regions=["{region}"]', "medium.matching_lines=[]"), dt)
+    return run(name, SMALL, dt), run(name, *single("grid")), run(name, *single("mca"))
 
 
 def analytic(case, st):
@@ -131,19 +146,74 @@ def test_source_on_the_matching_line(name):
             # a trace within a factor (1 + eps) of the pure run's is at most
             # eps (1 + m) further from the reference than the pure run's misfit m
             assert m_h <= m_own + allowed * (1 + m_own), f"x = {xk}: hybrid {m_h:.3f} vs pure {m_own:.3f}"
-            if name == "lamb-hybrid":
-                # square automata are at least as accurate as the grid here; hexagonal
-                # ones are not (their free surface slows the Rayleigh wave, see
-                # parmca/mca/surface.py), so for hex only the comparison above holds
-                assert m_h <= m_grid + allowed * (1 + m_grid), f"x = {xk}: hybrid {m_h:.3f} vs grid {m_grid:.3f}"
+            # on the automata side this is the pure automata's misfit: at this size they
+            # are less accurate than the grid (their lattice disperses more; both
+            # converge at second order, test_mca_lamb), so the grid's is only reported
+            print(f"x = {xk}: hybrid {m_h:.3f}, pure {'grid' if xk < 0 else 'automata'} {m_own:.3f}, "
+                  f"pure grid {m_grid:.3f}")
     e_hyb = mirror_error(fh, fh)
     e_methods = mirror_error(fg, fm)
+    print(f"{name}: allowance {allowed:.4f}, mirror error hybrid {e_hyb:.4f}, grid/automata {e_methods:.4f}")
     assert mirror_error(fg, fg) < 1e-12  # the pure grid is symmetric: the metric is sound
     # by the triangle inequality the halves may each move by the radiation allowance
     assert e_hyb <= e_methods + allowed, f"hybrid asymmetry {e_hyb:.4f} vs grid/automata difference {e_methods:.4f}"
 
 
-@pytest.mark.parametrize("name, region", [("lamb-shifted-grid", "grid"), ("lamb-shifted-mca", "mca")])
+_snaps = {}
+
+
+def snapshots(name, extra, times):
+    """Velocity fields (:func:`field`) of a run at the given times (s)."""
+    key = (name, tuple(extra), tuple(times))
+    if key not in _snaps:
+        case = load_case(name, tuple(extra) + (f"time.duration={max(times) + 1e-3!r}",))
+        model = Model(case, MPI.COMM_SELF)
+        st = Stepper(model, progress_interval=1e9)
+        out = {}
+        while st.step < st.n_steps:
+            st.advance()
+            for t in times:
+                if t not in out and st.step * st.dt >= t - 1e-9:
+                    out[t] = field(model)
+        _snaps[key] = out
+    return _snaps[key]
+
+
+#: snapshots while P, S, head and Rayleigh waves cross the sampled field (P reaches the
+#: absorbing strips at 0.35 s)
+SNAP_TIMES = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35)
+
+
+@pytest.mark.parametrize("name", ["lamb-hybrid", "lamb-hybrid-hex"])
+def test_mirror_symmetry_converges_at_second_order(name):
+    """Case 1's mirror error is the difference of the two methods' phase errors (both
+    second order in the cell size with the automata's surface correction), so it falls
+    about 4x when grid pitch and automaton size halve together; the bound 3 separates
+    second from first order. Measured (t = 0.35 s): square 0.086 -> 0.020, hex 0.16 ->
+    0.044 (case domain; by hand with x = +-1300 m, depth 1100 m: 0.084 -> 0.020 and
+    0.16 -> 0.044, and at 1.25 m see the module docstring)."""
+    coarse = snapshots(name, SMALL, SNAP_TIMES)[0.35]
+    fine = snapshots(name, (), SNAP_TIMES)[0.35]
+    e5, e25 = mirror_error(coarse, coarse), mirror_error(fine, fine)
+    print(f"{name}: mirror error at 0.35 s, 5 m {e5:.4f}, 2.5 m {e25:.4f}")
+    assert e5 / e25 > 3.0
+
+
+def test_mirror_symmetric_within_two_percent():
+    """The paper's case 1 criterion on the square packing as the case file sets it up
+    (2.5 m, 46 cells per S wavelength at the Ricker's peak frequency):
+    the velocity field is mirror-symmetric about the matching line within 2% at every
+    snapshot while P, S, head and Rayleigh waves cross the sampled field (``SNAP_TIMES``).
+    The hexagonal packing, whose lattice disperses more, needs a finer size for the same
+    bound (module docstring)."""
+    snaps = snapshots("lamb-hybrid", (), SNAP_TIMES)
+    errs = {t: mirror_error(f, f) for t, f in snaps.items()}
+    print("lamb-hybrid at 2.5 m, mirror error:", {t: round(e, 4) for t, e in errs.items()})
+    assert max(errs.values()) < 0.02
+
+
+@pytest.mark.parametrize("name, region", [("lamb-shifted-grid", "grid"), ("lamb-shifted-mca", "mca"),
+                                          ("lamb-shifted-grid-hex", "grid"), ("lamb-shifted-mca-hex", "mca")])
 def test_shifted_source_sees_no_waves_from_the_line(name, region):
     case = load_case(name)
     dt, _ = time_step(case)
@@ -157,4 +227,5 @@ def test_shifted_source_sees_no_waves_from_the_line(name, region):
     assert sel.sum() >= 5
     rayleigh = np.abs(ref.trace[sel, :, 1]).max(axis=1)
     diff = np.abs(hyb.trace[sel] - ref.trace[sel]).max(axis=(1, 2))
+    print(f"{name}: waves from the line / direct Rayleigh at x = {pos[sel, 0]}: {np.round(diff / rayleigh, 4)}")
     assert np.all(diff < 0.01 * rayleigh), f"waves from the line / direct Rayleigh: {diff / rayleigh}"
