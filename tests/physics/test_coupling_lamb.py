@@ -16,7 +16,14 @@ files resolve 2.5 m, the tests below also run them at 5 m, ``SMALL``):
 * the surface seismograms match the analytic solution as well as the pure runs do,
   5 to 9 wavelengths from the source: the misfit exceeds that of the pure run of the
   side's method (on the grid side the pure grid) by at most what the radiation
-  allowance above permits (``eps (1 + m)`` for traces within a factor ``1 + eps``);
+  allowance above permits (``eps (1 + m)`` for traces within a factor ``1 + eps``).
+  At equal cell size the automata are the less accurate method (their lattice
+  disperses more: at 5 m their side's misfit is 0.41-0.64 against the grid's
+  0.26-0.41 at 600-1000 m, square; at 1.25 m 0.027-0.039 against 0.016-0.027, by
+  hand). With automata half the grid pitch (``grid.dx=2.5 mca.d=1.25``, by hand) the
+  automata side is the more accurate one: square 0.028-0.041, hex 0.045-0.065 against
+  the grid side's 0.063-0.105 (pure grid 0.064-0.106); the mirror error at 0.45 s is
+  then 0.052 (square) and 0.051 (hex), the grid's own phase error;
 * mirror symmetry. With the automata's free-surface correction (``mca.surface_correction``,
   parmca/mca/surface.py) both methods' phase errors are second order in the cell size,
   and so is the mirror error, which is their difference (the matching line adds no
