@@ -13,7 +13,8 @@ Which diagnostics are drawn depends on the case stored in the file:
 * symmetric case (a force source on a matching line x_m, or ``--axis X``): the
   mirror-symmetry error of the snapshots, ``vz(x) - vz(2 x_m - x)`` and
   ``vx(x) + vx(2 x_m - x)`` sampled on a raster (grid nodes and automaton centres
-  interpolated linearly together), with its normalised value
+  interpolated linearly together) over the medium outside the absorbing strips, at
+  the points inside the samples' hull on both sides, with its normalised value
   ``eps = sqrt(sum(Ez^2 + Ex^2) / sum(vz^2 + vz'^2 + vx^2 + vx'^2))``
   (0: symmetric, about 1: unrelated halves); and the same for mirrored receiver pairs.
 * energy budget, when the file has ``/diagnostics/energy/*`` (``time`` and any terms).
@@ -167,13 +168,13 @@ def symmetry_axis(run, axis=None):
     return None
 
 
-def sample_fields(run, index: int, X, Z):
+def sample_fields(run, index: int, X, Z, nearest: bool = True):
     """vx, vz of snapshot ``index`` at points ``X, Z``.
 
     Grid nodes and automaton centres are taken together as one scattered sample of the
     medium and interpolated linearly (Delaunay), so points between the last grid node and
     the first automaton are covered too; outside their hull the nearest sample within one
-    sample spacing is used, else NaN.
+    sample spacing is used (``nearest``), else NaN.
     """
     from scipy.interpolate import LinearNDInterpolator
     from scipy.spatial import Delaunay, cKDTree
@@ -197,7 +198,8 @@ def sample_fields(run, index: int, X, Z):
     out = []
     for vals in (np.concatenate(vals_x), np.concatenate(vals_z)):
         lin = LinearNDInterpolator(tri, vals)(q)
-        out.append(np.where(np.isfinite(lin), lin, np.where(near, vals[k], np.nan)).reshape(np.shape(X)))
+        outside = np.where(near, vals[k], np.nan) if nearest else np.nan
+        out.append(np.where(np.isfinite(lin), lin, outside).reshape(np.shape(X)))
     return out[0], out[1]
 
 
@@ -211,13 +213,24 @@ def mirror_error(run, xm: float, index: int, h=None):
                             (_data.automaton_size(run) if run.mca is not None else None)) if v]
         h = 0.5 * min(cand)
     x0, x1 = run.x_range
+    z0 = -run.depth
+    # the absorbing strips are left out: their damped field is not the medium's, and the
+    # two methods' strips differ
+    b = run.boundaries
+    w = float(b.get("absorbing_width", 0.0))
+    x0 += w if b.get("left") == "absorbing" else 0.0
+    x1 -= w if b.get("right") == "absorbing" else 0.0
+    z0 += w if b.get("bottom") == "absorbing" else 0.0
     n = int(math.floor(min(xm - x0, x1 - xm) / h))
-    if n < 1:
+    if n < 1 or z0 >= 0.0:
         return None
     xs = xm + h * np.arange(1, n + 1)
-    zs = -run.depth + h * (np.arange(int(math.floor(run.depth / h)) + 1))
+    zs = z0 + h * (np.arange(int(math.floor(-z0 / h)) + 1))
     X, Z = np.meshgrid(xs, zs, indexing="ij")
-    vx_b, vz_b = sample_fields(run, index, np.stack([X, 2.0 * xm - X]), np.stack([Z, Z]))
+    # only points inside the samples' hull on both sides: the automata's top centres lie
+    # d/2 below the surface, and a nearest-sample value there is off by the gradient
+    # (most near the load), which is no asymmetry of the medium
+    vx_b, vz_b = sample_fields(run, index, np.stack([X, 2.0 * xm - X]), np.stack([Z, Z]), nearest=False)
     vx_r, vx_l = vx_b
     vz_r, vz_l = vz_b
     ez = vz_r - vz_l
