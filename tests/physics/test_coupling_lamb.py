@@ -5,7 +5,8 @@ for exactly the load applied, ``/sources/force``) and the same case run with the
 half-space on the grid alone and on the automata alone.
 
 Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``; the case
-files resolve 2.5 m, the tests below also run them at 5 m, ``SMALL``):
+files resolve 2.5 m (square) and 1.25 m (hex), where each is within 2%; the tests
+below run them at 5 m, ``SMALL``, and 2.5 m, ``MEDIUM``):
 
 * the grid half of the hybrid propagates like the pure grid, and only the load's
   radiation can differ, since the medium around the load is half grid, half automata:
@@ -41,10 +42,10 @@ files resolve 2.5 m, the tests below also run them at 5 m, ``SMALL``):
   1.25 m  0.0047 / 0.0063           0.0123 / 0.0165
   ======  ========================  ========================
 
-  At 2.5 m (the case file) the square field is symmetric within 2% at every snapshot
-  from 0.1 to 0.35 s (0.008-0.0195, tested below); the hexagonal lattice disperses
-  more and needs 1.25 m (by hand: within 2% at every snapshot to 0.45 s, as is the
-  square at 0.0028-0.0063). Without the correction the mirror error did not converge
+  At 2.5 m (the square case file) the square field is symmetric within 2% at every
+  snapshot from 0.1 to 0.35 s (0.008-0.0195, tested below); the hexagonal lattice
+  disperses more and needs 1.25 m (its case file; by hand: 0.0053-0.0165 at every
+  snapshot from 0.05 to 0.45 s, the square 0.0018-0.0063). Without the correction the mirror error did not converge
   (square 0.084 -> 0.051 at 0.45 s from 5 to 2.5 m, its top 100 m 0.059 -> 0.063; hex
   0.49 at 5 m): the plain surface rows have a first-order error (hexagonal rows too
   soft, square rows too stiff, test_mca_lamb) that the grid does not share. The pure
@@ -110,8 +111,11 @@ def run(name, extra=(), dt=None):
     return _cache[key]
 
 
-#: the CI size of case 1 (its files resolve 2.5 m): 23 cells per S wavelength
+#: the CI size of case 1 (its files resolve 2.5 m square, 1.25 m hex): 23 cells per S
+#: wavelength
 SMALL = ("grid.dx=5.0", "mca.d=5.0")
+#: twice as fine (the square case file's size; the hexagonal one resolves 1.25 m)
+MEDIUM = ("grid.dx=2.5", "mca.d=2.5")
 
 
 def runs(name):
@@ -200,7 +204,7 @@ def test_mirror_symmetry_converges_at_second_order(name):
     0.044 (case domain; by hand with x = +-1300 m, depth 1100 m: 0.084 -> 0.020 and
     0.16 -> 0.044, and at 1.25 m see the module docstring)."""
     coarse = snapshots(name, SMALL, SNAP_TIMES)[0.35]
-    fine = snapshots(name, (), SNAP_TIMES)[0.35]
+    fine = snapshots(name, MEDIUM, SNAP_TIMES)[0.35]
     e5, e25 = mirror_error(coarse, coarse), mirror_error(fine, fine)
     print(f"{name}: mirror error at 0.35 s, 5 m {e5:.4f}, 2.5 m {e25:.4f}")
     assert e5 / e25 > 3.0
@@ -213,7 +217,7 @@ def test_mirror_symmetric_within_two_percent():
     snapshot while P, S, head and Rayleigh waves cross the sampled field (``SNAP_TIMES``).
     The hexagonal packing, whose lattice disperses more, needs a finer size for the same
     bound (module docstring)."""
-    snaps = snapshots("lamb-hybrid", (), SNAP_TIMES)
+    snaps = snapshots("lamb-hybrid", MEDIUM, SNAP_TIMES)
     errs = {t: mirror_error(f, f) for t, f in snaps.items()}
     print("lamb-hybrid at 2.5 m, mirror error:", {t: round(e, 4) for t, e in errs.items()})
     assert max(errs.values()) < 0.02
