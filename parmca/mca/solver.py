@@ -554,7 +554,7 @@ class MCASolver:
             # springs, whose stress the criteria compare with the material's strength
             return
         n = self._npairs
-        mask = membrane_pairs(self.spec.packing, self.ncols, self.nrows, self._gid[self._pa[:n]],
+        mask = membrane_pairs(self.spec.packing, self.nrows, self._gid[self._pa[:n]],
                               self._gid[self._pb[:n]], self._pstate[:n] == K.LINKED, self.spec.boundaries,
                               self.spec.coupled_sides)
         self._memb = np.nonzero(mask)[0]

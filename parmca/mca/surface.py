@@ -175,7 +175,7 @@ def membrane_factor(packing: str, mat_a, mat_b):
     return 1.0 + 0.25 * s2 * ((1.0 + kappa(mat_a)) + (1.0 + kappa(mat_b)))
 
 
-def membrane_pairs(packing, ncols, nrows, ga, gb, linked, sides=None, coupled=()):
+def membrane_pairs(packing, nrows, ga, gb, linked, sides=None, coupled=()):
     """Mask of the pairs (end gids ``ga``, ``gb``) along a corrected surface row: linked,
     both ends in the top (bottom) row of a free or absorbing side that is not on a
     matching line (``coupled``), neighbouring columns. All False for the square packing
@@ -262,9 +262,7 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
             if s2 > 1e-12:  # square rows: the missing slot is normal to the row
                 Mc[0, 0] += w * s2
         Minv = np.linalg.inv(Mc)
-        G, Kb = mat[ii, 0], mat[ii, 1]
-        lam = Kb - 2.0 * G / 3.0
-        kap = lam / (lam + 2.0 * G)
+        kap = kappa(mat[ii])
         nu = nvec[~pres].sum(axis=0)
         if np.hypot(*nu) < 1e-9:
             a = np.full(ii.size, 2.0 / np.trace(M))  # no outward direction: isotropic estimate
