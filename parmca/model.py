@@ -171,29 +171,29 @@ class RegionPhases:
 class RegionStep:
     """The phase methods of one region solver under the names the time loop uses."""
 
-    def __init__(self, name, solver, internal, claims):
+    def __init__(self, name, solver, claims):
         self.name = name
         self.solver = solver
         self.compute_forces = solver.compute_forces
         self.advance_velocity = solver.advance_velocity
         self.advance_position = solver.advance_position
-        self.update_internal = internal
+        self.update_internal = solver.update_internal
         self._claims = claims
         if name == "grid":
             #: the sub-step phases of the grid's edge at a matching line (same names)
             self.fine = RegionPhases(name, solver.fine_compute_forces, solver.fine_advance_velocity,
-                                     solver.fine_advance_position, solver.fine_update_stress)
+                                     solver.fine_advance_position, solver.fine_update_internal)
 
     def sample_velocity(self, points):
         """The solver's samples, restricted to the points this region claims (a point on
         a matching line belongs to the grid)."""
         points = np.asarray(points)
         claimed = self._claims(points)
-        values = np.zeros((len(points), 2))
+        values = np.full((len(points), 2), np.nan)
         owned = np.zeros(len(points), dtype=bool)
         if claimed.any():
             v, o = self.solver.sample_velocity(points[claimed])
-            values[claimed] = np.where(o[:, None], v, 0.0)
+            values[claimed] = v
             owned[claimed] = o
         return values, owned
 
@@ -230,8 +230,7 @@ class Model:
             self.solvers["grid"] = self._build_grid()
         if self.layout.has("mca"):
             self.solvers["mca"] = self._build_mca()
-        self.regions = [RegionStep(name, s, s.update_stress if name == "grid" else s.update_pairs,
-                                   self._claims(name)) for name, s in self.solvers.items()]
+        self.regions = [RegionStep(name, s, self._claims(name)) for name, s in self.solvers.items()]
         from .coupling import build_couplings
         self.couplings = build_couplings(self)
         if self.substeps > 1 and "grid" in self.solvers:
@@ -484,9 +483,9 @@ class Model:
         local = np.zeros(len(self.ENERGY_TERMS))
         g = self.solvers.get("grid")
         if g is not None:
-            ke, se = g.kinetic_energy(), g.strain_energy()
+            e = g.energies()
             if self.layout.strip("grid").index == 0:
-                local[0], local[1] = ke, se
+                local[0], local[1] = e["kinetic"], e["strain"]
         m = self.solvers.get("mca")
         if m is not None:
             e = m.energies()

@@ -9,7 +9,7 @@ Positions, stresses and forces live at whole steps ``t_n``; velocities at half s
     advance_velocity(dt)      v^{n+1/2} = (v^{n-1/2} + dt (F^n - c v^n) / m) * damping * wall masks,
                               v^n = (v^{n-1/2} + v^{n+1/2}) / 2, c = dashpots of absorbing edges
     advance_position(dt)      x^{n+1} = x^n + dt v^{n+1/2}
-    update_stress(dt)         sigma^{n+1} from v^{n+1/2} on the geometry (x^n + x^{n+1})/2
+    update_internal(dt)         sigma^{n+1} from v^{n+1/2} on the geometry (x^n + x^{n+1})/2
 
 So after ``step(dt, t)`` the velocities are those at ``t + dt/2`` and positions and
 stresses those at ``t + dt``.  Initial velocities given to a fresh solver are taken as
@@ -24,7 +24,7 @@ column ``l`` is global ``a - 1 + l``.  Beyond the physical edges the ghost colum
 inert dummies (zero stress, never updated).  The node pass covers the owned nodes and
 needs the ghost zone column ``a - 1``, whose stress each rank computes itself (a
 redundant but bit-identical copy of its neighbour's work) from the ghost node column
-``a - 1`` that :meth:`update_stress` receives; the ghost node column ``b`` is received
+``a - 1`` that :meth:`update_internal` receives; the ghost node column ``b`` is received
 too, for zone ``b - 1``.  Only node positions and velocities travel (one column each
 way per step), while the interior zones are updated.
 """
@@ -359,7 +359,7 @@ class GridSolver:
         P = self._P if (k0, k1) == (0, self.nz + 1) else self._P[:, :, k0:k1]
         K.advance_position(P, i0, i1, k1 - k0 - 1, dt)
 
-    def update_stress(self, dt: float) -> None:
+    def update_internal(self, dt: float) -> None:
         """Zone stress update from the new velocities, with the halo exchange.
 
         Posts the exchange of the owned edge node columns (positions and velocities),
@@ -500,7 +500,7 @@ class GridSolver:
         :meth:`advance_position` (which now leave out the fine nodes and the boundary's
         position), call per sub-step :meth:`fine_compute_forces`,
         :meth:`fine_advance_velocity`, :meth:`fine_advance_position` and
-        :meth:`fine_update_stress`, then :meth:`update_stress` for the coarse zones.
+        :meth:`fine_update_internal`, then :meth:`update_internal` for the coarse zones.
         A column strip lies on one rank (ranks whose strip does not reach ``side`` keep
         only the coarse part); a row band crosses every rank, which then trade their
         edge columns at every sub-step (collective over the strip).
@@ -636,7 +636,7 @@ class GridSolver:
         f["bvsum"] += self._boundary_velocity()
         self._position_rows(h, *f["pcols"], *f["prows"])
 
-    def fine_update_stress(self, h: float) -> None:
+    def fine_update_internal(self, h: float) -> None:
         """Stress sub-step of the zones touching the fine nodes; a row band first trades
         the edge node columns with the neighbours (their fine rows have moved)."""
         f = self._fine
@@ -652,29 +652,27 @@ class GridSolver:
         self._halo.exchange((self._P, self._Z), 1)
 
     # -- diagnostics -------------------------------------------------------------------
-    def kinetic_energy(self) -> float:
-        """Kinetic energy (J/m) at the current half step (collective).
+    def energies(self) -> dict:
+        """Global energies (J/m) at the current half step: kinetic, strain, total (collective).
 
-        Lumped mass: ``sum 1/2 m v^2`` over all nodes.  Corrected mass: ``1/2 v . (M_L -
-        alpha (M_L - M_C)) v``, the blended mass the scheme inverts to first order; it
-        differs from the energy the leapfrog keeps exactly (with ``M_L (M_L + alpha
-        (M_L - M_C))^-1 M_L``) only at ``alpha^2 (k h)^4``, where ``sum 1/2 m v^2``
-        would be off at ``alpha (k h)^2`` (tests/physics/test_grid_energy.py).  Uses the
-        ghost node columns, which :meth:`step` leaves up to date.
+        ``kinetic``: lumped mass ``sum 1/2 m v^2`` over all nodes; corrected mass ``1/2 v .
+        (M_L - alpha (M_L - M_C)) v``, the blended mass the scheme inverts to first order;
+        it differs from the energy the leapfrog keeps exactly (with ``M_L (M_L + alpha
+        (M_L - M_C))^-1 M_L``) only at ``alpha^2 (k h)^4``, where ``sum 1/2 m v^2`` would be
+        off at ``alpha (k h)^2`` (tests/physics/test_grid_energy.py).  Uses the ghost node
+        columns, which :meth:`step` leaves up to date.
+
+        ``strain``: ``sum A (S:S/(4G) + P^2/(2K))`` over all zones, small-strain form.
         """
         o = self.owned_node_slice
         v = self.node_velocity[o]
-        e = 0.5 * float(np.sum(self.node_mass[o] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
+        ke = 0.5 * float(np.sum(self.node_mass[o] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
         if self.corrected_mass:
-            e -= 0.5 * self.spec.blend * K.mass_difference_energy(self._P, self._zmass, 1, 1 + self.n_zones_owned,
-                                                                  self.nz)
-        return self.comm.allreduce(e, op=MPI.SUM)
-
-    def strain_energy(self) -> float:
-        """``sum A (S:S/(4G) + P^2/(2K))`` over all zones (J/m), small-strain form (collective)."""
-        e = K.strain_energy(self._P, self._Z, self._zidx, self._mtab, 1,
-                            1 + self.n_zones_owned, self.nz)
-        return self.comm.allreduce(e, op=MPI.SUM)
+            ke -= 0.5 * self.spec.blend * K.mass_difference_energy(self._P, self._zmass, 1, 1 + self.n_zones_owned,
+                                                                   self.nz)
+        se = K.strain_energy(self._P, self._Z, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
+        ke, se = (float(x) for x in self.comm.allreduce(np.array([ke, se]), op=MPI.SUM))
+        return {"kinetic": ke, "strain": se, "total": ke + se}
 
     def momentum(self) -> np.ndarray:
         """``sum m v`` (kg/s per m), shape (2,) (collective)."""
@@ -703,13 +701,12 @@ class GridSolver:
         Returns
         -------
         values : ndarray (n, 2)
-            ``(vx, vz)`` at the current half step; 0 where not owned.
+            ``(vx, vz)`` at the current half step; NaN where not owned.
         owned : ndarray of bool (n,)
             True where the point lies in a zone column of this rank.  A point on a
             strip boundary ``x = x0 + c dx`` belongs to zone column ``c`` (the
             right-hand one), except at the global right edge, which belongs to column
-            ``nx - 1``; so every point of the grid has exactly one owner.  Sum
-            ``values`` over ranks to assemble.
+            ``nx - 1``; so every point of the grid has exactly one owner.
         """
         spec = self.spec
         p = np.atleast_2d(np.asarray(points, dtype=float))
@@ -722,7 +719,7 @@ class GridSolver:
         ci = np.clip(np.floor(sx).astype(np.int64), 0, spec.nx - 1)
         ck = np.clip(np.floor(sz).astype(np.int64), 0, spec.nz - 1)
         owned = (ci >= self.strip.start) & (ci < self.strip.stop)
-        out = np.zeros((len(p), 2))
+        out = np.full((len(p), 2), np.nan)
         if np.any(owned):
             i = ci[owned] - (self.strip.start - 1)
             k = ck[owned]

@@ -45,7 +45,7 @@ velocities v, omega: half steps. :meth:`step` (dt, t = t_n) does
 2. :meth:`advance_velocity` (dt): v(n-1/2) -> v(n+1/2) with ``force + extra_force``,
    implicit mid-point damping, prescribed velocities;
 3. :meth:`advance_position` (dt): x, theta -> t_{n+1};
-4. :meth:`update_pairs` (dt): ghost exchange of x, v, omega; pair increments; mean stress;
+4. :meth:`update_internal` (dt): ghost exchange of x, v, omega; pair increments; mean stress;
    plasticity, fracture; when any automaton moved more than skin*d/2 since the last
    search (global decision): migration of automata (with their pairs) to the strip
    that owns their current x, ghost rebuild, neighbour search for new contacts.
@@ -145,7 +145,7 @@ class MCASolver:
         self._e_el = 0.0
         self._broken_log = []
         self._sample_cache = None
-        #: matching-line coupling (``parmca.coupling``) or None; see :meth:`update_pairs`
+        #: matching-line coupling (``parmca.coupling``) or None; see :meth:`update_internal`
         self.interface = None
         #: (gid, slot) of the lattice slots a coupling fills (see register_interface_slots)
         self._interface_slots = set()
@@ -532,7 +532,7 @@ class MCASolver:
         self._ent = np.empty(int((la < n_own).sum() + (lb < n_own).sum()), np.int32)
         K.build_csr(npairs, n_own, np.ascontiguousarray(la, np.int64), np.ascontiguousarray(lb, np.int64),
                     self._ptr, self._ent)
-        # pair cursor of the fused kernels, pair sums handed from update_pairs to compute_forces
+        # pair cursor of the fused kernels, pair sums handed from update_internal to compute_forces
         self._pend = np.empty(n_own, np.int32)
         K.pair_cursor(n_own, npairs, self._gid, self._pa, self._pend)
         self._pfirst = np.empty(n_own, np.int32)
@@ -719,7 +719,7 @@ class MCASolver:
 
         Adds the Force sources and plane waves at ``t``; with ``track_energy`` also
         evaluates the stored elastic energy of the pair state at t_n. When the pair state
-        is the one the last elastic :meth:`update_pairs` left, the pair sums that call
+        is the one the last elastic :meth:`update_internal` left, the pair sums that call
         computed in its last pass are installed (the same values, without another walk
         over the pairs); code that writes ``_psig``, ``_ptau`` or ``_pn`` in between must
         set ``_sums_valid = False``.
@@ -727,7 +727,7 @@ class MCASolver:
         g = self.geo
         self._t = t
         if self._sums_valid:
-            # the pair sums of the state update_pairs left (computed in its last pass)
+            # the pair sums of the state update_internal left (computed in its last pass)
             K.install_pair_sums(self.n_own, self._sums, g.contact, g.q, g.q * g.contact / g.area, self.force,
                                 self.torque, self._st5)
             self._sums_valid = False
@@ -762,7 +762,7 @@ class MCASolver:
         """Copy x, v, omega of the band automata into the neighbours' ghosts."""
         self._plan.exchange(self._kin)
 
-    def update_pairs(self, dt):
+    def update_internal(self, dt):
         """Pair state t_n -> t_{n+1} from v(n+1/2) and x(n+1); see the module docstring."""
         g = self.geo
         two_q = 2.0 * g.q
@@ -819,7 +819,7 @@ class MCASolver:
     def step(self, dt, t):
         """One full step from t_n = t to t_n + dt (the four phases in order).
 
-        When the pair sums of the last elastic :meth:`update_pairs` are valid (every
+        When the pair sums of the last elastic :meth:`update_internal` are valid (every
         elastic step but the first and those after a neighbour search), the first three
         phases run as one pass over the automata (:func:`.kernels.advance_automata`):
         nothing can act between them here, and the results are those of the phases to
@@ -830,7 +830,7 @@ class MCASolver:
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)
-            self.update_pairs(dt)
+            self.update_internal(dt)
             return
         g = self.geo
         self._t = t
@@ -851,7 +851,7 @@ class MCASolver:
                                           self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
             if self._memb.size:
                 self._e_el += self._membrane_energy()
-        self.update_pairs(dt)
+        self.update_internal(dt)
 
     def _source_terms(self, t):
         """The source forces at ``t`` as (index, value) lists for :func:`.kernels.advance_automata`.

@@ -33,7 +33,7 @@ def impose_displacement(solver: MCASolver, u, phi=None, h=1e-6):
     solver.velocity[:] = np.asarray(u) / h
     solver.omega[:] = 0.0 if phi is None else np.asarray(phi) / h
     solver.advance_position(h)
-    solver.update_pairs(h)
+    solver.update_internal(h)
     solver.velocity[:] = 0.0
     solver.omega[:] = 0.0
     assert solver.n_own == n
@@ -53,7 +53,7 @@ def stiffness_matrix(spec: MCASpec, h=1e-7):
         i, c = divmod(k, 3)
         s._kin[i, 2 + c] = 1.0
         s.advance_position(h)
-        s.update_pairs(h)
+        s.update_internal(h)
         s.compute_forces(0.0)
         Kmat[:, k] = -np.column_stack([s.force, s.torque]).ravel() / h
     M = np.column_stack([s0.mass, s0.mass, s0.inertia]).ravel()

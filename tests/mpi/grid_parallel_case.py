@@ -3,7 +3,7 @@
 Usage: ``mpirun -n N python -m mpi4py tests/mpi/grid_parallel_case.py OUT.npz [MASS]``
 (``MASS``: ``lumped``, the default, or ``corrected``)
 
-Writes ``traces`` (nt, nrec, 2) summed over ranks from :meth:`GridSolver.sample_velocity`
+Writes ``traces`` (nt, nrec, 2) summed over ranks from the owned samples of :meth:`GridSolver.sample_velocity`
 and the final ``vx``, ``vz``, ``pressure`` fields gathered on rank 0.
 """
 import sys
@@ -53,7 +53,7 @@ def main(out, mass="lumped"):
     for n in range(nt):
         s.step(dt, n * dt)
         v, owned = s.sample_velocity(rec)
-        traces[n] = v
+        traces[n] = np.where(owned[:, None], v, 0.0)
     assert comm.allreduce(int(0), op=MPI.SUM) == 0
     total = np.zeros_like(traces) if comm.rank == 0 else None
     comm.Reduce(traces, total, op=MPI.SUM, root=0)

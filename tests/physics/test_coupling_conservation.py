@@ -68,7 +68,7 @@ def test_energy_crossing_the_line_is_conserved(d):
     o = g.owned_node_slice
     mass = g.node_mass[o]
     history = []
-    strain_prev = g.strain_energy()
+    strain_prev = g.energies()["strain"]
     contact_prev = line.stored_energy()
     while st.step < st.n_steps:
         v_before = g.node_velocity[o].copy()
@@ -77,7 +77,7 @@ def test_energy_crossing_the_line_is_conserved(d):
         ke = 0.5 * float(np.sum(mass * np.einsum("ikc,ikc->ik", v_before, v_after)))
         e_mca = a.energies()
         history.append((st.step - 1, ke + strain_prev, e_mca["total"], contact_prev))
-        strain_prev = g.strain_energy()
+        strain_prev = g.energies()["strain"]
         contact_prev = line.stored_energy()
     h = np.array(history)
     t = h[:, 0] * st.dt

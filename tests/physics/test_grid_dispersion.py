@@ -51,7 +51,7 @@ def element_stiffness(hourglass_stiffness=1.0):
         for c in range(2):
             s = GridSolver(spec, serial_strip(spec))
             s.node_velocity[s.local_node_index(i), k, c] = 1.0
-            s.update_stress(eps)
+            s.update_internal(eps)
             f0, f1, q2 = np.split(s.zone_force_tensor[s.owned_zone_slice][0, 0], 3)
             f = np.concatenate([f0, f1, q2 - f0, -(f1 + q2)])  # see parmca/grid/kernels.py
             ke[:, 2 * a + c] = -f / eps
@@ -162,7 +162,7 @@ def test_stiff_hourglass_checkerboard_limit():
         for c in range(2):
             s = GridSolver(spec, serial_strip(spec))
             s.node_velocity[s.local_node_index(i), k, c] = 1.0
-            s.update_stress(eps)
+            s.update_internal(eps)
             f0, f1, q2 = np.split(s.zone_force_tensor[s.owned_zone_slice][0, 0], 3)
             ke[:, 2 * a + c] = -np.concatenate([f0, f1, q2 - f0, -(f1 + q2)]) / eps
     th = np.linspace(0.0, np.pi, 41)

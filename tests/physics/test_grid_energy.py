@@ -32,7 +32,7 @@ def discrete_energy_history(spec, init, nsteps):
     m = s.node_mass[o]
     e = np.empty(nsteps)
     for n in range(nsteps):
-        w = s.strain_energy()
+        w = s.energies()["strain"]
         v_old = s.node_velocity[o].copy()
         s.step(dt, n * dt)
         e[n] = w + 0.5 * np.sum(m[..., None] * v_old * s.node_velocity[o])
@@ -93,7 +93,7 @@ def test_corrected_mass_conserves_its_energy_and_momentum(walls):
     m = s.node_mass[o]
     p0 = s.momentum()
     for n in range(nsteps):
-        w = s.strain_energy()
+        w = s.energies()["strain"]
         v_old = s.node_velocity[o].reshape(-1, 2).copy()
         s.step(dt, n * dt)
         v_new = s.node_velocity[o].reshape(-1, 2)
@@ -105,11 +105,11 @@ def test_corrected_mass_conserves_its_energy_and_momentum(walls):
     drift_blend = np.max(np.abs(e_blend / e_blend[0] - 1.0))
     print(f"corrected mass, {walls} box, 2000 steps: max |E/E0 - 1| = {drift:.2e} "
           f"(with the lumped kinetic energy: {drift_lumped:.2e}; "
-          f"with the blended mass M_L - alpha (M_L - M_C) of GridSolver.kinetic_energy: {drift_blend:.2e})")
+          f"with the blended mass M_L - alpha (M_L - M_C) of GridSolver.energies: {drift_blend:.2e})")
     assert drift < 1e-3
     assert drift_blend < 0.2 * drift_lumped
     v = s.node_velocity[o].reshape(-1, 2)
-    assert s.kinetic_energy() == pytest.approx(0.5 * sum(v[:, c] @ mblend @ v[:, c] for c in range(2)), rel=1e-12)
+    assert s.energies()["kinetic"] == pytest.approx(0.5 * sum(v[:, c] @ mblend @ v[:, c] for c in range(2)), rel=1e-12)
     if walls == "free":  # rows of M_L - M_C sum to zero: sum m_L v is kept
         scale = np.sum(m * np.abs(s.node_velocity[o]).max())
         assert np.all(np.abs(s.momentum() - p0) < 1e-12 * scale)
@@ -127,12 +127,12 @@ def mode_amplitude_after(periods, **kw):
     s.node_velocity[..., 1] = 1e-4 * np.cos(k * x) * np.sin(k * z)
     dt = s.stable_dt(0.5)
     period = 2 * np.pi / (VP * k * np.sqrt(2.0))
-    e0 = s.kinetic_energy()
+    e0 = s.energies()["kinetic"]
     nsteps = int(round(periods * period / dt))
     o = s.owned_node_slice
     m = s.node_mass[o]
     for i in range(nsteps):
-        w = s.strain_energy()
+        w = s.energies()["strain"]
         v_old = s.node_velocity[o].copy()
         s.step(dt, i * dt)
     e = w + 0.5 * np.sum(m[..., None] * v_old * s.node_velocity[o])

@@ -54,7 +54,7 @@ def test_uniaxial_strain_stress_path():
         s.node_velocity[..., 0] = 0.0
         s.node_velocity[..., 1] = r * z / (1.0 - 0.5 * dt * r)
         s.advance_position(dt)
-        s.update_stress(dt)
+        s.update_internal(dt)
         e += r * dt
         st = s.zone_state[s.owned_zone_slice][0, 0]
         e_path.append(e)

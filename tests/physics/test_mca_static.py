@@ -62,7 +62,7 @@ def test_uniaxial_stress_recovers_E_nu(packing, nu):
     s.velocity[:] = u[:, 0:2] / 1e-6
     s.omega[:] = u[:, 2] / 1e-6
     s.advance_position(1e-6)
-    s.update_pairs(1e-6)
+    s.update_internal(1e-6)
     s.compute_forces(0.0)
     sxx, szz = s.stress[sel, 0].mean(), s.stress[sel, 1].mean()
     # exx = (sxx - nu' szz)/E', ezz = (szz - nu' sxx)/E'

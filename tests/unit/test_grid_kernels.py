@@ -33,7 +33,7 @@ def test_translation_gives_no_stress_and_no_force():
     s.node_velocity[..., 1] = -1.5
     dt = s.stable_dt()
     s.advance_position(dt)
-    s.update_stress(dt)
+    s.update_internal(dt)
     assert np.all(s.zone_state == 0.0)
     assert np.all(s.zone_force_tensor[s.owned_zone_slice] == 0.0)
     s.compute_forces(0.0)
@@ -48,7 +48,7 @@ def test_rigid_rotation_gives_no_stress():
     for _ in range(20):
         set_midpoint_field(s, w, dt)
         s.advance_position(dt)
-        s.update_stress(dt)
+        s.update_internal(dt)
     zs = s.zone_state[s.owned_zone_slice]
     scale = G * omega * dt
     assert np.max(np.abs(zs)) < 1e-9 * scale
@@ -66,7 +66,7 @@ def test_jaumann_rotates_a_prestress_with_the_body():
     for _ in range(n):
         set_midpoint_field(s, w, dt)
         s.advance_position(dt)
-        s.update_stress(dt)
+        s.update_internal(dt)
     theta = omega * dt * n
     zs = s.zone_state[s.owned_zone_slice]
     expect = stress * np.array([np.cos(2 * theta), -np.cos(2 * theta), np.sin(2 * theta)])
@@ -80,7 +80,7 @@ def test_uniform_strain_rate_gives_hooke_stress_and_balanced_interior_forces():
     d = np.array([[2e-3, 0.7e-3], [0.7e-3, -1.1e-3]])  # symmetric velocity gradient (1/s)
     set_midpoint_field(s, d, dt)
     s.advance_position(dt)
-    s.update_stress(dt)
+    s.update_internal(dt)
     tr = np.trace(d)
     expect = np.array([2 * G * (d[0, 0] - tr / 3), 2 * G * (d[1, 1] - tr / 3), 2 * G * d[0, 1], -KB * tr]) * dt
     zs = s.zone_state[s.owned_zone_slice].reshape(-1, 4)
@@ -101,16 +101,16 @@ def test_hourglass_mode_is_damped_and_linear_fields_are_not():
     ii, kk = np.meshgrid(np.arange(s.node_velocity.shape[0]), np.arange(9), indexing="ij")
     s.node_velocity[..., 0] = (-1.0) ** (ii + kk)  # checkerboard = hourglass mode
     dt = s.stable_dt()
-    e0 = s.kinetic_energy()
+    e0 = s.energies()["kinetic"]
     for n in range(20):
         s.step(dt, n * dt)
-    assert s.kinetic_energy() < 0.2 * e0
+    assert s.energies()["kinetic"] < 0.2 * e0
     # no hourglass stiffness -> without the control the mode persists
     s2 = make(nx=8, nz=8, hourglass=0.0, hourglass_stiffness=0.0)
     s2.node_velocity[..., 0] = (-1.0) ** (ii + kk)
     for n in range(20):
         s2.step(dt, n * dt)
-    assert s2.kinetic_energy() > 0.9 * e0
+    assert s2.energies()["kinetic"] > 0.9 * e0
 
 
 def _ricker50(t):
@@ -130,7 +130,7 @@ def _assert_fused_step_equals_phases(spec_kw, forces):
         b.compute_forces(t)
         b.advance_velocity(dt)
         b.advance_position(dt)
-        b.update_stress(dt)
+        b.update_internal(dt)
     assert np.abs(a.node_velocity).max() > 0
     assert np.array_equal(a.node_velocity, b.node_velocity)
     assert np.array_equal(a.node_position, b.node_position)
@@ -195,7 +195,7 @@ def test_corrected_mass_is_the_neumann_term_of_the_blended_mass():
     # a random stress state gives random node forces
     o, z = s.owned_node_slice, s.owned_zone_slice
     s.zone_state[z] = rng.normal(0.0, 1e5, s.zone_state[z].shape)
-    s.update_stress(0.0)  # corner forces from the state (dt = 0: state unchanged)
+    s.update_internal(0.0)  # corner forces from the state (dt = 0: state unchanged)
     s.compute_forces(0.0)
     f = s.node_force[o].reshape(-1, 2)
     m = s.node_mass[o].reshape(-1)
@@ -229,7 +229,7 @@ def test_side_forces_split_the_node_forces():
     s.node_velocity[:] = rng.normal(size=s.node_velocity.shape)
     dt = s.stable_dt()
     s.advance_position(dt)
-    s.update_stress(dt)
+    s.update_internal(dt)
     s.compute_forces(0.0)
     i0, i1 = s.owned_node_slice.start, s.owned_node_slice.stop
     nz = s.nz
