@@ -1,10 +1,10 @@
 """``parmca check``: validate a case and print the numbers a user should see before running."""
 from __future__ import annotations
 
-import math
-
+from .geometry import region_extents
 from .layout import Layout
-from .model import HEX_ROW, region_dts, region_extents, substeps, time_step
+from .stability import HEX_ROW
+from .timestep import region_dts, substeps, time_step
 from .sources import dominant_frequency
 
 #: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).

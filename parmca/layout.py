@@ -2,12 +2,13 @@
 
 A parmca medium is made of regions laid side by side along x (continuum grid and
 movable cellular automata), separated by vertical matching lines, or stacked from the
-top down, separated by horizontal matching lines. Each region is cut
-into vertical strips of columns (zone columns of the grid, automaton columns of the
-MCA packing); a rank owns one contiguous strip of a region and talks to the ranks that
-own the neighbouring strips through a 1D Cartesian sub-communicator.
+top down, separated by horizontal matching lines. Each region is cut into vertical
+strips of columns (zone columns of the grid, automaton columns of the MCA packing),
+whichever way the regions are arranged; a rank owns one contiguous strip of a region and
+talks to the ranks that own the neighbouring strips through a 1D Cartesian
+sub-communicator.
 
-Two placements are offered:
+Three placements are offered:
 
 ``shared``
     every rank owns one strip of every region. Each region is split evenly, so the
@@ -132,13 +133,6 @@ class StripDecomposition:
     def right(self) -> int:
         return self.index + 1 if self.index < self.size - 1 else MPI.PROC_NULL
 
-    def owner_of_column(self, column: int) -> int:
-        """Strip index (rank in :attr:`comm`) that owns global column ``column``."""
-        for k, (a, b) in enumerate(self.bounds):
-            if a <= column < b:
-                return k
-        raise IndexError(f"column {column} outside 0..{self.columns - 1}")
-
 
 @dataclass(frozen=True)
 class MatchingLine:
@@ -187,7 +181,8 @@ class Layout:
         The communicator of the whole run; ``None`` plans a layout for ``size`` ranks
         without making communicators (``parmca check --ranks N``).
     regions : sequence of RegionExtent
-        The regions, in order of increasing x.
+        The regions in the order of the case's ``medium.regions``: left to right for
+        ``medium.stacking = "x"``, from the top down for ``"z"``.
     placement : {"auto", "shared", "split"}
         See the module docstring.
     size : int, optional
@@ -303,7 +298,6 @@ class Layout:
                 continue
             if not np.isclose(a.x_max, b.x_min, rtol=0, atol=1e-9 * max(1.0, abs(a.x_max))):
                 raise LayoutError(f"regions {a.name} and {b.name} do not touch: x_max = {a.x_max} vs x_min = {b.x_min}")
-            grid, mca = (a, b) if a.name == "grid" else (b, a)
             grid_ranks, mca_ranks = self.groups["grid"], self.groups["mca"]
             if a.name == "grid":
                 lines.append(MatchingLine(a.x_max, "left", grid_ranks[-1], mca_ranks[0]))

@@ -10,132 +10,19 @@ import math
 import numpy as np
 from mpi4py import MPI
 
-from .case import CaseError
-from .layout import Layout, RegionExtent
+from .coupling import build_couplings
+from .geometry import coupled_sides, material_field, mca_bounds, region_boundaries, region_extents
+from .grid import GridSolver, GridSpec
+from .layout import Layout
+from .loads import Force, PlaneWave
+from .mca import MCASolver, MCASpec
 from .sources import StepSource, time_function
+from .timestep import substeps, time_step
 
-HEX_ROW = math.sqrt(3.0) / 2.0
-
-
-def mca_bounds(case) -> tuple[float, float]:
-    """(z0, z1) of the automata's packing (:class:`parmca.mca.MCASpec`): the region's extent,
-    widened by ``d/2 - sqrt(3)/4 d`` on the side of a horizontal matching line for
-    hexagonal automata. The packing keeps rows whose centre lies at least ``d/2`` inside
-    (the apothem), but a hexagonal row fills a band of only ``sqrt(3)/2 d``: the row next
-    to the line must lie half a row from it, so that its pairs' contact points across
-    the line lie on the line. Below the line the rows are laid from it (``z1`` raised);
-    above it they are laid from the surface, and the layer height makes them fit
-    (:meth:`parmca.case.schema.Case.check`)."""
-    z0, z1 = case.medium.region_depths("mca")
-    m = case.medium
-    if m.stacking == "z" and len(m.regions) > 1 and case.mca.packing == "hex":
-        shift = 0.5 * case.mca.d * (1.0 - HEX_ROW)
-        if m.regions[-1] == "mca":
-            z1 += shift
-        else:
-            z0 -= shift
-    return z0, z1
-
-
-def mca_rows(case) -> int:
-    """Automaton rows across the height of the automata region for the case's packing."""
-    from .mca.packing import n_rows
-    return n_rows(case.mca.packing, case.mca.d, *mca_bounds(case))
-
-
-def region_extents(case) -> list:
-    """The :class:`RegionExtent` of every region of the case, in the order of the case."""
-    out = []
-    for name in case.medium.regions:
-        x0, x1 = case.medium.region_extent(name)
-        z0, z1 = case.medium.region_depths(name)
-        if name == "grid":
-            dx = case.grid.dx
-            out.append(RegionExtent("grid", int(round((x1 - x0) / dx)), int(round((z1 - z0) / dx)), x0, x1,
-                                    z_min=z0, z_max=z1))
-        else:
-            d = case.mca.d
-            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1, substeps(case),
-                                    z_min=z0, z_max=z1))
-    return out
 
 
 def make_layout(case, comm) -> Layout:
     return Layout(comm, region_extents(case), case.layout.placement)
-
-
-def region_dts(case) -> dict:
-    """The stable step of each region of the case, ``{name: dt}``.
-
-    Grid: ``grid.courant * dx / vp_max`` (Courant condition of Wilkins' scheme, see
-    :meth:`parmca.grid.GridSolver.stable_dt`); MCA: ``mca.courant * 2 / omega_max``
-    with the translational and rotational modes of the automata
-    (:func:`parmca.mca.solver.rule_dt`). Both use the fastest material of the case.
-    """
-    from .mca.solver import rule_dt
-
-    mats = case.material_list()
-    vp = np.array([m.vp for m in mats])
-    vs = np.array([m.vs for m in mats])
-    out = {}
-    if "grid" in case.medium.regions:
-        out["grid"] = case.grid.courant * case.grid.dx / vp.max()
-    if "mca" in case.medium.regions:
-        out["mca"] = rule_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant)
-    return out
-
-
-def substeps(case) -> int:
-    """MCA sub-steps per grid step (:meth:`parmca.case.schema.Case.substeps`)."""
-    return case.substeps()
-
-
-def stable_dt(case) -> float:
-    """The stable (grid) step of the case: the smallest of the regions' stable steps, the
-    automata's counted ``substeps(case)`` times (:func:`region_dts`)."""
-    dts = region_dts(case)
-    m = substeps(case)
-    return min(dt * (m if name == "mca" else 1) for name, dt in dts.items())
-
-
-def time_step(case) -> tuple[float, int]:
-    """(dt, number of steps) for the case, with the user's ``time.dt`` checked against stability.
-
-    With sub-steps ``dt`` is the grid's step; the automata advance by ``dt / substeps(case)``.
-    """
-    dt = stable_dt(case)
-    if case.time.dt > 0:
-        if case.time.dt > dt * (1 + 1e-12):
-            raise CaseError(f"time.dt = {case.time.dt:g} s is unstable: the stable step is {dt:.4g} s "
-                            f"(Courant factors grid.courant / mca.courant, mca.substeps = {substeps(case)}); "
-                            f"set time.dt <= {dt:.4g} or 0 for automatic")
-        dt = case.time.dt
-    n = int(math.ceil(case.time.duration / dt - 1e-9))
-    return case.time.duration / n, n
-
-
-def material_field(case, key: str):
-    """Property ``key`` (``rho``, ``vp``, ``vs``, ``yield_stress``, ...) of the case's
-    materials as a function of position: ``f(x, z)`` for arrays of points."""
-    table = np.array([getattr(m, key) for m in case.material_list()])
-    return lambda x, z: table[case.material_at(np.asarray(x), np.asarray(z))]
-
-
-def region_boundaries(case, name: str) -> dict:
-    """Boundary kinds of a region's sides; a side on a matching line is left free (the
-    coupling supplies the forces there)."""
-    b = case.boundaries.as_dict()
-    for side in coupled_sides(case, name):
-        b[side] = "free"
-    return b
-
-
-def coupled_sides(case, name: str) -> tuple:
-    """The sides of region ``name`` that lie on a matching line."""
-    regions = case.medium.regions
-    k = regions.index(name)
-    first, last = ("left", "right") if case.medium.stacking == "x" else ("top", "bottom")
-    return tuple(s for s, on in ((first, k > 0), (last, k < len(regions) - 1)) if on)
 
 
 def _layer(medium, load):
@@ -146,15 +33,6 @@ def _layer(medium, load):
         return {"left": x < medium.x_min + t, "right": x > medium.x_max - t,
                 "bottom": z < -medium.depth + t, "top": z > -t}[load.side]
     return select
-
-
-def grid_traction_axis(side: str, component: str) -> tuple[str, float]:
-    """Axis and sign of a plane-wave traction on the grid for the case convention:
-    'normal' pushes into the medium, 'tangential' acts along +z on the left and right
-    sides and along +x on the top and bottom (the MCA solver's convention)."""
-    if component == "normal":
-        return {"left": ("x", 1.0), "right": ("x", -1.0), "bottom": ("z", 1.0), "top": ("z", -1.0)}[side]
-    return ("z", 1.0) if side in ("left", "right") else ("x", 1.0)
 
 
 class RegionPhases:
@@ -231,7 +109,6 @@ class Model:
         if self.layout.has("mca"):
             self.solvers["mca"] = self._build_mca()
         self.regions = [RegionStep(name, s, self._claims(name)) for name, s in self.solvers.items()]
-        from .coupling import build_couplings
         self.couplings = build_couplings(self)
         if self.substeps > 1 and "grid" in self.solvers:
             edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
@@ -272,25 +149,24 @@ class Model:
                 out.append(k)
         return out
 
-    def _region_sources(self, name, force_cls, plane_wave):
+    def _region_sources(self, name):
         """The solver loads of region ``name``: forces first, then plane waves (the order
         in which the solver reports them), remembering which case source each is."""
         forces, waves, order_f, order_w = [], [], [], []
         for k in self._sources_for(name):
             s = self.case.sources[k]
             if s.kind == "force":
-                forces.append(force_cls(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
-                                        magnitude=s.magnitude, stf=time_function(s)))
+                forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
+                                    magnitude=s.magnitude, stf=time_function(s)))
                 order_f.append(k)
             else:
-                waves.append(plane_wave(s))
+                waves.append(PlaneWave(side=s.side, component=s.component, magnitude=s.magnitude,
+                                       stf=time_function(s)))
                 order_w.append(k)
         self._source_owner[name] = order_f + order_w
         return forces, waves
 
     def _build_grid(self):
-        from .grid import Force, GridSolver, GridSpec, PlaneWave
-
         c = self.case
         ext = next(r for r in self.layout.regions if r.name == "grid")
         dx = c.grid.dx
@@ -305,16 +181,10 @@ class Model:
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend)
-        def plane_wave(s):
-            axis, sign = grid_traction_axis(s.side, s.component)
-            return PlaneWave(side=s.side, component=axis, magnitude=sign * s.magnitude, stf=time_function(s))
-
-        forces, waves = self._region_sources("grid", Force, plane_wave)
+        forces, waves = self._region_sources("grid")
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 
     def _build_mca(self):
-        from .mca import Force, MCASolver, MCASpec, PlaneWave
-
         c = self.case
         ext = next(r for r in self.layout.regions if r.name == "mca")
         material = lambda key: material_field(c, key)  # noqa: E731
@@ -326,11 +196,7 @@ class Model:
                        sigma_t=material("sigma_t"), friction=material("friction"),
                        boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width,
                        surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"))
-        def plane_wave(s):
-            return PlaneWave(side=s.side, component="normal" if s.component == "normal" else "shear",
-                             magnitude=s.magnitude, stf=time_function(s))
-
-        forces, waves = self._region_sources("mca", Force, plane_wave)
+        forces, waves = self._region_sources("mca")
         solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
         for load in c.loads:
             solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),

@@ -16,7 +16,7 @@ Grid and MCA work of a rank that holds both is done in the same pass, which give
 same result as doing the grid first: the regions interact only through step 2.
 
 With automata smaller than the grid pitch the automata take ``substeps`` steps of
-``h = dt / substeps`` per grid step (:func:`parmca.model.substeps`), and so do the two
+``h = dt / substeps`` per grid step (:func:`parmca.timestep.substeps`), and so do the two
 grid node columns (rows, at a horizontal line) at the matching line and the zones touching them
 (:meth:`parmca.grid.GridSolver.subcycle_edge`): the rest of the grid does steps 1, 3
 with ``dt``, then steps 1-4 run ``substeps`` times for the automata, the contacts and

@@ -13,6 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
+from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
 
 SIDES = ("left", "right", "bottom", "top")
@@ -117,7 +120,6 @@ class Medium:
     def region_at(self, x, z):
         """Index into :attr:`regions` of the region holding points (x, z) (arrays); a point
         on a matching line belongs to the grid."""
-        import numpy as np
         x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
         if len(self.regions) == 1:
             return np.zeros(x.shape, dtype=np.int64)
@@ -148,14 +150,8 @@ class GridSettings:
 
     @property
     def courant_limit(self) -> float:
-        """Largest stable ``courant``: the formula of :func:`parmca.grid.spec.courant_limit`,
-        repeated here so that reading a case does not import the numba kernels (a unit
-        test keeps the two equal)."""
-        blend = self.mass_blend if self.mass == "corrected" else 0.0
-        limit = 1.0 / math.sqrt(1.0 + 2.0 * blend / 3.0)
-        if self.hourglass > 0:
-            limit = min(limit, 0.5 / (self.hourglass * (1.0 + 8.0 * blend / 9.0)))
-        return limit
+        """Largest stable ``courant`` (:func:`parmca.stability.grid_courant_limit`)."""
+        return grid_courant_limit(self.mass_blend if self.mass == "corrected" else 0.0, self.hourglass)
 
     def check(self, where: str) -> None:
         limit = self.courant_limit
@@ -346,7 +342,7 @@ class Case:
             # row on the line must have its centre half a row above it, so that its six
             # pairs' contact points across the line lie on the line
             z0, z1 = m.region_depths("mca")
-            row = math.sqrt(3.0) / 2.0 * self.mca.d
+            row = HEX_ROW * self.mca.d
             n = (z1 - z0 - 0.5 * self.mca.d) / row + 0.5
             if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 2:
                 fit = 0.5 * self.mca.d + (max(2, round(n)) - 0.5) * row
@@ -412,7 +408,6 @@ class Case:
 
     def receiver_points(self):
         """All receivers as (names, positions (n, 2)) in input order."""
-        import numpy as np
         names = [r.name for r in self.receivers]
         pts = [(r.x, r.z) for r in self.receivers]
         for line in self.receiver_lines:
@@ -425,7 +420,6 @@ class Case:
 
     def material_at(self, x, z):
         """Index into :meth:`material_list` of the material at points (x, z) (arrays)."""
-        import numpy as np
         names = list(self.materials)
         idx = np.full(np.broadcast(x, z).shape, names.index(self.medium.material), dtype=np.int64)
         for inc in self.inclusions:

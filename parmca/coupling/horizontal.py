@@ -17,7 +17,7 @@ is the one of the vertical line (:mod:`parmca.coupling.line`), turned by 90 degr
 
 Square packing tiles the half-planes exactly. Hexagonal rows run parallel to the line:
 the row next to it lies half a row (``sqrt(3)/4 d``) from it, so that the contact points
-of its four pairs across the line lie on the line (:func:`parmca.model.mca_bounds`
+of its four pairs across the line lie on the line (:func:`parmca.geometry.mca_bounds`
 places the lattice; :meth:`parmca.case.schema.Case.check` asks for a layer height that
 allows it above the line).
 
@@ -40,6 +40,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
+from ..geometry import mca_bounds
 from ..layout import split_columns
 from ..mca.packing import centres, geometry
 from . import kernels as K
@@ -72,7 +73,7 @@ class HorizontalLineCoupling(ContactSet):
     """
 
     def __init__(self, model, line, index: int = 0):
-        from ..model import mca_bounds
+
 
         case = model.case
         self.comm = model.comm

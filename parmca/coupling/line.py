@@ -48,11 +48,10 @@ vectors per step with non-blocking messages.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from mpi4py import MPI
 
+from ..geometry import material_field
 from ..mca.packing import centres, geometry
 from . import kernels as K
 
@@ -78,7 +77,6 @@ class ContactSet:
 
     def _init_contacts(self, case, geo, x, z) -> None:
         """Spring constants and state of the contacts of automata centred at (x, z)."""
-        from ..model import material_field
         nc = len(x)
         self.nc = nc
         G = material_field(case, "rho")(x, z) * material_field(case, "vs")(x, z) ** 2

@@ -5,6 +5,7 @@ passes), :mod:`.boundaries` (walls, damping strips, dashpots), :mod:`.sources` (
 load weights), :mod:`.solver` (:class:`GridSolver`), :mod:`.fpu` (flush-to-zero).
 """
 from .solver import GridSolver, serial_strip
-from .spec import Force, GridSpec, PlaneWave
+from ..loads import Force, PlaneWave
+from .spec import GridSpec
 
 __all__ = ["GridSpec", "GridSolver", "Force", "PlaneWave", "serial_strip"]

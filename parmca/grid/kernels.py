@@ -285,7 +285,7 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
     multiplied by the Cerjan strip factor ``zcf * zrowfac[k]`` (exactly 1 outside the
     strips).  Writes the state to ``Z[j, 0:4]`` and the corner forces to ``Z[j, 4:10]``.
     """
-    # material of the column into the contiguous scratch ``mcol`` (5, nz), so that the
+    # material of the column into the contiguous scratch ``mcol`` (6, nz), so that the
     # main loop has no indirect loads and vectorises
     for k in range(nz):
         m = zidx[j, k]

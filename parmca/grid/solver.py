@@ -9,7 +9,7 @@ Positions, stresses and forces live at whole steps ``t_n``; velocities at half s
     advance_velocity(dt)      v^{n+1/2} = (v^{n-1/2} + dt (F^n - c v^n) / m) * damping * wall masks,
                               v^n = (v^{n-1/2} + v^{n+1/2}) / 2, c = dashpots of absorbing edges
     advance_position(dt)      x^{n+1} = x^n + dt v^{n+1/2}
-    update_internal(dt)         sigma^{n+1} from v^{n+1/2} on the geometry (x^n + x^{n+1})/2
+    update_internal(dt)       sigma^{n+1} from v^{n+1/2} on the geometry (x^n + x^{n+1})/2
 
 So after ``step(dt, t)`` the velocities are those at ``t + dt/2`` and positions and
 stresses those at ``t + dt``.  Initial velocities given to a fresh solver are taken as
@@ -34,15 +34,16 @@ import numpy as np
 from mpi4py import MPI
 
 from ..halo import StripExchange
+from ..layout import Layout, RegionExtent
+from ..loads import Force, PlaneWave
 from . import kernels as K
 from .boundaries import dashpots, stress_factors, velocity_factors, wall_masks
 from .sources import force_weights, plane_wave_nodes
-from .spec import Force, GridSpec, PlaneWave
+from .spec import GridSpec
 
 
 def serial_strip(spec: GridSpec, comm=MPI.COMM_SELF):
     """A 1-rank strip over all of ``spec``'s zone columns (for tests and serial runs)."""
-    from ..layout import Layout, RegionExtent
     return Layout(comm, [RegionExtent("grid", spec.nx, spec.nz, spec.x0, spec.x1)]).strip("grid")
 
 
@@ -207,9 +208,10 @@ class GridSolver:
         ns = len(self.forces)
         for p, pw in enumerate(self.plane_waves):
             cols, rows, length = plane_wave_nodes(spec, pw)
-            cx = 1.0 if pw.component == "x" else 0.0
+            axis, sign = pw.traction_axis()
+            cx, traction = (1.0 if axis == "x" else 0.0), sign * pw.magnitude
             for c, r, L in zip(cols, rows, length):
-                entries.append((ns + p, int(c), int(r), cx * pw.magnitude * L, (1.0 - cx) * pw.magnitude * L))
+                entries.append((ns + p, int(c), int(r), cx * traction * L, (1.0 - cx) * traction * L))
         # total load per source from all entries, in their fixed order: the same on any
         # number of ranks (a side load is spread over the strips)
         self._ext_total = np.zeros((ns + len(self.plane_waves), 2))
@@ -234,11 +236,6 @@ class GridSolver:
             self._amps[s] = stf(t)
         if len(self._ext_idx):
             K.sum_sources(self._amps, self._ext_w, self._ext_f)
-
-    @property
-    def zone_material(self) -> np.ndarray:
-        """``(K, G, Y, rho0, c_p)`` per local zone (nzc, nz, 5), expanded from the material table (a copy)."""
-        return self._mtab[self._zidx]
 
     # -- indices -----------------------------------------------------------------------
     @property

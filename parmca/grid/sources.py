@@ -5,7 +5,8 @@ import math
 
 import numpy as np
 
-from .spec import Force, GridSpec, PlaneWave
+from ..loads import Force, PlaneWave
+from .spec import GridSpec
 
 
 def _hat_antiderivative(s):

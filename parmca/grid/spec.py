@@ -10,13 +10,13 @@ free surface of a half-space model.  Zone ``(i, k)`` covers
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
-SIDES = ("left", "right", "bottom", "top")
+from ..stability import grid_courant_limit
+
+from ..loads import SIDES
 BOUNDARY_KINDS = ("free", "fixed", "roller", "absorbing")
 
 #: Default hourglass coefficient (dimensionless, see :class:`GridSpec`).
@@ -32,23 +32,6 @@ MASS_KINDS = ("lumped", "corrected")
 #: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`): the
 #: best for Lamb's problem at courant 0.5 (tests/physics/test_grid_lamb.py).
 DEFAULT_MASS_BLEND = 0.275
-
-
-def courant_limit(blend: float, hourglass: float) -> float:
-    """Largest stable Courant number ``c_p dt / dx`` on square zones with the hourglass
-    stiffness of the case schema (``hourglass_stiffness <= 1``; see :attr:`GridSpec.courant_limit`).
-
-    Parameters
-    ----------
-    blend : float
-        Mass blend ``alpha`` in effect (0 for the lumped mass).
-    hourglass : float
-        Viscous hourglass coefficient ``kappa``.
-    """
-    limit = 1.0 / math.sqrt(1.0 + 2.0 * blend / 3.0)
-    if hourglass > 0:
-        limit = min(limit, 0.5 / (hourglass * (1.0 + 8.0 * blend / 9.0)))
-    return limit
 
 
 def _field(name, value, shape):
@@ -249,7 +232,7 @@ class GridSpec:
         fields (tests/physics/test_grid_waves.py: stable at 0.98 of it, unstable at
         1.05).
         """
-        limit = courant_limit(self.blend, self.hourglass)
+        limit = grid_courant_limit(self.blend, self.hourglass)
         if self.hourglass_stiffness > 0:
             k, g = self.bulk_modulus, self.shear_modulus
             x = (4.0 / 3.0 * self.hourglass_stiffness * (k + 7.0 / 3.0 * g) / (self.rho * self.vp ** 2)
@@ -281,82 +264,3 @@ class GridSpec:
     def z1(self) -> float:
         """Top edge z0 + nz dx."""
         return self.z0 + self.nz * self.dx
-
-
-def _check_stf(owner, stf):
-    if not callable(stf):
-        raise ValueError(f"{owner}.stf must be a callable t -> dimensionless factor, got {type(stf).__name__}")
-
-
-@dataclass(frozen=True)
-class Force:
-    """A line load (per unit thickness) applied to nodes of the grid.
-
-    Parameters
-    ----------
-    x, z : float
-        Point of application (m).  The load acts on the node row nearest to ``z``.
-    width : float
-        Width (m) along x over which the load is spread uniformly: every node of the
-        row gets the integral of its piecewise-linear hat function over
-        ``[x - width/2, x + width/2]`` (trapezoidal weights when the interval ends on
-        nodes), normalised so that the weights sum to 1.  ``0`` = the nearest node.
-    direction : (2,) array
-        Unit vector (dx, dz) of the load; ``(0, -1)`` pushes down.
-    magnitude : float
-        Total force in N/m (force per unit thickness).
-    stf : callable
-        Source time function ``t -> factor`` (dimensionless); the applied force is
-        ``magnitude * stf(t) * direction``.
-    """
-
-    x: float
-    z: float
-    width: float = 0.0
-    direction: tuple = (0.0, -1.0)
-    magnitude: float = 1.0
-    stf: Callable = None
-
-    def __post_init__(self):
-        d = np.asarray(self.direction, dtype=float)
-        if d.shape != (2,) or not np.all(np.isfinite(d)) or abs(np.hypot(*d) - 1.0) > 1e-9:
-            raise ValueError(f"Force.direction = {self.direction!r}: must be a unit 2-vector (dx, dz)")
-        object.__setattr__(self, "direction", (float(d[0]), float(d[1])))
-        if not (np.isfinite(self.width) and self.width >= 0):
-            raise ValueError(f"Force.width = {self.width!r}: must be finite and >= 0 (m)")
-        if not np.isfinite(self.magnitude):
-            raise ValueError(f"Force.magnitude = {self.magnitude!r}: must be finite (N/m)")
-        _check_stf("Force", self.stf)
-
-
-@dataclass(frozen=True)
-class PlaneWave:
-    """A uniform traction over a whole boundary side: a plane P or S wave source.
-
-    Parameters
-    ----------
-    side : {"left", "right", "bottom", "top"}
-    component : {"x", "z"}
-        Direction of the traction: normal to the side gives a P wave, tangential an
-        S wave.
-    magnitude : float
-        Traction in Pa (N/m per m of edge); node ``j`` of the side gets
-        ``magnitude * stf(t) * L_j`` with ``L_j`` its tributary edge length (``dx``,
-        ``dx/2`` at the two end nodes).
-    stf : callable
-        ``t -> factor``.
-    """
-
-    side: str
-    component: str
-    magnitude: float
-    stf: Callable = None
-
-    def __post_init__(self):
-        if self.side not in SIDES:
-            raise ValueError(f"PlaneWave.side = {self.side!r}; allowed: {', '.join(SIDES)}")
-        if self.component not in ("x", "z"):
-            raise ValueError(f"PlaneWave.component = {self.component!r}; allowed: 'x', 'z'")
-        if not np.isfinite(self.magnitude):
-            raise ValueError(f"PlaneWave.magnitude = {self.magnitude!r}: must be finite (Pa)")
-        _check_stf("PlaneWave", self.stf)

@@ -10,7 +10,8 @@
 from . import packing
 from .packing import PackingGeometry, centres, geometry, n_columns, n_rows
 from .solver import MCASolver
-from .spec import Force, MCASpec, PlaneWave, poisson_ratio
+from ..loads import Force, PlaneWave
+from .spec import MCASpec, poisson_ratio
 
 __all__ = ["MCASpec", "MCASolver", "Force", "PlaneWave", "packing", "geometry", "centres", "PackingGeometry",
            "n_columns", "n_rows", "poisson_ratio"]

@@ -7,7 +7,8 @@ import numpy as np
 from mpi4py import MPI
 
 from ..sources import RickerSource
-from .spec import Force, MCASpec
+from ..loads import Force
+from .spec import MCASpec
 from .testing import make_solver
 
 RHO, VS = 2000.0, 1000.0
@@ -23,12 +24,14 @@ def elastic_wave_case(comm=MPI.COMM_SELF, packing="hex", ncols=48, nrows_depth=2
     return make_solver(spec, comm, forces=(src,))
 
 
-def notched_plate_case(comm=MPI.COMM_SELF, packing="hex", ncols=40, height=20.0, d=1.0, drift=5.0, pull=0.06):
+def notched_plate_case(comm=MPI.COMM_SELF, packing="hex", ncols=40, height=20.0, d=1.0, drift=5.0, pull=0.06,
+                       surface_correction=None):
     """A plate pulled apart in x by grips on its left and right columns, drifting to +x.
 
     A notch of very weak automata at the bottom of the middle column starts a crack
     that runs up to the top. The whole plate moves at ``drift`` m/s (so automata
     migrate between strips); the grips move at ``drift -+ pull * ramp(t)``.
+    ``surface_correction`` None takes :class:`MCASpec`'s default.
     """
     xc = 0.5 * ncols * d
     sigma_t = 1e-3 * 2 * RHO * VS ** 2 * 1.25
@@ -38,7 +41,8 @@ def notched_plate_case(comm=MPI.COMM_SELF, packing="hex", ncols=40, height=20.0,
         return np.where(notch, 1e-3 * sigma_t, sigma_t)
 
     spec = MCASpec(packing=packing, d=d, x0=0.0, x1=ncols * d, z0=-height * d, z1=0.0, rho=RHO, vp=VP, vs=VS,
-                   sigma_t=weak, sigma_c=lambda x, z: 10.0 * weak(x, z), friction=0.5)
+                   sigma_t=weak, sigma_c=lambda x, z: 10.0 * weak(x, z), friction=0.5,
+                   **({} if surface_correction is None else {"surface_correction": surface_correction}))
     s = make_solver(spec, comm)
     s.track_energy = False
     s.velocity[:, 0] = drift

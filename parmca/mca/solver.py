@@ -1,6 +1,6 @@
 """Movable cellular automata (MCA) solver, 2D plane strain, many-body elastic-plastic model.
 
-Model (see ``shared/design/physics.md`` section 3; verified by tests/physics/test_mca_*)
+Model (see ``docs/physics.md`` section 3; verified by tests/physics/test_mca_*)
 -------------------------------------------------------------------------------------
 Pair ij (linked or unlinked) carries the specific normal force sigma_ij and tangential
 force tau_ij (Pa, TENSION POSITIVE), contact length S and q = d/2. Per step:
@@ -75,7 +75,9 @@ from . import kernels as K
 from .ghosts import GhostPlan
 from .packing import centres, geometry, interpolation_stencil
 from .surface import membrane_factor, membrane_pairs, slot_index, surface_terms
-from .spec import MATERIAL_FIELDS, Force, MCASpec, PlaneWave, evaluate_material
+from ..stability import mca_dt
+from ..loads import Force, PlaneWave
+from .spec import MATERIAL_FIELDS, MCASpec, evaluate_material
 
 #: columns of the automaton migration record
 _AUT_COLS = 33
@@ -88,20 +90,6 @@ _PAIR_COLS = 8
 def _exchange(comm, left, right, to_left, to_right):
     from ..halo import exchange_records
     return exchange_records(comm, left, right, to_left, to_right)
-
-
-#: (C_r, C_t) of the time-step rule, per packing (see :meth:`MCASolver.stable_dt`)
-DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.0)}
-#: safety factor on omega_max^2 for the coupling of rotational and translational modes
-DT_SAFETY = 1.1
-
-
-def rule_dt(packing: str, d: float, vp, vs, courant: float) -> float:
-    """Stable step ``courant * 2 / omega_max`` of :meth:`MCASolver.stable_dt` for speeds
-    ``vp``, ``vs`` (scalars or arrays), without building a solver (``parmca check``)."""
-    cr, ct = DT_RULE[packing]
-    w2 = DT_SAFETY * np.maximum(cr * np.asarray(vs, float) ** 2, ct * np.asarray(vp, float) ** 2) / d ** 2
-    return float(courant * 2.0 / np.sqrt(np.max(w2)))
 
 
 class MCASolver:
@@ -261,16 +249,11 @@ class MCASolver:
             k = 0 if pw.side == "top" else self.nrows - 1
             gids, _ = self._row_centres(k)
             L = np.full(gids.size, g.side_length_x)
-            normal = np.array([0.0, -1.0 if pw.side == "top" else 1.0])
-            shear = np.array([1.0, 0.0])
         else:
             c = 0 if pw.side == "left" else self.ncols - 1
             gids = c * self.nrows + np.arange(self.nrows)
             L = np.full(gids.size, g.side_length_z)
-            normal = np.array([1.0 if pw.side == "left" else -1.0, 0.0])
-            shear = np.array([0.0, 1.0])
-        direction = normal if pw.component == "normal" else shear
-        return gids, L, direction
+        return gids, L, pw.direction()
 
     # ------------------------------------------------------------------ storage
     _OWNED = ("theta", "extra", "mass", "inertia", "eta", "group", "xref", "damage", "x_init")
@@ -688,9 +671,6 @@ class MCASolver:
         return np.array(out, dtype=float).reshape(-1, 2)
 
     # ------------------------------------------------------------------ phases
-    DT_RULE = DT_RULE
-    DT_SAFETY = DT_SAFETY
-
     def stable_dt(self, courant=0.9):
         """Global stable time step ``courant * 2 / omega_max`` (allreduce min).
 
@@ -709,7 +689,7 @@ class MCASolver:
             m = self._mat[:self.n_own]
             vp = np.sqrt((m[:, 1] + 4.0 / 3.0 * m[:, 0]) / m[:, 7])
             vs = np.sqrt(m[:, 0] / m[:, 7])
-            dt = rule_dt(self.spec.packing, self.d, vp, vs, courant)
+            dt = mca_dt(self.spec.packing, self.d, vp, vs, courant)
         else:
             dt = math.inf
         return self.comm.allreduce(dt, op=MPI.MIN) if self.comm.Get_size() > 1 else dt

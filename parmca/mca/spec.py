@@ -15,7 +15,8 @@ import numpy as np
 from .packing import PACKINGS, n_columns, n_rows
 
 Material = Union[float, Callable]
-SIDES = ("left", "right", "top", "bottom")
+from ..case.schema import MCASettings
+from ..loads import SIDES
 BOUNDARY_KINDS = ("free", "fixed", "absorbing")
 MATERIAL_FIELDS = ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction")
 
@@ -87,9 +88,9 @@ class MCASpec:
         rows in elastic regions, the in-plane force of the missing slots; see
         :mod:`parmca.mca.surface`). It is exact for uniform traction-free states and
         makes the Rayleigh wave's phase error second order in ``d`` (without it, first
-        order on both packings). False (the default here, the plain MCA model of the
-        literature) gives the plain pair sums; case files default to True
-        (``mca.surface_correction``).
+        order on both packings). False gives the plain pair sums of the MCA model of
+        the literature. The default is the case setting's (``mca.surface_correction``,
+        :class:`parmca.case.schema.MCASettings`), true.
     coupled_sides : tuple of str
         Sides on a matching line (their slots are filled by the coupling's contacts):
         the free-surface correction leaves them alone. Set by the hybrid model.
@@ -112,7 +113,7 @@ class MCASpec:
     absorbing_width: float = 0.0
     absorbing_reflection: float = 1e-3
     skin: float = 0.25
-    surface_correction: bool = False
+    surface_correction: bool = MCASettings.surface_correction
     coupled_sides: tuple = ()
 
     def __post_init__(self):
@@ -197,56 +198,3 @@ class MCASpec:
         return self.boundaries.get(side, "free")
 
 
-@dataclass(frozen=True)
-class Force:
-    """A line force (N/m) ``magnitude * stf(t) * direction`` spread over one row.
-
-    It acts on the automata of the row whose centres are nearest to ``z`` (for a
-    surface source ``z = z1``: the top row), with hat weights
-    ``max(0, 1 - |x_i - x| / h)``, ``h = max(width/2, d)``, normalised to sum to 1. A
-    point load (``width = 0``) on an automaton centre loads that automaton only; between
-    two centres it is split linearly.
-
-    ``direction`` is a 2-vector (dx, dz) (normalised here); a downward load is (0, -1).
-    """
-
-    x: float
-    z: float
-    width: float = 0.0
-    direction: tuple = (0.0, -1.0)
-    magnitude: float = 1.0
-    stf: Callable = None
-
-    def __post_init__(self):
-        dx, dz = (float(c) for c in self.direction)
-        nrm = math.hypot(dx, dz)
-        if nrm == 0:
-            raise ValueError("Force.direction must be a non-zero 2-vector (dx, dz)")
-        object.__setattr__(self, "direction", (dx / nrm, dz / nrm))
-        if self.width < 0:
-            raise ValueError(f"Force.width = {self.width}; must be >= 0")
-        if self.stf is None or not callable(self.stf):
-            raise ValueError("Force.stf must be a callable t -> dimensionless amplitude")
-
-
-@dataclass(frozen=True)
-class PlaneWave:
-    """A uniform traction pulse ``magnitude * stf(t)`` (Pa) over a whole side.
-
-    ``component`` "normal" pushes INTO the medium for positive magnitude
-    (compression), "shear" acts along the side (+x on top/bottom, +z on left/right).
-    Each automaton of the boundary layer receives traction x its boundary length.
-    """
-
-    side: str
-    component: str = "normal"
-    magnitude: float = 1.0
-    stf: Callable = None
-
-    def __post_init__(self):
-        if self.side not in SIDES:
-            raise ValueError(f"PlaneWave.side = {self.side!r}; allowed: {', '.join(SIDES)}")
-        if self.component not in ("normal", "shear"):
-            raise ValueError(f"PlaneWave.component = {self.component!r}; allowed: 'normal', 'shear'")
-        if self.stf is None or not callable(self.stf):
-            raise ValueError("PlaneWave.stf must be a callable t -> dimensionless amplitude")

@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import h5py
+import numba
 import numpy as np
 from mpi4py import MPI
 
@@ -38,9 +40,6 @@ def git_revision() -> str:
 
 
 def library_versions() -> dict:
-    import h5py
-    import numba
-
     return {"python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
             "h5py": h5py.__version__, "hdf5": h5py.version.hdf5_version,
             "mpi4py": __import__("mpi4py").__version__, "mpi": MPI.Get_library_version().splitlines()[0].strip()}
@@ -238,5 +237,4 @@ class RunFile:
 
 
 def h5str(length: int):
-    import h5py
     return h5py.string_dtype("utf-8", length)

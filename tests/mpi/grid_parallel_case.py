@@ -23,7 +23,7 @@ def ricker(t, f0=60.0, t0=0.025):
 def build(comm, spec, strip):
     forces = [Force(x=13.0, z=spec.z1, width=3.0, direction=(0.0, -1.0), magnitude=1e6, stf=ricker),
               Force(x=30.5, z=-10.0, width=0.0, direction=(0.6, 0.8), magnitude=5e5, stf=ricker)]
-    waves = [PlaneWave("left", "z", 2e4, stf=lambda t: ricker(t, 40.0, 0.04))]
+    waves = [PlaneWave("left", "tangential", 2e4, stf=lambda t: ricker(t, 40.0, 0.04))]
     return GridSolver(spec, strip, forces=forces, plane_waves=waves)
 
 

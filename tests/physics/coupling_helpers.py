@@ -5,7 +5,7 @@ import numpy as np
 from mpi4py import MPI
 
 from parmca.case import load_case
-from parmca.model import substeps, time_step
+from parmca.timestep import substeps, time_step
 from parmca.run import simulate
 
 _cache: dict = {}

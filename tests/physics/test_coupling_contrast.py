@@ -15,7 +15,7 @@ pure grid differ by 0.4% of the incident amplitude in the reflected window and 0
 import numpy as np
 
 from parmca.case import load_case
-from parmca.model import time_step
+from parmca.timestep import time_step
 from tests.physics.coupling_helpers import hybrid_and_reference, run, window
 
 NAME = "plane-p-stiff-grid-soft-mca"

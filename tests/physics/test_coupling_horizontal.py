@@ -12,7 +12,7 @@ hexagonal cases send it down from the top so that the reference has the hybrid's
 lattice: hexagonal rows run parallel to the line, the row next to it half a row from
 it. Above the line that fixes the layer height (d/2 + (n - 1/2) sqrt(3)/2 d, here
 n = 138 rows: 597.89 m); below it the lattice is placed from the line
-(:func:`parmca.model.mca_bounds`), so that the reference for automata below the line
+(:func:`parmca.geometry.mca_bounds`), so that the reference for automata below the line
 is the grid above.
 
 Measured (2-core Xeon VM, this version), reflected R / transmitted T: P, square, both

@@ -64,7 +64,8 @@ import pytest
 from mpi4py import MPI
 
 from parmca.case import load_case
-from parmca.model import Model, time_step
+from parmca.model import Model
+from parmca.timestep import time_step
 from parmca.reference import lamb_surface_velocity, normalised_l2_misfit
 from parmca.stepper import Stepper
 

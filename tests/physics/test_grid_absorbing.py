@@ -28,7 +28,7 @@ def column_trace(nz, depth, nt):
     """Plane P pulse from the top of a 1D column (rollers left/right), receiver at ``depth``."""
     spec = GridSpec(nx=4, nz=nz, dx=1.0, z0=-float(nz), rho=RHO, vp=VP, vs=VS, absorbing_width=20,
                     boundaries=dict(left="roller", right="roller", bottom="absorbing", top="free"))
-    s = GridSolver(spec, serial_strip(spec), plane_waves=[PlaneWave("top", "z", -1e5, stf)])
+    s = GridSolver(spec, serial_strip(spec), plane_waves=[PlaneWave("top", "normal", 1e5, stf)])
     dt = s.stable_dt(0.5)
     tr = np.empty(nt)
     for n in range(nt):

@@ -12,9 +12,11 @@ Two readings are checked:
   averaged stresses (sigma_zz is not exactly 0 there, the free surfaces carry a layer of
   automata with missing pairs);
 * apparent block values from the applied traction (2% on E, 0.01 absolute on nu). The
-  surface layer makes the apparent nu of a 14 x 14 hex block 0.0915 / 0.294 for
-  nu = 0.1 / 0.3 (0.0949 / 0.2966 at 22 x 22: it is a surface effect, decaying like
-  1/size); the square block gives 0.0983 / 0.2983.
+  surface layer of the plain model (``surface_correction=False``) makes the apparent nu
+  of a 14 x 14 hex block 0.0915 / 0.294 for nu = 0.1 / 0.3 (0.0949 / 0.2966 at 22 x 22:
+  it is a surface effect, decaying like 1/size); the square block gives 0.0983 / 0.2983.
+  With the free-surface correction (the default) both packings give 0.0979 / 0.296-0.2965
+  and E within 0.2-0.9%.
 """
 import numpy as np
 import pytest
@@ -25,11 +27,13 @@ from parmca.mca.testing import stiffness_matrix
 RHO, VS = 2000.0, 1000.0
 
 
+@pytest.mark.parametrize("surface_correction", [True, False])
 @pytest.mark.parametrize("packing", ["square", "hex"])
 @pytest.mark.parametrize("nu", [0.1, 0.3])
-def test_uniaxial_stress_recovers_E_nu(packing, nu):
+def test_uniaxial_stress_recovers_E_nu(packing, nu, surface_correction):
     vp = VS * np.sqrt((2 - 2 * nu) / (1 - 2 * nu))
-    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=14, z0=-14, z1=0, rho=RHO, vp=vp, vs=VS)
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=14, z0=-14, z1=0, rho=RHO, vp=vp, vs=VS,
+                   surface_correction=surface_correction)
     Kmat, M, s = stiffness_matrix(spec)
     n = s.n_own
     x0 = s.position.copy()
@@ -44,7 +48,12 @@ def test_uniaxial_stress_recovers_E_nu(packing, nu):
     fixed[np.argmin(np.abs(x0[:, 1] - x0[:, 1].mean()) + 10 * (col != 0)), 1] = True
     free = ~fixed.ravel()
     u = np.zeros(3 * n)
-    u[free] = np.linalg.solve(Kmat[np.ix_(free, free)], f.ravel()[free])
+    # The square lattice has a zero-energy mode of alternating spins (neighbours turning
+    # oppositely at no strain) that these supports do not hold; with no applied torque its
+    # amplitude is arbitrary and moves no centre, so take the minimum-norm solution.
+    Kf = Kmat[np.ix_(free, free)]
+    u[free] = np.linalg.lstsq(Kf, f.ravel()[free], rcond=1e-9)[0]
+    assert np.allclose(Kf @ u[free], f.ravel()[free], rtol=0, atol=1e-6 * np.abs(f).max())
     u = u.reshape(n, 3)
     sel = (np.abs(x0[:, 0] - 7) < 3) & (np.abs(x0[:, 1] + 7) < 3)
     X = np.column_stack([x0[sel], np.ones(sel.sum())])

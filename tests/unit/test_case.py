@@ -9,7 +9,7 @@ from parmca.case.schema import Case
 from parmca.case.settings import build
 from parmca.check import check_report, layout_for
 from parmca.layout import LayoutError
-from parmca.model import time_step
+from parmca.timestep import time_step
 
 
 def error_of(overrides, case="lamb-grid"):
@@ -164,7 +164,7 @@ def test_hex_layer_above_a_horizontal_line_needs_whole_rows():
 
 
 def test_substeps_on_a_horizontal_line_follow_the_size_ratio():
-    from parmca.model import substeps
+    from parmca.timestep import substeps
     c = load_case("lamb-grid", HORIZONTAL + ["mca.d=5", "grid.mass=lumped"])
     assert substeps(c) == 2
 

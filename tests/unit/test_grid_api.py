@@ -57,7 +57,7 @@ def test_force_weights_sum_to_one_and_are_trapezoidal():
 
 def test_plane_wave_total_force_is_traction_times_length():
     spec = GridSpec(nx=10, nz=6, dx=0.5, absorbing_width=0)
-    pw = PlaneWave("top", "z", -3.0, stf=lambda t: 2.0)
+    pw = PlaneWave("top", "normal", 3.0, stf=lambda t: 2.0)
     s = GridSolver(spec, serial_strip(spec), plane_waves=[pw])
     np.testing.assert_allclose(s.applied_source_force(0.0), [[0.0, -3.0 * 2.0 * 5.0]])
 

@@ -1,0 +1,80 @@
+"""Where the regions of a case lie: extents, the automata's packing bounds, materials.
+
+Numba-free helpers that turn the medium of a validated case (:mod:`parmca.case.schema`)
+into the geometry that the layout (:mod:`parmca.layout`), the model
+(:mod:`parmca.model`) and the matching lines (:mod:`parmca.coupling`) share, so that
+none of them imports another for it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .layout import RegionExtent
+from .mca.packing import n_rows
+from .stability import HEX_ROW
+
+
+def mca_bounds(case) -> tuple[float, float]:
+    """(z0, z1) of the automata's packing (:class:`parmca.mca.MCASpec`): the region's extent,
+    widened by ``d/2 - sqrt(3)/4 d`` on the side of a horizontal matching line for
+    hexagonal automata. The packing keeps rows whose centre lies at least ``d/2`` inside
+    (the apothem), but a hexagonal row fills a band of only ``sqrt(3)/2 d``: the row next
+    to the line must lie half a row from it, so that its pairs' contact points across
+    the line lie on the line. Below the line the rows are laid from it (``z1`` raised);
+    above it they are laid from the surface, and the layer height makes them fit
+    (:meth:`parmca.case.schema.Case.check`)."""
+    z0, z1 = case.medium.region_depths("mca")
+    m = case.medium
+    if m.stacking == "z" and len(m.regions) > 1 and case.mca.packing == "hex":
+        shift = 0.5 * case.mca.d * (1.0 - HEX_ROW)
+        if m.regions[-1] == "mca":
+            z1 += shift
+        else:
+            z0 -= shift
+    return z0, z1
+
+
+def mca_rows(case) -> int:
+    """Automaton rows across the height of the automata region for the case's packing."""
+    return n_rows(case.mca.packing, case.mca.d, *mca_bounds(case))
+
+
+def region_extents(case) -> list:
+    """The :class:`RegionExtent` of every region of the case, in the order of the case."""
+    out = []
+    for name in case.medium.regions:
+        x0, x1 = case.medium.region_extent(name)
+        z0, z1 = case.medium.region_depths(name)
+        if name == "grid":
+            dx = case.grid.dx
+            out.append(RegionExtent("grid", int(round((x1 - x0) / dx)), int(round((z1 - z0) / dx)), x0, x1,
+                                    z_min=z0, z_max=z1))
+        else:
+            d = case.mca.d
+            out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1, case.substeps(),
+                                    z_min=z0, z_max=z1))
+    return out
+
+
+def material_field(case, key: str):
+    """Property ``key`` (``rho``, ``vp``, ``vs``, ``yield_stress``, ...) of the case's
+    materials as a function of position: ``f(x, z)`` for arrays of points."""
+    table = np.array([getattr(m, key) for m in case.material_list()])
+    return lambda x, z: table[case.material_at(np.asarray(x), np.asarray(z))]
+
+
+def region_boundaries(case, name: str) -> dict:
+    """Boundary kinds of a region's sides; a side on a matching line is left free (the
+    coupling supplies the forces there)."""
+    b = case.boundaries.as_dict()
+    for side in coupled_sides(case, name):
+        b[side] = "free"
+    return b
+
+
+def coupled_sides(case, name: str) -> tuple:
+    """The sides of region ``name`` that lie on a matching line."""
+    regions = case.medium.regions
+    k = regions.index(name)
+    first, last = ("left", "right") if case.medium.stacking == "x" else ("top", "bottom")
+    return tuple(s for s, on in ((first, k > 0), (last, k < len(regions) - 1)) if on)
