@@ -43,7 +43,7 @@ from mpi4py import MPI
 from ..layout import split_columns
 from ..mca.packing import centres, geometry
 from . import kernels as K
-from .line import ContactSet, lattice_directions
+from .contacts import ContactSet, lattice_directions
 
 _TAG_FORCE = 401
 _TAG_VELOCITY = 402

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from ..mca.records import KIN_OMEGA, KIN_VX, KIN_VZ, MAT_D, MAT_K, ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ
+
 
 @njit(cache=True)
 def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, cforce):
@@ -24,10 +26,10 @@ def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, 
         force[a, 1] += fz
         torque[a] += cq[c] * cS[c] * t
         w = qs_over_a[c]
-        st5[a, 0] += w * (s * nx * nx - t * nx * nz)
-        st5[a, 1] += w * (s * nz * nz + t * nx * nz)
-        st5[a, 2] += w * (s * nx * nz + 0.5 * t * (nx * nx - nz * nz))
-        st5[a, 3] = 3.0 * st5[a, 4] - st5[a, 0] - st5[a, 1]
+        st5[a, ST_XX] += w * (s * nx * nx - t * nx * nz)
+        st5[a, ST_ZZ] += w * (s * nz * nz + t * nx * nz)
+        st5[a, ST_XZ] += w * (s * nx * nz + 0.5 * t * (nx * nx - nz * nz))
+        st5[a, ST_YY] = 3.0 * st5[a, ST_MEAN] - st5[a, ST_XX] - st5[a, ST_ZZ]
         cforce[c, 0] = fx
         cforce[c, 1] = fz
 
@@ -52,8 +54,9 @@ def spread_reactions(nc, cforce, weights, nodes, reaction):
 @njit(cache=True)
 def contact_strain(nc, li, cn, cq, s_over_a, weights, nodes, vnode, kin, mat, dt, dr, dl, dth, st5):
     """Elongation and shear increments of the contacts; their share of the automata's
-    volumetric strain (and mean stress), as :func:`parmca.mca.kernels.mean_strain` does
-    for pairs: the automaton takes the whole elongation of its half pair."""
+    volumetric strain (and mean stress), as the pair walk
+    (:func:`parmca.mca.fused_kernels.kinematics_mean_strain`) does for pairs: the
+    automaton takes the whole elongation of its half pair."""
     for c in range(nc):
         a = li[c]
         vx = 0.0
@@ -61,15 +64,15 @@ def contact_strain(nc, li, cn, cq, s_over_a, weights, nodes, vnode, kin, mat, dt
         for j in range(4):
             vx += weights[c, j] * vnode[nodes[c, j], 0]
             vz += weights[c, j] * vnode[nodes[c, j], 1]
-        dvx = vx - kin[a, 2]
-        dvz = vz - kin[a, 3]
+        dvx = vx - kin[a, KIN_VX]
+        dvz = vz - kin[a, KIN_VZ]
         nx = cn[c, 0]
         nz = cn[c, 1]
         dr[c] = (dvx * nx + dvz * nz) * dt
-        dl[c] = (-dvx * nz + dvz * nx - cq[c] * kin[a, 4]) * dt
+        dl[c] = (-dvx * nz + dvz * nx - cq[c] * kin[a, KIN_OMEGA]) * dt
         d = s_over_a[c] * dr[c]
         dth[a] += d
-        st5[a, 4] += mat[a, 1] * d
+        st5[a, ST_MEAN] += mat[a, MAT_K] * d
 
 
 @njit(cache=True)
@@ -82,5 +85,5 @@ def contact_stress(nc, li, ck, mat, dth, dr, dl, sig, tau):
     """
     for c in range(nc):
         a = li[c]
-        sig[c] += ck[c] * dr[c] + mat[a, 2] * mat[a, 1] * dth[a]
+        sig[c] += ck[c] * dr[c] + mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
         tau[c] += ck[c] * dl[c]

@@ -48,94 +48,15 @@ vectors per step with non-blocking messages.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from mpi4py import MPI
 
 from ..mca.packing import centres, geometry
 from . import kernels as K
+from .contacts import ContactSet, lattice_directions
 
 _TAG_FORCE = 301
 _TAG_VELOCITY = 302
-
-
-def lattice_directions(packing: str) -> np.ndarray:
-    """Unit vectors to the linked neighbours of an automaton in the perfect packing."""
-    step = 90.0 if packing == "square" else 60.0
-    ang = np.deg2rad(np.arange(0.0, 360.0, step))
-    return np.column_stack([np.cos(ang), np.sin(ang)])
-
-
-class ContactSet:
-    """The contacts of a matching line held by this rank: their springs, their share of
-    the interfacial automata's strain and stress, and their stored energy.
-
-    Subclasses set :attr:`gid` (automata), :attr:`n` (unit normals towards the missing
-    sites), :attr:`weights`/:attr:`nodes` (interpolation on the rank's node block
-    ``_vnode``), :attr:`mca` (the MCA solver or None) and call :meth:`_init_contacts`.
-    """
-
-    def _init_contacts(self, case, geo, x, z) -> None:
-        """Spring constants and state of the contacts of automata centred at (x, z)."""
-        from ..model import material_field
-        nc = len(x)
-        self.nc = nc
-        G = material_field(case, "rho")(x, z) * material_field(case, "vs")(x, z) ** 2
-        self.S = np.full(nc, geo.contact)
-        self.q = np.full(nc, geo.q)
-        self.k = 2.0 * G / geo.q
-        self.qs_over_a = self.q * self.S / geo.area
-        self.s_over_a = self.S / geo.area
-        self.sig = np.zeros(nc)
-        self.tau = np.zeros(nc)
-        self.dr = np.zeros(nc)
-        self.dl = np.zeros(nc)
-        self._cforce = np.zeros((nc, 2))
-        self._li = None
-        self._li_key = None
-
-    def _local_indices(self):
-        key = self.mca.n_searches
-        if self._li_key != key:
-            li = self.mca.local_index(self.gid)
-            if np.any(li < 0):
-                raise RuntimeError("an automaton of the matching line left the MCA rank that owned it at the "
-                                   "start; the interfacial automata must stay within their strips")
-            self._li = li.astype(np.int64)
-            self._li_key = key
-        return self._li
-
-    def on_mean_strain(self, solver, dt: float) -> None:
-        """Called by the MCA solver between its volumetric strain and its pair responses."""
-        if not self.nc:
-            return
-        li = self._local_indices()
-        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, self.weights, self.nodes, self._vnode,
-                         solver._kin, solver._mat, dt, self.dr, self.dl, solver._dth, solver._st5)
-        K.contact_stress(self.nc, li, self.k, solver._mat, solver._dth, self.dr, self.dl, self.sig, self.tau)
-
-    def _apply_contact_forces(self) -> None:
-        """The contacts' forces on this rank's automata (kept in ``_cforce`` for the grid)."""
-        if self.nc:
-            m = self.mca
-            K.contact_forces(self.nc, self._local_indices(), self.n, self.S, self.q, self.qs_over_a, self.sig,
-                             self.tau, m.force, m.torque, m._st5, self._cforce)
-
-    def stored_energy(self) -> float:
-        """Elastic energy of this rank's contacts' springs (J/m; 0 off the MCA side).
-
-        ``S (p^2 + tau^2) / (2k)`` with ``p = sigma - D sigma_mean`` the spring part of the
-        normal response, as for the pairs in :func:`parmca.mca.kernels.elastic_energy`
-        (the mean-stress part, to which the contacts contribute through the volumetric
-        strain, is counted there with the automaton).
-        """
-        if self.mca is None or self.nc == 0:
-            return 0.0
-        li = self._local_indices()
-        mat, st5 = self.mca._mat, self.mca._st5
-        p = self.sig - mat[li, 2] * st5[li, 4]
-        return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))
 
 
 class MatchingLineCoupling(ContactSet):
@@ -171,7 +92,7 @@ class MatchingLineCoupling(ContactSet):
         self.block = (2, self.nz + 1)
         nn = 2 * (self.nz + 1)
 
-        # -- the contacts (every rank computes them; only the MCA rank keeps them) ----
+        # -- the contacts (every rank computes them and keeps them; only the MCA rank uses them)
         d = case.mca.d
         geo = geometry(case.mca.packing, d)
         ncols = mca_ext.columns
@@ -202,7 +123,6 @@ class MatchingLineCoupling(ContactSet):
         self._reaction = np.zeros((nn, 2))
         self._vnode = np.zeros((nn, 2))
         self._recv_force = np.zeros((nn, 2))
-        self._req = []
         self.grid = model.solvers.get("grid") if self.is_grid else None
         self.mca = model.solvers.get("mca") if self.is_mca else None
         if self.is_grid:

@@ -101,15 +101,26 @@ def centres(packing: str, d: float, x0: float, x1: float, z0: float, z1: float,
         col_stop = ncols
     col_start = max(0, col_start)
     col_stop = min(ncols, col_stop)
-    g = geometry(packing, d)
     i = np.repeat(np.arange(col_start, col_stop, dtype=np.int64), nrows)
     k = np.tile(np.arange(nrows, dtype=np.int64), max(0, col_stop - col_start))
-    if packing == "square":
-        x = x0 + (i + 0.5) * d
-    else:
-        x = x0 + (i + 0.25 + 0.5 * (k % 2)) * d
-    z = z1 - 0.5 * d - k * g.row_spacing
+    x, z = centre(packing, d, x0, z1, i, k)
     return i * nrows + k, x, z, i, k
+
+
+def row_shift(packing: str, k):
+    """Offset, in units of ``d``, of the centres of row ``k`` from their column's left
+    edge: 1/2 (square), 1/4 on even and 3/4 on odd rows (hex)."""
+    if packing == "square":
+        return 0.5
+    return 0.25 + 0.5 * (k % 2)
+
+
+def centre(packing: str, d: float, x0: float, z1: float, i, k):
+    """Initial centre ``(x, z)`` of the automaton of column ``i``, row ``k`` (scalars or
+    arrays): ``x = x0 + (i + row_shift(k)) d``, ``z = z1 - d/2 - k * row_spacing``."""
+    x = x0 + (i + row_shift(packing, k)) * d
+    z = z1 - 0.5 * d - k * geometry(packing, d).row_spacing
+    return x, z
 
 
 def interpolation_stencil(packing: str, d: float, x0: float, z1: float, ncols: int, nrows: int, px, pz):
@@ -163,7 +174,7 @@ def interpolation_stencil(packing: str, d: float, x0: float, z1: float, ncols: i
     # row b+1 is shifted by +d/2 (b even) or -d/2 (b odd) against row b; in the sheared
     # coordinate u' = u - shift * beta the two rows' centres sit at the same integers
     shift = np.where(odd, -0.5, 0.5)
-    u = (px - x0) / d - (0.25 + 0.5 * odd) - shift * be
+    u = (px - x0) / d - row_shift("hex", b) - shift * be
     a = np.clip(np.floor(u), 0, ncols - 2).astype(np.int64)
     al = u - a
     # corners A (a, b), B (a+1, b), C (a, b+1), D (a+1, b+1): the lattice edge is A-D

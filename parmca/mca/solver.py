@@ -1,7 +1,7 @@
 """Movable cellular automata (MCA) solver, 2D plane strain, many-body elastic-plastic model.
 
-Model (see ``shared/design/physics.md`` section 3; verified by tests/physics/test_mca_*)
--------------------------------------------------------------------------------------
+Model (see ``docs/physics.md``; verified by tests/physics/test_mca_*)
+--------------------------------------------------------------------
 Pair ij (linked or unlinked) carries the specific normal force sigma_ij and tangential
 force tau_ij (Pa, TENSION POSITIVE), contact length S and q = d/2. Per step:
 
@@ -42,7 +42,7 @@ velocities v, omega: half steps. :meth:`step` (dt, t = t_n) does
 
 1. :meth:`compute_forces` (t_n): forces/torques/averaged stress from the pair state at
    t_n, plus sources at t_n -> ``self.force``, ``self.torque``;
-2. :meth:`advance_velocity` (dt): v(n-1/2) -> v(n+1/2) with ``force + extra_force``,
+2. :meth:`advance_velocity` (dt): v(n-1/2) -> v(n+1/2) with ``force`` (+ the extra force),
    implicit mid-point damping, prescribed velocities;
 3. :meth:`advance_position` (dt): x, theta -> t_{n+1};
 4. :meth:`update_internal` (dt): ghost exchange of x, v, omega; pair increments; mean stress;
@@ -50,12 +50,21 @@ velocities v, omega: half steps. :meth:`step` (dt, t = t_n) does
    search (global decision): migration of automata (with their pairs) to the strip
    that owns their current x, ghost rebuild, neighbour search for new contacts.
 
-Coupling hooks: ``self.extra_force`` (n_own, 2) is added in step 2 (zero it yourself;
-it is never cleared); ``self.mass`` / ``self.inertia`` are writable views (add the
-grid's share of an interface node's mass there); to impose the velocity of given
-automata, write ``self.velocity[idx]`` between :meth:`advance_velocity` and
-:meth:`advance_position` (use :meth:`local_index` to map gids), or put them in a
-prescribed group with :meth:`set_prescribed_velocity`.
+Coupling interface: a coupling running the phases adds its forces to ``self.force`` and
+``self.torque`` after :meth:`compute_forces`, or to the extra force of
+:meth:`enable_extra_force` (added in step 2, never cleared); it reads the local arrays
+:attr:`kinematics`, :attr:`materials`, :attr:`stress_state` and adds its share to
+:attr:`stress_state` and :attr:`strain_increment` in the ``on_mean_strain`` hook of
+step 4 (``self.interface``); ``self.mass`` / ``self.inertia`` are writable views;
+to impose the velocity of given automata, write ``self.velocity[idx]`` between
+:meth:`advance_velocity` and :meth:`advance_position` (use :meth:`local_index` to map
+gids), or put them in a prescribed group with :meth:`set_prescribed_velocity`.
+
+Code by job: :mod:`.records` (column layouts and records), :mod:`.migration`,
+:mod:`.neighbours` (search and pair lists), :mod:`.surface` (free-surface terms),
+:mod:`.loads` (sources, plane waves, prescribed velocities, absorbing damping),
+:mod:`.sampling` (receivers), :mod:`.kernels` (the numba kernels); this module holds
+the solver: its state, the phases and the fused step.
 
 Parallel layout: the region is cut into strips of automaton columns
 (``parmca.layout.StripDecomposition``); a rank owns the automata whose x (at the last
@@ -73,21 +82,17 @@ from mpi4py import MPI
 
 from . import kernels as K
 from .ghosts import GhostPlan
-from .packing import centres, geometry, interpolation_stencil
+from .loads import (applied_source_force, damping_rates, group_velocities, local_loads, plane_wave_weights,
+                    source_terms, source_weights)
+from .migration import aut_records, exchange_ghosts, migrate
+from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
+from .packing import centres, geometry
+from .records import (AUT_FIELDS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D, MAT_G, MAT_K,
+                      MAT_RHO, PAIR_COLS, PR_N, PR_R, PR_SIGMA, PR_STATE, PR_TAU, ST_MEAN, ST_XX, ST_XZ, ST_YY,
+                      ST_ZZ, SUM_COLS, unpack)
+from .sampling import stencil
+from .spec import MATERIAL_FIELDS, MCASpec, evaluate_material
 from .surface import membrane_factor, membrane_pairs, slot_index, surface_terms
-from .spec import MATERIAL_FIELDS, Force, MCASpec, PlaneWave, evaluate_material
-
-#: columns of the automaton migration record
-_AUT_COLS = 33
-#: columns of the ghost record (gid, kin 5, mat 8, st5 5)
-_GHOST_COLS = 19
-#: columns of a pair record (gid_a, gid_b, nx, nz, r, sigma, tau, state)
-_PAIR_COLS = 8
-
-
-def _exchange(comm, left, right, to_left, to_right):
-    from ..halo import exchange_records
-    return exchange_records(comm, left, right, to_left, to_right)
 
 
 #: (C_r, C_t) of the time-step rule, per packing (see :meth:`MCASolver.stable_dt`)
@@ -114,6 +119,15 @@ class MCASolver:
         Strip of AUTOMATON COLUMNS (``strip.columns == spec.ncols``).
     forces : sequence of Force
     plane_waves : sequence of PlaneWave
+
+    Attributes
+    ----------
+    force : (n_own, 2) ndarray
+        Force on each owned automaton (N/m) at t_n: filled by :meth:`compute_forces`
+        (pairs and sources), to which a coupling adds; not filled by the fused path of
+        :meth:`step`.
+    torque : (n_own,) ndarray
+        Torque on each owned automaton (N m/m), like ``force``.
     """
 
     def __init__(self, spec: MCASpec, strip, forces=(), plane_waves=()):
@@ -163,8 +177,8 @@ class MCASolver:
         a = {}
         a["gid"] = gid.astype(np.int64)
         a["kin"] = np.zeros((n, 5))
-        a["kin"][:, 0] = x
-        a["kin"][:, 1] = z
+        a["kin"][:, KIN_X] = x
+        a["kin"][:, KIN_Z] = z
         a["mat"] = np.column_stack([G, Kb, D, mats["yield_stress"], mats["sigma_c"], mats["sigma_t"],
                                     mats["friction"], rho])
         a["st5"] = np.zeros((n, 5))
@@ -172,14 +186,14 @@ class MCASolver:
         a["extra"] = np.zeros((n, 2))
         a["mass"] = rho * g.area
         a["inertia"] = g.inertia_factor * a["mass"] * spec.d ** 2
-        a["eta"] = self._damping(x, z, col, row, rho, vp, vs, a["mass"])
+        a["eta"] = damping_rates(spec, g, self.ncols, self.nrows, x, z, col, row, rho, vp, vs, a["mass"])
         grp = np.zeros(n, np.int8)
         for side, sel in (("left", col == 0), ("right", col == self.ncols - 1),
                           ("top", row == 0), ("bottom", row == self.nrows - 1)):
             if spec.boundary(side) == "fixed":
                 grp[sel] = 1
         a["group"] = grp
-        a["xref"] = a["kin"][:, 0:2].copy()
+        a["xref"] = a["kin"][:, KIN_X:KIN_Z + 1].copy()
         a["damage"] = np.zeros(n)
         a["x_init"] = np.column_stack([x, z])
         self._plastic = bool(np.isfinite(mats["yield_stress"]).any())
@@ -190,9 +204,9 @@ class MCASolver:
         self._max_vp = self._allmax(float(vp.max()) if n else 0.0)
         self._max_vs = self._allmax(float(vs.max()) if n else 0.0)
         self._set_owned(a)
-        self._sources = [self._source_weights(f) for f in forces]
+        self._sources = [source_weights(spec, g, self.ncols, self.nrows, f) for f in forces]
         self._forces = tuple(forces)
-        self._plane = [self._plane_weights(pw) for pw in plane_waves]
+        self._plane = [plane_wave_weights(spec, g, self.ncols, self.nrows, pw) for pw in plane_waves]
         self._plane_waves = tuple(plane_waves)
         self._npairs = 0
         self._empty_pairs()
@@ -202,75 +216,6 @@ class MCASolver:
     def _allmax(self, v):
         return self.comm.allreduce(v, op=MPI.MAX) if self.comm.Get_size() > 1 else v
 
-    def _damping(self, x, z, col, row, rho, vp, vs, mass):
-        """Damping rates (n, 3): sponge strip + Lysmer dashpots on the boundary layer.
-
-        Sponge: ``eta = eta_max ((W - s)/W)^2`` for a centre at distance ``s < W`` from an
-        absorbing edge, ``eta_max = 3 vp ln(1/R) / W`` (round-trip amplitude
-        ``exp(-eta_max W / (3 vp)) = R`` at normal incidence). Dashpots: the outermost
-        layer gets ``rho vp L / m`` normal and ``rho vs L / m`` tangential to the side
-        (L = boundary length the automaton represents).
-        """
-        sp, g = self.spec, self.geo
-        eta = np.zeros((x.size, 3))
-        W = sp.absorbing_width
-        R = sp.absorbing_reflection
-        dist = {"left": x - sp.x0, "right": sp.x1 - x, "top": sp.z1 - z, "bottom": z - sp.z0}
-        layer = {"left": col == 0, "right": col == self.ncols - 1, "top": row == 0, "bottom": row == self.nrows - 1}
-        for side in ("left", "right", "top", "bottom"):
-            if sp.boundary(side) != "absorbing":
-                continue
-            if W > 0:
-                s = np.clip(dist[side], 0.0, None)
-                prof = np.where(s < W, ((W - s) / W) ** 2, 0.0)
-                e = prof * 3.0 * vp * math.log(1.0 / R) / W
-                eta += e[:, None]
-            L = g.side_length_z if side in ("left", "right") else g.side_length_x
-            sel = layer[side]
-            normal = 0 if side in ("left", "right") else 1
-            eta[sel, normal] += (rho * vp * L / mass)[sel]
-            eta[sel, 1 - normal] += (rho * vs * L / mass)[sel]
-        return eta
-
-    def _row_of(self, zq):
-        k = int(round((self.spec.z1 - 0.5 * self.d - zq) / self.geo.row_spacing))
-        return min(max(k, 0), self.nrows - 1)
-
-    def _row_centres(self, k):
-        i = np.arange(self.ncols)
-        if self.spec.packing == "square":
-            x = self.spec.x0 + (i + 0.5) * self.d
-        else:
-            x = self.spec.x0 + (i + 0.25 + 0.5 * (k % 2)) * self.d
-        return i * self.nrows + k, x
-
-    def _source_weights(self, f: Force):
-        k = self._row_of(f.z)
-        gids, x = self._row_centres(k)
-        h = max(0.5 * f.width, self.d)
-        w = np.clip(1.0 - np.abs(x - f.x) / h, 0.0, None)
-        if w.sum() == 0:
-            w[np.argmin(np.abs(x - f.x))] = 1.0
-        w = w / w.sum()
-        keep = w > 0
-        return gids[keep], w[keep]
-
-    def _plane_weights(self, pw: PlaneWave):
-        g = self.geo
-        if pw.side in ("top", "bottom"):
-            k = 0 if pw.side == "top" else self.nrows - 1
-            gids, _ = self._row_centres(k)
-            L = np.full(gids.size, g.side_length_x)
-            normal = np.array([0.0, -1.0 if pw.side == "top" else 1.0])
-            shear = np.array([1.0, 0.0])
-        else:
-            c = 0 if pw.side == "left" else self.ncols - 1
-            gids = c * self.nrows + np.arange(self.nrows)
-            L = np.full(gids.size, g.side_length_z)
-            normal = np.array([1.0 if pw.side == "left" else -1.0, 0.0])
-            shear = np.array([0.0, 1.0])
-        direction = normal if pw.component == "normal" else shear
-        return gids, L, direction
 
     # ------------------------------------------------------------------ storage
     _OWNED = ("theta", "extra", "mass", "inertia", "eta", "group", "xref", "damage", "x_init")
@@ -303,19 +248,13 @@ class MCASolver:
         self._pstate = np.zeros(0, np.int8)
 
     def _aut_records(self, idx):
-        cols = [self._gid[idx, None].astype(float), self._kin[idx], self._mat[idx], self._st5[idx],
-                self._theta[idx, None], self._extra[idx], self._mass[idx, None], self._inertia[idx, None],
-                self._eta[idx], self._group[idx, None].astype(float), self._xref[idx], self._damage[idx, None],
-                self._x_init[idx]]
-        return np.concatenate(cols, axis=1) if len(idx) else np.zeros((0, _AUT_COLS))
+        """Automaton records (:data:`.records.AUT_FIELDS`) of the owned rows ``idx``."""
+        return aut_records(self, idx)
 
     @staticmethod
     def _unpack_aut(rec):
-        a = {"gid": rec[:, 0].astype(np.int64), "kin": rec[:, 1:6], "mat": rec[:, 6:14], "st5": rec[:, 14:19],
-             "theta": rec[:, 19], "extra": rec[:, 20:22], "mass": rec[:, 22], "inertia": rec[:, 23],
-             "eta": rec[:, 24:27], "group": rec[:, 27].astype(np.int8), "xref": rec[:, 28:30],
-             "damage": rec[:, 30], "x_init": rec[:, 31:33]}
-        return a
+        """The named arrays (dict) of automaton records."""
+        return unpack(AUT_FIELDS, rec)
 
     @property
     def _pgid(self):
@@ -324,6 +263,7 @@ class MCASolver:
         return np.column_stack([self._gid[self._pa[:n]], self._gid[self._pb[:n]]])
 
     def _pair_records(self, sel):
+        """Pair records (:mod:`.records`, ``PAIR_COLS`` columns) of the local pairs ``sel``."""
         pg = self._pgid[sel]
         return np.column_stack([pg[:, 0].astype(float), pg[:, 1].astype(float),
                                 self._pn[sel], self._pr[sel], self._psig[sel], self._ptau[sel],
@@ -332,37 +272,18 @@ class MCASolver:
     # ------------------------------------------------------------------ rebuild
     def _rebuild(self, initial=False):
         """Migration, ghost exchange, neighbour search, CSR and ghost plans (collective)."""
-        comm, st = self.comm, self.strip
-        left, right = st.left, st.right
+        st = self.strip
         n0 = self.n_own
         if not np.isfinite(self._kin[:n0]).all():
             raise FloatingPointError("MCA state is not finite (unstable: time step above stable_dt?)")
         # pair records with global ids (current ghosts included)
-        pairs = self._pair_records(slice(0, self._npairs)) if self._npairs else np.zeros((0, _PAIR_COLS))
-        own = {k: getattr(self, "_" + k)[:n0] for k in self._SHARED + self._OWNED}
+        pairs = self._pair_records(slice(0, self._npairs)) if self._npairs else np.zeros((0, PAIR_COLS))
         if not initial and st.size > 1:
-            x = own["kin"][:, 0]
-            go_l = np.nonzero(x < self.x_lo)[0]
-            go_r = np.nonzero(x >= self.x_hi)[0]
-            stay = np.nonzero((x >= self.x_lo) & (x < self.x_hi))[0]
-            rec_l, rec_r = self._aut_records(go_l), self._aut_records(go_r)
-            pg = pairs[:, 0:2].astype(np.int64)
-            gl, gr = own["gid"][go_l], own["gid"][go_r]
-            pl = pairs[np.isin(pg[:, 0], gl) | np.isin(pg[:, 1], gl)]
-            pr_ = pairs[np.isin(pg[:, 0], gr) | np.isin(pg[:, 1], gr)]
-            in_l, in_r = _exchange(comm, left, right, rec_l.reshape(-1, _AUT_COLS), rec_r.reshape(-1, _AUT_COLS))
-            pin_l, pin_r = _exchange(comm, left, right, pl.reshape(-1, _PAIR_COLS), pr_.reshape(-1, _PAIR_COLS))
-            kept = {k: v[stay] for k, v in own.items()}
-            recv = np.concatenate([in_l, in_r])
-            if recv.shape[0]:
-                ra = self._unpack_aut(recv)
-                if np.any((ra["kin"][:, 0] < self.x_lo) | (ra["kin"][:, 0] >= self.x_hi)):
-                    raise RuntimeError("an automaton crossed more than one strip between two neighbour searches")
-                kept = {k: np.concatenate([kept[k], ra[k]]) for k in kept}
+            own = {k: getattr(self, "_" + k)[:n0] for k in self._SHARED + self._OWNED}
+            kept, pairs = migrate(self.comm, st.left, st.right, own, pairs, self.x_lo, self.x_hi)
             self._set_owned(kept)
-            pairs = np.concatenate([pairs, pin_l, pin_r])
         self._setup(pairs, search=True, initial=initial)
-        self._xref[:] = self._kin[:self.n_own, 0:2]
+        self._xref[:] = self._kin[:self.n_own, KIN_X:KIN_Z + 1]
         self.n_searches += 1
 
     def _setup(self, pairs, search, initial=False):
@@ -371,108 +292,28 @@ class MCASolver:
         left, right = st.left, st.right
         n_own = self.n_own
         # ghosts: owned automata in the band of each neighbour
-        x = self._kin[:n_own, 0]
+        x = self._kin[:n_own, KIN_X]
         send_l = np.nonzero(x < self.x_lo + self.band)[0] if left != MPI.PROC_NULL else np.zeros(0, np.int64)
         send_r = np.nonzero(x >= self.x_hi - self.band)[0] if right != MPI.PROC_NULL else np.zeros(0, np.int64)
-        if st.size > 1:
-            def grec(idx):
-                return np.concatenate([self._gid[idx, None].astype(float), self._kin[idx], self._mat[idx],
-                                       self._st5[idx]], axis=1)
-            g_l, g_r = _exchange(comm, left, right, grec(send_l), grec(send_r))
-        else:
-            g_l = g_r = np.zeros((0, _GHOST_COLS))
-        ghosts = np.concatenate([g_l, g_r])
-        ng = ghosts.shape[0]
-        self._gid = np.concatenate([self._gid[:n_own], ghosts[:, 0].astype(np.int64)])
-        self._kin = np.ascontiguousarray(np.concatenate([self._kin[:n_own], ghosts[:, 1:6]]))
-        self._mat = np.ascontiguousarray(np.concatenate([self._mat[:n_own], ghosts[:, 6:14]]))
-        self._st5 = np.ascontiguousarray(np.concatenate([self._st5[:n_own], ghosts[:, 14:19]]))
+        g_l, g_r = exchange_ghosts(comm, left, right, self, send_l, send_r, st.size > 1)
+        ghosts = unpack(GHOST_FIELDS, np.concatenate([g_l, g_r]))
+        ng = g_l.shape[0] + g_r.shape[0]
+        self._gid = np.concatenate([self._gid[:n_own], ghosts["gid"]])
+        self._kin = np.ascontiguousarray(np.concatenate([self._kin[:n_own], ghosts["kin"]]))
+        self._mat = np.ascontiguousarray(np.concatenate([self._mat[:n_own], ghosts["mat"]]))
+        self._st5 = np.ascontiguousarray(np.concatenate([self._st5[:n_own], ghosts["st5"]]))
         self._dth = np.zeros(n_own + ng)
         self.n_tot = n_own + ng
         self._plan = GhostPlan(comm, left, right, send_l, send_r, n_own, g_l.shape[0], g_r.shape[0])
-        # gid -> local index (owned gids are sorted; with contiguous strips so is the whole)
-        if K.strictly_increasing(self._gid):
-            order = np.arange(self._gid.size, dtype=np.int64)
-            sorted_gid = self._gid
-        else:
-            order = np.argsort(self._gid, kind="stable")
-            sorted_gid = self._gid[order]
-
-        dense = len(sorted_gid) > 0 and sorted_gid[-1] - sorted_gid[0] == len(sorted_gid) - 1
-        g0 = int(sorted_gid[0]) if len(sorted_gid) else 0
-
-        def lookup(g, order=order, sorted_gid=sorted_gid, dense=dense, g0=g0):
-            if dense:  # a contiguous gid range: direct offset
-                pos = g - g0
-                ok = (pos >= 0) & (pos < len(sorted_gid))
-                return np.where(ok, order[np.where(ok, pos, 0)], -1)
-            pos = np.searchsorted(sorted_gid, g)
-            pos = np.minimum(pos, max(len(sorted_gid) - 1, 0))
-            ok = (len(sorted_gid) > 0) & (sorted_gid[pos] == g) if len(sorted_gid) else np.zeros(g.shape, bool)
-            return np.where(ok, order[pos], -1)
-
-        self._lookup = lookup
+        self._lookup = gid_lookup(self._gid)
         self._surface_setup()
-        # existing pairs: dedupe (sorted by key, first occurrence kept), keep those
-        # touching an owned automaton. The list of the last search is already sorted and
-        # unique; only migration appends records (fast paths skip the copies).
-        pg = pairs[:, 0:2].astype(np.int64)
-        key = pg[:, 0] * self.n_global + pg[:, 1]
-        if not K.strictly_increasing(key):
-            o = np.argsort(key, kind="stable")
-            first = np.empty(o.size, np.int8)
-            K.first_of_sorted(key, o, first)
-            o = o[first.view(bool)]
-            pairs, pg, key = pairs[o], pg[o], key[o]
-        la = lookup(pg[:, 0])
-        lb = lookup(pg[:, 1])
-        touch = ((la >= 0) & (la < n_own)) | ((lb >= 0) & (lb < n_own))
-        if not touch.all():
-            pairs, la, lb, key = pairs[touch], la[touch], lb[touch], key[touch]
-        if np.any((la < 0) | (lb < 0)):
-            raise RuntimeError("a pair partner is neither owned nor a ghost: ghost band too narrow for this motion")
-        # drop unlinked pairs that are apart beyond the search radius
-        if search and len(la):
-            xa, xb = self._kin[la, 0:2], self._kin[lb, 0:2]
-            dist = np.hypot(*(xb - xa).T)
-            keep = (pairs[:, 7] == K.LINKED) | (dist < self.r_cut)
-            if not keep.all():
-                pairs, la, lb, key = pairs[keep], la[keep], lb[keep], key[keep]
+        pairs, pg, key = dedupe_pairs(pairs, self.n_global)
+        pairs, la, lb, key = keep_pairs(pairs, pg, key, self._lookup, n_own, self._kin, self.r_cut, search)
         # neighbour search for new contacts (all pairs on the initial search)
-        if not search:
-            self._install_pairs(pairs, la, lb, key)
-            return
-        xs = np.ascontiguousarray(self._kin[:, 0])
-        zs = np.ascontiguousarray(self._kin[:, 1])
-        dummy = np.zeros(0, np.int64)
-        cnt = K.cell_search(xs, zs, self._gid, n_own, self.r_cut, dummy, dummy, False)
-        ci = np.empty(cnt, np.int64)
-        cj = np.empty(cnt, np.int64)
-        K.cell_search(xs, zs, self._gid, n_own, self.r_cut, ci, cj, True)
-        ckey = self._gid[ci] * self.n_global + self._gid[cj]
-        old = np.empty(cnt, np.int8)
-        K.in_sorted(key, ckey, old)
-        new = old == 0
-        ci, cj, ckey = ci[new], cj[new], ckey[new]
-        if ci.size == 0:
-            self._install_pairs(pairs, la, lb, key)
-            return
-        o = np.argsort(ckey, kind="stable")
-        ci, cj, ckey = ci[o], cj[o], ckey[o]
-        dx = self._kin[cj, 0] - self._kin[ci, 0]
-        dz = self._kin[cj, 1] - self._kin[ci, 1]
-        r = np.hypot(dx, dz)
-        state = np.zeros(ci.size)
-        if initial:
-            state[r < self.d * (1 + 1e-6)] = K.LINKED
-        newrec = np.column_stack([self._gid[ci].astype(float), self._gid[cj].astype(float), dx / np.where(r > 0, r, 1),
-                                  dz / np.where(r > 0, r, 1), r, np.zeros(ci.size), np.zeros(ci.size), state])
-        merged = np.empty(key.size + ckey.size, np.int64)
-        K.merge_order(key, ckey, merged)
-        pairs = np.concatenate([pairs, newrec])[merged]
-        la = np.concatenate([la, ci])[merged]
-        lb = np.concatenate([lb, cj])[merged]
-        key = np.concatenate([key, ckey])[merged]
+        if search:
+            new = new_pairs(self._kin, self._gid, n_own, self.n_global, self.r_cut, key, self.d, initial)
+            if new is not None:
+                pairs, la, lb, key = merge_pairs(pairs, la, lb, key, new)
         self._install_pairs(pairs, la, lb, key)
 
     def _surface_setup(self):
@@ -519,11 +360,11 @@ class MCASolver:
             raise ValueError("more than 2^31 - 2 pairs on one rank (int32 pair indices)")
         self._pa = la.astype(np.int32)
         self._pb = lb.astype(np.int32)
-        self._pn = np.ascontiguousarray(pairs[:, 2:4])
-        self._pr = np.ascontiguousarray(pairs[:, 4])
-        self._psig = np.ascontiguousarray(pairs[:, 5])
-        self._ptau = np.ascontiguousarray(pairs[:, 6])
-        self._pstate = pairs[:, 7].astype(np.int8)
+        self._pn = np.ascontiguousarray(pairs[:, PR_N])
+        self._pr = np.ascontiguousarray(pairs[:, PR_R])
+        self._psig = np.ascontiguousarray(pairs[:, PR_SIGMA])
+        self._ptau = np.ascontiguousarray(pairs[:, PR_TAU])
+        self._pstate = pairs[:, PR_STATE].astype(np.int8)
         self._pdr = np.zeros(npairs)
         self._pdl = np.zeros(npairs)
         self._pbroke = np.zeros(npairs if (self._plastic or self._fracture) else 0, np.int8)
@@ -537,10 +378,10 @@ class MCASolver:
         K.pair_cursor(n_own, npairs, self._gid, self._pa, self._pend)
         self._pfirst = np.empty(n_own, np.int32)
         K.first_pairs(n_own, self._ptr, self._ent, self._pfirst)
-        self._sums = np.zeros((n_own, 6))
+        self._sums = np.zeros((n_own, SUM_COLS))
         self._sums_valid = False
         self._uniform = bool(K.uniform_material(self.n_tot, self._mat))
-        self._map_loads()
+        self._src_local, self._plane_local = local_loads(self._lookup, n_own, self._sources, self._plane)
         self._sample_cache = None
         self._membrane_setup()
 
@@ -555,7 +396,7 @@ class MCASolver:
             return
         n = self._npairs
         mask = membrane_pairs(self.spec.packing, self.nrows, self._gid[self._pa[:n]],
-                              self._gid[self._pb[:n]], self._pstate[:n] == K.LINKED, self.spec.boundaries,
+                              self._gid[self._pb[:n]], self._pstate[:n] == LINKED, self.spec.boundaries,
                               self.spec.coupled_sides)
         self._memb = np.nonzero(mask)[0]
         self._memb_f = membrane_factor(self.spec.packing, self._mat[self._pa[self._memb]],
@@ -569,23 +410,11 @@ class MCASolver:
         if m.size == 0:
             return 0.0
         a, b, mat, st5 = self._pa[m], self._pb[m], self._mat, self._st5
-        ga, gb = mat[a, 0], mat[b, 0]
+        ga, gb = mat[a, MAT_G], mat[b, MAT_G]
         gs = ga + gb
         k = 2.0 * ga * gb / (self.geo.q * gs)
-        p = self._psig[m] - (gb / gs) * mat[a, 2] * st5[a, 4] - (ga / gs) * mat[b, 2] * st5[b, 4]
+        p = self._psig[m] - (gb / gs) * mat[a, MAT_D] * st5[a, ST_MEAN] - (ga / gs) * mat[b, MAT_D] * st5[b, ST_MEAN]
         return float((self.geo.contact * p * p / (2.0 * k) * (1.0 / f - 1.0)).sum())
-
-    def _map_loads(self):
-        self._src_local = []
-        for gids, w in self._sources:
-            li = self._lookup(gids)
-            ok = (li >= 0) & (li < self.n_own)
-            self._src_local.append((li[ok], w[ok]))
-        self._plane_local = []
-        for gids, L, direction in self._plane:
-            li = self._lookup(gids)
-            ok = (li >= 0) & (li < self.n_own)
-            self._plane_local.append((li[ok], L[ok], direction))
 
     # ------------------------------------------------------------------ public views
     @property
@@ -596,17 +425,17 @@ class MCASolver:
     @property
     def position(self):
         """(n_own, 2) view x, z at the whole step."""
-        return self._kin[:self.n_own, 0:2]
+        return self._kin[:self.n_own, KIN_X:KIN_Z + 1]
 
     @property
     def velocity(self):
         """(n_own, 2) view vx, vz at the half step (writable)."""
-        return self._kin[:self.n_own, 2:4]
+        return self._kin[:self.n_own, KIN_VX:KIN_VZ + 1]
 
     @property
     def omega(self):
         """(n_own,) angular velocity (counter-clockwise in the x-z view, x right, z up)."""
-        return self._kin[:self.n_own, 4]
+        return self._kin[:self.n_own, KIN_OMEGA]
 
     @property
     def theta(self):
@@ -620,24 +449,66 @@ class MCASolver:
     def inertia(self):
         return self._inertia
 
-    @property
-    def extra_force(self):
-        """(n_own, 2) extra force added in advance_velocity (coupling hook)."""
-        self._extra_used = True  # from now on the fused step reads it
+    def enable_extra_force(self):
+        """Switch on the extra force and return it: (n_own, 2) N/m, writable.
+
+        It is added to ``force`` in :meth:`advance_velocity` and in the fused step of
+        :meth:`step`, every step, and never cleared (zero it yourself). Until this is
+        called (or rows with a non-zero extra force arrive by migration or restart) the
+        fused step does not read the array (16 B per automaton less per step). The
+        array is replaced at each neighbour search (``n_searches`` changes): call
+        again after one.
+        """
+        self._extra_used = True
         return self._extra
 
     @property
     def stress(self):
         """(n_own, 4) averaged stress xx, zz, xz, yy (out of plane), tension positive."""
-        return self._st5[:self.n_own, 0:4]
+        return self._st5[:self.n_own, ST_XX:ST_YY + 1]
 
     @property
     def mean_stress(self):
-        return self._st5[:self.n_own, 4]
+        return self._st5[:self.n_own, ST_MEAN]
 
     @property
     def initial_position(self):
         return self._x_init
+
+    # ------------------------------------------------------------------ coupling interface
+    # The local arrays a matching-line coupling (parmca.coupling) reads and adds to: owned
+    # automata first (rows < n_own, sorted by gid), then the ghosts. The arrays are
+    # replaced at each neighbour search (``n_searches`` changes): fetch them anew each
+    # time, do not keep them. Columns: parmca.mca.records.
+
+    @property
+    def kinematics(self):
+        """(n_tot, 5) x, z (m, whole step t_n; t_{n+1} after :meth:`advance_position`),
+        vx, vz (m/s), omega (rad/s) (half step), columns ``KIN_*``; read-only for a
+        coupling (use :attr:`velocity` to impose velocities)."""
+        return self._kin
+
+    @property
+    def materials(self):
+        """(n_tot, 8) G, K (Pa), D = 1 - 2G/(3K), yield stress, sigma_c, sigma_t (Pa),
+        friction, rho (kg/m^3), columns ``MAT_*``; read-only."""
+        return self._mat
+
+    @property
+    def stress_state(self):
+        """(n_tot, 5) averaged stress xx, zz, xz, yy and mean stress (Pa, tension
+        positive), columns ``ST_*``. The averaged stress of the owned rows is that of
+        the last :meth:`compute_forces` (a coupling adds its contacts' share there, after
+        it); the mean stress is updated in :meth:`update_internal` (a coupling adds its
+        contacts' share in its ``on_mean_strain`` hook)."""
+        return self._st5
+
+    @property
+    def strain_increment(self):
+        """(n_tot,) volumetric strain increment of the current step (dimensionless):
+        valid from the ``on_mean_strain`` hook of :meth:`update_internal` (a coupling
+        adds its contacts' share there) to the end of that call."""
+        return self._dth
 
     def local_index(self, gids):
         """Local (owned) index of each gid, -1 where not owned by this rank."""
@@ -664,28 +535,16 @@ class MCASolver:
             raise ValueError("at most 126 prescribed-velocity groups")
         self._group[mask] = g
         v = np.asarray(velocity, float) * (ramp(0.0) if ramp else 1.0)
-        self._kin[:self.n_own][mask, 2:4] = v
-        self._kin[:self.n_own][mask, 4] = 0.0
+        self._kin[:self.n_own][mask, KIN_VX:KIN_VZ + 1] = v
+        self._kin[:self.n_own][mask, KIN_OMEGA] = 0.0
         return g
 
     def _group_velocities(self, t):
-        gv = np.zeros((len(self._groups), 2))
-        for k, grp in enumerate(self._groups):
-            if grp is None:
-                continue
-            (vx, vz), ramp = grp
-            f = ramp(t) if ramp is not None else 1.0
-            gv[k] = (vx * f, vz * f)
-        return gv
+        return group_velocities(self._groups, t)
 
     def applied_source_force(self, t):
         """Total force (N/m) applied at time t by each Force, then each PlaneWave, (nsrc, 2)."""
-        out = []
-        for f, (gids, w) in zip(self._forces, self._sources):
-            out.append(f.magnitude * float(f.stf(t)) * np.asarray(f.direction, float) * w.sum())
-        for pw, (gids, L, direction) in zip(self._plane_waves, self._plane):
-            out.append(pw.magnitude * float(pw.stf(t)) * L.sum() * np.asarray(direction, float))
-        return np.array(out, dtype=float).reshape(-1, 2)
+        return applied_source_force(self._forces, self._sources, self._plane_waves, self._plane, t)
 
     # ------------------------------------------------------------------ phases
     DT_RULE = DT_RULE
@@ -707,8 +566,8 @@ class MCASolver:
         """
         if self.n_own:
             m = self._mat[:self.n_own]
-            vp = np.sqrt((m[:, 1] + 4.0 / 3.0 * m[:, 0]) / m[:, 7])
-            vs = np.sqrt(m[:, 0] / m[:, 7])
+            vp = np.sqrt((m[:, MAT_K] + 4.0 / 3.0 * m[:, MAT_G]) / m[:, MAT_RHO])
+            vs = np.sqrt(m[:, MAT_G] / m[:, MAT_RHO])
             dt = rule_dt(self.spec.packing, self.d, vp, vs, courant)
         else:
             dt = math.inf
@@ -854,35 +713,10 @@ class MCASolver:
         self.update_internal(dt)
 
     def _source_terms(self, t):
-        """The source forces at ``t`` as (index, value) lists for :func:`.kernels.advance_automata`.
-
-        A stable sort by automaton keeps, for each automaton, the order of the sources
-        (Force sources, then plane waves), in which both :meth:`compute_forces` and the
-        fused step add them. A few entries per source: the Python loop is over sources,
-        not automata.
-        """
-        idx, val = [], []
-        for f, (li, w) in zip(self._forces, self._src_local):
-            if li.size:
-                amp = f.magnitude * float(f.stf(t))
-                idx.append(li)
-                val.append(np.column_stack([amp * f.direction[0] * w, amp * f.direction[1] * w]))
-        for pw, (li, L, direction) in zip(self._plane_waves, self._plane_local):
-            if li.size:
-                amp = pw.magnitude * float(pw.stf(t))
-                idx.append(li)
-                val.append(np.column_stack([amp * direction[0] * L, amp * direction[1] * L]))
-        if not idx:
-            return np.zeros(0, np.int64), np.zeros((0, 2))
-        idx = np.concatenate(idx).astype(np.int64)
-        val = np.concatenate(val)
-        o = np.argsort(idx, kind="stable")
-        return np.ascontiguousarray(idx[o]), np.ascontiguousarray(val[o])
+        """The source forces at ``t`` as sorted (index, value) lists (:func:`.loads.source_terms`)."""
+        return source_terms(self._forces, self._src_local, self._plane_waves, self._plane_local, t)
 
     # ------------------------------------------------------------------ diagnostics
-    def _sum(self, v):
-        return self.comm.allreduce(v, op=MPI.SUM) if self.comm.Get_size() > 1 else v
-
     def energies(self):
         """Global energies (J/m) at t_n of the last step: kinetic, rotational, elastic, total.
 
@@ -899,18 +733,12 @@ class MCASolver:
         p = (self._mass[:, None] * self.velocity).sum(axis=0)
         return self.comm.allreduce(p, op=MPI.SUM) if self.comm.Get_size() > 1 else p
 
-    def angular_momentum(self):
-        """Global angular momentum about the origin (uses x(n+1) with v(n+1/2))."""
-        x, v = self.position, self.velocity
-        L = float((self._mass * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]) + self._inertia * self.omega).sum())
-        return self._sum(L)
-
     def pair_counts(self):
         """Global numbers of (linked, unlinked-in-list, broken-ever) pairs."""
         mine = self._pa[:self._npairs] < self.n_own
         st = self._pstate[:self._npairs][mine]
         nb = sum(len(b) for b in self._broken_log)
-        v = np.array([(st == K.LINKED).sum(), (st != K.LINKED).sum(), nb], np.int64)
+        v = np.array([(st == LINKED).sum(), (st != LINKED).sum(), nb], np.int64)
         v = self.comm.allreduce(v, op=MPI.SUM) if self.comm.Get_size() > 1 else v
         return {"linked": int(v[0]), "unlinked": int(v[1]), "broken": int(v[2])}
 
@@ -945,32 +773,14 @@ class MCASolver:
         moved away after fracture) the weights are renormalised over the others; in an
         intact lattice the stencil of a point this rank owns lies within its ghost band.
         A lattice of one row or column falls back to the kernel average of
-        :func:`.kernels.sample_weights`. The stencil is cached until the local indices
+        :func:`.automaton_kernels.sample_weights` (see :mod:`.sampling`). The stencil is cached until the local indices
         change at the next neighbour search.
         """
         pts = np.atleast_2d(np.asarray(points, float))
         key = (pts.tobytes(), self.n_searches)
         if self._sample_cache is None or self._sample_cache[0] != key:
             owned = (pts[:, 0] >= self.x_lo) & (pts[:, 0] < self.x_hi)
-            if self.ncols >= 2 and self.nrows >= 2:
-                sp = self.spec
-                gid, w = interpolation_stencil(sp.packing, self.d, sp.x0, sp.z1, self.ncols, self.nrows,
-                                               pts[:, 0], pts[:, 1])
-                li = self._lookup(np.maximum(gid, 0)) if self.n_tot else np.full(gid.shape, -1)
-                idx = np.where((gid >= 0) & (li >= 0) & (li < self.n_tot), li, -1).astype(np.int64)
-                missing = np.nonzero(((gid >= 0) & (idx < 0) & (w != 0.0)).any(axis=1))[0]
-                if missing.size:
-                    w[missing] = np.where(idx[missing] >= 0, w[missing], 0.0)
-                    tot = w[missing].sum(axis=1)
-                    w[missing] /= np.where(tot == 0.0, 1.0, tot)[:, None]
-                idx = np.ascontiguousarray(idx)
-                w = np.ascontiguousarray(w)
-            else:
-                idx = np.full((pts.shape[0], 8), -1, np.int64)
-                w = np.zeros((pts.shape[0], 8))
-                if self.n_tot:
-                    K.sample_weights(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
-                                     self._lattice_positions(self._gid[:self.n_tot]), self.n_tot, self.d, idx, w)
+            idx, w = stencil(self.spec, self.ncols, self.nrows, self._gid, self.n_tot, self._lookup, pts)
             self._sample_cache = (key, owned, idx, w)
         _, owned, idx, w = self._sample_cache
         vals = np.empty((pts.shape[0], 2))
@@ -978,30 +788,19 @@ class MCASolver:
         vals[~owned] = np.nan
         return vals, owned
 
-    def _lattice_positions(self, gid):
-        """Initial centres (n, 2) of the automata with global ids ``gid`` (ids are
-        column-major, ``gid = i * nrows + k``; see :mod:`.packing`)."""
-        sp = self.spec
-        i = gid // self.nrows
-        k = gid % self.nrows
-        if sp.packing == "square":
-            x = sp.x0 + (i + 0.5) * self.d
-        else:
-            x = sp.x0 + (i + 0.25 + 0.5 * (k % 2)) * self.d
-        z = sp.z1 - 0.5 * self.d - k * self.geo.row_spacing
-        return np.ascontiguousarray(np.column_stack([x, z]))
-
     def snapshot(self):
         """Local arrays of the owned automata (dict of 1D arrays)."""
         n = self.n_own
         s = self._st5[:n]
-        m = s[:, 4]
-        dev = np.stack([s[:, 0] - m, s[:, 1] - m, s[:, 3] - m], axis=1)
-        sint = np.sqrt(1.5 * ((dev ** 2).sum(axis=1) + 2 * s[:, 2] ** 2))
-        return {"gid": self.gid.copy(), "x": self._kin[:n, 0].copy(), "z": self._kin[:n, 1].copy(),
-                "vx": self._kin[:n, 2].copy(), "vz": self._kin[:n, 3].copy(), "omega": self._kin[:n, 4].copy(),
+        m = s[:, ST_MEAN]
+        dev = np.stack([s[:, ST_XX] - m, s[:, ST_ZZ] - m, s[:, ST_YY] - m], axis=1)
+        sint = np.sqrt(1.5 * ((dev ** 2).sum(axis=1) + 2 * s[:, ST_XZ] ** 2))
+        kin = self._kin
+        return {"gid": self.gid.copy(), "x": kin[:n, KIN_X].copy(), "z": kin[:n, KIN_Z].copy(),
+                "vx": kin[:n, KIN_VX].copy(), "vz": kin[:n, KIN_VZ].copy(), "omega": kin[:n, KIN_OMEGA].copy(),
                 "theta": self._theta.copy(), "mean_stress": m.copy(), "sigma_int": sint,
-                "sxx": s[:, 0].copy(), "szz": s[:, 1].copy(), "sxz": s[:, 2].copy(), "syy": s[:, 3].copy(),
+                "sxx": s[:, ST_XX].copy(), "szz": s[:, ST_ZZ].copy(), "sxz": s[:, ST_XZ].copy(),
+                "syy": s[:, ST_YY].copy(),
                 "broken_pairs": self._damage.copy()}
 
     # ------------------------------------------------------------------ restart

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from parmca.mca import MCASpec
-from parmca.mca.testing import make_solver, stiffness_matrix
+from parmca.mca.testing import make_solver
+from tests.mca_oracles import stiffness_matrix
 
 RHO, VS = 2000.0, 1000.0
 

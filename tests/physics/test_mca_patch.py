@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from parmca.mca import MCASpec
-from parmca.mca.testing import hooke_plane_strain, impose_displacement, make_solver
+from parmca.mca.testing import make_solver
+from tests.mca_oracles import hooke_plane_strain, impose_displacement
 
 RHO, VS = 2000.0, 1000.0
 

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from parmca.mca import MCASpec
-from parmca.mca.testing import stiffness_matrix
+from tests.mca_oracles import stiffness_matrix
 
 RHO, VS = 2000.0, 1000.0
 

@@ -14,7 +14,8 @@ import pytest
 
 from parmca.mca import MCASpec
 from parmca.mca.surface import neighbour_site
-from parmca.mca.testing import hooke_plane_strain, impose_displacement, make_solver, stiffness_matrix
+from parmca.mca.testing import make_solver
+from tests.mca_oracles import hooke_plane_strain, impose_displacement, stiffness_matrix
 
 RHO, VS = 2000.0, 1000.0
 

@@ -19,7 +19,8 @@ import pytest
 from scipy.optimize import curve_fit
 
 from parmca.mca import MCASpec
-from parmca.mca.testing import impose_displacement, make_solver
+from parmca.mca.testing import make_solver
+from tests.mca_oracles import impose_displacement
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)   # nu = 0.25

@@ -153,6 +153,7 @@ def test_fused_pair_walk_is_the_reference_formulas_to_the_bit(packing):
     reference kernels :func:`pair_kinematics` and :func:`mean_strain` it replaces, on a
     block in random motion after a few steps: identical arrays."""
     from parmca.mca import kernels as K
+    from tests.mca_oracles import mean_strain, pair_kinematics
 
     s = make_solver(small(packing, vp=2000.0))
     rng = np.random.default_rng(3)
@@ -168,8 +169,8 @@ def test_fused_pair_walk_is_the_reference_formulas_to_the_bit(packing):
     s.exchange_ghosts()
     g = s.geo
     ref = {k: getattr(s, k).copy() for k in ("_pn", "_pr", "_pdr", "_pdl", "_dth", "_st5")}
-    K.pair_kinematics(s._npairs, s._pa, s._pb, s._kin, ref["_pn"], ref["_pr"], ref["_pdr"], ref["_pdl"], g.q, dt)
-    K.mean_strain(s.n_own, s._ptr, s._ent, s._pa, s._pb, ref["_pdr"], ref["_pr"], s._pstate, s._mat,
+    pair_kinematics(s._npairs, s._pa, s._pb, s._kin, ref["_pn"], ref["_pr"], ref["_pdr"], ref["_pdl"], g.q, dt)
+    mean_strain(s.n_own, s._ptr, s._ent, s._pa, s._pb, ref["_pdr"], ref["_pr"], s._pstate, s._mat,
                   g.contact / g.area, 2.0 * g.q, s._alpha, ref["_dth"], ref["_st5"])
     K.kinematics_mean_strain(s.n_own, s._npairs, s._pend, s._pa, s._pb, s._kin, s._pn, s._pr, s._pdr, s._pdl,
                              s._pstate, s._mat, g.q, dt, g.contact / g.area, 2.0 * g.q, s._alpha, s._dth, s._st5,

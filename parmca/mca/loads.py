@@ -1,0 +1,163 @@
+"""Loads and damping of the automata: line-load sources, plane waves, prescribed-velocity
+groups and the absorbing boundaries (sponge strip and Lysmer dashpots).
+
+Sources and plane waves are tabulated once per run on global ids (the same on any
+number of ranks); :func:`local_loads` maps them to the owned automata after each
+neighbour search, and :func:`source_terms` evaluates them at a time as (index, value)
+lists in the order in which the solver adds them.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .packing import centre
+from .spec import Force, MCASpec, PlaneWave
+
+
+def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs, mass):
+    """Damping rates (n, 3) (1/s; vx, vz, omega): sponge strip + Lysmer dashpots on the
+    boundary layer.
+
+    Sponge: ``eta = eta_max ((W - s)/W)^2`` for a centre at distance ``s < W`` from an
+    absorbing edge, ``eta_max = 3 vp ln(1/R) / W`` (round-trip amplitude
+    ``exp(-eta_max W / (3 vp)) = R`` at normal incidence). Dashpots (Lysmer &
+    Kuhlemeyer 1969): the outermost layer gets ``rho vp L / m`` normal and
+    ``rho vs L / m`` tangential to the side (L = boundary length the automaton
+    represents).
+    """
+    sp, g = spec, geo
+    eta = np.zeros((x.size, 3))
+    W = sp.absorbing_width
+    R = sp.absorbing_reflection
+    dist = {"left": x - sp.x0, "right": sp.x1 - x, "top": sp.z1 - z, "bottom": z - sp.z0}
+    layer = {"left": col == 0, "right": col == ncols - 1, "top": row == 0, "bottom": row == nrows - 1}
+    for side in ("left", "right", "top", "bottom"):
+        if sp.boundary(side) != "absorbing":
+            continue
+        if W > 0:
+            s = np.clip(dist[side], 0.0, None)
+            prof = np.where(s < W, ((W - s) / W) ** 2, 0.0)
+            e = prof * 3.0 * vp * math.log(1.0 / R) / W
+            eta += e[:, None]
+        L = g.side_length_z if side in ("left", "right") else g.side_length_x
+        sel = layer[side]
+        normal = 0 if side in ("left", "right") else 1
+        eta[sel, normal] += (rho * vp * L / mass)[sel]
+        eta[sel, 1 - normal] += (rho * vs * L / mass)[sel]
+    return eta
+
+
+def _row_of(spec: MCASpec, geo, nrows, zq):
+    """The row whose centres lie nearest to depth ``zq``."""
+    k = int(round((spec.z1 - 0.5 * spec.d - zq) / geo.row_spacing))
+    return min(max(k, 0), nrows - 1)
+
+
+def _row_centres(spec: MCASpec, ncols, nrows, k):
+    """Global ids and x of the centres of row ``k``."""
+    i = np.arange(ncols)
+    x, _ = centre(spec.packing, spec.d, spec.x0, spec.z1, i, k)
+    return i * nrows + k, x
+
+
+def source_weights(spec: MCASpec, geo, ncols, nrows, f: Force):
+    """Global ids and weights (summing to 1) of the automata that carry a line load:
+    the row nearest to its depth, a hat of half-width ``max(width/2, d)`` along x (the
+    nearest automaton alone when no centre lies under the hat)."""
+    k = _row_of(spec, geo, nrows, f.z)
+    gids, x = _row_centres(spec, ncols, nrows, k)
+    h = max(0.5 * f.width, spec.d)
+    w = np.clip(1.0 - np.abs(x - f.x) / h, 0.0, None)
+    if w.sum() == 0:
+        w[np.argmin(np.abs(x - f.x))] = 1.0
+    w = w / w.sum()
+    keep = w > 0
+    return gids[keep], w[keep]
+
+
+def plane_wave_weights(spec: MCASpec, geo, ncols, nrows, pw: PlaneWave):
+    """Global ids of the boundary layer a plane wave enters through, the boundary length
+    each represents (m) and the unit direction of the traction."""
+    g = geo
+    if pw.side in ("top", "bottom"):
+        k = 0 if pw.side == "top" else nrows - 1
+        gids, _ = _row_centres(spec, ncols, nrows, k)
+        L = np.full(gids.size, g.side_length_x)
+        normal = np.array([0.0, -1.0 if pw.side == "top" else 1.0])
+        shear = np.array([1.0, 0.0])
+    else:
+        c = 0 if pw.side == "left" else ncols - 1
+        gids = c * nrows + np.arange(nrows)
+        L = np.full(gids.size, g.side_length_z)
+        normal = np.array([1.0 if pw.side == "left" else -1.0, 0.0])
+        shear = np.array([0.0, 1.0])
+    direction = normal if pw.component == "normal" else shear
+    return gids, L, direction
+
+
+def local_loads(lookup, n_own, sources, plane):
+    """The sources' and plane waves' tables restricted to the owned automata, with local
+    indices (``lookup``: gid -> local index or -1)."""
+    src_local = []
+    for gids, w in sources:
+        li = lookup(gids)
+        ok = (li >= 0) & (li < n_own)
+        src_local.append((li[ok], w[ok]))
+    plane_local = []
+    for gids, L, direction in plane:
+        li = lookup(gids)
+        ok = (li >= 0) & (li < n_own)
+        plane_local.append((li[ok], L[ok], direction))
+    return src_local, plane_local
+
+
+def source_terms(forces, src_local, plane_waves, plane_local, t):
+    """The source forces at ``t`` as (index, value) lists for
+    :func:`.fused_kernels.advance_automata` and :meth:`MCASolver.compute_forces`.
+
+    A stable sort by automaton keeps, for each automaton, the order of the sources
+    (Force sources, then plane waves), in which both add them. A few entries per source:
+    the Python loop is over sources, not automata.
+    """
+    idx, val = [], []
+    for f, (li, w) in zip(forces, src_local):
+        if li.size:
+            amp = f.magnitude * float(f.stf(t))
+            idx.append(li)
+            val.append(np.column_stack([amp * f.direction[0] * w, amp * f.direction[1] * w]))
+    for pw, (li, L, direction) in zip(plane_waves, plane_local):
+        if li.size:
+            amp = pw.magnitude * float(pw.stf(t))
+            idx.append(li)
+            val.append(np.column_stack([amp * direction[0] * L, amp * direction[1] * L]))
+    if not idx:
+        return np.zeros(0, np.int64), np.zeros((0, 2))
+    idx = np.concatenate(idx).astype(np.int64)
+    val = np.concatenate(val)
+    o = np.argsort(idx, kind="stable")
+    return np.ascontiguousarray(idx[o]), np.ascontiguousarray(val[o])
+
+
+def applied_source_force(forces, sources, plane_waves, plane, t):
+    """Total force (N/m) applied at ``t`` by each Force, then each PlaneWave, (nsrc, 2)."""
+    out = []
+    for f, (gids, w) in zip(forces, sources):
+        out.append(f.magnitude * float(f.stf(t)) * np.asarray(f.direction, float) * w.sum())
+    for pw, (gids, L, direction) in zip(plane_waves, plane):
+        out.append(pw.magnitude * float(pw.stf(t)) * L.sum() * np.asarray(direction, float))
+    return np.array(out, dtype=float).reshape(-1, 2)
+
+
+def group_velocities(groups, t):
+    """Velocities (ngroups, 2) of the prescribed-velocity groups at ``t`` (group 0, the
+    free automata, and group 1, the fixed ones, have zero)."""
+    gv = np.zeros((len(groups), 2))
+    for k, grp in enumerate(groups):
+        if grp is None:
+            continue
+        (vx, vz), ramp = grp
+        f = ramp(t) if ramp is not None else 1.0
+        gv[k] = (vx * f, vz * f)
+    return gv
