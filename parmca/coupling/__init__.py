@@ -1,4 +1,20 @@
-"""Matching lines between the continuum grid and the movable cellular automata."""
-from .line import MatchingLineCoupling, build_couplings, lattice_directions
+"""Matching lines between the continuum grid and the movable cellular automata.
 
-__all__ = ["MatchingLineCoupling", "build_couplings", "lattice_directions"]
+Modules: :mod:`.contacts` (the contacts that replace the automata's missing pairs at a
+line, shared by both orientations), :mod:`.line` (vertical lines), :mod:`.horizontal`
+(horizontal lines), :mod:`.kernels` (numba kernels of the contacts).
+"""
+from ..layout import HorizontalMatchingLine
+from .contacts import ContactSet, lattice_directions
+from .horizontal import HorizontalLineCoupling
+from .line import MatchingLineCoupling
+
+
+def build_couplings(model) -> list:
+    """One coupling per matching line of the model's layout: :class:`MatchingLineCoupling`
+    for a vertical line, :class:`HorizontalLineCoupling` for a horizontal one."""
+    return [HorizontalLineCoupling(model, line, k) if isinstance(line, HorizontalMatchingLine)
+            else MatchingLineCoupling(model, line, k) for k, line in enumerate(model.layout.matching_lines)]
+
+
+__all__ = ["ContactSet", "HorizontalLineCoupling", "MatchingLineCoupling", "build_couplings", "lattice_directions"]
