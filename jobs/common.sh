@@ -15,6 +15,8 @@
 #   PARMCA_MPIIO      romio321 | ompio: exports OMPI_MCA_io (Open MPI's MPI-IO layer; romio321 is the
 #                     workaround for collective HDF5 writes that hang on some file systems)
 #   PARMCA_NUMBA_CACHE  numba cache folder (default: per user and job under $TMPDIR or /tmp)
+#   PARMCA_SIGNAL_LEAD  seconds between the pre-timeout signal and the time limit (Slurm: the
+#                     N of --signal=B:USR1@N; PBS: our own alarm); resubmissions keep it
 #   PARMCA_DRY_RUN    1: print the environment, launcher and parmca command, run nothing
 #
 # Exit codes of parmca: 0 finished; 3 stopped early after writing OUT/checkpoint.h5 (pre-timeout
@@ -118,6 +120,7 @@ parmca_forward_signal() {
     if [ "${PARMCA_SIGNALLED:-0}" = 0 ]; then
         parmca_log "signal received: asking parmca (pid $PARMCA_CHILD) to checkpoint and stop (USR1)"
         PARMCA_SIGNALLED=1
+        PARMCA_SIGNAL_AT="$(date +%s)"
         kill -USR1 "$PARMCA_CHILD" 2>/dev/null || true
     fi
 }
@@ -146,9 +149,41 @@ parmca_resubmit_env() {
     echo "PARMCA_RESTART=$out/checkpoint.h5"
     echo "PARMCA_RESUBMIT_COUNT=$(( ${PARMCA_RESUBMIT_COUNT:-0} + 1 ))"
     local v
-    for v in PARMCA_CASE PARMCA_SET PARMCA_BIN PARMCA_THREADS PARMCA_MPIIO PARMCA_RESUBMIT_MAX PARMCA_NUMBA_CACHE; do
+    for v in PARMCA_CASE PARMCA_SET PARMCA_BIN PARMCA_THREADS PARMCA_MPIIO PARMCA_RESUBMIT_MAX PARMCA_NUMBA_CACHE \
+             PARMCA_SIGNAL_LEAD; do
         [ -n "${!v:-}" ] && echo "$v=${!v}"
     done
+    return 0
+}
+
+# parmca_seconds LIMIT: a time limit as Slurm or PBS print it ([D-]HH:MM:SS, MM:SS, or minutes)
+# in seconds; nothing (and status 1) for UNLIMITED, INVALID or anything else.
+parmca_seconds() {
+    local t="$1" d=0 h=0 m=0 s=0
+    if [[ "$t" =~ ^([0-9]+)-(.*)$ ]]; then d="${BASH_REMATCH[1]}"; t="${BASH_REMATCH[2]}"; fi
+    if [[ "$t" =~ ^([0-9]+):([0-9]+):([0-9]+)$ ]]; then
+        h="${BASH_REMATCH[1]}"; m="${BASH_REMATCH[2]}"; s="${BASH_REMATCH[3]}"
+    elif [[ "$t" =~ ^([0-9]+):([0-9]+)$ ]]; then
+        m="${BASH_REMATCH[1]}"; s="${BASH_REMATCH[2]}"
+        [ "$d" != 0 ] && { h="$m"; m="$s"; s=0; }  # D-HH:MM
+    elif [[ "$t" =~ ^([0-9]+)$ ]]; then
+        if [ "$d" != 0 ]; then h="$t"; else m="$t"; fi  # D-HH, or minutes
+    else
+        return 1
+    fi
+    echo $(( ((10#$d * 24 + 10#$h) * 60 + 10#$m) * 60 + 10#$s ))
+}
+
+# parmca_check_lead LIMIT_S LEAD_S WHAT: warn when the pre-timeout signal would come at once.
+parmca_check_lead() {
+    local limit_s="$1" lead="$2" what="$3"
+    [ -n "$limit_s" ] && [ -n "$lead" ] || return 0
+    if [ "$limit_s" -le "$lead" ]; then
+        parmca_log "warning: the time limit (${limit_s} s) is not longer than the pre-timeout signal offset" \
+                   "(${lead} s, $what): the signal comes at once, the job only checkpoints and resubmits itself" \
+                   "and never finishes; give a longer limit or a smaller offset (sbatch --signal=B:USR1@N, qsub" \
+                   "-v PARMCA_SIGNAL_LEAD=N)"
+    fi
     return 0
 }
 

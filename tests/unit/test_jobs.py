@@ -162,6 +162,13 @@ wait $child; rc=$?
 [ $rc -gt 128 ] && { wait $child; rc=$?; }
 exit $rc
 """
+FAKE_SQUEUE = """#!/bin/bash
+# fake squeue -h -j ID -o %l (time limit) | %e (end time): FAKE_LIMIT, now + FAKE_LEFT seconds
+case "$*" in
+    *%e*) date -d "@$(( $(date +%s) + ${FAKE_LEFT:-7200} ))" +%Y-%m-%dT%H:%M:%S ;;
+    *) echo "${FAKE_LIMIT:-02:00:00}" ;;
+esac
+"""
 FAKE_SUBMIT = """#!/bin/bash
 printf '%s\\n' "$@" > "$FAKE_LOG/$(basename "$0")-args"
 """
@@ -170,10 +177,10 @@ printf '%s\\n' "$@" > "$FAKE_LOG/$(basename "$0")-args"
 def _fakes(tmp_path):
     bin_dir = tmp_path / "bin"
     log = tmp_path / "log"
-    bin_dir.mkdir()
+    bin_dir.mkdir(parents=True)
     log.mkdir()
     for name, text in (("parmca", FAKE_PARMCA), ("srun", FAKE_LAUNCHER), ("mpirun", FAKE_LAUNCHER),
-                       ("sbatch", FAKE_SUBMIT), ("qsub", FAKE_SUBMIT), ("squeue", "#!/bin/bash\necho 02:00:00\n"),
+                       ("sbatch", FAKE_SUBMIT), ("qsub", FAKE_SUBMIT), ("squeue", FAKE_SQUEUE),
                        ("qstat", "#!/bin/bash\necho '    Resource_List.walltime = 00:00:03'\n"
                                  "echo '    Resource_List.select = 1:ncpus=2:mpiprocs=2'\n")):
         p = bin_dir / name
@@ -206,6 +213,56 @@ def test_slurm_pre_timeout_signal_checkpoints_and_resubmits(tmp_path):
     exports = [a for a in args if a.startswith("--export=")][0]
     assert f"PARMCA_RESTART={tmp_path / 'out' / 'checkpoint.h5'}" in exports
     assert "PARMCA_RESUBMIT_COUNT=1" in exports and "--ntasks=2" in args and "--time=02:00:00" in args
+
+
+def _slurm_signalled(tmp_path, **extra):
+    """The Slurm script under fakes, sent USR1 once parmca runs: (output, sbatch arguments)."""
+    bin_dir, log = _fakes(tmp_path)
+    env = _env(tmp_path, PATH=f"{bin_dir}:{os.environ['PATH']}", PARMCA_BIN=str(bin_dir / "parmca"),
+               FAKE_LOG=str(log), SLURM_NTASKS="2", SLURM_CPUS_PER_TASK="1", SLURM_JOB_ID="5",
+               SLURM_SUBMIT_DIR=str(tmp_path), **extra)
+    proc = subprocess.Popen(["bash", str(SCRIPTS["slurm"])], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=env, cwd=tmp_path)
+    _wait_for(log / "started")
+    os.kill(proc.pid, signal.SIGUSR1)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    return out, (log / "sbatch-args").read_text().splitlines()
+
+
+def _lead(args):
+    """The --signal offset of the resubmission and the PARMCA_SIGNAL_LEAD it exports."""
+    sig = [a for a in args if a.startswith("--signal=")]
+    exports = [a for a in args if a.startswith("--export=")][0].split(",")
+    lead = [e.split("=", 1)[1] for e in exports if e.startswith("PARMCA_SIGNAL_LEAD=")]
+    assert len(sig) == 1 and sig[0].startswith("--signal=B:USR1@") and lead, args
+    return int(sig[0].rsplit("@", 1)[1]), int(lead[0])
+
+
+@pytest.mark.parametrize("given, expect", [({"PARMCA_SIGNAL_LEAD": "60"}, 60), ({"SBATCH_SIGNAL": "B:USR1@45"}, 45),
+                                           ({"SBATCH_SIGNAL": "USR1"}, 60)],
+                         ids=["PARMCA_SIGNAL_LEAD", "SBATCH_SIGNAL", "SBATCH_SIGNAL-default"])
+def test_slurm_resubmission_keeps_the_given_signal_offset(given, expect, tmp_path):
+    """Without --signal the resubmitted job would get the script's 300 s (issue 15)."""
+    out, args = _slurm_signalled(tmp_path, FAKE_LIMIT="4:00", FAKE_LEFT="230", **given)
+    assert _lead(args) == (expect, expect)
+    assert "--time=4:00" in args and "warning" not in out
+
+
+def test_slurm_resubmission_keeps_a_command_line_signal_offset(tmp_path):
+    """sbatch --signal=B:USR1@100 is not visible to the job: the offset is the time left when
+    the signal came (Slurm's resolution is a minute, so at most a minute more than asked)."""
+    out, args = _slurm_signalled(tmp_path, FAKE_LIMIT="4:00", FAKE_LEFT="100")
+    sig, lead = _lead(args)
+    assert sig == lead and 97 <= lead <= 100, args
+    assert f"the signal came {lead} s before the time limit" in out
+
+
+def test_slurm_warns_when_the_limit_is_not_longer_than_the_offset(tmp_path):
+    out, args = _slurm_signalled(tmp_path, FAKE_LIMIT="1:00", FAKE_LEFT="50", PARMCA_SIGNAL_LEAD="120")
+    assert "warning: the time limit (60 s) is not longer than the pre-timeout signal offset (120 s" in out
+    out, _ = _slurm_signalled(tmp_path / "default", FAKE_LIMIT="4:00", FAKE_LEFT="230")
+    assert "warning: the time limit (240 s) is not longer than the pre-timeout signal offset (300 s" in out
 
 
 def test_pbs_own_alarm_checkpoints_and_resubmits(tmp_path):
@@ -250,25 +307,11 @@ def test_scaling_table(tmp_path):
     assert (tmp_path / "t.md").read_text() == text
 
 
-def _parmca_works(tmp_path):
-    exe = shutil.which("parmca", path=str(Path(sys.executable).parent)) or shutil.which("parmca")
-    if exe is None:
-        return None, "no parmca executable"
-    try:
-        proc = subprocess.run([exe, "run", "lamb-grid", "--set", "time.duration=0.01", "--out",
-                               str(tmp_path / "probe"), "--force"], capture_output=True, text=True, timeout=300)
-    except subprocess.TimeoutExpired:
-        return None, "'parmca run lamb-grid --set time.duration=0.01' took over 300 s"
-    if proc.returncode != 0:
-        last = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["no output"]
-        return None, f"'parmca run lamb-grid --set time.duration=0.01' fails (exit {proc.returncode}): {last[0]}"
-    return exe, None
-
-
 def test_local_script_runs_parmca_for_real(tmp_path):
-    exe, reason = _parmca_works(tmp_path)
-    if exe is None:
-        pytest.skip(f"parmca run does not work end-to-end yet, so the local job script cannot be run: {reason}")
+    """The local script with the installed parmca, end to end; a parmca that does not run
+    is a failure here, not a reason to skip."""
+    exe = shutil.which("parmca", path=str(Path(sys.executable).parent)) or shutil.which("parmca")
+    assert exe is not None, f"no parmca executable next to {sys.executable} or on PATH: pip install -e ."
     env = _env(tmp_path, PARMCA_SET="time.duration=0.01", PARMCA_BIN=exe)
     proc = subprocess.run(["bash", str(SCRIPTS["local"]), "-n", "1", "lamb-grid"], capture_output=True, text=True,
                           env=env, cwd=tmp_path, timeout=600)
