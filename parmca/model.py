@@ -413,6 +413,11 @@ class Model:
                 runfile.write_mca_field(name, index, gid, snap[key] if snap else np.zeros(0))
 
     def get_state(self) -> dict:
+        """This rank's state: one dict per solver and per coupling (``coupling_K``).
+
+        Only numpy arrays, numbers, strings and dicts of them, which is all a checkpoint
+        stores (:mod:`parmca.output.checkpoint`, docs/output.md).
+        """
         state = {name: s.get_state() for name, s in self.solvers.items()}
         for k, line in enumerate(self.couplings):
             state[f"coupling_{k}"] = line.get_state()
@@ -450,8 +455,11 @@ class Model:
             first = m.strip.index == 0
             out["mca"] = {"aut": aut[mine], "pairs": np.concatenate([p["pairs"] for p in mca_parts]),
                           "steps": mca_parts[0]["steps"], "t": mca_parts[0]["t"],
-                          "broken_log": [b for p in mca_parts for b in p["broken_log"]] if first else [],
-                          "groups": mca_parts[0]["groups"], "ke": (0.0, 0.0, 0.0)}
+                          # every broken pair once, on the first strip (broken_pairs gathers them all)
+                          "broken_log": (np.concatenate([np.asarray(p["broken_log"], np.int64).reshape(-1, 3)
+                                                         for p in mca_parts]) if first
+                                         else np.zeros((0, 3), np.int64)),
+                          "ke": np.zeros(3)}
         for k, line in enumerate(self.couplings):
             out[f"coupling_{k}"] = line.redistribute_state([s.get(f"coupling_{k}", {}) for s in states])
         return out

@@ -1006,15 +1006,32 @@ class MCASolver:
 
     # ------------------------------------------------------------------ restart
     def get_state(self):
-        """Everything needed to continue bit-for-bit on the same rank count (local dict)."""
+        """Everything needed to continue bit-for-bit on the same rank count (local dict).
+
+        Only arrays and numbers (a checkpoint stores no Python objects): ``aut`` and
+        ``pairs`` records, ``steps``, ``t``, ``broken_log`` (n, 3) int64 (gid_a, gid_b,
+        step of each pair this rank broke) and ``ke`` (3,) the time-centred kinetic,
+        rotational and stored elastic energies. The prescribed-velocity groups and their
+        ramps are configuration, set again when the solver is built; each automaton's
+        group number travels in ``aut``.
+        """
         n = self.n_own
+        log = np.concatenate(self._broken_log) if self._broken_log else np.zeros((0, 3), np.int64)
         return {"aut": self._aut_records(np.arange(n)), "pairs": self._pair_records(slice(0, self._npairs)),
-                "steps": self.steps, "t": self._t, "broken_log": [b.copy() for b in self._broken_log],
-                "groups": list(self._groups), "ke": (self._ke_c, self._kr_c, self._e_el)}
+                "steps": self.steps, "t": self._t, "broken_log": log.astype(np.int64),
+                "ke": np.array([self._ke_c, self._kr_c, self._e_el], dtype=np.float64)}
 
     def set_state(self, state):
-        """Restore a :meth:`get_state` dict (collective; no migration, no new contacts)."""
+        """Restore a :meth:`get_state` dict (collective; no migration, no new contacts).
+
+        The solver must have been built with the same prescribed-velocity groups
+        (:meth:`set_prescribed_velocity`) as the one that gave the state.
+        """
         a = self._unpack_aut(state["aut"])
+        if a["group"].size and int(a["group"].max()) >= len(self._groups):
+            raise ValueError(f"state holds prescribed-velocity group {int(a['group'].max())}, this solver knows "
+                             f"groups 0 to {len(self._groups) - 1}: build it with the loads of the run that "
+                             f"wrote the state")
         xref = a["xref"].copy()
         self._set_owned(a)
         pairs = state["pairs"]
@@ -1026,8 +1043,8 @@ class MCASolver:
         self._pstate = pairs[:, 7].astype(np.int8)
         self.steps = state["steps"]
         self._t = state["t"]
-        self._broken_log = [b.copy() for b in state["broken_log"]]
-        self._groups = list(state["groups"])
-        self._ke_c, self._kr_c, self._e_el = state["ke"]
+        log = np.asarray(state["broken_log"], dtype=np.int64).reshape(-1, 3)
+        self._broken_log = [log.copy()] if log.shape[0] else []
+        self._ke_c, self._kr_c, self._e_el = (float(v) for v in state["ke"])
         self._setup(pairs, search=False)
         self._xref[:] = xref

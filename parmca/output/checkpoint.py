@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import os
-import pickle
 import signal
 import tomllib
 from pathlib import Path
@@ -24,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
+from ..case import CaseError
 from . import hdf5
 
 log = logging.getLogger("parmca")
@@ -72,43 +72,82 @@ class Checkpointer:
             write_checkpoint(self.path, self.model, stepper, self.case_toml)
             log.info("checkpoint at step %d written to %s", stepper.step, self.path)
         if stop:
-            log.warning("stopping after a checkpoint on a signal; continue with: parmca run CASE --out %s "
-                        "--restart %s", self.path.parent, self.path)
+            # parmca run ends with the command that continues the run
+            log.info("stopping after a checkpoint on a signal")
             self.stopped = True
         return stop
 
 
-#: Suffix of state entries that are not arrays (lists, tuples) and travel pickled.
-PICKLED = "@pickle"
+#: What a checkpoint says it is (attribute ``format`` of ``/``).
+FORMAT = "parmca-checkpoint"
+#: Layout version (attribute ``format_version`` of ``/``); see docs/output.md, "Checkpoints".
+#: A reader refuses any other version rather than guess at a layout it does not know.
+FORMAT_VERSION = 1
+#: Array dtypes a checkpoint stores: bool, signed and unsigned integers, floats.
+_ARRAY_KINDS = "biuf"
 
 
-def _flatten_state(state: dict, prefix: str = "") -> dict:
-    out = {}
+class CheckpointError(CaseError):
+    """A checkpoint that cannot be written or loaded: the message says which entry and why."""
+
+
+def _entries(state: dict, prefix: str = ""):
+    """Split a state dict into HDF5 groups, datasets and attributes.
+
+    Returns ``(groups, arrays, attrs)``: the group paths (every dict, empty ones
+    included), ``{path: array}`` for the arrays and ``[(group, name, value)]`` for the
+    numbers and strings. Anything else is refused with the entry's path: a checkpoint
+    holds no Python objects, so that loading one runs no code and a renamed class
+    cannot break it.
+    """
+    groups, arrays, attrs = [prefix.rstrip("/")], {}, []
     for k, v in state.items():
+        if not isinstance(k, str) or not k or "/" in k:
+            raise CheckpointError(f"state entry {prefix}{k!r}: keys must be non-empty strings without '/'")
         key = f"{prefix}{k}"
         if isinstance(v, dict):
-            out.update(_flatten_state(v, key + "/"))
-        elif isinstance(v, np.ndarray) or np.isscalar(v):
-            out[key] = np.asarray(v)
+            g, a, t = _entries(v, key + "/")
+            groups += g
+            arrays.update(a)
+            attrs += t
+        elif isinstance(v, np.ndarray) and v.ndim > 0:
+            if v.dtype.kind not in _ARRAY_KINDS:
+                raise CheckpointError(f"state entry {key}: arrays of dtype {v.dtype} cannot be checkpointed "
+                                      f"(bool, integer or float only)")
+            arrays[key] = v
+        elif isinstance(v, (bool, int, float, str, np.bool_, np.integer, np.floating)) or (
+                isinstance(v, np.ndarray) and v.dtype.kind in _ARRAY_KINDS):
+            value = v[()] if isinstance(v, np.ndarray) else v
+            attrs.append((prefix.rstrip("/"), k, value))
         else:
-            out[key + PICKLED] = np.frombuffer(pickle.dumps(v, protocol=4), dtype=np.uint8)
-    return out
+            raise CheckpointError(f"state entry {key} is a {type(v).__name__}: a checkpoint holds only numpy "
+                                  f"arrays (bool, integer, float), numbers, strings and dicts of them")
+    return groups, arrays, attrs
 
 
 def write_checkpoint(path, model, stepper, case_toml: str) -> None:
-    """Write the state of every rank into ``path`` (collective), atomically."""
+    """Write the state of every rank into ``path`` (collective), atomically.
+
+    Layout (format :data:`FORMAT_VERSION`, docs/output.md): ``/rank_R`` holds rank R's
+    state, a dict as a group, an array as a dataset, a number or string as an attribute
+    of its group; ``/rank_R/stepper`` the receiver traces recorded so far.
+    """
     comm = model.comm
     rank = comm.Get_rank()
     path = Path(path)
     partial = path.with_name(path.name + ".partial")
-    local = _flatten_state(model.get_state())
+    state = dict(model.get_state())
     if stepper.trace is not None:
-        local["stepper/trace"] = stepper.trace
-        local["stepper/trace_time"] = stepper.trace_time
-        local["stepper/source_force"] = stepper.source_force
-    shapes = comm.allgather({k: (v.shape, v.dtype.str) for k, v in local.items()})
+        state["stepper"] = {"trace": stepper.trace, "trace_time": stepper.trace_time,
+                            "source_force": stepper.source_force}
+    groups, arrays, attrs = _entries(state)
+    # Creating groups, datasets and attributes is collective in parallel HDF5: every rank
+    # makes every rank's, from one table.
+    tables = comm.allgather((groups, {k: (v.shape, v.dtype.str) for k, v in arrays.items()}, attrs))
     f = hdf5.open_parallel(partial, "w", comm)
     try:
+        f.attrs["format"] = FORMAT
+        f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["step"] = stepper.step
         f.attrs["time"] = stepper.step * stepper.dt
         f.attrs["dt"] = stepper.dt
@@ -116,22 +155,17 @@ def write_checkpoint(path, model, stepper, case_toml: str) -> None:
         f.attrs["case_toml"] = case_toml
         f.attrs["flushed"] = stepper._flushed
         dsets = {}
-        for r, table in enumerate(shapes):
-            for k, (shape, dt) in table.items():
-                dsets[(r, k)] = f.create_dataset(f"rank_{r}/{k}", shape=shape if shape else (), dtype=dt)
-        for r, table in enumerate(shapes):
-            for k, (shape, _) in table.items():
-                d = dsets[(r, k)]
-                if len(shape) == 0:
-                    continue
-                mine = local[k] if r == rank else None
-                hdf5.write_slab(d, (0,) * len(shape), mine)
-        # scalars are small: written as attributes, identical on all ranks
-        for r, table in enumerate(shapes):
-            for k, (shape, _) in table.items():
-                if len(shape) == 0:
-                    value = comm.bcast(local[k].item() if r == rank else None, root=r)
-                    dsets[(r, k)].attrs["value"] = value
+        for r, (rgroups, shapes, rattrs) in enumerate(tables):
+            root = f"rank_{r}"
+            for g in rgroups:
+                f.require_group(f"{root}/{g}" if g else root)
+            for k, (shape, dt) in shapes.items():
+                dsets[(r, k)] = f.create_dataset(f"{root}/{k}", shape=shape, dtype=dt)
+            for g, name, value in rattrs:
+                f[f"{root}/{g}" if g else root].attrs[name] = value
+        for r, (_, shapes, _) in enumerate(tables):
+            for k, (shape, _) in shapes.items():
+                hdf5.write_slab(dsets[(r, k)], (0,) * len(shape), arrays[k] if r == rank else None)
     finally:
         f.close()
     comm.Barrier()
@@ -149,31 +183,54 @@ def _physics(case_toml: str) -> dict:
 
 
 def _read_group(group) -> dict:
+    """A ``/rank_R`` group back as the nested dict :func:`_entries` split (typed entries only)."""
     import h5py
 
-    flat = {}
+    out = {}
+    for name, value in group.attrs.items():
+        if not isinstance(value, (str, np.bool_, np.integer, np.floating)):
+            raise CheckpointError(f"checkpoint entry {group.name}@{name} is not a number or string "
+                                  f"({type(value).__name__}): not a format-{FORMAT_VERSION} checkpoint")
+        out[name] = value
+    for name, obj in group.items():
+        if isinstance(obj, h5py.Group):
+            out[name] = _read_group(obj)
+        elif obj.dtype.kind not in _ARRAY_KINDS or obj.shape == ():
+            raise CheckpointError(f"checkpoint entry {obj.name} has dtype {obj.dtype} and shape {obj.shape}: "
+                                  f"not a format-{FORMAT_VERSION} checkpoint")
+        else:
+            out[name] = obj[...]
+    return out
+
+
+def check_format(f, path) -> None:
+    """Refuse a checkpoint of another format version, or one with pickled entries.
+
+    Checkpoints before format 1 stored lists and callables pickled (entries named
+    ``NAME@pickle``); unpickling runs whatever code the file names, so they are not loaded.
+    """
+    import h5py
+
+    pickled = []
 
     def visit(name, obj):
-        if isinstance(obj, h5py.Dataset):
-            flat[name] = obj.attrs["value"] if obj.shape == () else obj[...]
-    group.visititems(visit)
-    return flat
-
-
-def _unflatten(flat: dict) -> dict:
-    state = {}
-    for k, v in flat.items():
-        if k.startswith("stepper/"):
-            continue
-        node = state
-        parts = k.split("/")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        if parts[-1].endswith(PICKLED):
-            node[parts[-1][:-len(PICKLED)]] = pickle.loads(np.asarray(v, dtype=np.uint8).tobytes())
+        if name.endswith("@pickle") and isinstance(obj, h5py.Dataset):
+            pickled.append(name)
+    f.visititems(visit)
+    version = f.attrs.get("format_version")
+    if pickled or version is None:
+        if pickled:
+            more = f" and {len(pickled) - 1} more" if len(pickled) > 1 else ""
+            what = f"pickled Python objects ({pickled[0]}{more})"
         else:
-            node[parts[-1]] = v
-    return state
+            what = "no format_version attribute"
+        raise CheckpointError(f"--restart {path}: this checkpoint has {what}; it was written by a parmca before "
+                              f"checkpoint format {FORMAT_VERSION}, which stored pickled Python objects that "
+                              f"parmca does not load (loading them could run any code). Rerun the case, or "
+                              f"continue it with the parmca version that wrote the checkpoint")
+    if f.attrs.get("format") != FORMAT or int(version) != FORMAT_VERSION:
+        raise CheckpointError(f"--restart {path}: checkpoint format {f.attrs.get('format')!r} version {version}; "
+                              f"this parmca reads {FORMAT!r} version {FORMAT_VERSION} only")
 
 
 def restore(path, model, stepper, case_toml: str) -> None:
@@ -189,22 +246,31 @@ def restore(path, model, stepper, case_toml: str) -> None:
 
     comm = model.comm
     rank = comm.Get_rank()
-    with h5py.File(path, "r", driver="mpio", comm=comm) as f:
+    try:
+        f = h5py.File(path, "r", driver="mpio", comm=comm)
+    except OSError as exc:
+        raise CheckpointError(f"--restart {path}: cannot open it as an HDF5 checkpoint ({exc})") from None
+    with f:
+        check_format(f, path)
         if _physics(f.attrs["case_toml"]) != _physics(case_toml):
-            raise RuntimeError(f"checkpoint {path} belongs to a different case; restart with the case (and --set "
-                               f"overrides) of the original run (only [output] and [layout] may change)")
+            raise CheckpointError(f"--restart {path}: the checkpoint belongs to a different case; restart with the "
+                                  f"case (and --set overrides) of the original run (only [output] and [layout] "
+                                  f"may change)")
         written_on = int(f.attrs["mpi_size"])
         if written_on == comm.Get_size():
-            flat = _read_group(f[f"rank_{rank}"])
-            state = _unflatten(flat)
+            state = _read_group(f[f"rank_{rank}"])
+            traces = state.pop("stepper", None)
         else:
             parts = [_read_group(f[f"rank_{r}"]) for r in range(written_on)]
-            flat = parts[0]
-            state = model.redistribute_state([_unflatten(p) for p in parts])
+            # only rank 0 records traces, on every rank count
+            traces = parts[0].get("stepper")
+            for p in parts:
+                p.pop("stepper", None)
+            state = model.redistribute_state(parts)
         stepper.step = int(f.attrs["step"])
         stepper._flushed = int(f.attrs["flushed"])
     model.set_state(state)
     if stepper.trace is not None:
-        stepper.trace[...] = flat["stepper/trace"]
-        stepper.trace_time[...] = flat["stepper/trace_time"]
-        stepper.source_force[...] = flat["stepper/source_force"]
+        stepper.trace[...] = traces["trace"]
+        stepper.trace_time[...] = traces["trace_time"]
+        stepper.source_force[...] = traces["source_force"]
