@@ -105,9 +105,10 @@ def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None,
         checkpointer.uninstall()
     # Closing is collective: on an exception above we must not reach it (the other ranks
     # are elsewhere); the file then keeps finished = false and its last_valid_step.
+    again = restart_command(case_name, overrides, out_dir, checkpointer.path, comm.Get_size())
     if not finished:
         status = (f"incomplete: stopped after a checkpoint at step {stepper.step} of {stepper.n_steps}; "
-                  f"continue with parmca run --restart {checkpointer.path}")
+                  f"continue with {again}")
     else:
         status = None
     runfile.close(finished, status)
@@ -118,8 +119,29 @@ def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None,
     log.info("%s %d steps in %.1f s; timers (s): %s", "finished" if finished else "stopped after", stepper.step, elapsed,
              ", ".join(f"{k} {v:.2f}" for k, v in stepper.timers.items()))
     log.info("output: %s", path)
+    if not finished:
+        # the stopped run's output is incomplete: what to do is continue it, not plot it
+        # (other ranks print warnings too: this one once, from rank 0)
+        if rank0:
+            log.warning("stopped early at step %d of %d after writing %s; continue the run with:\n    %s",
+                        stepper.step, stepper.n_steps, checkpointer.path, again)
+        return EXIT_STOPPED
     log.info("plot it: python postprocess/figures.py %s", path)
-    return 0 if finished else EXIT_STOPPED
+    return 0
+
+
+def restart_command(case_name, overrides, out_dir, checkpoint, nranks: int) -> str:
+    """The command line that continues a stopped run from ``checkpoint`` (the same case and
+    overrides; the rank count may change, see docs/output.md)."""
+    import shlex
+
+    words = (["mpirun", "-n", str(nranks)] if nranks > 1 else []) + ["parmca", "run"]
+    if case_name is not None:
+        words.append(str(case_name))
+    for item in overrides:
+        words += ["--set", item]
+    words += ["--out", str(out_dir), "--restart", str(checkpoint)]
+    return " ".join(shlex.quote(w) for w in words)
 
 
 def simulate(case, comm, progress_interval: float = 1e9):

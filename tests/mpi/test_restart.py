@@ -5,15 +5,18 @@ with broken pairs and migrating automata, and for a hybrid run with automaton su
 Reference: the uninterrupted run of the same case.
 """
 import os
+import shlex
 import shutil
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
+from parmca.output.checkpoint import EXIT_STOPPED
 from tests.conftest import REPO, run_mpi
 
 HYBRID = ["lamb-hybrid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "mca.d=10",
@@ -117,3 +120,37 @@ def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, tmp_pat
     run_mpi(nranks, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
             timeout=300)
     assert_same_output(full / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
+
+
+def test_stopped_console_script_on_two_ranks_exits_3_and_prints_the_restart_command(tmp_path):
+    """``mpirun -n 2 parmca run`` (the console script, as users run it) stopped by SIGUSR1
+    exits with EXIT_STOPPED (3) and ends with the command that continues it, not "plot it";
+    that command, run as printed, finishes the run."""
+    parmca = Path(sys.executable).parent / "parmca"
+    assert parmca.is_file(), f"no console script {parmca}: pip install -e ."
+    case = ["lamb-grid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "output.progress_interval=0.02"]
+    out = tmp_path / "cut"
+    env = dict(os.environ, PATH=f"{parmca.parent}:{os.environ['PATH']}")
+    proc = subprocess.Popen(["mpirun", "--oversubscribe", "-n", "2", "parmca", "run", *case, "--out", str(out)],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    for line in proc.stdout:
+        if "INFO: step " in line:
+            proc.send_signal(signal.SIGUSR1)
+            break
+    rest = proc.stdout.read()
+    assert proc.wait(timeout=300) == EXIT_STOPPED, rest
+    assert "plot it" not in rest
+    lines = rest.splitlines()
+    at = [k for k, ln in enumerate(lines) if "continue the run with:" in ln]
+    assert len(at) == 1, rest  # once, from rank 0
+    command = lines[at[0] + 1].strip()
+    expect = shlex.join(["mpirun", "-n", "2", "parmca", "run", *case, "--out", str(out), "--restart",
+                         str(out / "checkpoint.h5")])
+    assert command == expect
+    with h5py.File(out / "parmca.h5", "r") as f:
+        assert command in f.attrs["status"]
+    again = subprocess.run(shlex.split(command), cwd=REPO, capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "plot it" in again.stdout + again.stderr
+    with h5py.File(out / "parmca.h5", "r") as f:
+        assert f.attrs["finished"] and f.attrs["restarts"] == 1
