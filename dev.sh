@@ -2,13 +2,17 @@
 # parmca developer entry point: set-up, the default run, and the test suite.
 #
 #   ./dev.sh setup   system packages, .venv, parallel h5py, parmca (idempotent)
-#   ./dev.sh run     setup, then `mpirun -n 2 parmca` on the default case and its figures
+#   ./dev.sh run [ARGS]  setup, then `mpirun -n 2 parmca run --out runs/default --force ARGS` and
+#                    the figures of that run; ARGS are `parmca run`'s (a case, --set K=V, --restart ...),
+#                    e.g. ./dev.sh run lamb-grid --set time.duration=0.3; with --out DIR in ARGS the run
+#                    goes there instead, and without --force (an existing run there is kept)
 #   ./dev.sh test    setup, then the whole test suite (serial and MPI tests)
 #
 # Environment knobs:
 #   PARMCA_VENV         virtual environment folder          (default: ./.venv)
 #   PARMCA_WHEEL_CACHE  where the parallel h5py wheel is kept (default: ~/.cache/parmca/wheels)
 #   PARMCA_NP           ranks for `run`                     (default: 2)
+#   PARMCA_RUN_DIR      output folder of `run` without --out (default: runs/default)
 #   PYTHON              interpreter used to make the venv   (default: python3)
 set -euo pipefail
 
@@ -94,9 +98,20 @@ setup() {
 
 run_default() {
     setup
-    local np="${PARMCA_NP:-2}" out="${PARMCA_RUN_DIR:-runs/default}"
-    say "mpirun -n $np parmca run --out $out --force"
-    mpirun -n "$np" --oversubscribe "$venv/bin/parmca" run --out "$out" --force
+    local np="${PARMCA_NP:-2}" out="" prev="" a
+    # the figures need the run's folder: the caller's --out if there is one
+    for a in "$@"; do
+        case "$a" in --out=*) out="${a#--out=}" ;; esac
+        [ "$prev" = --out ] && out="$a"
+        prev="$a"
+    done
+    local args=("$@")
+    if [ -z "$out" ]; then
+        out="${PARMCA_RUN_DIR:-runs/default}"
+        args=(--out "$out" --force "$@")
+    fi
+    say "mpirun -n $np parmca run ${args[*]}"
+    mpirun -n "$np" --oversubscribe "$venv/bin/parmca" run "${args[@]}"
     say "drawing figures"
     "$venv/bin/python" postprocess/figures.py "$out/parmca.h5"
 }
@@ -110,5 +125,5 @@ case "${1:-}" in
     setup) setup ;;
     run) shift; run_default "$@" ;;
     test) shift; run_tests "$@" ;;
-    *) echo "usage: ./dev.sh setup|run|test [pytest arguments]" >&2; exit 2 ;;
+    *) echo "usage: ./dev.sh setup | run [parmca run arguments] | test [pytest arguments]" >&2; exit 2 ;;
 esac
