@@ -16,6 +16,7 @@ from .grid import GridSolver, GridSpec
 from .layout import Layout
 from .loads import Force, PlaneWave
 from .mca import MCASolver, MCASpec
+from .mca.records import AUT_SLICES
 from .sources import StepSource, time_function
 from .timestep import substeps, time_step
 
@@ -279,6 +280,11 @@ class Model:
                 runfile.write_mca_field(name, index, gid, snap[key] if snap else np.zeros(0))
 
     def get_state(self) -> dict:
+        """This rank's state: one dict per solver and per coupling (``coupling_K``).
+
+        Only numpy arrays, numbers, strings and dicts of them, which is all a checkpoint
+        stores (:mod:`parmca.output.checkpoint`, docs/output.md).
+        """
         state = {name: s.get_state() for name, s in self.solvers.items()}
         for k, line in enumerate(self.couplings):
             state[f"coupling_{k}"] = line.get_state()
@@ -311,13 +317,16 @@ class Model:
         if "mca" in self.solvers and mca_parts:
             m = self.solvers["mca"]
             aut = np.concatenate([p["aut"] for p in mca_parts])
-            xref = aut[:, 28]
+            xref = aut[:, AUT_SLICES["xref"].start]
             mine = (xref >= m.x_lo) & (xref < m.x_hi)
             first = m.strip.index == 0
             out["mca"] = {"aut": aut[mine], "pairs": np.concatenate([p["pairs"] for p in mca_parts]),
                           "steps": mca_parts[0]["steps"], "t": mca_parts[0]["t"],
-                          "broken_log": [b for p in mca_parts for b in p["broken_log"]] if first else [],
-                          "groups": mca_parts[0]["groups"], "ke": (0.0, 0.0, 0.0)}
+                          # every broken pair once, on the first strip (broken_pairs gathers them all)
+                          "broken_log": (np.concatenate([np.asarray(p["broken_log"], np.int64).reshape(-1, 3)
+                                                         for p in mca_parts]) if first
+                                         else np.zeros((0, 3), np.int64)),
+                          "ke": np.zeros(3)}
         for k, line in enumerate(self.couplings):
             out[f"coupling_{k}"] = line.redistribute_state([s.get(f"coupling_{k}", {}) for s in states])
         return out
