@@ -9,6 +9,7 @@
 #   PARMCA_VENV         virtual environment folder          (default: ./.venv)
 #   PARMCA_WHEEL_CACHE  where the parallel h5py wheel is kept (default: ~/.cache/parmca/wheels)
 #   PARMCA_NP           ranks for `run`                     (default: 2)
+#   PARMCA_TEST_WORKERS pytest-xdist workers for `test`     (default: auto, one per core; 0: none)
 #   PYTHON              interpreter used to make the venv   (default: python3)
 set -euo pipefail
 
@@ -103,7 +104,12 @@ run_default() {
 
 run_tests() {
     setup
-    "$venv/bin/python" -m pytest "$@"
+    # pytest-xdist, one worker per core (PARMCA_TEST_WORKERS=N for N, 0 for none), whole
+    # test modules per worker so that each module's shared runs are made once
+    # (tests/README.md); arguments given here come after and win.
+    local workers="${PARMCA_TEST_WORKERS:-auto}" xdist=()
+    [ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadscope)
+    "$venv/bin/python" -m pytest "${xdist[@]}" "$@"
 }
 
 case "${1:-}" in

@@ -1,9 +1,13 @@
 """Shared test configuration: MPI launch helper and environment for child processes."""
 from __future__ import annotations
 
+import getpass
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
+import warnings
 from pathlib import Path
 
 import pytest
@@ -16,6 +20,14 @@ os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
 os.environ.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+#: numba cache of the whole session: the in-process tests and the MPI case scripts use it
+#: directly, ``parmca`` on several ranks a folder ``rankR`` below it (``parmca/cli.py``)
+NUMBA_CACHE = Path(os.environ.get("NUMBA_CACHE_DIR")
+                   or Path(tempfile.gettempdir()) / f"parmca-numba-{getpass.getuser()}")
+os.environ["NUMBA_CACHE_DIR"] = str(NUMBA_CACHE)
+#: the most ranks a test runs on
+MAX_RANKS = 4
 
 
 def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=None) -> subprocess.CompletedProcess:
@@ -35,7 +47,145 @@ def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=Non
     return proc
 
 
+def _kernel_cache_folders() -> dict[Path, str]:
+    """The source folders of this checkout that hold numba kernels, each with the name
+    of its folder below a numba cache.
+
+    numba names it after the source folder: its last component and the SHA-1 of its
+    absolute path (``numba.core.caching._CacheLocator.get_suitable_cache_subpath``).
+    """
+    import parmca
+    from numba.core.caching import _CacheLocator
+
+    out = {}
+    for py in Path(parmca.__file__).parent.rglob("*.py"):
+        if "njit" in py.read_text():
+            out[py.parent] = _CacheLocator.get_suitable_cache_subpath(os.path.abspath(py))
+    return out
+
+
+def _newest(folder: Path, pattern: str = "*") -> float:
+    """Modification time of the newest file in ``folder`` matching ``pattern`` (-1 if no folder)."""
+    return max((f.stat().st_mtime for f in folder.glob(pattern)), default=0.0) if folder.is_dir() else -1.0
+
+
+def _replace_cache_folder(src: Path, dst: Path) -> None:
+    """Make ``dst`` a copy of ``src`` unless it is at least as new.
+
+    Whole folders only: an index file names its data files by number, so index and data
+    files of two caches must never be mixed.
+    """
+    if _newest(dst) >= _newest(src):
+        return
+    part = dst.with_name(f"{dst.name}.part{os.getpid()}")
+    shutil.rmtree(part, ignore_errors=True)
+    shutil.copytree(src, part)
+    old = dst.with_name(f"{dst.name}.old{os.getpid()}")
+    if dst.exists():
+        os.replace(dst, old)
+    os.replace(part, dst)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def warm_numba_cache() -> None:
+    """Compile the kernels once (``tests/numba_warm.py`` on 2 ranks) and hand the cache to
+    every rank folder, so that no test process compiles what another one already did.
+
+    On a fresh clone this replaces the compilation of every kernel family in each rank
+    folder and in each serial process (some 80 CPU seconds each) by one.  It is skipped
+    when every folder is already newer than the sources it caches.
+    """
+    try:
+        folders = _kernel_cache_folders()
+    except (ImportError, AttributeError) as exc:  # numba moved its cache naming: only slower
+        warnings.warn(f"numba cache not warmed: {exc}", stacklevel=1)
+        return
+    caches = [NUMBA_CACHE] + [NUMBA_CACHE / f"rank{r}" for r in range(MAX_RANKS)]
+    if all(_newest(c / name) >= _newest(src, "*.py") for src, name in folders.items() for c in caches):
+        return
+    with tempfile.TemporaryDirectory(prefix="parmca-warm-") as out:
+        run_mpi(2, ["tests/numba_warm.py", out], timeout=900)
+    for name in folders.values():
+        for dst in caches[:1] + caches[2:]:
+            dst.mkdir(parents=True, exist_ok=True)
+            _replace_cache_folder(caches[1] / name, dst / name)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    # once, in the controlling process (pytest-xdist workers carry ``workerinput``),
+    # before any worker starts
+    if hasattr(session.config, "workerinput") or os.environ.get("PARMCA_NUMBA_WARM", "1") == "0":
+        return
+    if session.config.option.collectonly:
+        return
+    warm_numba_cache()
+
+
 @pytest.fixture
 def mpi():
     """The :func:`run_mpi` launcher as a fixture."""
     return run_mpi
+
+
+# --- CPU time per test ---------------------------------------------------------------
+# Wall times on a shared 2-core VM measure the neighbours as much as the tests; the CPU
+# seconds of the test process and of the children it waited for (mpirun and its ranks)
+# do not, and on an idle machine the wall time of the suite follows from them.
+
+
+def pytest_addoption(parser):
+    parser.addoption("--cpu-durations", type=int, default=None, metavar="N",
+                     help="list the N tests with the most CPU seconds (own process and waited-for "
+                          "children, e.g. the MPI ranks) next to their wall seconds; 0 lists all")
+
+
+def _cpu_seconds() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    start = _cpu_seconds()
+    yield
+    item._parmca_cpu = {"setup": _cpu_seconds() - start}
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    start = _cpu_seconds()
+    yield
+    item._parmca_cpu["call"] = _cpu_seconds() - start
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item):
+    start = _cpu_seconds()
+    yield
+    item._parmca_cpu["teardown"] = _cpu_seconds() - start
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    # an attribute of the report travels from pytest-xdist workers to the controller
+    outcome.get_result().parmca_cpu_s = getattr(item, "_parmca_cpu", {}).get(call.when, 0.0)
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    n = config.getoption("--cpu-durations")
+    if n is None:
+        return
+    wall, cpu = {}, {}
+    for reports in terminalreporter.stats.values():
+        for rep in reports:
+            if hasattr(rep, "parmca_cpu_s"):
+                wall[rep.nodeid] = wall.get(rep.nodeid, 0.0) + rep.duration
+                cpu[rep.nodeid] = cpu.get(rep.nodeid, 0.0) + rep.parmca_cpu_s
+    rows = sorted(cpu, key=cpu.get, reverse=True)
+    tr = terminalreporter
+    tr.write_sep("=", f"CPU seconds per test (setup + call + teardown), total {sum(cpu.values()):.0f} s "
+                      f"CPU, {sum(wall.values()):.0f} s wall")
+    for nodeid in rows[:n] if n else rows:
+        tr.write_line(f"{cpu[nodeid]:9.2f} cpu {wall[nodeid]:9.2f} wall  {nodeid}")

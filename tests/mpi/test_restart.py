@@ -54,11 +54,26 @@ def assert_same_output(a, b, energy_rtol=0.0):
             assert np.array_equal(da[k], db[k]), f"{k} differs after restart"
 
 
+@pytest.fixture(scope="module")
+def checkpointed(tmp_path_factory):
+    """The uninterrupted 2-rank run of a case with a checkpoint every 170 steps, run once
+    per case for this module (the tests below only read it and restart copies of it)."""
+    done = {}
+
+    def get(case):
+        key = tuple(case)
+        if key not in done:
+            full = tmp_path_factory.mktemp("full")
+            run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out",
+                        full], timeout=300)
+            done[key] = full
+        return done[key]
+    return get
+
+
 @pytest.mark.parametrize("case", [HYBRID, FRACTURE, SUBSTEPS], ids=["hybrid", "fracture", "substeps"])
-def test_restart_from_a_periodic_checkpoint_is_bit_for_bit(case, tmp_path):
-    full = tmp_path / "full"
-    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out", full],
-            timeout=300)
+def test_restart_from_a_periodic_checkpoint_is_bit_for_bit(case, checkpointed, tmp_path):
+    full = checkpointed(case)
     assert (full / "checkpoint.h5").exists()
     with h5py.File(full / "checkpoint.h5", "r") as f:
         step = int(f.attrs["step"])
@@ -104,14 +119,12 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
 @pytest.mark.parametrize("case, nranks", [(HYBRID, 1), (HYBRID, 3), (FRACTURE, 1), (FRACTURE, 4),
                                           (HORIZONTAL, 3)],
                          ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4", "horizontal-3"])
-def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, tmp_path):
+def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, checkpointed, tmp_path):
     """A checkpoint written on 2 ranks continues on 1, 3 or 4: the grid is reassembled by
     columns and the automata by their strip at the last neighbour search, and since every
     result is independent of the rank count the output is still bit for bit that of the
     uninterrupted 2-rank run; only the energy totals, sums over ranks, agree to 1e-12."""
-    full = tmp_path / "full"
-    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out", full],
-            timeout=300)
+    full = checkpointed(case)
     again = tmp_path / "again"
     shutil.copytree(full, again)
     run_mpi(nranks, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
