@@ -31,6 +31,9 @@ def check_report(case, comm, ranks=None) -> str:
         mass = f"corrected (blend {g.mass_blend:g})" if g.mass == "corrected" else "lumped"
         lines.append(f"grid stability   courant {g.courant:g}, stable up to {g.courant_limit:.4g} "
                      f"({mass} mass, hourglass {g.hourglass:g})")
+        kin = ("small strain: initial mesh, elastic" if g.kinematics == "small"
+               else "large: Lagrangian, moving mesh")
+        lines.append(f"grid kinematics  {g.kinematics} ({kin})")
     ns = substeps(case)
     limits = ", ".join(f"{name} {v:.4g} s" for name, v in region_dts(case).items())
     lines.append(f"stable steps     {limits} (Courant factors included)")

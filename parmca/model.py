@@ -304,7 +304,8 @@ class Model:
                         boundaries=region_boundaries(c, "grid"),
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
-                        hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend)
+                        hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend,
+                        kinematics=c.grid.kinematics)
         def plane_wave(s):
             axis, sign = grid_traction_axis(s.side, s.component)
             return PlaneWave(side=s.side, component=axis, magnitude=sign * s.magnitude, stf=time_function(s))

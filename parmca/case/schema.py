@@ -145,6 +145,10 @@ class GridSettings:
     mass_blend: float = setting(0.275, doc="blend alpha of mass = 'corrected' (dimensionless; 0.275 best for "
                                 "Rayleigh waves at courant 0.5, (1 - C^2)/2 for body waves of Courant number C "
                                 "along the grid axes)", ge=0.0, le=1.0)
+    kinematics: str = setting("large", doc="'large': Wilkins' Lagrangian update (moving mesh, Jaumann rotation, "
+                              "plasticity); 'small': small-strain elasticity on the initial mesh, the same waves "
+                              "to well below the discretisation error and about twice as fast; elastic only",
+                              choices=("large", "small"))
 
     @property
     def courant_limit(self) -> float:
@@ -354,6 +358,8 @@ class Case:
                                 f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
                                 f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
                                 f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
+        if "grid" in m.regions and self.grid.kinematics == "small":
+            self._check_small_strain()
         if self.grid.mass == "corrected":
             ns = self.substeps()
             if ns > 1:
@@ -382,6 +388,22 @@ class Case:
         for k, line in enumerate(self.receiver_lines):
             self._check_inside(f"receiver_lines[{k}] ({line.name}) start", line.x_start, line.z_start)
             self._check_inside(f"receiver_lines[{k}] ({line.name}) end", line.x_end, line.z_end)
+
+    def _check_small_strain(self):
+        """``grid.kinematics = 'small'`` holds only for an elastic grid next to automata
+        that cannot break (broken automata move the matching line by more than a small
+        strain)."""
+        m = self.medium
+        used = {m.material, *(inc.material for inc in self.inclusions)}
+        for name in sorted(used):
+            if math.isfinite(self.materials[name].yield_stress):
+                raise CaseError(f"grid.kinematics = 'small' is elastic only, but materials.{name}.yield_stress = "
+                                f"{self.materials[name].yield_stress:g} Pa; use grid.kinematics = 'large' for "
+                                f"plasticity")
+            if "mca" in m.regions and math.isfinite(self.materials[name].sigma_c):
+                raise CaseError(f"grid.kinematics = 'small' assumes small motion of the matching line, but "
+                                f"materials.{name} is breakable (sigma_c = {self.materials[name].sigma_c:g} Pa) "
+                                f"and the automata next to the grid can break; use grid.kinematics = 'large'")
 
     def _check_cells(self, key, size, region, width_only=False):
         m = self.medium

@@ -80,33 +80,42 @@ def _dashpot_update(v, f, m, c, dt, fac):
 
 
 @njit(**_OPTS, inline="always")
-def _set_vel_pos(P, i, k, fx, fz, m, cx, cz, dt, facx, facz):
+def _set_vel_pos(P, i, k, fx, fz, m, cx, cz, dt, facx, facz, move):
     vx = _dashpot_update(P[i, 2, k], fx, m, cx, dt, facx)
     vz = _dashpot_update(P[i, 3, k], fz, m, cz, dt, facz)
     P[i, 2, k] = vx
     P[i, 3, k] = vz
-    P[i, 0, k] = P[i, 0, k] + dt * vx
-    P[i, 1, k] = P[i, 1, k] + dt * vz
+    if move:
+        P[i, 0, k] = P[i, 0, k] + dt * vx
+        P[i, 1, k] = P[i, 1, k] + dt * vz
 
 
 @njit(**_OPTS)
-def _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, rowfac):
-    """Forces, velocity (n+1/2) and position (n+1) of node column ``i`` in one pass."""
+def _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, rowfac, move):
+    """Forces, velocity (n+1/2) and, if ``move``, position (n+1) of node column ``i`` in one pass
+    (``move`` False: the small-strain path, whose geometry stays the initial mesh)."""
     k = 0
     fx = _north(Z, i, k, 0) + ecol[0, k]
     fz = _north(Z, i, k, 1) + ecol[1, k]
     _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1], dt,
-                 cfx * rowfac[0, k], cfz * rowfac[1, k])
-    for k in range(1, nz):
-        fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
-        fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
-        _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
-                     cfz * rowfac[1, k])
+                 cfx * rowfac[0, k], cfz * rowfac[1, k], move)
+    if move:
+        for k in range(1, nz):
+            fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
+            fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
+            _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
+                         cfz * rowfac[1, k], True)
+    else:
+        for k in range(1, nz):
+            fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
+            fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
+            _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
+                         cfz * rowfac[1, k], False)
     k = nz
     fx = _south(Z, i, k, 0) + ecol[0, k]
     fz = _south(Z, i, k, 1) + ecol[1, k]
     _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1], dt,
-                 cfx * rowfac[0, k], cfz * rowfac[1, k])
+                 cfx * rowfac[0, k], cfz * rowfac[1, k], move)
 
 
 @njit(**_OPTS)
@@ -407,16 +416,106 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
 
 
 @njit(**_OPTS)
-def zone_pass(P, Z, zidx, mtab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
-    """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`; a band of
-    rows is updated by passing views of the arrays that start at its first row)."""
-    for j in range(j0, j1):
-        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac):
+    """Small-strain stress update of zone column ``j`` from the node velocities at n+1/2.
+
+    The geometry is the initial mesh of square zones of side ``h``: no half-step or
+    new geometry, no Jaumann rotation, no radial return (the path is elastic, see
+    :class:`.GridSpec`).  The Wilkins gradient operator of the square is ``b_0 =
+    (-h/2, -h/2)``, ``b_1 = (h/2, -h/2)`` over the area ``h^2``, so ``L = (1 / 2h)
+    (...)`` with ``ih2 = 1 / (2 h)``, and the corner forces are ``f = -T b`` with
+    ``hh = h / 2``; the hourglass shape vector ``h = (Gamma . x) / A`` is 0 and the
+    density the initial one.  ``stab`` (nmat, 6) holds per material the constants ``(K,
+    2 G, rho0 c0^2 h^2, rho0 c1 c_p h, -(kappa/4) rho0 c_p h, K_hg)``, so the update
+    has no division and no square root.  To first order in the strains this is the
+    update of :func:`_zone_column` on the same mesh (tests/physics/test_grid_smallstrain.py).
+    """
+    for k in range(nz):
+        m = zidx[j, k]
+        mcol[0, k] = stab[m, 0]
+        mcol[1, k] = stab[m, 1]
+        mcol[2, k] = stab[m, 2]
+        mcol[3, k] = stab[m, 3]
+        mcol[4, k] = stab[m, 4]
+        mcol[5, k] = stab[m, 5]
+    for k in range(nz):
+        u0 = P[j, 2, k]
+        w0 = P[j, 3, k]
+        u1 = P[j + 1, 2, k]
+        w1 = P[j + 1, 3, k]
+        u2 = P[j + 1, 2, k + 1]
+        w2 = P[j + 1, 3, k + 1]
+        u3 = P[j, 2, k + 1]
+        w3 = P[j, 3, k + 1]
+        du02 = u0 - u2
+        du13 = u1 - u3
+        dw02 = w0 - w2
+        dw13 = w1 - w3
+        lxx = ih2 * (du13 - du02)
+        lxz = -ih2 * (du02 + du13)
+        lzx = ih2 * (dw13 - dw02)
+        lzz = -ih2 * (dw02 + dw13)
+        div = lxx + lzz
+        third = div * (1.0 / 3.0)
+        dxz = 0.5 * (lxz + lzx)
+        kb = mcol[0, k]
+        g2 = mcol[1, k]
+        g = zcf * zrowfac[k]
+        pn = (Z[j, 3, k] - dt * (kb * div)) * g
+        nxx = (Z[j, 0, k] + dt * (g2 * (lxx - third))) * g
+        nzz = (Z[j, 1, k] + dt * (g2 * (lzz - third))) * g
+        nxz = (Z[j, 2, k] + dt * (g2 * dxz)) * g
+        Z[j, 0, k] = nxx
+        Z[j, 1, k] = nzz
+        Z[j, 2, k] = nxz
+        Z[j, 3, k] = pn
+        # artificial viscosity, compression only (adds exactly 0 when off)
+        comp = max(-div, 0.0)
+        pq = pn + comp * (mcol[2, k] * comp + mcol[3, k])
+        # Flanagan-Belytschko hourglass: h = 0 on the square, so q is the hourglass velocity
+        qx = (u0 - u1) + (u2 - u3)
+        qz = (w0 - w1) + (w2 - w3)
+        khg = dt * mcol[5, k]
+        qsx = (Z[j, 10, k] - khg * qx) * g
+        qsz = (Z[j, 11, k] - khg * qz) * g
+        Z[j, 10, k] = qsx
+        Z[j, 11, k] = qsz
+        qhx = mcol[4, k] * qx + qsx
+        qhz = mcol[4, k] * qz + qsz
+        txx = nxx - pq
+        tzz = nzz - pq
+        # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
+        Z[j, 4, k] = qhx + hh * (txx + nxz)
+        Z[j, 5, k] = qhz + hh * (nxz + tzz)
+        Z[j, 6, k] = hh * (nxz - txx) - qhx
+        Z[j, 7, k] = hh * (tzz - nxz) - qhz
+        Z[j, 8, k] = 2.0 * qhx
+        Z[j, 9, k] = 2.0 * qhz
+
+
+@njit(**_OPTS, inline="always")
+def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac):
+    """:func:`_zone_column_small` if ``small``, else :func:`_zone_column`."""
+    if small:
+        _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac)
+    else:
+        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac)
 
 
 @njit(**_OPTS)
-def sweep(P, Z, mass, zidx, mtab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
-          ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
+def zone_pass(P, Z, zidx, mtab, stab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac,
+              zrowfac):
+    """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`, and
+    :func:`_zone_column_small` if ``small``; a band of rows is updated by passing views
+    of the arrays that start at its first row)."""
+    for j in range(j0, j1):
+        _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+                  zrowfac)
+
+
+@njit(**_OPTS)
+def sweep(P, Z, mass, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
+          ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac):
     """Fused step over node columns ``a <= i < b``: forces, velocity and position of column
     ``i``, then immediately the stress of zone column ``i - 1`` if ``zlo <= i - 1 < zhi``.
 
@@ -425,7 +524,8 @@ def sweep(P, Z, mass, zidx, mtab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, 
     corner forces ``Z[., 4:10]`` of the columns ``i - 1`` and ``i`` are read before
     zone ``i - 1`` is overwritten, and zone ``i - 1`` sees both of its node columns at
     n+1/2 and n+1.  The node and zone data of a column are used while in cache, so the
-    step streams through memory once.
+    step streams through memory once.  ``small``: the small-strain path (no position
+    update, :func:`_zone_column_small`).
     """
     nk = nz + 1
     p = _first_source(a, nk, ext_idx)
@@ -433,11 +533,12 @@ def sweep(P, Z, mass, zidx, mtab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, 
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac)
+        _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, not small)
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+            _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+                      zrowfac)
 
 
 # -- dispersion-corrected mass ----------------------------------------------------------
@@ -570,9 +671,9 @@ def corrected_update(P, mass, zmass, i0, i1, nz, dt, alpha36, acc, colkind, dlef
 
 
 @njit(**_OPTS)
-def sweep_corrected(P, Z, mass, zmass, zidx, mtab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring, acc,
+def sweep_corrected(P, Z, mass, zmass, zidx, mtab, stab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring, acc,
                     colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask, rowmask,
-                    ecol, v0, c0sq, c1, kappa4, zcolfac, zrowfac):
+                    ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac):
     """Fused corrected step over node columns ``a <= i < b`` (see :func:`sweep`).
 
     Node column ``i`` needs ``a0`` of columns ``i - 1 .. i + 1``: the sweep computes
@@ -598,10 +699,11 @@ def sweep_corrected(P, Z, mass, zmass, zidx, mtab, mcol, a, b, cut, zlo, zhi, nz
             _clear_column_sources(n, nk, ext_idx, p0, p, ecol)
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
         _corrected_column(P, mass, zmass, i, nz, dt, alpha36, ring[(i - 1) % 3], ring[i % 3], ring[n % 3], dcol,
-                          dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, True)
+                          dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, not small)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcolfac[j], zrowfac)
+            _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+                      zrowfac)
 
 
 # -- diagnostics -----------------------------------------------------------------------

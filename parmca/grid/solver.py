@@ -178,6 +178,16 @@ class GridSolver:
         self._c0sq = spec.viscosity_quadratic ** 2
         self._c1 = spec.viscosity_linear
         self._kappa4 = 0.25 * spec.hourglass
+        # small-strain path: geometry fixed at the initial mesh of squares, per-material
+        # constants (K, 2G, rho0 c0^2 h^2, rho0 c1 c_p h, -(kappa/4) rho0 c_p h, K_hg) so
+        # that the stress update has no division and no square root (kernels._zone_column_small)
+        self.small_strain = spec.kinematics == "small"
+        mt = self._mtab
+        self._stab = np.ascontiguousarray(np.stack(
+            [mt[:, 0], 2.0 * mt[:, 1], mt[:, 3] * self._c0sq * h * h, mt[:, 3] * self._c1 * mt[:, 4] * h,
+             -self._kappa4 * mt[:, 3] * mt[:, 4] * h, mt[:, 5]], axis=-1))
+        self._ih2 = 0.5 / h
+        self._hh = 0.5 * h
         self._i0, self._i1 = 1, 1 + self.n_nodes_owned
         # zone columns: all updated ones, and those that need no ghost node
         self._j0 = 1 if self.first else 0
@@ -352,10 +362,13 @@ class GridSolver:
                             self._cmask, self._rmask, self._acc)
 
     def advance_position(self, dt: float) -> None:
-        """``x += dt v`` on owned nodes."""
+        """``x += dt v`` on owned nodes (nothing on the small-strain path: the geometry
+        stays the initial mesh, :attr:`node_position` the reference positions)."""
         self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
 
     def _position_rows(self, dt, i0, i1, k0, k1):
+        if self.small_strain:
+            return
         P = self._P if (k0, k1) == (0, self.nz + 1) else self._P[:, :, k0:k1]
         K.advance_position(P, i0, i1, k1 - k0 - 1, dt)
 
@@ -391,11 +404,13 @@ class GridSolver:
     def _zone_rows(self, dt, j0, j1, k0, k1, zcolfac, zrowfac):
         """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first)."""
         if (k0, k1) == (0, self.nz):
-            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._mcol, j0, j1, self.nz, dt, self._v0,
-                        self._c0sq, self._c1, self._kappa4, zcolfac, zrowfac)
+            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcol, j0, j1, self.nz, dt,
+                        self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
+                        zcolfac, zrowfac)
             return
-        K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._mcol,
-                    j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, zcolfac, zrowfac[k0:k1])
+        K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
+                    self._mcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
+                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1])
 
     def _edge_zones(self, dt):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -404,10 +419,10 @@ class GridSolver:
 
     def _sweep(self, dt, a, b, zlo, zhi):
         if b > a:
-            K.sweep(self._P, self._Z, self.node_mass, self._zidx, self._mtab, self._mcol, a, b, zlo, zhi, self.nz, dt,
-                    self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop, self._ext_idx,
-                    self._ext_f, self._colfac, self._rowfac, self._ecol, self._v0, self._c0sq, self._c1,
-                    self._kappa4, self._zcolfac, self._zrowfac)
+            K.sweep(self._P, self._Z, self.node_mass, self._zidx, self._mtab, self._stab, self._mcol, a, b, zlo, zhi,
+                    self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
+                    self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol, self._v0, self._c0sq,
+                    self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, self._zcolfac, self._zrowfac)
 
     def step(self, dt: float, t: float) -> None:
         """One full step from ``t`` to ``t + dt`` (bit-for-bit the four phases in order).
@@ -459,17 +474,18 @@ class GridSolver:
         self._accel(i0, lo_end)
         self._accel(cut, i1)
         self._ahalo.exchange((self._acc,), 1)
-        self._corrected_update(dt, i0, i0 + 1, True)
+        move = not self.small_strain
+        self._corrected_update(dt, i0, i0 + 1, move)
         if i1 - 1 > i0:
-            self._corrected_update(dt, i1 - 1, i1, True)
+            self._corrected_update(dt, i1 - 1, i1, move)
         self._halo.start((self._P,), 1)
         if i1 - 1 > i0 + 1:
-            K.sweep_corrected(self._P, self._Z, self.node_mass, self._zmass, self._zidx, self._mtab, self._mcol,
-                              i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring, self._acc,
-                              self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
-                              self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask, self._rmask,
-                              self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._zcolfac,
-                              self._zrowfac)
+            K.sweep_corrected(self._P, self._Z, self.node_mass, self._zmass, self._zidx, self._mtab, self._stab,
+                              self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring,
+                              self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
+                              self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask,
+                              self._rmask, self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
+                              self._hh, self.small_strain, self._zcolfac, self._zrowfac)
         self._zones(dt, max(zlo, i1 - 2), zhi)
         self._halo.finish()
         self._edge_zones(dt)

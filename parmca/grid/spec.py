@@ -29,6 +29,8 @@ DEFAULT_HOURGLASS_STIFFNESS = 1.0
 DEFAULT_ABSORBING_STRENGTH = 0.015
 #: Node mass treatments (see :class:`GridSpec`).
 MASS_KINDS = ("lumped", "corrected")
+#: Kinematics of the grid (see :class:`GridSpec`).
+KINEMATICS = ("large", "small")
 #: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`): the
 #: best for Lamb's problem at courant 0.5 (tests/physics/test_grid_lamb.py).
 DEFAULT_MASS_BLEND = 0.275
@@ -140,6 +142,18 @@ class GridSpec:
     mass_blend : float
         The blend ``alpha`` of ``mass = "corrected"`` (dimensionless, ``0 <= alpha <=
         1``, default 0.275; ignored when ``mass = "lumped"``).
+    kinematics : {"large", "small"}
+        ``"large"`` (the default): Wilkins' Lagrangian update, with the mesh moving,
+        the gradients on the half-step geometry, the Jaumann rotation of the stress and
+        the von Mises return; needed for plasticity and large motion.  ``"small"``:
+        small-strain (geometrically linear) elasticity on the initial mesh, the "small
+        strain mode" of FLAC (Itasca, FLAC manual, "small-strain" option): node
+        positions are not updated, the strain-rate and force operators of the square
+        zone are constants, and the stress update has no division and no square root.
+        It solves the linearised equations of the same scheme; the difference from
+        ``"large"`` is of the order of the strains (tests/physics/test_grid_smallstrain.py).
+        Elastic only: a finite ``yield_stress`` is refused.  The stable step is that
+        of ``"large"`` on the initial mesh (the same linear operator).
     """
 
     nx: int
@@ -160,6 +174,7 @@ class GridSpec:
     hourglass_stiffness: float = DEFAULT_HOURGLASS_STIFFNESS
     mass: str = "lumped"
     mass_blend: float = DEFAULT_MASS_BLEND
+    kinematics: str = "large"
 
     def __post_init__(self):
         for name in ("nx", "nz"):
@@ -224,6 +239,12 @@ class GridSpec:
             raise ValueError(f"GridSpec.mass = {self.mass!r}; allowed: {', '.join(MASS_KINDS)}")
         if not (np.isfinite(self.mass_blend) and 0 <= self.mass_blend <= 1):
             raise ValueError(f"GridSpec.mass_blend = {self.mass_blend!r}: must lie in [0, 1]")
+        if self.kinematics not in KINEMATICS:
+            raise ValueError(f"GridSpec.kinematics = {self.kinematics!r}; allowed: {', '.join(KINEMATICS)}")
+        if self.kinematics == "small" and np.any(np.isfinite(ys)):
+            bad = tuple(int(v) for v in np.argwhere(np.isfinite(ys))[0])
+            raise ValueError(f"GridSpec.kinematics = 'small' is elastic only, but zone {bad} has a finite "
+                             f"yield_stress = {ys[bad]:g} Pa; use kinematics = 'large' for plasticity")
 
     @property
     def blend(self) -> float:
