@@ -1,7 +1,8 @@
 """A small Lamb-like case run on any number of ranks; rank 0 writes the receiver traces.
 
 Usage: ``mpirun -n N python -m mpi4py tests/mpi/grid_parallel_case.py OUT.npz [MASS]``
-(``MASS``: ``lumped``, the default, or ``corrected``)
+(``MASS``: ``lumped``, the default, or ``corrected``; ``lumped-small`` and
+``corrected-small`` with ``kinematics = "small"``)
 
 Writes ``traces`` (nt, nrec, 2) summed over ranks from the owned samples of :meth:`GridSolver.sample_velocity`
 and the final ``vx``, ``vz``, ``pressure`` fields gathered on rank 0.
@@ -29,6 +30,8 @@ def build(comm, spec, strip):
 
 def main(out, mass="lumped"):
     comm = MPI.COMM_WORLD
+    mass, _, small = mass.partition("-")
+    kin = dict(kinematics="small") if small else {}
     # the corrected mass also gets a fixed bottom and a heterogeneous density, so that
     # wall masks and unequal zone masses cross the rank boundaries
     extra = {} if mass == "lumped" else dict(
@@ -36,7 +39,7 @@ def main(out, mass="lumped"):
     bottom = "absorbing" if mass == "lumped" else "fixed"
     spec = GridSpec(nx=48, nz=30, dx=1.0, x0=0.0, z0=-30.0, **{"rho": 2200.0, **extra}, vp=2400.0, vs=1300.0,
                     absorbing_width=8, viscosity_quadratic=1.5, viscosity_linear=0.05,
-                    boundaries=dict(left="absorbing", right="absorbing", bottom=bottom, top="free"))
+                    boundaries=dict(left="absorbing", right="absorbing", bottom=bottom, top="free"), **kin)
     # compile (and write the numba cache) on one rank before the others start
     if comm.rank == 0:
         warm = build(MPI.COMM_SELF, spec, serial_strip(spec))

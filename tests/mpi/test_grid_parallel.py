@@ -11,10 +11,11 @@ import pytest
 from tests.conftest import run_mpi
 
 
-@pytest.fixture(scope="module", params=["lumped", "corrected"])
+@pytest.fixture(scope="module", params=["lumped", "corrected", "lumped-small", "corrected-small"])
 def results(request, tmp_path_factory):
     """1, 2 and 4-rank results of the lumped and the corrected mass (which exchanges
-    ``F/m`` of the edge node columns as well)."""
+    ``F/m`` of the edge node columns as well), with the Lagrangian and the small-strain
+    kinematics."""
     mass = request.param
     d = tmp_path_factory.mktemp(f"grid_parallel_{mass}")
     out = {}
