@@ -80,42 +80,76 @@ def _dashpot_update(v, f, m, c, dt, fac):
 
 
 @njit(**_OPTS, inline="always")
-def _set_vel_pos(P, i, k, fx, fz, m, cx, cz, dt, facx, facz, move):
-    vx = _dashpot_update(P[i, 2, k], fx, m, cx, dt, facx)
-    vz = _dashpot_update(P[i, 3, k], fz, m, cz, dt, facz)
+def _small_update(v, f, m, im, c, dt, fac):
+    """Small-strain velocity update: ``(v + dt F / m) * fac`` with the stored ``1 / m``
+    where the node has no dashpot (``c = 0``), :func:`_dashpot_update` where it has one."""
+    if c == 0.0:
+        return (v + dt * (f * im)) * fac
+    return _dashpot_update(v, f, m, c, dt, fac)
+
+
+@njit(**_OPTS, inline="always")
+def _set_vel_pos(P, i, k, fx, fz, m, im, cx, cz, dt, facx, facz, mode):
+    """Velocity (and position) update of node (i, k); ``mode`` 0: Lagrangian (moves the
+    node), 1: small strain, 2: small strain on a node known to have no dashpot."""
+    if mode == 0:
+        vx = _dashpot_update(P[i, 2, k], fx, m, cx, dt, facx)
+        vz = _dashpot_update(P[i, 3, k], fz, m, cz, dt, facz)
+    elif mode == 2:
+        vx = (P[i, 2, k] + dt * (fx * im)) * facx
+        vz = (P[i, 3, k] + dt * (fz * im)) * facz
+    else:
+        vx = _small_update(P[i, 2, k], fx, m, im, cx, dt, facx)
+        vz = _small_update(P[i, 3, k], fz, m, im, cz, dt, facz)
     P[i, 2, k] = vx
     P[i, 3, k] = vz
-    if move:
+    if mode == 0:
         P[i, 0, k] = P[i, 0, k] + dt * vx
         P[i, 1, k] = P[i, 1, k] + dt * vz
 
 
+@njit(**_OPTS, inline="always")
+def _node_row(P, Z, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, mode):
+    fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
+    fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], invm[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
+                 cfz * rowfac[1, k], mode)
+
+
 @njit(**_OPTS)
-def _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, rowfac, move):
-    """Forces, velocity (n+1/2) and, if ``move``, position (n+1) of node column ``i`` in one pass
-    (``move`` False: the small-strain path, whose geometry stays the initial mesh)."""
+def _node_column(P, Z, mass, invm, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, rowfac, mode):
+    """Forces, velocity (n+1/2) and, for ``mode`` 0, position (n+1) of node column ``i`` in one
+    pass (``mode`` as in :func:`_set_vel_pos`; 2 for a small-strain column without side
+    dashpots, whose inner rows then have neither division nor branch).  The inner rows
+    are one loop per mode with the mode a constant, so that each vectorises."""
+    edge = min(mode, 1)
     k = 0
     fx = _north(Z, i, k, 0) + ecol[0, k]
     fz = _north(Z, i, k, 1) + ecol[1, k]
-    _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1], dt,
-                 cfx * rowfac[0, k], cfz * rowfac[1, k], move)
-    if move:
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], invm[i, k], dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1], dt,
+                 cfx * rowfac[0, k], cfz * rowfac[1, k], edge)
+    if mode == 0:
         for k in range(1, nz):
-            fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
-            fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
-            _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
-                         cfz * rowfac[1, k], True)
+            _node_row(P, Z, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, 0)
+    elif mode == 2:
+        for k in range(1, nz):
+            _node_row(P, Z, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, 2)
     else:
         for k in range(1, nz):
-            fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
-            fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
-            _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
-                         cfz * rowfac[1, k], False)
+            _node_row(P, Z, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, 1)
     k = nz
     fx = _south(Z, i, k, 0) + ecol[0, k]
     fz = _south(Z, i, k, 1) + ecol[1, k]
-    _set_vel_pos(P, i, k, fx, fz, mass[i, k], dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1], dt,
-                 cfx * rowfac[0, k], cfz * rowfac[1, k], move)
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], invm[i, k], dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1], dt,
+                 cfx * rowfac[0, k], cfz * rowfac[1, k], edge)
+
+
+@njit(**_OPTS, inline="always")
+def _node_mode(small, ck):
+    """:func:`_set_vel_pos` mode of a node column: ``ck`` its ``colkind`` (0: no side dashpots)."""
+    if not small:
+        return 0
+    return 2 if ck == 0 else 1
 
 
 @njit(**_OPTS)
@@ -239,7 +273,8 @@ def side_forces(Z, i0, i1, k0, k1, nz, side, out):
 
 
 @njit(**_OPTS)
-def advance_velocity(P, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero, dbot, dtop):
+def advance_velocity(P, force, mass, invm, i0, i1, nz, dt, colfac, rowfac, colkind, dleft, dright, dzero, dbot, dtop,
+                     small):
     """``v <- ((v (m - c dt/2) + dt F) / (m + c dt/2)) * colfac * rowfac`` on columns ``i0 <= i < i1``.
 
     ``c`` is the Lysmer dashpot coefficient of the node (0 off the absorbing edges),
@@ -247,6 +282,8 @@ def advance_velocity(P, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dl
     1 for the global left edge column, 2 for the right one, else 0; ``dleft/dright``
     (2, nk) and ``dbot/dtop`` (nnc, 2) are the dashpot coefficients (N s/m^2) for
     (x, z); ``colfac`` (nnc, 2) / ``rowfac`` (2, nk) the damping-strip and wall factors.
+    ``small``: the small-strain update :func:`_small_update` (``invm`` = 1 / ``mass``),
+    as :func:`sweep` does it.
     """
     for i in range(i0, i1):
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
@@ -262,8 +299,13 @@ def advance_velocity(P, force, mass, i0, i1, nz, dt, colfac, rowfac, colkind, dl
                 cx += dtop[i, 0]
                 cz += dtop[i, 1]
             m = mass[i, k]
-            P[i, 2, k] = _dashpot_update(P[i, 2, k], force[i, k, 0], m, cx, dt, cfx * rowfac[0, k])
-            P[i, 3, k] = _dashpot_update(P[i, 3, k], force[i, k, 1], m, cz, dt, cfz * rowfac[1, k])
+            if small:
+                im = invm[i, k]
+                P[i, 2, k] = _small_update(P[i, 2, k], force[i, k, 0], m, im, cx, dt, cfx * rowfac[0, k])
+                P[i, 3, k] = _small_update(P[i, 3, k], force[i, k, 1], m, im, cz, dt, cfz * rowfac[1, k])
+            else:
+                P[i, 2, k] = _dashpot_update(P[i, 2, k], force[i, k, 0], m, cx, dt, cfx * rowfac[0, k])
+                P[i, 3, k] = _dashpot_update(P[i, 3, k], force[i, k, 1], m, cz, dt, cfz * rowfac[1, k])
 
 
 @njit(**_OPTS)
@@ -276,8 +318,120 @@ def advance_position(P, i0, i1, nz, dt):
 
 
 # -- zone side -------------------------------------------------------------------------
+@njit(**_OPTS, inline="always")
+def _zone_cell(P, Z, mcol, j, k, dt, hdt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic):
+    """Zone (j, k) of :func:`_zone_column`; ``plastic`` False skips the radial return."""
+    x0 = P[j, 0, k]
+    z0 = P[j, 1, k]
+    u0 = P[j, 2, k]
+    w0 = P[j, 3, k]
+    x1 = P[j + 1, 0, k]
+    z1 = P[j + 1, 1, k]
+    u1 = P[j + 1, 2, k]
+    w1 = P[j + 1, 3, k]
+    x2 = P[j + 1, 0, k + 1]
+    z2 = P[j + 1, 1, k + 1]
+    u2 = P[j + 1, 2, k + 1]
+    w2 = P[j + 1, 3, k + 1]
+    x3 = P[j, 0, k + 1]
+    z3 = P[j, 1, k + 1]
+    u3 = P[j, 2, k + 1]
+    w3 = P[j, 3, k + 1]
+    du02 = u0 - u2
+    du13 = u1 - u3
+    dw02 = w0 - w2
+    dw13 = w1 - w3
+    # half-step geometry
+    hx02 = (x0 - hdt * u0) - (x2 - hdt * u2)
+    hx13 = (x1 - hdt * u1) - (x3 - hdt * u3)
+    hz02 = (z0 - hdt * w0) - (z2 - hdt * w2)
+    hz13 = (z1 - hdt * w1) - (z3 - hdt * w3)
+    bx0 = 0.5 * hz13
+    bx1 = -0.5 * hz02
+    bz0 = -0.5 * hx13
+    bz1 = 0.5 * hx02
+    ah = bx0 * hx02 + bx1 * hx13
+    iah = 1.0 / ah
+    lxx = (bx0 * du02 + bx1 * du13) * iah
+    lxz = (bz0 * du02 + bz1 * du13) * iah
+    lzx = (bx0 * dw02 + bx1 * dw13) * iah
+    lzz = (bz0 * dw02 + bz1 * dw13) * iah
+    div = lxx + lzz
+    third = div * (1.0 / 3.0)
+    dxz = 0.5 * (lxz + lzx)
+    spin = 0.5 * (lxz - lzx)
+    kb = mcol[0, k]
+    g2 = 2.0 * mcol[1, k]
+    ys = mcol[2, k]
+    rho0 = mcol[3, k]
+    cp = mcol[4, k]
+    sxx = Z[j, 0, k]
+    szz = Z[j, 1, k]
+    sxz = Z[j, 2, k]
+    pn = Z[j, 3, k] - dt * (kb * div)
+    nxx = sxx + dt * (g2 * (lxx - third) + 2.0 * spin * sxz)
+    nzz = szz + dt * (g2 * (lzz - third) - 2.0 * spin * sxz)
+    nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
+    nyy = -(nxx + nzz)
+    j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
+    # radial return, branch-free: r = 1 exactly inside the yield surface
+    # (and for Y = inf, so an elastic column skips it: the same bits)
+    r = min(1.0, ys / np.sqrt(1.5 * j2x2)) if plastic else 1.0
+    g = zcf * zrowfac[k]
+    r = r * g
+    nxx *= r
+    nzz *= r
+    nxz *= r
+    pn *= g
+    Z[j, 0, k] = nxx
+    Z[j, 1, k] = nzz
+    Z[j, 2, k] = nxz
+    Z[j, 3, k] = pn
+    # geometry at n+1
+    ex02 = x0 - x2
+    ex13 = x1 - x3
+    ez02 = z0 - z2
+    ez13 = z1 - z3
+    cx0 = 0.5 * ez13
+    cx1 = -0.5 * ez02
+    cz0 = -0.5 * ex13
+    cz1 = 0.5 * ex02
+    a1 = cx0 * ex02 + cx1 * ex13
+    ia1 = 1.0 / a1
+    sa1 = np.sqrt(a1)
+    # artificial viscosity, compression only (adds exactly 0 when off)
+    comp = max(-div, 0.0)
+    rho = rho0 * v0 * ia1
+    pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
+    # Flanagan-Belytschko hourglass
+    hx = (x0 - x1 + x2 - x3) * ia1
+    hz = (z0 - z1 + z2 - z3) * ia1
+    qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
+    qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
+    coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
+    # elastic part, Q_s += -dt K_hg q (exactly 0 when K_hg = 0), Cerjan-damped
+    khg = dt * mcol[5, k]
+    qsx = (Z[j, 10, k] - khg * qx) * g
+    qsz = (Z[j, 11, k] - khg * qz) * g
+    Z[j, 10, k] = qsx
+    Z[j, 11, k] = qsz
+    qhx = coef * qx + qsx
+    qhz = coef * qz + qsz
+    txx = (nxx - pq) + qhx * hx
+    txz = nxz + qhx * hz
+    tzx = nxz + qhz * hx
+    tzz = (nzz - pq) + qhz * hz
+    # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
+    Z[j, 4, k] = qhx - (txx * cx0 + txz * cz0)
+    Z[j, 5, k] = qhz - (tzx * cx0 + tzz * cz0)
+    Z[j, 6, k] = -(txx * cx1 + txz * cz1) - qhx
+    Z[j, 7, k] = -(tzx * cx1 + tzz * cz1) - qhz
+    Z[j, 8, k] = 2.0 * qhx
+    Z[j, 9, k] = 2.0 * qhz
+
+
 @njit(**_OPTS)
-def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac):
+def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic):
     """Stress update of zone column ``j`` from the node state at n+1/2 (velocity), n+1 (position).
 
     Velocity gradient from the half-step geometry ``x - dt/2 v``; strain rate ``D``
@@ -293,6 +447,8 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
     run slow); the stress state is
     multiplied by the Cerjan strip factor ``zcf * zrowfac[k]`` (exactly 1 outside the
     strips).  Writes the state to ``Z[j, 0:4]`` and the corner forces to ``Z[j, 4:10]``.
+    ``plastic``: the column has a zone of finite ``Y`` (else the return, which would
+    give exactly 1, is skipped with its division and square root).
     """
     # material of the column into the contiguous scratch ``mcol`` (5, nz), so that the
     # main loop has no indirect loads and vectorises
@@ -305,114 +461,13 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
         mcol[4, k] = mtab[m, 4]
         mcol[5, k] = mtab[m, 5]
     hdt = 0.5 * dt
-    for k in range(nz):
-        x0 = P[j, 0, k]
-        z0 = P[j, 1, k]
-        u0 = P[j, 2, k]
-        w0 = P[j, 3, k]
-        x1 = P[j + 1, 0, k]
-        z1 = P[j + 1, 1, k]
-        u1 = P[j + 1, 2, k]
-        w1 = P[j + 1, 3, k]
-        x2 = P[j + 1, 0, k + 1]
-        z2 = P[j + 1, 1, k + 1]
-        u2 = P[j + 1, 2, k + 1]
-        w2 = P[j + 1, 3, k + 1]
-        x3 = P[j, 0, k + 1]
-        z3 = P[j, 1, k + 1]
-        u3 = P[j, 2, k + 1]
-        w3 = P[j, 3, k + 1]
-        du02 = u0 - u2
-        du13 = u1 - u3
-        dw02 = w0 - w2
-        dw13 = w1 - w3
-        # half-step geometry
-        hx02 = (x0 - hdt * u0) - (x2 - hdt * u2)
-        hx13 = (x1 - hdt * u1) - (x3 - hdt * u3)
-        hz02 = (z0 - hdt * w0) - (z2 - hdt * w2)
-        hz13 = (z1 - hdt * w1) - (z3 - hdt * w3)
-        bx0 = 0.5 * hz13
-        bx1 = -0.5 * hz02
-        bz0 = -0.5 * hx13
-        bz1 = 0.5 * hx02
-        ah = bx0 * hx02 + bx1 * hx13
-        iah = 1.0 / ah
-        lxx = (bx0 * du02 + bx1 * du13) * iah
-        lxz = (bz0 * du02 + bz1 * du13) * iah
-        lzx = (bx0 * dw02 + bx1 * dw13) * iah
-        lzz = (bz0 * dw02 + bz1 * dw13) * iah
-        div = lxx + lzz
-        third = div * (1.0 / 3.0)
-        dxz = 0.5 * (lxz + lzx)
-        spin = 0.5 * (lxz - lzx)
-        kb = mcol[0, k]
-        g2 = 2.0 * mcol[1, k]
-        ys = mcol[2, k]
-        rho0 = mcol[3, k]
-        cp = mcol[4, k]
-        sxx = Z[j, 0, k]
-        szz = Z[j, 1, k]
-        sxz = Z[j, 2, k]
-        pn = Z[j, 3, k] - dt * (kb * div)
-        nxx = sxx + dt * (g2 * (lxx - third) + 2.0 * spin * sxz)
-        nzz = szz + dt * (g2 * (lzz - third) - 2.0 * spin * sxz)
-        nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
-        nyy = -(nxx + nzz)
-        j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
-        # radial return, branch-free: r = 1 exactly inside the yield surface
-        # (and for Y = inf), so elastic zones are untouched
-        r = min(1.0, ys / np.sqrt(1.5 * j2x2))
-        g = zcf * zrowfac[k]
-        r = r * g
-        nxx *= r
-        nzz *= r
-        nxz *= r
-        pn *= g
-        Z[j, 0, k] = nxx
-        Z[j, 1, k] = nzz
-        Z[j, 2, k] = nxz
-        Z[j, 3, k] = pn
-        # geometry at n+1
-        ex02 = x0 - x2
-        ex13 = x1 - x3
-        ez02 = z0 - z2
-        ez13 = z1 - z3
-        cx0 = 0.5 * ez13
-        cx1 = -0.5 * ez02
-        cz0 = -0.5 * ex13
-        cz1 = 0.5 * ex02
-        a1 = cx0 * ex02 + cx1 * ex13
-        ia1 = 1.0 / a1
-        sa1 = np.sqrt(a1)
-        # artificial viscosity, compression only (adds exactly 0 when off)
-        comp = max(-div, 0.0)
-        rho = rho0 * v0 * ia1
-        pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
-        # Flanagan-Belytschko hourglass
-        hx = (x0 - x1 + x2 - x3) * ia1
-        hz = (z0 - z1 + z2 - z3) * ia1
-        qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
-        qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
-        coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
-        # elastic part, Q_s += -dt K_hg q (exactly 0 when K_hg = 0), Cerjan-damped
-        khg = dt * mcol[5, k]
-        qsx = (Z[j, 10, k] - khg * qx) * g
-        qsz = (Z[j, 11, k] - khg * qz) * g
-        Z[j, 10, k] = qsx
-        Z[j, 11, k] = qsz
-        qhx = coef * qx + qsx
-        qhz = coef * qz + qsz
-        txx = (nxx - pq) + qhx * hx
-        txz = nxz + qhx * hz
-        tzx = nxz + qhz * hx
-        tzz = (nzz - pq) + qhz * hz
-        # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
-        Z[j, 4, k] = qhx - (txx * cx0 + txz * cz0)
-        Z[j, 5, k] = qhz - (tzx * cx0 + tzz * cz0)
-        Z[j, 6, k] = -(txx * cx1 + txz * cz1) - qhx
-        Z[j, 7, k] = -(tzx * cx1 + tzz * cz1) - qhz
-        Z[j, 8, k] = 2.0 * qhx
-        Z[j, 9, k] = 2.0 * qhz
+    # one loop per case, the flag a constant in each, so that both vectorise
+    if plastic:
+        for k in range(nz):
+            _zone_cell(P, Z, mcol, j, k, dt, hdt, v0, c0sq, c1, kappa4, zcf, zrowfac, True)
+    else:
+        for k in range(nz):
+            _zone_cell(P, Z, mcol, j, k, dt, hdt, v0, c0sq, c1, kappa4, zcf, zrowfac, False)
 
 
 @njit(**_OPTS)
@@ -494,28 +549,28 @@ def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac)
 
 
 @njit(**_OPTS, inline="always")
-def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac):
+def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac, plastic):
     """:func:`_zone_column_small` if ``small``, else :func:`_zone_column`."""
     if small:
         _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac)
     else:
-        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac)
+        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic)
 
 
 @njit(**_OPTS)
 def zone_pass(P, Z, zidx, mtab, stab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac,
-              zrowfac):
+              zrowfac, zplastic):
     """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`, and
     :func:`_zone_column_small` if ``small``; a band of rows is updated by passing views
     of the arrays that start at its first row)."""
     for j in range(j0, j1):
         _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                  zrowfac)
+                  zrowfac, zplastic[j])
 
 
 @njit(**_OPTS)
-def sweep(P, Z, mass, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
-          ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac):
+def sweep(P, Z, mass, invm, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
+          ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac, zplastic):
     """Fused step over node columns ``a <= i < b``: forces, velocity and position of column
     ``i``, then immediately the stress of zone column ``i - 1`` if ``zlo <= i - 1 < zhi``.
 
@@ -533,12 +588,13 @@ def sweep(P, Z, mass, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, d
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _node_column(P, Z, mass, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, not small)
+        _node_column(P, Z, mass, invm, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac,
+                     _node_mode(small, colkind[i]))
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
         j = i - 1
         if zlo <= j < zhi:
             _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                      zrowfac)
+                      zrowfac, zplastic[j])
 
 
 # -- dispersion-corrected mass ----------------------------------------------------------
@@ -557,25 +613,25 @@ def sweep(P, Z, mass, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, d
 # have ``a0 = 0``: their true acceleration, which the neighbours' correction must see.
 
 @njit(**_OPTS)
-def _accel_column(Z, mass, i, nz, ecol, cmx, cmz, rowmask, out):
+def _accel_column(Z, invm, i, nz, ecol, cmx, cmz, rowmask, out):
     """``a0 = F / m`` of node column ``i`` into ``out`` (2, nz + 3), with the wall masks.
 
     ``F`` is the same sum as in :func:`_node_column`; ``cmx, cmz`` the column's and
-    ``rowmask`` (2, nk) the rows' 0/1 wall masks.
+    ``rowmask`` (2, nk) the rows' 0/1 wall masks; ``invm`` the stored ``1 / m`` (the
+    value ``1.0 / m`` computed here before, so the same bits without a division).
     """
-    # one division per node (1/m), shared by both components
     k = 0
-    im = 1.0 / mass[i, k]
+    im = invm[i, k]
     out[0, 1] = ((_north(Z, i, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
     out[1, 1] = ((_north(Z, i, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
     for k in range(1, nz):
         fx = (_south(Z, i, k, 0) + _north(Z, i, k, 0)) + ecol[0, k]
         fz = (_south(Z, i, k, 1) + _north(Z, i, k, 1)) + ecol[1, k]
-        im = 1.0 / mass[i, k]
+        im = invm[i, k]
         out[0, k + 1] = (fx * im) * (cmx * rowmask[0, k])
         out[1, k + 1] = (fz * im) * (cmz * rowmask[1, k])
     k = nz
-    im = 1.0 / mass[i, k]
+    im = invm[i, k]
     out[0, k + 1] = ((_south(Z, i, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
     out[1, k + 1] = ((_south(Z, i, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
 
@@ -596,28 +652,43 @@ def _correction(aL, aC, aR, c, p, m_sw, m_se, m_nw, m_ne):
 
 
 @njit(**_OPTS, inline="always")
-def _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, cx, cz, facx, facz, move):
+def _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, cx, cz, facx, facz, mode):
+    """``mode`` as in :func:`_set_vel_pos` (and -1: Lagrangian without the position
+    update); the small-strain modes take ``alpha / m`` from
+    the stored ``1 / m`` and ``v + dt a`` where there is no dashpot."""
     p = k + 1
     m = mass[i, k]
     m_sw = zmass[i - 1, k]
     m_se = zmass[i, k]
     m_nw = zmass[i - 1, k + 1]
     m_ne = zmass[i, k + 1]
-    am = alpha36 / m
+    if mode <= 0:
+        am = alpha36 / m
+    else:
+        am = alpha36 * invm[i, k]
     ax = aC[0, p] + am * _correction(aL, aC, aR, 0, p, m_sw, m_se, m_nw, m_ne)
     az = aC[1, p] + am * _correction(aL, aC, aR, 1, p, m_sw, m_se, m_nw, m_ne)
-    vx = _dashpot_update(P[i, 2, k], m * ax, m, cx, dt, facx)
-    vz = _dashpot_update(P[i, 3, k], m * az, m, cz, dt, facz)
+    if mode <= 0:
+        vx = _dashpot_update(P[i, 2, k], m * ax, m, cx, dt, facx)
+        vz = _dashpot_update(P[i, 3, k], m * az, m, cz, dt, facz)
+    elif mode == 2:
+        vx = (P[i, 2, k] + dt * ax) * facx
+        vz = (P[i, 3, k] + dt * az) * facz
+    else:
+        vx = (P[i, 2, k] + dt * ax) * facx if cx == 0.0 else _dashpot_update(P[i, 2, k], m * ax, m, cx, dt, facx)
+        vz = (P[i, 3, k] + dt * az) * facz if cz == 0.0 else _dashpot_update(P[i, 3, k], m * az, m, cz, dt, facz)
     P[i, 2, k] = vx
     P[i, 3, k] = vz
-    if move:
+    if mode == 0:
         P[i, 0, k] = P[i, 0, k] + dt * vx
         P[i, 1, k] = P[i, 1, k] + dt * vz
 
 
 @njit(**_OPTS)
-def _corrected_column(P, mass, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol, dbot, dtop, cfx, cfz, rowfac, move):
-    """Velocity (n+1/2) and, if ``move``, position (n+1) of node column ``i`` with the corrected mass.
+def _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol, dbot, dtop, cfx, cfz, rowfac,
+                      mode, move):
+    """Velocity (n+1/2) and, if ``move`` (mode 0 only), position (n+1) of node column ``i`` with
+    the corrected mass (``mode`` as in :func:`_node_column`).
 
     ``aL, aC, aR`` are the ``a0`` columns ``i - 1, i, i + 1``; the zones are summed in
     the fixed order ``(SW + SE) + (NW + NE)``, so the result does not depend on the
@@ -625,55 +696,71 @@ def _corrected_column(P, mass, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol, dbot
     :func:`_dashpot_update`, with ``m a`` in place of ``F``.  The bottom and top nodes
     are peeled off so that the loop over the rows has no branch and vectorises.
     """
+    if mode == 0 and not move:
+        mode = -1  # Lagrangian velocities without the position update (the phase path)
+    edge = min(mode, 1)
     k = 0
-    _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1],
-                    cfx * rowfac[0, k], cfz * rowfac[1, k], move)
-    for k in range(1, nz):
-        _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
-                        cfx * rowfac[0, k], cfz * rowfac[1, k], move)
+    _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dbot[i, 0],
+                    dcol[1, k] + dbot[i, 1], cfx * rowfac[0, k], cfz * rowfac[1, k], edge)
+    if mode == 0:
+        for k in range(1, nz):
+            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+                            cfx * rowfac[0, k], cfz * rowfac[1, k], 0)
+    elif mode == -1:
+        for k in range(1, nz):
+            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+                            cfx * rowfac[0, k], cfz * rowfac[1, k], -1)
+    elif mode == 2:
+        for k in range(1, nz):
+            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+                            cfx * rowfac[0, k], cfz * rowfac[1, k], 2)
+    else:
+        for k in range(1, nz):
+            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+                            cfx * rowfac[0, k], cfz * rowfac[1, k], 1)
     k = nz
-    _corrected_node(P, mass, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1],
-                    cfx * rowfac[0, k], cfz * rowfac[1, k], move)
+    _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dtop[i, 0],
+                    dcol[1, k] + dtop[i, 1], cfx * rowfac[0, k], cfz * rowfac[1, k], edge)
 
 
 @njit(**_OPTS)
-def accel_columns(Z, mass, a, b, nz, ext_idx, ext_f, ecol, cmask, rowmask, acc):
+def accel_columns(Z, invm, a, b, nz, ext_idx, ext_f, ecol, cmask, rowmask, acc):
     """``a0`` of node columns ``a <= i < b`` from the zone forces and sources into ``acc[i]``."""
     nk = nz + 1
     p = _first_source(a, nk, ext_idx)
     for i in range(a, b):
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
-        _accel_column(Z, mass, i, nz, ecol, cmask[i, 0], cmask[i, 1], rowmask, acc[i])
+        _accel_column(Z, invm, i, nz, ecol, cmask[i, 0], cmask[i, 1], rowmask, acc[i])
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
 
 
 @njit(**_OPTS)
-def accel_from_force(force, mass, i0, i1, nz, cmask, rowmask, acc):
+def accel_from_force(force, invm, i0, i1, nz, cmask, rowmask, acc):
     """``a0 = force / m`` (wall-masked) of node columns ``i0 <= i < i1`` into ``acc``
     (the phase path, where the coupling may have added forces to ``force``)."""
     for i in range(i0, i1):
         for k in range(nz + 1):
-            im = 1.0 / mass[i, k]  # as in _accel_column, bit for bit
+            im = invm[i, k]  # as in _accel_column, bit for bit
             acc[i, 0, k + 1] = (force[i, k, 0] * im) * (cmask[i, 0] * rowmask[0, k])
             acc[i, 1, k + 1] = (force[i, k, 1] * im) * (cmask[i, 1] * rowmask[1, k])
 
 
 @njit(**_OPTS)
-def corrected_update(P, mass, zmass, i0, i1, nz, dt, alpha36, acc, colkind, dleft, dright, dzero, dbot, dtop,
-                     colfac, rowfac, move):
-    """Corrected velocity (and, if ``move``, position) update of node columns
-    ``i0 <= i < i1`` from ``acc`` (complete on columns ``i0 - 1 .. i1``)."""
+def corrected_update(P, mass, invm, zmass, i0, i1, nz, dt, alpha36, acc, colkind, dleft, dright, dzero, dbot, dtop,
+                     colfac, rowfac, small, move):
+    """Corrected velocity (and, if ``move`` and not ``small``, position) update of node
+    columns ``i0 <= i < i1`` from ``acc`` (complete on columns ``i0 - 1 .. i1``)."""
     for i in range(i0, i1):
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _corrected_column(P, mass, zmass, i, nz, dt, alpha36, acc[i - 1], acc[i], acc[i + 1], dcol, dbot, dtop,
-                          colfac[i, 0], colfac[i, 1], rowfac, move)
+        _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, acc[i - 1], acc[i], acc[i + 1], dcol, dbot,
+                          dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(small, colkind[i]), move)
 
 
 @njit(**_OPTS)
-def sweep_corrected(P, Z, mass, zmass, zidx, mtab, stab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring, acc,
+def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring, acc,
                     colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask, rowmask,
-                    ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac):
+                    ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac, zplastic):
     """Fused corrected step over node columns ``a <= i < b`` (see :func:`sweep`).
 
     Node column ``i`` needs ``a0`` of columns ``i - 1 .. i + 1``: the sweep computes
@@ -695,15 +782,15 @@ def sweep_corrected(P, Z, mass, zmass, zidx, mtab, stab, mcol, a, b, cut, zlo, z
         else:
             p0 = p
             p = _load_column_sources(n, nk, ext_idx, ext_f, p, ecol)
-            _accel_column(Z, mass, n, nz, ecol, cmask[n, 0], cmask[n, 1], rowmask, ring[n % 3])
+            _accel_column(Z, invm, n, nz, ecol, cmask[n, 0], cmask[n, 1], rowmask, ring[n % 3])
             _clear_column_sources(n, nk, ext_idx, p0, p, ecol)
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _corrected_column(P, mass, zmass, i, nz, dt, alpha36, ring[(i - 1) % 3], ring[i % 3], ring[n % 3], dcol,
-                          dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, not small)
+        _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, ring[(i - 1) % 3], ring[i % 3], ring[n % 3],
+                          dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(small, colkind[i]), True)
         j = i - 1
         if zlo <= j < zhi:
             _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                      zrowfac)
+                      zrowfac, zplastic[j])
 
 
 # -- diagnostics -----------------------------------------------------------------------

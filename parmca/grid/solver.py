@@ -128,6 +128,8 @@ class GridSolver:
         self._mtab = np.ascontiguousarray(table, dtype=np.float64)
         self._zidx = np.ascontiguousarray(inverse.reshape(nzc, nz).astype(itype))
         self._mcol = np.zeros((6, nz))  # scratch: material of one zone column
+        # zone columns with a finite yield stress (the others skip the radial return)
+        self._zplastic = np.ascontiguousarray(np.isfinite(self._mtab[self._zidx, 2]).any(axis=1).astype(np.uint8))
         # (S_xx, S_zz, S_xz, P) and the corner forces (A, B, C) per zone; public views
         self._Z = np.zeros((nzc, 12, nz))
         self.zone_state = self._Z[:, 0:4, :].transpose(0, 2, 1)
@@ -142,6 +144,9 @@ class GridSolver:
         o = slice(1, 1 + self.n_nodes_owned)
         l = np.arange(1, 1 + self.n_nodes_owned)
         self.node_mass[o] = 0.25 * (((zm[l - 1, :-1] + zm[l, :-1]) + zm[l - 1, 1:]) + zm[l, 1:])
+        # 1 / m stored: the kernels multiply instead of dividing (the corrected mass's
+        # a0 = F / m had this very 1.0 / m, so its bits are unchanged)
+        self._invm = 1.0 / self.node_mass
 
         # boundary tables
         self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
@@ -327,7 +332,7 @@ class GridSolver:
         columns is exchanged with the neighbours first (collective over the strip).
         """
         if self.corrected_mass:  # never sub-stepped (subcycle_edge refuses it)
-            K.accel_from_force(self.node_force, self.node_mass, self._i0, self._i1, self.nz, self._cmask,
+            K.accel_from_force(self.node_force, self._invm, self._i0, self._i1, self.nz, self._cmask,
                                self._rmask, self._acc)
             self._ahalo.exchange((self._acc,), 1)
             self._corrected_update(dt, self._i0, self._i1, False)
@@ -341,24 +346,25 @@ class GridSolver:
         where the band holds the edge row."""
         nk = self.nz + 1
         if (k0, k1) == (0, nk):
-            K.advance_velocity(self._P, self.node_force, self.node_mass, i0, i1, self.nz, dt, colfac, rowfac,
-                               self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop)
+            K.advance_velocity(self._P, self.node_force, self.node_mass, self._invm, i0, i1, self.nz, dt, colfac,
+                               rowfac, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
+                               self.small_strain)
             return
         none = self._dzero_edge
-        K.advance_velocity(self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1], i0, i1,
-                           k1 - k0 - 1, dt, colfac, rowfac[:, k0:k1], self._colkind, self._dleft[:, k0:k1],
-                           self._dright[:, k0:k1], self._dzero[:, k0:k1], self._dbot if k0 == 0 else none,
-                           self._dtop if k1 == nk else none)
+        K.advance_velocity(self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1],
+                           self._invm[:, k0:k1], i0, i1, k1 - k0 - 1, dt, colfac, rowfac[:, k0:k1], self._colkind,
+                           self._dleft[:, k0:k1], self._dright[:, k0:k1], self._dzero[:, k0:k1],
+                           self._dbot if k0 == 0 else none, self._dtop if k1 == nk else none, self.small_strain)
 
     def _corrected_update(self, dt, i0, i1, move):
         if i1 > i0:
-            K.corrected_update(self._P, self.node_mass, self._zmass, i0, i1, self.nz, dt, self._alpha36, self._acc,
-                               self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
-                               self._colfac, self._rowfac, move)
+            K.corrected_update(self._P, self.node_mass, self._invm, self._zmass, i0, i1, self.nz, dt, self._alpha36,
+                               self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
+                               self._dtop, self._colfac, self._rowfac, self.small_strain, move)
 
     def _accel(self, a, b):
         if b > a:
-            K.accel_columns(self._Z, self.node_mass, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
+            K.accel_columns(self._Z, self._invm, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
                             self._cmask, self._rmask, self._acc)
 
     def advance_position(self, dt: float) -> None:
@@ -406,11 +412,11 @@ class GridSolver:
         if (k0, k1) == (0, self.nz):
             K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcol, j0, j1, self.nz, dt,
                         self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
-                        zcolfac, zrowfac)
+                        zcolfac, zrowfac, self._zplastic)
             return
         K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
                     self._mcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
-                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1])
+                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic)
 
     def _edge_zones(self, dt):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -419,10 +425,11 @@ class GridSolver:
 
     def _sweep(self, dt, a, b, zlo, zhi):
         if b > a:
-            K.sweep(self._P, self._Z, self.node_mass, self._zidx, self._mtab, self._stab, self._mcol, a, b, zlo, zhi,
+            K.sweep(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._mtab, self._stab, self._mcol, a, b, zlo, zhi,
                     self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
                     self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol, self._v0, self._c0sq,
-                    self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, self._zcolfac, self._zrowfac)
+                    self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, self._zcolfac, self._zrowfac,
+                    self._zplastic)
 
     def step(self, dt: float, t: float) -> None:
         """One full step from ``t`` to ``t + dt`` (bit-for-bit the four phases in order).
@@ -480,12 +487,12 @@ class GridSolver:
             self._corrected_update(dt, i1 - 1, i1, move)
         self._halo.start((self._P,), 1)
         if i1 - 1 > i0 + 1:
-            K.sweep_corrected(self._P, self._Z, self.node_mass, self._zmass, self._zidx, self._mtab, self._stab,
+            K.sweep_corrected(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._mtab, self._stab,
                               self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring,
                               self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                               self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask,
                               self._rmask, self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
-                              self._hh, self.small_strain, self._zcolfac, self._zrowfac)
+                              self._hh, self.small_strain, self._zcolfac, self._zrowfac, self._zplastic)
         self._zones(dt, max(zlo, i1 - 2), zhi)
         self._halo.finish()
         self._edge_zones(dt)
