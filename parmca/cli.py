@@ -59,8 +59,10 @@ def _parser() -> argparse.ArgumentParser:
     case_args(c, optional=True)
     c.add_argument("--ranks", type=int, default=None, help="rank count to lay out for (default: this job's)")
     b = sub.add_parser("bench", help="measure throughput of the solvers (see BENCHMARKS.md)")
-    b.add_argument("what", nargs="?", default="all", choices=("all", "grid", "mca", "hybrid"))
+    b.add_argument("what", nargs="?", default="all", choices=("all", "grid", "mca", "hybrid", "lamb"))
     b.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
+    b.add_argument("options", nargs=argparse.REMAINDER,
+                   help="options of the benchmark (e.g. 'parmca bench grid --n 1000'; see BENCHMARKS.md)")
     return p
 
 
@@ -93,7 +95,7 @@ def _dispatch(args, comm) -> int:
         return 0
     if cmd == "bench":
         from .bench import run_bench
-        return run_bench(args.what, comm, quick=args.quick)
+        return run_bench(args.what, comm, quick=args.quick, options=args.options)
     # run
     from .run import run_case
     overrides = getattr(args, "overrides", [])

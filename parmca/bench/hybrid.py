@@ -1,7 +1,6 @@
-"""``parmca bench``: throughput measurements (figures go to BENCHMARKS.md, never to tests).
+"""``parmca bench hybrid``: the hybrid case's step split into its parts.
 
-``parmca bench grid`` and ``parmca bench mca`` run the solver benchmarks of the source
-tree (``benchmarks/bench_grid.py``, ``benchmarks/bench_mca.py``); ``parmca bench hybrid``
+``parmca bench hybrid``
 times the default hybrid case at about 10^6 zones plus 10^6 automata and splits a step
 into grid, automata, coupling (the matching-line exchange, waiting included), the halo
 exchanges inside the two regions' times, and output (one snapshot with its receiver
@@ -11,29 +10,8 @@ parallel figures.
 """
 from __future__ import annotations
 
-import runpy
-import sys
 import time
 from pathlib import Path
-
-import numpy as np
-from mpi4py import MPI
-
-BENCH_DIR = Path(__file__).resolve().parent.parent / "benchmarks"
-
-
-def _run_script(name: str, quick: bool) -> int:
-    path = BENCH_DIR / f"bench_{name}.py"
-    if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: 'parmca bench {name}' needs a source checkout of parmca "
-                                f"(pip install -e .)")
-    argv = sys.argv
-    sys.argv = [str(path)] + (["--quick"] if quick else [])
-    try:
-        runpy.run_path(str(path), run_name="__main__")
-    finally:
-        sys.argv = argv
-    return 0
 
 
 def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
@@ -41,11 +19,11 @@ def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
     each with ``quick``); returns the per-rank timers (seconds per step), on rank 0."""
     import tempfile
 
-    from .case import case_toml, load_case
-    from .halo import halo_clock
-    from .model import Model
-    from .output.runfile import RunFile
-    from .stepper import Stepper
+    from ..case import case_toml, load_case
+    from ..halo import halo_clock
+    from ..model import Model
+    from ..output.runfile import RunFile
+    from ..stepper import Stepper
 
     d = 10.0 if quick else 1.0
     # the benchmark's own domain (2400 m x 800 m), whatever the case file's
@@ -122,19 +100,3 @@ def report_hybrid(result: dict, comm) -> str:
     out.append("layout: " + result["layout"].replace("\n", "\n        "))
     return "\n".join(out)
 
-
-def run_bench(what: str, comm, quick: bool = False) -> int:
-    if what in ("grid", "mca"):
-        return _run_script(what, quick)
-    if what in ("hybrid", "all"):
-        if what == "all":
-            _run_script("grid", quick)
-            _run_script("mca", quick)
-        res = bench_hybrid(comm, quick=quick)
-        if comm.Get_rank() == 0:
-            print(report_hybrid(res, comm))
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    run_bench(sys.argv[1] if len(sys.argv) > 1 else "hybrid", MPI.COMM_WORLD, quick="--quick" in sys.argv)
