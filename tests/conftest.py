@@ -145,32 +145,32 @@ def _cpu_seconds() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_setup(item):
+def _timed(item, when):
     start = _cpu_seconds()
     yield
-    item._parmca_cpu = {"setup": _cpu_seconds() - start}
+    item.__dict__.setdefault("_parmca_cpu", {})[when] = _cpu_seconds() - start
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    yield from _timed(item, "setup")
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_call(item):
-    start = _cpu_seconds()
-    yield
-    item._parmca_cpu["call"] = _cpu_seconds() - start
+    yield from _timed(item, "call")
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_teardown(item):
-    start = _cpu_seconds()
-    yield
-    item._parmca_cpu["teardown"] = _cpu_seconds() - start
+    yield from _timed(item, "teardown")
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield
     # an attribute of the report travels from pytest-xdist workers to the controller
-    outcome.get_result().parmca_cpu_s = getattr(item, "_parmca_cpu", {}).get(call.when, 0.0)
+    outcome.get_result().parmca_cpu_s = item.__dict__.get("_parmca_cpu", {}).get(call.when, 0.0)
 
 
 def pytest_terminal_summary(terminalreporter, config):
