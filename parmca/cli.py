@@ -106,6 +106,11 @@ def main(argv=None) -> int:
     """Entry point of the ``parmca`` console script."""
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     args = _parser().parse_args(argv)
+    if (args.command or "run") == "run" and not args.version:
+        # a pre-timeout signal during the set-up (imports, model, numba compilation) must
+        # not end the rank: it stops the run with a checkpoint after the first step
+        from .output.checkpoint import catch_stop_signals
+        catch_stop_signals()
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD

@@ -34,6 +34,28 @@ EXIT_STOPPED = 3
 SIGNALS = (signal.SIGTERM, signal.SIGUSR1)
 
 
+#: Set by the stop handler. Module-level so that a signal that comes while the run is still
+#: being set up (imports, model, output file) is kept for the first step: ``parmca run``
+#: installs the handler first thing (:func:`catch_stop_signals`); before, Python's default
+#: action for SIGUSR1 and SIGTERM ended the rank without a checkpoint.
+_PENDING = np.zeros(1, np.int32)
+
+
+def _on_signal(signum, frame):
+    _PENDING[0] = 1
+
+
+def catch_stop_signals() -> dict:
+    """Make SIGTERM and SIGUSR1 ask for a checkpoint-stop; returns the handlers replaced."""
+    previous = {}
+    for sig in SIGNALS:
+        try:
+            previous[sig] = signal.signal(sig, _on_signal)
+        except ValueError:  # not in the main thread (tests)
+            pass
+    return previous
+
+
 class Checkpointer:
     """Decide after each step whether to write a checkpoint, and whether to stop."""
 
@@ -44,18 +66,10 @@ class Checkpointer:
         self.case_toml = case_toml
         self.interval = interval
         self.comm = model.comm
-        self._flag = np.zeros(1, np.int32)
+        self._flag = _PENDING
         self._any = np.zeros(1, np.int32)
         self.stopped = False
-        self._previous = {}
-        for sig in SIGNALS:
-            try:
-                self._previous[sig] = signal.signal(sig, self._on_signal)
-            except ValueError:  # not in the main thread (tests)
-                pass
-
-    def _on_signal(self, signum, frame):
-        self._flag[0] = 1
+        self._previous = catch_stop_signals()
 
     def uninstall(self) -> None:
         for sig, old in self._previous.items():

@@ -154,3 +154,21 @@ def test_stopped_console_script_on_two_ranks_exits_3_and_prints_the_restart_comm
     assert "plot it" in again.stdout + again.stderr
     with h5py.File(out / "parmca.h5", "r") as f:
         assert f.attrs["finished"] and f.attrs["restarts"] == 1
+
+
+def test_signal_during_the_set_up_stops_after_the_first_step(tmp_path):
+    """A pre-timeout signal that comes before the time loop (imports, model, output file:
+    under a loaded node these can take minutes) is kept: the run checkpoints after its first
+    step and exits 3, instead of the rank dying of the signal."""
+    parmca = Path(sys.executable).parent / "parmca"
+    out = tmp_path / "early"
+    proc = subprocess.Popen([str(parmca), "run", "lamb-grid", "--set", "grid.dx=10", "--set", "time.duration=0.05",
+                             "--out", str(out)], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    for line in proc.stdout:
+        if "INFO: case lamb-grid" in line:  # the model is built, the time loop not begun
+            proc.send_signal(signal.SIGUSR1)
+            break
+    rest = proc.stdout.read()
+    assert proc.wait(timeout=300) == EXIT_STOPPED, rest
+    with h5py.File(out / "checkpoint.h5", "r") as f:
+        assert int(f.attrs["step"]) == 1
