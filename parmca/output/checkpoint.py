@@ -6,7 +6,9 @@ A checkpoint is an HDF5 file written collectively to ``checkpoint.h5.partial`` a
 renamed to ``checkpoint.h5`` by rank 0 only after every rank has closed it, so the
 previous checkpoint survives any failure while writing. It holds every rank's
 solver state (``/rank_R/REGION/NAME``), the step counter, the receiver traces
-recorded so far and the case TOML, which must match on restart.
+recorded so far and the case TOML, which must match on restart, as typed datasets and
+attributes only (format :data:`FORMAT_VERSION`, laid out in docs/output.md); a reader
+refuses any other version.
 
 Batch schedulers send SIGTERM or SIGUSR1 some minutes before the wall-time limit.
 The handler only sets a flag; after the current step all ranks agree (one allreduce)
