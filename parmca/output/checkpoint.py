@@ -6,7 +6,9 @@ A checkpoint is an HDF5 file written collectively to ``checkpoint.h5.partial`` a
 renamed to ``checkpoint.h5`` by rank 0 only after every rank has closed it, so the
 previous checkpoint survives any failure while writing. It holds every rank's
 solver state (``/rank_R/REGION/NAME``), the step counter, the receiver traces
-recorded so far and the case TOML, which must match on restart.
+recorded so far and the case TOML, which must match on restart, as typed datasets and
+attributes only (format :data:`FORMAT_VERSION`, laid out in docs/output.md); a reader
+refuses any other version.
 
 Batch schedulers send SIGTERM or SIGUSR1 some minutes before the wall-time limit.
 The handler only sets a flag; after the current step all ranks agree (one allreduce)
@@ -34,6 +36,28 @@ EXIT_STOPPED = 3
 SIGNALS = (signal.SIGTERM, signal.SIGUSR1)
 
 
+#: Set by the stop handler. Module-level so that a signal that comes while the run is still
+#: being set up (imports, model, output file) is kept for the first step: ``parmca run``
+#: installs the handler first thing (:func:`catch_stop_signals`); before, Python's default
+#: action for SIGUSR1 and SIGTERM ended the rank without a checkpoint.
+_PENDING = np.zeros(1, np.int32)
+
+
+def _on_signal(signum, frame):
+    _PENDING[0] = 1
+
+
+def catch_stop_signals() -> dict:
+    """Make SIGTERM and SIGUSR1 ask for a checkpoint-stop; returns the handlers replaced."""
+    previous = {}
+    for sig in SIGNALS:
+        try:
+            previous[sig] = signal.signal(sig, _on_signal)
+        except ValueError:  # not in the main thread (tests)
+            pass
+    return previous
+
+
 class Checkpointer:
     """Decide after each step whether to write a checkpoint, and whether to stop."""
 
@@ -44,18 +68,10 @@ class Checkpointer:
         self.case_toml = case_toml
         self.interval = interval
         self.comm = model.comm
-        self._flag = np.zeros(1, np.int32)
+        self._flag = _PENDING
         self._any = np.zeros(1, np.int32)
         self.stopped = False
-        self._previous = {}
-        for sig in SIGNALS:
-            try:
-                self._previous[sig] = signal.signal(sig, self._on_signal)
-            except ValueError:  # not in the main thread (tests)
-                pass
-
-    def _on_signal(self, signum, frame):
-        self._flag[0] = 1
+        self._previous = catch_stop_signals()
 
     def uninstall(self) -> None:
         for sig, old in self._previous.items():
