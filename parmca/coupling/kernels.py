@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from ..mca.formulas import mean_stress_increment, out_of_plane, pair_force, stress_terms
 from ..mca.records import KIN_OMEGA, KIN_VX, KIN_VZ, MAT_D, MAT_K, ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ
 
 
@@ -20,16 +21,18 @@ def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, 
         nz = cn[c, 1]
         s = sig[c]
         t = tau[c]
-        fx = cS[c] * (s * nx - t * nz)
-        fz = cS[c] * (s * nz + t * nx)
+        px, pz = pair_force(s, t, nx, nz)
+        fx = cS[c] * px
+        fz = cS[c] * pz
         force[a, 0] += fx
         force[a, 1] += fz
         torque[a] += cq[c] * cS[c] * t
         w = qs_over_a[c]
-        st5[a, ST_XX] += w * (s * nx * nx - t * nx * nz)
-        st5[a, ST_ZZ] += w * (s * nz * nz + t * nx * nz)
-        st5[a, ST_XZ] += w * (s * nx * nz + 0.5 * t * (nx * nx - nz * nz))
-        st5[a, ST_YY] = 3.0 * st5[a, ST_MEAN] - st5[a, ST_XX] - st5[a, ST_ZZ]
+        cxx, czz, cxz = stress_terms(s, t, nx, nz)
+        st5[a, ST_XX] += w * cxx
+        st5[a, ST_ZZ] += w * czz
+        st5[a, ST_XZ] += w * cxz
+        st5[a, ST_YY] = out_of_plane(st5[a, ST_MEAN], st5[a, ST_XX], st5[a, ST_ZZ])
         cforce[c, 0] = fx
         cforce[c, 1] = fz
 
@@ -72,7 +75,7 @@ def contact_strain(nc, li, cn, cq, s_over_a, weights, nodes, vnode, kin, mat, dt
         dl[c] = (-dvx * nz + dvz * nx - cq[c] * kin[a, KIN_OMEGA]) * dt
         d = s_over_a[c] * dr[c]
         dth[a] += d
-        st5[a, ST_MEAN] += mat[a, MAT_K] * d
+        st5[a, ST_MEAN] += mean_stress_increment(mat[a, MAT_K], d)
 
 
 @njit(cache=True)

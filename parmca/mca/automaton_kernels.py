@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .formulas import leapfrog
 from .records import ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z
 
 
@@ -41,15 +42,8 @@ def advance_velocity(n_own, dt, kin, force, torque, extra, mass, inertia, eta, g
             hx = 0.5 * dt * eta[i, ETA_X]
             hz = 0.5 * dt * eta[i, ETA_Z]
             hr = 0.5 * dt * eta[i, ETA_OMEGA]
-            if hx == 0.0 and hz == 0.0 and hr == 0.0:
-                # undamped: the same values without the three exact divisions by 1.0
-                vx = vx0 + dt * (force[i, 0] + extra[i, 0]) / mass[i]
-                vz = vz0 + dt * (force[i, 1] + extra[i, 1]) / mass[i]
-                w = w0 + dt * torque[i] / inertia[i]
-            else:
-                vx = ((1.0 - hx) * vx0 + dt * (force[i, 0] + extra[i, 0]) / mass[i]) / (1.0 + hx)
-                vz = ((1.0 - hz) * vz0 + dt * (force[i, 1] + extra[i, 1]) / mass[i]) / (1.0 + hz)
-                w = ((1.0 - hr) * w0 + dt * torque[i] / inertia[i]) / (1.0 + hr)
+            vx, vz, w = leapfrog(vx0, vz0, w0, force[i, 0] + extra[i, 0], force[i, 1] + extra[i, 1], torque[i],
+                                 mass[i], inertia[i], dt, hx, hz, hr)
         ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
         kr += 0.5 * inertia[i] * w0 * w
         kin[i, KIN_VX] = vx

@@ -16,6 +16,8 @@ import math
 
 from numba import njit
 
+from .formulas import (contact_response, leapfrog, mean_stress_increment, out_of_plane, pair_force, pair_law,
+                       strain_increment, strain_share, stress_terms)
 from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D,
                       MAT_FRICTION, MAT_G, MAT_K, ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ, SUM_FX, SUM_FZ, SUM_TAU,
                       SUM_XX, SUM_XZ, SUM_ZZ)
@@ -77,11 +79,9 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
     ic = 0
     for p in range(npairs):
         while ic < n_own and pend[ic] <= p:
-            d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
-            if alpha[ic] != 1.0:
-                d *= alpha[ic]
+            d = strain_increment(dth[ic] if pfirst[ic] >= 0 else 0.0, s_over_a, alpha[ic])
             dth[ic] = d
-            st5[ic, ST_MEAN] += (k0 if uniform else mat[ic, MAT_K]) * d
+            st5[ic, ST_MEAN] += mean_stress_increment(k0 if uniform else mat[ic, MAT_K], d)
             ic += 1
         a = pa[p]
         b = pb[p]
@@ -110,7 +110,7 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         if pstate[p] == LINKED or r < two_q:
             if uniform:
                 # both shares are dr * g0 / (g0 + g0): one division, not two
-                sh = dr * g0 / (g0 + g0)
+                sh = strain_share(dr, g0, g0)
                 if a < n_own:
                     dth[a] += sh
                 if b < n_own:
@@ -119,15 +119,13 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
                 ga = mat[a, MAT_G]
                 gb = mat[b, MAT_G]
                 if a < n_own:
-                    dth[a] += dr * gb / (ga + gb)
+                    dth[a] += strain_share(dr, ga, gb)
                 if b < n_own:
-                    dth[b] += dr * ga / (gb + ga)
+                    dth[b] += strain_share(dr, gb, ga)
     while ic < n_own:
-        d = s_over_a * (dth[ic] if pfirst[ic] >= 0 else 0.0)
-        if alpha[ic] != 1.0:
-            d *= alpha[ic]
+        d = strain_increment(dth[ic] if pfirst[ic] >= 0 else 0.0, s_over_a, alpha[ic])
         dth[ic] = d
-        st5[ic, ST_MEAN] += (k0 if uniform else mat[ic, MAT_K]) * d
+        st5[ic, ST_MEAN] += mean_stress_increment(k0 if uniform else mat[ic, MAT_K], d)
         ic += 1
 
 
@@ -163,10 +161,8 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
     k0 = 0.0
     ca0 = 0.0
     if uniform and npairs > 0:
-        g = mat[0, MAT_G]
-        gs = g + g
-        k0 = 2.0 * g * g / (q * gs)
-        ca0 = (g / gs) * mat[0, MAT_D] * mat[0, MAT_K]
+        k0, w0, _ = pair_law(mat[0, MAT_G], mat[0, MAT_G], q)
+        ca0 = w0 * mat[0, MAT_D] * mat[0, MAT_K]
     for p in range(npairs):
         a = pa[p]
         b = pb[p]
@@ -174,35 +170,19 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
             k = k0
             ds = k * pdr[p] + ca0 * dth[a] + ca0 * dth[b]
         else:
-            ga = mat[a, MAT_G]
-            gb = mat[b, MAT_G]
-            gs = ga + gb
-            k = 2.0 * ga * gb / (q * gs)
-            ds = (k * pdr[p] + (gb / gs) * mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
-                  + (ga / gs) * mat[b, MAT_D] * mat[b, MAT_K] * dth[b])
+            k, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], q)
+            ds = (k * pdr[p] + wa * mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
+                  + wb * mat[b, MAT_D] * mat[b, MAT_K] * dth[b])
         s = psig[p] + ds
         t = ptau[p] + k * pdl[p]
         if pstate[p] != LINKED:
-            if pr[p] >= two_q:
-                s = 0.0
-                t = 0.0
-            else:
-                if s > 0.0:
-                    s = 0.0
-                lim = -0.5 * (mat[a, MAT_FRICTION] + mat[b, MAT_FRICTION]) * s
-                if t > lim:
-                    t = lim
-                elif t < -lim:
-                    t = -lim
+            s, t = contact_response(s, t, pr[p] >= two_q, mat[a, MAT_FRICTION] + mat[b, MAT_FRICTION])
         psig[p] = s
         ptau[p] = t
         nx = pn[p, 0]
         nz = pn[p, 1]
-        fx = s * nx - t * nz
-        fz = s * nz + t * nx
-        sxx = s * nx * nx - t * nx * nz
-        szz = s * nz * nz + t * nx * nz
-        sxz = s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+        fx, fz = pair_force(s, t, nx, nz)
+        sxx, szz, sxz = stress_terms(s, t, nx, nz)
         if a < n_own:
             if pfirst[a] == p:
                 sums[a, SUM_FX] = 0.0 + fx
@@ -248,7 +228,7 @@ def install_pair_sums(n_own, sums, S, q, qs_over_a, force, torque, st5):
         st5[i, ST_XX] = sxx
         st5[i, ST_ZZ] = szz
         st5[i, ST_XZ] = sums[i, SUM_XZ] * qs_over_a
-        st5[i, ST_YY] = 3.0 * st5[i, ST_MEAN] - sxx - szz
+        st5[i, ST_YY] = out_of_plane(st5[i, ST_MEAN], sxx, szz)
 
 
 @njit(**_FUSED)
@@ -318,7 +298,7 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
         st5[i, ST_XX] = sxx
         st5[i, ST_ZZ] = szz
         st5[i, ST_XZ] = sums[i, SUM_XZ] * qs_over_a
-        st5[i, ST_YY] = 3.0 * st5[i, ST_MEAN] - sxx - szz
+        st5[i, ST_YY] = out_of_plane(st5[i, ST_MEAN], sxx, szz)
         # sources, in the order compute_forces adds them
         while cs < ns and src_idx[cs] == i:
             fx += src_val[cs, 0]
@@ -351,14 +331,7 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
                 hx = 0.5 * dt * damp_eta[e, ETA_X]
                 hz = 0.5 * dt * damp_eta[e, ETA_Z]
                 hr = 0.5 * dt * damp_eta[e, ETA_OMEGA]
-            if hx == 0.0 and hz == 0.0 and hr == 0.0:
-                vx = vx0 + dt * fx / mass[i]
-                vz = vz0 + dt * fz / mass[i]
-                w = w0 + dt * tq / inertia[i]
-            else:
-                vx = ((1.0 - hx) * vx0 + dt * fx / mass[i]) / (1.0 + hx)
-                vz = ((1.0 - hz) * vz0 + dt * fz / mass[i]) / (1.0 + hz)
-                w = ((1.0 - hr) * w0 + dt * tq / inertia[i]) / (1.0 + hr)
+            vx, vz, w = leapfrog(vx0, vz0, w0, fx, fz, tq, mass[i], inertia[i], dt, hx, hz, hr)
         ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
         kr += 0.5 * inertia[i] * w0 * w
         kin[i, KIN_VX] = vx

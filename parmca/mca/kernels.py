@@ -4,7 +4,8 @@ namespace through which the solver calls them.
 The kernels live by job in :mod:`.pair_kernels` (per-pass pair response, forces,
 stress, plasticity, fracture, energy), :mod:`.fused_kernels` (the fused elastic step),
 :mod:`.automaton_kernels` (velocity and position updates, receivers) and
-:mod:`.search_kernels` (neighbour search, pair keys, CSR).
+:mod:`.search_kernels` (neighbour search, pair keys, CSR); the scalar formulas they
+share are in :mod:`.formulas`.
 
 Array conventions (local arrays of one rank; owned automata first, then ghosts; the
 columns are named in :mod:`.records`):

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .formulas import contact_response, out_of_plane, pair_force, pair_law, stress_terms
 from .records import (LINKED, BROKEN, MAT_D, MAT_FRICTION, MAT_G, MAT_K, MAT_SIGMA_C, MAT_SIGMA_T, MAT_YIELD,
                       ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ)
 
@@ -40,12 +41,14 @@ def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, to
             nz = pn[p, 1]
             s = psig[p]
             t = ptau[p]
-            fx += sg * (s * nx - t * nz)
-            fz += sg * (s * nz + t * nx)
+            px, pz = pair_force(s, t, nx, nz)
+            fx += sg * px
+            fz += sg * pz
             tq += t
-            sxx += s * nx * nx - t * nx * nz
-            szz += s * nz * nz + t * nx * nz
-            sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+            cxx, czz, cxz = stress_terms(s, t, nx, nz)
+            sxx += cxx
+            szz += czz
+            sxz += cxz
         force[i, 0] = S * fx
         force[i, 1] = S * fz
         torque[i] = q * S * tq
@@ -55,7 +58,7 @@ def pair_forces(n_own, ptr, ent, pn, psig, ptau, S, q, qs_over_a, st5, force, to
         st5[i, ST_XX] = sxx
         st5[i, ST_ZZ] = szz
         st5[i, ST_XZ] = sxz
-        st5[i, ST_YY] = 3.0 * st5[i, ST_MEAN] - sxx - szz
+        st5[i, ST_YY] = out_of_plane(st5[i, ST_MEAN], sxx, szz)
 
 
 @njit(cache=True)
@@ -76,8 +79,7 @@ def surface_stress(sidx, ptr, ent, pn, psig, ptau, qs_over_a, st5, cinv):
             nz = pn[p, 1]
             s = psig[p]
             t = ptau[p]
-            fx = s * nx - t * nz
-            fz = s * nz + t * nx
+            fx, fz = pair_force(s, t, nx, nz)
             txx += fx * nx
             txz += fx * nz
             tzx += fz * nx
@@ -91,7 +93,7 @@ def surface_stress(sidx, ptr, ent, pn, psig, ptau, qs_over_a, st5, cinv):
         st5[i, ST_XX] = sxx
         st5[i, ST_ZZ] = szz
         st5[i, ST_XZ] = sxz
-        st5[i, ST_YY] = 3.0 * st5[i, ST_MEAN] - sxx - szz
+        st5[i, ST_YY] = out_of_plane(st5[i, ST_MEAN], sxx, szz)
 
 
 @njit(cache=True)
@@ -108,16 +110,17 @@ def averaged_stress(n_own, ptr, ent, pn, psig, ptau, qs_over_a, st5):
             nz = pn[p, 1]
             s = psig[p]
             t = ptau[p]
-            sxx += s * nx * nx - t * nx * nz
-            szz += s * nz * nz + t * nx * nz
-            sxz += s * nx * nz + 0.5 * t * (nx * nx - nz * nz)
+            cxx, czz, cxz = stress_terms(s, t, nx, nz)
+            sxx += cxx
+            szz += czz
+            sxz += cxz
         sxx *= qs_over_a
         szz *= qs_over_a
         sxz *= qs_over_a
         st5[i, ST_XX] = sxx
         st5[i, ST_ZZ] = szz
         st5[i, ST_XZ] = sxz
-        st5[i, ST_YY] = 3.0 * st5[i, ST_MEAN] - sxx - szz
+        st5[i, ST_YY] = out_of_plane(st5[i, ST_MEAN], sxx, szz)
 
 
 @njit(cache=True)
@@ -133,26 +136,13 @@ def pair_stress(npairs, pa, pb, pdr, pdl, pr, pstate, mat, dth, q, two_q, psig, 
     for p in range(npairs):
         a = pa[p]
         b = pb[p]
-        ga = mat[a, MAT_G]
-        gb = mat[b, MAT_G]
-        gs = ga + gb
-        k = 2.0 * ga * gb / (q * gs)
-        ds = (k * pdr[p] + (gb / gs) * mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
-              + (ga / gs) * mat[b, MAT_D] * mat[b, MAT_K] * dth[b])
+        k, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], q)
+        ds = (k * pdr[p] + wa * mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
+              + wb * mat[b, MAT_D] * mat[b, MAT_K] * dth[b])
         s = psig[p] + ds
         t = ptau[p] + k * pdl[p]
         if pstate[p] != LINKED:
-            if pr[p] >= two_q:
-                s = 0.0
-                t = 0.0
-            else:
-                if s > 0.0:
-                    s = 0.0
-                lim = -0.5 * (mat[a, MAT_FRICTION] + mat[b, MAT_FRICTION]) * s
-                if t > lim:
-                    t = lim
-                elif t < -lim:
-                    t = -lim
+            s, t = contact_response(s, t, pr[p] >= two_q, mat[a, MAT_FRICTION] + mat[b, MAT_FRICTION])
         psig[p] = s
         ptau[p] = t
 
@@ -236,11 +226,8 @@ def elastic_energy(npairs, n_own, pa, pb, psig, ptau, mat, st5, q, S, A, alpha):
         if a >= n_own:
             continue
         b = pb[p]
-        ga = mat[a, MAT_G]
-        gb = mat[b, MAT_G]
-        gs = ga + gb
-        k = 2.0 * ga * gb / (q * gs)
-        pp = psig[p] - (gb / gs) * mat[a, MAT_D] * st5[a, ST_MEAN] - (ga / gs) * mat[b, MAT_D] * st5[b, ST_MEAN]
+        k, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], q)
+        pp = psig[p] - wa * mat[a, MAT_D] * st5[a, ST_MEAN] - wb * mat[b, MAT_D] * st5[b, ST_MEAN]
         e += S * (pp * pp + ptau[p] * ptau[p]) / (2.0 * k)
     for i in range(n_own):
         if mat[i, MAT_K] > 0.0:

@@ -64,7 +64,11 @@ Code by job: :mod:`.records` (column layouts and records), :mod:`.migration`,
 :mod:`.neighbours` (search and pair lists), :mod:`.surface` (free-surface terms),
 :mod:`.loads` (sources, plane waves, prescribed velocities, absorbing damping),
 :mod:`.sampling` (receivers), :mod:`.kernels` (the numba kernels); this module holds
-the solver: its state, the phases and the fused step.
+the solver: its state, the phases and the fused step. It is longer than the others
+(~850 lines, a third of them docstrings) because it is one class whose state every
+method shares: the pair-list install after a search, the phases, the fused step, the
+coupling interface, the diagnostics and the checkpoint state; what does not touch that
+state lives in the modules above.
 
 Parallel layout: the region is cut into strips of automaton columns
 (``parmca.layout.StripDecomposition``); a rank owns the automata whose x (at the last
@@ -81,6 +85,7 @@ import numpy as np
 from mpi4py import MPI
 
 from . import kernels as K
+from .formulas import pair_law
 from .ghosts import GhostPlan
 from .loads import (applied_source_force, damping_rates, group_velocities, local_loads, plane_wave_weights,
                     source_terms, source_weights)
@@ -233,8 +238,8 @@ class MCASolver:
         # array is zero away from absorbing strips: not streamed there)
         self._damp_idx = np.nonzero(np.any(self._eta != 0.0, axis=1))[0].astype(np.int64)
         self._damp_eta = np.ascontiguousarray(self._eta[self._damp_idx])
-        # extra_force is read by the fused step only once it may be non-zero (handed out
-        # through the property, or non-zero / negative zero in migrated or restored rows)
+        # the extra force is read by the fused step only once it may be non-zero (handed
+        # out by enable_extra_force, or non-zero / negative zero in migrated or restored rows)
         self._extra_used = getattr(self, "_extra_used", False) or bool(
             np.any(self._extra != 0.0) or np.any(np.signbit(self._extra)))
 
@@ -410,10 +415,8 @@ class MCASolver:
         if m.size == 0:
             return 0.0
         a, b, mat, st5 = self._pa[m], self._pb[m], self._mat, self._st5
-        ga, gb = mat[a, MAT_G], mat[b, MAT_G]
-        gs = ga + gb
-        k = 2.0 * ga * gb / (self.geo.q * gs)
-        p = self._psig[m] - (gb / gs) * mat[a, MAT_D] * st5[a, ST_MEAN] - (ga / gs) * mat[b, MAT_D] * st5[b, ST_MEAN]
+        k, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], self.geo.q)
+        p = self._psig[m] - wa * mat[a, MAT_D] * st5[a, ST_MEAN] - wb * mat[b, MAT_D] * st5[b, ST_MEAN]
         return float((self.geo.contact * p * p / (2.0 * k) * (1.0 / f - 1.0)).sum())
 
     # ------------------------------------------------------------------ public views
@@ -608,7 +611,7 @@ class MCASolver:
                 self._e_el += self._membrane_energy()
 
     def advance_velocity(self, dt):
-        """v(n-1/2) -> v(n+1/2) from ``force + extra_force`` (damping, prescribed groups)."""
+        """v(n-1/2) -> v(n+1/2) from ``force`` + the extra force (damping, prescribed groups)."""
         gv = self._group_velocities(self._t + 0.5 * dt)
         self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, self.force, self.torque, self._extra,
                                                     self._mass, self._inertia, self._eta, self._group, gv)

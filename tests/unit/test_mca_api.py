@@ -111,6 +111,30 @@ def test_sample_velocity_is_exact_for_linear_fields(packing):
     np.testing.assert_allclose(vals[:, 1], -0.5 * pts[:, 0] + 0.25 * pts[:, 1], rtol=0, atol=1e-11)
 
 
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_extra_force_enters_every_step(packing):
+    """A uniform extra force f on every automaton of a free block: the pair forces cancel
+    in pairs (Newton's third law), so after n steps from rest the momentum is
+    ``n dt N f`` exactly up to round-off, in the fused step (steps 2..n) as in the
+    phases of the first step. An extra force the fused step ignored would leave it at
+    ``dt N f``."""
+    s = make_solver(small(packing))
+    rng = np.random.default_rng(5)
+    s.velocity[:] = 0.0
+    s.position[:] += rng.normal(0, 1e-4, (s.n_own, 2))  # a deformed block: pair forces act
+    f = np.array([3.0e3, -1.0e3])
+    extra = s.enable_extra_force()
+    assert extra.shape == (s.n_own, 2)
+    extra[:] = f
+    dt = s.stable_dt()
+    n = 12
+    for k in range(n):
+        s.step(dt, k * dt)
+    assert s.pair_counts()["linked"] > 0 and np.abs(s._psig).max() > 0
+    expect = n * dt * s.n_own * f
+    assert np.allclose(s.momentum(), expect, rtol=1e-9, atol=0)
+
+
 def test_restart_bit_for_bit_serial():
     f = Force(x=7.0, z=0.0, width=2.0, magnitude=1e6, stf=STF)
     a = make_solver(small("hex"), forces=(f,))
