@@ -110,12 +110,13 @@ class HorizontalLineCoupling(ContactSet):
         rows = np.array(rows, dtype=float).reshape(-1, 5)
         order = np.lexsort((rows[:, 0], rows[:, 1] + geo.q * rows[:, 3]))  # along x, then gid
         rows = rows[order]
+        r_gid, r_x, r_z, r_n = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3:5]
         nc = len(rows)
         self.nc_total = nc
-        gid_all = rows[:, 0].astype(np.int64)
-        n_all = np.ascontiguousarray(rows[:, 3:5])
-        cx = rows[:, 1] + geo.q * rows[:, 3]
-        cz = rows[:, 2] + geo.q * rows[:, 4]
+        gid_all = r_gid.astype(np.int64)
+        n_all = np.ascontiguousarray(r_n)
+        cx = r_x + geo.q * r_n[:, 0]
+        cz = r_z + geo.q * r_n[:, 1]
         sx = (cx - x0) / dx
         col = np.clip(np.floor(sx).astype(np.int64), 0, nx - 1)
         xi = sx - col
@@ -129,7 +130,7 @@ class HorizontalLineCoupling(ContactSet):
         mca_group = tuple(model.layout.groups["mca"])
         grid_group = tuple(model.layout.groups["grid"])
         mca_cols = split_columns(mca_ext.columns, len(mca_group))
-        aut_col = np.floor((rows[:, 1] - mca_ext.x_min) / d).astype(np.int64)
+        aut_col = np.floor((r_x - mca_ext.x_min) / d).astype(np.int64)
         c_owner = np.empty(nc, dtype=np.int64)
         for k, (a, b) in enumerate(mca_cols):
             c_owner[(aut_col >= a) & (aut_col < b)] = mca_group[k]
@@ -155,7 +156,7 @@ class HorizontalLineCoupling(ContactSet):
         self.nodes = np.array([[2 * pos[int(c)] + int(s) for c, s in zip(cc, ss)]
                                for cc, ss in zip(self._ncol[mine], self._nslot[mine])], dtype=np.int64).reshape(-1, 4)
         self._vnode = np.zeros((2 * len(cols), 2))
-        self._init_contacts(case, geo, rows[mine, 1], rows[mine, 2])
+        self._init_contacts(case, geo, r_x[mine], r_z[mine])
         # velocities in: from each grid rank, the needed columns it owns
         self._v_in = []  # (source rank, positions in cols, buffer)
         if self.is_mca:

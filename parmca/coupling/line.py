@@ -107,10 +107,11 @@ class MatchingLineCoupling(ContactSet):
                 if across and z0 - tol <= sz <= tol:
                     rows.append((g, x, z, n[0], n[1]))
         rows = np.array(rows, dtype=float).reshape(-1, 5)
-        self.gid = rows[:, 0].astype(np.int64)
-        self.n = np.ascontiguousarray(rows[:, 3:5])
-        cx = rows[:, 1] + geo.q * rows[:, 3]
-        cz = rows[:, 2] + geo.q * rows[:, 4]
+        r_gid, r_x, r_z, r_n = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3:5]
+        self.gid = r_gid.astype(np.int64)
+        self.n = np.ascontiguousarray(r_n)
+        cx = r_x + geo.q * r_n[:, 0]
+        cz = r_z + geo.q * r_n[:, 1]
         # bilinear weights on the node block: column 0 = inner, 1 = on the line
         xi = (cx - x_inner) / (x_line - x_inner)
         sz = np.clip((cz - z0) / dx, 0.0, self.nz)
@@ -119,7 +120,7 @@ class MatchingLineCoupling(ContactSet):
         self.nodes = np.stack([kz, (self.nz + 1) + kz, kz + 1, (self.nz + 1) + kz + 1], axis=1).astype(np.int64)
         self.weights = np.ascontiguousarray(np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta,
                                                       xi * eta], axis=1))
-        self._init_contacts(case, geo, rows[:, 1], rows[:, 2])
+        self._init_contacts(case, geo, r_x, r_z)
         self._reaction = np.zeros((nn, 2))
         self._vnode = np.zeros((nn, 2))
         self._recv_force = np.zeros((nn, 2))

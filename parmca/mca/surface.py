@@ -105,6 +105,8 @@ import math
 
 import numpy as np
 
+from .records import MAT_G, MAT_K
+
 
 #: cap on alpha: a factor above 1 stiffens the automaton's volumetric term and would
 #: raise the highest eigenfrequency above the time-step rule (vertical sides of the
@@ -155,7 +157,7 @@ def correctable_sides(sides=None, coupled=()) -> set:
 
 def kappa(mat):
     """``lambda / (lambda + 2G)`` of material rows ``mat`` (columns G, K, ...)."""
-    G, Kb = mat[..., 0], mat[..., 1]
+    G, Kb = mat[..., MAT_G], mat[..., MAT_K]
     lam = Kb - 2.0 * G / 3.0
     return lam / (lam + 2.0 * G)
 
