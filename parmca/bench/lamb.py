@@ -45,8 +45,13 @@ def problem(quick: bool) -> dict:
                 width=3400.0 * s, depth=2000.0 * s, strip=200.0 * s)
 
 
-def run_one(comm, prob: dict, dx: float, mass: str, kinematics: str):
-    """One run; returns (misfit vz, misfit vx, wall time s, steps) on rank 0 (None elsewhere)."""
+def run_one(comm, prob: dict, dx: float, mass: str, kinematics: str, warm: bool = True):
+    """One run; returns (misfit vz, misfit vx, wall time s, steps) on rank 0 (None elsewhere).
+
+    With ``warm`` a run of the same option on a coarse grid goes first, so that the
+    kernels' compilation (or loading from the cache) is not timed."""
+    if warm:
+        run_one(comm, dict(prob, duration=0.01), 0.1 * prob["width"] / 2, mass, kinematics, warm=False)
     nx, nz = int(round(prob["width"] / dx)), int(round(prob["depth"] / dx))
     spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=0.0, z0=-nz * dx, rho=RHO, vp=VP, vs=VS,
                     absorbing_width=int(round(prob["strip"] / dx)), hourglass=0.0, mass=mass,
