@@ -104,7 +104,7 @@ def warm_numba_cache() -> None:
     if all(_newest(c / name) >= _newest(src, "*.py") for src, name in folders.items() for c in caches):
         return
     with tempfile.TemporaryDirectory(prefix="parmca-warm-") as out:
-        run_mpi(2, ["tests/numba_warm.py", out], timeout=900)
+        run_mpi(2, ["tests/numba_warm.py", out], timeout=1800)
     for name in folders.values():
         for dst in caches[:1] + caches[2:]:
             dst.mkdir(parents=True, exist_ok=True)
