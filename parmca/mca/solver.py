@@ -64,9 +64,9 @@ Code by job: :mod:`.records` (column layouts and records), :mod:`.migration`,
 :mod:`.neighbours` (search and pair lists), :mod:`.surface` (free-surface terms),
 :mod:`.loads` (sources, plane waves, prescribed velocities, absorbing damping),
 :mod:`.sampling` (receivers), :mod:`.kernels` (the numba kernels); this module holds
-the solver: its state, the phases and the fused step. It is longer than the others
-(~850 lines, a third of them docstrings) because it is one class whose state every
-method shares: the pair-list install after a search, the phases, the fused step, the
+the solver: its state, the phases and the fused step. Why one module: it is longer
+than the others (~850 lines, a third of them docstrings) because it is one class whose
+state every method shares: the pair-list install after a search, the phases, the fused step, the
 coupling interface, the diagnostics and the checkpoint state; what does not touch that
 state lives in the modules above.
 
