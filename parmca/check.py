@@ -8,7 +8,7 @@ from .model import HEX_ROW, region_dts, region_extents, substeps, time_step
 from .sources import dominant_frequency
 
 #: Measured memory per item, arrays of the solvers included (see BENCHMARKS.md).
-BYTES_PER_ZONE = 137
+BYTES_PER_ZONE = 145  # 137 + the stored 1 / m per node (8 B) of the grid kernels
 #: Extra per zone with ``grid.mass = "corrected"``: zone masses (8 B) and F/m per node (16 B).
 BYTES_PER_ZONE_CORRECTED = 24
 BYTES_PER_AUTOMATON = 600
