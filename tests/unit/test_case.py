@@ -178,3 +178,16 @@ def test_corrected_mass_refuses_sub_steps_at_a_matching_line():
 def test_corrected_mass_refuses_sub_steps_on_a_horizontal_line_too():
     msg = error_of(HORIZONTAL + ["mca.d=5", "grid.mass=corrected"])
     assert "grid.mass = 'corrected'" in msg and "2 sub-steps" in msg
+
+
+def test_small_strain_grid_is_refused_where_it_does_not_hold():
+    """``grid.kinematics = 'small'`` is elastic and assumes a small motion of the matching
+    line: a finite yield stress, or breakable automata next to the grid, are refused with
+    the keys named; a bad value lists the allowed ones."""
+    load_case("lamb-grid", ["grid.kinematics=small"])
+    msg = error_of(["grid.kinematics=small", "materials.rock.yield_stress=1e6"])
+    assert "grid.kinematics = 'small'" in msg and "materials.rock.yield_stress" in msg
+    msg = error_of(["grid.kinematics=small", "materials.rock.sigma_c=1e8", "materials.rock.sigma_t=1e7"],
+                   case="lamb-hybrid")
+    assert "grid.kinematics = 'large'" in msg and "breakable" in msg
+    assert "'large', 'small'" in error_of(["grid.kinematics=tiny"])
