@@ -27,6 +27,16 @@ redundant but bit-identical copy of its neighbour's work) from the ghost node co
 ``a - 1`` that :meth:`update_internal` receives; the ghost node column ``b`` is received
 too, for zone ``b - 1``.  Only node positions and velocities travel (one column each
 way per step), while the interior zones are updated.
+
+Why one module
+--------------
+This module is longer than the others (~800 lines, a third of them docstrings) because
+it is the one class :class:`GridSolver`, whose state all its methods share: set-up, the
+four phases and the fused steps (lumped and corrected mass, large and small strain),
+the sub-stepped edge at a matching line, diagnostics, sampling and the checkpoint
+state.  What does not touch that state is elsewhere: the kernels (:mod:`.kernels` and
+the modules it names), boundaries (:mod:`.boundaries`), load weights (:mod:`.sources`)
+and settings (:mod:`.spec`).
 """
 from __future__ import annotations
 

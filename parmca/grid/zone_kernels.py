@@ -1,0 +1,361 @@
+"""numba kernels of the grid's zones: strain rate, stress update (Lagrangian with the
+Jaumann rotation and radial return, or small strain), artificial viscosity and hourglass
+control, corner forces (array layout: :mod:`parmca.grid.kernels`).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .jit import OPTS
+
+# -- zone side -------------------------------------------------------------------------
+@njit(**OPTS)
+def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic):
+    """Stress update of zone column ``j`` from the node state at n+1/2 (velocity), n+1 (position).
+
+    Velocity gradient from the half-step geometry ``x - dt/2 v``; strain rate ``D``
+    and spin ``w = (dvx/dz - dvz/dx)/2``; Jaumann update of the deviator
+    ``S += dt (2 G D' + W S - S W)``; pressure from the volume change in rate form
+    ``P -= dt K div v`` (``P = -K ln(V/V0)``: computed from the velocities, it does not
+    suffer the round-off of areas of large coordinates); von Mises radial return
+    ``S *= Y / sqrt(3 J2)``; artificial viscosity ``q`` in compression;
+    Flanagan-Belytschko hourglass force from the n+1 geometry, viscous
+    ``-(kappa/4) rho c_p sqrt(A) q`` plus elastic ``Q_s += -dt K_hg q`` (``K_hg`` the
+    hourglass stiffness of the fully integrated bilinear element: without it the
+    element's bilinear, bending-like deformation has no stiffness and surface waves
+    run slow); the stress state is
+    multiplied by the Cerjan strip factor ``zcf * zrowfac[k]`` (exactly 1 outside the
+    strips).  Writes the state to ``Z[j, 0:4]`` and the corner forces to ``Z[j, 4:10]``.
+    ``plastic``: the column has a zone of finite ``Y`` (else the return, which would
+    give exactly 1, is skipped with its division and square root).
+    """
+    # material of the column into the contiguous scratch ``mcol`` (6, nz), so that the
+    # main loop has no indirect loads and vectorises
+    for k in range(nz):
+        m = zidx[j, k]
+        mcol[0, k] = mtab[m, 0]
+        mcol[1, k] = mtab[m, 1]
+        mcol[2, k] = mtab[m, 2]
+        mcol[3, k] = mtab[m, 3]
+        mcol[4, k] = mtab[m, 4]
+        mcol[5, k] = mtab[m, 5]
+    hdt = 0.5 * dt
+    # the loop twice, with and without the radial return: a flag inside the loop
+    # would be if-converted by the vectoriser (both sides computed), and the body as
+    # an inlined function does not vectorise at all
+    if plastic:
+        for k in range(nz):
+            x0 = P[j, 0, k]
+            z0 = P[j, 1, k]
+            u0 = P[j, 2, k]
+            w0 = P[j, 3, k]
+            x1 = P[j + 1, 0, k]
+            z1 = P[j + 1, 1, k]
+            u1 = P[j + 1, 2, k]
+            w1 = P[j + 1, 3, k]
+            x2 = P[j + 1, 0, k + 1]
+            z2 = P[j + 1, 1, k + 1]
+            u2 = P[j + 1, 2, k + 1]
+            w2 = P[j + 1, 3, k + 1]
+            x3 = P[j, 0, k + 1]
+            z3 = P[j, 1, k + 1]
+            u3 = P[j, 2, k + 1]
+            w3 = P[j, 3, k + 1]
+            du02 = u0 - u2
+            du13 = u1 - u3
+            dw02 = w0 - w2
+            dw13 = w1 - w3
+            # half-step geometry
+            hx02 = (x0 - hdt * u0) - (x2 - hdt * u2)
+            hx13 = (x1 - hdt * u1) - (x3 - hdt * u3)
+            hz02 = (z0 - hdt * w0) - (z2 - hdt * w2)
+            hz13 = (z1 - hdt * w1) - (z3 - hdt * w3)
+            bx0 = 0.5 * hz13
+            bx1 = -0.5 * hz02
+            bz0 = -0.5 * hx13
+            bz1 = 0.5 * hx02
+            ah = bx0 * hx02 + bx1 * hx13
+            iah = 1.0 / ah
+            lxx = (bx0 * du02 + bx1 * du13) * iah
+            lxz = (bz0 * du02 + bz1 * du13) * iah
+            lzx = (bx0 * dw02 + bx1 * dw13) * iah
+            lzz = (bz0 * dw02 + bz1 * dw13) * iah
+            div = lxx + lzz
+            third = div * (1.0 / 3.0)
+            dxz = 0.5 * (lxz + lzx)
+            spin = 0.5 * (lxz - lzx)
+            kb = mcol[0, k]
+            g2 = 2.0 * mcol[1, k]
+            ys = mcol[2, k]
+            rho0 = mcol[3, k]
+            cp = mcol[4, k]
+            sxx = Z[j, 0, k]
+            szz = Z[j, 1, k]
+            sxz = Z[j, 2, k]
+            pn = Z[j, 3, k] - dt * (kb * div)
+            nxx = sxx + dt * (g2 * (lxx - third) + 2.0 * spin * sxz)
+            nzz = szz + dt * (g2 * (lzz - third) - 2.0 * spin * sxz)
+            nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
+            nyy = -(nxx + nzz)
+            j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
+            # radial return, branch-free: r = 1 exactly inside the yield surface
+            # (and for Y = inf), so elastic zones are untouched
+            r = min(1.0, ys / np.sqrt(1.5 * j2x2))
+            g = zcf * zrowfac[k]
+            r = r * g
+            nxx *= r
+            nzz *= r
+            nxz *= r
+            pn *= g
+            Z[j, 0, k] = nxx
+            Z[j, 1, k] = nzz
+            Z[j, 2, k] = nxz
+            Z[j, 3, k] = pn
+            # geometry at n+1
+            ex02 = x0 - x2
+            ex13 = x1 - x3
+            ez02 = z0 - z2
+            ez13 = z1 - z3
+            cx0 = 0.5 * ez13
+            cx1 = -0.5 * ez02
+            cz0 = -0.5 * ex13
+            cz1 = 0.5 * ex02
+            a1 = cx0 * ex02 + cx1 * ex13
+            ia1 = 1.0 / a1
+            sa1 = np.sqrt(a1)
+            # artificial viscosity, compression only (adds exactly 0 when off)
+            comp = max(-div, 0.0)
+            rho = rho0 * v0 * ia1
+            pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
+            # Flanagan-Belytschko hourglass
+            hx = (x0 - x1 + x2 - x3) * ia1
+            hz = (z0 - z1 + z2 - z3) * ia1
+            qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
+            qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
+            coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
+            # elastic part, Q_s += -dt K_hg q (exactly 0 when K_hg = 0), Cerjan-damped
+            khg = dt * mcol[5, k]
+            qsx = (Z[j, 10, k] - khg * qx) * g
+            qsz = (Z[j, 11, k] - khg * qz) * g
+            Z[j, 10, k] = qsx
+            Z[j, 11, k] = qsz
+            qhx = coef * qx + qsx
+            qhz = coef * qz + qsz
+            txx = (nxx - pq) + qhx * hx
+            txz = nxz + qhx * hz
+            tzx = nxz + qhz * hx
+            tzz = (nzz - pq) + qhz * hz
+            # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
+            Z[j, 4, k] = qhx - (txx * cx0 + txz * cz0)
+            Z[j, 5, k] = qhz - (tzx * cx0 + tzz * cz0)
+            Z[j, 6, k] = -(txx * cx1 + txz * cz1) - qhx
+            Z[j, 7, k] = -(tzx * cx1 + tzz * cz1) - qhz
+            Z[j, 8, k] = 2.0 * qhx
+            Z[j, 9, k] = 2.0 * qhz
+    else:
+        for k in range(nz):
+            x0 = P[j, 0, k]
+            z0 = P[j, 1, k]
+            u0 = P[j, 2, k]
+            w0 = P[j, 3, k]
+            x1 = P[j + 1, 0, k]
+            z1 = P[j + 1, 1, k]
+            u1 = P[j + 1, 2, k]
+            w1 = P[j + 1, 3, k]
+            x2 = P[j + 1, 0, k + 1]
+            z2 = P[j + 1, 1, k + 1]
+            u2 = P[j + 1, 2, k + 1]
+            w2 = P[j + 1, 3, k + 1]
+            x3 = P[j, 0, k + 1]
+            z3 = P[j, 1, k + 1]
+            u3 = P[j, 2, k + 1]
+            w3 = P[j, 3, k + 1]
+            du02 = u0 - u2
+            du13 = u1 - u3
+            dw02 = w0 - w2
+            dw13 = w1 - w3
+            # half-step geometry
+            hx02 = (x0 - hdt * u0) - (x2 - hdt * u2)
+            hx13 = (x1 - hdt * u1) - (x3 - hdt * u3)
+            hz02 = (z0 - hdt * w0) - (z2 - hdt * w2)
+            hz13 = (z1 - hdt * w1) - (z3 - hdt * w3)
+            bx0 = 0.5 * hz13
+            bx1 = -0.5 * hz02
+            bz0 = -0.5 * hx13
+            bz1 = 0.5 * hx02
+            ah = bx0 * hx02 + bx1 * hx13
+            iah = 1.0 / ah
+            lxx = (bx0 * du02 + bx1 * du13) * iah
+            lxz = (bz0 * du02 + bz1 * du13) * iah
+            lzx = (bx0 * dw02 + bx1 * dw13) * iah
+            lzz = (bz0 * dw02 + bz1 * dw13) * iah
+            div = lxx + lzz
+            third = div * (1.0 / 3.0)
+            dxz = 0.5 * (lxz + lzx)
+            spin = 0.5 * (lxz - lzx)
+            kb = mcol[0, k]
+            g2 = 2.0 * mcol[1, k]
+            ys = mcol[2, k]
+            rho0 = mcol[3, k]
+            cp = mcol[4, k]
+            sxx = Z[j, 0, k]
+            szz = Z[j, 1, k]
+            sxz = Z[j, 2, k]
+            pn = Z[j, 3, k] - dt * (kb * div)
+            nxx = sxx + dt * (g2 * (lxx - third) + 2.0 * spin * sxz)
+            nzz = szz + dt * (g2 * (lzz - third) - 2.0 * spin * sxz)
+            nxz = sxz + dt * (g2 * dxz + spin * (szz - sxx))
+            nyy = -(nxx + nzz)
+            j2x2 = nxx * nxx + nzz * nzz + nyy * nyy + 2.0 * nxz * nxz
+            # elastic column: the return would give r = 1 exactly (Y = inf)
+            r = 1.0
+            g = zcf * zrowfac[k]
+            r = r * g
+            nxx *= r
+            nzz *= r
+            nxz *= r
+            pn *= g
+            Z[j, 0, k] = nxx
+            Z[j, 1, k] = nzz
+            Z[j, 2, k] = nxz
+            Z[j, 3, k] = pn
+            # geometry at n+1
+            ex02 = x0 - x2
+            ex13 = x1 - x3
+            ez02 = z0 - z2
+            ez13 = z1 - z3
+            cx0 = 0.5 * ez13
+            cx1 = -0.5 * ez02
+            cz0 = -0.5 * ex13
+            cz1 = 0.5 * ex02
+            a1 = cx0 * ex02 + cx1 * ex13
+            ia1 = 1.0 / a1
+            sa1 = np.sqrt(a1)
+            # artificial viscosity, compression only (adds exactly 0 when off)
+            comp = max(-div, 0.0)
+            rho = rho0 * v0 * ia1
+            pq = pn + rho * (c0sq * a1 * comp * comp + c1 * cp * sa1 * comp)
+            # Flanagan-Belytschko hourglass
+            hx = (x0 - x1 + x2 - x3) * ia1
+            hz = (z0 - z1 + z2 - z3) * ia1
+            qx = (u0 - u1 + u2 - u3) - hx * (cx0 * du02 + cx1 * du13) - hz * (cz0 * du02 + cz1 * du13)
+            qz = (w0 - w1 + w2 - w3) - hx * (cx0 * dw02 + cx1 * dw13) - hz * (cz0 * dw02 + cz1 * dw13)
+            coef = -kappa4 * rho * cp * sa1  # rho sqrt(A) = rho0 V0 / sqrt(A)
+            # elastic part, Q_s += -dt K_hg q (exactly 0 when K_hg = 0), Cerjan-damped
+            khg = dt * mcol[5, k]
+            qsx = (Z[j, 10, k] - khg * qx) * g
+            qsz = (Z[j, 11, k] - khg * qz) * g
+            Z[j, 10, k] = qsx
+            Z[j, 11, k] = qsz
+            qhx = coef * qx + qsx
+            qhz = coef * qz + qsz
+            txx = (nxx - pq) + qhx * hx
+            txz = nxz + qhx * hz
+            tzx = nxz + qhz * hx
+            tzz = (nzz - pq) + qhz * hz
+            # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
+            Z[j, 4, k] = qhx - (txx * cx0 + txz * cz0)
+            Z[j, 5, k] = qhz - (tzx * cx0 + tzz * cz0)
+            Z[j, 6, k] = -(txx * cx1 + txz * cz1) - qhx
+            Z[j, 7, k] = -(tzx * cx1 + tzz * cz1) - qhz
+            Z[j, 8, k] = 2.0 * qhx
+            Z[j, 9, k] = 2.0 * qhz
+
+
+@njit(**OPTS)
+def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac):
+    """Small-strain stress update of zone column ``j`` from the node velocities at n+1/2.
+
+    The geometry is the initial mesh of square zones of side ``h``: no half-step or
+    new geometry, no Jaumann rotation, no radial return (the path is elastic, see
+    :class:`.GridSpec`).  The Wilkins gradient operator of the square is ``b_0 =
+    (-h/2, -h/2)``, ``b_1 = (h/2, -h/2)`` over the area ``h^2``, so ``L = (1 / 2h)
+    (...)`` with ``ih2 = 1 / (2 h)``, and the corner forces are ``f = -T b`` with
+    ``hh = h / 2``; the hourglass shape vector ``h = (Gamma . x) / A`` is 0 and the
+    density the initial one.  ``stab`` (nmat, 6) holds per material the constants ``(K,
+    2 G, rho0 c0^2 h^2, rho0 c1 c_p h, -(kappa/4) rho0 c_p h, K_hg)``, so the update
+    has no division and no square root.  To first order in the strains this is the
+    update of :func:`_zone_column` on the same mesh (tests/physics/test_grid_smallstrain.py).
+    """
+    for k in range(nz):
+        m = zidx[j, k]
+        mcol[0, k] = stab[m, 0]
+        mcol[1, k] = stab[m, 1]
+        mcol[2, k] = stab[m, 2]
+        mcol[3, k] = stab[m, 3]
+        mcol[4, k] = stab[m, 4]
+        mcol[5, k] = stab[m, 5]
+    for k in range(nz):
+        u0 = P[j, 2, k]
+        w0 = P[j, 3, k]
+        u1 = P[j + 1, 2, k]
+        w1 = P[j + 1, 3, k]
+        u2 = P[j + 1, 2, k + 1]
+        w2 = P[j + 1, 3, k + 1]
+        u3 = P[j, 2, k + 1]
+        w3 = P[j, 3, k + 1]
+        du02 = u0 - u2
+        du13 = u1 - u3
+        dw02 = w0 - w2
+        dw13 = w1 - w3
+        lxx = ih2 * (du13 - du02)
+        lxz = -ih2 * (du02 + du13)
+        lzx = ih2 * (dw13 - dw02)
+        lzz = -ih2 * (dw02 + dw13)
+        div = lxx + lzz
+        third = div * (1.0 / 3.0)
+        dxz = 0.5 * (lxz + lzx)
+        kb = mcol[0, k]
+        g2 = mcol[1, k]
+        g = zcf * zrowfac[k]
+        pn = (Z[j, 3, k] - dt * (kb * div)) * g
+        nxx = (Z[j, 0, k] + dt * (g2 * (lxx - third))) * g
+        nzz = (Z[j, 1, k] + dt * (g2 * (lzz - third))) * g
+        nxz = (Z[j, 2, k] + dt * (g2 * dxz)) * g
+        Z[j, 0, k] = nxx
+        Z[j, 1, k] = nzz
+        Z[j, 2, k] = nxz
+        Z[j, 3, k] = pn
+        # artificial viscosity, compression only (adds exactly 0 when off)
+        comp = max(-div, 0.0)
+        pq = pn + comp * (mcol[2, k] * comp + mcol[3, k])
+        # Flanagan-Belytschko hourglass: h = 0 on the square, so q is the hourglass velocity
+        qx = (u0 - u1) + (u2 - u3)
+        qz = (w0 - w1) + (w2 - w3)
+        khg = dt * mcol[5, k]
+        qsx = (Z[j, 10, k] - khg * qx) * g
+        qsz = (Z[j, 11, k] - khg * qz) * g
+        Z[j, 10, k] = qsx
+        Z[j, 11, k] = qsz
+        qhx = mcol[4, k] * qx + qsx
+        qhz = mcol[4, k] * qz + qsz
+        txx = nxx - pq
+        tzz = nzz - pq
+        # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
+        Z[j, 4, k] = qhx + hh * (txx + nxz)
+        Z[j, 5, k] = qhz + hh * (nxz + tzz)
+        Z[j, 6, k] = hh * (nxz - txx) - qhx
+        Z[j, 7, k] = hh * (tzz - nxz) - qhz
+        Z[j, 8, k] = 2.0 * qhx
+        Z[j, 9, k] = 2.0 * qhz
+
+
+@njit(**OPTS, inline="always")
+def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac, plastic):
+    """:func:`_zone_column_small` if ``small``, else :func:`_zone_column`."""
+    if small:
+        _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac)
+    else:
+        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic)
+
+
+@njit(**OPTS)
+def zone_pass(P, Z, zidx, mtab, stab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac,
+              zrowfac, zplastic):
+    """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`, and
+    :func:`_zone_column_small` if ``small``; a band of rows is updated by passing views
+    of the arrays that start at its first row)."""
+    for j in range(j0, j1):
+        _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+                  zrowfac, zplastic[j])
