@@ -1,0 +1,155 @@
+"""Bloch-wave analysis of the MCA packings (parmca/mca/dispersion.py, docs/mca-dispersion.md).
+
+Reference: the continuum speeds ``c_p``, ``c_s`` and the Rayleigh speed
+:func:`parmca.reference.rayleigh_speed`. Method: the couplings are read off the solver's
+own force evaluation (one degree of freedom moved on a patch), the plane-wave and
+Rayleigh frequencies are the eigenvalues of their Bloch sums, leapfrog maps them to the
+discrete ones. Checked against plane waves measured in the solver
+(tests/physics/test_mca_waves.py): the predicted phase errors agree with the measured
+ones to 1e-6 (a hundredth of the errors themselves), so the analysis is the scheme's.
+
+What it establishes (numbers at 20 automata per wavelength, courant 0.8):
+
+* lumped mass (the code today): the phase errors of P, S and Rayleigh waves are of
+  second order in d on both packings (log2 of the ratio 10 -> 20 -> 40 automata per
+  wavelength within 0.1 of 2);
+* the mass Laplacian blend ``alpha`` of the linked pairs (the analysis' candidate
+  correction) has one value per packing and Poisson ratio that removes the Rayleigh
+  wave's (k d)^2 error: its phase error then falls at fourth order (ratio > 2^3.5);
+* on the square packing at nu = 1/4, the normal-only blend alpha_n = 1 removes the
+  (k d)^2 error of BOTH body waves in every direction (semi-discrete); at nu = 0.3 it
+  does not for P (the many-body term's share), which no pair-normal blend can fix;
+* the blend leaves the stable step unchanged as long as the rotational optical mode
+  stays the fastest: the translational maximum grows by ``(1 + 4 alpha/3)`` on the
+  square, less on the hexagonal packing.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from parmca.mca import dispersion as Dp
+
+VS = 1000.0
+NUS = {0.25: math.sqrt(3.0), 0.3: math.sqrt(3.5)}
+
+
+@pytest.fixture(scope="module")
+def blocks():
+    cache = {}
+
+    def get(packing, nu=0.25, courant=0.8):
+        key = (packing, nu, courant)
+        if key not in cache:
+            cache[key] = Dp.coupling_blocks(packing, VS * NUS[nu], VS, courant=courant)
+        return cache[key]
+    return get
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_couplings_are_conservative_and_translation_free(blocks, packing):
+    cb = blocks(packing)
+    bb = {(round(dx, 6), round(dz, 6)): B for dx, dz, B in cb.bulk}
+    scale = max(np.abs(B).max() for B in bb.values())
+    # K symmetric and translation-invariant: the block of -r is the transpose of that of r
+    for (dx, dz), B in bb.items():
+        assert np.abs(bb[(round(-dx, 6), round(-dz, 6))] - B.T).max() < 1e-7 * scale
+    # a rigid translation is force free, a rigid rotation (u = w x r, phi = w) too
+    assert np.abs(sum(B[:, :2] for B in bb.values())).max() < 1e-7 * scale
+    rot = sum(B @ np.array([-dz, dx, 1.0]) for (dx, dz), B in bb.items())
+    reach = max(math.hypot(dx, dz) for dx, dz in bb)  # the terms are up to scale * reach
+    assert np.abs(rot).max() < 1e-7 * scale * reach
+    # the reach of the many-body term: the fourth row below the surface is bulk already
+    s3 = {(round(dx, 6), round(dz, 6)): B for dx, dz, dr, B in cb.surface[3]}
+    assert set(s3) == set(bb)
+    assert max(np.abs(s3[k] - bb[k]).max() for k in bb) < 1e-7 * scale
+    # and the top row is not (missing slots, surface correction)
+    assert len(cb.surface[0]) < len(cb.bulk)
+
+
+@pytest.mark.parametrize("packing,mode,angle", [("square", "P", 0), ("square", "S", 45), ("hex", "S", 30)])
+def test_analysis_predicts_the_measured_plane_wave(blocks, packing, mode, angle):
+    from tests.physics.test_mca_waves import PPW, VP as VPW, VS as VSW, measured_speed
+    assert VSW == VS and VPW == pytest.approx(VS * NUS[0.25], rel=1e-15)
+    c, resid = measured_speed(packing, mode, angle)
+    assert resid < 0.02
+    err = Dp.body_phase_errors(blocks(packing, 0.25, 0.9), PPW, angle)
+    pred = err[1] if mode == "P" else err[0]
+    meas = c / (VPW if mode == "P" else VSW) - 1.0
+    print(f"{packing} {mode} {angle} deg: measured {100 * meas:+.5f}%, predicted {100 * pred:+.5f}%")
+    # the errors are 0.1-0.7%: agreement to 2e-5 is a thirtieth of the smallest
+    assert abs(meas - pred) < 2e-5
+
+
+def _order(e):
+    return np.log2(np.abs(np.asarray(e[:-1]) / np.asarray(e[1:])))
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("nu", [0.25, 0.3])
+def test_lumped_mass_is_second_order(blocks, packing, nu):
+    cb = blocks(packing, nu)
+    ppws = (10, 20, 40)
+    ray = [Dp.rayleigh_phase_error(cb, n) for n in ppws]
+    print(f"{packing} nu {nu}: Rayleigh {[f'{100 * e:+.4f}%' for e in ray]}")
+    assert all(e < 0 for e in ray)  # late: the issue's lag
+    assert np.all(np.abs(_order(ray) - 2.0) < 0.1)
+    for angle in (0, 30, 45):
+        s, p = zip(*[Dp.body_phase_errors(cb, n, angle) for n in ppws])
+        print(f"   {angle} deg: S {[f'{100 * e:+.4f}%' for e in s]}, P {[f'{100 * e:+.4f}%' for e in p]}")
+        assert all(e < 0 for e in p)
+        assert np.all(np.abs(_order(p) - 2.0) < 0.1)
+        assert np.all(np.abs(_order(s) - 2.0) < 0.1)
+
+
+@pytest.mark.parametrize("packing,nu,lo,hi", [("square", 0.25, 0.35, 0.40), ("square", 0.3, 0.33, 0.38),
+                                              ("hex", 0.25, 0.53, 0.58), ("hex", 0.3, 0.50, 0.55)])
+def test_rayleigh_blend_gives_fourth_order(blocks, packing, nu, lo, hi):
+    cb = blocks(packing, nu)
+    alpha = brentq(lambda a: Dp.rayleigh_phase_error(cb, 40, a), 0.0, 1.5, xtol=1e-5)
+    print(f"{packing} nu {nu}: Rayleigh blend {alpha:.4f}")
+    assert lo < alpha < hi
+    e = [Dp.rayleigh_phase_error(cb, n, alpha) for n in (10, 20)]
+    e0 = [Dp.rayleigh_phase_error(cb, n) for n in (10, 20)]
+    print(f"   phase error 10, 20 per wavelength: lumped {e0}, blend {e}")
+    assert np.log2(e[0] / e[1]) > 3.5
+    assert abs(e[1]) < 0.05 * abs(e0[1])
+
+
+def test_square_normal_blend_removes_both_body_wave_errors_at_quarter_poisson(blocks):
+    cb = blocks("square", 0.25)
+    for angle in (0, 30, 45):
+        s, p = zip(*[Dp.body_phase_errors(cb, n, angle, (1.0, 0.0), time=False) for n in (10, 20, 40)])
+        print(f"{angle} deg, alpha_n 1: S {s}, P {p}")
+        assert np.all(_order(p) > 3.5)
+        if angle:  # along the axes the S wave has no (k d)^2 error to start with
+            assert np.all(_order(s) > 3.5)
+    # at nu = 0.3 the many-body term adds a P error the pair-normal blend does not see
+    p = [Dp.body_phase_errors(blocks("square", 0.3), n, 0, (1.0, 0.0), time=False)[1] for n in (10, 20, 40)]
+    assert abs(_order(p)[-1] - 2.0) < 0.2  # 20 -> 40 per wavelength (10 -> 20: 2.3, the k^4 term)
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_blend_and_the_stable_step(blocks, packing):
+    cb = blocks(packing)
+    th = np.linspace(-math.pi, math.pi, 25)
+
+    def maxima(alpha):
+        w = np.array([Dp.bulk_omegas(cb, a, b, alpha, time=False) for a in th for b in th])
+        return w[:, 1].max(), w[:, 2].max()
+    t0, r0 = maxima(0.0)
+    # the rotational optical mode (all automata spinning alike) sets the step today
+    rot = {"square": 24.0, "hex": 28.8}[packing]
+    assert (r0 / VS) ** 2 == pytest.approx(rot, rel=1e-6)
+    for alpha in (0.375, 1.0):
+        t1, r1 = maxima(alpha)
+        ratio = (t1 / t0) ** 2
+        if packing == "square":  # both maxima at the zone corner, where B = 4/3
+            assert ratio == pytest.approx(1.0 + 4.0 * alpha / 3.0, rel=1e-6)
+        else:
+            assert 1.0 < ratio < 1.0 + 4.0 * alpha / 3.0
+        # the bound omega^2 <= max(rotational, (1 + 4 alpha/3) translational)
+        assert r1 ** 2 <= max(r0 ** 2, (1.0 + 4.0 * alpha / 3.0) * t0 ** 2) * (1 + 1e-9)
+    # at the Rayleigh blends (square 0.35-0.375, hex 0.52-0.55) the step is unchanged
+    assert maxima(0.375 if packing == "square" else 0.55)[1] == pytest.approx(r0, rel=1e-9)
