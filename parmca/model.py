@@ -81,8 +81,16 @@ def region_dts(case) -> dict:
     if "grid" in case.medium.regions:
         out["grid"] = case.grid.courant * case.grid.dx / vp.max()
     if "mca" in case.medium.regions:
-        out["mca"] = rule_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant)
+        out["mca"] = rule_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant, mca_blend(case))
     return out
+
+
+def mca_blend(case) -> float:
+    """The automata's mass blend in effect (0: lumped; ``mca.mass_blend = 0``: the packing's default)."""
+    from .mca.inertia import DEFAULT_MASS_BLEND
+    if case.mca.mass != "corrected":
+        return 0.0
+    return case.mca.mass_blend or DEFAULT_MASS_BLEND[case.mca.packing]
 
 
 def substeps(case) -> int:
@@ -325,7 +333,8 @@ class Model:
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
                        sigma_t=material("sigma_t"), friction=material("friction"),
                        boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width,
-                       surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"))
+                       surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"),
+                       mass=c.mca.mass, mass_blend=c.mca.mass_blend or None)
         def plane_wave(s):
             return PlaneWave(side=s.side, component="normal" if s.component == "normal" else "shear",
                              magnitude=s.magnitude, stf=time_function(s))

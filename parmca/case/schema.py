@@ -178,6 +178,11 @@ class MCASettings:
     surface_correction: bool = setting(True, doc="free-surface correction of the automata with missing lattice "
                                        "slots (exact for uniform traction-free states; makes the Rayleigh wave's "
                                        "phase error second order in d); false: the plain MCA pair sums")
+    mass: str = setting("lumped", doc="translational inertia of the automata: 'lumped' (m = rho A) or 'corrected' "
+                        "(dispersion-corrected inverse mass over the linked pairs, Rayleigh phase error of 4th order "
+                        "in d at the packing's blend; docs/mca-dispersion.md)", choices=("lumped", "corrected"))
+    mass_blend: float = setting(0.0, doc="blend alpha of mass = 'corrected' (dimensionless); 0: the packing's "
+                                "Rayleigh blend (square 0.36, hex 0.535)", ge=0.0, le=1.0)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ Method
    the top (the surface rows' own couplings) and fixed far below; its lowest mode is
    the Rayleigh wave.
 4. Time: leapfrog maps the semi-discrete ``omega`` to ``(2/dt) asin(omega dt/2)``
-   (:func:`leapfrog`), ``dt`` the solver's step (:func:`parmca.mca.solver.rule_dt`).
+   (:func:`leapfrog`), ``dt`` the solver's step (:func:`parmca.mca.solver.rule_dt`,
+   with the blend: :func:`step_for`).
 
 Inverse mass
 ------------
@@ -205,6 +206,15 @@ def _sqrtm(w):
     return vec @ np.diag(np.sqrt(lam)) @ vec.conj().T
 
 
+def step_for(cb: CouplingBlocks, blend) -> float:
+    """The solver's step for ``blend`` (:func:`parmca.mca.solver.rule_dt`, which knows
+    the corrected mass's rule); a pair ``(alpha_n, alpha_t)`` (analysis only, no solver
+    option) takes the lumped step."""
+    if np.ndim(blend) == 0 and blend:
+        return rule_dt(cb.packing, 1.0, cb.vp, cb.vs, cb.courant, float(blend))
+    return cb.dt
+
+
 def leapfrog(omega, dt):
     """Frequency of leapfrog for a semi-discrete mode of frequency ``omega`` (NaN above 2/dt)."""
     x = np.asarray(omega, float) * dt / 2.0
@@ -228,7 +238,7 @@ def bulk_mode(cb: CouplingBlocks, kx: float, kz: float, blend=0.0, time: bool = 
     sq = _sqrtm(_bulk_inverse_mass(cb, kx, kz, blend))
     lam, vec = np.linalg.eigh(sq @ bulk_matrix(cb, kx, kz) @ sq)
     om = np.sqrt(np.maximum(lam, 0.0))
-    return (leapfrog(om, cb.dt) if time else om), sq @ vec
+    return (leapfrog(om, step_for(cb, blend)) if time else om), sq @ vec
 
 
 def bulk_omegas(cb: CouplingBlocks, kx: float, kz: float, blend=0.0, time: bool = True):
@@ -294,7 +304,7 @@ def rayleigh_omega(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelength
                     winv[3 * r:3 * r + 2, 3 * rr:3 * rr + 2] -= P * np.exp(1j * kx * nv[0])
     sq = _sqrtm(winv)
     om = math.sqrt(max(np.linalg.eigvalsh(sq @ S @ sq)[0], 0.0))
-    return float(leapfrog(om, cb.dt)) if time else om
+    return float(leapfrog(om, step_for(cb, blend))) if time else om
 
 
 def rayleigh_phase_error(cb: CouplingBlocks, ppw: float, blend: float = 0.0, time: bool = True, **kw) -> float:

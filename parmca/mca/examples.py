@@ -14,21 +14,25 @@ RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)
 
 
-def elastic_wave_case(comm=MPI.COMM_SELF, packing="hex", ncols=48, nrows_depth=24.0, d=1.0):
-    """A block with a Ricker line load on the top surface (elastic, free boundaries)."""
-    spec = MCASpec(packing=packing, d=d, x0=0.0, x1=ncols * d, z0=-nrows_depth * d, z1=0.0, rho=RHO, vp=VP, vs=VS)
+def elastic_wave_case(comm=MPI.COMM_SELF, packing="hex", ncols=48, nrows_depth=24.0, d=1.0, mass="lumped"):
+    """A block with a Ricker line load on the top surface (elastic, free boundaries);
+    ``mass``: :attr:`MCASpec.mass`."""
+    spec = MCASpec(packing=packing, d=d, x0=0.0, x1=ncols * d, z0=-nrows_depth * d, z1=0.0, rho=RHO, vp=VP, vs=VS,
+                   mass=mass)
     f0 = VS / (12 * d)
     src = Force(x=spec.x0 + (ncols // 3 + 0.25) * d, z=0.0, width=3 * d, direction=(0.3, -1.0), magnitude=1e6,
                 stf=RickerSource(f0=f0, t0=1.2 / f0))
     return make_solver(spec, comm, forces=(src,))
 
 
-def notched_plate_case(comm=MPI.COMM_SELF, packing="hex", ncols=40, height=20.0, d=1.0, drift=5.0, pull=0.06):
+def notched_plate_case(comm=MPI.COMM_SELF, packing="hex", ncols=40, height=20.0, d=1.0, drift=5.0, pull=0.06,
+                       mass="lumped"):
     """A plate pulled apart in x by grips on its left and right columns, drifting to +x.
 
     A notch of very weak automata at the bottom of the middle column starts a crack
     that runs up to the top. The whole plate moves at ``drift`` m/s (so automata
-    migrate between strips); the grips move at ``drift -+ pull * ramp(t)``.
+    migrate between strips); the grips move at ``drift -+ pull * ramp(t)``. ``mass``:
+    :attr:`MCASpec.mass`.
     """
     xc = 0.5 * ncols * d
     sigma_t = 1e-3 * 2 * RHO * VS ** 2 * 1.25
@@ -38,7 +42,7 @@ def notched_plate_case(comm=MPI.COMM_SELF, packing="hex", ncols=40, height=20.0,
         return np.where(notch, 1e-3 * sigma_t, sigma_t)
 
     spec = MCASpec(packing=packing, d=d, x0=0.0, x1=ncols * d, z0=-height * d, z1=0.0, rho=RHO, vp=VP, vs=VS,
-                   sigma_t=weak, sigma_c=lambda x, z: 10.0 * weak(x, z), friction=0.5)
+                   sigma_t=weak, sigma_c=lambda x, z: 10.0 * weak(x, z), friction=0.5, mass=mass)
     s = make_solver(spec, comm)
     s.track_energy = False
     s.velocity[:, 0] = drift

@@ -72,6 +72,8 @@ import numpy as np
 from mpi4py import MPI
 
 from . import kernels as K
+from . import inertia as I
+from .inertia import laplacian_scale
 from .ghosts import GhostPlan
 from .packing import centres, geometry, interpolation_stencil
 from .surface import membrane_factor, membrane_pairs, slot_index, surface_terms
@@ -94,13 +96,29 @@ def _exchange(comm, left, right, to_left, to_right):
 DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.0)}
 #: safety factor on omega_max^2 for the coupling of rotational and translational modes
 DT_SAFETY = 1.1
+#: C_s of the corrected mass's rule: the translational maximum's shear bound
+#: ``omega^2 d^2 / vs^2`` (16 square, at the zone corner; 11.9 hex), see
+#: docs/mca-dispersion.md
+DT_RULE_SHEAR = {"square": 16.0, "hex": 12.0}
 
 
-def rule_dt(packing: str, d: float, vp, vs, courant: float) -> float:
+def rule_dt(packing: str, d: float, vp, vs, courant: float, blend: float = 0.0) -> float:
     """Stable step ``courant * 2 / omega_max`` of :meth:`MCASolver.stable_dt` for speeds
-    ``vp``, ``vs`` (scalars or arrays), without building a solver (``parmca check``)."""
+    ``vp``, ``vs`` (scalars or arrays), without building a solver (``parmca check``).
+
+    With the corrected mass of blend ``alpha > 0`` (:mod:`.inertia`) the translational
+    maximum grows by at most ``1 + 4 alpha/3`` (the largest symbol of the mass
+    Laplacian): ``omega_max^2 = 1.1 max(C_r vs^2, (1 + 4 alpha/3) max(C_t vp^2, C_s vs^2))
+    / d^2``; the rotational mode is unchanged (rotations keep their lumped inertia).
+    """
     cr, ct = DT_RULE[packing]
-    w2 = DT_SAFETY * np.maximum(cr * np.asarray(vs, float) ** 2, ct * np.asarray(vp, float) ** 2) / d ** 2
+    vs = np.asarray(vs, float)
+    vp = np.asarray(vp, float)
+    if blend:
+        tr = (1.0 + 4.0 * blend / 3.0) * np.maximum(ct * vp ** 2, DT_RULE_SHEAR[packing] * vs ** 2)
+        w2 = DT_SAFETY * np.maximum(cr * vs ** 2, tr) / d ** 2
+    else:
+        w2 = DT_SAFETY * np.maximum(cr * vs ** 2, ct * vp ** 2) / d ** 2
     return float(courant * 2.0 / np.sqrt(np.max(w2)))
 
 
@@ -150,6 +168,11 @@ class MCASolver:
         #: (gid, slot) of the lattice slots a coupling fills (see register_interface_slots)
         self._interface_slots = set()
         self._groups = [None, ((0.0, 0.0), None)]  # group 1 = held (fixed)
+        # dispersion-corrected mass (.inertia): alpha, alpha / c_L, and v(n-1/2) of the
+        # current step (owned and ghosts) for its kinetic energy
+        self._blend = spec.blend
+        self._mcoef = self._blend * laplacian_scale(spec.packing)
+        self._vprev = None
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
                                       strip.start, strip.stop)
@@ -709,7 +732,7 @@ class MCASolver:
             m = self._mat[:self.n_own]
             vp = np.sqrt((m[:, 1] + 4.0 / 3.0 * m[:, 0]) / m[:, 7])
             vs = np.sqrt(m[:, 0] / m[:, 7])
-            dt = rule_dt(self.spec.packing, self.d, vp, vs, courant)
+            dt = rule_dt(self.spec.packing, self.d, vp, vs, courant, self._blend)
         else:
             dt = math.inf
         return self.comm.allreduce(dt, op=MPI.MIN) if self.comm.Get_size() > 1 else dt
@@ -749,10 +772,30 @@ class MCASolver:
                 self._e_el += self._membrane_energy()
 
     def advance_velocity(self, dt):
-        """v(n-1/2) -> v(n+1/2) from ``force + extra_force`` (damping, prescribed groups)."""
+        """v(n-1/2) -> v(n+1/2) from ``force + extra_force`` (damping, prescribed groups).
+
+        With the corrected mass the force is ``m W (force + extra)`` of :mod:`.inertia`
+        (collective: the ghosts' accelerations are exchanged).
+        """
         gv = self._group_velocities(self._t + 0.5 * dt)
-        self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, self.force, self.torque, self._extra,
+        force, extra = self.force, self._extra
+        if self._blend:
+            force, extra = self._corrected_force(dt, gv)
+        self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, force, self.torque, extra,
                                                     self._mass, self._inertia, self._eta, self._group, gv)
+
+    def _corrected_force(self, dt, gv):
+        """``F + alpha sum_linked mu (a0_i - a0_j)`` of the owned automata and a zero
+        extra force (it is included); keeps v(n-1/2) for the kinetic energy."""
+        n = self.n_own
+        a0 = np.zeros((self.n_tot, 2))
+        I.accelerations(n, dt, self.force, self._extra, self._mass, self._kin, self._group, gv, a0)
+        self._plan.exchange(a0)
+        out = np.empty((n, 2))
+        I.corrected_forces(n, self._ptr, self._ent, self._pa, self._pb, self._pstate, self._mat, self.geo.area, a0,
+                           self._mcoef, self.force, self._extra, out)
+        self._vprev = self._kin[:, 2:4].copy()
+        return out, np.zeros((n, 2))
 
     def advance_position(self, dt):
         """x(n) -> x(n+1), theta(n) -> theta(n+1)."""
@@ -767,6 +810,12 @@ class MCASolver:
         g = self.geo
         two_q = 2.0 * g.q
         self.exchange_ghosts()
+        if self._blend and self._vprev is not None:
+            # the blended mass's share of the time-centred kinetic energy (needs the
+            # ghosts' v(n+1/2), just exchanged)
+            self._ke_c += I.kinetic_correction(self._npairs, self.n_own, self._pa, self._pb, self._pstate, self._mat,
+                                               self.geo.area, self._vprev, self._kin, self._mcoef)
+            self._vprev = None
         self._sums_valid = False
         K.kinematics_mean_strain(self.n_own, self._npairs, self._pend, self._pa, self._pb, self._kin, self._pn,
                                  self._pr, self._pdr, self._pdl, self._pstate, self._mat, g.q, dt, g.contact / g.area,
@@ -826,7 +875,8 @@ class MCASolver:
         the bit. ``force`` and ``torque`` are then not filled; the phase API
         (:meth:`compute_forces` ...) does fill them, for couplings that add to them.
         """
-        if not self._sums_valid:
+        if not self._sums_valid or self._blend:
+            # (the corrected mass needs the forces of all automata before any velocity)
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)

@@ -17,6 +17,8 @@ from .packing import PACKINGS, n_columns, n_rows
 Material = Union[float, Callable]
 SIDES = ("left", "right", "top", "bottom")
 BOUNDARY_KINDS = ("free", "fixed", "absorbing")
+#: translational inertia treatments (see MCASpec.mass)
+MASS_KINDS = ("lumped", "corrected")
 MATERIAL_FIELDS = ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction")
 
 
@@ -93,6 +95,16 @@ class MCASpec:
     coupled_sides : tuple of str
         Sides on a matching line (their slots are filled by the coupling's contacts):
         the free-surface correction leaves them alone. Set by the hybrid model.
+    mass : {"lumped", "corrected"}
+        Translational inertia. ``"lumped"`` (the default): ``m = rho A`` per automaton.
+        ``"corrected"``: the dispersion-corrected inverse mass ``M^-1 + alpha M^-1 L M^-1``
+        of :mod:`parmca.mca.inertia` (``L`` the mass Laplacian of the linked pairs),
+        which removes the Rayleigh wave's (k d)^2 phase error at the packing's blend
+        (docs/mca-dispersion.md); momentum stays exact, broken pairs couple no inertia.
+    mass_blend : float or None
+        The blend ``alpha`` of ``mass = "corrected"`` (``0 <= alpha <= 1``); None: the
+        packing's Rayleigh blend (:data:`parmca.mca.inertia.DEFAULT_MASS_BLEND`, square
+        0.36, hex 0.535). Ignored with ``mass = "lumped"``.
     """
 
     packing: str = "hex"
@@ -114,6 +126,8 @@ class MCASpec:
     skin: float = 0.25
     surface_correction: bool = False
     coupled_sides: tuple = ()
+    mass: str = "lumped"
+    mass_blend: float | None = None
 
     def __post_init__(self):
         if self.packing not in PACKINGS:
@@ -148,6 +162,12 @@ class MCASpec:
             raise ValueError(f"MCASpec.absorbing_reflection = {self.absorbing_reflection}; allowed: 0 < R < 1")
         if not (0.05 <= self.skin <= 0.5):
             raise ValueError(f"MCASpec.skin = {self.skin}; allowed: 0.05 .. 0.5 (fraction of d)")
+        if self.mass not in MASS_KINDS:
+            raise ValueError(f"MCASpec.mass = {self.mass!r}; allowed: {', '.join(repr(k) for k in MASS_KINDS)}")
+        if self.mass_blend is not None and not (isinstance(self.mass_blend, (int, float))
+                                                and math.isfinite(self.mass_blend) and 0 <= self.mass_blend <= 1):
+            raise ValueError(f"MCASpec.mass_blend = {self.mass_blend!r}; allowed: None (the packing's Rayleigh "
+                             f"blend) or a number in [0, 1]")
         for name in MATERIAL_FIELDS:
             v = getattr(self, name)
             if not callable(v):
@@ -195,6 +215,15 @@ class MCASpec:
 
     def boundary(self, side: str) -> str:
         return self.boundaries.get(side, "free")
+
+    @property
+    def blend(self) -> float:
+        """The mass blend in effect: 0 for ``"lumped"``, else ``mass_blend`` or the
+        packing's default."""
+        if self.mass != "corrected":
+            return 0.0
+        from .inertia import DEFAULT_MASS_BLEND
+        return float(DEFAULT_MASS_BLEND[self.packing] if self.mass_blend is None else self.mass_blend)
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """Run an MCA case on the ranks of COMM_WORLD and save the gathered result (rank 0).
 
 usage: python -m mpi4py tests/mpi/mca_parallel_case.py CASE OUT.npz
-CASE: wave-hex | wave-square | fracture-hex | fracture-square | restart-hex
+CASE: wave-hex | wave-square | fracture-hex | fracture-square | restart-hex, each with an
+optional suffix "-corrected" (MCASpec.mass = "corrected")
 """
 import sys
 
@@ -13,15 +14,16 @@ from parmca.mca.examples import elastic_wave_case, gather_sorted, notched_plate_
 
 def main(case, out):
     comm = MPI.COMM_WORLD
-    kind, packing = case.split("-")
+    kind, packing, *rest = case.split("-")
+    mass = "corrected" if rest == ["corrected"] else "lumped"
     if kind == "wave":
-        s = elastic_wave_case(comm, packing=packing)
+        s = elastic_wave_case(comm, packing=packing, mass=mass)
         run(s, 300)
     elif kind == "restart":
-        s = elastic_wave_case(comm, packing=packing)
+        s = elastic_wave_case(comm, packing=packing, mass=mass)
         run(s, 150)
         st = s.get_state()
-        s2 = elastic_wave_case(comm, packing=packing)
+        s2 = elastic_wave_case(comm, packing=packing, mass=mass)
         s2.set_state(st)
         dt = s.stable_dt(0.9)
         t = 150 * dt
@@ -29,7 +31,7 @@ def main(case, out):
             s2.step(dt, t + k * dt)
         s = s2
     else:
-        s = notched_plate_case(comm, packing=packing)
+        s = notched_plate_case(comm, packing=packing, mass=mass)
         run(s, 1200)
     initial_cols = (s.strip.start, s.strip.stop)
     col0 = np.floor(s.initial_position[:, 0] / s.d).astype(int)
