@@ -25,15 +25,16 @@ Method
 
 Inverse mass
 ------------
-``blend = 0`` is the lumped mass of the code, ``W = M^-1`` (``m`` for the translations,
-``I`` for the rotation). ``blend = alpha > 0`` evaluates the dispersion-corrected
-translational inverse mass ``W = M^-1 + alpha M^-1 L M^-1`` with ``L`` the mass
-Laplacian of the linked pairs, ``(L a)_i = sum_j mu_ij (a_i - a_j)``,
-``mu_ij = (m_i + m_j) / (2 c_L)``, ``c_L = 3 z / 2`` (``z`` the coordination, 4 square, 6
-hex) so that its symbol ``B(k) = (1/c_L) sum_j (1 - cos k . r_j)`` is
-``(k d)^2 / 6 + O(k^4)`` on both packings, as the grid's ``M_L^-1 (M_L - M_C)``
-(``alpha = 1/2`` then cancels the ``(k d)^2/12`` error of a 1D chain). Rows of ``L`` sum
-to zero, so ``sum_i m_i (W F)_i = sum_i F_i``: momentum is exact.
+``blend = 0`` is the lumped mass, ``W = M^-1`` (``m`` for the translations, ``I`` for
+the rotation). A scalar ``blend = alpha > 0`` is the corrected mass of
+``MCASpec(mass="corrected", mass_blend=alpha)`` (:mod:`parmca.mca.inertia`): the
+translational inverse mass ``W = M^-1 + alpha M^-1 L M^-1``, ``L`` the mass Laplacian of
+the linked pairs, ``(L a)_i = sum_j mu_ij (a_i - a_j)``, ``mu_ij = (m_i + m_j) / (2 c_L)``,
+``c_L = 3 z / 2`` (``z`` the coordination, 4 square, 6 hex), so that its symbol
+``B(k) = (1/c_L) sum_j (1 - cos k . r_j)`` is ``(k d)^2 / 6 + O(k^4)`` on both packings,
+as the grid's ``M_L^-1 (M_L - M_C)``. A pair ``(alpha_n, alpha_t)`` weighs the pair-normal
+and tangential parts of ``L`` apart (``alpha_n n n + alpha_t t t``): an analysis tool
+only (docs/mca-dispersion.md, section 3), not a solver option.
 """
 from __future__ import annotations
 

@@ -788,14 +788,18 @@ class MCASolver:
         """``F + alpha sum_linked mu (a0_i - a0_j)`` of the owned automata and a zero
         extra force (it is included); keeps v(n-1/2) for the kinetic energy."""
         n = self.n_own
-        a0 = np.zeros((self.n_tot, 2))
+        buf = getattr(self, "_mbuf", None)
+        if buf is None or buf[0].shape[0] != self.n_tot or buf[1].shape[0] != n:
+            # (re)allocated when the ghost set or the owned set changes (a search)
+            buf = self._mbuf = (np.zeros((self.n_tot, 2)), np.empty((n, 2)), np.zeros((n, 2)))
+        a0, out, zero = buf
         I.accelerations(n, dt, self.force, self._extra, self._mass, self._kin, self._group, gv, a0)
         self._plan.exchange(a0)
-        out = np.empty((n, 2))
         I.corrected_forces(n, self._ptr, self._ent, self._pa, self._pb, self._pstate, self._mat, self.geo.area, a0,
                            self._mcoef, self.force, self._extra, out)
-        self._vprev = self._kin[:, 2:4].copy()
-        return out, np.zeros((n, 2))
+        # v(n-1/2) for the kinetic energy, only when energies are tracked
+        self._vprev = self._kin[:, 2:4].copy() if self.track_energy else None
+        return out, zero
 
     def advance_position(self, dt):
         """x(n) -> x(n+1), theta(n) -> theta(n+1)."""
