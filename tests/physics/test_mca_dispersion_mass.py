@@ -210,3 +210,21 @@ def test_corrected_fracture_crack_and_migration_bit_for_bit(mpi, tmp_path):
         assert other["migrated"] > 0
         assert np.array_equal(ref["broken"], other["broken"])
         _same(ref, other)
+
+
+@pytest.mark.parametrize("name, packing, ratio", [("plane-p-grid-to-mca", "square", 1),
+                                                  ("plane-s-mca-to-grid", "hex", 1),
+                                                  ("plane-s-grid-to-mca", "hex", 2)])
+def test_plane_wave_crosses_the_matching_line_with_the_corrected_mass(name, packing, ratio):
+    """The paper's test 1 (tests/physics/test_coupling_plane.py) with ``mca.mass =
+    "corrected"``: the contacts' reactions enter the interfacial automata's ``F`` before
+    ``a0 = F / m``, so the line stays invisible (R < 1%, T < 2%); the reference is the
+    same case with the whole medium in the source's region (the corrected automata
+    alone for MCA to grid), at 2 sub-steps for the half size."""
+    from tests.physics.test_coupling_plane import crossing_metrics
+    refl, trans = crossing_metrics(name, packing, ratio, ("mca.mass=corrected",))
+    print(f"{name}, {packing}, size ratio {ratio}, corrected mass: R {100 * max(refl.values()):.2f}%, "
+          f"T {100 * max(trans.values()):.2f}%")
+    assert refl and trans
+    assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
+    assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
