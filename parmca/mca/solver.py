@@ -788,15 +788,11 @@ class MCASolver:
         """``F + alpha sum_linked mu (a0_i - a0_j)`` of the owned automata and a zero
         extra force (it is included); keeps v(n-1/2) for the kinetic energy."""
         n = self.n_own
-        buf = getattr(self, "_mbuf", None)
-        if buf is None or buf[0].shape[0] != self.n_tot or buf[1].shape[0] != n:
-            # (re)allocated when the ghost set or the owned set changes (a search)
-            buf = self._mbuf = (np.zeros((self.n_tot, 2)), np.empty((n, 2)), np.zeros((n, 2)))
-        a0, out, zero = buf
+        a0, out, zero = self._mass_buffers()
         I.accelerations(n, dt, self.force, self._extra, self._mass, self._kin, self._group, gv, a0)
         self._plan.exchange(a0)
-        I.corrected_forces(n, self._ptr, self._ent, self._pa, self._pb, self._pstate, self._mat, self.geo.area, a0,
-                           self._mcoef, self.force, self._extra, out)
+        I.corrected_forces(n, self._ptr, self._ent, self._pa, self._pb, self._pstate, self._mbuf[3], a0, self._mcoef,
+                           self.force, self._extra, out)
         # v(n-1/2) for the kinetic energy, only when energies are tracked
         self._vprev = self._kin[:, 2:4].copy() if self.track_energy else None
         return out, zero
@@ -817,8 +813,8 @@ class MCASolver:
         if self._blend and self._vprev is not None:
             # the blended mass's share of the time-centred kinetic energy (needs the
             # ghosts' v(n+1/2), just exchanged)
-            self._ke_c += I.kinetic_correction(self._npairs, self.n_own, self._pa, self._pb, self._pstate, self._mat,
-                                               self.geo.area, self._vprev, self._kin, self._mcoef)
+            self._ke_c += I.kinetic_correction(self._npairs, self.n_own, self._pa, self._pb, self._pstate,
+                                               self._mbuf[3], self._vprev, self._kin, self._mcoef)
             self._vprev = None
         self._sums_valid = False
         K.kinematics_mean_strain(self.n_own, self._npairs, self._pend, self._pa, self._pb, self._kin, self._pn,
@@ -879,8 +875,7 @@ class MCASolver:
         the bit. ``force`` and ``torque`` are then not filled; the phase API
         (:meth:`compute_forces` ...) does fill them, for couplings that add to them.
         """
-        if not self._sums_valid or self._blend:
-            # (the corrected mass needs the forces of all automata before any velocity)
+        if not self._sums_valid:
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)
@@ -890,6 +885,9 @@ class MCASolver:
         self._t = t
         src_idx, src_val = self._source_terms(t)
         gv = self._group_velocities(t + 0.5 * dt)
+        if self._blend:
+            self._step_corrected(dt, src_idx, src_val, gv)
+            return
         self._ke_c, self._kr_c, self._dmax2 = K.advance_automata(
             self.n_own, dt, self._sums, g.contact, g.q, g.q * g.contact / g.area, self._st5, src_idx, src_val,
             self._kin, self._extra, self._extra_used, self._mass, self._inertia, self._group, gv, self._damp_idx,
@@ -906,6 +904,43 @@ class MCASolver:
             if self._memb.size:
                 self._e_el += self._membrane_energy()
         self.update_internal(dt)
+
+    def _step_corrected(self, dt, src_idx, src_val, gv):
+        """:meth:`step` with the corrected mass and valid pair sums: two passes over the
+        automata around the exchange of ``a0`` (:mod:`.inertia`), the phases' results to
+        the bit."""
+        g = self.geo
+        n = self.n_own
+        a0, fe, _ = self._mass_buffers()
+        I.install_accelerations(n, dt, self._sums, g.contact, g.q * g.contact / g.area, self._st5, src_idx, src_val,
+                                self._kin, self._extra, self._extra_used, self._mass, self._group, gv, fe, a0)
+        self._sums_valid = False
+        if self._sidx.size:
+            K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
+                             g.q * g.contact / g.area, self._st5, self._cinv)
+        if self.track_energy:
+            self._plan.exchange(self._st5)
+            self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
+                                          self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
+            if self._memb.size:
+                self._e_el += self._membrane_energy()
+        self._plan.exchange(a0)
+        self._vprev = self._kin[:, 2:4].copy() if self.track_energy else None
+        self._ke_c, self._kr_c, self._dmax2 = I.corrected_advance(
+            n, dt, self._ptr, self._ent, self._pa, self._pb, self._pstate, self._mbuf[3], a0, self._mcoef, fe,
+            self._sums, g.contact, g.q, self._kin, self._mass, self._inertia, self._group, gv, self._damp_idx,
+            self._damp_eta, self._theta, self._xref)
+        self.update_internal(dt)
+
+    def _mass_buffers(self):
+        """``a0`` (n_tot, 2), the corrected force (n_own, 2) and a zero extra force, and
+        (``_mbuf[3]``) the masses of owned automata and ghosts; rebuilt whenever the
+        ghost set is (every set-up makes a new ``_mat``: ghosts and migrated automata)."""
+        buf = getattr(self, "_mbuf", None)
+        if buf is None or buf[4] is not self._mat:
+            buf = self._mbuf = (np.zeros((self.n_tot, 2)), np.empty((self.n_own, 2)), np.zeros((self.n_own, 2)),
+                                I.all_masses(self._mat, self.geo.area), self._mat)
+        return buf[:3]
 
     def _source_terms(self, t):
         """The source forces at ``t`` as (index, value) lists for :func:`.kernels.advance_automata`.

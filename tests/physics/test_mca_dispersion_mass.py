@@ -228,3 +228,29 @@ def test_plane_wave_crosses_the_matching_line_with_the_corrected_mass(name, pack
     assert refl and trans
     assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
     assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
+
+
+def test_fused_corrected_step_is_the_phases():
+    """:meth:`MCASolver.step` with the corrected mass (two passes around the exchange of
+    ``a0``) gives the phase API's results (compute_forces, advance_velocity,
+    advance_position, update_internal, which couplings use) to the bit: a surface load,
+    absorbing sponges on three sides, 300 steps."""
+    def make():
+        spec = MCASpec(packing="hex", d=1.0, x0=0.0, x1=40.0, z0=-20.0, z1=0.0, rho=RHO, vp=VP, vs=VS,
+                       boundaries={"left": "absorbing", "right": "absorbing", "bottom": "absorbing"},
+                       absorbing_width=5.0, surface_correction=True, mass="corrected")
+        src = Force(x=13.25, z=0.0, width=3.0, direction=(0.3, -1.0), magnitude=1e6,
+                    stf=RickerSource(f0=VS / 12.0, t0=14.4 / VS))
+        return make_solver(spec, forces=(src,))
+    a, b = make(), make()
+    dt = a.stable_dt(0.9)
+    for k in range(300):
+        a.step(dt, k * dt)
+        b.compute_forces(k * dt)
+        b.advance_velocity(dt)
+        b.advance_position(dt)
+        b.update_internal(dt)
+        assert a.energies() == b.energies()
+    assert np.abs(a.velocity).max() > 0
+    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
+        assert np.array_equal(x[:a.n_own], y[:b.n_own])
