@@ -254,3 +254,27 @@ def test_fused_corrected_step_is_the_phases():
     assert np.abs(a.velocity).max() > 0
     for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
         assert np.array_equal(x[:a.n_own], y[:b.n_own])
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_patch_test_stays_exact(packing):
+    """A homogeneous strain (tests/physics/test_mca_patch.py) gives no net force on
+    interior automata; the correction maps their zero accelerations to zero, so they
+    stay at rest (the edge automata, loaded by the free sides, move, and so do their
+    neighbours through the correction; 3.5 d in, nothing)."""
+    spec = MCASpec(packing=packing, d=0.5, x0=0, x1=6, z0=-6, z1=0, rho=RHO, vp=VP, vs=VS, mass="corrected")
+    s = make_solver(spec)
+    eps = np.array([[4e-9, 1.5e-9], [1.5e-9, -2.5e-9]])
+    impose_displacement(s, s.position @ eps.T)
+    dt = s.stable_dt(0.9)
+    s.compute_forces(0.0)
+    s.advance_velocity(dt)
+    x, z = s.position[:, 0], s.position[:, 1]
+    m = (x > 1.75) & (x < 4.25) & (z > -4.25) & (z < -1.75)
+    assert m.sum() >= 16
+    vscale = RHO * VS ** 2 * 4e-9 * spec.d * dt / s.mass[0]  # a unit-stress-scale force's velocity
+    assert np.abs(s.velocity).max() > 1e-3 * vscale  # the edges do move
+    # the forces' residual of the patch test is < 1e-6 of the scale (finite strain and
+    # rounding, test_mca_patch.py); the correction adds at most alpha (4/3) 2 |a0| of
+    # the neighbours', so 1 + 8 alpha/3 < 3 times that
+    assert np.abs(s.velocity[m]).max() < 3e-6 * vscale
