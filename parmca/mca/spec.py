@@ -12,12 +12,15 @@ from typing import Callable, Union
 
 import numpy as np
 
+from ..stability import mca_mass_blend
 from .packing import PACKINGS, n_columns, n_rows
 
 Material = Union[float, Callable]
 from ..case.schema import MCASettings
 from ..loads import SIDES
 BOUNDARY_KINDS = ("free", "fixed", "absorbing")
+#: translational inertia treatments (see MCASpec.mass)
+MASS_KINDS = ("lumped", "corrected")
 MATERIAL_FIELDS = ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction")
 
 
@@ -94,6 +97,16 @@ class MCASpec:
     coupled_sides : tuple of str
         Sides on a matching line (their slots are filled by the coupling's contacts):
         the free-surface correction leaves them alone. Set by the hybrid model.
+    mass : {"lumped", "corrected"}
+        Translational inertia. ``"lumped"`` (the default): ``m = rho A`` per automaton.
+        ``"corrected"``: the dispersion-corrected inverse mass ``M^-1 + alpha M^-1 L M^-1``
+        of :mod:`parmca.mca.inertia` (``L`` the mass Laplacian of the linked pairs),
+        which removes the Rayleigh wave's (k d)^2 phase error at the packing's blend
+        (docs/mca-dispersion.md); momentum stays exact, broken pairs couple no inertia.
+    mass_blend : float or None
+        The blend ``alpha`` of ``mass = "corrected"`` (``0 <= alpha <= 1``); None: the
+        packing's Rayleigh blend (:data:`parmca.stability.DEFAULT_MASS_BLEND`, square
+        0.36, hex 0.535). Ignored with ``mass = "lumped"``.
     """
 
     packing: str = "hex"
@@ -115,6 +128,8 @@ class MCASpec:
     skin: float = 0.25
     surface_correction: bool = MCASettings.surface_correction
     coupled_sides: tuple = ()
+    mass: str = MCASettings.mass
+    mass_blend: float | None = None
 
     def __post_init__(self):
         if self.packing not in PACKINGS:
@@ -149,6 +164,12 @@ class MCASpec:
             raise ValueError(f"MCASpec.absorbing_reflection = {self.absorbing_reflection}; allowed: 0 < R < 1")
         if not (0.05 <= self.skin <= 0.5):
             raise ValueError(f"MCASpec.skin = {self.skin}; allowed: 0.05 .. 0.5 (fraction of d)")
+        if self.mass not in MASS_KINDS:
+            raise ValueError(f"MCASpec.mass = {self.mass!r}; allowed: {', '.join(repr(k) for k in MASS_KINDS)}")
+        if self.mass_blend is not None and not (isinstance(self.mass_blend, (int, float))
+                                                and math.isfinite(self.mass_blend) and 0 <= self.mass_blend <= 1):
+            raise ValueError(f"MCASpec.mass_blend = {self.mass_blend!r}; allowed: None (the packing's Rayleigh "
+                             f"blend) or a number in [0, 1]")
         for name in MATERIAL_FIELDS:
             v = getattr(self, name)
             if not callable(v):
@@ -196,5 +217,11 @@ class MCASpec:
 
     def boundary(self, side: str) -> str:
         return self.boundaries.get(side, "free")
+
+    @property
+    def blend(self) -> float:
+        """The mass blend in effect: 0 for ``"lumped"``, else ``mass_blend`` or the
+        packing's default."""
+        return mca_mass_blend(self.packing, self.mass, self.mass_blend)
 
 
