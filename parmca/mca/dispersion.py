@@ -43,8 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .packing import geometry
 from ..stability import mca_dt
+from .packing import geometry
+from .records import KIN_VX
 from .spec import MCASpec
 
 #: density of the analysis (the phase errors do not depend on it)
@@ -99,7 +100,7 @@ def _forces_after(packing, vp, vs, surface_correction, ncols, depth, j_gid, c, h
     s = _patch_solver(packing, vp, vs, surface_correction, ncols, depth)
     j = int(np.nonzero(s.gid == j_gid)[0][0])
     if c is not None:
-        s._kin[j, 2 + c] = 1.0
+        s._kin[j, KIN_VX + c] = 1.0  # vx, vz, omega: consecutive columns
     s.advance_position(h)
     s.update_internal(h)
     s.compute_forces(0.0)

@@ -17,9 +17,10 @@ from scipy.optimize import curve_fit
 from parmca.mca import MCASpec, dispersion as Dp
 from parmca.mca.inertia import DEFAULT_MASS_BLEND, laplacian_scale
 from parmca.mca.kernels import BROKEN
-from parmca.mca.spec import Force
-from parmca.mca.testing import impose_displacement, make_solver, stiffness_matrix
+from parmca.loads import Force
+from parmca.mca.testing import make_solver
 from parmca.sources import RickerSource
+from tests.mca_oracles import impose_displacement, stiffness_matrix
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)
