@@ -4,12 +4,14 @@ and named columns: :mod:`.kernels`, :mod:`.records`).
 ``a0 = F/m`` of every automaton, then ``F_i + coef sum_linked mu_ij (a0_i - a0_j)``,
 ``coef = alpha / c_L``, ``mu_ij = (m_i + m_j)/2``, summed over each automaton's CSR
 entries (sorted by the neighbour's gid), so that the sum is the same on any number of
-ranks. The fused pair of kernels (:func:`install_accelerations`,
-:func:`corrected_advance`) does, per automaton, the arithmetic of the phase kernels
-(:func:`.fused_kernels.install_pair_sums`, the sources, :func:`accelerations`,
-:func:`corrected_forces`, :func:`.automaton_kernels.advance_velocity` with the corrected
-force and a zero extra force, :func:`.automaton_kernels.advance_position`) in their
-order, so both paths give the same bits (tests/physics/test_mca_dispersion_mass.py).
+ranks. That walk over the linked pairs is written out in both kernels that need it: a
+helper taking the arrays would be inlined but keep an atomic reference-count update of
+each array per call (:mod:`.formulas`, BENCHMARKS.md). The fused pair of kernels
+(:func:`install_accelerations`, :func:`corrected_advance`) does, per automaton, the
+arithmetic of the phase kernels (:func:`.fused_kernels.install_pair_sums`, the sources,
+:func:`accelerations`, :func:`corrected_forces`, :func:`.automaton_kernels.advance_velocity`
+with the corrected force and a zero extra force, :func:`.automaton_kernels.advance_position`)
+in their order, so both paths give the same bits (tests/physics/test_mca_dispersion_mass.py).
 """
 from __future__ import annotations
 
@@ -21,28 +23,6 @@ from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X,
 
 #: IEEE division as in the fused kernels (the divisors, masses and dt, are positive)
 _JIT = dict(cache=True, error_model="numpy")
-
-
-@njit(**_JIT)
-def _laplacian(i, ptr, ent, pa, pb, pstate, mt, a0):
-    """``sum_linked (m_i + m_j)/2 (a0_i - a0_j)`` of owned automaton i, in its CSR order;
-    unlinked contacts and broken pairs couple no inertia."""
-    cx = 0.0
-    cz = 0.0
-    for e in range(ptr[i], ptr[i + 1]):
-        c = ent[e]
-        if c >= 0:
-            p = c
-            o = pb[p]
-        else:
-            p = -c - 1
-            o = pa[p]
-        if pstate[p] != LINKED:
-            continue
-        mu = 0.5 * (mt[i] + mt[o])
-        cx += mu * (a0[i, 0] - a0[o, 0])
-        cz += mu * (a0[i, 1] - a0[o, 1])
-    return cx, cz
 
 
 @njit(**_JIT)
@@ -64,7 +44,21 @@ def corrected_forces(n_own, ptr, ent, pa, pb, pstate, mt, a0, coef, force, extra
     """``out_i = F_i + extra_i + coef sum_linked (m_i + m_j)/2 (a0_i - a0_j)``.
     ``mt`` (n_tot,): the masses ``rho A`` of owned automata and ghosts."""
     for i in range(n_own):
-        cx, cz = _laplacian(i, ptr, ent, pa, pb, pstate, mt, a0)
+        cx = 0.0
+        cz = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            if c >= 0:
+                p = c
+                o = pb[p]
+            else:
+                p = -c - 1
+                o = pa[p]
+            if pstate[p] != LINKED:
+                continue
+            mu = 0.5 * (mt[i] + mt[o])
+            cx += mu * (a0[i, 0] - a0[o, 0])
+            cz += mu * (a0[i, 1] - a0[o, 1])
         out[i, 0] = (force[i, 0] + extra[i, 0]) + coef * cx
         out[i, 1] = (force[i, 1] + extra[i, 1]) + coef * cz
 
@@ -138,7 +132,21 @@ def corrected_advance(n_own, dt, ptr, ent, pa, pb, pstate, mt, a0, coef, fe, sum
     cd = 0
     qS = q * S
     for i in range(n_own):
-        cx, cz = _laplacian(i, ptr, ent, pa, pb, pstate, mt, a0)
+        cx = 0.0
+        cz = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            if c >= 0:
+                p = c
+                o = pb[p]
+            else:
+                p = -c - 1
+                o = pa[p]
+            if pstate[p] != LINKED:
+                continue
+            mu = 0.5 * (mt[i] + mt[o])
+            cx += mu * (a0[i, 0] - a0[o, 0])
+            cz += mu * (a0[i, 1] - a0[o, 1])
         fx = fe[i, 0] + coef * cx
         fz = fe[i, 1] + coef * cz
         tq = qS * sums[i, SUM_TAU]
