@@ -16,6 +16,9 @@ Automata
     ``dt = courant * 2 / omega_max`` with ``omega_max^2 = DT_SAFETY max(C_r vs^2, C_t
     vp^2) / d^2`` (:data:`DT_RULE` per packing; derivation at
     :meth:`parmca.mca.MCASolver.stable_dt`, check: tests/physics/test_mca_energy.py).
+    The corrected mass of blend ``alpha`` (``mca.mass = "corrected"``) raises the
+    translational bound by ``1 + 4 alpha / 3`` and adds a shear bound
+    (:data:`DT_RULE_SHEAR`; derivation in docs/mca-dispersion.md).
 Hexagonal packing
     Rows lie :func:`hex_row_spacing` ``= sqrt(3)/2 d`` apart.
 """
@@ -32,6 +35,13 @@ HEX_ROW = math.sqrt(3.0) / 2.0
 DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.0)}
 #: safety factor on omega_max^2 for the coupling of rotational and translational modes
 DT_SAFETY = 1.1
+#: C_s of the corrected mass's rule: the translational maximum's shear bound
+#: ``omega^2 d^2 / vs^2`` (16 square, at the zone corner; 11.9 hex), see
+#: docs/mca-dispersion.md
+DT_RULE_SHEAR = {"square": 16.0, "hex": 12.0}
+#: the automata's default mass blends: the Rayleigh-wave blends of docs/mca-dispersion.md
+#: at Poisson's ratios 0.25-0.3 (square 0.373-0.352, hexagonal 0.552-0.520)
+DEFAULT_MASS_BLEND = {"square": 0.36, "hex": 0.535}
 
 
 def hex_row_spacing(d: float) -> float:
@@ -57,9 +67,23 @@ def grid_courant_limit(blend: float, hourglass: float) -> float:
     return limit
 
 
-def mca_dt(packing: str, d: float, vp, vs, courant: float) -> float:
+def mca_mass_blend(packing: str, mass: str, mass_blend=None) -> float:
+    """The automata's mass blend ``alpha`` in effect: 0 for ``mass = "lumped"``, else
+    ``mass_blend`` or, when it is None, the packing's :data:`DEFAULT_MASS_BLEND`."""
+    if mass != "corrected":
+        return 0.0
+    return float(DEFAULT_MASS_BLEND[packing] if mass_blend is None else mass_blend)
+
+
+def mca_dt(packing: str, d: float, vp, vs, courant: float, blend: float = 0.0) -> float:
     """Stable step ``courant * 2 / omega_max`` of automata of size ``d`` (m) for speeds
     ``vp``, ``vs`` (m/s, scalars or arrays: the fastest counts).
+
+    With the corrected mass of blend ``alpha > 0`` (:mod:`parmca.mca.inertia`) the
+    translational maximum grows by at most ``1 + 4 alpha/3`` (the largest symbol of the
+    mass Laplacian): ``omega_max^2 = DT_SAFETY max(C_r vs^2, (1 + 4 alpha/3) max(C_t vp^2,
+    C_s vs^2)) / d^2``; the rotational mode is unchanged (rotations keep their lumped
+    inertia). ``blend = 0``: the lumped rule.
 
     Raises
     ------
@@ -69,5 +93,11 @@ def mca_dt(packing: str, d: float, vp, vs, courant: float) -> float:
     if packing not in DT_RULE:
         raise ValueError(f"packing = {packing!r}; allowed: {', '.join(map(repr, DT_RULE))}")
     cr, ct = DT_RULE[packing]
-    w2 = DT_SAFETY * np.maximum(cr * np.asarray(vs, float) ** 2, ct * np.asarray(vp, float) ** 2) / d ** 2
+    vs = np.asarray(vs, float)
+    vp = np.asarray(vp, float)
+    if blend:
+        tr = (1.0 + 4.0 * blend / 3.0) * np.maximum(ct * vp ** 2, DT_RULE_SHEAR[packing] * vs ** 2)
+        w2 = DT_SAFETY * np.maximum(cr * vs ** 2, tr) / d ** 2
+    else:
+        w2 = DT_SAFETY * np.maximum(cr * vs ** 2, ct * vp ** 2) / d ** 2
     return float(courant * 2.0 / np.sqrt(np.max(w2)))

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from .case import CaseError
-from .stability import mca_dt
+from .stability import mca_dt, mca_mass_blend
 
 
 def region_dts(case) -> dict:
@@ -19,7 +19,8 @@ def region_dts(case) -> dict:
     Grid: ``grid.courant * dx / vp_max`` (Courant condition of Wilkins' scheme, see
     :meth:`parmca.grid.GridSolver.stable_dt`); MCA: ``mca.courant * 2 / omega_max``
     with the translational and rotational modes of the automata
-    (:func:`parmca.stability.mca_dt`). Both use the fastest material of the case.
+    (:func:`parmca.stability.mca_dt`, with the mass blend :func:`mca_blend`). Both use
+    the fastest material of the case.
     """
     mats = case.material_list()
     vp = np.array([m.vp for m in mats])
@@ -28,8 +29,14 @@ def region_dts(case) -> dict:
     if "grid" in case.medium.regions:
         out["grid"] = case.grid.courant * case.grid.dx / vp.max()
     if "mca" in case.medium.regions:
-        out["mca"] = mca_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant)
+        out["mca"] = mca_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant, mca_blend(case))
     return out
+
+
+def mca_blend(case) -> float:
+    """The automata's mass blend in effect (0: lumped; ``mca.mass_blend = 0``: the
+    packing's default, :data:`parmca.stability.DEFAULT_MASS_BLEND`)."""
+    return mca_mass_blend(case.mca.packing, case.mca.mass, case.mca.mass_blend or None)
 
 
 def substeps(case) -> int:

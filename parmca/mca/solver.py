@@ -63,12 +63,15 @@ gids), or put them in a prescribed group with :meth:`set_prescribed_velocity`.
 Code by job: :mod:`.records` (column layouts and records), :mod:`.migration`,
 :mod:`.neighbours` (search and pair lists), :mod:`.surface` (free-surface terms),
 :mod:`.loads` (sources, plane waves, prescribed velocities, absorbing damping),
-:mod:`.sampling` (receivers), :mod:`.kernels` (the numba kernels); this module holds
-the solver: its state, the phases and the fused step. Why one module: it is longer
-than the others (~850 lines, a third of them docstrings) because it is one class whose
-state every method shares: the pair-list install after a search, the phases, the fused step, the
-coupling interface, the diagnostics and the checkpoint state; what does not touch that
-state lives in the modules above.
+:mod:`.sampling` (receivers), :mod:`.inertia` (the dispersion-corrected mass and its
+step), :mod:`.kernels` (the numba kernels); this module holds the solver: its state,
+the phases and the fused step.
+
+Why one module: it is longer than the others (~850 lines, a third of them
+docstrings) because it is one class whose state every method shares: the pair-list
+install after a search, the phases, the fused step, the coupling interface, the
+diagnostics and the checkpoint state; what does not touch that state lives in the
+modules above.
 
 Parallel layout: the region is cut into strips of automaton columns
 (``parmca.layout.StripDecomposition``); a rank owns the automata whose x (at the last
@@ -88,6 +91,7 @@ from ..stability import mca_dt
 from . import kernels as K
 from .formulas import pair_law
 from .ghosts import GhostPlan
+from .inertia import CorrectedMass
 from .loads import (applied_source_force, damping_rates, group_velocities, local_loads, plane_wave_weights,
                     source_terms, source_weights)
 from .migration import aut_records, exchange_ghosts, migrate
@@ -156,6 +160,8 @@ class MCASolver:
         #: (gid, slot) of the lattice slots a coupling fills (see register_interface_slots)
         self._interface_slots = set()
         self._groups = [None, ((0.0, 0.0), None)]  # group 1 = held (fixed)
+        #: the dispersion-corrected mass (:mod:`.inertia`), None for the lumped one
+        self._cmass = CorrectedMass(spec.blend, spec.packing) if spec.blend else None
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
                                       strip.start, strip.stop)
@@ -555,7 +561,7 @@ class MCASolver:
             m = self._mat[:self.n_own]
             vp = np.sqrt((m[:, MAT_K] + 4.0 / 3.0 * m[:, MAT_G]) / m[:, MAT_RHO])
             vs = np.sqrt(m[:, MAT_G] / m[:, MAT_RHO])
-            dt = mca_dt(self.spec.packing, self.d, vp, vs, courant)
+            dt = mca_dt(self.spec.packing, self.d, vp, vs, courant, self.spec.blend)
         else:
             dt = math.inf
         return self.comm.allreduce(dt, op=MPI.MIN) if self.comm.Get_size() > 1 else dt
@@ -588,16 +594,29 @@ class MCASolver:
             # unbuffered, in list order: each automaton adds its sources in their order
             np.add.at(self.force, src_idx, src_val)
         if self.track_energy:
-            self._plan.exchange(self._st5)  # ghosts' mean stress enters the pair energy
-            self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
-                                          self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
-            if self._memb.size:
-                self._e_el += self._membrane_energy()
+            self._elastic_energy()
+
+    def _elastic_energy(self):
+        """The stored elastic energy of the pair state at t_n into ``_e_el`` (collective:
+        the ghosts' mean stress, which enters the pair energy, is exchanged first)."""
+        g = self.geo
+        self._plan.exchange(self._st5)
+        self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
+                                      self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
+        if self._memb.size:
+            self._e_el += self._membrane_energy()
 
     def advance_velocity(self, dt):
-        """v(n-1/2) -> v(n+1/2) from ``force`` + the extra force (damping, prescribed groups)."""
+        """v(n-1/2) -> v(n+1/2) from ``force`` + the extra force (damping, prescribed groups).
+
+        With the corrected mass the force is ``m W (force + extra)`` of :mod:`.inertia`
+        (collective: the ghosts' accelerations are exchanged).
+        """
         gv = self._group_velocities(self._t + 0.5 * dt)
-        self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, self.force, self.torque, self._extra,
+        force, extra = self.force, self._extra
+        if self._cmass is not None:
+            force, extra = self._cmass.force(self, dt, gv)
+        self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, force, self.torque, extra,
                                                     self._mass, self._inertia, self._eta, self._group, gv)
 
     def advance_position(self, dt):
@@ -613,6 +632,10 @@ class MCASolver:
         g = self.geo
         two_q = 2.0 * g.q
         self.exchange_ghosts()
+        if self._cmass is not None:
+            # the blended mass's share of the time-centred kinetic energy (needs the
+            # ghosts' v(n+1/2), just exchanged)
+            self._ke_c += self._cmass.kinetic_share(self)
         self._sums_valid = False
         K.kinematics_mean_strain(self.n_own, self._npairs, self._pend, self._pa, self._pb, self._kin, self._pn,
                                  self._pr, self._pdr, self._pdl, self._pstate, self._mat, g.q, dt, g.contact / g.area,
@@ -682,6 +705,10 @@ class MCASolver:
         self._t = t
         src_idx, src_val = self._source_terms(t)
         gv = self._group_velocities(t + 0.5 * dt)
+        if self._cmass is not None:
+            self._cmass.step(self, dt, src_idx, src_val, gv)
+            self.update_internal(dt)
+            return
         self._ke_c, self._kr_c, self._dmax2 = K.advance_automata(
             self.n_own, dt, self._sums, g.contact, g.q, g.q * g.contact / g.area, self._st5, src_idx, src_val,
             self._kin, self._extra, self._extra_used, self._mass, self._inertia, self._group, gv, self._damp_idx,
@@ -692,11 +719,7 @@ class MCASolver:
             K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
                              g.q * g.contact / g.area, self._st5, self._cinv)
         if self.track_energy:
-            self._plan.exchange(self._st5)
-            self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
-                                          self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
-            if self._memb.size:
-                self._e_el += self._membrane_energy()
+            self._elastic_energy()
         self.update_internal(dt)
 
     def _source_terms(self, t):
