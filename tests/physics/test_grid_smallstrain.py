@@ -26,6 +26,7 @@ from parmca.grid import Force, GridSolver, GridSpec, serial_strip
 from parmca.reference import normalised_l2_misfit
 from tests.physics.test_grid_lamb import simulate
 from tests.physics.test_grid_waves import measured_speed
+from tests.unit.test_grid_kernels import _assert_fused_step_equals_phases
 
 
 def _ricker(t, f0=60.0, t0=0.025):
@@ -93,23 +94,11 @@ def test_small_strain_keeps_the_mesh_and_refuses_plasticity():
 @pytest.mark.parametrize("mass", ["lumped", "corrected"])
 def test_small_strain_fused_step_equals_phases_bit_for_bit(mass):
     """The fused :meth:`GridSolver.step` and the four phases (the path of a coupled run)."""
-    spec = GridSpec(nx=12, nz=10, dx=1.0, rho=2200.0, vp=2400.0, vs=1300.0, z0=-4.0, absorbing_width=3,
-                    boundaries=dict(left="absorbing", right="roller", bottom="fixed", top="free"),
-                    viscosity_quadratic=2.0, viscosity_linear=0.1, mass=mass, kinematics="small")
-    forces = [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=_ricker)]
-    a = GridSolver(spec, serial_strip(spec), forces=forces)
-    b = GridSolver(spec, serial_strip(spec), forces=forces)
-    dt = a.stable_dt()
-    for n in range(60):
-        t = n * dt
-        a.step(dt, t)
-        b.compute_forces(t)
-        b.advance_velocity(dt)
-        b.advance_position(dt)
-        b.update_internal(dt)
-    assert np.abs(a.node_velocity).max() > 0
-    assert np.array_equal(a.node_velocity, b.node_velocity)
-    assert np.array_equal(a.zone_state, b.zone_state)
+    _assert_fused_step_equals_phases(
+        dict(rho=2200.0, vp=2400.0, vs=1300.0, absorbing_width=3,
+             boundaries=dict(left="absorbing", right="roller", bottom="fixed", top="free"),
+             viscosity_quadratic=2.0, viscosity_linear=0.1, mass=mass, kinematics="small"),
+        [Force(x=1.0, z=6.0, width=5.0, direction=(0.6, -0.8), magnitude=1e6, stf=_ricker)])
 
 
 @pytest.fixture(scope="module")

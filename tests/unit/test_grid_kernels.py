@@ -119,8 +119,9 @@ def _ricker50(t):
 
 
 def _assert_fused_step_equals_phases(spec_kw, forces):
-    """60 fused steps against the four phases of the same spec: equal to the bit."""
-    spec = GridSpec(nx=12, nz=10, dx=1.0, rho=RHO, vp=VP, vs=VS, z0=-4.0, **spec_kw)
+    """60 fused steps against the four phases of the same spec: equal to the bit
+    (``spec_kw`` may also replace the material)."""
+    spec = GridSpec(**(dict(nx=12, nz=10, dx=1.0, rho=RHO, vp=VP, vs=VS, z0=-4.0) | spec_kw))
     a = GridSolver(spec, serial_strip(spec), forces=forces)
     b = GridSolver(spec, serial_strip(spec), forces=forces)
     dt = a.stable_dt()
