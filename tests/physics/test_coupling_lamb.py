@@ -56,8 +56,14 @@ Case 2, source shifted 300 m into one region (``lamb-shifted-grid``,
 ``lamb-shifted-mca`` and their ``-hex`` variants, 2.5 m): on the source side, where every wave comes straight
 from the source, any difference from the single-region run of the source's method is
 a wave sent back by the matching line; it stays below 1% of the direct Rayleigh wave
-(measured: square at most 0.41%, hex 0.54%; at 5 m up to 1.06%, from the two methods'
-different dispersion).
+(measured on the case files' domain, 2400 m x 800 m for 0.8 s: square at most 0.41%,
+hex 0.54%; at 5 m up to 1.06%, from the two methods' different dispersion). In CI the
+same cases run at the same 2.5 m on a window of them (``SHIFTED_WINDOW``: 1350 m x 550 m,
+0.55 s, the source 300 m from the line as in the files, 15 receivers on the source
+side), a quarter of the cost; the criterion is the same 1%, and the window's largest
+ratios are those of the receivers between the source and the line (square, grid side
+0.49%; hexagonal, automata side 0.48%). ``PARMCA_TEST_FULL=1`` (tests/sizes.py) runs the
+case files' domain.
 """
 import numpy as np
 import pytest
@@ -68,6 +74,7 @@ from parmca.model import Model
 from parmca.timestep import time_step
 from parmca.reference import lamb_surface_velocity, normalised_l2_misfit
 from parmca.stepper import Stepper
+from tests.sizes import FULL
 
 PROBE_TIME = 0.45
 _cache = {}
@@ -97,8 +104,10 @@ def mirror_error(left, right):
     return np.linalg.norm(a - b) / np.linalg.norm(a)
 
 
-def run(name, extra=(), dt=None):
-    key = (name, tuple(extra))
+def run(name, extra=(), dt=None, probe=True):
+    """A case run in memory on one rank (cached), with its :func:`field` at ``PROBE_TIME``
+    when ``probe``."""
+    key = (name, tuple(extra), probe)
     if key not in _cache:
         case = load_case(name, tuple(extra) + ((f"time.dt={dt!r}",) if dt else ()))
         model = Model(case, MPI.COMM_SELF)
@@ -106,7 +115,7 @@ def run(name, extra=(), dt=None):
         snap = None
         while st.step < st.n_steps:
             st.advance()
-            if snap is None and st.step * st.dt >= PROBE_TIME:
+            if probe and snap is None and st.step * st.dt >= PROBE_TIME:
                 snap = field(model)
         _cache[key] = (case, st, snap)
     return _cache[key]
@@ -224,13 +233,26 @@ def test_mirror_symmetric_within_two_percent():
     assert max(errs.values()) < 0.02
 
 
+def shifted_window(xs):
+    """The CI window of a case-2 file whose source is at ``xs`` (+-300 m, line at 0): 600 m
+    of medium behind the source, 450 m beyond the line, 550 m deep (each with its 150 m
+    absorbing strip), 0.55 s, enough for the Rayleigh wave sent back by the line to reach
+    the receivers up to 100 m behind the source; 15 receivers 50 m apart on the source side."""
+    xs = float(xs)
+    lo, hi = sorted((3.0 * xs, -1.5 * xs))
+    r0, r1 = sorted((2.5 * xs, float(np.copysign(50.0, xs))))
+    return (f"medium.x_min={lo!r}", f"medium.x_max={hi!r}", "medium.depth=550.0", "time.duration=0.55",
+            f'receiver_lines=[{{name="surface", x_start={r0!r}, x_end={r1!r}, z_start=0.0, z_end=0.0, count=15}}]')
+
+
 @pytest.mark.parametrize("name, region", [("lamb-shifted-grid", "grid"), ("lamb-shifted-mca", "mca"),
                                           ("lamb-shifted-grid-hex", "grid"), ("lamb-shifted-mca-hex", "mca")])
 def test_shifted_source_sees_no_waves_from_the_line(name, region):
-    case = load_case(name)
+    window = () if FULL else shifted_window(load_case(name).sources[0].x)
+    case = load_case(name, window)
     dt, _ = time_step(case)
-    _, hyb, _ = run(name, (), dt)
-    _, ref, _ = run(name, (f'medium.regions=["{region}"]', "medium.matching_lines=[]"), dt)
+    _, hyb, _ = run(name, window, dt, probe=False)
+    _, ref, _ = run(name, window + (f'medium.regions=["{region}"]', "medium.matching_lines=[]"), dt, probe=False)
     names, pos = case.receiver_points()
     xs = case.sources[0].x
     side = np.sign(xs)
