@@ -312,7 +312,10 @@ def test_local_script_runs_parmca_for_real(tmp_path):
     is a failure here, not a reason to skip."""
     exe = shutil.which("parmca", path=str(Path(sys.executable).parent)) or shutil.which("parmca")
     assert exe is not None, f"no parmca executable next to {sys.executable} or on PATH: pip install -e ."
-    env = _env(tmp_path, PARMCA_SET="time.duration=0.01", PARMCA_BIN=exe)
+    # the session's numba cache (warmed by tests/numba_warm.py) instead of the script's
+    # per-job default, which would compile every kernel again (~40 CPU s)
+    env = _env(tmp_path, PARMCA_SET="time.duration=0.01", PARMCA_BIN=exe,
+               PARMCA_NUMBA_CACHE=os.environ["NUMBA_CACHE_DIR"])
     proc = subprocess.run(["bash", str(SCRIPTS["local"]), "-n", "1", "lamb-grid"], capture_output=True, text=True,
                           env=env, cwd=tmp_path, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
