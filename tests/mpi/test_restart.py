@@ -93,7 +93,10 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
     """SIGUSR1 (what batch schedulers send before the time limit) stops the run after a
     checkpoint with exit code 3 and a file that says how far it is valid; the restart
     finishes it with the output of the uninterrupted run."""
-    case = HYBRID + ["--set", "time.duration=0.6", "--set", "output.progress_interval=0.02"]
+    # 20 m: the signal's path is under test, not the waves; 0.6 s leaves some 330 steps
+    # after the first progress line for the signal to arrive on a loaded machine
+    case = HYBRID + ["--set", "grid.dx=20", "--set", "mca.d=20", "--set", "time.duration=0.6",
+                     "--set", "output.progress_interval=0.02"]
     ref = tmp_path / "ref"
     run_mpi(2, ["-m", "parmca.cli", "run", *case, "--out", ref], timeout=300)
     out = tmp_path / "cut"
