@@ -51,6 +51,7 @@ import pytest
 
 from parmca.grid import Force, GridSolver, GridSpec, serial_strip
 from parmca.reference import lamb_surface_velocity, normalised_l2_misfit, rayleigh_speed, ricker
+from tests.sizes import ci_or_full
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * np.sqrt(3.0)
@@ -64,8 +65,9 @@ def stf(t):
     return ricker(t, F0, T0)
 
 
-def simulate(zones_per_wavelength, mass="lumped", blend=0.5, distances=(5,), courant=0.5, **spec_kw):
-    """Surface velocity traces at receivers ``distances`` (in lambda) and the references."""
+def simulate(zones_per_wavelength, mass="lumped", blend=0.5, distances=(5,), courant=0.5, squeeze=True, **spec_kw):
+    """Surface velocity traces at receivers ``distances`` (in lambda) and the references
+    (for one receiver without its axis, unless not ``squeeze``)."""
     R = max(distances) * LAM
     dx = LAM / zones_per_wavelength
     cr = rayleigh_speed(VP, VS)
@@ -90,7 +92,7 @@ def simulate(zones_per_wavelength, mass="lumped", blend=0.5, distances=(5,), cou
     t_half = np.arange(2 * nt + 1) * (0.5 * dt)
     vx, vz = lamb_surface_velocity(rec[:, 0], t_half, rho=RHO, vp=VP, vs=VS, force=1.0, stf=stf)
     t = t_half[1::2][:nt]
-    if len(distances) == 1:
+    if len(distances) == 1 and squeeze:
         return t, trace[:, 0], vx[0, 1::2][:nt], vz[0, 1::2][:nt]
     return t, trace, vx[:, 1::2][:, :nt].T, vz[:, 1::2][:, :nt].T
 
@@ -103,9 +105,12 @@ def runs():
 @pytest.fixture(scope="module")
 def corrected_runs():
     """Corrected mass without hourglass viscosity (as in the built-in ``lamb-grid``): 5, 10
-    and 20 lambda at 20 zones per lambda, 5 and 10 at 40 (about 45 s together)."""
+    and 20 lambda at 20 zones per lambda; at 40 the refinement check at 5 lambda (5 and 10
+    with ``PARMCA_TEST_FULL=1``, tests/sizes.py: the 10 lambda run at 40 zones costs as
+    much as the 20 lambda one at 20)."""
     return {20: simulate(20, mass="corrected", blend=0.275, distances=(5, 10, 20), hourglass=0.0),
-            40: simulate(40, mass="corrected", blend=0.275, distances=(5, 10), hourglass=0.0)}
+            40: simulate(40, mass="corrected", blend=0.275, distances=ci_or_full((5,), (5, 10)), hourglass=0.0,
+                            squeeze=False)}
 
 
 def misfits(run):
@@ -136,7 +141,7 @@ def test_corrected_mass_lamb_misfit_below_5_percent_from_5_to_20_wavelengths(cor
             print(f"corrected mass, {n} zones/lambda at r = {d} lambda: misfit vx {m[r, 0]:.4f}, vz {m[r, 1]:.4f}")
     assert np.all(mis[20] < 0.05)
     assert np.all(mis[40] < 0.02)
-    assert np.all(mis[40] < mis[20][:2])
+    assert np.all(mis[40] < mis[20][: len(mis[40])])
 
 
 def test_lamb_arrivals_where_theory_puts_them(runs):
