@@ -39,11 +39,22 @@ mostly the two methods' own dispersion: alone, the automata run ahead of the gri
 A third of the pitch, 3 sub-steps (P, square, by hand, 50 s): R 0.10%, T 0.13-0.15%.
 With the grid's dispersion-corrected mass (``grid.mass = "corrected"``, square, equal
 size): P grid to MCA R 0.22%, T 0.11-0.18%; S MCA to grid R 0.37%, T 0.93-0.96%.
+
+In CI the crossing tests run a window of the case files (:data:`CI_X_MIN`: the wave
+starts 200 m nearer the line, the run ends as much earlier), measured (AMD EPYC, this
+version): equal size, P square R 0.24%, T 0.12-0.15% (both directions); P hex R 0.32%,
+T 0.11-0.13% and 0.09%; S square R 0.44% and 0.43%, T 1.09-1.17%; S hex R 0.54% and
+0.59%, T 0.72-0.74% and 0.77-0.84%. Half the pitch: P square R 0.10%, T 0.12-0.13% and
+0.09%; P hex R 0.12%, T 0.11-0.13%; S hex R 0.29%, T 0.45-0.63%. Corrected grid mass:
+P R 0.22%, T 0.19%; S R 0.37%, T 1.00%. The same bounds hold; ``PARMCA_TEST_FULL=1`` (tests/sizes.py) runs
+the case files' domain.
 """
 import numpy as np
 import pytest
 
+from parmca.case import load_case
 from tests.physics.coupling_helpers import hybrid_and_reference, window
+from tests.sizes import FULL
 
 CASES = [
     ("plane-p-grid-to-mca", "square", 1),
@@ -61,8 +72,29 @@ CASES = [
 ]
 
 
-def crossing_metrics(name, packing, ratio, extra=()):
-    over = (f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}", *extra)
+#: In CI the plane-wave cases start 200 m nearer the line (``medium.x_min = -400``) and
+#: end correspondingly earlier: the receivers, their windows (which follow from
+#: ``x_min``) and the 1D wave are unchanged, the cost falls by a quarter.
+#: ``PARMCA_TEST_FULL=1`` runs the case files (x_min = -600).
+CI_X_MIN = -400.0
+
+
+def ci_window(name):
+    """The CI overrides of a plane-wave case (:data:`CI_X_MIN`); none at the full size."""
+    if FULL:
+        return ()
+    case = load_case(name)
+    src = case.sources[0]
+    mat = case.materials[case.medium.material]
+    v = mat.vp if src.component == "normal" else mat.vs
+    duration = case.time.duration - (CI_X_MIN - case.medium.x_min) / v
+    return (f"medium.x_min={CI_X_MIN!r}", f"time.duration={duration!r}")
+
+
+def crossing_metrics(name, packing, ratio, extra=(), windowed=True):
+    """Reflected (R, before the line) and transmitted (T, 25 and 50 m behind it) misfits
+    per receiver; on the CI window (:func:`ci_window`) unless not ``windowed``."""
+    over = (*(ci_window(name) if windowed else ()), f"mca.packing={packing}", f"mca.d={5.0 / ratio!r}", *extra)
     (case, t, vh, _), (_, tr, vr, _) = hybrid_and_reference(name, over)
     assert np.array_equal(t, tr)
     src = case.sources[0]
@@ -89,6 +121,8 @@ def crossing_metrics(name, packing, ratio, extra=()):
 @pytest.mark.parametrize("name, packing, ratio", CASES)
 def test_plane_wave_crosses_the_matching_line_unchanged(name, packing, ratio):
     refl, trans = crossing_metrics(name, packing, ratio)
+    print(f"{name}, {packing}, size ratio {ratio}: R {100 * max(refl.values()):.2f}%, "
+          f"T {100 * min(trans.values()):.2f}-{100 * max(trans.values()):.2f}%")
     assert refl and trans
     assert max(refl.values()) < 0.01, f"reflected amplitude / incident: {refl}"
     assert max(trans.values()) < 0.02, f"transmitted pulse misfit: {trans}"
@@ -114,8 +148,14 @@ def test_interface_error_falls_with_automaton_size():
     0.72% -> 0.35%, T 0.60-0.66% -> 0.40-0.60%). The transmitted misfit no longer halves:
     at equal size it is now mostly amplitude (0.5%), and 50 m behind the line the
     half-size automata's own dispersion enters (they run ahead of the grid by 1.4 us/m;
-    the line's own time shift is 20-30 us at equal size, 0-5 us at half size)."""
-    r1, t1 = crossing_metrics("plane-s-grid-to-mca", "hex", 1)
-    r2, t2 = crossing_metrics("plane-s-grid-to-mca", "hex", 2, ("mca.substeps=1",))
+    the line's own time shift is 20-30 us at equal size, 0-5 us at half size).
+
+    This test runs the case file's domain also in CI: on the CI window of the other
+    crossing tests (x_min = -400 m) the equal-size R is 0.54% instead of 0.72% (its
+    largest value, 200 m before the line, is the one that changes) while the half-size R
+    stays 0.34%, a ratio of 0.63: "at least halves" is measured on this domain and is not
+    claimed for others."""
+    r1, t1 = crossing_metrics("plane-s-grid-to-mca", "hex", 1, windowed=False)
+    r2, t2 = crossing_metrics("plane-s-grid-to-mca", "hex", 2, ("mca.substeps=1",), windowed=False)
     assert max(r2.values()) < 0.5 * max(r1.values())
     assert max(t2.values()) < max(t1.values())

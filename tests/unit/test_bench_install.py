@@ -18,14 +18,15 @@ def test_bench_runs_from_a_wheel_install(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
                     str(wheels), str(ROOT)], check=True)
     env_dir = tmp_path / "venv"
-    venv.EnvBuilder(with_pip=True).create(env_dir)
+    # no pip of its own (ensurepip costs seconds): this environment's pip installs into it
+    venv.EnvBuilder(with_pip=False).create(env_dir)
     py = env_dir / "bin" / "python"
     site_new = subprocess.run([py, "-c", "import site; print(site.getsitepackages()[0])"], check=True,
                               capture_output=True, text=True).stdout.strip()
     # the dependencies (numba, mpi4py, h5py ...) of this environment, without its parmca
     deps = [p for p in sys.path if p.endswith("site-packages")]
     Path(site_new, "deps.pth").write_text("\n".join(deps) + "\n")
-    subprocess.run([py, "-m", "pip", "install", "--no-deps", "--no-index", "-q",
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index", "-q",
                     *map(str, wheels.glob("parmca-*.whl"))], check=True)
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
     env.pop("PYTHONPATH", None)
