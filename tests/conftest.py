@@ -70,13 +70,12 @@ def _newest(folder: Path, pattern: str = "*") -> float:
 
 
 def _replace_cache_folder(src: Path, dst: Path) -> None:
-    """Make ``dst`` a copy of ``src`` unless it is at least as new.
+    """Make ``dst`` a copy of ``src``, replaced whole (never half written: the copy is
+    made beside it and renamed).
 
     Whole folders only: an index file names its data files by number, so index and data
     files of two caches must never be mixed.
     """
-    if _newest(dst) >= _newest(src):
-        return
     part = dst.with_name(f"{dst.name}.part{os.getpid()}")
     shutil.rmtree(part, ignore_errors=True)
     shutil.copytree(src, part)
@@ -87,9 +86,41 @@ def _replace_cache_folder(src: Path, dst: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+def _merge_rank_caches(folders: list[Path], dst: Path) -> None:
+    """Write into ``dst`` the union, function by function, of the cache folders ``folders``.
+
+    A rank caches the specializations its own strip reaches (rank 1 of a split grid
+    alone calls a few kernels, or calls them with other array layouts), so no one rank's
+    folder holds them all.  An index file (``name-line.py311.nbi``) names its data files
+    (``name-line.py311.N.nbc``) by number, so index and data files of two folders are
+    never mixed: for each function the folder with the most specializations gives all of
+    its files (a superset wherever the ranks share the first calls, as they do here).
+    """
+    chosen: dict[str, Path] = {}
+    for folder in folders:
+        for index in folder.glob("*.nbi") if folder.is_dir() else ():
+            stem = index.name[: -len(".nbi")]
+            count = len(list(folder.glob(f"{stem}.*.nbc")))
+            best = chosen.get(stem)
+            if best is None or count > len(list(best.glob(f"{stem}.*.nbc"))):
+                chosen[stem] = folder
+    part = dst.with_name(f"{dst.name}.part{os.getpid()}")
+    shutil.rmtree(part, ignore_errors=True)
+    part.mkdir(parents=True)
+    for stem, folder in chosen.items():
+        for f in [folder / f"{stem}.nbi", *folder.glob(f"{stem}.*.nbc")]:
+            shutil.copy2(f, part / f.name)
+    old = dst.with_name(f"{dst.name}.old{os.getpid()}")
+    if dst.exists():
+        os.replace(dst, old)
+    os.replace(part, dst)
+    shutil.rmtree(old, ignore_errors=True)
+
+
 def warm_numba_cache() -> None:
-    """Compile the kernels once (``tests/numba_warm.py`` on 2 ranks) and hand the cache to
-    every rank folder, so that no test process compiles what another one already did.
+    """Compile the kernels once (``tests/numba_warm.py`` on 2 ranks) and hand the union of
+    both ranks' caches (:func:`_merge_rank_caches`) to the session's folder and every rank
+    folder, so that no test process compiles what another one already did.
 
     On a fresh clone this replaces the compilation of every kernel family in each rank
     folder and in each serial process (some 80 CPU seconds each) by one.  It is skipped
@@ -106,9 +137,12 @@ def warm_numba_cache() -> None:
     with tempfile.TemporaryDirectory(prefix="parmca-warm-") as out:
         run_mpi(2, ["tests/numba_warm.py", out], timeout=1800)
     for name in folders.values():
-        for dst in caches[:1] + caches[2:]:
+        merged = NUMBA_CACHE / f"merged-{os.getpid()}" / name
+        _merge_rank_caches([caches[1] / name, caches[2] / name], merged)
+        for dst in caches:
             dst.mkdir(parents=True, exist_ok=True)
-            _replace_cache_folder(caches[1] / name, dst / name)
+            _replace_cache_folder(merged, dst / name)
+    shutil.rmtree(NUMBA_CACHE / f"merged-{os.getpid()}", ignore_errors=True)
 
 
 @pytest.hookimpl(tryfirst=True)
