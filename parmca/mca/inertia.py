@@ -74,16 +74,37 @@ class CorrectedMass:
         # when energies are not tracked
         self._vprev = None
         self._buf = None
+        # the linked neighbours (lptr, lnb) of the fused step, None when they must be
+        # rebuilt (see _links)
+        self._lnk = None
 
     def _buffers(self, s):
-        """``a0`` (n_tot, 2), the corrected force (n_own, 2), a zero extra force and the
-        masses of owned automata and ghosts; rebuilt whenever the ghost set is (every
-        set-up of the solver makes a new ``_mat``: ghosts and migrated automata)."""
+        """``a0`` (n_tot, 2), the corrected force (n_own, 2), a zero extra force, the
+        masses of owned automata and ghosts and whether they are all one number; rebuilt
+        whenever the ghost set is (every set-up of the solver makes a new ``_mat``: ghosts
+        and migrated automata)."""
         buf = self._buf
         if buf is None or buf[4] is not s._mat:
-            buf = self._buf = (np.zeros((s.n_tot, 2)), np.empty((s.n_own, 2)), np.zeros((s.n_own, 2)),
-                               all_masses(s._mat, s.geo.area), s._mat)
+            mt = all_masses(s._mat, s.geo.area)
+            buf = self._buf = (np.zeros((s.n_tot, 2)), np.empty((s.n_own, 2)), np.zeros((s.n_own, 2)), mt, s._mat,
+                               bool(IK.uniform_masses(mt)))
+            self._lnk = None
         return buf
+
+    def _links(self, s):
+        """The linked neighbours ``(lptr, lnb)`` of the owned automata
+        (:func:`.inertia_kernels.linked_neighbours`) for the fused step. Pair states change
+        only in steps that take the phase path (a set-up of the pairs, fracture: the
+        solver's fused step runs only in elastic steps after a valid pair update), and the
+        phase path's :meth:`force` drops the list, so it is rebuilt at most once after each
+        of these (code that writes ``_pstate`` between two fused steps must set ``_lnk``
+        to None)."""
+        if self._lnk is None:
+            lptr = np.empty(s.n_own + 1, np.int64)
+            lnb = np.empty(s._ent.size, np.int32)
+            IK.linked_neighbours(s.n_own, s._ptr, s._ent, s._pa, s._pb, s._pstate, lptr, lnb)
+            self._lnk = (lptr, lnb)
+        return self._lnk
 
     def _keep_vprev(self, s):
         self._vprev = s._kin[:, KIN_VX:KIN_VZ + 1].copy() if s.track_energy else None
@@ -93,7 +114,9 @@ class CorrectedMass:
         the force and (zero) extra force for the phase path's velocity update
         (collective: the ghosts' ``a0`` are exchanged). Keeps v(n-1/2) for
         :meth:`kinetic_share`."""
-        a0, out, zero, mt, _ = self._buffers(s)
+        a0, out, zero, mt, _, _ = self._buffers(s)
+        # the phase path: pair states may have changed (see _links)
+        self._lnk = None
         IK.accelerations(s.n_own, dt, s.force, s._extra, s._mass, s._kin, s._group, gv, a0)
         s._plan.exchange(a0)
         IK.corrected_forces(s.n_own, s._ptr, s._ent, s._pa, s._pb, s._pstate, mt, a0, self.coef, s.force,
@@ -119,9 +142,10 @@ class CorrectedMass:
         leaves the pair sums invalid (the solver's ``update_internal`` follows)."""
         g = s.geo
         qs_over_a = g.q * g.contact / g.area
-        a0, fe, _, mt, _ = self._buffers(s)
+        a0, _, _, mt, _, uniform = self._buffers(s)
+        lptr, lnb = self._links(s)
         IK.install_accelerations(s.n_own, dt, s._sums, g.contact, qs_over_a, s._st5, src_idx, src_val, s._kin,
-                                 s._extra, s._extra_used, s._mass, s._group, gv, fe, a0)
+                                 s._extra, s._extra_used, s._mass, s._group, gv, a0)
         s._sums_valid = False
         if s._sidx.size:
             K.surface_stress(s._sidx, s._ptr, s._ent, s._pn, s._psig, s._ptau, qs_over_a, s._st5, s._cinv)
@@ -130,5 +154,5 @@ class CorrectedMass:
         s._plan.exchange(a0)
         self._keep_vprev(s)
         s._ke_c, s._kr_c, s._dmax2 = IK.corrected_advance(
-            s.n_own, dt, s._ptr, s._ent, s._pa, s._pb, s._pstate, mt, a0, self.coef, fe, s._sums, g.contact, g.q,
-            s._kin, s._mass, s._inertia, s._group, gv, s._damp_idx, s._damp_eta, s._theta, s._xref)
+            s.n_own, dt, lptr, lnb, mt, uniform, a0, self.coef, s._sums, g.contact, g.q, src_idx, src_val, s._extra,
+            s._extra_used, s._kin, s._mass, s._inertia, s._group, gv, s._damp_idx, s._damp_eta, s._theta, s._xref)

@@ -18,6 +18,7 @@ from __future__ import annotations
 from numba import njit
 
 from .formulas import leapfrog, out_of_plane
+from .simd import div2
 from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, ST_MEAN, ST_XX,
                       ST_XZ, ST_YY, ST_ZZ, SUM_FX, SUM_FZ, SUM_TAU, SUM_XX, SUM_XZ, SUM_ZZ)
 
@@ -80,12 +81,47 @@ def kinetic_correction(npairs, n_own, pa, pb, pstate, mt, vprev, kin, coef):
 
 
 @njit(**_JIT)
+def linked_neighbours(n_own, ptr, ent, pa, pb, pstate, lptr, lnb):
+    """The linked neighbours of each owned automaton in CSR order (``lptr`` (n_own+1),
+    ``lnb`` local indices, at least as long as ``ent``): the entries of ``ptr``/``ent``
+    whose pair is LINKED, with the pair decoded to the neighbour's index once, so that the
+    fused corrected step (:func:`corrected_advance`) walks only the pairs that couple
+    inertia, in the same order (the same sums) without reading ``ent``, ``pstate`` and
+    ``pa``/``pb`` per entry and step."""
+    k = 0
+    for i in range(n_own):
+        lptr[i] = k
+        for e in range(ptr[i], ptr[i + 1]):
+            c = ent[e]
+            if c >= 0:
+                p = c
+                o = pb[p]
+            else:
+                p = -c - 1
+                o = pa[p]
+            if pstate[p] == LINKED:
+                lnb[k] = o
+                k += 1
+    lptr[n_own] = k
+
+
+@njit(**_JIT)
+def uniform_masses(mt):
+    """True when all masses ``mt`` (owned and ghosts) are the same number."""
+    for i in range(1, mt.shape[0]):
+        if mt[i] != mt[0]:
+            return False
+    return True
+
+
+@njit(**_JIT)
 def install_accelerations(n_own, dt, sums, S, qs_over_a, st5, src_idx, src_val, kin, extra, use_extra, mass,
-                          group, gvel, fe, a0):
+                          group, gvel, a0):
     """Pass A of the fused corrected step: averaged stress (``ST_XX .. ST_YY``) as
-    install_pair_sums writes it, ``fe = S sums + sources + extra`` and ``a0``
-    (:func:`accelerations`) of the owned automata. ``use_extra``: as for
-    :func:`.fused_kernels.advance_automata`."""
+    install_pair_sums writes it and ``a0`` (:func:`accelerations`) of the owned automata,
+    from ``fe = S sums + sources + extra``. ``use_extra``: as for
+    :func:`.fused_kernels.advance_automata`. ``fe`` is not stored: :func:`corrected_advance`
+    computes it again with the same operations (32 B per automaton less to write and read)."""
     ns = src_idx.shape[0]
     cs = 0
     for i in range(n_own):
@@ -97,6 +133,14 @@ def install_accelerations(n_own, dt, sums, S, qs_over_a, st5, src_idx, src_val, 
         st5[i, ST_ZZ] = szz
         st5[i, ST_XZ] = sums[i, SUM_XZ] * qs_over_a
         st5[i, ST_YY] = out_of_plane(st5[i, ST_MEAN], sxx, szz)
+        g = group[i]
+        if g > 0:
+            # the prescribed acceleration does not depend on the force: skip it
+            while cs < ns and src_idx[cs] == i:
+                cs += 1
+            a0[i, 0] = (gvel[g, 0] - kin[i, KIN_VX]) / dt
+            a0[i, 1] = (gvel[g, 1] - kin[i, KIN_VZ]) / dt
+            continue
         while cs < ns and src_idx[cs] == i:
             fx += src_val[cs, 0]
             fz += src_val[cs, 1]
@@ -107,48 +151,65 @@ def install_accelerations(n_own, dt, sums, S, qs_over_a, st5, src_idx, src_val, 
         else:
             fx += 0.0
             fz += 0.0
-        fe[i, 0] = fx
-        fe[i, 1] = fz
-        g = group[i]
-        if g > 0:
-            a0[i, 0] = (gvel[g, 0] - kin[i, KIN_VX]) / dt
-            a0[i, 1] = (gvel[g, 1] - kin[i, KIN_VZ]) / dt
-        else:
-            a0[i, 0] = fx / mass[i]
-            a0[i, 1] = fz / mass[i]
+        m = mass[i]
+        a0[i, 0], a0[i, 1] = div2(fx, fz, m, m)
 
 
 @njit(**_JIT)
-def corrected_advance(n_own, dt, ptr, ent, pa, pb, pstate, mt, a0, coef, fe, sums, S, q, kin, mass,
-                      inertia, group, gvel, damp_idx, damp_eta, theta, xref):
-    """Pass B of the fused corrected step: the corrected force (:func:`corrected_forces`),
-    velocity and position of the owned automata; returns ``ke, kr, dmax`` as
+def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, src_idx, src_val, extra, use_extra,
+                      kin, mass, inertia, group, gvel, damp_idx, damp_eta, theta, xref):
+    """Pass B of the fused corrected step: the corrected force (:func:`corrected_forces`,
+    over the linked neighbours ``lptr``/``lnb`` of :func:`linked_neighbours`), velocity and
+    position of the owned automata; returns ``ke, kr, dmax`` as
     :func:`.fused_kernels.advance_automata` does (the kinetic energies with the lumped
-    mass; :mod:`.inertia` adds the blend's share)."""
+    mass; :mod:`.inertia` adds the blend's share).
+
+    ``fe = S sums + sources + extra`` is computed as :func:`install_accelerations`
+    computes it (the same operations in the same order, so the same values). With
+    ``uniform`` (all of ``mt`` one number, :func:`uniform_masses`) the pair mass
+    ``(m_i + m_j)/2`` is computed once (the same value for every pair) and the partners'
+    masses are not read."""
     ke = 0.0
     kr = 0.0
     dmax = 0.0
+    ns = src_idx.shape[0]
     nd = damp_idx.shape[0]
+    cs = 0
     cd = 0
     qS = q * S
+    mu0 = 0.5 * (mt[0] + mt[0]) if uniform and mt.shape[0] > 0 else 0.0
     for i in range(n_own):
         cx = 0.0
         cz = 0.0
-        for e in range(ptr[i], ptr[i + 1]):
-            c = ent[e]
-            if c >= 0:
-                p = c
-                o = pb[p]
-            else:
-                p = -c - 1
-                o = pa[p]
-            if pstate[p] != LINKED:
-                continue
-            mu = 0.5 * (mt[i] + mt[o])
-            cx += mu * (a0[i, 0] - a0[o, 0])
-            cz += mu * (a0[i, 1] - a0[o, 1])
-        fx = fe[i, 0] + coef * cx
-        fz = fe[i, 1] + coef * cz
+        ax = a0[i, 0]
+        az = a0[i, 1]
+        if uniform:
+            for k in range(lptr[i], lptr[i + 1]):
+                o = lnb[k]
+                cx += mu0 * (ax - a0[o, 0])
+                cz += mu0 * (az - a0[o, 1])
+        else:
+            mi = mt[i]
+            for k in range(lptr[i], lptr[i + 1]):
+                o = lnb[k]
+                mu = 0.5 * (mi + mt[o])
+                cx += mu * (ax - a0[o, 0])
+                cz += mu * (az - a0[o, 1])
+        # fe, as install_accelerations computes it
+        fx = S * sums[i, SUM_FX]
+        fz = S * sums[i, SUM_FZ]
+        while cs < ns and src_idx[cs] == i:
+            fx += src_val[cs, 0]
+            fz += src_val[cs, 1]
+            cs += 1
+        if use_extra:
+            fx += extra[i, 0]
+            fz += extra[i, 1]
+        else:
+            fx += 0.0
+            fz += 0.0
+        fx = fx + coef * cx
+        fz = fz + coef * cz
         tq = qS * sums[i, SUM_TAU]
         damped = cd < nd and damp_idx[cd] == i
         k = cd
