@@ -1,0 +1,106 @@
+"""The packed divisions of the automata's formulas (parmca/mca/simd.py) and the fused
+corrected-mass step's neighbour list (parmca/mca/inertia.py).
+
+References: IEEE 754 division, which numpy's ``/`` performs lane by lane (every lane of
+a packed division must give the same bits as the scalar quotient, specials included);
+and the phase API of :class:`parmca.mca.MCASolver` (compute_forces, advance_velocity,
+advance_position, update_internal), whose results the fused step must give to the bit.
+"""
+import numpy as np
+import pytest
+from numba import njit
+
+from parmca.loads import Force
+from parmca.mca import MCASpec
+from parmca.mca.kernels import BROKEN, LINKED
+from parmca.mca.simd import div2, div3
+from parmca.mca.testing import make_solver
+from parmca.sources import RickerSource
+
+
+@njit(error_model="numpy")
+def _packed(a, b, c, d, e, f, out2, out3):
+    for i in range(a.shape[0]):
+        out2[i, 0], out2[i, 1] = div2(a[i], b[i], d[i], e[i])
+        out3[i, 0], out3[i, 1], out3[i, 2] = div3(a[i], b[i], c[i], d[i], e[i], f[i])
+
+
+def test_packed_division_is_the_scalar_quotient_to_the_bit():
+    rng = np.random.default_rng(7)
+    n = 20000
+    special = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -5e-324, 2.2250738585072014e-308,
+                        1.7976931348623157e308, 1.0, -1.0, 3.0, 1e-300, 1e300])
+    ops = []
+    for _ in range(6):
+        x = rng.normal(size=n) * np.exp(rng.uniform(-700, 700, n))
+        x[:special.size ** 2:special.size] = special  # every special against every other below
+        ops.append(x)
+    ops[3][:special.size ** 2] = np.repeat(special, special.size)
+    ops[4][:special.size ** 2] = np.tile(special, special.size)
+    a, b, c, d, e, f = ops
+    out2 = np.empty((n, 2))
+    out3 = np.empty((n, 3))
+    _packed(a, b, c, d, e, f, out2, out3)
+    with np.errstate(all="ignore"):
+        want2 = np.column_stack([a / d, b / e])
+        want3 = np.column_stack([a / d, b / e, c / f])
+    # NaN payloads aside (bit patterns of NaN are not specified), the same bits
+    for got, want in ((out2, want2), (out3, want3)):
+        nan = np.isnan(want)
+        assert np.array_equal(np.isnan(got), nan)
+        assert np.array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
+
+
+def _layered(kind):
+    """A corrected hex block with two densities (the pairs' masses differ across the
+    layer: the non-uniform branch of the fused step), absorbing sides, a fixed bottom,
+    a prescribed group, a surface load and an extra force."""
+    rho = (lambda x, z: np.where(z < -6.0, 2600.0, 2000.0)) if kind == "layered" else 2000.0
+    spec = MCASpec(packing="hex", d=1.0, x0=0.0, x1=24.0, z0=-12.0, z1=0.0, rho=rho, vp=1732.0508, vs=1000.0,
+                   boundaries={"left": "absorbing", "right": "absorbing", "bottom": "fixed"},
+                   absorbing_width=4.0, mass="corrected")
+    src = Force(x=9.25, z=0.0, width=3.0, direction=(0.3, -1.0), magnitude=1e6,
+                stf=RickerSource(f0=1000.0 / 8.0, t0=0.012))
+    s = make_solver(spec, forces=(src,))
+    s.set_prescribed_velocity(lambda x, z: (x > 16.0) & (x < 19.0) & (z > -2.0), (0.0, -1e-3))
+    ex = s.enable_extra_force()
+    ex[:, 0] = 1e3 * np.sin(s.position[:, 0])
+    return s
+
+
+@pytest.mark.parametrize("kind", ["layered", "uniform"])
+def test_fused_corrected_step_is_the_phases_with_masses_groups_and_broken_pairs(kind):
+    """MCASolver.step (the fused corrected step over the linked-neighbour list) gives
+    the phases' results to the bit, also when pairs break between fused steps through the
+    phase path (the list must drop the broken pairs: a step through the phases is what
+    follows any change of the pair states in a run)."""
+    a, b = _layered(kind), _layered(kind)
+    assert a._cmass is not None and a._cmass._buffers(a)[5] == (kind == "uniform")
+    dt = a.stable_dt(0.9)
+    for k in range(120):
+        if k == 60:
+            # break the pairs across x = 12 in both, then one step through the phases
+            for s in (a, b):
+                x = s.position[:, 0]
+                pa, pb = s._pa[:s._npairs], s._pb[:s._npairs]
+                s._pstate[:s._npairs][(x[pa] < 12.0) != (x[pb] < 12.0)] = BROKEN
+                s._sums_valid = False
+        a.step(dt, k * dt)
+        b.compute_forces(k * dt)
+        b.advance_velocity(dt)
+        b.advance_position(dt)
+        b.update_internal(dt)
+        assert a.energies() == b.energies()
+    assert np.abs(a.velocity).max() > 0
+    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
+        assert np.array_equal(x[:a.n_own], y[:b.n_own])
+    # the fused step's list holds exactly the linked pairs' neighbours, in CSR order
+    lptr, lnb = a._cmass._links(a)
+    want = []
+    for i in range(a.n_own):
+        c = a._ent[a._ptr[i]:a._ptr[i + 1]]
+        p = np.where(c >= 0, c, -c - 1)
+        o = np.where(c >= 0, a._pb[p], a._pa[p])
+        want.append(o[a._pstate[p] == LINKED])
+        assert np.array_equal(lnb[lptr[i]:lptr[i + 1]], want[-1])
+    assert sum(w.size for w in want) < a._ent.size  # some pairs are broken
