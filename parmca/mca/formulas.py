@@ -11,9 +11,7 @@ in exactly the order the kernels used before, so every result is the same to the
 (no ``fastmath``: LLVM does not reorder floating-point operations).
 
 They use IEEE division (``error_model="numpy"``), like the fused kernels: the
-divisors (sums of shear moduli, masses, ``1 + eta dt/2``) are positive. Independent
-quotients of one formula are taken as one packed division (:mod:`.simd`: each lane is
-the IEEE quotient, so the same bits as scalar divisions, at about the cost of one).
+divisors (sums of shear moduli, masses, ``1 + eta dt/2``) are positive.
 
 numba's on-disk cache (``cache=True``) checks only the source file of the kernel it
 loads, not of the functions that kernel calls: after changing a formula here, clear the
@@ -23,7 +21,6 @@ from __future__ import annotations
 
 from numba import njit
 
-from .simd import div2, div3
 
 _JIT = dict(cache=True, error_model="numpy")
 
@@ -37,7 +34,7 @@ def pair_law(ga, gb, q):
     is ``w_a = G_b/(G_a + G_b)``, b's ``w_b = G_a/(G_a + G_b)``. Returns ``(k, w_a, w_b)``.
     """
     gs = ga + gb
-    return div3(2.0 * ga * gb, gb, ga, q * gs, gs, gs)
+    return 2.0 * ga * gb / (q * gs), gb / gs, ga / gs
 
 
 @njit(**_JIT)
@@ -63,13 +60,6 @@ def strain_share(dr, g_self, g_other):
     """Automaton's share ``dr G_o/(G_i + G_o)`` of a pair elongation ``dr`` in its
     volumetric strain sum (the elongation of its own spring of the two in series)."""
     return dr * g_other / (g_self + g_other)
-
-
-@njit(**_JIT)
-def strain_shares(dr, ga, gb):
-    """Both ends' shares of a pair elongation: ``(strain_share(dr, ga, gb),
-    strain_share(dr, gb, ga))``, the same values, from one packed division."""
-    return div2(dr * gb, dr * ga, ga + gb, gb + ga)
 
 
 @njit(**_JIT)
@@ -117,7 +107,7 @@ def leapfrog(vx0, vz0, w0, fx, fz, tq, m, inertia, dt, hx, hz, hr):
     ``v+ = ((1 - h) v- + dt F/m) / (1 + h)``, ``h = eta dt/2`` (stable for any eta).
     Undamped (all ``h`` zero): ``v+ = v- + dt F/m``, the same values without three
     exact divisions by 1. Returns ``(vx, vz, omega)``."""
-    ax, az, aw = div3(dt * fx, dt * fz, dt * tq, m, m, inertia)
     if hx == 0.0 and hz == 0.0 and hr == 0.0:
-        return vx0 + ax, vz0 + az, w0 + aw
-    return div3((1.0 - hx) * vx0 + ax, (1.0 - hz) * vz0 + az, (1.0 - hr) * w0 + aw, 1.0 + hx, 1.0 + hz, 1.0 + hr)
+        return vx0 + dt * fx / m, vz0 + dt * fz / m, w0 + dt * tq / inertia
+    return (((1.0 - hx) * vx0 + dt * fx / m) / (1.0 + hx), ((1.0 - hz) * vz0 + dt * fz / m) / (1.0 + hz),
+            ((1.0 - hr) * w0 + dt * tq / inertia) / (1.0 + hr))

@@ -17,8 +17,7 @@ import math
 from numba import njit
 
 from .formulas import (contact_response, leapfrog, mean_stress_increment, out_of_plane, pair_force, pair_law,
-                       strain_increment, strain_shares, stress_terms)
-from .simd import div2, div3
+                       strain_increment, strain_share, stress_terms)
 from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D,
                       MAT_FRICTION, MAT_G, MAT_K, ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ, SUM_FX, SUM_FZ, SUM_TAU,
                       SUM_XX, SUM_XZ, SUM_ZZ)
@@ -93,21 +92,16 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         dx = kin[b, KIN_X] - kin[a, KIN_X]
         dz = kin[b, KIN_Z] - kin[a, KIN_Z]
         r = math.sqrt(dx * dx + dz * dz)
-        # the quotients of a pair as packed divisions (.simd: the same bits as the
-        # scalar dx / r, dz / r, -mz / mn, mx / mn and strain_share)
-        nx, nz = div2(dx, dz, r, r)
+        nx = dx / r
+        nz = dz / r
         mx = nx + pn[p, 0]
         mz = nz + pn[p, 1]
         mn = math.sqrt(mx * mx + mz * mz)
-        dr = r - pr[p]
-        if uniform:
-            # both shares are strain_share(dr, g0, g0) = dr * g0 / (g0 + g0): one
-            # quotient, in the lanes of the tangent's (unused when the pair is apart)
-            tx, tz, sh = div3(-mz, mx, dr * g0, mn, mn, g0 + g0)
-        else:
-            tx, tz = div2(-mz, mx, mn, mn)
+        tx = -mz / mn
+        tz = mx / mn
         dvx = kin[b, KIN_VX] - kin[a, KIN_VX]
         dvz = kin[b, KIN_VZ] - kin[a, KIN_VZ]
+        dr = r - pr[p]
         pdr[p] = dr
         pdl[p] = (dvx * tx + dvz * tz - q * (kin[a, KIN_OMEGA] + kin[b, KIN_OMEGA])) * dt
         pr[p] = r
@@ -115,16 +109,19 @@ def kinematics_mean_strain(n_own, npairs, pend, pa, pb, kin, pn, pr, pdr, pdl, p
         pn[p, 1] = nz
         if pstate[p] == LINKED or r < two_q:
             if uniform:
+                # both shares are dr * g0 / (g0 + g0): one division, not two
+                sh = strain_share(dr, g0, g0)
                 if a < n_own:
                     dth[a] += sh
                 if b < n_own:
                     dth[b] += sh
             else:
-                sa, sb = strain_shares(dr, mat[a, MAT_G], mat[b, MAT_G])
+                ga = mat[a, MAT_G]
+                gb = mat[b, MAT_G]
                 if a < n_own:
-                    dth[a] += sa
+                    dth[a] += strain_share(dr, ga, gb)
                 if b < n_own:
-                    dth[b] += sb
+                    dth[b] += strain_share(dr, gb, ga)
     while ic < n_own:
         d = strain_increment(dth[ic] if pfirst[ic] >= 0 else 0.0, s_over_a, alpha[ic])
         dth[ic] = d

@@ -18,7 +18,6 @@ from __future__ import annotations
 from numba import njit
 
 from .formulas import leapfrog, out_of_plane
-from .simd import div2
 from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, ST_MEAN, ST_XX,
                       ST_XZ, ST_YY, ST_ZZ, SUM_FX, SUM_FZ, SUM_TAU, SUM_XX, SUM_XZ, SUM_ZZ)
 
@@ -151,8 +150,8 @@ def install_accelerations(n_own, dt, sums, S, qs_over_a, st5, src_idx, src_val, 
         else:
             fx += 0.0
             fz += 0.0
-        m = mass[i]
-        a0[i, 0], a0[i, 1] = div2(fx, fz, m, m)
+        a0[i, 0] = fx / mass[i]
+        a0[i, 1] = fz / mass[i]
 
 
 @njit(**_JIT)

@@ -1,54 +1,17 @@
-"""The packed divisions of the automata's formulas (parmca/mca/simd.py) and the fused
-corrected-mass step's neighbour list (parmca/mca/inertia.py).
+"""The fused corrected-mass step's neighbour list (parmca/mca/inertia.py).
 
-References: IEEE 754 division, which numpy's ``/`` performs lane by lane (every lane of
-a packed division must give the same bits as the scalar quotient, specials included);
-and the phase API of :class:`parmca.mca.MCASolver` (compute_forces, advance_velocity,
-advance_position, update_internal), whose results the fused step must give to the bit.
+Reference: the phase API of :class:`parmca.mca.MCASolver` (compute_forces,
+advance_velocity, advance_position, update_internal), whose results the fused step must
+give to the bit, and the pair states it reads.
 """
 import numpy as np
 import pytest
-from numba import njit
 
 from parmca.loads import Force
 from parmca.mca import MCASpec
 from parmca.mca.kernels import BROKEN, LINKED
-from parmca.mca.simd import div2, div3
 from parmca.mca.testing import make_solver
 from parmca.sources import RickerSource
-
-
-@njit(error_model="numpy")
-def _packed(a, b, c, d, e, f, out2, out3):
-    for i in range(a.shape[0]):
-        out2[i, 0], out2[i, 1] = div2(a[i], b[i], d[i], e[i])
-        out3[i, 0], out3[i, 1], out3[i, 2] = div3(a[i], b[i], c[i], d[i], e[i], f[i])
-
-
-def test_packed_division_is_the_scalar_quotient_to_the_bit():
-    rng = np.random.default_rng(7)
-    n = 20000
-    special = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -5e-324, 2.2250738585072014e-308,
-                        1.7976931348623157e308, 1.0, -1.0, 3.0, 1e-300, 1e300])
-    ops = []
-    for _ in range(6):
-        x = rng.normal(size=n) * np.exp(rng.uniform(-700, 700, n))
-        x[:special.size ** 2:special.size] = special  # every special against every other below
-        ops.append(x)
-    ops[3][:special.size ** 2] = np.repeat(special, special.size)
-    ops[4][:special.size ** 2] = np.tile(special, special.size)
-    a, b, c, d, e, f = ops
-    out2 = np.empty((n, 2))
-    out3 = np.empty((n, 3))
-    _packed(a, b, c, d, e, f, out2, out3)
-    with np.errstate(all="ignore"):
-        want2 = np.column_stack([a / d, b / e])
-        want3 = np.column_stack([a / d, b / e, c / f])
-    # NaN payloads aside (bit patterns of NaN are not specified), the same bits
-    for got, want in ((out2, want2), (out3, want3)):
-        nan = np.isnan(want)
-        assert np.array_equal(np.isnan(got), nan)
-        assert np.array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def _layered(kind):
