@@ -14,9 +14,14 @@ BYTES_PER_ZONE_CORRECTED = 24
 BYTES_PER_AUTOMATON = 600
 
 
+def block_settings(case) -> dict:
+    """The case's forced or automatic block shapes per region (:class:`parmca.layout.Layout`)."""
+    return {"grid": case.layout.grid_blocks, "mca": case.layout.mca_blocks}
+
+
 def layout_for(case, ranks: int) -> Layout:
     """The layout the case would get on ``ranks`` ranks (no communicators made)."""
-    return Layout(None, region_extents(case), case.layout.placement, size=ranks)
+    return Layout(None, region_extents(case), case.layout.placement, size=ranks, block_settings=block_settings(case))
 
 
 def check_report(case, comm, ranks=None) -> str:

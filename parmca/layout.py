@@ -1,12 +1,19 @@
-"""Which rank holds what: regions over ranks, strip decompositions, matching-line partners.
+"""Which rank holds what: regions over ranks, strip and block decompositions, matching-line partners.
 
 A parmca medium is made of regions laid side by side along x (continuum grid and
 movable cellular automata), separated by vertical matching lines, or stacked from the
-top down, separated by horizontal matching lines. Each region is cut into vertical
-strips of columns (zone columns of the grid, automaton columns of the MCA packing),
-whichever way the regions are arranged; a rank owns one contiguous strip of a region and
-talks to the ranks that own the neighbouring strips through a 1D Cartesian
+top down, separated by horizontal matching lines. By default each region is cut into
+vertical strips of columns (zone columns of the grid, automaton columns of the MCA
+packing), whichever way the regions are arranged; a rank owns one contiguous strip of a
+region and talks to the ranks that own the neighbouring strips through a 1D Cartesian
 sub-communicator.
+
+A pure-grid case may instead cut its grid into ``px x pz`` blocks
+(``layout.grid_blocks``, :class:`BlockDecomposition`, docs/decomposition.md): a rank
+owns a range of zone columns times a range of zone rows and talks to up to eight
+neighbours through a 2D Cartesian sub-communicator. ``[px, 1]`` is the strip
+decomposition, bit for bit and by the same code. Blocks of the automata and blocks of
+a grid that meets automata are not built yet; asking for them is an error that says so.
 
 Three placements are offered:
 
@@ -31,6 +38,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from mpi4py import MPI
 
+from .blocks import BlockError, check_blocks, choose_blocks, halo_items, split_range
+
 #: Measured cost of one item per step relative to a grid zone: ``parmca bench hybrid``
 #: at 10^6 zones + 10^6 square automata gives 15 ms for the zones and 59 ms for the
 #: automata per step on 2 ranks (BENCHMARKS.md).
@@ -44,7 +53,13 @@ PLACEMENTS = ("auto", "shared", "split")
 
 
 class LayoutError(ValueError):
-    """The requested rank count or placement cannot be realised for this medium."""
+    """The requested rank count, placement or blocks cannot be realised for this medium."""
+
+#: Case keys of the forced block shapes, per region.
+BLOCK_KEYS = {"grid": "layout.grid_blocks", "mca": "layout.mca_blocks"}
+
+#: Regions whose solver runs on a :class:`BlockDecomposition` (the others need strips).
+BLOCK_SOLVERS = {"grid": False, "mca": False}
 
 
 @dataclass(frozen=True)
@@ -135,6 +150,93 @@ class StripDecomposition:
 
 
 @dataclass(frozen=True)
+class BlockDecomposition:
+    """One rank's view of a region cut into ``px x pz`` blocks (columns x rows).
+
+    Block ``(ix, iz)`` owns columns ``xbounds[ix]`` and rows ``zbounds[iz]`` (``iz = 0``
+    at the bottom, the smallest z); its rank in :attr:`comm` is ``ix * pz + iz``
+    (``MPI_Cart_create`` order, not reordered).
+
+    Attributes
+    ----------
+    comm : MPI.Comm
+        2D Cartesian communicator ``[px, pz]`` of the region's ranks.
+    columns, rows : int
+        Global numbers of columns and rows.
+    xbounds, zbounds : tuple of (int, int)
+        ``[start, stop)`` of the px column ranges and the pz row ranges.
+    world_ranks : tuple of int
+        Rank in the layout's communicator of every block's owner, in :attr:`comm` order.
+    index : int
+        This rank's block (its rank in ``comm``).
+    """
+
+    comm: MPI.Comm
+    columns: int
+    rows: int
+    xbounds: tuple
+    zbounds: tuple
+    world_ranks: tuple
+    index: int
+
+    @property
+    def dims(self) -> tuple:
+        return len(self.xbounds), len(self.zbounds)
+
+    @property
+    def coords(self) -> tuple:
+        """``(ix, iz)`` of this block."""
+        pz = len(self.zbounds)
+        return self.index // pz, self.index % pz
+
+    @property
+    def start(self) -> int:
+        return self.xbounds[self.coords[0]][0]
+
+    @property
+    def stop(self) -> int:
+        return self.xbounds[self.coords[0]][1]
+
+    @property
+    def row_start(self) -> int:
+        return self.zbounds[self.coords[1]][0]
+
+    @property
+    def row_stop(self) -> int:
+        return self.zbounds[self.coords[1]][1]
+
+    @property
+    def size(self) -> int:
+        return len(self.xbounds) * len(self.zbounds)
+
+    def _neighbour(self, dx: int, dz: int) -> int:
+        px, pz = self.dims
+        ix, iz = self.coords
+        jx, jz = ix + dx, iz + dz
+        if 0 <= jx < px and 0 <= jz < pz:
+            return jx * pz + jz
+        return MPI.PROC_NULL
+
+    @property
+    def left(self) -> int:
+        """Neighbour on the left (smaller x) in :attr:`comm`, or ``MPI.PROC_NULL``."""
+        return self._neighbour(-1, 0)
+
+    @property
+    def right(self) -> int:
+        return self._neighbour(1, 0)
+
+    @property
+    def below(self) -> int:
+        """Neighbour below (smaller z) in :attr:`comm`, or ``MPI.PROC_NULL``."""
+        return self._neighbour(0, -1)
+
+    @property
+    def above(self) -> int:
+        return self._neighbour(0, 1)
+
+
+@dataclass(frozen=True)
 class MatchingLine:
     """A vertical line x = ``x`` where a grid region meets an MCA region.
 
@@ -167,8 +269,7 @@ class HorizontalMatchingLine:
 
 def split_columns(columns: int, parts: int) -> tuple:
     """Split ``columns`` into ``parts`` contiguous ranges whose sizes differ by at most 1."""
-    edges = [(columns * k) // parts for k in range(parts + 1)]
-    return tuple((edges[k], edges[k + 1]) for k in range(parts))
+    return split_range(columns, parts)
 
 
 @dataclass
@@ -187,12 +288,19 @@ class Layout:
         See the module docstring.
     size : int, optional
         Rank count when ``comm`` is None.
+    blocks : dict, optional
+        Per region name, the case's ``layout.grid_blocks`` / ``layout.mca_blocks``:
+        ``()`` (the default) strips, ``(0, 0)`` the blocks :func:`parmca.blocks.choose_blocks`
+        picks, ``(px, pz)`` forced. Resolved into :attr:`blocks`, ``(px, pz)`` per region
+        (``(ranks, 1)`` for strips).
     """
 
     comm: MPI.Comm | None
     regions: tuple
     placement: str = "auto"
     size: int = 0
+    block_settings: dict = field(default_factory=dict)
+    blocks: dict = field(init=False, default_factory=dict)
     decompositions: dict = field(init=False, default_factory=dict)
     groups: dict = field(init=False, default_factory=dict)
     matching_lines: list = field(init=False, default_factory=list)
@@ -211,6 +319,7 @@ class Layout:
             raise LayoutError("a layout needs a communicator or a rank count")
         self.groups = self._assign_groups(self.size)
         self._check_columns()
+        self.blocks = self._resolve_blocks()
         self.decompositions = self._make_decompositions() if self.comm is not None else {}
         self.matching_lines = self._find_matching_lines()
 
@@ -264,6 +373,45 @@ class Layout:
                     f"(at least {MIN_COLUMNS_PER_RANK} per rank): run on at most "
                     f"{max(1, r.columns // MIN_COLUMNS_PER_RANK)} ranks or refine the region")
 
+    def _resolve_blocks(self) -> dict:
+        """``(px, pz)`` per region from :attr:`block_settings` (see the class docstring)."""
+        out = {}
+        unknown = set(self.block_settings) - set(BLOCK_KEYS)
+        if unknown:
+            raise LayoutError(f"blocks for unknown region(s) {sorted(unknown)}; allowed: {', '.join(BLOCK_KEYS)}")
+        for r in self.regions:
+            p = len(self.groups[r.name])
+            want = tuple(self.block_settings.get(r.name, ()))
+            key = BLOCK_KEYS[r.name]
+            nx, nz = r.columns, int(round(r.items_per_column))
+            if not want:
+                out[r.name] = (p, 1)
+                continue
+            if len(want) != 2:
+                raise LayoutError(f"{key} = {list(want)}: give two integers [px, pz], [0, 0] to choose them "
+                                  f"from the halo perimeter, or leave it out for strips")
+            try:
+                if want == (0, 0):
+                    if r.name != "grid" or len(self.regions) > 1:
+                        raise BlockError(self._unsupported(r.name, key, "[0, 0]"))
+                    out[r.name] = choose_blocks(nx, nz, p, MIN_COLUMNS_PER_RANK)
+                    continue
+                px, pz = check_blocks(r.name, key, nx, nz, want, p, MIN_COLUMNS_PER_RANK)
+            except BlockError as exc:
+                raise LayoutError(str(exc)) from None
+            if pz > 1 and (r.name != "grid" or len(self.regions) > 1):
+                raise LayoutError(self._unsupported(r.name, key, f"[{px}, {pz}]"))
+            out[r.name] = (px, pz)
+        return out
+
+    def _unsupported(self, name: str, key: str, value: str) -> str:
+        if name == "mca":
+            return (f"{key} = {value}: blocks of the automata (pz > 1) are not built yet; only strips "
+                    f"[ranks, 1] are supported (docs/decomposition.md)")
+        return (f"{key} = {value}: the grid is cut into blocks (pz > 1) only in pure-grid cases "
+                f"(medium.regions = ['grid']) so far; a grid that meets automata at a matching line is "
+                f"cut into strips [ranks, 1] (docs/decomposition.md)")
+
     def _make_decompositions(self) -> dict:
         rank = self.comm.Get_rank()
         out = {}
@@ -274,7 +422,17 @@ class Layout:
             group = self.comm.Get_group().Incl(members)
             sub = self.comm.Create_group(group)
             group.Free()
-            if rank in members:
+            px, pz = self.blocks[r.name]
+            if pz > 1 and not BLOCK_SOLVERS.get(r.name, False):
+                raise LayoutError(f"{BLOCK_KEYS[r.name]} = [{px}, {pz}]: no solver of this revision runs on blocks; "
+                                  f"use strips [{px * pz}, 1]")
+            if rank in members and pz > 1:
+                cart = sub.Create_cart([px, pz], periods=[False, False], reorder=False)
+                sub.Free()
+                nz = int(round(r.items_per_column))
+                out[r.name] = BlockDecomposition(cart, r.columns, nz, split_range(r.columns, px),
+                                                 split_range(nz, pz), tuple(members), cart.Get_rank())
+            elif rank in members:
                 cart = sub.Create_cart([len(members)], periods=[False], reorder=False)
                 sub.Free()
                 out[r.name] = StripDecomposition(cart, r.columns, split_columns(r.columns, len(members)),
@@ -310,27 +468,52 @@ class Layout:
         """Does this rank own a strip of region ``name``?"""
         return name in self.decompositions
 
-    def strip(self, name: str) -> StripDecomposition:
-        """This rank's strip of region ``name``."""
+    def strip(self, name: str):
+        """This rank's decomposition of region ``name``: a :class:`StripDecomposition`,
+        or a :class:`BlockDecomposition` where the region is cut into blocks."""
         return self.decompositions[name]
+
+    def shares(self, name: str) -> list:
+        """Per rank of region ``name`` (in group order): ``(rank, (a, b), (c, d) or None,
+        halo items)``, columns ``[a, b)`` and, for blocks, rows ``[c, d)``."""
+        r = next(x for x in self.regions if x.name == name)
+        members = self.groups[name]
+        px, pz = self.blocks[name]
+        nz = int(round(r.items_per_column))
+        halo = halo_items(r.columns, nz, px, pz)
+        xb, zb = split_range(r.columns, px), split_range(nz, pz)
+        out = []
+        for n, k in enumerate(members):
+            ix, iz = n // pz, n % pz
+            out.append((k, xb[ix], zb[iz] if pz > 1 else None, int(halo[ix, iz])))
+        return out
 
     def expected_load(self) -> list:
         """Expected cost per rank (arbitrary units: grid-zone updates per step)."""
         load = [0.0] * self.size
         for r in self.regions:
-            members = self.groups[r.name]
-            for k, (a, b) in zip(members, split_columns(r.columns, len(members))):
-                load[k] += r.item_cost * (b - a) * r.items_per_column
+            for k, (a, b), rows, _ in self.shares(r.name):
+                per_column = r.items_per_column if rows is None else rows[1] - rows[0]
+                load[k] += r.item_cost * (b - a) * per_column
         return load
 
     def describe(self) -> str:
         """Human-readable summary (printed by ``parmca check``, stored in the output)."""
         lines = [f"{self.size} rank(s), placement {self.chosen}"]
         for r in self.regions:
-            members = self.groups[r.name]
-            parts = ", ".join(f"rank {k}: columns {a}-{b - 1}"
-                              for k, (a, b) in zip(members, split_columns(r.columns, len(members))))
-            lines.append(f"  {r.name}: {r.columns} columns x {r.items_per_column:g} items; {parts}")
+            px, pz = self.blocks[r.name]
+            shares = self.shares(r.name)
+            if pz == 1:
+                parts = ", ".join(f"rank {k}: columns {a}-{b - 1}" for k, (a, b), _, _ in shares)
+                lines.append(f"  {r.name}: {r.columns} columns x {r.items_per_column:g} items; {parts}")
+            else:
+                lines.append(f"  {r.name}: {r.columns} columns x {r.items_per_column:g} rows in {px} x {pz} "
+                             f"blocks (columns x rows)")
+                lines += [f"    rank {k}: columns {a}-{b - 1}, rows {c}-{d - 1} ({(b - a) * (d - c)} items)"
+                          for k, (a, b), (c, d), _ in shares]
+            halos = [h for *_, h in shares]
+            lines.append(f"  {r.name} halo per rank: " + ", ".join(f"{k}: {h}" for (k, *_), h in zip(shares, halos))
+                         + f" items (the ring of items each rank receives per exchange; worst {max(halos)})")
         for m in self.matching_lines:
             if isinstance(m, HorizontalMatchingLine):
                 lines.append(f"  matching line z = {m.z:g} m: grid {m.grid_side}, grid ranks "

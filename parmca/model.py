@@ -10,6 +10,7 @@ import math
 import numpy as np
 from mpi4py import MPI
 
+from .check import block_settings
 from .coupling import build_couplings
 from .geometry import coupled_sides, material_field, mca_bounds, region_boundaries, region_extents
 from .grid import GridSolver, GridSpec
@@ -23,7 +24,7 @@ from .timestep import substeps, time_step
 
 
 def make_layout(case, comm) -> Layout:
-    return Layout(comm, region_extents(case), case.layout.placement)
+    return Layout(comm, region_extents(case), case.layout.placement, block_settings=block_settings(case))
 
 
 def _layer(medium, load):

@@ -304,6 +304,19 @@ class LayoutSettings:
     placement: str = setting("auto", doc="'shared': every rank holds a strip of each region; "
                              "'split': one rank group per region; 'auto': split if balanced within 5%",
                              choices=("auto", "shared", "split"))
+    grid_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the grid into px x pz blocks (columns x rows; "
+                                           "pure-grid cases); [0, 0]: the px x pz with the smallest halo; "
+                                           "empty: strips [ranks, 1] (docs/decomposition.md)")
+    mca_blocks: tuple[int, ...] = setting((), doc="[px, pz] of the automata; only strips [ranks, 1] are built "
+                                          "so far (empty: strips)")
+
+    def check(self, where: str) -> None:
+        for name in ("grid_blocks", "mca_blocks"):
+            value = getattr(self, name)
+            key = f"{where}.{name}" if where else name
+            if value and (len(value) != 2 or min(value) < 0 or (0 in value and value != (0, 0))):
+                raise CaseError(f"{key} = {list(value)}: give two integers [px, pz] >= 1, [0, 0] to choose "
+                                f"them from the halo perimeter, or leave it out for strips")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,115 @@
+"""Block decompositions: the halo volumes, the shape-aware choice, the case keys and their errors."""
+import math
+
+import numpy as np
+import pytest
+
+from parmca.blocks import block_items, choose_blocks, factor_pairs, halo_items, split_range
+from parmca.case import CaseError, load_case
+from parmca.check import check_report
+from parmca.layout import Layout, LayoutError, RegionExtent
+
+
+def ring_count(nx, nz, px, pz):
+    """Worst-rank halo, counted cell by cell on a map of owners (independent of halo_items)."""
+    owner = np.empty((nx, nz), np.int32)
+    for ix, (a, b) in enumerate(split_range(nx, px)):
+        for iz, (c, d) in enumerate(split_range(nz, pz)):
+            owner[a:b, c:d] = ix * pz + iz
+    worst = 0
+    for ix, (a, b) in enumerate(split_range(nx, px)):
+        for iz, (c, d) in enumerate(split_range(nz, pz)):
+            ring = owner[max(a - 1, 0):b + 1, max(c - 1, 0):d + 1]
+            worst = max(worst, int(np.count_nonzero(ring != ix * pz + iz)))
+    return worst
+
+
+def test_halo_items_counts_the_ring_around_each_block():
+    for nx, nz, px, pz in [(12, 9, 3, 2), (10, 10, 1, 5), (7, 13, 7, 1), (20, 8, 4, 4)]:
+        assert halo_items(nx, nz, px, pz).max() == ring_count(nx, nz, px, pz)
+        assert block_items(nx, nz, px, pz).sum() == nx * nz
+
+
+@pytest.mark.parametrize("ranks", [4, 16, 64, 1024])
+def test_choice_for_4000_x_2000_is_within_10_percent_of_the_best(ranks):
+    nx, nz = 4000, 2000
+    px, pz = choose_blocks(nx, nz, ranks)
+    assert px * pz == ranks
+    chosen = int(halo_items(nx, nz, px, pz).max())
+    # the best over every factorisation, counted independently of the chooser's counter
+    best = min(ring_count(nx, nz, a, b) for a, b in factor_pairs(ranks))
+    assert chosen <= 1.10 * best
+    # and against the continuous optimum: a square block of the same area has the
+    # perimeter 4 sqrt(A) (+ 4 corners once it has neighbours all round)
+    area = nx * nz / ranks
+    neighbours = 4 if ranks >= 16 else 2  # 2 x 2: every block is a corner block
+    bound = neighbours * math.sqrt(area) + (4 if ranks >= 16 else 1)
+    assert chosen <= 1.10 * bound
+    # strips keep a full column height each side: blocks win once there are interior blocks
+    if ranks >= 16:
+        assert chosen < 0.8 * halo_items(nx, nz, ranks, 1).max()
+
+
+def test_the_choice_follows_the_shape_and_the_minimum_block():
+    assert choose_blocks(4000, 2000, 8) == (4, 2)
+    assert choose_blocks(2000, 4000, 8) == (2, 4)
+    assert choose_blocks(100, 100, 4, min_items=4) == (2, 2)
+    # a thin region stays in strips: 8 rows cannot take 2 blocks of 5 rows
+    assert choose_blocks(1000, 8, 4, min_items=5) == (4, 1)
+    with pytest.raises(ValueError, match="cannot cut 10 x 10 items"):
+        choose_blocks(10, 10, 7, min_items=4)
+
+
+def grid(nx=48, nz=30):
+    return [RegionExtent("grid", nx, nz, 0.0, float(nx), z_min=-float(nz), z_max=0.0)]
+
+
+def test_forced_blocks_and_their_shares():
+    lay = Layout(None, grid(), size=6, block_settings={"grid": (3, 2)})
+    assert lay.blocks == {"grid": (3, 2)}
+    shares = lay.shares("grid")
+    cover = np.zeros((48, 30), int)
+    for _, (a, b), (c, d), _ in shares:
+        cover[a:b, c:d] += 1
+    assert (cover == 1).all()
+    assert [k for k, *_ in shares] == list(range(6))
+    text = lay.describe()
+    assert "3 x 2 blocks" in text and "rank 5: columns 32-47, rows 15-29" in text and "halo per rank" in text
+    assert Layout(None, grid(), size=6, block_settings={"grid": (0, 0)}).blocks["grid"] == (3, 2)
+    # [ranks, 1] is the strip decomposition, and so is leaving the key out
+    assert Layout(None, grid(), size=6, block_settings={"grid": (6, 1)}).describe() == \
+        Layout(None, grid(), size=6).describe()
+
+
+@pytest.mark.parametrize("blocks, match", [
+    ((4, 2), r"layout.grid_blocks = \[4, 2\] makes 8 blocks but the grid region has 6 rank\(s\)"),
+    ((3, 2), r"layout.grid_blocks = \[3, 2\]: the grid region has 48 x 7 items, so blocks would hold fewer than 4"),
+    ((2, 3, 1), r"layout.grid_blocks = \[2, 3, 1\]: give two integers"),
+])
+def test_bad_blocks_name_the_key(blocks, match):
+    with pytest.raises(LayoutError, match=match):
+        Layout(None, grid(nz=7), size=6, block_settings={"grid": blocks})
+
+
+def test_blocks_that_are_not_built_yet_are_refused():
+    hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
+    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\]: the grid is cut into blocks .* "
+                                          r"only in pure-grid cases"):
+        Layout(None, hybrid, "shared", size=4, block_settings={"grid": (2, 2)})
+    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[0, 0\]"):
+        Layout(None, hybrid, "shared", size=4, block_settings={"grid": (0, 0)})
+    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata"):
+        Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
+    # strips stay allowed everywhere
+    Layout(None, hybrid, "shared", size=4, block_settings={"grid": (4, 1), "mca": (4, 1)})
+
+
+def test_case_keys_and_check_printout():
+    case = load_case("lamb-grid", ["layout.grid_blocks=[2, 2]"])
+    assert case.layout.grid_blocks == (2, 2)
+    text = check_report(case, None, ranks=4)
+    assert "2 x 2 blocks" in text and "rank 3: columns 240-479, rows 80-159" in text
+    with pytest.raises(CaseError, match=r"layout.grid_blocks = \[2\]: give two integers"):
+        load_case("lamb-grid", ["layout.grid_blocks=[2]"])
+    with pytest.raises(CaseError, match=r"layout.grid_blocks = \[0, 3\]"):
+        load_case("lamb-grid", ["layout.grid_blocks=[0, 3]"])
