@@ -1,7 +1,9 @@
-"""Non-blocking exchange of strips between neighbouring ranks of a 1D strip decomposition.
+"""Non-blocking exchange of ghost layers between neighbouring ranks of a region.
 
-Both regions are split into strips along x (see :mod:`parmca.layout`), so a rank talks
-to at most two neighbours of the same region. Two kinds of exchange are needed:
+Regions are split into strips along x (see :mod:`parmca.layout`), so a rank talks
+to at most two neighbours of the same region; a pure grid may be cut into blocks,
+whose ghost layers :class:`BlockExchange` fills from up to eight neighbours. Two kinds
+of exchange are needed for strips:
 
 * fixed-size strips (grid node and zone columns): :class:`StripExchange` posts
   ``Irecv``/``Isend`` pairs on contiguous buffers and lets the caller overlap work
@@ -24,6 +26,8 @@ from mpi4py import MPI
 # (a periodic pair of two ranks), which would otherwise match the wrong messages.
 _TAG_TO_RIGHT = 11
 _TAG_TO_LEFT = 12
+_TAG_UP = 13
+_TAG_DOWN = 14
 
 
 class HaloClock:
@@ -175,3 +179,101 @@ def exchange_records(comm: MPI.Comm, left: int, right: int, to_left: np.ndarray,
         reqs.append(comm.Isend(np.ascontiguousarray(to_right), dest=right, tag=_TAG_TO_RIGHT))
     MPI.Request.Waitall(reqs)
     return from_left, from_right
+
+
+class BlockExchange:
+    """Fill one ghost layer of several arrays from the neighbours of a 2D block.
+
+    Parameters
+    ----------
+    comm : MPI.Comm
+        Communicator of the region's ranks.
+    left, right, below, above : int
+        Neighbour ranks in ``comm`` (``MPI.PROC_NULL`` at a physical edge).
+
+    Notes
+    -----
+    Arrays have columns on the leading axis (one ghost column each side, as for
+    :class:`StripExchange`) and rows on the last axis. Which rows travel is given per
+    array once, by :meth:`register`: the grid's node rows go both ways, its zone rows
+    only upwards (a block holds a ghost zone row below it, none above), and the
+    corrected mass's ``F/m`` rows sit one index higher behind a zero padding row.
+
+    The exchange runs in two phases: first the rows, over the owned columns only
+    (posted by :meth:`start`, so the caller can compute while they travel), then, in
+    :meth:`finish`, the columns over all rows, the ghost rows just received included.
+    The corner ghost, which the grid's stencil needs (the corner zone of a block's
+    ghost column and ghost row has the diagonal neighbour's node as one of its four
+    corners, and its corner forces act on the block's corner node), thus arrives by
+    way of the left or right neighbour, with no diagonal message: four neighbours and
+    two rounds instead of eight neighbours and one (the same bytes, bit for bit the
+    same values).
+    """
+
+    def __init__(self, comm: MPI.Comm, left: int, right: int, below: int, above: int):
+        self.comm = comm
+        self.below = below
+        self.above = above
+        self._columns = StripExchange(comm, left, right)
+        self._rows = []
+        self._pending = None
+
+    def register(self, array: np.ndarray, send_down=None, recv_down=None, send_up=None, recv_up=None) -> None:
+        """Declare which last-axis indices of ``array`` travel: ``send_down`` goes to the
+        neighbour below, whose ``recv_up`` it fills; ``send_up`` to the one above, into
+        its ``recv_down`` (None: nothing that way)."""
+        self._rows = [r for r in self._rows if r[0] is not array] + [(array, send_down, recv_down, send_up, recv_up)]
+
+    def _layout(self, a):
+        for r in self._rows:
+            if r[0] is a:
+                return r[1:]
+        raise KeyError("BlockExchange: array not registered (call register first)")
+
+    def start(self, arrays, ghost: int, accumulate: bool = False) -> None:
+        """Post the row messages of the owned columns of ``arrays`` (``ghost`` must be 1)."""
+        if ghost != 1 or accumulate:
+            raise ValueError("BlockExchange fills one ghost layer by copying (ghost=1, accumulate=False)")
+        if self._pending is not None:
+            raise RuntimeError("BlockExchange.start called twice without finish")
+        c0 = time.perf_counter()
+        reqs, places = [], []
+        for a in arrays:
+            send_down, recv_down, send_up, recv_up = self._layout(a)
+            inner = a[1:-1]
+            if self.below != MPI.PROC_NULL:
+                if recv_down is not None:
+                    buf = np.empty_like(inner[..., recv_down])
+                    reqs.append(self.comm.Irecv(buf, source=self.below, tag=_TAG_UP))
+                    places.append((inner, recv_down, buf))
+                if send_down is not None:
+                    reqs.append(self.comm.Isend(np.ascontiguousarray(inner[..., send_down]), dest=self.below,
+                                                tag=_TAG_DOWN))
+            if self.above != MPI.PROC_NULL:
+                if recv_up is not None:
+                    buf = np.empty_like(inner[..., recv_up])
+                    reqs.append(self.comm.Irecv(buf, source=self.above, tag=_TAG_DOWN))
+                    places.append((inner, recv_up, buf))
+                if send_up is not None:
+                    reqs.append(self.comm.Isend(np.ascontiguousarray(inner[..., send_up]), dest=self.above,
+                                                tag=_TAG_UP))
+        self._pending = (tuple(arrays), reqs, places)
+        halo_clock.seconds += time.perf_counter() - c0
+
+    def finish(self) -> None:
+        """Wait for the rows, place them, then exchange the whole columns (corners included)."""
+        if self._pending is None:
+            return
+        arrays, reqs, places = self._pending
+        c0 = time.perf_counter()
+        MPI.Request.Waitall(reqs)
+        for inner, k, buf in places:
+            inner[..., k] = buf
+        self._pending = None
+        halo_clock.seconds += time.perf_counter() - c0
+        self._columns.exchange(arrays, 1)
+
+    def exchange(self, arrays, ghost: int, accumulate: bool = False) -> None:
+        """Blocking form of :meth:`start` + :meth:`finish`."""
+        self.start(arrays, ghost, accumulate)
+        self.finish()

@@ -59,7 +59,7 @@ class LayoutError(ValueError):
 BLOCK_KEYS = {"grid": "layout.grid_blocks", "mca": "layout.mca_blocks"}
 
 #: Regions whose solver runs on a :class:`BlockDecomposition` (the others need strips).
-BLOCK_SOLVERS = {"grid": False, "mca": False}
+BLOCK_SOLVERS = {"grid": True, "mca": False}
 
 
 @dataclass(frozen=True)

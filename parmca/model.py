@@ -257,11 +257,12 @@ class Model:
             runfile.write_grid_static(0, None, None)
             return
         a, b = g.owned_node_columns
+        c, d = g.owned_node_rows
         spec = g.spec
         x = spec.x0 + np.arange(a, b) * spec.dx
-        z = spec.z0 + np.arange(spec.nz + 1) * spec.dx
+        z = spec.z0 + np.arange(c, d) * spec.dx
         X, Z = np.meshgrid(x, z, indexing="ij")
-        runfile.write_grid_static(a, X, Z)
+        runfile.write_grid_static(a, X, Z, c)
 
     def write_snapshot(self, runfile, index: int) -> None:
         """Every rank writes its part of snapshot ``index`` (collective)."""
@@ -270,10 +271,10 @@ class Model:
             snap = g.snapshot() if g is not None else None
             for name in ("vx", "vz"):
                 runfile.write_grid_field(name, index, snap["node_column_offset"] if snap else 0,
-                                         snap[name] if snap else None)
+                                         snap[name] if snap else None, snap["node_row_offset"] if snap else 0)
             for name in ("pressure", "von_mises"):
                 runfile.write_grid_field(name, index, snap["zone_column_offset"] if snap else 0,
-                                         snap[name] if snap else None)
+                                         snap[name] if snap else None, snap["zone_row_offset"] if snap else 0)
         if "mca" in self.case.medium.regions:
             m = self.solvers.get("mca")
             snap = m.snapshot() if m is not None else None
@@ -296,26 +297,16 @@ class Model:
     def redistribute_state(self, states: list) -> dict:
         """This rank's state from the states of all ranks of a run on another rank count.
 
-        Grid: the owned columns of the concatenated column arrays. Automata: the records
+        Grid: the owned block (columns x rows) of the fields assembled from every part
+        (strips or blocks of any shape). Automata: the records
         whose position at the last neighbour search lies in this rank's strip, with every
         pair record (the solver keeps those touching its automata and dedupes the copies
         that straddled strips). Contacts: each coupling's ``redistribute_state``.
         """
         out = {}
-        grid_parts = sorted((s["grid"] for s in states if "grid" in s), key=lambda g: int(g["node_columns"][0]))
+        grid_parts = [s["grid"] for s in states if "grid" in s]
         if "grid" in self.solvers and grid_parts:
-            g = self.solvers["grid"]
-            a, b = g.owned_node_columns
-            za, zb = g.owned_zone_columns
-            st = {"node_columns": np.array([a, b]), "zone_columns": np.array([za, zb])}
-            for key in grid_parts[0]:
-                if key in ("node_columns", "zone_columns"):
-                    continue
-                whole = np.concatenate([p[key] for p in grid_parts])
-                first = int(grid_parts[0]["node_columns" if key.startswith("node") else "zone_columns"][0])
-                lo, hi = (a, b) if key.startswith("node") else (za, zb)
-                st[key] = whole[lo - first:hi - first]
-            out["grid"] = st
+            out["grid"] = _grid_share(self.solvers["grid"], grid_parts)
         mca_parts = [s["mca"] for s in states if "mca" in s]
         if "mca" in self.solvers and mca_parts:
             m = self.solvers["mca"]
@@ -333,6 +324,15 @@ class Model:
         for k, line in enumerate(self.couplings):
             out[f"coupling_{k}"] = line.redistribute_state([s.get(f"coupling_{k}", {}) for s in states])
         return out
+
+    def holds(self, state: dict) -> bool:
+        """Is ``state`` (one rank's, as read from a checkpoint) exactly what this rank
+        owns?  False where the grid was cut otherwise (the automata and contacts are
+        sorted into place by :meth:`set_state` on the same rank count)."""
+        g = self.solvers.get("grid")
+        if g is None:
+            return "grid" not in state
+        return "grid" in state and g.holds(state["grid"])
 
     def set_state(self, state: dict) -> None:
         for name, s in self.solvers.items():
@@ -374,3 +374,39 @@ class Model:
         total = np.zeros_like(local)
         self.comm.Allreduce(local, total, op=MPI.SUM)
         return dict(zip(self.ENERGY_TERMS, total))
+
+
+#: Grid state entries by the axis that holds their rows (columns are on axis 0).
+_GRID_ROW_AXIS = {"zone_hourglass": 2}
+
+
+def _grid_share(g, parts: list) -> dict:
+    """This rank's grid state from the grid states of any decomposition: every entry is
+    assembled whole from the parts' columns and rows (states written before rows were
+    stored hold all rows), then cut to the block ``g`` owns."""
+    a, b = g.owned_node_columns
+    za, zb = g.owned_zone_columns
+    c, d = g.owned_node_rows
+    zc, zd = g.owned_zone_rows
+    st = {"node_columns": np.array([a, b]), "zone_columns": np.array([za, zb]),
+          "node_rows": np.array([c, d]), "zone_rows": np.array([zc, zd])}
+    nx, nz = g.spec.nx, g.spec.nz
+    for key in parts[0]:
+        if key in st:
+            continue
+        node = key.startswith("node")
+        axis = _GRID_ROW_AXIS.get(key, 1)
+        first = parts[0][key]
+        shape = list(first.shape)
+        shape[0], shape[axis] = (nx + 1, nz + 1) if node else (nx, nz)
+        whole = np.empty(shape, first.dtype)
+        for p in parts:
+            i0, i1 = (int(x) for x in p["node_columns" if node else "zone_columns"])
+            k0, k1 = (int(x) for x in p.get("node_rows" if node else "zone_rows", (0, shape[axis])))
+            index = [slice(i0, i1)] + [slice(None)] * (len(shape) - 1)
+            index[axis] = slice(k0, k1)
+            whole[tuple(index)] = p[key]
+        index = [slice(a, b) if node else slice(za, zb)] + [slice(None)] * (len(shape) - 1)
+        index[axis] = slice(c, d) if node else slice(zc, zd)
+        st[key] = whole[tuple(index)].copy()
+    return st

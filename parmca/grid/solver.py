@@ -28,6 +28,20 @@ redundant but bit-identical copy of its neighbour's work) from the ghost node co
 too, for zone ``b - 1``.  Only node positions and velocities travel (one column each
 way per step), while the interior zones are updated.
 
+On a :class:`parmca.layout.BlockDecomposition` (``layout.grid_blocks``, pure-grid cases)
+the rank owns zone rows ``[c, d)`` too, and node rows ``[c, d)`` (``[c, nz+1)`` on the top
+row of blocks).  Local arrays then hold global node rows ``c - 1 .. d`` (from ``c = 0``
+on the bottom row of blocks: no ghost row beyond a physical edge, so the kernels' edge
+rows, with the bottom and top dashpots, are the physical ones) and zone rows
+``c - 1 .. d - 1``; the kernels see a grid of ``nz = d - c + 1`` (or ``d - c``) zone rows.
+They also update the ghost node rows, with forces of one side only: throw-away values
+that the exchange overwrites.  The zone row below the block and the top owned zone row
+need the ghost node rows, so :meth:`update_internal` updates them after the exchange
+(:class:`parmca.halo.BlockExchange`: rows, then whole columns, which brings the corner
+ghosts), with the edge zone columns; :meth:`step` runs the four phases, which give the
+fused step's bits.  The node and zone sums do not depend on where the block edges lie,
+so results are bit for bit those of one rank (tests/mpi/test_grid_blocks.py).
+
 Why one module
 --------------
 This module is longer than the others (~800 lines, a third of them docstrings) because
@@ -43,7 +57,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
-from ..halo import StripExchange
+from ..halo import BlockExchange, StripExchange
 from ..layout import Layout, RegionExtent
 from ..loads import Force, PlaneWave
 from . import kernels as K
@@ -106,8 +120,26 @@ class GridSolver:
         for p in self.plane_waves:
             if not isinstance(p, PlaneWave):
                 raise TypeError(f"plane_waves must be PlaneWave instances, got {type(p).__name__}")
-        nx, nz, h = spec.nx, spec.nz, spec.dx
+        nx, h = spec.nx, spec.dx
+        # rows: all of them on a strip; on a block the owned ones [c, d), with a ghost
+        # row below unless the block is on the bottom row of blocks
+        self.blocks = hasattr(strip, "row_start")
+        if self.blocks:
+            if strip.rows != spec.nz:
+                raise ValueError(f"blocks have {strip.rows} rows but GridSpec.nz = {spec.nz}")
+            c, d = strip.row_start, strip.row_stop
+        else:
+            c, d = 0, spec.nz
+        self.bottom, self.top = c == 0, d == spec.nz
+        g0 = c if self.bottom else c - 1
+        self._g0 = g0
+        #: local zone rows (the kernels' ``nz``): global rows ``g0 .. d - 1``
+        nz = d - g0
         self.nz = nz
+        self.owned_zone_rows = (c, d)
+        self.owned_node_rows = (c, d + (1 if self.top else 0))
+        self._r0 = c - g0  # local index of the first owned node and zone row
+        rows, nrows = slice(g0, d), slice(g0, d + 1)
         a, b = strip.start, strip.stop
         self.first = a == 0
         self.last = b == nx
@@ -123,17 +155,18 @@ class GridSolver:
         # nodes: (x, z, vx, vz) rows per column; the public (nnc, nz+1, 2) arrays are views
         self._P = np.zeros((nnc, 4, nz + 1))
         self._P[:, 0, :] = (spec.x0 + self._gnodes * h)[:, None]
-        self._P[:, 1, :] = (spec.z0 + np.arange(nz + 1) * h)[None, :]
+        self._P[:, 1, :] = (spec.z0 + np.arange(g0, g0 + nz + 1) * h)[None, :]
         self.node_position = self._P[:, 0:2, :].transpose(0, 2, 1)
         self.node_velocity = self._P[:, 2:4, :].transpose(0, 2, 1)
         self.node_force = np.zeros((nnc, nz + 1, 2))
 
         # zones: material index per zone into a small table (K, G, Y, rho0, c_p)
         gz = np.clip(gzones, 0, nx - 1)
-        kb, gm = spec.bulk_modulus[gz], spec.shear_modulus[gz]
+        kb, gm = spec.bulk_modulus[gz][:, rows], spec.shear_modulus[gz][:, rows]
         # hourglass stiffness of the fully (2x2) integrated bilinear square, (lambda + 3 G) / 12
         khg = spec.hourglass_stiffness * (kb + 7.0 / 3.0 * gm) / 12.0
-        props = np.stack([kb, gm, spec.yield_stress[gz], spec.rho[gz], spec.vp[gz], khg], axis=-1).reshape(-1, 6)
+        props = np.stack([kb, gm, spec.yield_stress[gz][:, rows], spec.rho[gz][:, rows], spec.vp[gz][:, rows], khg],
+                         axis=-1).reshape(-1, 6)
         table, inverse = np.unique(props, axis=0, return_inverse=True)
         itype = np.uint8 if len(table) <= 256 else (np.uint16 if len(table) <= 65536 else np.int32)
         self._mtab = np.ascontiguousarray(table, dtype=np.float64)
@@ -150,7 +183,7 @@ class GridSolver:
         # lumped node masses, gathered SW, SE, NW, NE (fixed order)
         zm = np.zeros((nzc, nz + 2))
         real = (gzones >= 0) & (gzones < nx)
-        zm[real, 1:-1] = spec.rho[gzones[real]] * self._v0
+        zm[real, 1:-1] = spec.rho[gzones[real]][:, rows] * self._v0
         self.node_mass = np.ones((nnc, nz + 1))
         o = slice(1, 1 + self.n_nodes_owned)
         l = np.arange(1, 1 + self.n_nodes_owned)
@@ -161,7 +194,9 @@ class GridSolver:
 
         # boundary tables
         self._colfac, self._rowfac = velocity_factors(spec, self._gnodes)
+        self._rowfac = self._rowfac[nrows]
         self._zcolfac, self._zrowfac = stress_factors(spec, gzones)
+        self._zrowfac = np.ascontiguousarray(self._zrowfac[rows])
         # dispersion-corrected mass: zone masses padded with zero rows (and zero for the
         # dummy columns beyond the edges), wall masks, a0 = F/m of the columns around
         # the halo (acc) and the sweep's three-column ring buffer, both with a zero row
@@ -172,10 +207,16 @@ class GridSolver:
         full = self.corrected_mass
         self._zmass = np.ascontiguousarray(zm) if full else np.zeros((1, 1))
         self._cmask, rmask = wall_masks(spec, self._gnodes)
-        self._rmask = np.ascontiguousarray(rmask.T)
+        self._rmask = np.ascontiguousarray(rmask[nrows].T)
         self._acc = np.zeros((nnc if full else 1, 2, nz + 3))
         self._ring = np.zeros((3, 2, nz + 3))
         self._dleft, self._dright, self._dbot, self._dtop = dashpots(spec, self._gnodes)
+        self._dleft, self._dright = self._dleft[nrows], self._dright[nrows]
+        # the kernels add these to their first and last local row: zero where that is a ghost row
+        if not self.bottom:
+            self._dbot = np.zeros_like(self._dbot)
+        if not self.top:
+            self._dtop = np.zeros_like(self._dtop)
         self._rowfac = np.ascontiguousarray(self._rowfac.T)
         self._dleft = np.ascontiguousarray(self._dleft.T)
         self._dright = np.ascontiguousarray(self._dright.T)
@@ -189,8 +230,17 @@ class GridSolver:
             self._colkind[self._gnodes == nx] = 2
 
         self._setup_sources()
-        self._halo = StripExchange(self.comm, strip.left, strip.right)
-        self._ahalo = StripExchange(self.comm, strip.left, strip.right)
+        if self.blocks:
+            self._halo = BlockExchange(self.comm, strip.left, strip.right, strip.below, strip.above)
+            self._ahalo = BlockExchange(self.comm, strip.left, strip.right, strip.below, strip.above)
+            # node rows both ways; the zone row below the block from below (the top owned
+            # zone row is the one above's ghost row); F/m behind its zero padding row
+            self._halo.register(self._P, send_down=1, recv_down=0, send_up=nz - 1, recv_up=nz)
+            self._halo.register(self._Z, recv_down=0, send_up=nz - 1)
+            self._ahalo.register(self._acc, send_down=2, recv_down=1, send_up=nz, recv_up=nz + 1)
+        else:
+            self._halo = StripExchange(self.comm, strip.left, strip.right)
+            self._ahalo = StripExchange(self.comm, strip.left, strip.right)
         self._c0sq = spec.viscosity_quadratic ** 2
         self._c1 = spec.viscosity_linear
         self._kappa4 = 0.25 * spec.hourglass
@@ -242,14 +292,16 @@ class GridSolver:
         self._ext_total = np.zeros((ns + len(self.plane_waves), 2))
         for e in entries:
             self._ext_total[e[0]] += (e[3], e[4])
-        owned = [e for e in entries if lo <= e[1] < hi]
-        flat = sorted({(e[1] - (lo - 1)) * (nz + 1) + e[2] for e in owned})
+        rlo, rhi = self.owned_node_rows
+        g0 = self._g0
+        owned = [e for e in entries if lo <= e[1] < hi and rlo <= e[2] < rhi]
+        flat = sorted({(e[1] - (lo - 1)) * (nz + 1) + (e[2] - g0) for e in owned})
         pos = {f: n for n, f in enumerate(flat)}
         nsrc = ns + len(self.plane_waves)
         self._ext_idx = np.array(flat, dtype=np.int64)
         self._ext_w = np.zeros((nsrc, len(flat), 2))
         for s, c, r, wx, wz in owned:
-            n = pos[(c - (lo - 1)) * (nz + 1) + r]
+            n = pos[(c - (lo - 1)) * (nz + 1) + (r - g0)]
             self._ext_w[s, n, 0] += wx
             self._ext_w[s, n, 1] += wz
         self._ext_f = np.zeros((len(flat), 2))
@@ -272,6 +324,17 @@ class GridSolver:
     def owned_zone_slice(self) -> slice:
         """Slice of the local zone arrays' leading axis holding the owned zone columns."""
         return slice(1, 1 + self.n_zones_owned)
+
+    @property
+    def owned_node_row_slice(self) -> slice:
+        """Slice of the local node rows (``node_position[:, here]``) holding the owned ones
+        (all rows on a strip)."""
+        return slice(self._r0, self._r0 + self.owned_node_rows[1] - self.owned_node_rows[0])
+
+    @property
+    def owned_zone_row_slice(self) -> slice:
+        """Slice of the local zone rows (``zone_state[:, here]``) holding the owned ones."""
+        return slice(self._r0, self.nz)
 
     def local_node_index(self, global_i: int) -> int:
         """Local leading-axis index of global node column ``global_i`` (ghosts allowed)."""
@@ -401,6 +464,9 @@ class GridSolver:
             vb = self._boundary_velocity()
             last = vb.copy()
             vb[...] = f["bvsum"] / f["substeps"]
+        if self.blocks:
+            self._block_zones(dt)
+            return
         self._halo.start((self._P,), 1)
         self._zones(dt, self._jin0, self._jin1)
         self._halo.finish()
@@ -408,6 +474,25 @@ class GridSolver:
         if f is not None:
             vb[...] = last
             f["bvsum"][...] = 0.0
+
+    def _block_zones(self, dt):
+        """:meth:`update_internal` on a block: the zones that need no ghost node while the
+        rows travel, then the zone rows next to the blocks below and above and the edge
+        zone columns (all rows, the corner zones included)."""
+        nz = self.nz
+        k0 = 0 if self.bottom else 1
+        k1 = nz if self.top else nz - 1
+        j0, j1 = self._jin0, self._jin1
+        self._halo.start((self._P,), 1)
+        if j1 > j0 and k1 > k0:
+            self._zone_rows(dt, j0, j1, k0, k1, self._zcolfac, self._zrowfac)
+        self._halo.finish()
+        if j1 > j0:
+            if k0 > 0:
+                self._zone_rows(dt, j0, j1, 0, k0, self._zcolfac, self._zrowfac)
+            if k1 < nz:
+                self._zone_rows(dt, j0, j1, k1, nz, self._zcolfac, self._zrowfac)
+        self._edge_zones(dt)
 
     def _zones(self, dt, j0, j1):
         j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
@@ -450,6 +535,14 @@ class GridSolver:
         if self._fine is not None:
             raise RuntimeError("step() advances everything with one step; with sub-steps at a matching line "
                                "use the phase methods (parmca.stepper)")
+        if self.blocks:
+            # the fused sweep would update the zone rows next to the ghost node rows
+            # before these arrive; the phases (the same bits) leave them to update_internal
+            self.compute_forces(t)
+            self.advance_velocity(dt)
+            self.advance_position(dt)
+            self.update_internal(dt)
+            return
         if self.corrected_mass:
             self._step_corrected(dt, t)
             return
@@ -544,6 +637,9 @@ class GridSolver:
         """
         if side not in ("left", "right", "top", "bottom"):
             raise ValueError(f"side must be 'left', 'right', 'top' or 'bottom', got {side!r}")
+        if self.blocks:
+            raise ValueError("sub-steps at a matching line need the grid in strips (layout.grid_blocks = [ranks, 1]); "
+                             "blocks are built for pure-grid cases only (docs/decomposition.md)")
         if self.corrected_mass:
             # the corrected mass ties each node's acceleration to its neighbours', across
             # the coarse/fine boundary, which the nodal partition cannot split
@@ -694,20 +790,24 @@ class GridSolver:
 
         ``strain``: ``sum A (S:S/(4G) + P^2/(2K))`` over all zones, small-strain form.
         """
-        o = self.owned_node_slice
-        v = self.node_velocity[o]
-        ke = 0.5 * float(np.sum(self.node_mass[o] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
+        o, r = self.owned_node_slice, self.owned_node_row_slice
+        v = self.node_velocity[o, r]
+        ke = 0.5 * float(np.sum(self.node_mass[o, r] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
+        # owned zone rows only (views from the first one; all rows on a strip)
+        r0 = self._r0
+        P = self._P[:, :, r0:] if r0 else self._P
         if self.corrected_mass:
-            ke -= 0.5 * self.spec.blend * K.mass_difference_energy(self._P, self._zmass, 1, 1 + self.n_zones_owned,
-                                                                   self.nz)
-        se = K.strain_energy(self._P, self._Z, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
+            zm = self._zmass[:, r0:] if r0 else self._zmass
+            ke -= 0.5 * self.spec.blend * K.mass_difference_energy(P, zm, 1, 1 + self.n_zones_owned, self.nz - r0)
+        se = K.strain_energy(P, self._Z[:, :, r0:] if r0 else self._Z, self._zidx[:, r0:] if r0 else self._zidx,
+                             self._mtab, 1, 1 + self.n_zones_owned, self.nz - r0)
         ke, se = (float(x) for x in self.comm.allreduce(np.array([ke, se]), op=MPI.SUM))
         return {"kinetic": ke, "strain": se, "total": ke + se}
 
     def momentum(self) -> np.ndarray:
         """``sum m v`` (kg/s per m), shape (2,) (collective)."""
-        o = self.owned_node_slice
-        p = np.einsum("ik,ikc->c", self.node_mass[o], self.node_velocity[o])
+        o, r = self.owned_node_slice, self.owned_node_row_slice
+        p = np.einsum("ik,ikc->c", self.node_mass[o, r], self.node_velocity[o, r])
         return self.comm.allreduce(p, op=MPI.SUM)
 
     def applied_source_force(self, t: float) -> np.ndarray:
@@ -733,10 +833,11 @@ class GridSolver:
         values : ndarray (n, 2)
             ``(vx, vz)`` at the current half step; NaN where not owned.
         owned : ndarray of bool (n,)
-            True where the point lies in a zone column of this rank.  A point on a
-            strip boundary ``x = x0 + c dx`` belongs to zone column ``c`` (the
-            right-hand one), except at the global right edge, which belongs to column
-            ``nx - 1``; so every point of the grid has exactly one owner.
+            True where the point lies in a zone column (and, on a block, zone row) of
+            this rank.  A point on a strip boundary ``x = x0 + c dx`` belongs to zone
+            column ``c`` (the right-hand one), except at the global right edge, which
+            belongs to column ``nx - 1``; rows likewise (the top edge to row
+            ``nz - 1``); so every point of the grid has exactly one owner.
         """
         spec = self.spec
         p = np.atleast_2d(np.asarray(points, dtype=float))
@@ -749,49 +850,71 @@ class GridSolver:
         ci = np.clip(np.floor(sx).astype(np.int64), 0, spec.nx - 1)
         ck = np.clip(np.floor(sz).astype(np.int64), 0, spec.nz - 1)
         owned = (ci >= self.strip.start) & (ci < self.strip.stop)
+        if self.blocks:
+            owned &= (ck >= self.owned_zone_rows[0]) & (ck < self.owned_zone_rows[1])
         out = np.full((len(p), 2), np.nan)
         if np.any(owned):
             i = ci[owned] - (self.strip.start - 1)
-            k = ck[owned]
+            k = ck[owned] - self._g0
             xi = (sx[owned] - ci[owned])[:, None]
-            eta = (sz[owned] - k)[:, None]
+            eta = (sz[owned] - ck[owned])[:, None]
             v = self.node_velocity
             out[owned] = (((1 - xi) * (1 - eta) * v[i, k] + xi * (1 - eta) * v[i + 1, k])
                           + xi * eta * v[i + 1, k + 1]) + (1 - xi) * eta * v[i, k + 1]
         return out, owned
 
     def snapshot(self) -> dict:
-        """Owned fields: ``vx``, ``vz`` (owned node columns, nz+1), ``pressure`` and
-        ``von_mises`` (owned zone columns, nz; Pa, P without q), plus
-        ``node_column_offset`` and ``zone_column_offset`` (global index of the first
-        column)."""
-        o = self.owned_node_slice
+        """Owned fields: ``vx``, ``vz`` (owned node columns x owned node rows: nz+1 on a
+        strip), ``pressure`` and ``von_mises`` (owned zone columns x rows; Pa, P
+        without q), plus ``node_column_offset``, ``zone_column_offset``,
+        ``node_row_offset`` and ``zone_row_offset`` (global index of the first column,
+        row)."""
+        o, r = self.owned_node_slice, self.owned_node_row_slice
         nzo = self.n_zones_owned
         pressure = np.empty((nzo, self.nz))
         vm = np.empty((nzo, self.nz))
         K.zone_fields(self._Z, 1, 1 + nzo, self.nz, pressure, vm)
-        return {"vx": self.node_velocity[o, :, 0].copy(), "vz": self.node_velocity[o, :, 1].copy(),
+        if self.blocks:
+            zr = self.owned_zone_row_slice
+            pressure, vm = pressure[:, zr].copy(), vm[:, zr].copy()
+        return {"vx": self.node_velocity[o, r, 0].copy(), "vz": self.node_velocity[o, r, 1].copy(),
                 "pressure": pressure, "von_mises": vm,
-                "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start}
+                "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start,
+                "node_row_offset": self.owned_node_rows[0], "zone_row_offset": self.owned_zone_rows[0]}
 
     # -- restart -----------------------------------------------------------------------
     def get_state(self) -> dict:
-        """Owned state as a dict of arrays (copies); :meth:`set_state` continues bit-for-bit."""
+        """Owned state as a dict of arrays (copies); :meth:`set_state` continues bit-for-bit.
+
+        ``node_columns``, ``zone_columns``, ``node_rows`` and ``zone_rows`` give the
+        global ``[start, stop)`` of the owned part (rows: all of them on a strip);
+        ``zone_hourglass`` has its rows on the last axis, the others on axis 1."""
         o, z = self.owned_node_slice, self.owned_zone_slice
-        return {"node_position": self.node_position[o].copy(), "node_velocity": self.node_velocity[o].copy(),
-                "zone_state": self.zone_state[z].copy(), "zone_force_tensor": self.zone_force_tensor[z].copy(),
-                "zone_hourglass": self._Z[z, 10:12].copy(),
-                "node_columns": np.array(self.owned_node_columns), "zone_columns": np.array(self.owned_zone_columns)}
+        r, zr = self.owned_node_row_slice, self.owned_zone_row_slice
+        return {"node_position": self.node_position[o, r].copy(), "node_velocity": self.node_velocity[o, r].copy(),
+                "zone_state": self.zone_state[z, zr].copy(), "zone_force_tensor": self.zone_force_tensor[z, zr].copy(),
+                "zone_hourglass": self._Z[z, 10:12, zr].copy(),
+                "node_columns": np.array(self.owned_node_columns), "zone_columns": np.array(self.owned_zone_columns),
+                "node_rows": np.array(self.owned_node_rows), "zone_rows": np.array(self.owned_zone_rows)}
 
     def set_state(self, state: dict) -> None:
         """Restore what :meth:`get_state` returned on the same decomposition (collective: fills ghosts)."""
-        if tuple(state["node_columns"]) != self.owned_node_columns:
-            raise ValueError(f"state holds node columns {tuple(state['node_columns'])}, "
-                             f"this rank owns {self.owned_node_columns}")
+        if not self.holds(state):
+            raise ValueError(f"state holds node columns {tuple(state['node_columns'])} and rows "
+                             f"{tuple(state.get('node_rows', (0, self.spec.nz + 1)))}, this rank owns "
+                             f"{self.owned_node_columns} and {self.owned_node_rows}")
         o, z = self.owned_node_slice, self.owned_zone_slice
-        self.node_position[o] = state["node_position"]
-        self.node_velocity[o] = state["node_velocity"]
-        self.zone_state[z] = state["zone_state"]
-        self.zone_force_tensor[z] = state["zone_force_tensor"]
-        self._Z[z, 10:12] = state["zone_hourglass"]
+        r, zr = self.owned_node_row_slice, self.owned_zone_row_slice
+        self.node_position[o, r] = state["node_position"]
+        self.node_velocity[o, r] = state["node_velocity"]
+        self.zone_state[z, zr] = state["zone_state"]
+        self.zone_force_tensor[z, zr] = state["zone_force_tensor"]
+        self._Z[z, 10:12, zr] = state["zone_hourglass"]
         self.refresh_ghosts()
+
+    def holds(self, state: dict) -> bool:
+        """Is ``state`` (of :meth:`get_state`) exactly this rank's part?  A state written
+        before rows were stored holds all rows."""
+        rows = tuple(int(x) for x in state.get("node_rows", (0, self.spec.nz + 1)))
+        return tuple(int(x) for x in state["node_columns"]) == self.owned_node_columns and \
+            rows == self.owned_node_rows

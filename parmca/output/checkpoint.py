@@ -253,8 +253,9 @@ def restore(path, model, stepper, case_toml: str) -> None:
     """Load a checkpoint (collective).
 
     On the number of ranks that wrote it, every rank reads its own state. On another
-    number, every rank reads all of them and takes its share
-    (:meth:`parmca.model.Model.redistribute_state`): the grid by columns, the automata
+    number, or on the same number with the grid cut otherwise (strips and blocks, docs/
+    decomposition.md), every rank reads all of them and takes its share
+    (:meth:`parmca.model.Model.redistribute_state`): the grid by columns and rows, the automata
     by the strip their position at the last neighbour search falls in, which is where an
     uninterrupted run on this number of ranks would have them.
     """
@@ -273,10 +274,15 @@ def restore(path, model, stepper, case_toml: str) -> None:
                                   f"case (and --set overrides) of the original run (only [output] and [layout] "
                                   f"may change)")
         written_on = int(f.attrs["mpi_size"])
-        if written_on == comm.Get_size():
+        same = written_on == comm.Get_size()
+        if same:
             state = _read_group(f[f"rank_{rank}"])
             traces = state.pop("stepper", None)
-        else:
+            # the same rank count may cut the grid otherwise (strips 4 x 1 -> blocks 2 x 2)
+            # (a model without ``holds`` has one way to cut its state)
+            holds = getattr(model, "holds", None)
+            same = bool(comm.allreduce(holds(state) if holds else True, op=MPI.LAND))
+        if not same:
             parts = [_read_group(f[f"rank_{r}"]) for r in range(written_on)]
             # only rank 0 records traces, on every rank count
             traces = parts[0].get("stepper")

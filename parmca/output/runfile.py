@@ -194,9 +194,10 @@ class RunFile:
         hdf5.write_slab(self.rec_vel, (0, first, 0), velocity if root and velocity.size else None)
         hdf5.write_slab(self.src_force, (0, first, 0), forces if root and forces.size else None)
 
-    def write_grid_static(self, column_start: int, x, z) -> None:
-        hdf5.write_slab(self.fields["grid/x"], (column_start, 0), x)
-        hdf5.write_slab(self.fields["grid/z"], (column_start, 0), z)
+    def write_grid_static(self, column_start: int, x, z, row_start: int = 0) -> None:
+        """Every rank: the initial node positions of its owned block (``None``: none)."""
+        hdf5.write_slab(self.fields["grid/x"], (column_start, row_start), x)
+        hdf5.write_slab(self.fields["grid/z"], (column_start, row_start), z)
 
     def write_snapshot_meta(self, index: int, time: float, step: int) -> None:
         root = self.comm.Get_rank() == 0
@@ -210,9 +211,10 @@ class RunFile:
         for name, value in terms.items():
             hdf5.write_slab(self.energy[name], (index,), np.array([value]) if root else None)
 
-    def write_grid_field(self, name: str, index: int, column_start: int, data) -> None:
-        """Every rank: its owned columns of a grid field (``data=None`` if it owns none)."""
-        hdf5.write_slab(self.fields[f"grid/{name}"], (index, column_start, 0),
+    def write_grid_field(self, name: str, index: int, column_start: int, data, row_start: int = 0) -> None:
+        """Every rank: its owned columns (x rows, on a block) of a grid field, the
+        hyperslab at ``(column_start, row_start)`` (``data=None`` if it owns none)."""
+        hdf5.write_slab(self.fields[f"grid/{name}"], (index, column_start, row_start),
                         None if data is None else np.asarray(data)[None])
 
     def write_mca_field(self, name: str, index: int, gid, values) -> None:

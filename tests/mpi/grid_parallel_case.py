@@ -28,8 +28,8 @@ def build(comm, spec, strip):
     return GridSolver(spec, strip, forces=forces, plane_waves=waves)
 
 
-def main(out, mass="lumped"):
-    comm = MPI.COMM_WORLD
+def spec_for(mass="lumped"):
+    """The case's GridSpec for ``MASS`` (see the module docstring)."""
     mass, _, small = mass.partition("-")
     kin = dict(kinematics="small") if small else {}
     # the corrected mass also gets a fixed bottom and a heterogeneous density, so that
@@ -40,13 +40,23 @@ def main(out, mass="lumped"):
     spec = GridSpec(nx=48, nz=30, dx=1.0, x0=0.0, z0=-30.0, **{"rho": 2200.0, **extra}, vp=2400.0, vs=1300.0,
                     absorbing_width=8, viscosity_quadratic=1.5, viscosity_linear=0.05,
                     boundaries=dict(left="absorbing", right="absorbing", bottom=bottom, top="free"), **kin)
-    # compile (and write the numba cache) on one rank before the others start
+    return spec
+
+
+def warm_up(comm, spec):
+    """Compile (and write the numba cache) on one rank before the others start."""
     if comm.rank == 0:
         warm = build(MPI.COMM_SELF, spec, serial_strip(spec))
         warm.step(warm.stable_dt(), 0.0)
         warm.sample_velocity([[1.0, -1.0]])
         warm.snapshot()
     comm.Barrier()
+
+
+def main(out, mass="lumped"):
+    comm = MPI.COMM_WORLD
+    spec = spec_for(mass)
+    warm_up(comm, spec)
     strip = Layout(comm, [RegionExtent("grid", spec.nx, spec.nz, spec.x0, spec.x1)]).strip("grid")
     s = build(comm, spec, strip)
     dt = s.stable_dt(0.5)
