@@ -38,8 +38,9 @@ They also update the ghost node rows, with forces of one side only: throw-away v
 that the exchange overwrites.  The zone row below the block and the top owned zone row
 need the ghost node rows, so :meth:`update_internal` updates them after the exchange
 (:class:`parmca.halo.BlockExchange`: rows, then whole columns, which brings the corner
-ghosts), with the edge zone columns; :meth:`step` runs the four phases, which give the
-fused step's bits.  The node and zone sums do not depend on where the block edges lie,
+ghosts), with the edge zone columns.  :meth:`step` sweeps all owned columns at once and
+then redoes those two zone rows from their kept state (:meth:`_step_block`); with the
+corrected mass it runs the four phases (the fused step's bits).  The node and zone sums do not depend on where the block edges lie,
 so results are bit for bit those of one rank (tests/mpi/test_grid_blocks.py).
 
 Why one module
@@ -535,13 +536,16 @@ class GridSolver:
         if self._fine is not None:
             raise RuntimeError("step() advances everything with one step; with sub-steps at a matching line "
                                "use the phase methods (parmca.stepper)")
-        if self.blocks:
-            # the fused sweep would update the zone rows next to the ghost node rows
-            # before these arrive; the phases (the same bits) leave them to update_internal
+        if self.blocks and self.corrected_mass:
+            # the corrected sweep computes F/m of the ghost node rows itself, from one
+            # side only; the phases (the same bits) take it from the neighbours
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)
             self.update_internal(dt)
+            return
+        if self.blocks:
+            self._step_block(dt, t)
             return
         if self.corrected_mass:
             self._step_corrected(dt, t)
@@ -561,6 +565,33 @@ class GridSolver:
         # interior zone columns not yet done: those whose right node column is i1 - 1
         self._zones(dt, max(zlo, i1 - 2), zhi)
         self._halo.finish()
+        self._edge_zones(dt)
+
+    def _step_block(self, dt: float, t: float) -> None:
+        """:meth:`step` on a block, lumped mass: one fused sweep over all owned node
+        columns, then the exchange (rows, then columns), then the zone rows next to the
+        ghost node rows and the edge zone columns.
+
+        The sweep also updates those zone rows, from ghost node rows that have not
+        arrived yet; their state at ``t`` (stress, corner forces, hourglass) is kept
+        before the sweep and put back after it, and they are updated again from the
+        received rows: the same bits as the phases, with one pass through memory.
+        """
+        self._source_forces(t)
+        nz = self.nz
+        low, high = not self.bottom, not self.top
+        zlo, zhi = self._jin0, self._jin1
+        kept_low = self._Z[zlo:zhi, :, 0].copy() if low else None
+        kept_high = self._Z[zlo:zhi, :, nz - 1].copy() if high else None
+        self._sweep(dt, self._i0, self._i1, zlo, zhi)
+        self._halo.exchange((self._P,), 1)
+        if zhi > zlo:
+            if low:
+                self._Z[zlo:zhi, :, 0] = kept_low
+                self._zone_rows(dt, zlo, zhi, 0, 1, self._zcolfac, self._zrowfac)
+            if high:
+                self._Z[zlo:zhi, :, nz - 1] = kept_high
+                self._zone_rows(dt, zlo, zhi, nz - 1, nz, self._zcolfac, self._zrowfac)
         self._edge_zones(dt)
 
     def _step_corrected(self, dt: float, t: float) -> None:
