@@ -40,8 +40,9 @@ need the ghost node rows, so :meth:`update_internal` updates them after the exch
 (:class:`parmca.halo.BlockExchange`: rows, then whole columns, which brings the corner
 ghosts), with the edge zone columns.  :meth:`step` sweeps all owned columns at once and
 then redoes those two zone rows from their kept state (:meth:`_step_block`); with the
-corrected mass it runs the four phases (the fused step's bits).  The node and zone sums do not depend on where the block edges lie,
-so results are bit for bit those of one rank (tests/mpi/test_grid_blocks.py).
+corrected mass it runs the four phases (the fused step's bits).  The node and zone sums
+do not depend on where the block edges lie, so results are bit for bit those of one
+rank (tests/mpi/test_grid_blocks.py; docs/decomposition.md).
 
 Why one module
 --------------
