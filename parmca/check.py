@@ -69,7 +69,7 @@ def check_report(case, comm, ranks=None) -> str:
     nrec = len(case.receiver_points()[0])
     lines.append(f"receivers        {nrec}")
     lines.append(f"memory estimate  {mem / 2**20:.1f} MiB in total, {mem / ranks / 2**20:.1f} MiB per rank")
-    lines.append("layout           " + lay.describe().replace("\n", "\n                 "))
+    lines.append("layout           " + lay.describe(every_rank=True).replace("\n", "\n                 "))
     work = n_steps * items  # automata counted once per sub-step
     lines.append(f"work             {work:.3g} item-steps")
     return "\n".join(lines)

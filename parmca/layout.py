@@ -51,6 +51,9 @@ MIN_COLUMNS_PER_RANK = 4
 
 PLACEMENTS = ("auto", "shared", "split")
 
+#: Ranks of a blocked region listed one by one in :meth:`Layout.describe`.
+MAX_LISTED = 32
+
 
 class LayoutError(ValueError):
     """The requested rank count, placement or blocks cannot be realised for this medium."""
@@ -318,8 +321,8 @@ class Layout:
         if self.size < 1:
             raise LayoutError("a layout needs a communicator or a rank count")
         self.groups = self._assign_groups(self.size)
-        self._check_columns()
         self.blocks = self._resolve_blocks()
+        self._check_columns()
         self.decompositions = self._make_decompositions() if self.comm is not None else {}
         self.matching_lines = self._find_matching_lines()
 
@@ -366,6 +369,8 @@ class Layout:
 
     def _check_columns(self):
         for r in self.regions:
+            if self.blocks[r.name][1] > 1:
+                continue  # blocks: checked per block by parmca.blocks.check_blocks / choose_blocks
             p = len(self.groups[r.name])
             if r.columns < p * MIN_COLUMNS_PER_RANK:
                 raise LayoutError(
@@ -497,8 +502,10 @@ class Layout:
                 load[k] += r.item_cost * (b - a) * per_column
         return load
 
-    def describe(self) -> str:
-        """Human-readable summary (printed by ``parmca check``, stored in the output)."""
+    def describe(self, every_rank: bool = False) -> str:
+        """Human-readable summary (printed by ``parmca check`` with ``every_rank``, stored
+        in the output without: there a blocked region lists at most :data:`MAX_LISTED`
+        ranks, since the text is an HDF5 attribute, which stays below 64 KiB)."""
         lines = [f"{self.size} rank(s), placement {self.chosen}"]
         for r in self.regions:
             px, pz = self.blocks[r.name]
@@ -509,11 +516,19 @@ class Layout:
             else:
                 lines.append(f"  {r.name}: {r.columns} columns x {r.items_per_column:g} rows in {px} x {pz} "
                              f"blocks (columns x rows)")
-                lines += [f"    rank {k}: columns {a}-{b - 1}, rows {c}-{d - 1} ({(b - a) * (d - c)} items)"
-                          for k, (a, b), (c, d), _ in shares]
+                short = not every_rank and len(shares) > MAX_LISTED
+                listed = shares[:MAX_LISTED // 2] + shares[-2:] if short else shares
+                for n, (k, (a, b), (c, d), _) in enumerate(listed):
+                    if len(listed) < len(shares) and n == MAX_LISTED // 2:
+                        lines.append(f"    ... ({len(shares) - len(listed)} more ranks)")
+                    lines.append(f"    rank {k}: columns {a}-{b - 1}, rows {c}-{d - 1} ({(b - a) * (d - c)} items)")
             halos = [h for *_, h in shares]
-            lines.append(f"  {r.name} halo per rank: " + ", ".join(f"{k}: {h}" for (k, *_), h in zip(shares, halos))
-                         + f" items (the ring of items each rank receives per exchange; worst {max(halos)})")
+            if every_rank or len(shares) <= MAX_LISTED:
+                per_rank = ", ".join(f"{k}: {h}" for (k, *_), h in zip(shares, halos)) + " items"
+            else:
+                per_rank = f"{min(halos)} to {max(halos)} items over {len(shares)} ranks"
+            lines.append(f"  {r.name} halo per rank: {per_rank} (the ring of items each rank receives per "
+                         f"exchange; worst {max(halos)})")
         for m in self.matching_lines:
             if isinstance(m, HorizontalMatchingLine):
                 lines.append(f"  matching line z = {m.z:g} m: grid {m.grid_side}, grid ranks "
@@ -524,6 +539,10 @@ class Layout:
                          f"grid rank {m.grid_rank} <-> mca rank {m.mca_rank}")
         load = self.expected_load()
         mean = sum(load) / len(load)
-        lines.append("  expected load per rank: " + ", ".join(
-            f"{k}: {v / mean:.2f}" for k, v in enumerate(load)) + " (1.00 = mean)")
+        if every_rank or len(load) <= MAX_LISTED:
+            lines.append("  expected load per rank: " + ", ".join(
+                f"{k}: {v / mean:.2f}" for k, v in enumerate(load)) + " (1.00 = mean)")
+        else:
+            lines.append(f"  expected load per rank: {min(load) / mean:.2f} to {max(load) / mean:.2f} over "
+                         f"{len(load)} ranks (1.00 = mean)")
         return "\n".join(lines)

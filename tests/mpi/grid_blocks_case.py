@@ -16,6 +16,7 @@ and ``covered``, how often each node was written (1 everywhere when the blocks t
 grid).
 """
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -70,11 +71,22 @@ def run(comm, out, spec, shape, before=None):
         np.savez(out, traces=total, covered=covered, energy=np.array([e["kinetic"], e["strain"]]), **fields)
 
 
+def polite_barrier(comm):
+    """A barrier whose waiting ranks sleep instead of spinning: the ranks not in a shape
+    (and all but rank 0 during the warm-up) would otherwise take the CPU from those that
+    run it (6 ranks on the 2 cores of CI)."""
+    req = comm.Ibarrier()
+    while not req.Test():
+        time.sleep(0.002)
+
+
 def main(outdir, masses, shapes):
     world = MPI.COMM_WORLD
     for mass in masses.split(","):
         spec = spec_for(mass)
-        warm_up(world, spec)
+        if world.rank == 0:
+            warm_up(MPI.COMM_SELF, spec)
+        polite_barrier(world)
         for item in shapes.split(","):
             shape, _, before = item.partition("<")
             shape = tuple(int(x) for x in shape.split("x"))
@@ -84,7 +96,7 @@ def main(outdir, masses, shapes):
             if sub != MPI.COMM_NULL:
                 run(sub, Path(outdir) / f"{item.replace('<', '-from-')}_{mass}.npz", spec, shape, before)
                 sub.Free()
-            world.Barrier()
+            polite_barrier(world)
 
 
 if __name__ == "__main__":

@@ -76,6 +76,12 @@ def test_forced_blocks_and_their_shares():
     text = lay.describe()
     assert "3 x 2 blocks" in text and "rank 5: columns 32-47, rows 15-29" in text and "halo per rank" in text
     assert Layout(None, grid(), size=6, block_settings={"grid": (0, 0)}).blocks["grid"] == (3, 2)
+    # many ranks: the first and last listed, the halo as a range (the text is an HDF5 attribute)
+    big = Layout(None, grid(4000, 2000), size=1024, block_settings={"grid": (0, 0)}).describe()
+    assert "64 x 16 blocks" in big and "rank 1023: columns 3937-3999, rows 1875-1999" in big
+    assert "... (1006 more ranks)" in big and "items over 1024 ranks" in big and len(big) < 4000
+    assert "rank 500: columns" in Layout(None, grid(4000, 2000), size=1024,
+                                         block_settings={"grid": (0, 0)}).describe(every_rank=True)
     # [ranks, 1] is the strip decomposition, and so is leaving the key out
     assert Layout(None, grid(), size=6, block_settings={"grid": (6, 1)}).describe() == \
         Layout(None, grid(), size=6).describe()
