@@ -14,9 +14,14 @@ BYTES_PER_ZONE_CORRECTED = 24
 BYTES_PER_AUTOMATON = 600
 
 
+def block_settings(case) -> dict:
+    """The case's forced or automatic block shapes per region (:class:`parmca.layout.Layout`)."""
+    return {"grid": case.layout.grid_blocks, "mca": case.layout.mca_blocks}
+
+
 def layout_for(case, ranks: int) -> Layout:
     """The layout the case would get on ``ranks`` ranks (no communicators made)."""
-    return Layout(None, region_extents(case), case.layout.placement, size=ranks)
+    return Layout(None, region_extents(case), case.layout.placement, size=ranks, block_settings=block_settings(case))
 
 
 def check_report(case, comm, ranks=None) -> str:
@@ -64,7 +69,7 @@ def check_report(case, comm, ranks=None) -> str:
     nrec = len(case.receiver_points()[0])
     lines.append(f"receivers        {nrec}")
     lines.append(f"memory estimate  {mem / 2**20:.1f} MiB in total, {mem / ranks / 2**20:.1f} MiB per rank")
-    lines.append("layout           " + lay.describe().replace("\n", "\n                 "))
+    lines.append("layout           " + lay.describe(every_rank=True).replace("\n", "\n                 "))
     work = n_steps * items  # automata counted once per sub-step
     lines.append(f"work             {work:.3g} item-steps")
     return "\n".join(lines)
