@@ -12,20 +12,18 @@ today's code path (also in test_grid_parallel.py), so 2 x 1 and 4 x 1 run with
 ``PARMCA_TEST_FULL=1`` only, with 1 x 4 (the bottom absorbing strip crossing a block
 edge) and 2 x 3.
 """
-import os
 import shutil
 
 import numpy as np
 import pytest
 
 from tests.conftest import run_mpi
+from tests.sizes import FULL, full_only
 from tests.mpi.test_restart import assert_same_output
 
 VARIANTS = ("lumped", "corrected", "lumped-small", "corrected-small")
-FULL = os.environ.get("PARMCA_TEST_FULL") == "1"
 #: shapes run in the one job of the fixture (on 6 ranks); 2 x 1 and 4 x 1 are strips
 SHAPES = ["1x1", "1x2", "2x2", "3x2", "2x2<4x1"] + (["2x1", "4x1", "1x4", "2x3"] if FULL else [])
-full_only = pytest.mark.skipif(not FULL, reason="strips and more shapes: set PARMCA_TEST_FULL=1")
 
 
 @pytest.fixture(scope="module")
