@@ -11,6 +11,9 @@ from .sources import dominant_frequency
 BYTES_PER_ZONE = 145  # 137 + the stored 1 / m per node (8 B) of the grid kernels
 #: Extra per zone with ``grid.mass = "corrected"``: zone masses (8 B) and F/m per node (16 B).
 BYTES_PER_ZONE_CORRECTED = 24
+#: Less per zone with ``grid.precision = "single"``: node state 32 -> 16 B and zone state
+#: 96 -> 48 B in float32, plus 16 B of float64 reference coordinates.
+BYTES_PER_ZONE_SINGLE_SAVED = 48
 BYTES_PER_AUTOMATON = 600
 
 
@@ -34,6 +37,9 @@ def check_report(case, comm, ranks=None) -> str:
         kin = ("small strain: initial mesh, elastic" if g.kinematics == "small"
                else "large: Lagrangian, moving mesh")
         lines.append(f"grid kinematics  {g.kinematics} ({kin})")
+        prec = ("float32 storage of velocities and stresses, float64 arithmetic" if g.precision == "single"
+                else "float64")
+        lines.append(f"grid precision   {g.precision} ({prec})")
     ns = substeps(case)
     limits = ", ".join(f"{name} {v:.4g} s" for name, v in region_dts(case).items())
     lines.append(f"stable steps     {limits} (Courant factors included)")
@@ -47,7 +53,8 @@ def check_report(case, comm, ranks=None) -> str:
         if r.name == "grid":
             size, what = case.grid.dx, "zones"
             n = r.columns * int(r.items_per_column)
-            mem += n * (BYTES_PER_ZONE + (BYTES_PER_ZONE_CORRECTED if case.grid.mass == "corrected" else 0))
+            mem += n * (BYTES_PER_ZONE + (BYTES_PER_ZONE_CORRECTED if case.grid.mass == "corrected" else 0)
+                        - (BYTES_PER_ZONE_SINGLE_SAVED if case.grid.precision == "single" else 0))
         else:
             size, what = case.mca.d, "automata"
             n = r.columns * int(r.items_per_column)

@@ -182,7 +182,7 @@ class Model:
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend,
-                        kinematics=c.grid.kinematics)
+                        kinematics=c.grid.kinematics, precision=c.grid.precision)
         forces, waves = self._region_sources("grid")
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 

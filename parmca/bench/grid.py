@@ -11,7 +11,11 @@ Options: ``--n 2000`` grid side for the throughput/efficiency case, ``--steps 20
 dispersion-corrected mass), ``--kinematics small`` (every case on the small-strain
 path), ``--compare-mass`` (only the elastic step with the lumped and the corrected
 mass, alternately, and their ratio), ``--compare-kinematics`` (only the elastic step,
-large and small strain for both masses, alternately, and the small / large speed-up).
+large and small strain for both masses, alternately, and the small / large speed-up),
+``--precision single`` (every case with float32 storage; needs ``--kinematics small``),
+``--compare-precision`` (only the small-strain elastic step in double and single
+precision for both masses, alternately, with the process CPU time per step of the
+slowest rank beside the wall time, and the double / single speed-up).
 """
 from __future__ import annotations
 
@@ -26,9 +30,10 @@ from parmca.grid.fpu import enable_flush_to_zero, flush_to_zero_enabled
 from parmca.layout import Layout, RegionExtent
 
 
-def make(comm, nx, nz, with_source=False, mass="lumped", kinematics="large"):
+def make(comm, nx, nz, with_source=False, mass="lumped", kinematics="large", precision="double"):
     spec = GridSpec(nx=nx, nz=nz, dx=1.0, z0=-float(nz), rho=2500.0, vp=4000.0, vs=2300.0,
-                    absorbing_width=min(20, nx // 4, nz // 2), mass=mass, kinematics=kinematics)
+                    absorbing_width=min(20, nx // 4, nz // 2), mass=mass, kinematics=kinematics,
+                    precision=precision)
     strip = Layout(comm, [RegionExtent("grid", nx, nz, spec.x0, spec.x1)]).strip("grid")
     forces = ()
     if with_source:
@@ -45,11 +50,19 @@ def make(comm, nx, nz, with_source=False, mass="lumped", kinematics="large"):
 def array_bytes(s):
     """Bytes of the arrays the step touches (node state, masses, zone state and corner
     forces, material index), per rank; ``node_force`` is only used by the separate phases."""
-    arrays = [s._P, s.node_mass, s._Z, s._zidx, s._mtab]
+    arrays = [s._P, s.node_mass, s._invm, s._Z, s._zidx, s._mtab]
+    if s.single_precision:
+        arrays.append(s._geo)
     return sum(a.nbytes for a in arrays)
 
 
 def time_steps(comm, s, steps, warm=2):
+    """Wall time per step (slowest rank) after ``warm`` steps."""
+    return time_steps_cpu(comm, s, steps, warm)[0]
+
+
+def time_steps_cpu(comm, s, steps, warm=2):
+    """(wall, process CPU) time per step, each the slowest rank's, after ``warm`` steps."""
     dt = s.stable_dt()
     rng = np.random.default_rng(comm.rank)
     o = s.owned_node_slice
@@ -58,10 +71,13 @@ def time_steps(comm, s, steps, warm=2):
         s.step(dt, n * dt)
     comm.Barrier()
     t = time.perf_counter()
+    c = time.process_time()
     for n in range(steps):
         s.step(dt, n * dt)
+    c = time.process_time() - c
     comm.Barrier()
-    return comm.allreduce(time.perf_counter() - t, op=MPI.MAX) / steps
+    t = time.perf_counter() - t
+    return comm.allreduce(t, op=MPI.MAX) / steps, comm.allreduce(c, op=MPI.MAX) / steps
 
 
 def main(argv=None):
@@ -73,7 +89,11 @@ def main(argv=None):
     ap.add_argument("--kinematics", choices=("large", "small"), default="large")
     ap.add_argument("--compare-mass", action="store_true")
     ap.add_argument("--compare-kinematics", action="store_true")
+    ap.add_argument("--precision", choices=("double", "single"), default="double")
+    ap.add_argument("--compare-precision", action="store_true")
     args = ap.parse_args(argv)
+    if args.precision == "single" and args.kinematics != "small":
+        ap.error("--precision single needs --kinematics small (GridSpec.precision)")
     comm = MPI.COMM_WORLD
     size, rank = comm.size, comm.rank
     n = 400 if args.quick else args.n
@@ -121,7 +141,29 @@ def main(argv=None):
             print("|---|---|---|")
             print("\n".join(rows))
         return
-    mk = lambda c, nx, nz, **kw: make(c, nx, nz, mass=args.mass, kinematics=args.kinematics, **kw)  # noqa: E731
+    if args.compare_precision:
+        # alternate the four, so that drift of a shared machine hits all alike
+        times = {(m, p): [] for m in ("lumped", "corrected") for p in ("double", "single")}
+        for _ in range(3):
+            for key in times:
+                s = make(comm, n, n, mass=key[0], kinematics="small", precision=key[1])
+                times[key].append(time_steps_cpu(comm, s, args.steps))
+                del s
+        for (mass, prec), ts in times.items():
+            t, c = (float(np.median([x[i] for x in ts])) for i in (0, 1))
+            out(f"small-strain step {n}x{n}, {size} rank(s), {mass} mass, {prec} (median of 3)",
+                f"{t * 1e3:.1f} ms/step (cpu {c * 1e3:.1f})", f"{n * n / t / size / 1e6:.1f} M zone-updates/s/core")
+        for mass in ("lumped", "corrected"):
+            r = [np.median([x[i] for x in times[(mass, "double")]]) / np.median([x[i] for x in times[(mass, "single")]])
+                 for i in (0, 1)]
+            out(f"{mass}: single-precision speed-up (double / single)", f"{r[0]:.2f}x (cpu {r[1]:.2f}x)", "")
+        if rank == 0:
+            print("| case | time | rate |")
+            print("|---|---|---|")
+            print("\n".join(rows))
+        return
+    mk = lambda c, nx, nz, **kw: make(c, nx, nz, mass=args.mass, kinematics=args.kinematics,  # noqa: E731
+                                      precision=args.precision, **kw)
     # throughput and efficiency
     s = mk(comm, n, n)
     t_par = time_steps(comm, s, args.steps)
@@ -168,7 +210,8 @@ def main(argv=None):
             s.step(dt, k * dt)
         comm.Barrier()
         times[ftz] = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
-        sub = np.count_nonzero((np.abs(s.node_velocity) < 2.2250738585072014e-308) & (s.node_velocity != 0))
+        tiny = np.finfo(s.node_velocity.dtype).tiny
+        sub = np.count_nonzero((np.abs(s.node_velocity) < tiny) & (s.node_velocity != 0))
         sub = comm.allreduce(sub)
         out(f"source run {side}x{side}, {nsteps} steps, FTZ|DAZ {'on' if flush_to_zero_enabled() else 'off'}",
             f"{times[ftz]:.2f} s", f"{sub} subnormal velocities at the end")

@@ -151,6 +151,10 @@ class GridSettings:
                               "plasticity); 'small': small-strain elasticity on the initial mesh, the same waves "
                               "to well below the discretisation error and about twice as fast; elastic only",
                               choices=("large", "small"))
+    precision: str = setting("double", doc="storage of the wave state (node velocities, zone stresses): "
+                             "'double' (float64) or 'single' (float32 storage, float64 arithmetic: half the "
+                             "bytes per step, traces within ~1e-6 of double); 'single' needs kinematics = "
+                             "'small' and a medium without automata", choices=("double", "single"))
 
     @property
     def courant_limit(self) -> float:
@@ -361,6 +365,8 @@ class Case:
                                 f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
         if "grid" in m.regions and self.grid.kinematics == "small":
             self._check_small_strain()
+        if "grid" in m.regions and self.grid.precision == "single":
+            self._check_single_precision()
         if self.grid.mass == "corrected":
             ns = self.substeps()
             if ns > 1:
@@ -405,6 +411,22 @@ class Case:
                 raise CaseError(f"grid.kinematics = 'small' assumes small motion of the matching line, but "
                                 f"materials.{name} is breakable (sigma_c = {self.materials[name].sigma_c:g} Pa) "
                                 f"and the automata next to the grid can break; use grid.kinematics = 'large'")
+
+    def _check_single_precision(self):
+        """``grid.precision = 'single'``: the small-strain path only (float32 coordinates
+        cannot carry a wave's displacement), and no automata: the matching line's
+        contacts and the automata are float64 and were not verified against a float32
+        grid, and in a hybrid run the automata's step dominates the cost, so the grid's
+        half of the bytes would buy little."""
+        if self.grid.kinematics != "small":
+            raise CaseError(f"grid.precision = 'single' needs grid.kinematics = 'small' (got "
+                            f"{self.grid.kinematics!r}): the Lagrangian update moves the node coordinates, which "
+                            f"float32 cannot resolve to the size of a wave's displacement; use grid.precision = "
+                            f"'double' or grid.kinematics = 'small'")
+        if "mca" in self.medium.regions:
+            raise CaseError("grid.precision = 'single' is for media without automata (medium.regions = "
+                            f"{list(self.medium.regions)}): the matching line couples a float64 automaton "
+                            "region; use grid.precision = 'double'")
 
     def _check_cells(self, key, size, region, width_only=False):
         m = self.medium

@@ -24,6 +24,9 @@ contiguous memory and LLVM vectorises it):
     (x_b - x_c)]`` plus the hourglass force ``Q gamma_a``, ``gamma_a = Gamma_a - h . b_a``.
     Rows 10-11: the elastic part ``Q_s`` of the hourglass force (state, see
     :func:`parmca.grid.zone_kernels._zone_column`).
+``P`` and ``Z`` are float64, or float32 with ``GridSpec.precision = "single"``: the
+kernels widen each value they load (``np.float64(...)``), so the arithmetic is float64
+in both and the float32 state is rounded once per store.
 ``zidx`` : (nzc, nz) small unsigned integers into ``mtab`` (nmat, 6) = ``(K, G, Y,
     rho0, c_p, K_hg)``: one byte per zone instead of 48.
 
@@ -105,10 +108,10 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
     for j in range(j0, j1):
         for k in range(nz):
             a = zone_area(P, j, k)
-            p = Z[j, 3, k]
-            sxx = Z[j, 0, k]
-            szz = Z[j, 1, k]
-            sxz = Z[j, 2, k]
+            p = np.float64(Z[j, 3, k])
+            sxx = np.float64(Z[j, 0, k])
+            szz = np.float64(Z[j, 1, k])
+            sxz = np.float64(Z[j, 2, k])
             syy = -(sxx + szz)
             ss = sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz
             m = zidx[j, k]
@@ -119,7 +122,9 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
             e += a * w
             khg = mtab[m, 5]
             if khg > 0.0:  # elastic hourglass energy Q_s^2 / (2 K_hg)
-                e += (Z[j, 10, k] * Z[j, 10, k] + Z[j, 11, k] * Z[j, 11, k]) / (2.0 * khg)
+                qx = np.float64(Z[j, 10, k])
+                qz = np.float64(Z[j, 11, k])
+                e += (qx * qx + qz * qz) / (2.0 * khg)
     return e
 
 
@@ -135,10 +140,10 @@ def mass_difference_energy(P, zmass, j0, j1, nz):
         for k in range(nz):
             w = 0.0
             for c in (2, 3):
-                v0 = P[j, c, k]
-                v1 = P[j + 1, c, k]
-                v2 = P[j + 1, c, k + 1]
-                v3 = P[j, c, k + 1]
+                v0 = np.float64(P[j, c, k])
+                v1 = np.float64(P[j + 1, c, k])
+                v2 = np.float64(P[j + 1, c, k + 1])
+                v3 = np.float64(P[j, c, k + 1])
                 w += 2.0 * ((v0 - v1) ** 2 + (v1 - v2) ** 2 + (v2 - v3) ** 2 + (v3 - v0) ** 2)
                 w += (v0 - v2) ** 2 + (v1 - v3) ** 2
             e += zmass[j, k + 1] * w
@@ -151,9 +156,9 @@ def zone_fields(Z, j0, j1, nz, pressure, von_mises):
     for j in range(j0, j1):
         for k in range(nz):
             pressure[j - j0, k] = Z[j, 3, k]
-            sxx = Z[j, 0, k]
-            szz = Z[j, 1, k]
-            sxz = Z[j, 2, k]
+            sxx = np.float64(Z[j, 0, k])
+            szz = np.float64(Z[j, 1, k])
+            sxz = np.float64(Z[j, 2, k])
             syy = -(sxx + szz)
             von_mises[j - j0, k] = np.sqrt(1.5 * (sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz))
 

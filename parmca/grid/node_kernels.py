@@ -1,8 +1,14 @@
 """numba kernels of the grid's nodes: forces from the zones' corner forces, velocity and
 position updates, sources and dashpots (array layout: :mod:`parmca.grid.kernels`).
+
+Values of the node and zone state are widened with ``np.float64(...)`` where they are
+loaded: with ``GridSpec.precision = "single"`` the arrays are float32 and the arithmetic
+stays float64 (numba would otherwise add two float32 values in float32); on float64
+arrays the widening is no operation and changes no bit.
 """
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from .jit import OPTS
@@ -11,13 +17,14 @@ from .jit import OPTS
 @njit(**OPTS, inline="always")
 def _south(Z, i, k, c):
     """SW + SE contributions (component ``c``) to node (i, k)."""
-    return (Z[i - 1, 8 + c, k - 1] - Z[i - 1, 4 + c, k - 1]) - (Z[i, 6 + c, k - 1] + Z[i, 8 + c, k - 1])
+    return ((np.float64(Z[i - 1, 8 + c, k - 1]) - np.float64(Z[i - 1, 4 + c, k - 1]))
+            - (np.float64(Z[i, 6 + c, k - 1]) + np.float64(Z[i, 8 + c, k - 1])))
 
 
 @njit(**OPTS, inline="always")
 def _north(Z, i, k, c):
     """NW + NE contributions (component ``c``) to node (i, k)."""
-    return Z[i - 1, 6 + c, k] + Z[i, 4 + c, k]
+    return np.float64(Z[i - 1, 6 + c, k]) + np.float64(Z[i, 4 + c, k])
 
 
 @njit(**OPTS, inline="always")
@@ -40,15 +47,17 @@ def _small_update(v, f, m, im, c, dt, fac):
 def _set_vel_pos(P, i, k, fx, fz, m, im, cx, cz, dt, facx, facz, mode):
     """Velocity (and position) update of node (i, k); ``mode`` 0: Lagrangian (moves the
     node), 1: small strain, 2: small strain on a node known to have no dashpot."""
+    ux = np.float64(P[i, 2, k])
+    uz = np.float64(P[i, 3, k])
     if mode == 0:
-        vx = _dashpot_update(P[i, 2, k], fx, m, cx, dt, facx)
-        vz = _dashpot_update(P[i, 3, k], fz, m, cz, dt, facz)
+        vx = _dashpot_update(ux, fx, m, cx, dt, facx)
+        vz = _dashpot_update(uz, fz, m, cz, dt, facz)
     elif mode == 2:
-        vx = (P[i, 2, k] + dt * (fx * im)) * facx
-        vz = (P[i, 3, k] + dt * (fz * im)) * facz
+        vx = (ux + dt * (fx * im)) * facx
+        vz = (uz + dt * (fz * im)) * facz
     else:
-        vx = _small_update(P[i, 2, k], fx, m, im, cx, dt, facx)
-        vz = _small_update(P[i, 3, k], fz, m, im, cz, dt, facz)
+        vx = _small_update(ux, fx, m, im, cx, dt, facx)
+        vz = _small_update(uz, fz, m, im, cz, dt, facz)
     P[i, 2, k] = vx
     P[i, 3, k] = vz
     if mode == 0:
@@ -204,14 +213,14 @@ def side_forces(Z, i0, i1, k0, k1, nz, side, out):
                 f = 0.0
                 if side == 0:
                     if k > 0:
-                        f += Z[i - 1, 8 + c, k - 1] - Z[i - 1, 4 + c, k - 1]
+                        f += np.float64(Z[i - 1, 8 + c, k - 1]) - np.float64(Z[i - 1, 4 + c, k - 1])
                     if k < nz:
-                        f += Z[i - 1, 6 + c, k]
+                        f += np.float64(Z[i - 1, 6 + c, k])
                 elif side == 1:
                     if k > 0:
-                        f -= Z[i, 6 + c, k - 1] + Z[i, 8 + c, k - 1]
+                        f -= np.float64(Z[i, 6 + c, k - 1]) + np.float64(Z[i, 8 + c, k - 1])
                     if k < nz:
-                        f += Z[i, 4 + c, k]
+                        f += np.float64(Z[i, 4 + c, k])
                 elif side == 2:
                     if k > 0:
                         f = _south(Z, i, k, c)
@@ -247,13 +256,15 @@ def advance_velocity(P, force, mass, invm, i0, i1, nz, dt, colfac, rowfac, colki
                 cx += dtop[i, 0]
                 cz += dtop[i, 1]
             m = mass[i, k]
+            ux = np.float64(P[i, 2, k])
+            uz = np.float64(P[i, 3, k])
             if small:
                 im = invm[i, k]
-                P[i, 2, k] = _small_update(P[i, 2, k], force[i, k, 0], m, im, cx, dt, cfx * rowfac[0, k])
-                P[i, 3, k] = _small_update(P[i, 3, k], force[i, k, 1], m, im, cz, dt, cfz * rowfac[1, k])
+                P[i, 2, k] = _small_update(ux, force[i, k, 0], m, im, cx, dt, cfx * rowfac[0, k])
+                P[i, 3, k] = _small_update(uz, force[i, k, 1], m, im, cz, dt, cfz * rowfac[1, k])
             else:
-                P[i, 2, k] = _dashpot_update(P[i, 2, k], force[i, k, 0], m, cx, dt, cfx * rowfac[0, k])
-                P[i, 3, k] = _dashpot_update(P[i, 3, k], force[i, k, 1], m, cz, dt, cfz * rowfac[1, k])
+                P[i, 2, k] = _dashpot_update(ux, force[i, k, 0], m, cx, dt, cfx * rowfac[0, k])
+                P[i, 3, k] = _dashpot_update(uz, force[i, k, 1], m, cz, dt, cfz * rowfac[1, k])
 
 
 @njit(**OPTS)

@@ -76,7 +76,12 @@ class GridSolver:
         (nnc, 4, nz+1) node state, so that each component is contiguous along z);
         use :meth:`local_node_index` or :attr:`owned_node_slice` for the owned part.
         ``node_force`` is complete on the owned nodes after :meth:`compute_forces`
-        (:meth:`step` uses a fused kernel and does not store it).
+        (:meth:`step` uses a fused kernel and does not store it).  With
+        ``spec.precision = "single"`` ``node_velocity`` (and ``zone_state``,
+        ``zone_force_tensor``) are float32; ``node_position`` and ``node_force`` stay
+        float64 (``node_position`` is then a separate array of the initial mesh).
+    single_precision : bool
+        True when ``spec.precision == "single"``.
     node_mass : ndarray (nnc, nz+1)
         Lumped mass ``M_L`` (kg/m): a quarter of each adjacent zone's mass, constant.
         With ``spec.mass = "corrected"`` the scheme's mass is the blend ``M_L - alpha
@@ -121,10 +126,18 @@ class GridSolver:
         gzones = np.arange(a - 1, a - 1 + nzc)
 
         # nodes: (x, z, vx, vz) rows per column; the public (nnc, nz+1, 2) arrays are views
-        self._P = np.zeros((nnc, 4, nz + 1))
-        self._P[:, 0, :] = (spec.x0 + self._gnodes * h)[:, None]
-        self._P[:, 1, :] = (spec.z0 + np.arange(nz + 1) * h)[None, :]
-        self.node_position = self._P[:, 0:2, :].transpose(0, 2, 1)
+        # (float32 with precision = "single", which needs the small-strain path: its
+        # kernels read no coordinate, and the float64 reference coordinates are kept in
+        # _geo for the diagnostics and node_position)
+        self.single_precision = spec.precision == "single"
+        self._P = np.zeros((nnc, 4, nz + 1), dtype=spec.dtype)
+        geo = np.zeros((nnc, 2, nz + 1)) if self.single_precision else self._P
+        geo[:, 0, :] = (spec.x0 + self._gnodes * h)[:, None]
+        geo[:, 1, :] = (spec.z0 + np.arange(nz + 1) * h)[None, :]
+        if self.single_precision:
+            self._P[:, 0:2, :] = geo
+        self._geo = geo
+        self.node_position = geo[:, 0:2, :].transpose(0, 2, 1)
         self.node_velocity = self._P[:, 2:4, :].transpose(0, 2, 1)
         self.node_force = np.zeros((nnc, nz + 1, 2))
 
@@ -142,7 +155,7 @@ class GridSolver:
         # zone columns with a finite yield stress (the others skip the radial return)
         self._zplastic = np.ascontiguousarray(np.isfinite(self._mtab[self._zidx, 2]).any(axis=1).astype(np.uint8))
         # (S_xx, S_zz, S_xz, P) and the corner forces (A, B, C) per zone; public views
-        self._Z = np.zeros((nzc, 12, nz))
+        self._Z = np.zeros((nzc, 12, nz), dtype=spec.dtype)
         self.zone_state = self._Z[:, 0:4, :].transpose(0, 2, 1)
         self.zone_force_tensor = self._Z[:, 4:10, :].transpose(0, 2, 1)
         self._v0 = h * h
@@ -305,7 +318,7 @@ class GridSolver:
         if courant > limit * (1.0 + 1e-12):
             raise ValueError(f"courant = {courant:g} exceeds the stability limit {limit:.4g} of this grid "
                              f"(mass = {self.spec.mass!r}, blend {self.spec.blend:g}, hourglass {self.spec.hourglass:g})")
-        t = K.min_transit_time(self._P, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
+        t = K.min_transit_time(self._geo, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
         return courant * self.comm.allreduce(t, op=MPI.MIN)
 
     def compute_forces(self, t: float) -> None:
@@ -695,19 +708,19 @@ class GridSolver:
         ``strain``: ``sum A (S:S/(4G) + P^2/(2K))`` over all zones, small-strain form.
         """
         o = self.owned_node_slice
-        v = self.node_velocity[o]
+        v = np.asarray(self.node_velocity[o], dtype=np.float64)
         ke = 0.5 * float(np.sum(self.node_mass[o] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
         if self.corrected_mass:
             ke -= 0.5 * self.spec.blend * K.mass_difference_energy(self._P, self._zmass, 1, 1 + self.n_zones_owned,
                                                                    self.nz)
-        se = K.strain_energy(self._P, self._Z, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
+        se = K.strain_energy(self._geo, self._Z, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
         ke, se = (float(x) for x in self.comm.allreduce(np.array([ke, se]), op=MPI.SUM))
         return {"kinetic": ke, "strain": se, "total": ke + se}
 
     def momentum(self) -> np.ndarray:
         """``sum m v`` (kg/s per m), shape (2,) (collective)."""
         o = self.owned_node_slice
-        p = np.einsum("ik,ikc->c", self.node_mass[o], self.node_velocity[o])
+        p = np.einsum("ik,ikc->c", self.node_mass[o], np.asarray(self.node_velocity[o], dtype=np.float64))
         return self.comm.allreduce(p, op=MPI.SUM)
 
     def applied_source_force(self, t: float) -> np.ndarray:
@@ -770,7 +783,8 @@ class GridSolver:
         pressure = np.empty((nzo, self.nz))
         vm = np.empty((nzo, self.nz))
         K.zone_fields(self._Z, 1, 1 + nzo, self.nz, pressure, vm)
-        return {"vx": self.node_velocity[o, :, 0].copy(), "vz": self.node_velocity[o, :, 1].copy(),
+        return {"vx": np.array(self.node_velocity[o, :, 0], dtype=np.float64),
+                "vz": np.array(self.node_velocity[o, :, 1], dtype=np.float64),
                 "pressure": pressure, "von_mises": vm,
                 "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start}
 

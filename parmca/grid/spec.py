@@ -31,6 +31,8 @@ DEFAULT_ABSORBING_STRENGTH = 0.015
 MASS_KINDS = ("lumped", "corrected")
 #: Kinematics of the grid (see :class:`GridSpec`).
 KINEMATICS = ("large", "small")
+#: Storage precisions of the grid's wave state (see :class:`GridSpec`).
+PRECISIONS = ("double", "single")
 #: Default blend ``alpha`` of the dispersion-corrected mass (see :class:`GridSpec`): the
 #: best for Lamb's problem at courant 0.5 (tests/physics/test_grid_lamb.py).
 DEFAULT_MASS_BLEND = 0.275
@@ -137,6 +139,19 @@ class GridSpec:
         ``"large"`` is of the order of the strains (tests/physics/test_grid_smallstrain.py).
         Elastic only: a finite ``yield_stress`` is refused.  The stable step is that
         of ``"large"`` on the initial mesh (the same linear operator).
+    precision : {"double", "single"}
+        Storage of the wave state, the node velocities and the zone stresses (the
+        arrays the step streams through memory).  ``"double"`` (the default): float64.
+        ``"single"``: float32 storage with float64 arithmetic (every value is widened
+        when loaded and rounded once when stored), so a step streams about half the
+        bytes; the material constants, masses, boundary tables and the nodal force of
+        the phase path stay float64.  Only with ``kinematics = "small"``: the
+        Lagrangian update adds displacements to the node coordinates, and float32
+        coordinates of a grid kilometres wide resolve no better than ~0.1 mm
+        (``2^-24`` of the coordinate), far more than the displacement of a seismic
+        wave.  Results are as independent of the decomposition as in double precision;
+        the difference from ``"double"`` is of the order of float32's round-off, ``6e-8``
+        relative per step (tests/physics/test_grid_precision.py).
     """
 
     nx: int
@@ -158,6 +173,7 @@ class GridSpec:
     mass: str = "lumped"
     mass_blend: float = DEFAULT_MASS_BLEND
     kinematics: str = "large"
+    precision: str = "double"
 
     def __post_init__(self):
         for name in ("nx", "nz"):
@@ -228,6 +244,17 @@ class GridSpec:
             bad = tuple(int(v) for v in np.argwhere(np.isfinite(ys))[0])
             raise ValueError(f"GridSpec.kinematics = 'small' is elastic only, but zone {bad} has a finite "
                              f"yield_stress = {ys[bad]:g} Pa; use kinematics = 'large' for plasticity")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"GridSpec.precision = {self.precision!r}; allowed: {', '.join(PRECISIONS)}")
+        if self.precision == "single" and self.kinematics != "small":
+            raise ValueError(f"GridSpec.precision = 'single' needs kinematics = 'small' (got "
+                             f"{self.kinematics!r}): the Lagrangian update moves the node coordinates, which "
+                             f"float32 cannot resolve to the size of a wave's displacement")
+
+    @property
+    def dtype(self):
+        """numpy dtype of the wave state: float64 (``"double"``) or float32 (``"single"``)."""
+        return np.float32 if self.precision == "single" else np.float64
 
     @property
     def blend(self) -> float:

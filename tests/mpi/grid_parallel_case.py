@@ -2,7 +2,8 @@
 
 Usage: ``mpirun -n N python -m mpi4py tests/mpi/grid_parallel_case.py OUT.npz [MASS]``
 (``MASS``: ``lumped``, the default, or ``corrected``; ``lumped-small`` and
-``corrected-small`` with ``kinematics = "small"``)
+``corrected-small`` with ``kinematics = "small"``, ``lumped-small-single`` and
+``corrected-small-single`` also with ``precision = "single"``)
 
 Writes ``traces`` (nt, nrec, 2) summed over ranks from the owned samples of :meth:`GridSolver.sample_velocity`
 and the final ``vx``, ``vz``, ``pressure`` fields gathered on rank 0.
@@ -30,8 +31,10 @@ def build(comm, spec, strip):
 
 def main(out, mass="lumped"):
     comm = MPI.COMM_WORLD
-    mass, _, small = mass.partition("-")
-    kin = dict(kinematics="small") if small else {}
+    mass, *options = mass.split("-")
+    kin = dict(kinematics="small") if "small" in options else {}
+    if "single" in options:
+        kin["precision"] = "single"
     # the corrected mass also gets a fixed bottom and a heterogeneous density, so that
     # wall masks and unequal zone masses cross the rank boundaries
     extra = {} if mass == "lumped" else dict(
