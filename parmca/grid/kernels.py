@@ -50,15 +50,18 @@ from numba import njit
 
 from .jit import OPTS
 # the kernels the solver calls, by module (the fused sweep below uses the private pieces)
-from .mass_kernels import accel_columns, accel_from_force, corrected_update, sweep_corrected
-from .node_kernels import (_clear_column_sources, _first_source, _load_column_sources, _node_column, _node_mode,
-                           _select_dashpots, advance_position, advance_velocity, node_forces, node_forces_rows,
-                           side_forces)
-from .zone_kernels import _zone_any, zone_pass
+from .mass_kernels import (accel_columns, accel_columns_small, accel_from_force, corrected_update, sweep_corrected,
+                           sweep_corrected_small)
+from .node_kernels import (_clear_column_sources, _first_source, _load_column_sources, _node_column, _node_column_b,
+                           _node_mode, _select_dashpots, advance_position, advance_velocity, node_forces,
+                           node_forces_rows, side_forces)
+from .zone_kernels import (_zone_any, _zone_column_small, small_corner_forces_columns, small_forces_or_zero,
+                           zone_pass)
 
-__all__ = ["accel_columns", "accel_from_force", "advance_position", "advance_velocity", "corrected_update",
-           "mass_difference_energy", "min_transit_time", "node_forces", "node_forces_rows", "side_forces",
-           "strain_energy", "sum_sources", "sweep", "sweep_corrected", "zone_area", "zone_fields", "zone_pass"]
+__all__ = ["accel_columns", "accel_columns_small", "accel_from_force", "advance_position", "advance_velocity",
+           "corrected_update", "mass_difference_energy", "min_transit_time", "node_forces", "node_forces_rows",
+           "side_forces", "small_corner_forces_columns", "strain_energy", "sum_sources", "sweep", "sweep_corrected",
+           "sweep_corrected_small", "sweep_small", "zone_area", "zone_fields", "zone_pass"]
 
 
 @njit(**OPTS)
@@ -87,7 +90,50 @@ def sweep(P, Z, mass, invm, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colk
         j = i - 1
         if zlo <= j < zhi:
             _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                      zrowfac, zplastic[j])
+                      zrowfac, zplastic[j], True)
+
+
+@njit(**OPTS)
+def sweep_small(P, Z, mass, invm, zidx, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
+                ext_idx, ext_f, colfac, rowfac, ecol, ih2, hh, zcolfac, zrowfac, bufs, w0, west_given, elast,
+                east_given, jr0, jr1):
+    """:func:`sweep` on the small-strain path without stored corner forces.
+
+    Node column ``i`` needs the corner forces of zone columns ``i - 1`` and ``i`` at
+    ``t_n``, which are functions of their state and of the velocities at n-1/2 of node
+    columns ``i - 1 .. i + 1`` (:func:`.zone_kernels.small_corner_forces`); column
+    ``i - 1`` has already moved on to n+1/2, so each column's east zone column is
+    computed into the two-column buffer ``bufs`` (2, 6, nz) before the column moves and
+    serves the next column as its west one.  ``bufs[w0]`` is the west column of the
+    first node column ``a`` (``w0`` 0 or 1): computed here unless ``west_given``; ``elast`` is the east
+    column of the last node column ``b - 1`` if ``east_given`` (both for columns whose
+    neighbour moved in an earlier call).  Zone columns outside ``[jr0, jr1)``, the
+    rank's updated ones, are the inert dummies beyond the edges: zero forces.  The zone updates store no corner force, so
+    the step reads and writes 6 zone rows fewer than :func:`sweep`, with the same bits
+    (the forces are the expressions the update would have stored, rounded to the
+    dtype of ``bufs``, that of ``Z``).
+    """
+    nk = nz + 1
+    p = _first_source(a, nk, ext_idx)
+    w = w0
+    if not west_given and b > a:
+        small_forces_or_zero(P, Z, zidx, stab, mcol, a - 1, nz, ih2, hh, bufs[w], jr0, jr1)
+    for i in range(a, b):
+        if east_given and i == b - 1:
+            E = elast
+        else:
+            small_forces_or_zero(P, Z, zidx, stab, mcol, i, nz, ih2, hh, bufs[1 - w], jr0, jr1)
+            E = bufs[1 - w]
+        p0 = p
+        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        _node_column_b(P, bufs[w], E, mass, invm, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1],
+                       rowfac, _node_mode(True, colkind[i]))
+        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
+        j = i - 1
+        if zlo <= j < zhi:
+            _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)
+        w = 1 - w
 
 
 # -- diagnostics -----------------------------------------------------------------------

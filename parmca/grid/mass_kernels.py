@@ -9,8 +9,8 @@ from numba import njit
 from .jit import OPTS
 # the node pieces the corrected update shares with the lumped one (same package)
 from .node_kernels import (_clear_column_sources, _dashpot_update, _first_source, _load_column_sources, _node_mode,
-                           _north, _select_dashpots, _south)
-from .zone_kernels import _zone_any
+                           _north, _north_b, _select_dashpots, _south, _south_b)
+from .zone_kernels import _zone_any, _zone_column_small, small_forces_or_zero
 
 # -- dispersion-corrected mass ----------------------------------------------------------
 # With ``mass = "corrected"`` the acceleration is
@@ -49,6 +49,27 @@ def _accel_column(Z, invm, i, nz, ecol, cmx, cmz, rowmask, out):
     im = invm[i, k]
     out[0, k + 1] = ((_south(Z, i, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
     out[1, k + 1] = ((_south(Z, i, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
+
+
+@njit(**OPTS)
+def _accel_column_b(W, E, invm, nz, ecol, cmx, cmz, rowmask, out):
+    """:func:`_accel_column` with the forces of zone columns ``i - 1``, ``i`` from the
+    corner-force columns ``W``, ``E`` (:func:`.kernels.sweep_small`); ``invm`` is the
+    column's ``1 / m`` (nk,)."""
+    k = 0
+    im = invm[k]
+    out[0, 1] = ((_north_b(W, E, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
+    out[1, 1] = ((_north_b(W, E, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
+    for k in range(1, nz):
+        fx = (_south_b(W, E, k, 0) + _north_b(W, E, k, 0)) + ecol[0, k]
+        fz = (_south_b(W, E, k, 1) + _north_b(W, E, k, 1)) + ecol[1, k]
+        im = invm[k]
+        out[0, k + 1] = (fx * im) * (cmx * rowmask[0, k])
+        out[1, k + 1] = (fz * im) * (cmz * rowmask[1, k])
+    k = nz
+    im = invm[k]
+    out[0, k + 1] = ((_south_b(W, E, k, 0) + ecol[0, k]) * im) * (cmx * rowmask[0, k])
+    out[1, k + 1] = ((_south_b(W, E, k, 1) + ecol[1, k]) * im) * (cmz * rowmask[1, k])
 
 
 @njit(**OPTS, inline="always")
@@ -205,4 +226,61 @@ def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcol, a, b, cut, 
         j = i - 1
         if zlo <= j < zhi:
             _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                      zrowfac, zplastic[j])
+                      zrowfac, zplastic[j], True)
+
+
+@njit(**OPTS)
+def accel_columns_small(P, Z, zidx, stab, mcol, ih2, hh, bufs, invm, a, b, nz, ext_idx, ext_f, ecol, cmask,
+                        rowmask, acc, jr0, jr1):
+    """:func:`accel_columns` on the small-strain path without stored corner forces: the
+    corner forces of zone columns ``i - 1`` and ``i`` computed into ``bufs`` (2, 6, nz)
+    from their state and the velocities (none of columns ``a - 1 .. b`` has moved;
+    zero for the dummy columns outside ``[jr0, jr1)``)."""
+    nk = nz + 1
+    p = _first_source(a, nk, ext_idx)
+    for i in range(a, b):
+        small_forces_or_zero(P, Z, zidx, stab, mcol, i - 1, nz, ih2, hh, bufs[0], jr0, jr1)
+        small_forces_or_zero(P, Z, zidx, stab, mcol, i, nz, ih2, hh, bufs[1], jr0, jr1)
+        p0 = p
+        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
+        _accel_column_b(bufs[0], bufs[1], invm[i], nz, ecol, cmask[i, 0], cmask[i, 1], rowmask, acc[i])
+        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
+
+
+@njit(**OPTS)
+def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring,
+                          acc, colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask,
+                          rowmask, ecol, ih2, hh, zcolfac, zrowfac, bufs, jr0, jr1):
+    """:func:`sweep_corrected` on the small-strain path without stored corner forces.
+
+    ``a0`` of node column ``n = i + 1`` needs the corner forces of zone columns ``i``
+    and ``i + 1`` (the velocities of node columns ``i .. i + 2``, none of which has
+    moved yet): zone column ``n``'s forces are computed into the two-column buffer
+    ``bufs`` (2, 6, nz) and serve column ``n + 1`` as its west ones, as in
+    :func:`.kernels.sweep_small`; the zone updates store no corner force.
+    """
+    nk = nz + 1
+    ring[(a - 1) % 3, :, :] = acc[a - 1]
+    ring[a % 3, :, :] = acc[a]
+    p = _first_source(a + 1, nk, ext_idx)
+    w = 0
+    if a + 1 < cut and b > a:
+        small_forces_or_zero(P, Z, zidx, stab, mcol, a, nz, ih2, hh, bufs[w], jr0, jr1)
+    for i in range(a, b):
+        n = i + 1
+        if n >= cut:
+            ring[n % 3, :, :] = acc[n]
+        else:
+            small_forces_or_zero(P, Z, zidx, stab, mcol, n, nz, ih2, hh, bufs[1 - w], jr0, jr1)
+            p0 = p
+            p = _load_column_sources(n, nk, ext_idx, ext_f, p, ecol)
+            _accel_column_b(bufs[w], bufs[1 - w], invm[n], nz, ecol, cmask[n, 0], cmask[n, 1], rowmask,
+                            ring[n % 3])
+            _clear_column_sources(n, nk, ext_idx, p0, p, ecol)
+            w = 1 - w
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, ring[(i - 1) % 3], ring[i % 3], ring[n % 3],
+                          dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(True, colkind[i]), True)
+        j = i - 1
+        if zlo <= j < zhi:
+            _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)

@@ -102,6 +102,50 @@ def _node_column(P, Z, mass, invm, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, 
 
 
 @njit(**OPTS, inline="always")
+def _south_b(W, E, k, c):
+    """:func:`_south` from the corner-force columns ``W`` (zone column ``i - 1``) and ``E``
+    (zone column ``i``), (6, nz) each as rows 4-9 of ``Z``: the same sum, the same bits."""
+    return ((np.float64(W[4 + c, k - 1]) - np.float64(W[c, k - 1]))
+            - (np.float64(E[2 + c, k - 1]) + np.float64(E[4 + c, k - 1])))
+
+
+@njit(**OPTS, inline="always")
+def _north_b(W, E, k, c):
+    """:func:`_north` from the corner-force columns ``W`` and ``E``."""
+    return np.float64(W[2 + c, k]) + np.float64(E[c, k])
+
+
+@njit(**OPTS, inline="always")
+def _node_row_b(P, W, E, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, mode):
+    fx = (_south_b(W, E, k, 0) + _north_b(W, E, k, 0)) + ecol[0, k]
+    fz = (_south_b(W, E, k, 1) + _north_b(W, E, k, 1)) + ecol[1, k]
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], invm[i, k], dcol[0, k], dcol[1, k], dt, cfx * rowfac[0, k],
+                 cfz * rowfac[1, k], mode)
+
+
+@njit(**OPTS)
+def _node_column_b(P, W, E, mass, invm, i, nz, dt, ecol, dcol, dbot, dtop, cfx, cfz, rowfac, mode):
+    """:func:`_node_column` (small-strain ``mode`` 1 or 2) with the forces of the zone
+    columns ``i - 1`` and ``i`` from the corner-force columns ``W`` and ``E``."""
+    k = 0
+    fx = _north_b(W, E, k, 0) + ecol[0, k]
+    fz = _north_b(W, E, k, 1) + ecol[1, k]
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], invm[i, k], dcol[0, k] + dbot[i, 0], dcol[1, k] + dbot[i, 1], dt,
+                 cfx * rowfac[0, k], cfz * rowfac[1, k], 1)
+    if mode == 2:
+        for k in range(1, nz):
+            _node_row_b(P, W, E, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, 2)
+    else:
+        for k in range(1, nz):
+            _node_row_b(P, W, E, mass, invm, i, k, dt, ecol, dcol, cfx, cfz, rowfac, 1)
+    k = nz
+    fx = _south_b(W, E, k, 0) + ecol[0, k]
+    fz = _south_b(W, E, k, 1) + ecol[1, k]
+    _set_vel_pos(P, i, k, fx, fz, mass[i, k], invm[i, k], dcol[0, k] + dtop[i, 0], dcol[1, k] + dtop[i, 1], dt,
+                 cfx * rowfac[0, k], cfz * rowfac[1, k], 1)
+
+
+@njit(**OPTS, inline="always")
 def _node_mode(small, ck):
     """:func:`_set_vel_pos` mode of a node column: ``ck`` its ``colkind`` (0: no side dashpots)."""
     if not small:

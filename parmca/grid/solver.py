@@ -217,6 +217,11 @@ class GridSolver:
              -self._kappa4 * mt[:, 3] * mt[:, 4] * h, mt[:, 5]], axis=-1))
         self._ih2 = 0.5 / h
         self._hh = 0.5 * h
+        # the fused small-strain step stores no corner forces (Z[:, 4:10]): its node pass
+        # computes them from the zone state into these two-column buffers (kernels.sweep_small),
+        # one set per sweep of a step; _zf_stale marks Z[:, 4:10] as not up to date
+        self._fbufs = [np.zeros((2, 6, nz), dtype=spec.dtype) for _ in range(3)]
+        self._zf_stale = False
         self._i0, self._i1 = 1, 1 + self.n_nodes_owned
         # zone columns: all updated ones, and those that need no ghost node
         self._j0 = 1 if self.first else 0
@@ -332,6 +337,7 @@ class GridSolver:
         unconditionally stable than ``-c v^{n-1/2}``.  Purely local: no communication.
         """
         self._source_forces(t)
+        self._refresh_corner_forces()
         K.node_forces(self._Z, self.node_force, self._ci0, self._ci1, self.nz, self._ext_idx, self._ext_f, self._ecol)
         f = self._fine
         if f is not None:
@@ -340,6 +346,15 @@ class GridSolver:
             fb = self._boundary_side_forces()
             self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
             self._fine_k = 0
+
+    def _refresh_corner_forces(self) -> None:
+        """Recompute ``Z[:, 4:10]`` of the updated zone columns after fused small-strain
+        steps, which do not store them (the same values: from the state and the
+        velocities it was updated with)."""
+        if self._zf_stale:
+            K.small_corner_forces_columns(self._P, self._Z, self._zidx, self._stab, self._mcol, self._j0, self._j1,
+                                          self.nz, self._ih2, self._hh)
+            self._zf_stale = False
 
     def advance_velocity(self, dt: float) -> None:
         """Velocity update of the owned nodes with the absorbing dashpots, strips and walls.
@@ -382,6 +397,12 @@ class GridSolver:
                                self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                                self._dtop, self._colfac, self._rowfac, self.small_strain, move)
 
+    def _accel_small(self, a, b):
+        if b > a:
+            K.accel_columns_small(self._P, self._Z, self._zidx, self._stab, self._mcol, self._ih2, self._hh,
+                                  self._fbufs[0], self._invm, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
+                                  self._cmask, self._rmask, self._acc, self._j0, self._j1)
+
     def _accel(self, a, b):
         if b > a:
             K.accel_columns(self._Z, self._invm, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
@@ -422,26 +443,28 @@ class GridSolver:
             vb[...] = last
             f["bvsum"][...] = 0.0
 
-    def _zones(self, dt, j0, j1):
+    def _zones(self, dt, j0, j1, forces=True):
         j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
         if j1 > j0:
-            self._zone_rows(dt, j0, j1, self._zk0, self._zk1, self._zcolfac, self._zrowfac)
+            self._zone_rows(dt, j0, j1, self._zk0, self._zk1, self._zcolfac, self._zrowfac, forces)
 
-    def _zone_rows(self, dt, j0, j1, k0, k1, zcolfac, zrowfac):
-        """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first)."""
+    def _zone_rows(self, dt, j0, j1, k0, k1, zcolfac, zrowfac, forces=True):
+        """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first);
+        ``forces``: store the corner forces on the small-strain path (the phases need
+        them, the fused step does not)."""
         if (k0, k1) == (0, self.nz):
             K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcol, j0, j1, self.nz, dt,
                         self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
-                        zcolfac, zrowfac, self._zplastic)
+                        zcolfac, zrowfac, self._zplastic, forces)
             return
         K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
                     self._mcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
-                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic)
+                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic, forces)
 
-    def _edge_zones(self, dt):
+    def _edge_zones(self, dt, forces=True):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
-        self._zones(dt, self._j0, min(self._jin0, self._j1))
-        self._zones(dt, max(self._jin1, self._j0), self._j1)
+        self._zones(dt, self._j0, min(self._jin0, self._j1), forces)
+        self._zones(dt, max(self._jin1, self._j0), self._j1, forces)
 
     def _sweep(self, dt, a, b, zlo, zhi):
         if b > a:
@@ -466,6 +489,9 @@ class GridSolver:
         if self.corrected_mass:
             self._step_corrected(dt, t)
             return
+        if self.small_strain:
+            self._step_small(dt, t)
+            return
         self._source_forces(t)
         i0, i1 = self._i0, self._i1
         zlo, zhi = self._jin0, self._jin1
@@ -483,6 +509,42 @@ class GridSolver:
         self._halo.finish()
         self._edge_zones(dt)
 
+    def _sweep_small(self, dt, a, b, zlo, zhi, bufs, w0=0, west=False, elast=None):
+        if b > a:
+            K.sweep_small(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._stab, self._mcol, a, b, zlo,
+                          zhi, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
+                          self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol, self._ih2,
+                          self._hh, self._zcolfac, self._zrowfac, bufs, w0, west,
+                          bufs[0] if elast is None else elast, elast is not None, self._j0, self._j1)
+
+    def _step_small(self, dt: float, t: float) -> None:
+        """:meth:`step` on the small-strain path with the lumped mass (bit-for-bit the
+        phases in order), without storing the corner forces.
+
+        The node pass of a column needs the corner forces of its two zone columns at
+        ``t_n``, computed from their state and the velocities of the columns around
+        them at n-1/2 (:func:`.kernels.sweep_small`).  The edge node columns move
+        first, so the forces of the zone columns between them and the interior are
+        kept from their sweep: the east one of the first column for the first interior
+        column, the west one of the last column for the last interior column.
+        """
+        self._source_forces(t)
+        i0, i1 = self._i0, self._i1
+        zlo, zhi = self._jin0, self._jin1
+        first, last, _ = self._fbufs
+        self._sweep_small(dt, i0, i0 + 1, 0, 0, first)
+        if i1 - 1 > i0:
+            self._sweep_small(dt, i1 - 1, i1, 0, 0, last)
+        self._halo.start((self._P,), 1)
+        if i1 - 1 > i0 + 1:
+            # first[1]: zone column i0 (east of node column i0); last[0]: zone column
+            # i1 - 2 (west of node column i1 - 1)
+            self._sweep_small(dt, i0 + 1, i1 - 1, zlo, zhi, first, 1, True, last[0])
+        self._zones(dt, max(zlo, i1 - 2), zhi, False)
+        self._halo.finish()
+        self._edge_zones(dt, False)
+        self._zf_stale = True
+
     def _step_corrected(self, dt: float, t: float) -> None:
         """:meth:`step` with the corrected mass (bit-for-bit its phases in order).
 
@@ -498,24 +560,37 @@ class GridSolver:
         zlo, zhi = self._jin0, self._jin1
         lo_end = min(i0 + 2, i1)
         cut = max(i1 - 2, lo_end)
-        self._accel(i0, lo_end)
-        self._accel(cut, i1)
+        small = self.small_strain
+        if small:
+            self._accel_small(i0, lo_end)
+            self._accel_small(cut, i1)
+        else:
+            self._accel(i0, lo_end)
+            self._accel(cut, i1)
         self._ahalo.exchange((self._acc,), 1)
         move = not self.small_strain
         self._corrected_update(dt, i0, i0 + 1, move)
         if i1 - 1 > i0:
             self._corrected_update(dt, i1 - 1, i1, move)
         self._halo.start((self._P,), 1)
-        if i1 - 1 > i0 + 1:
+        if i1 - 1 > i0 + 1 and small:
+            K.sweep_corrected_small(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._stab,
+                                    self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
+                                    self._ring, self._acc, self._colkind, self._dleft, self._dright, self._dzero,
+                                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac,
+                                    self._cmask, self._rmask, self._ecol, self._ih2, self._hh, self._zcolfac,
+                                    self._zrowfac, self._fbufs[2], self._j0, self._j1)
+        elif i1 - 1 > i0 + 1:
             K.sweep_corrected(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._mtab, self._stab,
                               self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring,
                               self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                               self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask,
                               self._rmask, self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
                               self._hh, self.small_strain, self._zcolfac, self._zrowfac, self._zplastic)
-        self._zones(dt, max(zlo, i1 - 2), zhi)
+        self._zones(dt, max(zlo, i1 - 2), zhi, not small)
         self._halo.finish()
-        self._edge_zones(dt)
+        self._edge_zones(dt, not small)
+        self._zf_stale = small
 
     # -- sub-steps at a matching line ---------------------------------------------------
     def subcycle_edge(self, side: str, substeps: int) -> None:
@@ -639,6 +714,7 @@ class GridSolver:
     def _boundary_side_forces(self):
         """The fine zones' forces on the boundary nodes, now, into ``bforce``."""
         f = self._fine
+        self._refresh_corner_forces()
         K.side_forces(self._Z, *f["bcols"], *f["brows"], self.nz, f["zside"], f["bforce"])
         return f["bforce"]
 
@@ -792,6 +868,7 @@ class GridSolver:
     def get_state(self) -> dict:
         """Owned state as a dict of arrays (copies); :meth:`set_state` continues bit-for-bit."""
         o, z = self.owned_node_slice, self.owned_zone_slice
+        self._refresh_corner_forces()
         return {"node_position": self.node_position[o].copy(), "node_velocity": self.node_velocity[o].copy(),
                 "zone_state": self.zone_state[z].copy(), "zone_force_tensor": self.zone_force_tensor[z].copy(),
                 "zone_hourglass": self._Z[z, 10:12].copy(),
@@ -809,3 +886,4 @@ class GridSolver:
         self.zone_force_tensor[z] = state["zone_force_tensor"]
         self._Z[z, 10:12] = state["zone_hourglass"]
         self.refresh_ghosts()
+        self._zf_stale = False

@@ -264,27 +264,30 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
 
 
 @njit(**OPTS)
-def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac):
+def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac, forces):
     """Small-strain stress update of zone column ``j`` from the node velocities at n+1/2.
 
     The geometry is the initial mesh of square zones of side ``h``: no half-step or
     new geometry, no Jaumann rotation, no radial return (the path is elastic, see
     :class:`.GridSpec`).  The Wilkins gradient operator of the square is ``b_0 =
     (-h/2, -h/2)``, ``b_1 = (h/2, -h/2)`` over the area ``h^2``, so ``L = (1 / 2h)
-    (...)`` with ``ih2 = 1 / (2 h)``, and the corner forces are ``f = -T b`` with
-    ``hh = h / 2``; the hourglass shape vector ``h = (Gamma . x) / A`` is 0 and the
-    density the initial one.  ``stab`` (nmat, 6) holds per material the constants ``(K,
-    2 G, rho0 c0^2 h^2, rho0 c1 c_p h, -(kappa/4) rho0 c_p h, K_hg)``, so the update
-    has no division and no square root.  To first order in the strains this is the
-    update of :func:`_zone_column` on the same mesh (tests/physics/test_grid_smallstrain.py).
+    (...)`` with ``ih2 = 1 / (2 h)``; the hourglass shape vector ``h = (Gamma . x) /
+    A`` is 0 and the density the initial one.  ``stab`` (nmat, 6) holds per material
+    the constants ``(K, 2 G, rho0 c0^2 h^2, rho0 c1 c_p h, -(kappa/4) rho0 c_p h,
+    K_hg)``, so the update has no division and no square root.  To first order in the
+    strains this is the update of :func:`_zone_column` on the same mesh
+    (tests/physics/test_grid_smallstrain.py).
+
+    Writes the state ``Z[j, 0:4]`` and ``Z[j, 10:12]``; the corner forces ``Z[j, 4:10]``
+    only if ``forces`` (the phase path), with :func:`small_corner_forces` from the new
+    state and the same velocities.  The fused step does not store them: its node pass
+    computes them from the state when it needs them (:func:`.kernels.sweep`), so the
+    step streams 6 rows per zone fewer.
     """
     for k in range(nz):
         m = zidx[j, k]
         mcol[0, k] = stab[m, 0]
         mcol[1, k] = stab[m, 1]
-        mcol[2, k] = stab[m, 2]
-        mcol[3, k] = stab[m, 3]
-        mcol[4, k] = stab[m, 4]
         mcol[5, k] = stab[m, 5]
     for k in range(nz):
         # widened on load: float32 state (GridSpec.precision = "single"), float64 arithmetic
@@ -310,53 +313,106 @@ def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac)
         kb = mcol[0, k]
         g2 = mcol[1, k]
         g = zcf * zrowfac[k]
-        pn = (np.float64(Z[j, 3, k]) - dt * (kb * div)) * g
-        nxx = (np.float64(Z[j, 0, k]) + dt * (g2 * (lxx - third))) * g
-        nzz = (np.float64(Z[j, 1, k]) + dt * (g2 * (lzz - third))) * g
-        nxz = (np.float64(Z[j, 2, k]) + dt * (g2 * dxz)) * g
-        Z[j, 0, k] = nxx
-        Z[j, 1, k] = nzz
-        Z[j, 2, k] = nxz
-        Z[j, 3, k] = pn
-        # artificial viscosity, compression only (adds exactly 0 when off)
-        comp = max(-div, 0.0)
-        pq = pn + comp * (mcol[2, k] * comp + mcol[3, k])
-        # Flanagan-Belytschko hourglass: h = 0 on the square, so q is the hourglass velocity
+        Z[j, 3, k] = (np.float64(Z[j, 3, k]) - dt * (kb * div)) * g
+        Z[j, 0, k] = (np.float64(Z[j, 0, k]) + dt * (g2 * (lxx - third))) * g
+        Z[j, 1, k] = (np.float64(Z[j, 1, k]) + dt * (g2 * (lzz - third))) * g
+        Z[j, 2, k] = (np.float64(Z[j, 2, k]) + dt * (g2 * dxz)) * g
+        # elastic hourglass force; h = 0 on the square, so q is the hourglass velocity
         qx = (u0 - u1) + (u2 - u3)
         qz = (w0 - w1) + (w2 - w3)
         khg = dt * mcol[5, k]
-        qsx = (np.float64(Z[j, 10, k]) - khg * qx) * g
-        qsz = (np.float64(Z[j, 11, k]) - khg * qz) * g
-        Z[j, 10, k] = qsx
-        Z[j, 11, k] = qsz
-        qhx = mcol[4, k] * qx + qsx
-        qhz = mcol[4, k] * qz + qsz
-        txx = nxx - pq
-        tzz = nzz - pq
+        Z[j, 10, k] = (np.float64(Z[j, 10, k]) - khg * qx) * g
+        Z[j, 11, k] = (np.float64(Z[j, 11, k]) - khg * qz) * g
+    if forces:
+        small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, Z[j], 4)
+
+
+@njit(**OPTS)
+def small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, o):
+    """Corner forces of the small-strain zone column ``j`` into rows ``o .. o + 5`` of
+    ``out`` (., nz): ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` from the state ``Z[j, 0:4]``,
+    ``Z[j, 10:12]`` and the node velocities the state was updated with (n+1/2).
+
+    ``f = -T b +- Q`` with ``b`` of the square (``hh = h / 2``), ``T = S - (P + q) I``,
+    ``q`` the artificial viscosity in compression and ``Q = -(kappa/4) rho0 c_p h q_v +
+    Q_s`` (``q_v`` the hourglass velocity): the expressions of the update itself, so
+    the values are those it would store (rounded to the dtype of ``out``).
+    """
+    for k in range(nz):
+        m = zidx[j, k]
+        mcol[2, k] = stab[m, 2]
+        mcol[3, k] = stab[m, 3]
+        mcol[4, k] = stab[m, 4]
+    for k in range(nz):
+        u0 = np.float64(P[j, 2, k])
+        w0 = np.float64(P[j, 3, k])
+        u1 = np.float64(P[j + 1, 2, k])
+        w1 = np.float64(P[j + 1, 3, k])
+        u2 = np.float64(P[j + 1, 2, k + 1])
+        w2 = np.float64(P[j + 1, 3, k + 1])
+        u3 = np.float64(P[j, 2, k + 1])
+        w3 = np.float64(P[j, 3, k + 1])
+        du02 = u0 - u2
+        du13 = u1 - u3
+        dw02 = w0 - w2
+        dw13 = w1 - w3
+        lxx = ih2 * (du13 - du02)
+        lzz = -ih2 * (dw02 + dw13)
+        div = lxx + lzz
+        # artificial viscosity, compression only (adds exactly 0 when off)
+        comp = max(-div, 0.0)
+        pq = np.float64(Z[j, 3, k]) + comp * (mcol[2, k] * comp + mcol[3, k])
+        qx = (u0 - u1) + (u2 - u3)
+        qz = (w0 - w1) + (w2 - w3)
+        qhx = mcol[4, k] * qx + np.float64(Z[j, 10, k])
+        qhz = mcol[4, k] * qz + np.float64(Z[j, 11, k])
+        nxz = np.float64(Z[j, 2, k])
+        txx = np.float64(Z[j, 0, k]) - pq
+        tzz = np.float64(Z[j, 1, k]) - pq
         # corner forces f0 = -T b0 + Q, f1 = -T b1 - Q, and 2 Q
-        Z[j, 4, k] = qhx + hh * (txx + nxz)
-        Z[j, 5, k] = qhz + hh * (nxz + tzz)
-        Z[j, 6, k] = hh * (nxz - txx) - qhx
-        Z[j, 7, k] = hh * (tzz - nxz) - qhz
-        Z[j, 8, k] = 2.0 * qhx
-        Z[j, 9, k] = 2.0 * qhz
+        out[o, k] = qhx + hh * (txx + nxz)
+        out[o + 1, k] = qhz + hh * (nxz + tzz)
+        out[o + 2, k] = hh * (nxz - txx) - qhx
+        out[o + 3, k] = hh * (tzz - nxz) - qhz
+        out[o + 4, k] = 2.0 * qhx
+        out[o + 5, k] = 2.0 * qhz
+
+
+@njit(**OPTS)
+def small_forces_or_zero(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, jr0, jr1):
+    """:func:`small_corner_forces` of zone column ``j`` into ``out`` (6, nz) if it is one
+    the rank updates (``jr0 <= j < jr1``), else zeros: the inert dummy columns beyond
+    the physical edges, whose stored corner forces stay 0."""
+    if jr0 <= j < jr1:
+        small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, 0)
+    else:
+        out[:, :] = 0.0
+
+
+@njit(**OPTS)
+def small_corner_forces_columns(P, Z, zidx, stab, mcol, j0, j1, nz, ih2, hh):
+    """:func:`small_corner_forces` of zone columns ``j0 <= j < j1`` into ``Z[j, 4:10]``."""
+    for j in range(j0, j1):
+        small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, Z[j], 4)
 
 
 @njit(**OPTS, inline="always")
-def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac, plastic):
-    """:func:`_zone_column_small` if ``small``, else :func:`_zone_column`."""
+def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac, plastic,
+              forces):
+    """:func:`_zone_column_small` if ``small`` (corner forces stored if ``forces``), else
+    :func:`_zone_column` (which always stores them)."""
     if small:
-        _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac)
+        _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac, forces)
     else:
         _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic)
 
 
 @njit(**OPTS)
 def zone_pass(P, Z, zidx, mtab, stab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac,
-              zrowfac, zplastic):
+              zrowfac, zplastic, forces):
     """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`, and
-    :func:`_zone_column_small` if ``small``; a band of rows is updated by passing views
-    of the arrays that start at its first row)."""
+    :func:`_zone_column_small` if ``small``, with its ``forces``; a band of rows is
+    updated by passing views of the arrays that start at its first row)."""
     for j in range(j0, j1):
         _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                  zrowfac, zplastic[j])
+                  zrowfac, zplastic[j], forces)
