@@ -23,7 +23,9 @@ contiguous memory and LLVM vectorises it):
     +1, -1)``: the Wilkins contour integral ``F_ax = -1/2 [s_xx (z_c - z_b) + s_xz
     (x_b - x_c)]`` plus the hourglass force ``Q gamma_a``, ``gamma_a = Gamma_a - h . b_a``.
     Rows 10-11: the elastic part ``Q_s`` of the hourglass force (state, see
-    :func:`parmca.grid.zone_kernels._zone_column`).
+    :func:`parmca.grid.zone_kernels._zone_column`).  The fused small-strain step
+    (:func:`sweep_small`, :func:`.mass_kernels.sweep_corrected_small`) neither writes
+    nor reads rows 4-9: its node pass computes them from rows 0-3 and 10-11.
 ``P`` and ``Z`` are float64, or float32 with ``GridSpec.precision = "single"``: the
 kernels widen each value they load (``np.float64(...)``), so the arithmetic is float64
 in both and the float32 state is rounded once per store.

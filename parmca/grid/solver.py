@@ -94,7 +94,10 @@ class GridSolver:
     zone_state : ndarray (nzc, nz, 4)
         ``(S_xx, S_zz, S_xz, P)`` (Pa) per local zone column (ghosts included); a
         view, like ``zone_force_tensor`` (nzc, nz, 6), the zone's corner forces
-        ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` (see :mod:`.kernels`).
+        ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` (see :mod:`.kernels`).  On the
+        small-strain path :meth:`step` does not store the corner forces (its node pass
+        computes them from the state); ``zone_force_tensor`` is brought up to date by
+        :meth:`compute_forces` and :meth:`get_state`.
     """
 
     def __init__(self, spec: GridSpec, strip, forces=(), plane_waves=()):
