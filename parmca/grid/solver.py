@@ -30,7 +30,7 @@ way per step), while the interior zones are updated.
 
 Why one module
 --------------
-This module is longer than the others (~800 lines, a third of them docstrings) because
+This module is longer than the others (~900 lines, a third of them docstrings) because
 it is the one class :class:`GridSolver`, whose state all its methods share: set-up, the
 four phases and the fused steps (lumped and corrected mass, large and small strain),
 the sub-stepped edge at a matching line, diagnostics, sampling and the checkpoint
