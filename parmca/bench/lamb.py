@@ -9,7 +9,7 @@ the grid spans 0-3400 m by 2000 m (the 6.8 km x 2 km half-space it mirrors); the
 and bottom sides are absorbing (dashpots and a 200 m Cerjan strip).
 
 For every grid pitch (``--pitches``, m) and grid option (lumped / corrected mass,
-large / small strain; ``--options``) it prints the pitch, cells per S wavelength at
+large / small strain, and ``mass/small/single`` for float32 storage; ``--options``) it prints the pitch, cells per S wavelength at
 the peak frequency, the normalised L2 misfit of vz and vx over all receivers against
 :func:`parmca.reference.lamb_surface_velocity` (sampled at the same half steps) and
 the wall time of the time loop (steps and receiver sampling, slowest rank) on the
@@ -36,6 +36,9 @@ from ..reference import lamb_surface_velocity, normalised_l2_misfit, ricker
 RHO, VP, VS, F0 = 2200.0, 3464.0, 2000.0, 15.0
 T0 = 1.5 / F0
 OPTIONS = ("lumped/large", "lumped/small", "corrected/large", "corrected/small")
+#: options that can be asked for with ``--options``: the default ones, and the
+#: small-strain ones with float32 storage (``GridSpec.precision = "single"``)
+ALLOWED = OPTIONS + ("lumped/small/single", "corrected/small/single")
 
 
 def problem(quick: bool) -> dict:
@@ -45,17 +48,18 @@ def problem(quick: bool) -> dict:
                 width=3400.0 * s, depth=2000.0 * s, strip=200.0 * s)
 
 
-def run_one(comm, prob: dict, dx: float, mass: str, kinematics: str, warm: bool = True):
+def run_one(comm, prob: dict, dx: float, mass: str, kinematics: str, warm: bool = True, precision: str = "double"):
     """One run; returns (misfit vz, misfit vx, wall time s, steps) on rank 0 (None elsewhere).
 
     With ``warm`` a run of the same option on a coarse grid goes first, so that the
     kernels' compilation (or loading from the cache) is not timed."""
     if warm:
-        run_one(comm, dict(prob, duration=0.01), 0.1 * prob["width"] / 2, mass, kinematics, warm=False)
+        run_one(comm, dict(prob, duration=0.01), 0.1 * prob["width"] / 2, mass, kinematics, warm=False,
+                precision=precision)
     nx, nz = int(round(prob["width"] / dx)), int(round(prob["depth"] / dx))
     spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=0.0, z0=-nz * dx, rho=RHO, vp=VP, vs=VS,
                     absorbing_width=int(round(prob["strip"] / dx)), hourglass=0.0, mass=mass,
-                    kinematics=kinematics,
+                    kinematics=kinematics, precision=precision,
                     boundaries=dict(left="roller", right="absorbing", bottom="absorbing", top="free"))
     strip = Layout(comm, [RegionExtent("grid", nx, nz, spec.x0, spec.x1)]).strip("grid")
     stf = lambda t: ricker(t, F0, T0)  # noqa: E731
@@ -88,33 +92,35 @@ def main(argv=None, comm=None) -> list:
     ap.add_argument("--quick", action="store_true", help="the problem's distances scaled down by 4")
     ap.add_argument("--pitches", default=None, help="grid pitches in m, comma-separated (default 8,4,2)")
     ap.add_argument("--options", default=",".join(OPTIONS),
-                    help=f"grid options mass/kinematics, comma-separated (default {','.join(OPTIONS)})")
+                    help=f"grid options mass/kinematics[/precision], comma-separated (default {','.join(OPTIONS)}; "
+                         f"also {', '.join(ALLOWED[len(OPTIONS):])})")
     args = ap.parse_args(argv)
     comm = comm or MPI.COMM_WORLD
     pitches = [float(p) for p in (args.pitches or "8,4,2").split(",")]
     options = [o.strip() for o in args.options.split(",")]
     for o in options:
-        if o not in OPTIONS:
-            raise ValueError(f"parmca bench lamb --options: {o!r} is not one of {', '.join(OPTIONS)}")
+        if o not in ALLOWED:
+            raise ValueError(f"parmca bench lamb --options: {o!r} is not one of {', '.join(ALLOWED)}")
     prob = problem(args.quick)
     rows = []
     if comm.rank == 0:
         print(f"Lamb's problem{' (quick: scaled by 1/4)' if args.quick else ''}: receivers "
               f"{prob['offsets'][0]:g}-{prob['offsets'][-1]:g} m, {prob['duration']:g} s, grid {prob['width']:g} x "
               f"{prob['depth']:g} m (mirror plane x = 0), {comm.size} rank(s), courant 0.5", flush=True)
-        print("| pitch (m) | cells per S wavelength | mass | kinematics | steps | misfit vz | misfit vx | "
+        print("| pitch (m) | cells per S wavelength | mass | kinematics | precision | steps | misfit vz | misfit vx | "
               "wall time (s) |")
-        print("|---|---|---|---|---|---|---|---|", flush=True)
+        print("|---|---|---|---|---|---|---|---|---|", flush=True)
     for dx in pitches:
         for opt in options:
-            mass, kin = opt.split("/")
-            r = run_one(comm, prob, dx, mass, kin)
+            mass, kin, *prec = opt.split("/")
+            prec = prec[0] if prec else "double"
+            r = run_one(comm, prob, dx, mass, kin, precision=prec)
             if comm.rank == 0:
                 mz, mx, wall, nt = r
-                rows.append(dict(dx=dx, cells=VS / F0 / dx, mass=mass, kinematics=kin, steps=nt, misfit_vz=mz,
-                                 misfit_vx=mx, wall=wall))
-                print(f"| {dx:g} | {VS / F0 / dx:.1f} | {mass} | {kin} | {nt} | {100 * mz:.2f}% | {100 * mx:.2f}% | "
-                      f"{wall:.2f} |", flush=True)
+                rows.append(dict(dx=dx, cells=VS / F0 / dx, mass=mass, kinematics=kin, precision=prec, steps=nt,
+                                 misfit_vz=mz, misfit_vx=mx, wall=wall))
+                print(f"| {dx:g} | {VS / F0 / dx:.1f} | {mass} | {kin} | {prec} | {nt} | {100 * mz:.2f}% | "
+                      f"{100 * mx:.2f}% | {wall:.2f} |", flush=True)
     return rows
 
 
