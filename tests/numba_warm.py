@@ -39,6 +39,7 @@ RUNS = [
     ([*HORIZONTAL, "--set", "layout.placement=split", "--set", "mca.d=5"], 0.02),
     (["fracture-notched-plate"], 0.005),
     (["lamb-grid"], 0.005),
+    (["lamb-grid", "--set", "grid.kinematics=small", "--set", "grid.precision=single"], 0.005),
 ]
 
 

@@ -23,7 +23,12 @@ contiguous memory and LLVM vectorises it):
     +1, -1)``: the Wilkins contour integral ``F_ax = -1/2 [s_xx (z_c - z_b) + s_xz
     (x_b - x_c)]`` plus the hourglass force ``Q gamma_a``, ``gamma_a = Gamma_a - h . b_a``.
     Rows 10-11: the elastic part ``Q_s`` of the hourglass force (state, see
-    :func:`parmca.grid.zone_kernels._zone_column`).
+    :func:`parmca.grid.zone_kernels._zone_column`).  The fused small-strain step
+    (:func:`sweep_small`, :func:`.mass_kernels.sweep_corrected_small`) neither writes
+    nor reads rows 4-9: its node pass computes them from rows 0-3 and 10-11.
+``P`` and ``Z`` are float64, or float32 with ``GridSpec.precision = "single"``: the
+kernels widen each value they load (``np.float64(...)``), so the arithmetic is float64
+in both and the float32 state is rounded once per store.
 ``zidx`` : (nzc, nz) small unsigned integers into ``mtab`` (nmat, 6) = ``(K, G, Y,
     rho0, c_p, K_hg)``: one byte per zone instead of 48.
 
@@ -47,15 +52,18 @@ from numba import njit
 
 from .jit import OPTS
 # the kernels the solver calls, by module (the fused sweep below uses the private pieces)
-from .mass_kernels import accel_columns, accel_from_force, corrected_update, sweep_corrected
-from .node_kernels import (_clear_column_sources, _first_source, _load_column_sources, _node_column, _node_mode,
-                           _select_dashpots, advance_position, advance_velocity, node_forces, node_forces_rows,
-                           side_forces)
-from .zone_kernels import _zone_any, zone_pass
+from .mass_kernels import (accel_columns, accel_columns_small, accel_from_force, corrected_update, sweep_corrected,
+                           sweep_corrected_small)
+from .node_kernels import (_clear_column_sources, _first_source, _load_column_sources, _node_column, _node_column_b,
+                           _node_mode, _select_dashpots, advance_position, advance_velocity, node_forces,
+                           node_forces_rows, side_forces)
+from .zone_kernels import (_zone_any, _zone_column_small, small_corner_forces_columns, small_forces_or_zero,
+                           zone_pass)
 
-__all__ = ["accel_columns", "accel_from_force", "advance_position", "advance_velocity", "corrected_update",
-           "mass_difference_energy", "min_transit_time", "node_forces", "node_forces_rows", "side_forces",
-           "strain_energy", "sum_sources", "sweep", "sweep_corrected", "zone_area", "zone_fields", "zone_pass"]
+__all__ = ["accel_columns", "accel_columns_small", "accel_from_force", "advance_position", "advance_velocity",
+           "corrected_update", "mass_difference_energy", "min_transit_time", "node_forces", "node_forces_rows",
+           "side_forces", "small_corner_forces_columns", "strain_energy", "sum_sources", "sweep", "sweep_corrected",
+           "sweep_corrected_small", "sweep_small", "zone_area", "zone_fields", "zone_pass"]
 
 
 @njit(**OPTS)
@@ -84,7 +92,50 @@ def sweep(P, Z, mass, invm, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colk
         j = i - 1
         if zlo <= j < zhi:
             _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
-                      zrowfac, zplastic[j])
+                      zrowfac, zplastic[j], True)
+
+
+@njit(**OPTS)
+def sweep_small(P, Z, mass, invm, zidx, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
+                ext_idx, ext_f, colfac, rowfac, ecol, ih2, hh, zcolfac, zrowfac, bufs, w0, west_given, elast,
+                east_given, jr0, jr1):
+    """:func:`sweep` on the small-strain path without stored corner forces.
+
+    Node column ``i`` needs the corner forces of zone columns ``i - 1`` and ``i`` at
+    ``t_n``, which are functions of their state and of the velocities at n-1/2 of node
+    columns ``i - 1 .. i + 1`` (:func:`.zone_kernels.small_corner_forces`); column
+    ``i - 1`` has already moved on to n+1/2, so each column's east zone column is
+    computed into the two-column buffer ``bufs`` (2, 6, nz) before the column moves and
+    serves the next column as its west one.  ``bufs[w0]`` is the west column of the
+    first node column ``a`` (``w0`` 0 or 1): computed here unless ``west_given``; ``elast`` is the east
+    column of the last node column ``b - 1`` if ``east_given`` (both for columns whose
+    neighbour moved in an earlier call).  Zone columns outside ``[jr0, jr1)``, the
+    rank's updated ones, are the inert dummies beyond the edges: zero forces.  The zone updates store no corner force, so
+    the step reads and writes 6 zone rows fewer than :func:`sweep`, with the same bits
+    (the forces are the expressions the update would have stored, rounded to the
+    dtype of ``bufs``, that of ``Z``).
+    """
+    nk = nz + 1
+    p = _first_source(a, nk, ext_idx)
+    w = w0
+    if not west_given and b > a:
+        small_forces_or_zero(P, Z, zidx, stab, mcol, a - 1, nz, ih2, hh, bufs[w], jr0, jr1)
+    for i in range(a, b):
+        if east_given and i == b - 1:
+            E = elast
+        else:
+            small_forces_or_zero(P, Z, zidx, stab, mcol, i, nz, ih2, hh, bufs[1 - w], jr0, jr1)
+            E = bufs[1 - w]
+        p0 = p
+        p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
+        dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
+        _node_column_b(P, bufs[w], E, mass, invm, i, nz, dt, ecol, dcol, dbot, dtop, colfac[i, 0], colfac[i, 1],
+                       rowfac, _node_mode(True, colkind[i]))
+        _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
+        j = i - 1
+        if zlo <= j < zhi:
+            _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)
+        w = 1 - w
 
 
 # -- diagnostics -----------------------------------------------------------------------
@@ -105,10 +156,10 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
     for j in range(j0, j1):
         for k in range(nz):
             a = zone_area(P, j, k)
-            p = Z[j, 3, k]
-            sxx = Z[j, 0, k]
-            szz = Z[j, 1, k]
-            sxz = Z[j, 2, k]
+            p = np.float64(Z[j, 3, k])
+            sxx = np.float64(Z[j, 0, k])
+            szz = np.float64(Z[j, 1, k])
+            sxz = np.float64(Z[j, 2, k])
             syy = -(sxx + szz)
             ss = sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz
             m = zidx[j, k]
@@ -119,7 +170,9 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
             e += a * w
             khg = mtab[m, 5]
             if khg > 0.0:  # elastic hourglass energy Q_s^2 / (2 K_hg)
-                e += (Z[j, 10, k] * Z[j, 10, k] + Z[j, 11, k] * Z[j, 11, k]) / (2.0 * khg)
+                qx = np.float64(Z[j, 10, k])
+                qz = np.float64(Z[j, 11, k])
+                e += (qx * qx + qz * qz) / (2.0 * khg)
     return e
 
 
@@ -135,10 +188,10 @@ def mass_difference_energy(P, zmass, j0, j1, nz):
         for k in range(nz):
             w = 0.0
             for c in (2, 3):
-                v0 = P[j, c, k]
-                v1 = P[j + 1, c, k]
-                v2 = P[j + 1, c, k + 1]
-                v3 = P[j, c, k + 1]
+                v0 = np.float64(P[j, c, k])
+                v1 = np.float64(P[j + 1, c, k])
+                v2 = np.float64(P[j + 1, c, k + 1])
+                v3 = np.float64(P[j, c, k + 1])
                 w += 2.0 * ((v0 - v1) ** 2 + (v1 - v2) ** 2 + (v2 - v3) ** 2 + (v3 - v0) ** 2)
                 w += (v0 - v2) ** 2 + (v1 - v3) ** 2
             e += zmass[j, k + 1] * w
@@ -151,9 +204,9 @@ def zone_fields(Z, j0, j1, nz, pressure, von_mises):
     for j in range(j0, j1):
         for k in range(nz):
             pressure[j - j0, k] = Z[j, 3, k]
-            sxx = Z[j, 0, k]
-            szz = Z[j, 1, k]
-            sxz = Z[j, 2, k]
+            sxx = np.float64(Z[j, 0, k])
+            szz = np.float64(Z[j, 1, k])
+            sxz = np.float64(Z[j, 2, k])
             syy = -(sxx + szz)
             von_mises[j - j0, k] = np.sqrt(1.5 * (sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz))
 

@@ -46,7 +46,7 @@ rank (tests/mpi/test_grid_blocks.py; docs/decomposition.md).
 
 Why one module
 --------------
-This module is longer than the others (~800 lines, a third of them docstrings) because
+This module is longer than the others (~900 lines, a third of them docstrings) because
 it is the one class :class:`GridSolver`, whose state all its methods share: set-up, the
 four phases and the fused steps (lumped and corrected mass, large and small strain),
 the sub-stepped edge at a matching line, diagnostics, sampling and the checkpoint
@@ -92,7 +92,12 @@ class GridSolver:
         (nnc, 4, nz+1) node state, so that each component is contiguous along z);
         use :meth:`local_node_index` or :attr:`owned_node_slice` for the owned part.
         ``node_force`` is complete on the owned nodes after :meth:`compute_forces`
-        (:meth:`step` uses a fused kernel and does not store it).
+        (:meth:`step` uses a fused kernel and does not store it).  With
+        ``spec.precision = "single"`` ``node_velocity`` (and ``zone_state``,
+        ``zone_force_tensor``) are float32; ``node_position`` and ``node_force`` stay
+        float64 (``node_position`` is then a separate array of the initial mesh).
+    single_precision : bool
+        True when ``spec.precision == "single"``.
     node_mass : ndarray (nnc, nz+1)
         Lumped mass ``M_L`` (kg/m): a quarter of each adjacent zone's mass, constant.
         With ``spec.mass = "corrected"`` the scheme's mass is the blend ``M_L - alpha
@@ -105,7 +110,10 @@ class GridSolver:
     zone_state : ndarray (nzc, nz, 4)
         ``(S_xx, S_zz, S_xz, P)`` (Pa) per local zone column (ghosts included); a
         view, like ``zone_force_tensor`` (nzc, nz, 6), the zone's corner forces
-        ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` (see :mod:`.kernels`).
+        ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` (see :mod:`.kernels`).  On the
+        small-strain path :meth:`step` does not store the corner forces (its node pass
+        computes them from the state); ``zone_force_tensor`` is brought up to date by
+        :meth:`compute_forces` and :meth:`get_state`.
     """
 
     def __init__(self, spec: GridSpec, strip, forces=(), plane_waves=()):
@@ -155,10 +163,18 @@ class GridSolver:
         gzones = np.arange(a - 1, a - 1 + nzc)
 
         # nodes: (x, z, vx, vz) rows per column; the public (nnc, nz+1, 2) arrays are views
-        self._P = np.zeros((nnc, 4, nz + 1))
-        self._P[:, 0, :] = (spec.x0 + self._gnodes * h)[:, None]
-        self._P[:, 1, :] = (spec.z0 + np.arange(g0, g0 + nz + 1) * h)[None, :]
-        self.node_position = self._P[:, 0:2, :].transpose(0, 2, 1)
+        # (float32 with precision = "single", which needs the small-strain path: its
+        # kernels read no coordinate, and the float64 reference coordinates are kept in
+        # _geo for the diagnostics and node_position)
+        self.single_precision = spec.precision == "single"
+        self._P = np.zeros((nnc, 4, nz + 1), dtype=spec.dtype)
+        geo = np.zeros((nnc, 2, nz + 1)) if self.single_precision else self._P
+        geo[:, 0, :] = (spec.x0 + self._gnodes * h)[:, None]
+        geo[:, 1, :] = (spec.z0 + np.arange(g0, g0 + nz + 1) * h)[None, :]
+        if self.single_precision:
+            self._P[:, 0:2, :] = geo
+        self._geo = geo
+        self.node_position = geo[:, 0:2, :].transpose(0, 2, 1)
         self.node_velocity = self._P[:, 2:4, :].transpose(0, 2, 1)
         self.node_force = np.zeros((nnc, nz + 1, 2))
 
@@ -177,7 +193,7 @@ class GridSolver:
         # zone columns with a finite yield stress (the others skip the radial return)
         self._zplastic = np.ascontiguousarray(np.isfinite(self._mtab[self._zidx, 2]).any(axis=1).astype(np.uint8))
         # (S_xx, S_zz, S_xz, P) and the corner forces (A, B, C) per zone; public views
-        self._Z = np.zeros((nzc, 12, nz))
+        self._Z = np.zeros((nzc, 12, nz), dtype=spec.dtype)
         self.zone_state = self._Z[:, 0:4, :].transpose(0, 2, 1)
         self.zone_force_tensor = self._Z[:, 4:10, :].transpose(0, 2, 1)
         self._v0 = h * h
@@ -256,6 +272,11 @@ class GridSolver:
              -self._kappa4 * mt[:, 3] * mt[:, 4] * h, mt[:, 5]], axis=-1))
         self._ih2 = 0.5 / h
         self._hh = 0.5 * h
+        # the fused small-strain step stores no corner forces (Z[:, 4:10]): its node pass
+        # computes them from the zone state into these two-column buffers (kernels.sweep_small),
+        # one set per sweep of a step; _zf_stale marks Z[:, 4:10] as not up to date
+        self._fbufs = [np.zeros((2, 6, nz), dtype=spec.dtype) for _ in range(3)]
+        self._zf_stale = False
         self._i0, self._i1 = 1, 1 + self.n_nodes_owned
         # zone columns: all updated ones, and those that need no ghost node
         self._j0 = 1 if self.first else 0
@@ -370,7 +391,7 @@ class GridSolver:
         if courant > limit * (1.0 + 1e-12):
             raise ValueError(f"courant = {courant:g} exceeds the stability limit {limit:.4g} of this grid "
                              f"(mass = {self.spec.mass!r}, blend {self.spec.blend:g}, hourglass {self.spec.hourglass:g})")
-        t = K.min_transit_time(self._P, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
+        t = K.min_transit_time(self._geo, self._zidx, self._mtab, 1, 1 + self.n_zones_owned, self.nz)
         return courant * self.comm.allreduce(t, op=MPI.MIN)
 
     def compute_forces(self, t: float) -> None:
@@ -384,6 +405,7 @@ class GridSolver:
         unconditionally stable than ``-c v^{n-1/2}``.  Purely local: no communication.
         """
         self._source_forces(t)
+        self._refresh_corner_forces()
         K.node_forces(self._Z, self.node_force, self._ci0, self._ci1, self.nz, self._ext_idx, self._ext_f, self._ecol)
         f = self._fine
         if f is not None:
@@ -392,6 +414,15 @@ class GridSolver:
             fb = self._boundary_side_forces()
             self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
             self._fine_k = 0
+
+    def _refresh_corner_forces(self) -> None:
+        """Recompute ``Z[:, 4:10]`` of the updated zone columns after fused small-strain
+        steps, which do not store them (the same values: from the state and the
+        velocities it was updated with)."""
+        if self._zf_stale:
+            K.small_corner_forces_columns(self._P, self._Z, self._zidx, self._stab, self._mcol, self._j0, self._j1,
+                                          self.nz, self._ih2, self._hh)
+            self._zf_stale = False
 
     def advance_velocity(self, dt: float) -> None:
         """Velocity update of the owned nodes with the absorbing dashpots, strips and walls.
@@ -433,6 +464,12 @@ class GridSolver:
             K.corrected_update(self._P, self.node_mass, self._invm, self._zmass, i0, i1, self.nz, dt, self._alpha36,
                                self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                                self._dtop, self._colfac, self._rowfac, self.small_strain, move)
+
+    def _accel_small(self, a, b):
+        if b > a:
+            K.accel_columns_small(self._P, self._Z, self._zidx, self._stab, self._mcol, self._ih2, self._hh,
+                                  self._fbufs[0], self._invm, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
+                                  self._cmask, self._rmask, self._acc, self._j0, self._j1)
 
     def _accel(self, a, b):
         if b > a:
@@ -496,26 +533,28 @@ class GridSolver:
                 self._zone_rows(dt, j0, j1, k1, nz, self._zcolfac, self._zrowfac)
         self._edge_zones(dt)
 
-    def _zones(self, dt, j0, j1):
+    def _zones(self, dt, j0, j1, forces=True):
         j0, j1 = max(j0, self._zc0), min(j1, self._zc1)
         if j1 > j0:
-            self._zone_rows(dt, j0, j1, self._zk0, self._zk1, self._zcolfac, self._zrowfac)
+            self._zone_rows(dt, j0, j1, self._zk0, self._zk1, self._zcolfac, self._zrowfac, forces)
 
-    def _zone_rows(self, dt, j0, j1, k0, k1, zcolfac, zrowfac):
-        """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first)."""
+    def _zone_rows(self, dt, j0, j1, k0, k1, zcolfac, zrowfac, forces=True):
+        """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first);
+        ``forces``: store the corner forces on the small-strain path (the phases need
+        them, the fused step does not)."""
         if (k0, k1) == (0, self.nz):
             K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcol, j0, j1, self.nz, dt,
                         self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
-                        zcolfac, zrowfac, self._zplastic)
+                        zcolfac, zrowfac, self._zplastic, forces)
             return
         K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
                     self._mcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
-                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic)
+                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic, forces)
 
-    def _edge_zones(self, dt):
+    def _edge_zones(self, dt, forces=True):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
-        self._zones(dt, self._j0, min(self._jin0, self._j1))
-        self._zones(dt, max(self._jin1, self._j0), self._j1)
+        self._zones(dt, self._j0, min(self._jin0, self._j1), forces)
+        self._zones(dt, max(self._jin1, self._j0), self._j1, forces)
 
     def _sweep(self, dt, a, b, zlo, zhi):
         if b > a:
@@ -550,6 +589,9 @@ class GridSolver:
             return
         if self.corrected_mass:
             self._step_corrected(dt, t)
+            return
+        if self.small_strain:
+            self._step_small(dt, t)
             return
         self._source_forces(t)
         i0, i1 = self._i0, self._i1
@@ -595,6 +637,42 @@ class GridSolver:
                 self._zone_rows(dt, zlo, zhi, nz - 1, nz, self._zcolfac, self._zrowfac)
         self._edge_zones(dt)
 
+    def _sweep_small(self, dt, a, b, zlo, zhi, bufs, w0=0, west=False, elast=None):
+        if b > a:
+            K.sweep_small(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._stab, self._mcol, a, b, zlo,
+                          zhi, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
+                          self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol, self._ih2,
+                          self._hh, self._zcolfac, self._zrowfac, bufs, w0, west,
+                          bufs[0] if elast is None else elast, elast is not None, self._j0, self._j1)
+
+    def _step_small(self, dt: float, t: float) -> None:
+        """:meth:`step` on the small-strain path with the lumped mass (bit-for-bit the
+        phases in order), without storing the corner forces.
+
+        The node pass of a column needs the corner forces of its two zone columns at
+        ``t_n``, computed from their state and the velocities of the columns around
+        them at n-1/2 (:func:`.kernels.sweep_small`).  The edge node columns move
+        first, so the forces of the zone columns between them and the interior are
+        kept from their sweep: the east one of the first column for the first interior
+        column, the west one of the last column for the last interior column.
+        """
+        self._source_forces(t)
+        i0, i1 = self._i0, self._i1
+        zlo, zhi = self._jin0, self._jin1
+        first, last, _ = self._fbufs
+        self._sweep_small(dt, i0, i0 + 1, 0, 0, first)
+        if i1 - 1 > i0:
+            self._sweep_small(dt, i1 - 1, i1, 0, 0, last)
+        self._halo.start((self._P,), 1)
+        if i1 - 1 > i0 + 1:
+            # first[1]: zone column i0 (east of node column i0); last[0]: zone column
+            # i1 - 2 (west of node column i1 - 1)
+            self._sweep_small(dt, i0 + 1, i1 - 1, zlo, zhi, first, 1, True, last[0])
+        self._zones(dt, max(zlo, i1 - 2), zhi, False)
+        self._halo.finish()
+        self._edge_zones(dt, False)
+        self._zf_stale = True
+
     def _step_corrected(self, dt: float, t: float) -> None:
         """:meth:`step` with the corrected mass (bit-for-bit its phases in order).
 
@@ -610,24 +688,37 @@ class GridSolver:
         zlo, zhi = self._jin0, self._jin1
         lo_end = min(i0 + 2, i1)
         cut = max(i1 - 2, lo_end)
-        self._accel(i0, lo_end)
-        self._accel(cut, i1)
+        small = self.small_strain
+        if small:
+            self._accel_small(i0, lo_end)
+            self._accel_small(cut, i1)
+        else:
+            self._accel(i0, lo_end)
+            self._accel(cut, i1)
         self._ahalo.exchange((self._acc,), 1)
         move = not self.small_strain
         self._corrected_update(dt, i0, i0 + 1, move)
         if i1 - 1 > i0:
             self._corrected_update(dt, i1 - 1, i1, move)
         self._halo.start((self._P,), 1)
-        if i1 - 1 > i0 + 1:
+        if i1 - 1 > i0 + 1 and small:
+            K.sweep_corrected_small(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._stab,
+                                    self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
+                                    self._ring, self._acc, self._colkind, self._dleft, self._dright, self._dzero,
+                                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac,
+                                    self._cmask, self._rmask, self._ecol, self._ih2, self._hh, self._zcolfac,
+                                    self._zrowfac, self._fbufs[2], self._j0, self._j1)
+        elif i1 - 1 > i0 + 1:
             K.sweep_corrected(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._mtab, self._stab,
                               self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring,
                               self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                               self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask,
                               self._rmask, self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
                               self._hh, self.small_strain, self._zcolfac, self._zrowfac, self._zplastic)
-        self._zones(dt, max(zlo, i1 - 2), zhi)
+        self._zones(dt, max(zlo, i1 - 2), zhi, not small)
         self._halo.finish()
-        self._edge_zones(dt)
+        self._edge_zones(dt, not small)
+        self._zf_stale = small
 
     # -- sub-steps at a matching line ---------------------------------------------------
     def subcycle_edge(self, side: str, substeps: int) -> None:
@@ -754,6 +845,7 @@ class GridSolver:
     def _boundary_side_forces(self):
         """The fine zones' forces on the boundary nodes, now, into ``bforce``."""
         f = self._fine
+        self._refresh_corner_forces()
         K.side_forces(self._Z, *f["bcols"], *f["brows"], self.nz, f["zside"], f["bforce"])
         return f["bforce"]
 
@@ -823,15 +915,16 @@ class GridSolver:
         ``strain``: ``sum A (S:S/(4G) + P^2/(2K))`` over all zones, small-strain form.
         """
         o, r = self.owned_node_slice, self.owned_node_row_slice
-        v = self.node_velocity[o, r]
+        v = np.asarray(self.node_velocity[o, r], dtype=np.float64)
         ke = 0.5 * float(np.sum(self.node_mass[o, r] * (v[..., 0] ** 2 + v[..., 1] ** 2)))
         # owned zone rows only (views from the first one; all rows on a strip)
         r0 = self._r0
         P = self._P[:, :, r0:] if r0 else self._P
+        geo = self._geo[:, :, r0:] if r0 else self._geo
         if self.corrected_mass:
             zm = self._zmass[:, r0:] if r0 else self._zmass
             ke -= 0.5 * self.spec.blend * K.mass_difference_energy(P, zm, 1, 1 + self.n_zones_owned, self.nz - r0)
-        se = K.strain_energy(P, self._Z[:, :, r0:] if r0 else self._Z, self._zidx[:, r0:] if r0 else self._zidx,
+        se = K.strain_energy(geo, self._Z[:, :, r0:] if r0 else self._Z, self._zidx[:, r0:] if r0 else self._zidx,
                              self._mtab, 1, 1 + self.n_zones_owned, self.nz - r0)
         ke, se = (float(x) for x in self.comm.allreduce(np.array([ke, se]), op=MPI.SUM))
         return {"kinetic": ke, "strain": se, "total": ke + se}
@@ -839,7 +932,7 @@ class GridSolver:
     def momentum(self) -> np.ndarray:
         """``sum m v`` (kg/s per m), shape (2,) (collective)."""
         o, r = self.owned_node_slice, self.owned_node_row_slice
-        p = np.einsum("ik,ikc->c", self.node_mass[o, r], self.node_velocity[o, r])
+        p = np.einsum("ik,ikc->c", self.node_mass[o, r], np.asarray(self.node_velocity[o, r], dtype=np.float64))
         return self.comm.allreduce(p, op=MPI.SUM)
 
     def applied_source_force(self, t: float) -> np.ndarray:
@@ -909,7 +1002,8 @@ class GridSolver:
         if self.blocks:
             zr = self.owned_zone_row_slice
             pressure, vm = pressure[:, zr].copy(), vm[:, zr].copy()
-        return {"vx": self.node_velocity[o, r, 0].copy(), "vz": self.node_velocity[o, r, 1].copy(),
+        return {"vx": np.array(self.node_velocity[o, r, 0], dtype=np.float64),
+                "vz": np.array(self.node_velocity[o, r, 1], dtype=np.float64),
                 "pressure": pressure, "von_mises": vm,
                 "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start,
                 "node_row_offset": self.owned_node_rows[0], "zone_row_offset": self.owned_zone_rows[0]}
@@ -922,6 +1016,7 @@ class GridSolver:
         global ``[start, stop)`` of the owned part (rows: all of them on a strip);
         ``zone_hourglass`` has its rows on the last axis, the others on axis 1."""
         o, z = self.owned_node_slice, self.owned_zone_slice
+        self._refresh_corner_forces()
         r, zr = self.owned_node_row_slice, self.owned_zone_row_slice
         return {"node_position": self.node_position[o, r].copy(), "node_velocity": self.node_velocity[o, r].copy(),
                 "zone_state": self.zone_state[z, zr].copy(), "zone_force_tensor": self.zone_force_tensor[z, zr].copy(),
@@ -943,6 +1038,7 @@ class GridSolver:
         self.zone_force_tensor[z, zr] = state["zone_force_tensor"]
         self._Z[z, 10:12, zr] = state["zone_hourglass"]
         self.refresh_ghosts()
+        self._zf_stale = False
 
     def holds(self, state: dict) -> bool:
         """Is ``state`` (of :meth:`get_state`) exactly this rank's part?  A state written
