@@ -40,6 +40,10 @@ hex        8.70 -> 2.10 us/m (4.2x)      17.6 -> 7.21 us/m (2.4x)
 square     5.79 -> 1.29 us/m (4.5x)      2.50 -> -0.59 us/m (sign change)
 =========  ============================  ============================
 
+In CI the study runs d = 2 -> 1 (``PARMCA_TEST_FULL=1``, tests/sizes.py: 1 -> 1/2, above):
+corrected hex 34.1 -> 8.70 us/m (3.9x), square 27.6 -> 5.79 (4.8x); plain hex
+48.0 -> 17.6 (2.7x), square 22.3 -> 2.50 (on its way to the sign change).
+
 The plain hexagonal surface row lacks the in-plane force of its two missing slots
 (1/6 of a row: full mass, too little stiffness, slow); the plain square row counts
 half the vertical strain in its volumetric sum and is too stiff (fast), which at
@@ -55,6 +59,7 @@ from parmca.mca import Force, MCASpec
 from parmca.mca.testing import make_solver
 from parmca.reference.lamb import lamb_surface_velocity, lamb_velocity
 from parmca.reference.waves import normalised_l2_misfit, ricker
+from tests.sizes import FULL, ci_or_full
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)
@@ -150,25 +155,35 @@ def rayleigh_slowness_error(packing, d, surface_correction):
     return _slopes[key]
 
 
+#: the two automaton sizes of the convergence study: 12.5 and 25 per S wavelength at f0
+#: in CI, 25 and 50 with ``PARMCA_TEST_FULL=1`` (tests/sizes.py)
+CONVERGENCE_SIZES = ci_or_full((2.0, 1.0), (1.0, 0.5))
+
+
 @pytest.mark.parametrize("packing", ["hex", "square"])
 def test_lamb_converges_at_second_order_with_the_surface_correction(packing):
     """Convergence study of the Rayleigh wave's phase speed: the same half-space, load
-    and receivers with automata of size 1 and 1/2 (25 and 50 per S wavelength at f0).
+    and receivers with two automaton sizes a factor 2 apart (:data:`CONVERGENCE_SIZES`).
     Second order gives a ratio of 4 between the two errors, first order 2; the bound 3
     separates them. With the free-surface correction (parmca/mca/surface.py) both
-    packings converge at second order. Controls, the plain model: the hexagonal surface
-    rows lack 1/6 of a row's in-plane force (first order, slow); the square ones count
-    only half the vertical strain in their volumetric sum and are too stiff (first
-    order, fast: its error changes sign between the two sizes).
+    packings converge at second order (figures in the module docstring). Controls, the
+    plain model: the hexagonal surface rows lack 1/6 of a row's in-plane force (first
+    order, slow: ratio below 3); the square ones count only half the vertical strain in
+    their volumetric sum and are too stiff (first order, fast: its error changes sign
+    between d = 1 and 1/2; from 2 to 1 it only falls on its way through zero, so that
+    control runs at the full sizes only).
     """
-    e1 = rayleigh_slowness_error(packing, 1.0, True)
-    e2 = rayleigh_slowness_error(packing, 0.5, True)
-    p1 = rayleigh_slowness_error(packing, 1.0, False)
-    p2 = rayleigh_slowness_error(packing, 0.5, False)
-    print(f"Lamb {packing}: Rayleigh lag per metre (us/m) corrected {1e6 * e1:.3f} -> {1e6 * e2:.3f}, "
-          f"plain {1e6 * p1:.3f} -> {1e6 * p2:.3f}")
+    big, small = CONVERGENCE_SIZES
+    e1 = rayleigh_slowness_error(packing, big, True)
+    e2 = rayleigh_slowness_error(packing, small, True)
+    print(f"Lamb {packing}: Rayleigh lag per metre (us/m) corrected {1e6 * e1:.3f} -> {1e6 * e2:.3f}")
     assert e1 > 0 and e2 > 0
     assert e1 / e2 > 3.0
+    if packing == "square" and not FULL:
+        return
+    p1 = rayleigh_slowness_error(packing, big, False)
+    p2 = rayleigh_slowness_error(packing, small, False)
+    print(f"Lamb {packing}: plain {1e6 * p1:.3f} -> {1e6 * p2:.3f}")
     if packing == "hex":
         assert 0 < p1 / p2 < 3.0
     else:
