@@ -6,7 +6,7 @@ half-space on the grid alone and on the automata alone.
 
 Case 1, source on the matching line (``lamb-hybrid``, ``lamb-hybrid-hex``; the case
 files resolve 2.5 m (square) and 1.25 m (hex), where each is within 2%; the tests
-below run them at 5 m, ``SMALL``, and 2.5 m, ``MEDIUM``):
+below run them at 5 m, ``SMALL``, 2.5 m, ``MEDIUM``, and 10 m, ``COARSE``):
 
 * the grid half of the hybrid propagates like the pure grid, and only the load's
   radiation can differ, since the medium around the load is half grid, half automata:
@@ -74,7 +74,7 @@ from parmca.model import Model
 from parmca.timestep import time_step
 from parmca.reference import lamb_surface_velocity, normalised_l2_misfit
 from parmca.stepper import Stepper
-from tests.sizes import FULL
+from tests.sizes import FULL, ci_or_full
 
 PROBE_TIME = 0.45
 _cache = {}
@@ -124,6 +124,8 @@ def run(name, extra=(), dt=None, probe=True):
 #: the CI size of case 1 (its files resolve 2.5 m square, 1.25 m hex): 23 cells per S
 #: wavelength
 SMALL = ("grid.dx=5.0", "mca.d=5.0")
+#: twice as coarse: the coarse end of the CI convergence study of the mirror error
+COARSE = ("grid.dx=10.0", "mca.d=10.0")
 #: twice as fine (the square case file's size; the hexagonal one resolves 1.25 m)
 MEDIUM = ("grid.dx=2.5", "mca.d=2.5")
 
@@ -210,14 +212,16 @@ def test_mirror_symmetry_converges_at_second_order(name):
     """Case 1's mirror error is the difference of the two methods' phase errors (both
     second order in the cell size with the automata's surface correction), so it falls
     about 4x when grid pitch and automaton size halve together; the bound 3 separates
-    second from first order. Measured (t = 0.35 s): square 0.086 -> 0.020, hex 0.16 ->
-    0.044 (case domain; by hand with x = +-1300 m, depth 1100 m: 0.084 -> 0.020 and
-    0.16 -> 0.044, and at 1.25 m see the module docstring)."""
-    coarse = snapshots(name, SMALL, SNAP_TIMES)[0.35]
-    fine = snapshots(name, MEDIUM, SNAP_TIMES)[0.35]
-    e5, e25 = mirror_error(coarse, coarse), mirror_error(fine, fine)
-    print(f"{name}: mirror error at 0.35 s, 5 m {e5:.4f}, 2.5 m {e25:.4f}")
-    assert e5 / e25 > 3.0
+    second from first order. Measured (t = 0.35 s): from 5 to 2.5 m square 0.086 ->
+    0.020, hex 0.16 -> 0.044 (case domain; by hand with x = +-1300 m, depth 1100 m:
+    0.084 -> 0.020 and 0.16 -> 0.044, and at 1.25 m see the module docstring); from 10
+    to 5 m, the CI sizes (``PARMCA_TEST_FULL=1``, tests/sizes.py, runs 5 -> 2.5 m), square
+    0.414 -> 0.0845 (4.9x), hex 0.597 -> 0.161 (3.7x), and at 0.25 s 5.4x and 3.9x."""
+    sizes = ci_or_full((COARSE, SMALL), (SMALL, MEDIUM))
+    coarse, fine = (snapshots(name, size, SNAP_TIMES)[0.35] for size in sizes)
+    e1, e2 = mirror_error(coarse, coarse), mirror_error(fine, fine)
+    print(f"{name}: mirror error at 0.35 s, {sizes[0][0]} {e1:.4f}, {sizes[1][0]} {e2:.4f}")
+    assert e1 / e2 > 3.0
 
 
 def test_mirror_symmetric_within_two_percent():
