@@ -11,11 +11,15 @@ import pytest
 from tests.conftest import run_mpi
 
 
-@pytest.fixture(scope="module", params=["lumped", "corrected", "lumped-small", "corrected-small"])
+@pytest.fixture(scope="module", params=["lumped", "corrected", "lumped-small", "corrected-small",
+                                        "lumped-small-single", "corrected-small-single"])
 def results(request, tmp_path_factory):
     """1, 2 and 4-rank results of the lumped and the corrected mass (which exchanges
     ``F/m`` of the edge node columns as well), with the Lagrangian and the small-strain
-    kinematics."""
+    kinematics, and the small-strain ones with single-precision storage
+    (``GridSpec.precision = "single"``: the kernels widen every loaded value to float64
+    and round once per store, in the same order on any decomposition, and the halo
+    carries the float32 columns unchanged)."""
     mass = request.param
     d = tmp_path_factory.mktemp(f"grid_parallel_{mass}")
     out = {}
@@ -23,6 +27,7 @@ def results(request, tmp_path_factory):
         f = d / f"case_{n}.npz"
         run_mpi(n, ["tests/mpi/grid_parallel_case.py", f, mass], timeout=240)
         out[n] = dict(np.load(f))
+    out["variant"] = mass
     return out
 
 
@@ -34,3 +39,6 @@ def test_traces_and_fields_bit_for_bit(results, nranks):
         assert ref[name].shape == results[nranks][name].shape
         assert np.array_equal(ref[name], results[nranks][name]), \
             f"{name}: max |diff| = {np.abs(ref[name] - results[nranks][name]).max()}"
+    if "single" in results["variant"]:
+        # the state was float32: the snapshot values are float32 numbers widened for output
+        assert np.array_equal(ref["vx"].astype(np.float32).astype(np.float64), ref["vx"])

@@ -13,7 +13,7 @@ hourglass 0 (the run of tests/physics/test_grid_smallstrain.py): misfit vx 0.019
 both precisions (relative difference 7e-7), vz 0.0097935 / 0.0097935 (4e-6); the
 single-precision traces differ from the double ones by 3.7e-7 (vx) and 2.8e-7 (vz),
 normalised L2.  At the size of the test below (12 zones per lambda, 3 lambda): see
-its printout.  Bit-for-bit 1/2/4-rank invariance: tests/mpi/test_grid_precision_parallel.py.
+its printout.  Bit-for-bit 1/2/4-rank invariance: tests/mpi/test_grid_parallel.py.
 """
 import numpy as np
 import pytest
