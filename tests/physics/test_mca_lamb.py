@@ -42,7 +42,8 @@ square     5.79 -> 1.29 us/m (4.5x)      2.50 -> -0.59 us/m (sign change)
 
 In CI the study runs d = 2 -> 1 (``PARMCA_TEST_FULL=1``, tests/sizes.py: 1 -> 1/2, above):
 corrected hex 34.1 -> 8.70 us/m (3.9x), square 27.6 -> 5.79 (4.8x); plain hex
-48.0 -> 17.6 (2.7x), square 22.3 -> 2.50 (on its way to the sign change).
+48.0 -> 17.6 (2.7x), square 22.3 -> 2.50 (on its way to the sign change, so the square's
+plain control runs at d = 1 -> 1/2 in CI too).
 
 The plain hexagonal surface row lacks the in-plane force of its two missing slots
 (1/6 of a row: full mass, too little stiffness, slow); the plain square row counts
@@ -59,7 +60,7 @@ from parmca.mca import Force, MCASpec
 from parmca.mca.testing import make_solver
 from parmca.reference.lamb import lamb_surface_velocity, lamb_velocity
 from parmca.reference.waves import normalised_l2_misfit, ricker
-from tests.sizes import FULL, ci_or_full
+from tests.sizes import ci_or_full
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)
@@ -171,7 +172,7 @@ def test_lamb_converges_at_second_order_with_the_surface_correction(packing):
     order, slow: ratio below 3); the square ones count only half the vertical strain in
     their volumetric sum and are too stiff (first order, fast: its error changes sign
     between d = 1 and 1/2; from 2 to 1 it only falls on its way through zero, so that
-    control runs at the full sizes only).
+    control runs at d = 1 and 1/2 also in CI).
     """
     big, small = CONVERGENCE_SIZES
     e1 = rayleigh_slowness_error(packing, big, True)
@@ -179,8 +180,9 @@ def test_lamb_converges_at_second_order_with_the_surface_correction(packing):
     print(f"Lamb {packing}: Rayleigh lag per metre (us/m) corrected {1e6 * e1:.3f} -> {1e6 * e2:.3f}")
     assert e1 > 0 and e2 > 0
     assert e1 / e2 > 3.0
-    if packing == "square" and not FULL:
-        return
+    # the square's plain control needs the full sizes (its sign change lies between d = 1
+    # and 1/2); the plain square runs are cheap enough to keep them in CI
+    big, small = (1.0, 0.5) if packing == "square" else (big, small)
     p1 = rayleigh_slowness_error(packing, big, False)
     p2 = rayleigh_slowness_error(packing, small, False)
     print(f"Lamb {packing}: plain {1e6 * p1:.3f} -> {1e6 * p2:.3f}")
