@@ -54,6 +54,10 @@ python_env() {
         "$py" -m venv "$venv" || die "'$py -m venv' failed: install python3-venv (apt-get install python3-venv)"
     fi
     local pip=("$venv/bin/python" -m pip -q --disable-pip-version-check)
+    if ! "$venv/bin/python" -c 'import cython, pkgconfig, numpy, mpi4py, setuptools; assert int(setuptools.__version__.split(".")[0]) >= 77' 2>/dev/null; then
+        say "installing build requirements"
+        "${pip[@]}" install "setuptools>=77" cython pkgconfig wheel numpy mpi4py
+    fi
     if ! "$venv/bin/python" -c 'import h5py, sys; sys.exit(0 if h5py.get_config().mpi else 1)' 2>/dev/null; then
         mkdir -p "$wheels"
         local hdf5ver
@@ -61,11 +65,6 @@ python_env() {
         # The cached wheel is only valid for the HDF5 it was built against.
         local stamp="$wheels/hdf5-openmpi-$hdf5ver"
         if ! ls "$stamp"/h5py-*.whl >/dev/null 2>&1; then
-            # only building h5py needs these (a cached wheel does not)
-            if ! "$venv/bin/python" -c 'import cython, pkgconfig, numpy, mpi4py, setuptools; assert int(setuptools.__version__.split(".")[0]) >= 77' 2>/dev/null; then
-                say "installing build requirements"
-                "${pip[@]}" install "setuptools>=77" cython pkgconfig wheel numpy mpi4py
-            fi
             say "building parallel h5py against HDF5 $hdf5ver (about 4 minutes, once)"
             mkdir -p "$stamp"
             HDF5_MPI=ON CC=mpicc HDF5_PKGCONFIG_NAME=hdf5-openmpi \
