@@ -24,7 +24,8 @@ def block_settings(case) -> dict:
 
 def layout_for(case, ranks: int) -> Layout:
     """The layout the case would get on ``ranks`` ranks (no communicators made)."""
-    return Layout(None, region_extents(case), case.layout.placement, size=ranks, block_settings=block_settings(case))
+    return Layout(None, region_extents(case), case.layout.placement, size=ranks, block_settings=block_settings(case),
+                  nested=case.medium.stacking == "zones")
 
 
 def check_report(case, comm, ranks=None) -> str:

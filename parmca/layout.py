@@ -296,6 +296,10 @@ class Layout:
         ``()`` (the default) strips, ``(0, 0)`` the blocks :func:`parmca.blocks.choose_blocks`
         picks, ``(px, pz)`` forced. Resolved into :attr:`blocks`, ``(px, pz)`` per region
         (``(ranks, 1)`` for strips).
+    nested : bool, optional
+        The second region lies inside the first (``medium.stacking = "zones"``): no
+        matching lines between consecutive regions; the zone's edges are coupled by
+        :class:`parmca.coupling.ZoneCoupling`.
     """
 
     comm: MPI.Comm | None
@@ -303,6 +307,7 @@ class Layout:
     placement: str = "auto"
     size: int = 0
     block_settings: dict = field(default_factory=dict)
+    nested: bool = False
     blocks: dict = field(init=False, default_factory=dict)
     decompositions: dict = field(init=False, default_factory=dict)
     groups: dict = field(init=False, default_factory=dict)
@@ -446,6 +451,8 @@ class Layout:
 
     def _find_matching_lines(self) -> list:
         lines = []
+        if self.nested:
+            return lines
         for a, b in zip(self.regions[:-1], self.regions[1:]):
             if {a.name, b.name} != {"grid", "mca"}:
                 continue

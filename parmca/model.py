@@ -24,7 +24,8 @@ from .timestep import substeps, time_step
 
 
 def make_layout(case, comm) -> Layout:
-    return Layout(comm, region_extents(case), case.layout.placement, block_settings=block_settings(case))
+    return Layout(comm, region_extents(case), case.layout.placement, block_settings=block_settings(case),
+                  nested=case.medium.stacking == "zones")
 
 
 def _layer(medium, load):
@@ -147,6 +148,9 @@ class Model:
             if s.kind == "force":
                 if int(m.region_at(s.x, s.z)) == mine:
                     out.append(k)
+            elif m.stacking == "zones":
+                if mine == 0:  # no zone touches a plane wave's side (Case.check)
+                    out.append(k)
             elif s.side in along or (s.side == first and mine == 0) or (s.side == last and mine == len(m.regions) - 1):
                 out.append(k)
         return out
@@ -177,13 +181,19 @@ class Model:
         zc = ext.z_min + (np.arange(nz) + 0.5) * dx
         X, Z = np.meshgrid(xc, zc, indexing="ij")
         zone = {key: material_field(c, key)(X, Z) for key in ("rho", "vp", "vs", "yield_stress")}
+        # automata zones are holes in the grid (their edges, on grid lines, are the matching lines)
+        void = None
+        if c.medium.stacking == "zones":
+            void = np.zeros((nx, nz), dtype=bool)
+            for zn in c.medium.zones:
+                void |= zn.contains(X, Z)
         spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=ext.z_min, rho=zone["rho"], vp=zone["vp"],
                         vs=zone["vs"], yield_stress=zone["yield_stress"],
                         boundaries=region_boundaries(c, "grid"),
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend,
-                        kinematics=c.grid.kinematics, precision=c.grid.precision)
+                        kinematics=c.grid.kinematics, precision=c.grid.precision, void=void)
         forces, waves = self._region_sources("grid")
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
+from .zones import Zone, check_case_zones, check_medium_zones, zone_sides
 
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("free", "fixed", "roller", "absorbing")
@@ -63,7 +64,7 @@ class Material:
 
 @dataclass(frozen=True)
 class Medium:
-    """Geometry of the medium and its regions (left to right, or top to bottom)."""
+    """Geometry of the medium and its regions (left to right, top to bottom, or zones)."""
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
@@ -71,11 +72,15 @@ class Medium:
     regions: tuple[str, ...] = setting(("grid",), doc="region kinds in the order of 'stacking': 'grid' and/or 'mca'")
     stacking: str = setting("x", doc="'x': regions from left to right, vertical matching lines at x = "
                             "matching_lines; 'z': regions from the top down, horizontal matching lines at "
-                            "z = matching_lines (negative, decreasing)", choices=("x", "z"))
+                            "z = matching_lines (negative, decreasing); 'zones': regions[0] is the background "
+                            "and regions[1] fills the rectangles [[medium.zones]], whose edges are the "
+                            "matching lines", choices=("x", "z", "zones"))
     matching_lines: tuple[float, ...] = setting((), unit="m",
                                                 doc="x (stacking 'x') or z (stacking 'z') of the matching line "
                                                     "between consecutive regions")
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
+    zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
+                                      "(x_min, x_max, z_min, z_max)")
 
     def check(self, where: str) -> None:
         if not self.x_max > self.x_min:
@@ -87,6 +92,11 @@ class Medium:
                 raise CaseError(f"{where}.regions[{k}] = {r!r}; allowed: {', '.join(REGION_KINDS)}")
         if len(set(self.regions)) != len(self.regions):
             raise CaseError(f"{where}.regions = {list(self.regions)}: each region kind may appear once")
+        if self.stacking == "zones":
+            check_medium_zones(self, where)
+            return
+        if self.zones:
+            raise CaseError(f"{where}.zones needs {where}.stacking = 'zones' (got {self.stacking!r})")
         if len(self.matching_lines) != len(self.regions) - 1:
             raise CaseError(f"{where}.matching_lines needs {len(self.regions) - 1} value(s) for "
                             f"{len(self.regions)} region(s), got {len(self.matching_lines)}")
@@ -101,8 +111,15 @@ class Medium:
                 raise CaseError(f"{where}.matching_lines = {list(self.matching_lines)} must lie strictly between "
                                 f"z = 0 and z = -depth = {-self.depth:g} (stacking 'z'), decreasing")
 
+    def zone_sides(self, k: int = 0) -> dict:
+        """Which sides of zone ``k`` lie on the medium's sides (:func:`parmca.case.zones.zone_sides`)."""
+        return zone_sides(self, k)
+
     def region_extent(self, name: str) -> tuple[float, float]:
         """(x_min, x_max) of region ``name``."""
+        if self.stacking == "zones":
+            return (self.x_min, self.x_max) if name == self.regions[0] else (self.zones[0].x_min,
+                                                                              self.zones[0].x_max)
         if self.stacking == "z":
             return self.x_min, self.x_max
         k = self.regions.index(name)
@@ -111,6 +128,8 @@ class Medium:
 
     def region_depths(self, name: str) -> tuple[float, float]:
         """(z_min, z_max) of region ``name``."""
+        if self.stacking == "zones":
+            return (-self.depth, 0.0) if name == self.regions[0] else (self.zones[0].z_min, self.zones[0].z_max)
         if self.stacking == "x":
             return -self.depth, 0.0
         k = self.regions.index(name)
@@ -123,6 +142,14 @@ class Medium:
         x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
         if len(self.regions) == 1:
             return np.zeros(x.shape, dtype=np.int64)
+        if self.stacking == "zones":
+            # the edges of a zone go to the grid, as a matching line does
+            tol = 1e-9 * max(1.0, abs(self.x_min), abs(self.x_max), self.depth)
+            inside = np.zeros(x.shape, dtype=bool)
+            for zn in self.zones:
+                inside |= zn.contains(x, z, tol)
+            grid = self.regions.index("grid")
+            return np.where(inside, 1 - grid, grid).astype(np.int64)
         coord = x if self.stacking == "x" else -z
         line = self.matching_lines[0] if self.stacking == "x" else -self.matching_lines[0]
         first = coord < line
@@ -177,8 +204,8 @@ class MCASettings:
     packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
     courant: float = setting(0.8, doc="fraction of the automata's stability limit 2/omega_max "
                              "(translational and rotational modes)", gt=0.0, le=1.0)
-    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d; "
-                            "1: one common step, the automata's)", ge=0, le=64)
+    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d, "
+                            "1 for zones; 1: one common step, the automata's)", ge=0, le=64)
     surface_correction: bool = setting(True, doc="free-surface correction of the automata with missing lattice "
                                        "slots (exact for uniform traction-free states; makes the Rayleigh wave's "
                                        "phase error second order in d); false: the plain MCA pair sums")
@@ -376,6 +403,8 @@ class Case:
                                 f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
                                 f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
                                 f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
+        if m.stacking == "zones":
+            check_case_zones(self)
         if "grid" in m.regions and self.grid.kinematics == "small":
             self._check_small_strain()
         if "grid" in m.regions and self.grid.precision == "single":
@@ -466,6 +495,8 @@ class Case:
         regions."""
         if not ("grid" in self.medium.regions and "mca" in self.medium.regions):
             return 1
+        if self.medium.stacking == "zones":
+            return self.mca.substeps or 1
         return self.mca.substeps or max(1, int(round(self.grid.dx / self.mca.d)))
 
     def receiver_points(self):

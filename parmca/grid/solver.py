@@ -184,7 +184,15 @@ class GridSolver:
         # hourglass stiffness of the fully (2x2) integrated bilinear square, (lambda + 3 G) / 12
         khg = spec.hourglass_stiffness * (kb + 7.0 / 3.0 * gm) / 12.0
         props = np.stack([kb, gm, spec.yield_stress[gz][:, rows], spec.rho[gz][:, rows], spec.vp[gz][:, rows], khg],
-                         axis=-1).reshape(-1, 6)
+                         axis=-1)
+        # a void zone (GridSpec.void) has no stiffness, density or sound speed, so its
+        # stress, viscosity and hourglass forces stay exactly zero and its transit time is inf
+        void = np.zeros((nzc, nz), dtype=bool)
+        if spec.void is not None:
+            void = spec.void[gz][:, rows] & ((gzones >= 0) & (gzones < nx))[:, None]
+            props[void] = (0.0, 0.0, np.inf, 0.0, 0.0, 0.0)
+        self._void = void
+        props = props.reshape(-1, 6)
         table, inverse = np.unique(props, axis=0, return_inverse=True)
         itype = np.uint8 if len(table) <= 256 else (np.uint16 if len(table) <= 65536 else np.int32)
         self._mtab = np.ascontiguousarray(table, dtype=np.float64)
@@ -202,10 +210,17 @@ class GridSolver:
         zm = np.zeros((nzc, nz + 2))
         real = (gzones >= 0) & (gzones < nx)
         zm[real, 1:-1] = spec.rho[gzones[real]][:, rows] * self._v0
+        zm[:, 1:-1][void] = 0.0
         self.node_mass = np.ones((nnc, nz + 1))
         o = slice(1, 1 + self.n_nodes_owned)
         l = np.arange(1, 1 + self.n_nodes_owned)
         self.node_mass[o] = 0.25 * (((zm[l - 1, :-1] + zm[l, :-1]) + zm[l - 1, 1:]) + zm[l, 1:])
+        #: nodes inside a hole (GridSpec.void): no zone of theirs has mass. They keep a
+        #: unit mass so that the kernels need no test; every force on them is zero
+        #: (void zones have no stress, sources on them are refused), so they stay at rest
+        self.hole_nodes = np.zeros((nnc, nz + 1), dtype=bool)
+        self.hole_nodes[o] = self.node_mass[o] == 0.0
+        self.node_mass[self.hole_nodes] = 1.0
         # 1 / m stored: the kernels multiply instead of dividing (the corrected mass's
         # a0 = F / m had this very 1.0 / m, so its bits are unchanged)
         self._invm = 1.0 / self.node_mass
@@ -318,6 +333,11 @@ class GridSolver:
         rlo, rhi = self.owned_node_rows
         g0 = self._g0
         owned = [e for e in entries if lo <= e[1] < hi and rlo <= e[2] < rhi]
+        for e in owned:
+            if self.hole_nodes[e[1] - (lo - 1), e[2] - g0]:
+                x, z = spec.x0 + e[1] * spec.dx, spec.z0 + e[2] * spec.dx
+                raise ValueError(f"source {e[0]} acts on the grid node at (x, z) = ({x:g}, {z:g}) m, which lies "
+                                 f"inside a void (an automata zone); move it into the zone or out of it")
         flat = sorted({(e[1] - (lo - 1)) * (nz + 1) + (e[2] - g0) for e in owned})
         pos = {f: n for n, f in enumerate(flat)}
         nsrc = ns + len(self.plane_waves)
@@ -358,6 +378,11 @@ class GridSolver:
     def owned_zone_row_slice(self) -> slice:
         """Slice of the local zone rows (``zone_state[:, here]``) holding the owned ones."""
         return slice(self._r0, self.nz)
+
+    @property
+    def local_first_row(self) -> int:
+        """Local index (the arrays' row axis) of the first owned node and zone row."""
+        return self._r0
 
     def local_node_index(self, global_i: int) -> int:
         """Local leading-axis index of global node column ``global_i`` (ghosts allowed)."""
@@ -999,12 +1024,19 @@ class GridSolver:
         pressure = np.empty((nzo, self.nz))
         vm = np.empty((nzo, self.nz))
         K.zone_fields(self._Z, 1, 1 + nzo, self.nz, pressure, vm)
+        # a hole (GridSpec.void) is no part of the grid: NaN, so that no plot shows its zeros
+        void = self._void[1:1 + nzo]
+        pressure[void] = np.nan
+        vm[void] = np.nan
         if self.blocks:
             zr = self.owned_zone_row_slice
             pressure, vm = pressure[:, zr].copy(), vm[:, zr].copy()
-        return {"vx": np.array(self.node_velocity[o, r, 0], dtype=np.float64),
-                "vz": np.array(self.node_velocity[o, r, 1], dtype=np.float64),
-                "pressure": pressure, "von_mises": vm,
+        vx = np.array(self.node_velocity[o, r, 0], dtype=np.float64)
+        vz = np.array(self.node_velocity[o, r, 1], dtype=np.float64)
+        hole = self.hole_nodes[o, r]
+        vx[hole] = np.nan
+        vz[hole] = np.nan
+        return {"vx": vx, "vz": vz, "pressure": pressure, "von_mises": vm,
                 "node_column_offset": self.owned_node_columns[0], "zone_column_offset": self.strip.start,
                 "node_row_offset": self.owned_node_rows[0], "zone_row_offset": self.owned_zone_rows[0]}
 

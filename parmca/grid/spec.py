@@ -139,6 +139,12 @@ class GridSpec:
         ``"large"`` is of the order of the strains (tests/physics/test_grid_smallstrain.py).
         Elastic only: a finite ``yield_stress`` is refused.  The stable step is that
         of ``"large"`` on the initial mesh (the same linear operator).
+    void : ndarray of bool (nx, nz) or None
+        Zones that are not part of the grid (a hole where an automata zone lies,
+        :mod:`parmca.coupling.zone`): no mass, no stiffness, no stress. The nodes
+        inside a hole (all four zones around them void) keep a zero velocity; the
+        nodes on its edge carry the mass of the zones outside and take the forces of a
+        coupling. ``None`` (the default): every zone is material.
     precision : {"double", "single"}
         Storage of the wave state, the node velocities and the zone stresses (the
         arrays the step streams through memory).  ``"double"`` (the default): float64.
@@ -174,6 +180,7 @@ class GridSpec:
     mass_blend: float = DEFAULT_MASS_BLEND
     kinematics: str = "large"
     precision: str = "double"
+    void: object = None
 
     def __post_init__(self):
         for name in ("nx", "nz"):
@@ -203,6 +210,14 @@ class GridSpec:
                 f"(nu = {(vp[bad]**2 - 2*vs[bad]**2) / (2*(vp[bad]**2 - vs[bad]**2)):.3f})")
         if np.any(~(ys > 0)):
             raise ValueError("GridSpec.yield_stress: must be > 0 (Pa) or np.inf (elastic) in every zone")
+        if self.void is not None:
+            void = np.asarray(self.void)
+            if void.shape != shape or void.dtype != bool:
+                raise ValueError(f"GridSpec.void: expected a boolean array of shape {shape} (nx, nz), got "
+                                 f"{void.dtype} {void.shape}")
+            if void.all():
+                raise ValueError("GridSpec.void: every zone is void")
+            object.__setattr__(self, "void", np.ascontiguousarray(void))
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "vp", vp)
         object.__setattr__(self, "vs", vs)

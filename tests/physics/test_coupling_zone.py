@@ -1,0 +1,172 @@
+"""An automata zone inside the grid (``medium.stacking = "zones"``, :mod:`parmca.coupling.zone`).
+
+References: the same medium all in grid (an invisible zone), Newton's third law
+(momentum), and the patch test (a uniform strain rate stays uniform across the zone's
+edges and corners).
+
+Invisible zone (built-in ``inclusion-plane-p``/``-s`` against ``inclusion-plane-p-grid``/
+``-s-grid``): the same material inside and out, a plane wave rising from the bottom
+crosses a 200 m square zone. The scattered field, zone run minus grid run, normalised
+L2 over each receiver line (both components, the whole trace: 41 receivers 100 m above
+the zone, 31 beside it 50 m from its edge, 41 100 m below it; the "behind" and "before"
+lines run 100 m past the zone's corners), is below 1%. Measured (AMD EPYC VM, this
+version), behind / beside / before:
+
+* P, 5 m (60 cells per P wavelength), d = 5 m: 0.28% / 0.16% / 0.20%;
+  d = 2.5 m (half the pitch, one common step): 0.14% / 0.08% / 0.12%;
+* S, 2.5 m (69 cells per S wavelength), d = 2.5 m: 0.49% / 0.16% / 0.09%;
+  d = 1.25 m (half the pitch, ``PARMCA_TEST_FULL=1``): 0.48% / 0.13% / 0.07%.
+
+Where the residual comes from: the grid's side of the edges. On the S case at 5 m it is
+1.53% behind the zone with d = 5 m and 1.47% with d = 2.5 m (the automata's own
+dispersion barely matters), and 0.38% when both pitches halve: second order in the grid
+pitch, the transmission error of a straight horizontal line crossed twice (1.1% for one
+square-packed S crossing at 5 m, tests/physics/test_coupling_horizontal.py). The S case
+therefore runs at 2.5 m.
+"""
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from parmca.case import load_case
+from parmca.model import Model
+from parmca.run import simulate
+from parmca.stepper import Stepper
+from tests.sizes import full_only
+
+_runs: dict = {}
+
+
+def _traces(name, overrides=()):
+    key = (name, tuple(overrides))
+    if key not in _runs:
+        case = load_case(name, overrides)
+        st = simulate(case, MPI.COMM_SELF)
+        names, _ = case.receiver_points()
+        _runs[key] = (np.array(names), st.trace.copy())
+    return _runs[key]
+
+
+def scattered(name, overrides=(), dt=None):
+    """Normalised L2 of the zone run minus the all-grid run, per receiver line."""
+    common = (f"time.dt={dt!r}",) if dt else ()
+    names, zone = _traces(name, tuple(overrides) + common)
+    _, grid = _traces(f"{name}-grid", common)
+    out = {}
+    for line in ("behind", "beside", "before"):
+        sel = np.char.startswith(names, line)
+        a, b = zone[sel], grid[sel]
+        out[line] = float(np.sqrt(np.sum((a - b) ** 2) / np.sum(b ** 2)))
+    return out
+
+
+@pytest.mark.parametrize("name, overrides, dt", [
+    ("inclusion-plane-p", (), 4e-4),
+    ("inclusion-plane-p", ("mca.d=2.5",), 4e-4),
+    ("inclusion-plane-s", (), None),
+], ids=["P-equal-size", "P-half-pitch", "S-equal-size"])
+def test_zone_is_invisible(name, overrides, dt):
+    """The P runs share one grid reference at the half-pitch run's step (4e-4 s, below
+    both stable steps); the S run and its reference take the automata's stable step."""
+    err = scattered(name, overrides, dt)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
+@full_only
+def test_zone_is_invisible_s_half_pitch():
+    """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, one
+    common step of 2e-4 s for both runs): 16 000 automata, about 2 CPU minutes."""
+    err = scattered("inclusion-plane-s", ("mca.d=1.25",), 2e-4)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
+# -- a closed block with a zone: momentum and the patch test ---------------------------
+BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=200.0", "boundaries.left=free",
+         "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
+         "receiver_lines=[]", "grid.dx=5.0", "time.duration=0.1")
+ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]",),
+         "at-surface": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",)}
+
+
+def _block(zone, d, mass="lumped", kinematics="large"):
+    case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + (f"mca.d={d}", f"grid.mass={mass}",
+                                                                f"grid.kinematics={kinematics}"))
+    return Model(case, MPI.COMM_SELF)
+
+
+def momentum(model):
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    return g.momentum() + (a.mass[:, None] * a.velocity).sum(axis=0)
+
+
+@pytest.mark.parametrize("zone, d, mass", [("inside", 5.0, "lumped"), ("at-surface", 2.5, "lumped"),
+                                           ("inside", 5.0, "corrected")])
+def test_momentum_is_conserved_to_round_off(zone, d, mass):
+    """Random velocities on every material node and automaton of a closed block (free
+    sides) with a zone inside it or at its surface, corners included: the total momentum
+    stays what it was to round-off over 120+ steps."""
+    model = _block(zone, d, mass)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    rng = np.random.default_rng(3)
+    o = g.owned_node_slice
+    v = rng.normal(0, 1e-3, g.node_velocity[o].shape)
+    v[g.hole_nodes[o]] = 0.0
+    g.node_velocity[o] = v
+    g.refresh_ghosts()
+    a.velocity[:] = rng.normal(0, 1e-3, a.velocity.shape)
+    a.omega[:] = rng.normal(0, 1e-3, a.omega.shape)
+    a.exchange_ghosts()
+    st = Stepper(model, progress_interval=1e9)
+    p0 = momentum(model)
+    scale = np.abs(g.node_mass[~g.hole_nodes]).sum() * 1e-3
+    assert st.n_steps >= 120
+    while st.step < st.n_steps:
+        st.advance()
+    p1 = momentum(model)
+    assert np.all(np.abs(p1 - p0) < 1e-12 * scale), f"momentum change {p1 - p0} of scale {scale:.3g}"
+
+
+@pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "half-pitch"])
+def test_patch_test_across_edges_and_corners(d):
+    """A uniform strain rate ``v = L x`` (symmetric L, no spin) given to every node and
+    automaton stays uniform once the stresses have built up (three steps): no node and
+    no automaton away from the block's free sides accelerates, the zone's edges and its
+    four corners included.
+
+    Scale: the velocity change one unbalanced contact would give an automaton in a step
+    (its traction over the automaton's mass), 7.5e-4 m/s here. Floor: the automata's pair
+    geometry comes from positions about 100 m from the origin, whose round-off (eps
+    |x|, 2e-14 m) is 1e-8 of the step's displacement; measured 2e-8 (grid nodes) and 6e-8
+    (automata) of the scale. The grid takes the small-strain path: the Lagrangian update's
+    geometric terms (of the order of the strain, 5e-7) are not what this test is about.
+    Bound 1e-6: a contact missing at a corner, or one weight wrong, gives order 1."""
+    model = _block("inside", d, kinematics="small")
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
+    x = np.asarray(g.node_position).copy()
+    v = x @ L.T
+    v[g.hole_nodes] = 0.0
+    g.node_velocity[...] = v
+    a.velocity[:] = a.position @ L.T
+    a.omega[:] = 0.0
+    a.exchange_ghosts()
+    v0_grid = np.array(g.node_velocity)
+    v0_mca = np.array(a.velocity)
+    x_mca = np.array(a.position)
+    st = Stepper(model, progress_interval=1e9)
+    for _ in range(3):
+        st.advance()
+    dx = model.case.grid.dx
+    m = model.case.medium
+    away = lambda p: ((p[..., 0] > m.x_min + 4 * dx) & (p[..., 0] < m.x_max - 4 * dx)  # noqa: E731
+                      & (p[..., 1] > -m.depth + 4 * dx) & (p[..., 1] < -4 * dx))
+    o = g.owned_node_slice
+    sel = away(x[o]) & ~g.hole_nodes[o]
+    dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o])[sel]
+    dv_mca = np.abs(np.asarray(a.velocity) - v0_mca)[away(x_mca)]
+    rho, vp = 2500.0, 3000.0
+    stress = rho * vp ** 2 * np.abs(L).max() * 3 * st.dt
+    scale = stress * d / (rho * d * d) * st.dt
+    assert len(dv_mca) == len(x_mca) and dv_grid.size > 1000
+    assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
+    assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
