@@ -138,7 +138,8 @@ class Medium:
 
     def region_at(self, x, z):
         """Index into :attr:`regions` of the region holding points (x, z) (arrays); a point
-        on a matching line belongs to the grid."""
+        on a matching line belongs to the grid (a zone's edge on a side of the medium is
+        no matching line: a point there belongs to the zone)."""
         x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
         if len(self.regions) == 1:
             return np.zeros(x.shape, dtype=np.int64)
@@ -146,8 +147,9 @@ class Medium:
             # the edges of a zone go to the grid, as a matching line does
             tol = 1e-9 * max(1.0, abs(self.x_min), abs(self.x_max), self.depth)
             inside = np.zeros(x.shape, dtype=bool)
-            for zn in self.zones:
-                inside |= zn.contains(x, z, tol)
+            for k, zn in enumerate(self.zones):
+                on_medium = [name for name, on in zone_sides(self, k).items() if on]
+                inside |= zn.contains(x, z, tol, closed=on_medium)
             grid = self.regions.index("grid")
             return np.where(inside, 1 - grid, grid).astype(np.int64)
         coord = x if self.stacking == "x" else -z
@@ -384,6 +386,8 @@ class Case:
                     raise CaseError(f"materials.{name}: Poisson ratio {mat.poisson_ratio:.3f} (vp/vs = "
                                     f"{mat.vp / mat.vs:.4f}); the many-body automata model needs 0 <= nu < 0.5, "
                                     f"i.e. vp >= sqrt(2) vs = {math.sqrt(2) * mat.vs:.1f} m/s")
+        if m.stacking == "zones":
+            check_case_zones(self)
         if "grid" in m.regions:
             self._check_cells("grid.dx", self.grid.dx, "grid")
         if "mca" in m.regions:
@@ -403,8 +407,6 @@ class Case:
                                 f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
                                 f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
                                 f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
-        if m.stacking == "zones":
-            check_case_zones(self)
         if "grid" in m.regions and self.grid.kinematics == "small":
             self._check_small_strain()
         if "grid" in m.regions and self.grid.precision == "single":

@@ -24,9 +24,16 @@ class Zone:
         if not self.z_max > self.z_min:
             raise CaseError(f"{where}.z_max = {self.z_max:g} m must be greater than z_min = {self.z_min:g} m")
 
-    def contains(self, x, z, tol: float = 0.0):
-        """Points strictly inside the rectangle (farther than ``tol`` from its edges)."""
-        return (x > self.x_min + tol) & (x < self.x_max - tol) & (z > self.z_min + tol) & (z < self.z_max - tol)
+    def contains(self, x, z, tol: float = 0.0, closed=()):
+        """Points inside the rectangle: farther than ``tol`` from its edges, or within
+        ``tol`` of the edges named in ``closed`` (sides of the medium, which are no
+        matching lines)."""
+        def side(name, inner, outer):
+            return outer if name in closed else inner
+        return (side("left", x > self.x_min + tol, x >= self.x_min - tol)
+                & side("right", x < self.x_max - tol, x <= self.x_max + tol)
+                & side("bottom", z > self.z_min + tol, z >= self.z_min - tol)
+                & side("top", z < self.z_max - tol, z <= self.z_max + tol))
 
 
 def check_medium_zones(medium, where: str) -> None:
