@@ -43,15 +43,15 @@ def _traces(name, overrides=()):
         case = load_case(name, overrides)
         st = simulate(case, MPI.COMM_SELF)
         names, _ = case.receiver_points()
-        _runs[key] = (np.array(names), st.trace.copy())
+        _runs[key] = (np.array(names), st.trace.copy(), st.trace_time.copy(), st.source_force.copy())
     return _runs[key]
 
 
 def scattered(name, overrides=(), dt=None):
     """Normalised L2 of the zone run minus the all-grid run, per receiver line."""
     common = (f"time.dt={dt!r}",) if dt else ()
-    names, zone = _traces(name, tuple(overrides) + common)
-    _, grid = _traces(f"{name}-grid", common)
+    names, zone = _traces(name, tuple(overrides) + common)[:2]
+    grid = _traces(f"{name}-grid", common)[1]
     out = {}
     for line in ("behind", "beside", "before"):
         sel = np.char.startswith(names, line)
@@ -170,3 +170,77 @@ def test_patch_test_across_edges_and_corners(d):
     assert len(dv_mca) == len(x_mca) and dv_grid.size > 1000
     assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
+
+
+# -- Lamb's problem with the load inside a surface zone ---------------------------------
+#: a window of lamb-zone (2400 m x 800 m, 0.8 s): 1400 m x 450 m, 0.5 s, surface receivers
+#: 200-500 m from the load, on the grid outside the 300 m zone
+LAMB_WINDOW = ("medium.x_min=-700.0", "medium.x_max=700.0", "medium.depth=450.0", "time.duration=0.5",
+               'receiver_lines=[{name = "surface", x_start = -500.0, x_end = 500.0, z_start = 0.0, '
+               'z_end = 0.0, count = 11}]')
+
+
+def lamb_zone_and_grid(extra=()):
+    """Misfits at the grid's surface receivers 200 m and more from the load: (zone run vs
+    analytic, lamb-grid vs analytic, zone run vs lamb-grid) by receiver x, and the zone
+    run's traces."""
+    from parmca.reference import lamb_surface_velocity, normalised_l2_misfit
+    from parmca.timestep import time_step
+    over = LAMB_WINDOW + tuple(extra)
+    case = load_case("lamb-zone", over)
+    dt, _ = time_step(case)
+    _, zone, t, force = _traces("lamb-zone", over)
+    grid = _traces("lamb-grid", tuple(e for e in over if not e.startswith("mca.")) + (f"time.dt={dt!r}",))[1]
+    x = case.receiver_points()[1][:, 0]
+    far = np.abs(x) >= 200.0
+    mat = case.materials["rock"]
+    vx, vz = lamb_surface_velocity(x[far], t, rho=mat.rho, vp=mat.vp, vs=mat.vs, force=1.0, stf=-force[0, :, 1])
+    rows = {}
+    for j, k in enumerate(np.nonzero(far)[0]):
+        ref = np.stack([vx[j], vz[j]], axis=-1)
+        rows[float(x[k])] = (normalised_l2_misfit(zone[k], ref), normalised_l2_misfit(grid[k], ref),
+                             normalised_l2_misfit(zone[k], grid[k]))
+    return x, zone, rows
+
+
+def test_lamb_zone_grid_side_adds_nothing():
+    """Lamb's problem with the load inside a 300 m x 150 m surface zone of automata (5 m,
+    23 cells per S wavelength; grid and automata with their corrected masses), on a window
+    of ``lamb-zone``. On the grid outside the zone, 300-500 m from the load:
+
+    * the traces are mirror-symmetric about the load (vx odd, vz even) to 1e-6 of their
+      peak: the zone's corners and edges treat both sides alike (the automata's sums run
+      left to right over positions rounded to eps |x|, which leaves 1.1e-8);
+    * their difference from ``lamb-grid`` (the same problem all in grid) does not grow with
+      distance (measured 4.0%, 3.8%, 3.7% at 300, 400, 500 m): it is acquired inside the
+      zone, where the waves start, and the grid outside carries it unchanged;
+    * against the analytic solution (``parmca/reference/lamb.py``) their misfit is 3.0-3.2%
+      where the pure grid's is 1.4-1.8%.
+
+    Where the difference comes from: the automata's own error over the waves' first 150 m.
+    It is 11.5% with the automata's lumped mass (their Rayleigh phase lag, second order in
+    d) and 3.8% with the corrected mass, whose remainder, the surface rows' amplitude error
+    (docs/mca-dispersion.md), is first order: 1.9% at 2.5 m (``PARMCA_TEST_FULL=1``, the
+    whole case), where the zone's misfit is 1.7-2.0% against the grid's 0.4-1.0%.
+    """
+    x, zone, rows = lamb_zone_and_grid()
+    k = {float(v): i for i, v in enumerate(x)}
+    for xr in (300.0, 400.0, 500.0):
+        left, right = zone[k[-xr]], zone[k[xr]]
+        scale = np.abs(right).max()
+        assert np.abs(left[:, 0] + right[:, 0]).max() < 1e-6 * scale, f"vx not odd at {xr} m"
+        assert np.abs(left[:, 1] - right[:, 1]).max() < 1e-6 * scale, f"vz not even at {xr} m"
+    diff = [rows[xr][2] for xr in (300.0, 400.0, 500.0)]
+    assert diff[1] <= 1.02 * diff[0] and diff[2] <= 1.02 * diff[1], f"difference from lamb-grid grows: {diff}"
+    assert max(rows[xr][0] for xr in (300.0, 400.0, 500.0)) < 0.04, f"misfits (zone, grid, zone-grid): {rows}"
+
+
+@full_only
+def test_lamb_zone_difference_converges():
+    """The difference from lamb-grid at 300-500 m halves when both pitches halve (5 ->
+    2.5 m on the window; about 3 CPU minutes): the first-order amplitude error of the
+    automata's surface rows (measured on the whole case: 3.8% -> 1.9%)."""
+    coarse = lamb_zone_and_grid()[2]
+    fine = lamb_zone_and_grid(("grid.dx=2.5", "mca.d=2.5"))[2]
+    for xr in (300.0, 400.0, 500.0):
+        assert coarse[xr][2] / fine[xr][2] > 1.8, f"x = {xr}: {coarse[xr][2]:.4f} -> {fine[xr][2]:.4f}"
