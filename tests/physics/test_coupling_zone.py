@@ -244,3 +244,37 @@ def test_lamb_zone_difference_converges():
     fine = lamb_zone_and_grid(("grid.dx=2.5", "mca.d=2.5"))[2]
     for xr in (300.0, 400.0, 500.0):
         assert coarse[xr][2] / fine[xr][2] > 1.8, f"x = {xr}: {coarse[xr][2]:.4f} -> {fine[xr][2]:.4f}"
+
+
+# -- strongly different components: a soft automata inclusion in a stiff grid ---------------
+def soft_difference(dx):
+    """Zone run minus the all-grid run of the same heterogeneous medium, per line (both at
+    the grid's stable step: the soft automata's is longer)."""
+    over = (f"grid.dx={dx}", f"mca.d={dx}")
+    names, zone = _traces("inclusion-plane-p-soft", over)[:2]
+    grid = _traces("inclusion-plane-p-soft-grid", over[:1])[1]
+    out = {}
+    for line in ("behind", "beside", "before"):
+        sel = np.char.startswith(names, line)
+        out[line] = float(np.sqrt(np.sum((zone[sel] - grid[sel]) ** 2) / np.sum(grid[sel] ** 2)))
+    return out
+
+
+@pytest.mark.parametrize("coarse, fine", [(10.0, 5.0), pytest.param(5.0, 2.5, marks=full_only)],
+                         ids=["10-5m", "5-2.5m"])
+def test_soft_inclusion_agrees_with_the_grid_at_second_order(coarse, fine):
+    """A plane P wave crosses a 200 m square of automata 11 times softer in shear than the
+    grid around them (``inclusion-plane-p-soft``; P impedance ratio 3.75, so 58% of the
+    wave reflects at its lower edge), against the same heterogeneous medium all in grid
+    (``inclusion-plane-p-soft-grid``). The two methods discretise the inclusion
+    differently; their difference, normalised L2 per receiver line (behind / beside /
+    before), is the discretisation error of both inside it and falls at second order.
+    Measured: 10 m (6 cells per S wavelength inside): 5.5% / 5.3% / 5.0%; 5 m: 1.31% /
+    0.97% / 1.01%; 2.5 m (``PARMCA_TEST_FULL=1``): 0.37% / 0.23% / 0.24%; ratios 4.2-5.5
+    and 3.6-4.2. Asserted: every line's ratio above 3, and below 2% at 5 m (12 cells per
+    S wavelength in the inclusion, 35 in the rock)."""
+    a, b = soft_difference(coarse), soft_difference(fine)
+    for line in a:
+        assert a[line] / b[line] > 3.0, f"{line}: {a[line]:.4f} at {coarse} m -> {b[line]:.4f} at {fine} m"
+    if fine == 5.0:
+        assert max(b.values()) < 0.02, f"difference at 5 m: {b}"
