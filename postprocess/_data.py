@@ -121,6 +121,12 @@ class RunData:
         return [float(v) for v in self.medium.get("matching_lines", [])]
 
     @property
+    def zones(self) -> list:
+        """(x_min, x_max, z_min, z_max) of every automata zone (``stacking = "zones"``)."""
+        return [tuple(float(z[k]) for k in ("x_min", "x_max", "z_min", "z_max"))
+                for z in self.medium.get("zones", [])]
+
+    @property
     def material(self) -> Material:
         """The material of the medium (``[medium] material``)."""
         name = self.medium.get("material", "rock")

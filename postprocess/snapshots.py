@@ -25,6 +25,7 @@ from postprocess import _cli, _data, _theory  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402  (after _cli selected Agg)
 from matplotlib.colors import Normalize  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 FRONT_COLOURS = {"P": "tab:red", "S": "tab:blue", "H": "tab:green", "R": "black"}
 
@@ -53,7 +54,8 @@ def colour_norm(run, field: str, indices, clip: float = 100.0):
         m = _data.mca_field(run, field, i)
         for a in (g, m):
             if a is not None and a.size:
-                vals.append(np.abs(np.ravel(a)))
+                a = np.ravel(a)
+                vals.append(np.abs(a[np.isfinite(a)]))  # the grid's hole under a zone is NaN
     top = float(np.percentile(np.concatenate(vals), clip)) if vals else 1.0
     if not np.isfinite(top) or top <= 0:
         top = 1.0
@@ -68,6 +70,17 @@ def _marker_size(ax, size_m: float) -> float:
     p0, p1 = ax.transData.transform([(0.0, 0.0), (size_m, 0.0)])
     pts = abs(p1[0] - p0[0]) * 72.0 / ax.figure.dpi
     return max(pts, 0.5) ** 2
+
+
+#: automaton markers are drawn this much wider than the cell: rasterised markers snap
+#: to pixels, and a pixel row of background would show between cells of the exact size
+CELL_OVERLAP = 1.1
+
+
+def _marker(run) -> str:
+    """The automaton's cell: a square or a hexagon (circles would leave the background,
+    NaN under a zone, showing between them)."""
+    return "s" if run.case.get("mca", {}).get("packing", "square") == "square" else "h"
 
 
 def draw_snapshot(ax, run, index: int, field: str, norm, cmap, *, fronts: bool = False, marker_size=None):
@@ -85,11 +98,13 @@ def draw_snapshot(ax, run, index: int, field: str, norm, cmap, *, fronts: bool =
     mvals = _data.mca_field(run, field, index)
     if mvals is not None:
         if marker_size is None:
-            marker_size = _marker_size(ax, _data.automaton_size(run))
+            marker_size = _marker_size(ax, CELL_OVERLAP * _data.automaton_size(run))
         out["scatter"] = ax.scatter(run.mca["x"][index], run.mca["z"][index], c=mvals, s=marker_size, norm=norm,
-                                    cmap=cmap, linewidths=0, marker="o", rasterized=True)
+                                    cmap=cmap, linewidths=0, marker=_marker(run), rasterized=True)
     for line in run.matching_lines:
         (ax.axhline if run.stacking == "z" else ax.axvline)(line, color="0.3", ls="--", lw=0.8)
+    for zx0, zx1, zz0, zz1 in run.zones:
+        ax.add_patch(Rectangle((zx0, zz0), zx1 - zx0, zz1 - zz0, fill=False, ec="0.3", ls="--", lw=0.8))
     if run.src_position.size:
         ax.plot(run.src_position[:, 0], run.src_position[:, 1], ls="none", marker="*", ms=10, mfc="gold",
                 mec="k", mew=0.6, clip_on=False, label="source")
@@ -164,7 +179,7 @@ def fit_automata(fig, run, panels):
     if run.mca is None:
         return
     fig.draw_without_rendering()
-    d = _data.automaton_size(run)
+    d = CELL_OVERLAP * _data.automaton_size(run)
     for ax_panel in panels:
         sc = ax_panel["scatter"]
         if sc is not None:
