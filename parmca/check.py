@@ -1,6 +1,7 @@
 """``parmca check``: validate a case and print the numbers a user should see before running."""
 from __future__ import annotations
 
+from .case.velocity_model import describe as describe_model, medium_speeds
 from .geometry import region_extents
 from .layout import Layout
 from .stability import HEX_ROW
@@ -51,7 +52,9 @@ def check_report(case, comm, ranks=None) -> str:
     if ns > 1:
         lines.append(f"sub-steps        {ns} automaton steps of {dt / ns:.6g} s per grid step "
                      f"(with the grid's two node columns at the matching line)")
-    vs_min = min(m.vs for m in case.materials.values())
+    if case.model.file:
+        lines.append("model            " + describe_model(case).replace("\n", "\n                 "))
+    vs_min = float(medium_speeds(case)[1].min())
     freqs = [dominant_frequency(s) for s in case.sources]
     items, mem = 0, 0
     for r in lay.regions:

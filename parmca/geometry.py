@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .case.velocity_model import velocity_model
 from .layout import RegionExtent
 from .mca.packing import n_rows
 from .stability import HEX_ROW
@@ -57,10 +58,41 @@ def region_extents(case) -> list:
 
 
 def material_field(case, key: str):
-    """Property ``key`` (``rho``, ``vp``, ``vs``, ``yield_stress``, ...) of the case's
-    materials as a function of position: ``f(x, z)`` for arrays of points."""
+    """Property ``key`` (``rho``, ``vp``, ``vs``, ``yield_stress``, ...) of the medium as a
+    function of position: ``f(x, z)`` for arrays of points.
+
+    The one place both solvers and the matching lines take materials from (zone centres,
+    automaton centres). Precedence: an ``[[inclusions]]`` entry where it lies (the last
+    one listed wins), else the model file (``[model]``, :mod:`parmca.case.velocity_model`,
+    sampled with ``model.interpolation``) where it has the field, else
+    ``medium.material`` (docs/models.md).
+    """
     table = np.array([getattr(m, key) for m in case.material_list()])
-    return lambda x, z: table[case.material_at(np.asarray(x), np.asarray(z))]
+    vm = velocity_model(case)
+    if vm is None:
+        return lambda x, z: table[case.material_at(np.asarray(x), np.asarray(z))]
+    background = getattr(case.materials[case.medium.material], key)
+
+    def field(x, z):
+        x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+        if key in vm.fields:
+            base = vm.sample(key, x, z, case.model.interpolation)
+        else:
+            base = np.full(x.shape, background)
+        return np.where(inside_inclusions(case, x, z), table[case.material_at(x, z)], base)
+    return field
+
+
+def inside_inclusions(case, x, z):
+    """Whether points (x, z) (arrays) lie in any of the case's ``[[inclusions]]``, by the
+    rule of :meth:`parmca.case.schema.Case.material_at` (boundaries included)."""
+    out = np.zeros(np.broadcast(x, z).shape, dtype=bool)
+    for inc in case.inclusions:
+        if inc.shape == "rectangle":
+            out |= (x >= inc.x_min) & (x <= inc.x_max) & (z >= inc.z_min) & (z <= inc.z_max)
+        else:
+            out |= (x - inc.x) ** 2 + (z - inc.z) ** 2 <= inc.radius ** 2
+    return out
 
 
 def region_boundaries(case, name: str) -> dict:

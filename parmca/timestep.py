@@ -7,9 +7,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .case import CaseError
+from .case.velocity_model import medium_speeds
 from .stability import mca_dt, mca_mass_blend
 
 
@@ -20,11 +19,10 @@ def region_dts(case) -> dict:
     :meth:`parmca.grid.GridSolver.stable_dt`); MCA: ``mca.courant * 2 / omega_max``
     with the translational and rotational modes of the automata
     (:func:`parmca.stability.mca_dt`, with the mass blend :func:`mca_blend`). Both use
-    the fastest material of the case.
+    the fastest material of the case, with a model file its fastest sample in the medium
+    (:func:`parmca.case.velocity_model.medium_speeds`).
     """
-    mats = case.material_list()
-    vp = np.array([m.vp for m in mats])
-    vs = np.array([m.vs for m in mats])
+    vp, vs = medium_speeds(case)
     out = {}
     if "grid" in case.medium.regions:
         out["grid"] = case.grid.courant * case.grid.dx / vp.max()

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .schema import Case
 from .settings import CaseError, build, replace_path, to_toml
+from .velocity_model import resolve_model_path
 
 #: The case run by a bare ``parmca``: the paper's Lamb problem on the hybrid medium,
 #: the line load on the matching line between grid and automata.
@@ -40,6 +41,15 @@ def parse_override(text: str) -> tuple[str, object]:
     return key, value
 
 
+def case_folder(name_or_path: str) -> Path:
+    """The folder that relative paths in a case (``model.file``) are taken from: the case
+    file's, or the built-in cases' for a built-in name."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        return path.resolve().parent
+    return Path(str(resources.files(__package__) / "builtin"))
+
+
 def read_case_source(name_or_path: str) -> tuple[str, str]:
     """Return (toml text, where it came from) for a built-in name or a file path."""
     path = Path(name_or_path)
@@ -66,6 +76,10 @@ def load_case(name_or_path: str | None = None, overrides=()) -> Case:
     overrides : sequence of str
         ``section.key=value`` strings, applied in order before validation.
 
+    A relative ``model.file`` in the case is taken from the case file's folder, one
+    given by an override from the working directory; the case holds it absolute (so a
+    restart, or ``parmca show``'s output, finds the same file).
+
     Raises
     ------
     CaseError
@@ -76,9 +90,11 @@ def load_case(name_or_path: str | None = None, overrides=()) -> Case:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{origin}: not valid TOML: {exc}") from None
+    resolve_model_path(data, case_folder(name_or_path or DEFAULT_CASE))
     for item in overrides:
         key, value = parse_override(item)
         replace_path(data, key, value)
+    resolve_model_path(data, Path.cwd())
     return build(Case, data)
 
 

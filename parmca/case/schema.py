@@ -17,6 +17,7 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
+from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("free", "fixed", "roller", "absorbing")
@@ -284,6 +285,19 @@ class Inclusion:
 
 
 @dataclass(frozen=True)
+class ModelSettings:
+    """A heterogeneous medium from a gridded model file (docs/models.md)."""
+
+    file: str = setting("", doc="HDF5 (.h5, .hdf5) or .npz file: axes x, z (m), fields vp, vs, rho (and optionally "
+                        "yield_stress, sigma_c, sigma_t, friction) of shape (len(x), len(z)); relative to the case "
+                        "file's folder; replaces medium.material where it has a field, [[inclusions]] override it "
+                        "(empty: no model)")
+    interpolation: str = setting("linear", doc="sampling at zone and automaton centres: 'linear' (bilinear, for "
+                                 "smooth models) or 'nearest' (the nearest sample, keeps sharp interfaces)",
+                                 choices=INTERPOLATIONS)
+
+
+@dataclass(frozen=True)
 class TimeSettings:
     """How long to run."""
 
@@ -329,6 +343,7 @@ class Case:
 
     case: CaseInfo = field(default_factory=CaseInfo)
     medium: Medium = field(default_factory=Medium)
+    model: ModelSettings = field(default_factory=ModelSettings)
     grid: GridSettings = field(default_factory=GridSettings)
     mca: MCASettings = field(default_factory=MCASettings)
     boundaries: Boundaries = field(default_factory=Boundaries)
@@ -408,6 +423,8 @@ class Case:
         for k, line in enumerate(self.receiver_lines):
             self._check_inside(f"receiver_lines[{k}] ({line.name}) start", line.x_start, line.z_start)
             self._check_inside(f"receiver_lines[{k}] ({line.name}) end", line.x_end, line.z_end)
+        if self.model.file:
+            check_model(self)
 
     def _check_small_strain(self):
         """``grid.kinematics = 'small'`` holds only for an elastic grid next to automata
@@ -497,4 +514,7 @@ class Case:
 
     @property
     def vp_max(self) -> float:
-        return max(mat.vp for mat in self.materials.values())
+        """The fastest P-wave speed of the case: of every material, or with a model
+        (``[model]``) of the inclusions' materials and every model sample the medium
+        draws on (the model replaces ``medium.material``'s speeds)."""
+        return float(np.max(medium_speeds(self)[0]))
