@@ -132,7 +132,10 @@ class RunData:
 
     @property
     def homogeneous(self) -> bool:
-        """True when the whole medium is the one material (no inclusions of another one)."""
+        """True when the whole medium is the one material (no inclusions of another one,
+        no model file: docs/models.md)."""
+        if self.case.get("model", {}).get("file"):
+            return False
         name = self.medium.get("material", "rock")
         return all(inc.get("material", "rock") == name for inc in self.case.get("inclusions", []))
 

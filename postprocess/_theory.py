@@ -133,7 +133,7 @@ def lamb_case_reason(run):
     if run.boundaries.get("top") != "free":
         return f"the top boundary is {run.boundaries.get('top')!r}, not free"
     if not run.homogeneous:
-        return "the medium has inclusions of another material"
+        return "the medium is heterogeneous (inclusions of another material, or a model file)"
     if run.src_force.shape[0] != 1 or run.src_force.shape[1] != run.rec_time.size:
         return "/sources/force does not match the receiver time axis"
     return None

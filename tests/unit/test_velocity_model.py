@@ -213,3 +213,16 @@ def test_other_errors(tmp_path, smooth):
     strong = bad(tmp_path, lambda d: d.update(yield_stress=np.full_like(d["vp"], 1e8)), "plastic.npz")
     with pytest.raises(CaseError, match="grid.kinematics = 'small' is elastic only, but yield_stress is finite"):
         case(strong, grid={"dx": 10.0, "kinematics": "small"})
+
+
+def test_postprocess_draws_no_analytic_lamb_solution_over_a_model():
+    """The figures' Lamb overlay holds for a homogeneous medium only (postprocess/_theory.py)."""
+    from postprocess._data import RunData
+
+    e = np.zeros(0)
+    run = RunData(path=None, attrs={}, case={"medium": {"material": "rock"}, "model": {"file": ""}}, finished=True,
+                  rec_time=e, rec_position=e, rec_velocity=e, rec_names=[], src_position=e, src_force=e,
+                  snap_time=e, snap_step=e)
+    assert run.homogeneous
+    run.case["model"]["file"] = "/data/marmousi.h5"
+    assert not run.homogeneous
