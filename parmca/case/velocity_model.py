@@ -147,8 +147,8 @@ def read_model(path, where: str = "model.file") -> VelocityModel:
     """
     p = Path(path)
     if not p.is_file():
-        raise CaseError(f"{where} = {str(path)!r}: no such file (a relative path is taken from the case file's "
-                        f"folder)")
+        raise CaseError(f"{where} = {str(path)!r}: no such file (a relative path in a case file is taken from "
+                        f"the case file's folder, one given with --set from the working directory)")
     if p.suffix.lower() not in SUFFIXES:
         raise CaseError(f"{where} = {str(path)!r}: unknown format {p.suffix!r}; give an HDF5 file (.h5, .hdf5) or "
                         f"a numpy archive (.npz)")
