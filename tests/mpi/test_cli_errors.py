@@ -28,6 +28,7 @@ def mpirun(nranks, args, env=None, timeout=60):
     ("receiver_lines.0.x_end=9000", "lies outside the medium"),
     ("time.dt=0.01", "is unstable"),
     ("grid.dx=400", "too few for 2 ranks"),
+    ("model.file=no-such-model.h5", "no-such-model.h5': no such file"),
 ])
 def test_bad_case_gives_one_line_on_two_ranks(override, expect, tmp_path):
     """Every rank validates the same case; rank 0 alone reports it."""
