@@ -158,14 +158,15 @@ def read_model(path, where: str = "model.file") -> VelocityModel:
 
 @functools.lru_cache(maxsize=4)
 def _read_cached(path: str, mtime_ns: int, size: int, where: str) -> VelocityModel:
-    raw = _read_arrays(path, where)
-    for name in raw:
-        if name not in (*AXES, *REQUIRED, *OPTIONAL) and name.lower() in (*AXES, *REQUIRED, *OPTIONAL):
+    known = (*AXES, *REQUIRED, *OPTIONAL)
+    raw, names = _read_arrays(path, where, known)
+    for name in names:
+        if name not in known and name.lower() in known:
             raise CaseError(f"{where} = {path!r}: dataset {name!r}: the names are lower case ({name.lower()!r})")
     missing = [k for k in (*AXES, *REQUIRED) if k not in raw]
     if missing:
-        raise CaseError(f"{where} = {path!r}: missing dataset(s) {', '.join(missing)} (the file holds: "
-                        f"{', '.join(sorted(raw)) or 'nothing'}; needed: x, z, vp, vs, rho; optional: "
+        raise CaseError(f"{where} = {path!r}: missing dataset(s) {', '.join(missing)} at the top of the file (it "
+                        f"holds: {', '.join(sorted(names)) or 'nothing'}; needed: x, z, vp, vs, rho; optional: "
                         f"{', '.join(OPTIONAL)})")
     axes = {k: _axis(raw[k], k, path, where) for k in AXES}
     shape = (len(axes["x"]), len(axes["z"]))
@@ -190,16 +191,19 @@ def _read_cached(path: str, mtime_ns: int, size: int, where: str) -> VelocityMod
     return VelocityModel(path, axes["x"], axes["z"], fields)
 
 
-def _read_arrays(path: str, where: str) -> dict:
-    """The file's top-level datasets, by name (``.npz``: its arrays)."""
+def _read_arrays(path: str, where: str, known) -> tuple[dict, list]:
+    """The file's top-level datasets named in ``known`` (``.npz``: its arrays), and the
+    names of everything at its top (HDF5 groups marked with a trailing ``/``); the other
+    datasets (Q models, say) are not read."""
     try:
         if path.lower().endswith(".npz"):
             with np.load(path, allow_pickle=False) as f:
-                return {k: f[k] for k in f.files}
+                return {k: f[k] for k in f.files if k in known}, list(f.files)
         import h5py
 
         with h5py.File(path, "r") as f:
-            return {k: f[k][()] for k in f if isinstance(f[k], h5py.Dataset)}
+            names = [k if isinstance(f[k], h5py.Dataset) else f"{k}/" for k in f]
+            return {k: f[k][()] for k in f if k in known and isinstance(f[k], h5py.Dataset)}, names
     except CaseError:
         raise
     except Exception as exc:  # noqa: BLE001 - any reader failure is the file's fault here
@@ -292,7 +296,7 @@ def check_model(case, where: str = "model") -> None:
             i, j = np.argwhere(mask)[0]
             i, j = i + box[0].start, j + box[1].start
             values = ", ".join(f"{k} = {vm.fields[k][i, j]:g}" for k in vm.fields)
-            raise CaseError(f"{key}: {what} at {vm.point(i, j)}: {values}")
+            raise CaseError(f"{key}: at {vm.point(i, j)}: {what}; the sample holds {values}")
 
         for k, v in f.items():
             if np.isnan(v).any():

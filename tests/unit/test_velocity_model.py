@@ -171,10 +171,10 @@ def set_at(key, value, i=3, j=2):
     (lambda d: d.update(x=d["x"][1:], vp=d["vp"][1:], vs=d["vs"][1:], rho=d["rho"][1:]),
      "the model covers x in [-90, 100] m, z in [-100, 0] m (its samples and half a spacing around them), but "
      "the medium spans x in [-100, 100] m, z in [-100, 0] m"),
-    (set_at("vp", -1.0), "vp must be > 0 and finite (m/s) at x = -65 m, z = -75 m (sample [3, 2])"),
+    (set_at("vp", -1.0), "at x = -65 m, z = -75 m (sample [3, 2]): vp must be > 0 and finite (m/s); the sample holds vp = -1, "),
     (set_at("vs", -1.0), "vs must be > 0 and finite"),
     (set_at("rho", 0.0), "rho must be > 0 and finite (kg/m^3)"),
-    (set_at("vs", np.nan), "vs is NaN at x = -65 m, z = -75 m"),
+    (set_at("vs", np.nan), "at x = -65 m, z = -75 m (sample [3, 2]): vs is NaN"),
     (set_at("vs", 2600.0), "in the grid region (x in [-100, 100] m, z in [-100, 0] m), which needs -1 < nu < 0.5"),
     (lambda d: d.update(sigma_c=np.full_like(d["vp"], 1e6)), "has sigma_c but no sigma_t"),
     (lambda d: d.update(friction=np.full_like(d["vp"], -0.1)), "friction must be >= 0 and finite"),
@@ -207,6 +207,12 @@ def test_other_errors(tmp_path, smooth):
     (tmp_path / "broken.h5").write_text("not hdf5")
     with pytest.raises(CaseError, match="broken.h5': cannot read it"):
         case(tmp_path / "broken.h5")
+    with h5py.File(tmp_path / "grouped.h5", "w") as f:
+        for k, v in fields(*axes()).items():
+            f[f"model/{k}"] = v
+    with pytest.raises(CaseError, match=r"missing dataset\(s\) x, z, vp, vs, rho at the top of the file \(it holds: "
+                                        r"model/;"):
+        case(tmp_path / "grouped.h5")
     with pytest.raises(CaseError, match="model.interpolation = 'cubic' is not allowed; choose one of 'linear', "
                                         "'nearest'"):
         case(smooth, "cubic")
