@@ -143,7 +143,8 @@ def test_relative_model_file_is_taken_from_the_case_folder(smooth, tmp_path, mon
     assert c.model.file == str((folder / "m.npz").resolve())
     # an override's relative path is taken from the working directory
     write(tmp_path / "other.npz", fields(*axes()))
-    assert load_case(str(folder / "c.toml"), ["model.file=other.npz"]).model.file == str((tmp_path / "other.npz").resolve())
+    other = load_case(str(folder / "c.toml"), ["model.file=other.npz"])
+    assert other.model.file == str((tmp_path / "other.npz").resolve())
 
 
 def bad(tmp_path, change, name="bad.npz"):
@@ -171,7 +172,8 @@ def set_at(key, value, i=3, j=2):
     (lambda d: d.update(x=d["x"][1:], vp=d["vp"][1:], vs=d["vs"][1:], rho=d["rho"][1:]),
      "the model covers x in [-90, 100] m, z in [-100, 0] m (its samples and half a spacing around them), but "
      "the medium spans x in [-100, 100] m, z in [-100, 0] m"),
-    (set_at("vp", -1.0), "at x = -65 m, z = -75 m (sample [3, 2]): vp must be > 0 and finite (m/s); the sample holds vp = -1, "),
+    (set_at("vp", -1.0), "at x = -65 m, z = -75 m (sample [3, 2]): vp must be > 0 and finite (m/s); the sample "
+                         "holds vp = -1, "),
     (set_at("vs", -1.0), "vs must be > 0 and finite"),
     (set_at("rho", 0.0), "rho must be > 0 and finite (kg/m^3)"),
     (set_at("vs", np.nan), "at x = -65 m, z = -75 m (sample [3, 2]): vs is NaN"),
