@@ -234,3 +234,17 @@ def test_postprocess_draws_no_analytic_lamb_solution_over_a_model():
     assert run.homogeneous
     run.case["model"]["file"] = "/data/marmousi.h5"
     assert not run.homogeneous
+
+
+def test_padding_beyond_the_reach_of_the_medium_is_not_checked(tmp_path):
+    """Samples farther than one sample beyond the medium are never drawn on: NaN there is
+    accepted; one sample closer, it is refused."""
+    x, z = np.arange(-95.0, 150.0, 10.0), axes()[1]  # up to x = 145 m, the medium ends at 100 m
+    data = fields(x, z)
+    for k in ("vp", "vs", "rho"):
+        data[k][21:] = np.nan  # x >= 115 m
+    c = case(write(tmp_path / "padded.npz", data))
+    assert np.isfinite(c.vp_max)
+    data["vp"][20, 4] = np.nan  # x = 105 m: the bilinear neighbour of the last zone centres
+    with pytest.raises(CaseError, match=r"at x = 105 m, z = -55 m \(sample \[20, 4\]\): vp is NaN"):
+        case(write(tmp_path / "padded2.npz", data))
