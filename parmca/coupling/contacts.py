@@ -69,8 +69,8 @@ class ContactSet:
             return
         li = self._local_indices()
         dth, st5, mat = solver.strain_increment, solver.stress_state, solver.materials
-        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, self.weights, self.nodes, self._vnode,
-                         solver.kinematics, mat, dt, self.dr, self.dl, dth, st5)
+        K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, solver.surface_alpha, self.weights, self.nodes,
+                         self._vnode, solver.kinematics, mat, dt, self.dr, self.dl, dth, st5)
         K.contact_stress(self.nc, li, self.k, mat, dth, self.dr, self.dl, self.sig, self.tau)
 
     def _apply_contact_forces(self) -> None:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..mca.formulas import mean_stress_increment, out_of_plane, pair_force, stress_terms
+from ..mca.formulas import mean_stress_increment, out_of_plane, pair_force, strain_increment, stress_terms
 from ..mca.records import KIN_OMEGA, KIN_VX, KIN_VZ, MAT_D, MAT_K, ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ
 
 
@@ -55,11 +55,12 @@ def spread_reactions(nc, cforce, weights, nodes, reaction):
 
 
 @njit(cache=True)
-def contact_strain(nc, li, cn, cq, s_over_a, weights, nodes, vnode, kin, mat, dt, dr, dl, dth, st5):
+def contact_strain(nc, li, cn, cq, s_over_a, alpha, weights, nodes, vnode, kin, mat, dt, dr, dl, dth, st5):
     """Elongation and shear increments of the contacts; their share of the automata's
     volumetric strain (and mean stress), as the pair walk
     (:func:`parmca.mca.fused_kernels.kinematics_mean_strain`) does for pairs: the
-    automaton takes the whole elongation of its half pair."""
+    automaton takes the whole elongation of its half pair, scaled by its free-surface
+    factor ``alpha`` (1 but at a corner of the free surface and the line)."""
     for c in range(nc):
         a = li[c]
         vx = 0.0
@@ -73,7 +74,7 @@ def contact_strain(nc, li, cn, cq, s_over_a, weights, nodes, vnode, kin, mat, dt
         nz = cn[c, 1]
         dr[c] = (dvx * nx + dvz * nz) * dt
         dl[c] = (-dvx * nz + dvz * nx - cq[c] * kin[a, KIN_OMEGA]) * dt
-        d = s_over_a[c] * dr[c]
+        d = strain_increment(dr[c], s_over_a[c], alpha[a])
         dth[a] += d
         st5[a, ST_MEAN] += mean_stress_increment(mat[a, MAT_K], d)
 

@@ -506,6 +506,12 @@ class MCASolver:
         adds its contacts' share there) to the end of that call."""
         return self._dth
 
+    @property
+    def surface_alpha(self):
+        """(n_own,) free-surface factor of each automaton's volumetric strain (1 in the
+        bulk; :mod:`.surface`): a coupling scales its contacts' strain share by it."""
+        return self._alpha
+
     def local_index(self, gids):
         """Local (owned) index of each gid, -1 where not owned by this rank."""
         li = self._lookup(np.asarray(gids, np.int64))

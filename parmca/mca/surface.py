@@ -49,10 +49,17 @@ uniform state both packings' top rows then report the continuum stress exactly.
 
 Slots that a matching-line coupling fills with its contacts
 (:meth:`MCASolver.register_interface_slots`) are present, not missing. An automaton
-with any registered slot is left uncorrected (``alpha = 1``, ``C = I``): the coupling
-adds its contacts' volumetric strain and averaged stress after the solver's sums with
-coefficient 1, and a partial correction would break the conservative form there (one
-corner automaton per matching line, the one at the free surface).
+with registered slots is left uncorrected (``alpha = 1``, ``C = I``), except a square
+automaton at the corner of a free side and a matching line (where a vertical line, or
+an automata zone's edge, meets the free surface): it has one free face, like the rest of
+its row, and is corrected as they are. Its contacts add their volumetric strain with
+the same ``alpha`` (:meth:`parmca.coupling.contacts.ContactSet.on_mean_strain`), which
+keeps the conservative form (``theta = alpha sum_j (S/A) dr_j`` over all its present
+slots, pairs and contacts alike); their averaged stress is added with coefficient 1,
+which on the square packing is what ``C`` gives a contact normal to the line. Left
+uncorrected, that automaton's mean stress came out 20% high under a Rayleigh wave
+(tests/physics/test_coupling_zone.py), enough to break its pairs before the continuum's
+strength is reached. Hexagonal corners stay uncorrected.
 
 Membrane force of the hexagonal rows (pairs along the surface)
 --------------------------------------------------------------
@@ -220,11 +227,17 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     side_c = (col == 0) | (col == ncols - 1)
     side_r = (row == 0) | (row == nrows - 1)
     ok = correctable_sides(sides, coupled)
-    on_ok = (((col == 0) & ("left" in ok)) | ((col == ncols - 1) & ("right" in ok))
-             | ((row == 0) & ("top" in ok)) | ((row == nrows - 1) & ("bottom" in ok)))
-    # corners (on a column side and a row side) have two free faces: no uniform
-    # traction-free state to calibrate on, left uncorrected
-    cand = np.nonzero((side_c ^ side_r) & on_ok)[0]
+    col_ok = ((col == 0) & ("left" in ok)) | ((col == ncols - 1) & ("right" in ok))
+    row_ok = ((row == 0) & ("top" in ok)) | ((row == nrows - 1) & ("bottom" in ok))
+    on_ok = col_ok | row_ok
+    # corners (on a column side and a row side) with two free faces have no uniform
+    # traction-free state to calibrate on: left uncorrected. A square corner whose other
+    # side is a matching line has one free face, as any automaton of its row (column):
+    # corrected, its contacts adding their strain with the same alpha (see the docstring)
+    coupled_c = ((col == 0) & ("left" in coupled)) | ((col == ncols - 1) & ("right" in coupled))
+    coupled_r = ((row == 0) & ("top" in coupled)) | ((row == nrows - 1) & ("bottom" in coupled))
+    mixed = side_c & side_r & ((col_ok & coupled_r) | (row_ok & coupled_c)) & (packing == "square")
+    cand = np.nonzero(((side_c ^ side_r) & on_ok) | mixed)[0]
     if cand.size == 0:
         return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     ang = lattice_angles(packing)
@@ -246,7 +259,7 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
                 for s in ss:
                     missing[k, s] = False
     w = geo.q * geo.contact / geo.area
-    sel = missing.any(axis=1) & ~reg
+    sel = missing.any(axis=1) & (~reg | mixed[cand])
     code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1)
     idx = cand[sel]
     for c in np.unique(code):
