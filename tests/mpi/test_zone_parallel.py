@@ -4,8 +4,8 @@ Reference: the 1-rank run of the same case (``inclusion-plane-p`` at 10 m). The 
 contacts are evaluated by the owner of their automaton, copied (never summed) between
 ranks, and every grid node sums the reactions in the global contact order, so the
 receiver traces and all snapshot fields (NaN inside the grid's hole) agree bit for bit,
-with the strips of both regions cutting through the zone (2 and 3 ranks shared) or one
-rank group per region (split).
+with the strips of both regions cutting through the zone (3 ranks shared) or one rank
+group per region (split); also when pairs break inside the zone (``impact-hybrid``).
 """
 import h5py
 import numpy as np
@@ -47,9 +47,37 @@ def test_hole_is_written_as_nan(serial):
     assert np.isfinite(np.delete(serial["grid/pressure"][-1], np.s_[30:50], axis=0)).all()
 
 
-@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (2, "split"), (3, "shared")])
+@pytest.mark.parametrize("nranks, placement", [(2, "split"), (3, "shared")])
 def test_zone_rank_count_invariance(serial, nranks, placement, tmp_path):
     got = run(nranks, tmp_path, placement)
     assert np.abs(serial["receivers"]).max() > 0
     for key, ref in serial.items():
+        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on {nranks} ranks ({placement})"
+
+
+FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
+            "--set", "output.snapshot_interval=0.035"]
+
+
+def run_fracture(nranks, out, placement):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *FRACTURE, "--set", f"layout.placement={placement}",
+                     "--out", out], timeout=300)
+    with h5py.File(out / "parmca.h5", "r") as f:
+        assert f.attrs["finished"]
+        return {"receivers": f["receivers/velocity"][...], "broken": f["snapshots/mca/broken"][...],
+                "mca/x": f["snapshots/mca/x"][...], "grid/vz": f["snapshots/grid/vz"][...]}
+
+
+@pytest.fixture(scope="module")
+def serial_fracture(tmp_path_factory):
+    return run_fracture(1, tmp_path_factory.mktemp("serial_fracture"), "auto")
+
+
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split")])
+def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
+    """Pairs break inside the zone (impact-hybrid at 4 m): the broken pairs per automaton,
+    the automata's positions, the grid and the traces are the same bit for bit."""
+    got = run_fracture(nranks, tmp_path, placement)
+    assert serial_fracture["broken"][-1].sum() > 0, "the load must break pairs"
+    for key, ref in serial_fracture.items():
         assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on {nranks} ranks ({placement})"

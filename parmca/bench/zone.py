@@ -1,0 +1,70 @@
+"""``parmca bench zone``: what an automata zone saves, on the impact problem.
+
+Runs ``impact-hybrid`` (automata in a 200 m x 80 m zone around the load, grid outside)
+and ``impact-mca`` (the same all in automata) with the hybrid's time step, on the
+ranks it is started on, and prints for each the wall time of its time loop, the steps,
+the automata and grid zones it holds, the broken pairs at the end, and the hybrid's
+time as a fraction of the pure automata's. ``--quick`` runs 0.03 s of the 0.15 s.
+Run it under ``mpirun -n 2`` for the workstation figure; BENCHMARKS.md records it.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+from mpi4py import MPI
+
+
+def _one(name, comm, extra):
+    from ..case import load_case
+    from ..model import Model
+    from ..stepper import Stepper
+
+    case = load_case(name, extra)
+    model = Model(case, comm)
+    st = Stepper(model, progress_interval=1e9)
+    st.advance()  # compile and warm up before the clock starts
+    comm.Barrier()
+    t0 = time.perf_counter()
+    while st.step < st.n_steps:
+        st.advance()
+    comm.Barrier()
+    wall = time.perf_counter() - t0
+    mca = model.solvers.get("mca")
+    broken = mca.pair_counts()["broken"] if mca is not None else comm.allreduce(0)
+    n_aut = comm.allreduce(mca.n_own if mca is not None else 0)
+    grid = model.solvers.get("grid")
+    n_zones = int(grid.spec.nx * grid.spec.nz - (grid.spec.void.sum() if grid.spec.void is not None else 0)) \
+        if grid is not None else 0
+    n_zones = comm.allreduce(n_zones, op=MPI.MAX)
+    return {"wall": wall, "steps": st.n_steps - 1, "automata": n_aut, "zones": n_zones, "broken": broken}
+
+
+def bench_zone(comm, quick: bool = False) -> dict:
+    """Both runs; returns their figures (on every rank)."""
+    from ..case import load_case
+    from ..timestep import time_step
+
+    dt, _ = time_step(load_case("impact-hybrid"))
+    extra = [f"time.dt={dt!r}"] + (["time.duration=0.03"] if quick else [])
+    return {name: _one(name, comm, extra) for name in ("impact-hybrid", "impact-mca")}
+
+
+def report_zone(res, comm) -> str:
+    lines = [f"parmca bench zone: impact problem on {comm.Get_size()} rank(s), time loop only"]
+    for name, r in res.items():
+        lines.append(f"  {name:14s} {r['wall']:8.2f} s  {r['steps']:5d} steps  {r['automata']:7d} automata  "
+                     f"{r['zones']:7d} grid zones  {r['broken']:6d} broken pairs")
+    h, m = res["impact-hybrid"], res["impact-mca"]
+    lines.append(f"  hybrid / pure automata: time {h['wall'] / m['wall']:.3f}, broken pairs "
+                 f"{h['broken'] / max(1, m['broken']):.3f}")
+    return "\n".join(lines)
+
+
+def main(argv, comm) -> None:
+    p = argparse.ArgumentParser(prog="parmca bench zone", description=__doc__.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true", help="0.03 s of simulated time instead of 0.15 s")
+    args = p.parse_args(argv)
+    res = bench_zone(comm, quick=args.quick)
+    if comm.Get_rank() == 0:
+        print(report_zone(res, comm))
