@@ -280,7 +280,7 @@ class Model:
             snap = m.snapshot() if m is not None else None
             gid = snap["gid"] if snap else np.zeros(0, np.int64)
             for name, key in (("x", "x"), ("z", "z"), ("vx", "vx"), ("vz", "vz"), ("omega", "omega"),
-                              ("mean_stress", "mean_stress"), ("broken", "broken_pairs")):
+                              ("mean_stress", "mean_stress"), ("broken", "broken_pairs"), ("damage", "damage")):
                 runfile.write_mca_field(name, index, gid, snap[key] if snap else np.zeros(0))
 
     def get_state(self) -> dict:
@@ -339,6 +339,16 @@ class Model:
             s.set_state(state[name])
         for k, line in enumerate(self.couplings):
             line.set_state(state.get(f"coupling_{k}", {}))
+
+    def broken_pair_count(self) -> int:
+        """This rank's share of the pairs broken so far (NOT collective).
+
+        Every broken pair is counted once, by the rank that holds its first end
+        (:meth:`parmca.mca.MCASolver.broken_count`), so the sum over the ranks is the
+        medium's count on any number of ranks.
+        """
+        m = self.solvers.get("mca")
+        return m.broken_count if m is not None else 0
 
     #: names of the energy terms written to /diagnostics/energy (J/m)
     ENERGY_TERMS = ("grid_kinetic", "grid_strain", "mca_kinetic", "mca_rotational", "mca_elastic", "contacts")

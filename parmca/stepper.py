@@ -32,6 +32,7 @@ import math
 import time
 
 import numpy as np
+from mpi4py import MPI
 
 from .receivers import Receiver
 
@@ -93,6 +94,13 @@ class Stepper:
         self.trace = np.zeros((len(names), ns, 2)) if root else None
         self.trace_time = np.zeros(ns) if root else None
         self.source_force = np.zeros((len(model.source_positions), ns, 2)) if root else None
+        #: broken pairs of the whole medium at the sample times (rank 0; filled at each flush)
+        self.broken_pairs = np.zeros(ns, np.int64) if root else None
+        # this rank's share of that count at each sample time (every pair is counted by
+        # one rank, :meth:`parmca.model.Model.broken_pair_count`), summed over the ranks
+        # on rank 0 at each flush: one reduction per flush, not per sample
+        self._broken_local = np.zeros(ns, np.int64)
+        self._reduced = 0
         self._flushed = 0
         self.timers = {name: 0.0 for name in ("grid", "mca", "coupling", "output")}
         # with sub-steps: what takes the grid step, and what takes the sub-steps
@@ -116,6 +124,8 @@ class Stepper:
         m.track_energy((self.step + 1) % self.cadence.snapshot_every == 0)
         if sampling:
             before = self.receiver.sample(m.regions)
+            # the pairs broken by t_n (breaks happen at the end of a step)
+            self._broken_local[self.step // self.cadence.sample_every] = m.broken_pair_count()
         if not m.couplings:
             for r in m.regions:
                 c0 = time.perf_counter()
@@ -196,16 +206,33 @@ class Stepper:
         self.model.write_snapshot(self.runfile, idx)
         self.runfile.write_energy(idx, self.step * self.dt, self.model.energy_terms())
 
+    def _samples_done(self) -> int:
+        done = (self.step - 1) // self.cadence.sample_every + 1 if self.step > 0 else 0
+        return min(done, self.cadence.n_samples)
+
+    def _reduce_broken(self) -> None:
+        """Sum the ranks' broken-pair counts of the samples taken since the last call into
+        :attr:`broken_pairs` on rank 0 (collective; integers, so rank-invariant)."""
+        first, stop = self._reduced, self._samples_done()
+        if stop <= first:
+            return
+        out = np.zeros(stop - first, np.int64)
+        self.model.comm.Reduce(self._broken_local[first:stop], out, op=MPI.SUM, root=0)
+        if self.broken_pairs is not None:
+            self.broken_pairs[first:stop] = out
+        self._reduced = stop
+
     def flush(self) -> None:
         """Write receiver samples taken since the last flush and mark the file valid."""
+        self._reduce_broken()
         if self.runfile is None:
             return
-        done = (self.step - 1) // self.cadence.sample_every + 1 if self.step > 0 else 0
-        first, stop = self._flushed, min(done, self.cadence.n_samples)
+        first, stop = self._flushed, self._samples_done()
         root = self.trace is not None
         self.runfile.write_receivers(first, self.trace_time[first:stop] if root else None,
                                      self.trace[:, first:stop] if root else None,
-                                     self.source_force[:, first:stop] if root else None)
+                                     self.source_force[:, first:stop] if root else None,
+                                     self.broken_pairs[first:stop] if root else None)
         self._flushed = stop
         self.runfile.mark_valid(self.step, self.step * self.dt)
 

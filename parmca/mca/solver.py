@@ -102,7 +102,7 @@ from .records import (AUT_FIELDS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X
                       ST_ZZ, SUM_COLS, unpack)
 from .sampling import stencil
 from .spec import MATERIAL_FIELDS, MCASpec, evaluate_material
-from .surface import membrane_factor, membrane_pairs, slot_index, surface_terms
+from .surface import lattice_pairs, membrane_factor, membrane_pairs, slot_index, surface_terms
 
 
 class MCASolver:
@@ -154,6 +154,8 @@ class MCASolver:
         self._kr_c = 0.0
         self._e_el = 0.0
         self._broken_log = []
+        #: pairs in ``_broken_log`` (this rank's share of the broken pairs, see broken_count)
+        self._n_broken = 0
         self._sample_cache = None
         #: matching-line coupling (``parmca.coupling``) or None; see :meth:`update_internal`
         self.interface = None
@@ -684,6 +686,7 @@ class MCASolver:
         mine = a < self.n_own
         if mine.any():
             self._broken_log.append(np.column_stack([self._pgid[p[mine]], np.full(mine.sum(), self.steps)]))
+            self._n_broken += int(mine.sum())
 
     def step(self, dt, t):
         """One full step from t_n = t to t_n + dt (the four phases in order).
@@ -747,10 +750,17 @@ class MCASolver:
         """Global numbers of (linked, unlinked-in-list, broken-ever) pairs."""
         mine = self._pa[:self._npairs] < self.n_own
         st = self._pstate[:self._npairs][mine]
-        nb = sum(len(b) for b in self._broken_log)
+        nb = self._n_broken
         v = np.array([(st == LINKED).sum(), (st != LINKED).sum(), nb], np.int64)
         v = self.comm.allreduce(v, op=MPI.SUM) if self.comm.Get_size() > 1 else v
         return {"linked": int(v[0]), "unlinked": int(v[1]), "broken": int(v[2])}
+
+    @property
+    def broken_count(self) -> int:
+        """This rank's share of the pairs broken so far (NOT collective): the pairs whose
+        first end it held when they broke (a pair that straddles two strips is held by
+        both, and counted by one), so the sum over the ranks is the region's count."""
+        return self._n_broken
 
     def broken_pairs(self):
         """All broken pairs so far, globally, sorted: (n, 3) int64 gid_a, gid_b, step (collective)."""
@@ -799,7 +809,14 @@ class MCASolver:
         return vals, owned
 
     def snapshot(self):
-        """Local arrays of the owned automata (dict of 1D arrays)."""
+        """Local arrays of the owned automata (dict of 1D arrays).
+
+        ``broken_pairs`` counts the automaton's broken pairs; ``damage`` is their share
+        of its lattice pairs (:func:`.surface.lattice_pairs`: the slots of the initial
+        lattice with a partner in the region; slots at a free surface, a side or across
+        a matching line, whose contacts never break, are not pairs), 0 intact, 1 when
+        every pair is broken.
+        """
         n = self.n_own
         s = self._st5[:n]
         m = s[:, ST_MEAN]
@@ -811,7 +828,9 @@ class MCASolver:
                 "theta": self._theta.copy(), "mean_stress": m.copy(), "sigma_int": sint,
                 "sxx": s[:, ST_XX].copy(), "szz": s[:, ST_ZZ].copy(), "sxz": s[:, ST_XZ].copy(),
                 "syy": s[:, ST_YY].copy(),
-                "broken_pairs": self._damage.copy()}
+                "broken_pairs": self._damage.copy(),
+                "damage": self._damage / np.maximum(lattice_pairs(self.spec.packing, self.ncols, self.nrows,
+                                                                  self.gid), 1)}
 
     # ------------------------------------------------------------------ restart
     def get_state(self):
@@ -854,6 +873,7 @@ class MCASolver:
         self._t = state["t"]
         log = np.asarray(state["broken_log"], dtype=np.int64).reshape(-1, 3)
         self._broken_log = [log.copy()] if log.shape[0] else []
+        self._n_broken = int(log.shape[0])
         self._ke_c, self._kr_c, self._e_el = (float(v) for v in state["ke"])
         self._setup(pairs, search=False)
         self._xref[:] = xref

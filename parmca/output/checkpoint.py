@@ -155,7 +155,7 @@ def write_checkpoint(path, model, stepper, case_toml: str) -> None:
     state = dict(model.get_state())
     if stepper.trace is not None:
         state["stepper"] = {"trace": stepper.trace, "trace_time": stepper.trace_time,
-                            "source_force": stepper.source_force}
+                            "source_force": stepper.source_force, "broken_pairs": stepper.broken_pairs}
     groups, arrays, attrs = _entries(state)
     # Creating groups, datasets and attributes is collective in parallel HDF5: every rank
     # makes every rank's, from one table.
@@ -291,8 +291,12 @@ def restore(path, model, stepper, case_toml: str) -> None:
             state = model.redistribute_state(parts)
         stepper.step = int(f.attrs["step"])
         stepper._flushed = int(f.attrs["flushed"])
+        # write_checkpoint flushed first: the broken-pair counts are summed up to there
+        stepper._reduced = stepper._flushed
     model.set_state(state)
     if stepper.trace is not None:
         stepper.trace[...] = traces["trace"]
         stepper.trace_time[...] = traces["trace_time"]
         stepper.source_force[...] = traces["source_force"]
+        if "broken_pairs" in traces:  # checkpoints before /diagnostics/broken_pairs lack it
+            stepper.broken_pairs[...] = traces["broken_pairs"]

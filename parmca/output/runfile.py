@@ -147,7 +147,10 @@ class RunFile:
                                       ("vx", "m/s", "automaton velocity x"), ("vz", "m/s", "automaton velocity z"),
                                       ("omega", "rad/s", "automaton angular velocity"),
                                       ("mean_stress", "Pa", "automaton mean stress (tension positive)"),
-                                      ("broken", "1", "number of unlinked (broken) pairs of the automaton")):
+                                      ("broken", "1", "number of unlinked (broken) pairs of the automaton"),
+                                      ("damage", "1", "damage of the automaton: its broken pairs over its lattice "
+                                                      "pairs (0 intact .. 1 every pair broken; slots at a free "
+                                                      "surface or a matching line are not pairs)")):
                 self.fields[f"mca/{name}"] = hdf5.create(m, name, (n_snapshots, mca_count), units=units,
                                                          description=desc, dims=("snapshot", "automaton"))
         diag = f.create_group("diagnostics/energy")
@@ -158,6 +161,10 @@ class RunFile:
         for name in energy_terms:
             self.energy[name] = hdf5.create(diag, name, (n_snapshots,), units="J/m",
                                             description=name.replace("_", " ") + " energy", dims=("snapshot",))
+        self.broken_pairs = hdf5.create(f["diagnostics"], "broken_pairs", (n_samples,), dtype="i8", units="1",
+                                        description="number of broken (unlinked by fracture) pairs of the whole "
+                                                    "medium at the receiver sample times (/receivers/time)",
+                                        dims=("time",))
         f.flush()
         root = comm.Get_rank() == 0
         hdf5.write_slab(self.rec_pos, (0, 0), np.asarray(receiver_positions).reshape(-1, 2) if root else None)
@@ -176,6 +183,8 @@ class RunFile:
         self.src_force = f["sources/force"]
         self.snap_time, self.snap_step = f["snapshots/time"], f["snapshots/step"]
         self.energy = dict(f["diagnostics/energy"].items())
+        # files of runs before /diagnostics/broken_pairs continue without it
+        self.broken_pairs = f["diagnostics/broken_pairs"] if "broken_pairs" in f["diagnostics"] else None
         self.fields = {}
         for region in ("grid", "mca"):
             if region in f["snapshots"]:
@@ -187,12 +196,15 @@ class RunFile:
         return self
 
     # -- time-dependent data ---------------------------------------------------------
-    def write_receivers(self, first: int, times, velocity, forces) -> None:
-        """Write samples ``first .. first+len(times)`` (arrays valid on rank 0 only)."""
+    def write_receivers(self, first: int, times, velocity, forces, broken_pairs=None) -> None:
+        """Write samples ``first .. first+len(times)`` (arrays valid on rank 0 only):
+        receiver velocities, source loads and the broken-pair count."""
         root = self.comm.Get_rank() == 0
         hdf5.write_slab(self.rec_time, (first,), times if root else None)
         hdf5.write_slab(self.rec_vel, (0, first, 0), velocity if root and velocity.size else None)
         hdf5.write_slab(self.src_force, (0, first, 0), forces if root and forces.size else None)
+        if self.broken_pairs is not None:
+            hdf5.write_slab(self.broken_pairs, (first,), broken_pairs if root else None)
 
     def write_grid_static(self, column_start: int, x, z, row_start: int = 0) -> None:
         """Every rank: the initial node positions of its owned block (``None``: none)."""

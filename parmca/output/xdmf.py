@@ -8,7 +8,7 @@ Two temporal collections, one grid per snapshot:
   ``pressure``, ``von_mises``, each a hyperslab (one snapshot) of its dataset;
 * ``mca``: the automata as a ``Polyvertex`` point set at their current centres
   (``/snapshots/mca/x``, ``z`` of that snapshot) with node attributes ``vx``, ``vz``,
-  ``omega``, ``mean_stress``, ``broken``.
+  ``omega``, ``mean_stress``, ``broken``, ``damage``.
 
 The heavy data stay in the HDF5 file, referenced by its file name relative to the
 XDMF file (keep the two side by side). Only snapshots up to ``last_valid_step`` are
@@ -26,7 +26,7 @@ import numpy as np
 
 GRID_NODE_FIELDS = ("vx", "vz")
 GRID_CELL_FIELDS = ("pressure", "von_mises")
-MCA_FIELDS = ("vx", "vz", "omega", "mean_stress", "broken")
+MCA_FIELDS = ("vx", "vz", "omega", "mean_stress", "broken", "damage")
 
 
 def _dims(shape) -> str:
