@@ -102,7 +102,7 @@ from .records import (AUT_FIELDS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X
                       ST_ZZ, SUM_COLS, unpack)
 from .sampling import stencil
 from .spec import MATERIAL_FIELDS, MCASpec, evaluate_material
-from .surface import lattice_pairs, membrane_factor, membrane_pairs, slot_index, surface_terms
+from .surface import lattice_pairs, membrane_factor, membrane_pairs, roller_constraints, slot_index, surface_terms
 
 
 class MCASolver:
@@ -317,7 +317,10 @@ class MCASolver:
         self._install_pairs(pairs, la, lb, key)
 
     def _surface_setup(self):
-        """Free-surface factors of the owned automata (from their gids; see :mod:`.surface`)."""
+        """Free-surface factors and roller constraints of the owned automata (from their
+        gids; see :mod:`.surface`)."""
+        self._roller_idx, self._roller_comp = roller_constraints(self.spec.boundaries, self.ncols, self.nrows,
+                                                                 self._gid[:self.n_own])
         if self.spec.surface_correction:
             self._alpha, self._sidx, self._cinv = surface_terms(
                 self.spec.packing, self.geo, self.ncols, self.nrows, self._gid[:self.n_own],
@@ -620,6 +623,10 @@ class MCASolver:
             force, extra = self._cmass.force(self, dt, gv)
         self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, force, self.torque, extra,
                                                     self._mass, self._inertia, self._eta, self._group, gv)
+        if self._roller_idx.size:
+            # roller sides: the normal velocity of their outer layer stays 0 (its v(n-1/2)
+            # was 0, so the time-centred kinetic energy above has no share of it)
+            self._kin[self._roller_idx, self._roller_comp] = 0.0
 
     def advance_position(self, dt):
         """x(n) -> x(n+1), theta(n) -> theta(n+1)."""
@@ -698,7 +705,8 @@ class MCASolver:
         the bit. ``force`` and ``torque`` are then not filled; the phase API
         (:meth:`compute_forces` ...) does fill them, for couplings that add to them.
         """
-        if not self._sums_valid:
+        if not self._sums_valid or self._roller_idx.size:
+            # (roller sides constrain velocities between the phases: no fused pass)
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)
@@ -761,6 +769,12 @@ class MCASolver:
         first end it held when they broke (a pair that straddles two strips is held by
         both, and counted by one), so the sum over the ranks is the region's count."""
         return self._n_broken
+
+    def local_broken_pairs(self, start: int = 0):
+        """This rank's share of the broken pairs (NOT collective), from entry ``start`` of
+        its record on: (n, 3) int64 gid_a, gid_b, step, in the order they broke."""
+        loc = np.concatenate(self._broken_log) if self._broken_log else np.zeros((0, 3), np.int64)
+        return loc[start:].astype(np.int64)
 
     def broken_pairs(self):
         """All broken pairs so far, globally, sorted: (n, 3) int64 gid_a, gid_b, step (collective)."""

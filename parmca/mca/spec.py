@@ -18,7 +18,7 @@ from .packing import PACKINGS, n_columns, n_rows
 Material = Union[float, Callable]
 from ..case.schema import MCASettings
 from ..loads import SIDES
-BOUNDARY_KINDS = ("free", "fixed", "absorbing")
+BOUNDARY_KINDS = ("free", "fixed", "roller", "absorbing")
 #: translational inertia treatments (see MCASpec.mass)
 MASS_KINDS = ("lumped", "corrected")
 MATERIAL_FIELDS = ("rho", "vp", "vs", "yield_stress", "sigma_c", "sigma_t", "friction")
@@ -76,7 +76,11 @@ class MCASpec:
     friction : float or callable
         Coulomb coefficient of unlinked pairs (>= 0).
     boundaries : dict side -> kind
-        side in left/right/top/bottom, kind in free/fixed/absorbing (default free).
+        side in left/right/top/bottom, kind in free/fixed/roller/absorbing (default
+        free). ``fixed`` holds the side's outer layer of automata; ``roller`` holds only
+        its velocity normal to the side (tangential motion and rotation free): a plane
+        of symmetry through the centres of that layer, like the grid's roller on its
+        boundary nodes (:meth:`MCASolver.advance_velocity`).
     absorbing_width : float
         Width (m) of the damping strip along absorbing sides (0: dashpots only).
     absorbing_reflection : float

@@ -92,7 +92,13 @@ only.
 Sides
 -----
 Only free and absorbing sides are corrected (both are traction-free in a uniform
-state); fixed sides and slots on a matching line (registered slots) are not.
+state); fixed sides and slots on a matching line (registered slots) are not. A roller
+side (:func:`roller_constraints`: the normal velocity of its outer layer held at 0, a
+plane of symmetry through the layer's centres) gets the averaged-stress correction
+``C = M^{-1}`` only: the pairs of its missing slots would be the mirror images, whose
+elongation is twice the held normal displacement, 0, so the volumetric sum is exact
+as it stands (``alpha = 1``), and the uniform states a roller allows (``eps = e t t``)
+are reproduced exactly.
 
 Corner automata (on a column side and a row side of the region) are left uncorrected:
 with two free faces there is no uniform traction-free state to calibrate on. Crack
@@ -105,7 +111,7 @@ import math
 
 import numpy as np
 
-from .records import MAT_G, MAT_K
+from .records import KIN_VX, KIN_VZ, MAT_G, MAT_K
 
 
 #: cap on alpha: a factor above 1 stiffens the automaton's volumetric term and would
@@ -160,6 +166,29 @@ def lattice_pairs(packing: str, ncols: int, nrows: int, gid) -> np.ndarray:
 
 #: boundary kinds whose uniform states are traction-free (see "Sides" above)
 CORRECTED_KINDS = ("free", "absorbing")
+
+
+def roller_sides(sides=None, coupled=()) -> set:
+    """The roller sides (left/right/top/bottom) that are not on a matching line."""
+    sides = sides or {}
+    return {s for s in ("left", "right", "top", "bottom") if sides.get(s) == "roller" and s not in coupled}
+
+
+def roller_constraints(sides, ncols, nrows, gid):
+    """Local indices (into ``gid``) and velocity columns (``KIN_VX`` or ``KIN_VZ``) held
+    at 0 by roller sides: the normal component of the side's outer layer (an automaton
+    in a corner of two roller sides appears twice, once per component)."""
+    gid = np.asarray(gid, np.int64)
+    col, row = gid // nrows, gid % nrows
+    idx, comp = [], []
+    for side in sorted(roller_sides(sides)):
+        on = {"left": col == 0, "right": col == ncols - 1, "top": row == 0, "bottom": row == nrows - 1}[side]
+        k = np.nonzero(on)[0]
+        idx.append(k)
+        comp.append(np.full(k.size, KIN_VX if side in ("left", "right") else KIN_VZ, np.int64))
+    if not idx:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(idx).astype(np.int64), np.concatenate(comp)
 
 
 def correctable_sides(sides=None, coupled=()) -> set:
@@ -237,9 +266,16 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     ok = correctable_sides(sides, coupled)
     on_ok = (((col == 0) & ("left" in ok)) | ((col == ncols - 1) & ("right" in ok))
              | ((row == 0) & ("top" in ok)) | ((row == nrows - 1) & ("bottom" in ok)))
+    rol = roller_sides(sides, coupled)
+    on_roller = (((col == 0) & ("left" in rol)) | ((col == ncols - 1) & ("right" in rol))
+                 | ((row == 0) & ("top" in rol)) | ((row == nrows - 1) & ("bottom" in rol)))
+    coupled = set(coupled)
+    on_coupled = (((col == 0) & ("left" in coupled)) | ((col == ncols - 1) & ("right" in coupled))
+                  | ((row == 0) & ("top" in coupled)) | ((row == nrows - 1) & ("bottom" in coupled)))
     # corners (on a column side and a row side) have two free faces: no uniform
-    # traction-free state to calibrate on, left uncorrected
-    cand = np.nonzero((side_c ^ side_r) & on_ok)[0]
+    # traction-free state to calibrate on, left uncorrected; a roller side's automaton
+    # next to a matching line (whose slots across it the coupling fills) is corrected
+    cand = np.nonzero(((side_c ^ side_r) & (on_ok | on_roller)) | (on_roller & on_coupled & ~on_ok))[0]
     if cand.size == 0:
         return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     ang = lattice_angles(packing)
@@ -261,7 +297,10 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
                 for s in ss:
                     missing[k, s] = False
     w = geo.q * geo.contact / geo.area
-    sel = missing.any(axis=1) & ~reg
+    # an automaton with a registered slot is left uncorrected (module docstring), but on
+    # a roller side its averaged stress takes C (alpha stays 1): the coupling adds its
+    # contacts' share after C, which is exact for the uniform states a roller allows
+    sel = missing.any(axis=1) & (~reg | on_roller[cand])
     code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1)
     idx = cand[sel]
     for c in np.unique(code):
@@ -272,7 +311,7 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
             continue  # a one-automaton-wide region: left uncorrected
         ii = idx[code == c]
         Mc = M.copy()
-        if side_r[ii[0]] and pres[0] and pres[ns // 2]:
+        if side_r[ii[0]] and pres[0] and pres[ns // 2] and not on_roller[ii[0]]:
             # a surface row with both in-row pairs, which carry the missing slots'
             # in-plane force (membrane_pairs): T gains (q S/A) s2 sigma_tt t t
             s2 = float((nvec[~pres, 0] ** 2).sum())
@@ -287,7 +326,9 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
             nu = nu / np.hypot(*nu)
             t = np.array([-nu[1], nu[0]])
             a = (1.0 - kap) / (t @ M @ t - kap * (nu @ M @ nu))
-        alpha[ii] = np.minimum(a, ALPHA_MAX)
+        # a roller side holds its layer's normal velocity: the missing slots' pairs (the
+        # mirror images) would not stretch, so the volumetric sum is exact (alpha = 1)
+        alpha[ii] = np.where(on_roller[ii], 1.0, np.minimum(a, ALPHA_MAX))
         cinv[ii] = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
         flag[ii] = 1
     return alpha, np.nonzero(flag)[0], np.ascontiguousarray(cinv[flag == 1])
