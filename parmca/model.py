@@ -112,11 +112,33 @@ class Model:
             self.solvers["mca"] = self._build_mca()
         self.regions = [RegionStep(name, s, self._claims(name)) for name, s in self.solvers.items()]
         self.couplings = build_couplings(self)
+        self.edge_watch = self._edge_watch()
         if self.substeps > 1 and "grid" in self.solvers:
             edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
             for line in self.layout.matching_lines:
                 self.solvers["grid"].subcycle_edge(edge[line.grid_side], self.substeps)
         self._check_solver_dt()
+
+    def _edge_watch(self):
+        """The watch on damage next to the matching lines (:mod:`parmca.mca.damage`): the
+        automata layer on each coupled side of the automata region."""
+        from .mca.damage import EdgeDamageWatch, outer_layer
+
+        watch = EdgeDamageWatch(self.comm, self.dt / self.substeps)
+        if "mca" not in self.case.medium.regions:
+            return watch
+        ext = next(r for r in self.layout.regions if r.name == "mca")
+        ncols, nrows = ext.columns, int(ext.items_per_column)
+        m = self.case.medium
+        for side in coupled_sides(self.case, "mca"):
+            # matching_lines[k] lies between regions k and k + 1
+            k = m.regions.index("mca")
+            line = m.matching_lines[k if side in ("right", "bottom") else k - 1]
+            where = {"left": "x", "right": "x", "top": "z", "bottom": "z"}[side]
+            grid = {"left": "left of it", "right": "right of it", "top": "above", "bottom": "below"}[side]
+            watch.add_edge(f"matching line {where} = {line:g} m (grid {grid}, the automata's {side} side)",
+                           outer_layer(ncols, nrows, side))
+        return watch
 
     def _claims(self, name: str):
         """Which points ``(n, 2)`` a region answers for: its extent, the matching lines

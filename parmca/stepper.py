@@ -223,8 +223,12 @@ class Stepper:
         self._reduced = stop
 
     def flush(self) -> None:
-        """Write receiver samples taken since the last flush and mark the file valid."""
+        """Write receiver samples taken since the last flush and mark the file valid;
+        warn when damage has reached the automata next to a matching line."""
         self._reduce_broken()
+        watch = getattr(self.model, "edge_watch", None)
+        if watch is not None:
+            watch.check(self.model.solvers.get("mca"))
         if self.runfile is None:
             return
         first, stop = self._flushed, self._samples_done()
