@@ -155,7 +155,9 @@ def write_checkpoint(path, model, stepper, case_toml: str) -> None:
     state = dict(model.get_state())
     if stepper.trace is not None:
         state["stepper"] = {"trace": stepper.trace, "trace_time": stepper.trace_time,
-                            "source_force": stepper.source_force, "broken_pairs": stepper.broken_pairs}
+                            "source_force": stepper.source_force}
+        if getattr(stepper, "broken_pairs", None) is not None:
+            state["stepper"]["broken_pairs"] = stepper.broken_pairs
     groups, arrays, attrs = _entries(state)
     # Creating groups, datasets and attributes is collective in parallel HDF5: every rank
     # makes every rank's, from one table.
@@ -298,5 +300,6 @@ def restore(path, model, stepper, case_toml: str) -> None:
         stepper.trace[...] = traces["trace"]
         stepper.trace_time[...] = traces["trace_time"]
         stepper.source_force[...] = traces["source_force"]
-        if "broken_pairs" in traces:  # checkpoints before /diagnostics/broken_pairs lack it
+        if "broken_pairs" in traces and getattr(stepper, "broken_pairs", None) is not None:
+            # (checkpoints written before /diagnostics/broken_pairs lack it)
             stepper.broken_pairs[...] = traces["broken_pairs"]

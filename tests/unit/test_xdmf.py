@@ -93,7 +93,7 @@ def test_xdmf_references_existing_datasets_with_their_dimensions(runs):
     geo_items = m0.find("Geometry").findall("DataItem")
     assert [d.find("DataItem[@Format='HDF']").text.split(":")[1] for d in geo_items] == \
         ["/snapshots/mca/x", "/snapshots/mca/z"]
-    assert {a.get("Name") for a in m0.findall("Attribute")} == {"vx", "vz", "omega", "mean_stress", "broken"}
+    assert {a.get("Name") for a in m0.findall("Attribute")} == {"vx", "vz", "omega", "mean_stress", "broken", "damage"}
 
 
 def test_incomplete_run_lists_only_valid_snapshots(runs):
