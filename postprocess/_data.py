@@ -91,6 +91,8 @@ class RunData:
     grid: dict | None = None
     mca: dict | None = None
     energy: dict | None = None
+    #: ``/diagnostics/broken_pairs`` on the receiver time axis (None: not in the file)
+    broken_pairs: np.ndarray | None = None
     notes: list = field(default_factory=list)
 
     # -- case-derived quantities --------------------------------------------------
@@ -119,6 +121,24 @@ class RunData:
     @property
     def matching_lines(self) -> list:
         return [float(v) for v in self.medium.get("matching_lines", [])]
+
+    def region_rectangles(self) -> list:
+        """``(name, x_min, x_max, z_min, z_max)`` of every region of the medium: the
+        regions side by side (``stacking = "x"``) or from the top down (``"z"``), split at
+        the matching lines."""
+        x0, x1 = self.x_range
+        edges = self.matching_lines
+        out = []
+        for k, name in enumerate(self.regions):
+            if self.stacking == "z":
+                top = 0.0 if k == 0 else edges[k - 1]
+                bottom = -self.depth if k == len(self.regions) - 1 else edges[k]
+                out.append((name, x0, x1, bottom, top))
+            else:
+                left = x0 if k == 0 else edges[k - 1]
+                right = x1 if k == len(self.regions) - 1 else edges[k]
+                out.append((name, left, right, -self.depth, 0.0))
+        return out
 
     @property
     def material(self) -> Material:
@@ -244,9 +264,12 @@ def read_run(path, *, snapshots: bool = True) -> RunData:
         if "snapshots/mca" in f:
             m = f["/snapshots/mca"]
             mca = {}
-            for name in ("x", "z", "vx", "vz", "omega", "mean_stress", "broken"):
+            for name in ("x", "z", "vx", "vz", "omega", "mean_stress", "broken", "damage"):
                 if name in m:
                     mca[name] = m[name][:ns] if snapshots or name in ("x", "z") else None
+        broken_pairs = None
+        if "diagnostics/broken_pairs" in f:
+            broken_pairs = f["/diagnostics/broken_pairs"][:n_valid]
         energy = None
         if "diagnostics/energy" in f and isinstance(f["/diagnostics/energy"], h5py.Group):
             e = f["/diagnostics/energy"]
@@ -258,7 +281,8 @@ def read_run(path, *, snapshots: bool = True) -> RunData:
         warnings.warn(n, stacklevel=2)
     return RunData(path=path, attrs=attrs, case=case, finished=finished, rec_time=rec_time, rec_position=rec_pos,
                    rec_velocity=rec_vel, rec_names=names, src_position=src_pos, src_force=src_force,
-                   snap_time=snap_time, snap_step=snap_step, grid=grid, mca=mca, energy=energy, notes=notes)
+                   snap_time=snap_time, snap_step=snap_step, grid=grid, mca=mca, energy=energy,
+                   broken_pairs=broken_pairs, notes=notes)
 
 
 def _leading_valid(values, last) -> int:

@@ -8,6 +8,8 @@ Draws, next to the run file (or in ``--out-dir``):
   overlay and misfits when the case is Lamb's problem);
 * ``STEM_interface_*.png``, ``STEM_energy.png`` when they apply (plane wave through a
   matching line, source on a matching line, energy diagnostics in the file);
+* ``STEM_damage.png`` when pairs broke: damage over the wave field and the broken-pair
+  count against time;
 
 and prints the paths written. ``./dev.sh run`` calls it on the default run.
 
@@ -24,7 +26,7 @@ _ROOT = Path(__file__).resolve().parent.parent
 if str(_ROOT) not in sys.path:
     sys.path.insert(0, str(_ROOT))
 
-from postprocess import _cli, _data, interface, seismograms, snapshots  # noqa: E402
+from postprocess import _cli, _data, damage, interface, seismograms, snapshots  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -61,6 +63,10 @@ def main(argv=None):
         extra = ["--out-dir", args.out_dir] if args.out_dir else []
         res = interface.main([args.file, *common, *extra])
         paths += res["paths"]
+        if damage.has_damage(run):
+            res = damage.main([args.file, "--field", args.field, "--count", str(args.count), *common,
+                               *out("damage")])
+            paths += res["paths"]
     plt.close("all")
     print("figures written:")
     for p in paths:

@@ -4,8 +4,9 @@
 The continuum grid is drawn as a pcolormesh of the node field (velocity magnitude
 by default, or ``--field vx|vz``; ``pressure`` is a zone field), the automata as
 discs at their current positions with the same colour scale. Matching lines are
-dashed, sources are stars. ``--fronts`` draws and labels the theoretical P, S,
-head (H, conical) and Rayleigh (R) fronts from the material speeds of the case.
+dashed and the automata regions outlined, sources are stars. ``--fronts`` draws and
+labels the theoretical P, S, head (H, conical) and Rayleigh (R) fronts from the
+material speeds of the case.
 
     python postprocess/snapshots.py RUN/parmca.h5                      # 4 times
     python postprocess/snapshots.py RUN/parmca.h5 --times 0.2,0.4 --field vz --fronts
@@ -88,8 +89,7 @@ def draw_snapshot(ax, run, index: int, field: str, norm, cmap, *, fronts: bool =
             marker_size = _marker_size(ax, _data.automaton_size(run))
         out["scatter"] = ax.scatter(run.mca["x"][index], run.mca["z"][index], c=mvals, s=marker_size, norm=norm,
                                     cmap=cmap, linewidths=0, marker="o", rasterized=True)
-    for line in run.matching_lines:
-        (ax.axhline if run.stacking == "z" else ax.axvline)(line, color="0.3", ls="--", lw=0.8)
+    out["outlines"] = draw_outlines(ax, run)
     if run.src_position.size:
         ax.plot(run.src_position[:, 0], run.src_position[:, 1], ls="none", marker="*", ms=10, mfc="gold",
                 mec="k", mew=0.6, clip_on=False, label="source")
@@ -100,6 +100,25 @@ def draw_snapshot(ax, run, index: int, field: str, norm, cmap, *, fronts: bool =
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
     return out
+
+
+def draw_outlines(ax, run):
+    """The matching lines (dashed) and the outline of every automata region (solid);
+    returns the outline patches. Drawn in every snapshot figure, so that a damage zone
+    or a wave can be seen against the edge of the automata."""
+    from matplotlib.patches import Rectangle
+
+    for line in run.matching_lines:
+        (ax.axhline if run.stacking == "z" else ax.axvline)(line, color="0.3", ls="--", lw=0.8)
+    patches = []
+    for name, x0, x1, z0, z1 in run.region_rectangles():
+        if name != "mca":
+            continue
+        r = Rectangle((x0, z0), x1 - x0, z1 - z0, fill=False, ec="0.15", lw=1.0, zorder=5, clip_on=False)
+        r.set_gid("outline:mca")
+        ax.add_patch(r)
+        patches.append(r)
+    return patches
 
 
 def draw_fronts(ax, run, t: float):
