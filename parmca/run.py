@@ -151,7 +151,8 @@ def simulate(case, comm, progress_interval: float = 1e9):
     -------
     stepper : parmca.stepper.Stepper
         ``stepper.trace`` (nrec, nt, 2), ``stepper.trace_time`` (nt,) and
-        ``stepper.source_force`` (nsrc, nt, 2) are filled on rank 0;
+        ``stepper.source_force`` (nsrc, nt, 2) and ``stepper.broken_pairs`` (nt,), the
+        medium's broken pairs at the sample times, are filled on rank 0;
         ``stepper.model`` holds the solvers.
     """
     from .model import Model
