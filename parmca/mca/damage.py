@@ -15,7 +15,9 @@ the pairs broken since the last check, the first that touches an edge's automata
 logs from rank 0, once per edge, the time of that break and the label. The broken
 pairs come from the solver's own record (:meth:`parmca.mca.MCASolver.local_broken_pairs`:
 each broken pair once, on the rank that held its first end), so the time and the edge
-do not depend on the number of ranks.
+do not depend on the number of ranks. A restarted run starts a new watch over the
+restored record: an edge reached before the checkpoint is reported once more, with
+the time of its first break.
 """
 from __future__ import annotations
 
