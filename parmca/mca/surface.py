@@ -273,18 +273,31 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     on_coupled = (((col == 0) & ("left" in coupled)) | ((col == ncols - 1) & ("right" in coupled))
                   | ((row == 0) & ("top" in coupled)) | ((row == nrows - 1) & ("bottom" in coupled)))
     # corners (on a column side and a row side) have two free faces: no uniform
-    # traction-free state to calibrate on, left uncorrected; a roller side's automaton
-    # next to a matching line (whose slots across it the coupling fills) is corrected
-    cand = np.nonzero(((side_c ^ side_r) & (on_ok | on_roller)) | (on_roller & on_coupled & ~on_ok))[0]
+    # traction-free state to calibrate on, left uncorrected; but a corner with a roller
+    # side is its other side's automaton mirrored (see below), and is corrected like it
+    col_roller = ((col == 0) & ("left" in rol)) | ((col == ncols - 1) & ("right" in rol))
+    row_roller = ((row == 0) & ("top" in rol)) | ((row == nrows - 1) & ("bottom" in rol))
+    corner = side_c & side_r
+    cand = np.nonzero((~corner & (on_ok | on_roller))
+                      | (corner & (col_roller | row_roller) & (on_ok | on_roller | on_coupled)))[0]
     if cand.size == 0:
         return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     ang = lattice_angles(packing)
     nvec = np.column_stack([np.cos(ang), np.sin(ang)])
     ns = ang.size
     missing = np.zeros((cand.size, ns), bool)
+    # slots outside through roller sides only: their pairs would be the mirror images,
+    # which a held normal velocity leaves unstretched
+    mirror = np.zeros((cand.size, ns), bool)
     for s in range(ns):
         c2, r2 = neighbour_site(packing, col[cand], row[cand], np.full(cand.size, s))
-        missing[:, s] = (c2 < 0) | (c2 >= ncols) | (r2 < 0) | (r2 >= nrows)
+        out = {"left": c2 < 0, "right": c2 >= ncols, "top": r2 < 0, "bottom": r2 >= nrows}
+        missing[:, s] = out["left"] | out["right"] | out["top"] | out["bottom"]
+        through_other = np.zeros(cand.size, bool)
+        for side, o in out.items():
+            if side not in rol:
+                through_other |= o
+        mirror[:, s] = missing[:, s] & ~through_other
     reg = np.zeros(cand.size, bool)
     if registered:
         gset = {}
@@ -301,10 +314,13 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     # a roller side its averaged stress takes C (alpha stays 1): the coupling adds its
     # contacts' share after C, which is exact for the uniform states a roller allows
     sel = missing.any(axis=1) & (~reg | on_roller[cand])
-    code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1)
+    code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1) + (mirror[sel] * (1 << np.arange(ns, 2 * ns))).sum(
+        axis=1)
     idx = cand[sel]
     for c in np.unique(code):
         pres = ((c >> np.arange(ns)) & 1) == 0
+        # the slots the volumetric sum lacks: missing, not mirrored through a roller side
+        lacks = ~pres & (((c >> np.arange(ns, 2 * ns)) & 1) == 0)
         nn = nvec[pres]
         M = w * (nn[:, :, None] * nn[:, None, :]).sum(axis=0)
         if abs(np.linalg.det(M)) < 1e-12:
@@ -319,16 +335,20 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
                 Mc[0, 0] += w * s2
         Minv = np.linalg.inv(Mc)
         kap = kappa(mat[ii])
-        nu = nvec[~pres].sum(axis=0)
-        if np.hypot(*nu) < 1e-9:
-            a = np.full(ii.size, 2.0 / np.trace(M))  # no outward direction: isotropic estimate
+        nu = nvec[lacks].sum(axis=0)
+        # a roller side holds its layer's normal velocity: the mirrored slots' pairs would
+        # not stretch, so the volumetric sum lacks only the others (none: alpha = 1)
+        na = nvec[~lacks]
+        Ma = w * (na[:, :, None] * na[:, None, :]).sum(axis=0)
+        if not lacks.any():
+            a = np.ones(ii.size)
+        elif np.hypot(*nu) < 1e-9:
+            a = np.full(ii.size, 2.0 / np.trace(Ma))  # no outward direction: isotropic estimate
         else:
             nu = nu / np.hypot(*nu)
             t = np.array([-nu[1], nu[0]])
-            a = (1.0 - kap) / (t @ M @ t - kap * (nu @ M @ nu))
-        # a roller side holds its layer's normal velocity: the missing slots' pairs (the
-        # mirror images) would not stretch, so the volumetric sum is exact (alpha = 1)
-        alpha[ii] = np.where(on_roller[ii], 1.0, np.minimum(a, ALPHA_MAX))
+            a = (1.0 - kap) / (t @ Ma @ t - kap * (nu @ Ma @ nu))
+        alpha[ii] = np.minimum(a, ALPHA_MAX)
         cinv[ii] = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
         flag[ii] = 1
     return alpha, np.nonzero(flag)[0], np.ascontiguousarray(cinv[flag == 1])

@@ -214,3 +214,25 @@ def test_fracture_up_to_the_matching_line_warns_once_and_the_contacts_hold():
     assert np.abs(gap).max() < 5 * strain * D, (gap, strain * D)
     # the contacts are not lattice pairs: the row's damage counts its lattice pairs only
     assert s.snapshot()["damage"].max() <= 1.0
+
+
+@pytest.mark.parametrize("name", ["spall-hybrid", "spall-mca"])
+def test_roller_sides_keep_the_column_one_dimensional(name):
+    """Without strength, up to the theoretical spall time: vx = 0 everywhere and every
+    row of automata moves as one (the roller sides' constraint, and their averaged
+    stress, make the side columns behave as the interior ones), to round-off."""
+    breakable = load_case(name, _overrides(name))
+    _, t_th = theory(breakable, strength(breakable))
+    case = load_case(name, _overrides(name, ["materials.rock.sigma_t=inf", "materials.rock.sigma_c=inf"]))
+    model = Model(case, MPI.COMM_WORLD)
+    st = Stepper(model, None, progress_interval=1e9)
+    while st.step * model.dt < t_th:
+        st.advance()
+    s = model.solvers["mca"]
+    v = s.velocity.reshape(s.ncols, s.nrows, 2)  # gid = col * nrows + row, owned in gid order
+    st5 = s.stress_state[:s.n_own].reshape(s.ncols, s.nrows, -1)
+    peak = np.abs(v[..., 1]).max()
+    assert peak > 0
+    assert np.abs(v[..., 0]).max() <= 1e-9 * peak
+    assert np.abs(v[..., 1] - v[:1, :, 1]).max() <= 1e-9 * peak
+    assert np.abs(st5 - st5[:1]).max() <= 1e-9 * np.abs(st5).max()
