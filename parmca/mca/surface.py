@@ -98,7 +98,9 @@ plane of symmetry through the layer's centres) gets the averaged-stress correcti
 ``C = M^{-1}`` only: the pairs of its missing slots would be the mirror images, whose
 elongation is twice the held normal displacement, 0, so the volumetric sum is exact
 as it stands (``alpha = 1``), and the uniform states a roller allows (``eps = e t t``)
-are reproduced exactly.
+are reproduced exactly. A corner with a roller side is its other side's automaton
+with the roller's slots mirrored: those count as present for ``alpha`` (which is then
+that side's factor, 1 at a matching line or a second roller) and as missing for ``C``.
 
 Corner automata (on a column side and a row side of the region) are left uncorrected:
 with two free faces there is no uniform traction-free state to calibrate on. Crack
