@@ -53,9 +53,11 @@ travel time (the same automata layer, only the half-space below differs); the hy
 does not break at all under ``P = 0.9 sigma_s`` and breaks at ``h*`` under
 ``P = 1.1 sigma_s`` (the strength mapping above to 10%).
 
-Measured (d = 1 m, this version): theory h* = 5.0 m, t* = 17.16 ms; hybrid 4.71 m,
-17.33 ms; pure automata 5.00 m, 17.43 ms (the break is seen at the end of the step whose
-state reaches the strength, 0.17 / 0.18 ms steps). The plane is broad: the maximum of
+Measured (this version): theory h* = 5.0 m, t* = 17.16 ms; d = 1 m: hybrid 4.71 m,
+17.33 ms, pure automata 5.00 m, 17.43 ms; d = 0.5 m: hybrid 5.00 m, 17.25 ms, pure
+automata 5.13 m, 17.25 ms (the break is seen at the end of the step whose state
+reaches the strength: steps of 0.17 / 0.18 ms at d = 1 m, half that at 0.5 m; the time
+lag halves with d). The plane is broad: the maximum of
 ``sin(2 pi h / (c T))`` is flat, and rows from 3 to 7 m break in the same step.
 
 The automata next to the matching line: with the line at 5 m the spall plane reaches
