@@ -55,7 +55,7 @@ def _close_figures():
 
 def test_damaged_automata_are_marked_with_their_damage(damaged, tmp_path):
     out = tmp_path / "damage.png"
-    res = damage.main([str(damaged), "-o", str(out)])
+    res = damage.main([str(damaged), "--dpi", "40", "-o", str(out)])
     assert res["paths"] == [out] and out.stat().st_size > 1000
     with h5py.File(damaged, "r") as f:
         dmg, mx, mz = (f[f"/snapshots/mca/{n}"][:] for n in ("damage", "x", "z"))
@@ -75,7 +75,7 @@ def test_damaged_automata_are_marked_with_their_damage(damaged, tmp_path):
 
 
 def test_no_marks_before_the_damage(damaged, tmp_path):
-    res = damage.main([str(damaged), "--times", "0.0,0.08", "-o", str(tmp_path / "d.png")])
+    res = damage.main([str(damaged), "--times", "0.0,0.08", "--dpi", "40", "-o", str(tmp_path / "d.png")])
     assert [p["damage"] for p in res["panels"]] == [None, None]
 
 
@@ -89,10 +89,10 @@ def _outline(ax):
 def test_every_snapshot_figure_outlines_the_automata_region(damaged, tmp_path):
     # the fixture's medium: grid for x < 0, automata for 0 < x < X_MAX, -DEPTH < z < 0
     expected = (0.0, pf.X_MAX, -pf.DEPTH, 0.0)
-    res = snapshots.main([str(damaged), "--count", "2", "-o", str(tmp_path / "s.png")])
+    res = snapshots.main([str(damaged), "--count", "2", "--dpi", "40", "-o", str(tmp_path / "s.png")])
     for panel in res["panels"]:
         assert _outline(panel["outlines"][0].axes) == expected
-    res = damage.main([str(damaged), "--count", "2", "-o", str(tmp_path / "d.png")])
+    res = damage.main([str(damaged), "--count", "2", "--dpi", "40", "-o", str(tmp_path / "d.png")])
     for panel in res["panels"]:
         assert _outline(panel["ax"]) == expected
     fig, _, _ = animate.make_animation(_data.read_run(damaged))
@@ -106,5 +106,5 @@ def test_figures_adds_the_damage_figure_only_when_pairs_broke(damaged, tmp_path,
     assert damage.has_damage(_data.read_run(damaged)) and not damage.has_damage(_data.read_run(plain))
     for module in (figures.seismograms, figures.interface):
         monkeypatch.setattr(module, "main", lambda argv: {"paths": []})
-    paths = figures.main([str(damaged), "--out-dir", str(tmp_path), "--count", "2"])
+    paths = figures.main([str(damaged), "--out-dir", str(tmp_path), "--count", "2", "--dpi", "40"])
     assert "parmca_damage.png" in {p.name for p in paths}
