@@ -113,11 +113,42 @@ class Model:
             self.solvers["mca"] = self._build_mca()
         self.regions = [RegionStep(name, s, self._claims(name)) for name, s in self.solvers.items()]
         self.couplings = build_couplings(self)
+        self.edge_watch = self._edge_watch()
         if self.substeps > 1 and "grid" in self.solvers:
             edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
             for line in self.layout.matching_lines:
                 self.solvers["grid"].subcycle_edge(edge[line.grid_side], self.substeps)
         self._check_solver_dt()
+
+    def _edge_watch(self):
+        """The watch on damage next to the matching lines (:mod:`parmca.mca.damage`): the
+        automata layer on each coupled side of the automata region."""
+        from .mca.damage import EdgeDamageWatch, outer_layer
+
+        watch = EdgeDamageWatch(self.comm, self.dt / self.substeps)
+        if "mca" not in self.case.medium.regions:
+            return watch
+        ext = next(r for r in self.layout.regions if r.name == "mca")
+        ncols, nrows = ext.columns, int(ext.items_per_column)
+        m = self.case.medium
+        if m.stacking == "zones":
+            zn = m.zones[0]
+            at = {"left": ("x", zn.x_min), "right": ("x", zn.x_max), "top": ("z", zn.z_max),
+                  "bottom": ("z", zn.z_min)}
+            for side in coupled_sides(self.case, "mca"):
+                where, value = at[side]
+                watch.add_edge(f"{side} edge of automata zone 0 ({where} = {value:g} m, grid beyond it)",
+                               outer_layer(ncols, nrows, side))
+            return watch
+        for side in coupled_sides(self.case, "mca"):
+            # matching_lines[k] lies between regions k and k + 1
+            k = m.regions.index("mca")
+            line = m.matching_lines[k if side in ("right", "bottom") else k - 1]
+            where = {"left": "x", "right": "x", "top": "z", "bottom": "z"}[side]
+            grid = {"left": "left of it", "right": "right of it", "top": "above", "bottom": "below"}[side]
+            watch.add_edge(f"matching line {where} = {line:g} m (grid {grid}, the automata's {side} side)",
+                           outer_layer(ncols, nrows, side))
+        return watch
 
     def _claims(self, name: str):
         """Which points ``(n, 2)`` a region answers for: its extent, the matching lines
@@ -290,7 +321,7 @@ class Model:
             snap = m.snapshot() if m is not None else None
             gid = snap["gid"] if snap else np.zeros(0, np.int64)
             for name, key in (("x", "x"), ("z", "z"), ("vx", "vx"), ("vz", "vz"), ("omega", "omega"),
-                              ("mean_stress", "mean_stress"), ("broken", "broken_pairs")):
+                              ("mean_stress", "mean_stress"), ("broken", "broken_pairs"), ("damage", "damage")):
                 runfile.write_mca_field(name, index, gid, snap[key] if snap else np.zeros(0))
 
     def get_state(self) -> dict:
@@ -349,6 +380,16 @@ class Model:
             s.set_state(state[name])
         for k, line in enumerate(self.couplings):
             line.set_state(state.get(f"coupling_{k}", {}))
+
+    def broken_pair_count(self) -> int:
+        """This rank's share of the pairs broken so far (NOT collective).
+
+        Every broken pair is counted once, by the rank that holds its first end
+        (:meth:`parmca.mca.MCASolver.broken_count`), so the sum over the ranks is the
+        medium's count on any number of ranks.
+        """
+        m = self.solvers.get("mca")
+        return m.broken_count if m is not None else 0
 
     #: names of the energy terms written to /diagnostics/energy (J/m)
     ENERGY_TERMS = ("grid_kinetic", "grid_strain", "mca_kinetic", "mca_rotational", "mca_elastic", "contacts")

@@ -58,7 +58,7 @@ keeps the conservative form (``theta = alpha sum_j (S/A) dr_j`` over all its pre
 slots, pairs and contacts alike); their averaged stress is added with coefficient 1,
 which on the square packing is what ``C`` gives a contact normal to the line. Left
 uncorrected, that automaton's mean stress came out 20% high under a Rayleigh wave
-(tests/physics/test_coupling_zone.py), enough to break its pairs before the continuum's
+(tests/physics/test_zone_impact.py), enough to break its pairs before the continuum's
 strength is reached. Hexagonal corners stay uncorrected.
 
 Membrane force of the hexagonal rows (pairs along the surface)
@@ -99,7 +99,15 @@ only.
 Sides
 -----
 Only free and absorbing sides are corrected (both are traction-free in a uniform
-state); fixed sides and slots on a matching line (registered slots) are not.
+state); fixed sides and slots on a matching line (registered slots) are not. A roller
+side (:func:`roller_constraints`: the normal velocity of its outer layer held at 0, a
+plane of symmetry through the layer's centres) gets the averaged-stress correction
+``C = M^{-1}`` only: the pairs of its missing slots would be the mirror images, whose
+elongation is twice the held normal displacement, 0, so the volumetric sum is exact
+as it stands (``alpha = 1``), and the uniform states a roller allows (``eps = e t t``)
+are reproduced exactly. A corner with a roller side is its other side's automaton
+with the roller's slots mirrored: those count as present for ``alpha`` (which is then
+that side's factor, 1 at a matching line or a second roller) and as missing for ``C``.
 
 Corner automata (on a column side and a row side of the region) are left uncorrected:
 with two free faces there is no uniform traction-free state to calibrate on. Crack
@@ -112,7 +120,7 @@ import math
 
 import numpy as np
 
-from .records import MAT_G, MAT_K
+from .records import KIN_VX, KIN_VZ, MAT_G, MAT_K
 
 
 #: cap on alpha: a factor above 1 stiffens the automaton's volumetric term and would
@@ -150,8 +158,46 @@ def neighbour_site(packing: str, col, row, slot):
     return col + dc, row + dr
 
 
+def lattice_pairs(packing: str, ncols: int, nrows: int, gid) -> np.ndarray:
+    """Number of lattice pairs of each automaton ``gid``: the slots of the initial lattice
+    whose partner site lies in the region (4 square, 6 hexagonal in the bulk; fewer at a
+    free surface, a side or a matching line, where the slot is missing or filled by a
+    contact). These are the pairs the initial search links (:func:`.neighbours.new_pairs`,
+    within ``d (1 + skin)``, skin < sqrt(2) - 1), the ones fracture can break."""
+    gid = np.asarray(gid, np.int64)
+    col, row = gid // nrows, gid % nrows
+    count = np.zeros(gid.shape, np.int64)
+    for s in range(lattice_angles(packing).size):
+        c2, r2 = neighbour_site(packing, col, row, np.full(gid.shape, s))
+        count += (c2 >= 0) & (c2 < ncols) & (r2 >= 0) & (r2 < nrows)
+    return count
+
+
 #: boundary kinds whose uniform states are traction-free (see "Sides" above)
 CORRECTED_KINDS = ("free", "absorbing")
+
+
+def roller_sides(sides=None, coupled=()) -> set:
+    """The roller sides (left/right/top/bottom) that are not on a matching line."""
+    sides = sides or {}
+    return {s for s in ("left", "right", "top", "bottom") if sides.get(s) == "roller" and s not in coupled}
+
+
+def roller_constraints(sides, ncols, nrows, gid):
+    """Local indices (into ``gid``) and velocity columns (``KIN_VX`` or ``KIN_VZ``) held
+    at 0 by roller sides: the normal component of the side's outer layer (an automaton
+    in a corner of two roller sides appears twice, once per component)."""
+    gid = np.asarray(gid, np.int64)
+    col, row = gid // nrows, gid % nrows
+    idx, comp = [], []
+    for side in sorted(roller_sides(sides)):
+        on = {"left": col == 0, "right": col == ncols - 1, "top": row == 0, "bottom": row == nrows - 1}[side]
+        k = np.nonzero(on)[0]
+        idx.append(k)
+        comp.append(np.full(k.size, KIN_VX if side in ("left", "right") else KIN_VZ, np.int64))
+    if not idx:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(idx).astype(np.int64), np.concatenate(comp)
 
 
 def correctable_sides(sides=None, coupled=()) -> set:
@@ -230,23 +276,43 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     col_ok = ((col == 0) & ("left" in ok)) | ((col == ncols - 1) & ("right" in ok))
     row_ok = ((row == 0) & ("top" in ok)) | ((row == nrows - 1) & ("bottom" in ok))
     on_ok = col_ok | row_ok
-    # corners (on a column side and a row side) with two free faces have no uniform
-    # traction-free state to calibrate on: left uncorrected. A square corner whose other
-    # side is a matching line has one free face, as any automaton of its row (column):
-    # corrected, its contacts adding their strain with the same alpha (see the docstring)
+    rol = roller_sides(sides, coupled)
+    on_roller = (((col == 0) & ("left" in rol)) | ((col == ncols - 1) & ("right" in rol))
+                 | ((row == 0) & ("top" in rol)) | ((row == nrows - 1) & ("bottom" in rol)))
+    coupled = set(coupled)
     coupled_c = ((col == 0) & ("left" in coupled)) | ((col == ncols - 1) & ("right" in coupled))
     coupled_r = ((row == 0) & ("top" in coupled)) | ((row == nrows - 1) & ("bottom" in coupled))
-    mixed = side_c & side_r & ((col_ok & coupled_r) | (row_ok & coupled_c)) & (packing == "square")
-    cand = np.nonzero(((side_c ^ side_r) & on_ok) | mixed)[0]
+    on_coupled = coupled_c | coupled_r
+    # corners (on a column side and a row side) have two free faces: no uniform
+    # traction-free state to calibrate on, left uncorrected; but a corner with a roller
+    # side is its other side's automaton mirrored (see below), and is corrected like it,
+    # and a square corner whose other side is a matching line has one free face, as any
+    # automaton of its row (column): corrected, its contacts adding their strain with the
+    # same alpha (see the docstring)
+    col_roller = ((col == 0) & ("left" in rol)) | ((col == ncols - 1) & ("right" in rol))
+    row_roller = ((row == 0) & ("top" in rol)) | ((row == nrows - 1) & ("bottom" in rol))
+    corner = side_c & side_r
+    mixed = corner & ((col_ok & coupled_r) | (row_ok & coupled_c)) & (packing == "square")
+    cand = np.nonzero((~corner & (on_ok | on_roller))
+                      | (corner & (col_roller | row_roller) & (on_ok | on_roller | on_coupled)) | mixed)[0]
     if cand.size == 0:
         return alpha, np.nonzero(flag)[0], cinv[flag == 1]
     ang = lattice_angles(packing)
     nvec = np.column_stack([np.cos(ang), np.sin(ang)])
     ns = ang.size
     missing = np.zeros((cand.size, ns), bool)
+    # slots outside through roller sides only: their pairs would be the mirror images,
+    # which a held normal velocity leaves unstretched
+    mirror = np.zeros((cand.size, ns), bool)
     for s in range(ns):
         c2, r2 = neighbour_site(packing, col[cand], row[cand], np.full(cand.size, s))
-        missing[:, s] = (c2 < 0) | (c2 >= ncols) | (r2 < 0) | (r2 >= nrows)
+        out = {"left": c2 < 0, "right": c2 >= ncols, "top": r2 < 0, "bottom": r2 >= nrows}
+        missing[:, s] = out["left"] | out["right"] | out["top"] | out["bottom"]
+        through_other = np.zeros(cand.size, bool)
+        for side, o in out.items():
+            if side not in rol:
+                through_other |= o
+        mirror[:, s] = missing[:, s] & ~through_other
     reg = np.zeros(cand.size, bool)
     if registered:
         gset = {}
@@ -259,18 +325,25 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
                 for s in ss:
                     missing[k, s] = False
     w = geo.q * geo.contact / geo.area
-    sel = missing.any(axis=1) & (~reg | mixed[cand])
-    code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1)
+    # an automaton with a registered slot is left uncorrected (module docstring), but on
+    # a roller side its averaged stress takes C (alpha stays 1): the coupling adds its
+    # contacts' share after C, which is exact for the uniform states a roller allows; and
+    # a square corner of a free side and a matching line is corrected as its row (column)
+    sel = missing.any(axis=1) & (~reg | on_roller[cand] | mixed[cand])
+    code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1) + (mirror[sel] * (1 << np.arange(ns, 2 * ns))).sum(
+        axis=1)
     idx = cand[sel]
     for c in np.unique(code):
         pres = ((c >> np.arange(ns)) & 1) == 0
+        # the slots the volumetric sum lacks: missing, not mirrored through a roller side
+        lacks = ~pres & (((c >> np.arange(ns, 2 * ns)) & 1) == 0)
         nn = nvec[pres]
         M = w * (nn[:, :, None] * nn[:, None, :]).sum(axis=0)
         if abs(np.linalg.det(M)) < 1e-12:
             continue  # a one-automaton-wide region: left uncorrected
         ii = idx[code == c]
         Mc = M.copy()
-        if side_r[ii[0]] and pres[0] and pres[ns // 2]:
+        if side_r[ii[0]] and pres[0] and pres[ns // 2] and not on_roller[ii[0]]:
             # a surface row with both in-row pairs, which carry the missing slots'
             # in-plane force (membrane_pairs): T gains (q S/A) s2 sigma_tt t t
             s2 = float((nvec[~pres, 0] ** 2).sum())
@@ -278,13 +351,19 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
                 Mc[0, 0] += w * s2
         Minv = np.linalg.inv(Mc)
         kap = kappa(mat[ii])
-        nu = nvec[~pres].sum(axis=0)
-        if np.hypot(*nu) < 1e-9:
-            a = np.full(ii.size, 2.0 / np.trace(M))  # no outward direction: isotropic estimate
+        nu = nvec[lacks].sum(axis=0)
+        # a roller side holds its layer's normal velocity: the mirrored slots' pairs would
+        # not stretch, so the volumetric sum lacks only the others (none: alpha = 1)
+        na = nvec[~lacks]
+        Ma = w * (na[:, :, None] * na[:, None, :]).sum(axis=0)
+        if not lacks.any():
+            a = np.ones(ii.size)
+        elif np.hypot(*nu) < 1e-9:
+            a = np.full(ii.size, 2.0 / np.trace(Ma))  # no outward direction: isotropic estimate
         else:
             nu = nu / np.hypot(*nu)
             t = np.array([-nu[1], nu[0]])
-            a = (1.0 - kap) / (t @ M @ t - kap * (nu @ M @ nu))
+            a = (1.0 - kap) / (t @ Ma @ t - kap * (nu @ Ma @ nu))
         alpha[ii] = np.minimum(a, ALPHA_MAX)
         cinv[ii] = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
         flag[ii] = 1
