@@ -8,12 +8,14 @@ packing), whichever way the regions are arranged; a rank owns one contiguous str
 region and talks to the ranks that own the neighbouring strips through a 1D Cartesian
 sub-communicator.
 
-A pure-grid case may instead cut its grid into ``px x pz`` blocks
-(``layout.grid_blocks``, :class:`BlockDecomposition`, docs/decomposition.md): a rank
-owns a range of zone columns times a range of zone rows and talks to up to eight
-neighbours through a 2D Cartesian sub-communicator. ``[px, 1]`` is the strip
-decomposition, bit for bit and by the same code. Blocks of the automata and blocks of
-a grid that meets automata are not built yet; asking for them is an error that says so.
+The grid may instead be cut into ``px x pz`` blocks (``layout.grid_blocks``,
+:class:`BlockDecomposition`, docs/decomposition.md): a rank owns a range of zone columns
+times a range of zone rows and talks to up to eight neighbours through a 2D Cartesian
+sub-communicator. ``[px, 1]`` is the strip decomposition, bit for bit and by the same
+code. At a matching line only the blocks along the line take part in the coupling
+(:class:`MatchingLine`, :class:`HorizontalMatchingLine`). Blocks of the automata, and
+grid blocks in a hybrid case whose automata take sub-steps, are not built yet; asking
+for them is an error that says so.
 
 Three placements are offered:
 
@@ -243,15 +245,21 @@ class BlockDecomposition:
 class MatchingLine:
     """A vertical line x = ``x`` where a grid region meets an MCA region.
 
-    ``grid_rank`` and ``mca_rank`` are the ranks (in the layout's communicator) that
-    own the grid column and the automaton column touching the line; they carry out
-    the coupling step between them.
+    ``grid_ranks`` are the ranks (in the layout's communicator) that own the two grid
+    node columns next to the line, from the bottom up, and ``grid_rows`` the global node
+    rows ``[c, d)`` each of them owns: one rank and all ``nz + 1`` rows on strips, the
+    ``pz`` blocks of the block column at the line on ``px x pz`` blocks. ``mca_rank``
+    owns the automaton column touching the line. Only these ranks take part in the
+    coupling step (:mod:`parmca.coupling.line`); ``grid_rank`` is the first of
+    ``grid_ranks`` (the only one on strips).
     """
 
     x: float
     grid_side: str  # "left" or "right" of the line
     grid_rank: int
     mca_rank: int
+    grid_ranks: tuple = ()
+    grid_rows: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -259,15 +267,19 @@ class HorizontalMatchingLine:
     """A horizontal line z = ``z`` where a grid region meets an MCA region, both spanning
     the same x range.
 
-    Every rank of each region owns a piece of the line: ``grid_ranks`` and ``mca_ranks``
-    (ranks in the layout's communicator, left to right) exchange the interface data of
-    the x ranges they share (:mod:`parmca.coupling.horizontal`).
+    ``grid_ranks`` are the ranks (in the layout's communicator, left to right) that own
+    the two grid node rows next to the line, ``grid_columns`` the zone columns ``[a, b)``
+    of each (every rank of the grid on strips, the ``px`` blocks of the block row at the
+    line on ``px x pz`` blocks); ``mca_ranks`` are the ranks of the automata, left to
+    right. Each pair that shares an x range exchanges the interface data of that range
+    (:mod:`parmca.coupling.horizontal`).
     """
 
     z: float
     grid_side: str  # "above" or "below" the line
     grid_ranks: tuple
     mca_ranks: tuple
+    grid_columns: tuple = ()
 
 
 def split_columns(columns: int, parts: int) -> tuple:
@@ -397,25 +409,33 @@ class Layout:
                                   f"from the halo perimeter, or leave it out for strips")
             try:
                 if want == (0, 0):
-                    if r.name != "grid" or len(self.regions) > 1:
+                    if not BLOCK_SOLVERS.get(r.name, False):
                         raise BlockError(self._unsupported(r.name, key, "[0, 0]"))
                     out[r.name] = choose_blocks(nx, nz, p, MIN_COLUMNS_PER_RANK)
-                    continue
-                px, pz = check_blocks(r.name, key, nx, nz, want, p, MIN_COLUMNS_PER_RANK)
+                else:
+                    out[r.name] = check_blocks(r.name, key, nx, nz, want, p, MIN_COLUMNS_PER_RANK)
             except BlockError as exc:
                 raise LayoutError(str(exc)) from None
-            if pz > 1 and (r.name != "grid" or len(self.regions) > 1):
+            px, pz = out[r.name]
+            if pz > 1 and not BLOCK_SOLVERS.get(r.name, False):
                 raise LayoutError(self._unsupported(r.name, key, f"[{px}, {pz}]"))
-            out[r.name] = (px, pz)
+            if pz > 1 and r.name == "grid" and self._substepped():
+                value = "[0, 0]" if want == (0, 0) else f"[{px}, {pz}]"
+                raise LayoutError(
+                    f"{key} = {value} (here {px} x {pz} blocks): automata smaller than the grid pitch take "
+                    f"{self._substepped()} sub-steps per grid step, and the sub-stepped grid edge at the "
+                    f"matching line needs the grid in strips so far; leave {key} out (or give [{px * pz}, 1]), "
+                    f"or make mca.d equal to grid.dx (docs/decomposition.md)")
         return out
 
+    def _substepped(self) -> int:
+        """Sub-steps of the automata per grid step in a hybrid case (0 when they take the grid's step)."""
+        ns = max((r.substeps for r in self.regions if r.name == "mca"), default=1)
+        return ns if ns > 1 and any(r.name == "grid" for r in self.regions) else 0
+
     def _unsupported(self, name: str, key: str, value: str) -> str:
-        if name == "mca":
-            return (f"{key} = {value}: blocks of the automata (pz > 1) are not built yet; only strips "
-                    f"[ranks, 1] are supported (docs/decomposition.md)")
-        return (f"{key} = {value}: the grid is cut into blocks (pz > 1) only in pure-grid cases "
-                f"(medium.regions = ['grid']) so far; a grid that meets automata at a matching line is "
-                f"cut into strips [ranks, 1] (docs/decomposition.md)")
+        return (f"{key} = {value}: blocks of the automata (pz > 1) are not built yet; only strips "
+                f"[ranks, 1] are supported (docs/decomposition.md)")
 
     def _make_decompositions(self) -> dict:
         rank = self.comm.Get_rank()
@@ -449,6 +469,7 @@ class Layout:
         for a, b in zip(self.regions[:-1], self.regions[1:]):
             if {a.name, b.name} != {"grid", "mca"}:
                 continue
+            grid = a if a.name == "grid" else b
             tol = 1e-9 * max(1.0, abs(a.x_min), abs(a.x_max))
             if np.isclose(a.x_min, b.x_min, rtol=0, atol=tol) and np.isclose(a.x_max, b.x_max, rtol=0, atol=tol):
                 tol = 1e-9 * max(1.0, abs(a.z_min))
@@ -456,17 +477,37 @@ class Layout:
                 if not np.isclose(a.z_min, b.z_max, rtol=0, atol=tol):
                     raise LayoutError(f"regions {a.name} and {b.name} do not touch: z_min = {a.z_min} vs "
                                       f"z_max = {b.z_max}")
-                lines.append(HorizontalMatchingLine(a.z_min, "above" if a.name == "grid" else "below",
-                                                    tuple(self.groups["grid"]), tuple(self.groups["mca"])))
+                above = a.name == "grid"
+                ranks, columns = self._line_row_of_blocks(grid, top=not above)
+                lines.append(HorizontalMatchingLine(a.z_min, "above" if above else "below", ranks,
+                                                    tuple(self.groups["mca"]), columns))
                 continue
             if not np.isclose(a.x_max, b.x_min, rtol=0, atol=1e-9 * max(1.0, abs(a.x_max))):
                 raise LayoutError(f"regions {a.name} and {b.name} do not touch: x_max = {a.x_max} vs x_min = {b.x_min}")
-            grid_ranks, mca_ranks = self.groups["grid"], self.groups["mca"]
-            if a.name == "grid":
-                lines.append(MatchingLine(a.x_max, "left", grid_ranks[-1], mca_ranks[0]))
-            else:
-                lines.append(MatchingLine(a.x_max, "right", grid_ranks[0], mca_ranks[-1]))
+            mca_ranks = self.groups["mca"]
+            left = a.name == "grid"
+            ranks, rows = self._line_column_of_blocks(grid, right=left)
+            lines.append(MatchingLine(a.x_max, "left" if left else "right", ranks[0],
+                                      mca_ranks[0] if left else mca_ranks[-1], ranks, rows))
         return lines
+
+    def _line_column_of_blocks(self, grid: RegionExtent, right: bool):
+        """The grid ranks of the block column at the left or right edge, from the bottom
+        up, and the global node rows ``[c, d)`` each owns (the top block the last row too)."""
+        members = self.groups["grid"]
+        px, pz = self.blocks["grid"]
+        nz = int(round(grid.items_per_column))
+        ix = px - 1 if right else 0
+        rows = tuple((c, d + 1 if d == nz else d) for c, d in split_range(nz, pz))
+        return tuple(members[ix * pz + iz] for iz in range(pz)), rows
+
+    def _line_row_of_blocks(self, grid: RegionExtent, top: bool):
+        """The grid ranks of the row of blocks at the top or bottom edge, left to right,
+        and the zone columns ``[a, b)`` of each."""
+        members = self.groups["grid"]
+        px, pz = self.blocks["grid"]
+        iz = pz - 1 if top else 0
+        return tuple(members[ix * pz + iz] for ix in range(px)), split_range(grid.columns, px)
 
     # -- queries -----------------------------------------------------------------
     def has(self, name: str) -> bool:
@@ -535,8 +576,13 @@ class Layout:
                              f"{', '.join(map(str, m.grid_ranks))} <-> mca ranks {', '.join(map(str, m.mca_ranks))} "
                              f"(each pair sharing an x range)")
                 continue
-            lines.append(f"  matching line x = {m.x:g} m: grid on the {m.grid_side}, "
-                         f"grid rank {m.grid_rank} <-> mca rank {m.mca_rank}")
+            if len(m.grid_ranks) == 1:
+                lines.append(f"  matching line x = {m.x:g} m: grid on the {m.grid_side}, "
+                             f"grid rank {m.grid_rank} <-> mca rank {m.mca_rank}")
+                continue
+            parts = ", ".join(f"{k} (node rows {c}-{d - 1})" for k, (c, d) in zip(m.grid_ranks, m.grid_rows))
+            lines.append(f"  matching line x = {m.x:g} m: grid on the {m.grid_side}, grid ranks {parts} "
+                         f"<-> mca rank {m.mca_rank}")
         load = self.expected_load()
         mean = sum(load) / len(load)
         if every_rank or len(load) <= MAX_LISTED:

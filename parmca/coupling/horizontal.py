@@ -23,8 +23,10 @@ allows it above the line).
 
 Parallel layout
 ---------------
-Both regions are cut into strips along x, so the line is shared by every rank of both
-regions. All ranks build the same global list of contacts, ordered along x. The
+The automata are cut into strips along x, and so is the grid, or into ``px x pz``
+blocks, of which the row of ``px`` blocks at the line holds the line's node rows
+(:attr:`parmca.layout.HorizontalMatchingLine.grid_ranks`; the other blocks take no part):
+the line is shared by every MCA rank and by every grid rank that holds a stretch of it. All ranks build the same global list of contacts, ordered along x. The
 automaton's owner (MCA rank) computes its contacts; the owner of a node (grid rank)
 sums the reactions of all contacts touching it in that global order, from zero, so the
 result does not depend on how the line is cut. Per step, each MCA rank sends the
@@ -129,13 +131,16 @@ class HorizontalLineCoupling(ContactSet):
 
         # -- who owns what ----------------------------------------------------------
         mca_group = tuple(model.layout.groups["mca"])
-        grid_group = tuple(model.layout.groups["grid"])
+        # the grid ranks holding the two node rows at the line (all of the grid's ranks on
+        # strips, the row of blocks at the line on blocks), left to right
+        grid_group = tuple(line.grid_ranks)
+        grid_bounds = line.grid_columns or split_columns(nx, len(grid_group))
         mca_cols = split_columns(mca_ext.columns, len(mca_group))
         aut_col = np.floor((r_x - mca_ext.x_min) / d).astype(np.int64)
         c_owner = np.empty(nc, dtype=np.int64)
         for k, (a, b) in enumerate(mca_cols):
             c_owner[(aut_col >= a) & (aut_col < b)] = mca_group[k]
-        n_owner = np.array(grid_group, dtype=np.int64)[_node_owner(split_columns(nx, len(grid_group)), nx)]
+        n_owner = np.array(grid_group, dtype=np.int64)[_node_owner(grid_bounds, nx)]
         self.is_mca = rank in mca_group
         self.is_grid = rank in grid_group
         self._tag_f = _TAG_FORCE + 10 * index
@@ -188,7 +193,7 @@ class HorizontalLineCoupling(ContactSet):
             self._touch_w = np.ascontiguousarray(w_all[t])
             self._reaction = np.zeros((2 * (hi - lo), 2))
             self._lo, self._hi = lo, hi
-            self._row_idx = np.array(self.node_rows, dtype=np.int64)
+            self._row_idx = np.array([self.grid.local_node_row_index(r) for r in self.node_rows], dtype=np.int64)
             for r in mca_group:
                 sel = np.nonzero(c_owner[t] == r)[0]
                 if len(sel):
@@ -231,7 +236,7 @@ class HorizontalLineCoupling(ContactSet):
             K.spread_reactions(len(self._touch_force), self._touch_force, self._touch_w, self._touch_nodes,
                                self._reaction)
             o = self.grid.owned_node_slice
-            for s, r in enumerate(self.node_rows):
+            for s, r in enumerate(self._row_idx):
                 self.grid.node_force[o, r] += self._reaction[s::2]
 
     def exchange_velocities(self) -> None:

@@ -42,9 +42,15 @@ grid step, and so do the two interface node columns and the zones touching them
 with the same sub-step; steps 1-5 above run once per sub-step for them
 (:meth:`parmca.stepper.Stepper._subcycled_step`).
 
-Only two ranks take part: the owner of the grid node columns next to the line and the
-owner of the automata next to it. They exchange ``2 (nz+1)`` force and velocity
-vectors per step with non-blocking messages.
+Only the ranks that hold a piece of the line take part: the owner of the automata next
+to the line and the owners of the two grid node columns next to it, one rank on strips,
+the ``pz`` blocks of the block column at the line on ``px x pz`` blocks
+(:attr:`parmca.layout.MatchingLine.grid_ranks`), each holding a stretch of node rows.
+The automata's rank spreads every contact's reaction onto the whole node block in the
+contacts' one order (so each node's sum does not depend on the cut) and sends each grid
+rank the rows it owns; each grid rank sends back the velocities of its rows: ``2 (d -
+c)`` force and velocity vectors per grid rank and step (``2 (nz+1)`` in all), with
+non-blocking messages.
 """
 from __future__ import annotations
 
@@ -76,12 +82,15 @@ class MatchingLineCoupling(ContactSet):
         self.line = line
         self.index = index
         rank = self.comm.Get_rank()
-        self.is_grid = rank == line.grid_rank
-        self.is_mca = rank == line.mca_rank
         grid_ext = next(r for r in model.layout.regions if r.name == "grid")
         mca_ext = next(r for r in model.layout.regions if r.name == "mca")
         self.nx = grid_ext.columns
         self.nz = int(grid_ext.items_per_column)
+        #: (grid rank, first node row, stop) of every stretch of the line, from the bottom up
+        self.stretches = tuple((int(g), int(c), int(e)) for g, (c, e) in
+                               zip(line.grid_ranks, line.grid_rows)) or ((line.grid_rank, 0, self.nz + 1),)
+        self.is_grid = any(g == rank for g, _, _ in self.stretches)
+        self.is_mca = rank == line.mca_rank
         dx = case.grid.dx
         z0 = -case.medium.depth
         left = line.grid_side == "left"
@@ -123,57 +132,68 @@ class MatchingLineCoupling(ContactSet):
         self._init_contacts(case, geo, r_x, r_z)
         self._reaction = np.zeros((nn, 2))
         self._vnode = np.zeros((nn, 2))
-        self._recv_force = np.zeros((nn, 2))
         self.grid = model.solvers.get("grid") if self.is_grid else None
         self.mca = model.solvers.get("mca") if self.is_mca else None
+        nz1 = self.nz + 1
+        # per stretch: the rows of both node columns in the (2 (nz+1), 2) node block
+        self._block_rows = [np.concatenate([np.arange(c, e), nz1 + np.arange(c, e)]) for _, c, e in self.stretches]
+        if self.is_mca:
+            # forces out and velocities in, one buffer per grid rank of the line
+            self._f_out = [(g, rows, np.zeros((len(rows), 2))) for (g, _, _), rows in
+                           zip(self.stretches, self._block_rows)]
+            self._v_in = [(g, rows, np.zeros((len(rows), 2))) for (g, _, _), rows in
+                          zip(self.stretches, self._block_rows)]
         if self.is_grid:
-            self._grid_cols = [self.grid.local_node_index(c) for c in self.node_columns]
+            c, e = next((c, e) for g, c, e in self.stretches if g == rank)
+            self._grid_cols = [self.grid.local_node_index(col) for col in self.node_columns]
+            self._grid_rows = slice(self.grid.local_node_row_index(c), self.grid.local_node_row_index(e - 1) + 1)
+            self._f_in = np.zeros((2 * (e - c), 2))
+            self._v_out = np.zeros((2 * (e - c), 2))
+            self._mine = e - c
         if self.is_mca:
             self.mca.interface = self
             # the contacts fill these lattice slots: no free-surface correction there
             self.mca.register_interface_slots(self.gid, self.n)
 
-    # -- helpers -------------------------------------------------------------------
-    def _grid_block(self, array):
-        """(2 (nz+1), 2) view-copy of the two interface node columns of a grid node array."""
-        return np.concatenate([array[c] for c in self._grid_cols])
-
     # -- the step --------------------------------------------------------------------
     def exchange_forces(self) -> None:
         """Contact forces on the automata and their reactions on the interface nodes."""
         reqs = []
+        rank = self.comm.Get_rank()
+        tag_f, tag_v = _TAG_FORCE + 10 * self.index, _TAG_VELOCITY + 10 * self.index
         if self.is_mca:
             self._apply_contact_forces()
             K.spread_reactions(self.nc, self._cforce, self.weights, self.nodes, self._reaction)
-            if not self.is_grid:
-                reqs.append(self.comm.Isend(self._reaction, dest=self.line.grid_rank,
-                                            tag=_TAG_FORCE + 10 * self.index))
+            for g, rows, buf in self._f_out:
+                buf[...] = self._reaction[rows]
+                if g != rank:
+                    reqs.append(self.comm.Isend(buf, dest=g, tag=tag_f))
             # the velocities of the next exchange may arrive while this rank works
-            if not self.is_grid:
-                self._req_v = self.comm.Irecv(self._vnode, source=self.line.grid_rank,
-                                              tag=_TAG_VELOCITY + 10 * self.index)
+            self._req_v = [self.comm.Irecv(buf, source=g, tag=tag_v) for g, _, buf in self._v_in if g != rank]
         if self.is_grid:
             if self.is_mca:
-                reaction = self._reaction
+                self._f_in[...] = next(buf for g, _, buf in self._f_out if g == rank)
             else:
-                self.comm.Recv(self._recv_force, source=self.line.mca_rank, tag=_TAG_FORCE + 10 * self.index)
-                reaction = self._recv_force
-            nz1 = self.nz + 1
+                self.comm.Recv(self._f_in, source=self.line.mca_rank, tag=tag_f)
+            n = self._mine
             for b, c in enumerate(self._grid_cols):
-                self.grid.node_force[c] += reaction[b * nz1:(b + 1) * nz1]
+                self.grid.node_force[c, self._grid_rows] += self._f_in[b * n:(b + 1) * n]
         MPI.Request.Waitall(reqs)
 
     def exchange_velocities(self) -> None:
         """Hand the new interface node velocities to the MCA side."""
+        rank = self.comm.Get_rank()
         if self.is_grid:
-            v = self._grid_block(self.grid.node_velocity)
-            if self.is_mca:
-                self._vnode[...] = v
-            else:
-                self.comm.Send(np.ascontiguousarray(v), dest=self.line.mca_rank,
-                               tag=_TAG_VELOCITY + 10 * self.index)
-        if self.is_mca and not self.is_grid:
-            self._req_v.Wait()
+            v = self.grid.node_velocity
+            n = self._mine
+            for b, c in enumerate(self._grid_cols):
+                self._v_out[b * n:(b + 1) * n] = v[c, self._grid_rows]
+            if not self.is_mca:
+                self.comm.Send(self._v_out, dest=self.line.mca_rank, tag=_TAG_VELOCITY + 10 * self.index)
+        if self.is_mca:
+            MPI.Request.Waitall(self._req_v)
+            for g, rows, buf in self._v_in:
+                self._vnode[rows] = self._v_out if g == rank else buf
 
     # -- restart and diagnostics ---------------------------------------------------------
     def get_state(self) -> dict:

@@ -367,6 +367,14 @@ class GridSolver:
                              f"(holds {self.strip.start - 1}..{self.strip.start - 2 + self.node_position.shape[0]})")
         return li
 
+    def local_node_row_index(self, global_k: int) -> int:
+        """Local index (``node_position[:, here]``) of global node row ``global_k`` (ghosts
+        allowed; the row itself on a strip)."""
+        lk = int(global_k) - self._g0
+        if not 0 <= lk <= self.nz:
+            raise IndexError(f"node row {global_k} is not held by this rank (holds {self._g0}..{self._g0 + self.nz})")
+        return lk
+
     # -- time step ---------------------------------------------------------------------
     def stable_dt(self, courant: float = 0.5) -> float:
         """Courant time step ``dt = courant * min over zones of (l / c_p)`` (collective).

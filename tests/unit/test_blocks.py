@@ -99,15 +99,44 @@ def test_bad_blocks_name_the_key(blocks, match):
 
 def test_blocks_that_are_not_built_yet_are_refused():
     hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
-    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\]: the grid is cut into blocks .* "
-                                          r"only in pure-grid cases"):
-        Layout(None, hybrid, "shared", size=4, block_settings={"grid": (2, 2)})
-    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[0, 0\]"):
-        Layout(None, hybrid, "shared", size=4, block_settings={"grid": (0, 0)})
+    # automata smaller than the pitch (2 sub-steps per grid step) need the grid in strips
+    fine = [hybrid[0], RegionExtent("mca", 80, 40, 0.0, 1.0, substeps=2)]
+    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\] \(here 2 x 2 blocks\): automata smaller "
+                                          r"than the grid pitch take 2 sub-steps .* needs the grid in strips"):
+        Layout(None, fine, "shared", size=4, block_settings={"grid": (2, 2)})
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata"):
         Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
-    # strips stay allowed everywhere
+    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[0, 0\]: blocks of the automata"):
+        Layout(None, hybrid, "shared", size=4, block_settings={"mca": (0, 0)})
+    # strips stay allowed everywhere, also with sub-steps
     Layout(None, hybrid, "shared", size=4, block_settings={"grid": (4, 1), "mca": (4, 1)})
+    Layout(None, fine, "shared", size=4, block_settings={"grid": (4, 1)})
+
+
+def test_hybrid_grid_blocks_find_the_ranks_along_the_line():
+    """A vertical line: the block column at the line, its node rows tiling 0..nz; a
+    horizontal line: the row of blocks at the line, its columns tiling the grid."""
+    hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
+    lay = Layout(None, hybrid, "shared", size=4, block_settings={"grid": (2, 2)})
+    line, = lay.matching_lines
+    assert line.grid_side == "left" and line.grid_ranks == (2, 3) and line.grid_rows == ((0, 10), (10, 21))
+    assert line.mca_rank == 0 and "grid ranks 2 (node rows 0-9), 3 (node rows 10-20) <-> mca rank 0" in lay.describe()
+    mirrored = [RegionExtent("mca", 40, 20, -1.0, 0.0), RegionExtent("grid", 40, 20, 0.0, 1.0)]
+    right = Layout(None, mirrored, "shared", size=6, block_settings={"grid": (2, 3)}).matching_lines[0]
+    assert right.grid_side == "right" and right.grid_ranks == (0, 1, 2) and right.mca_rank == 5
+    assert right.grid_rows == ((0, 6), (6, 13), (13, 21))
+    # strips: the one rank at the line, every row
+    strips = Layout(None, hybrid, "shared", size=4).matching_lines[0]
+    assert strips.grid_ranks == (3,) and strips.grid_rank == 3 and strips.grid_rows == ((0, 21),)
+    stacked = [RegionExtent("mca", 40, 20, -1.0, 1.0, z_min=-1.0, z_max=0.0),
+               RegionExtent("grid", 40, 20, -1.0, 1.0, z_min=-2.0, z_max=-1.0)]
+    h, = Layout(None, stacked, "shared", size=4, block_settings={"grid": (2, 2)}).matching_lines
+    # the grid below the line: its top row of blocks (iz = 1)
+    assert h.grid_side == "below" and h.grid_ranks == (1, 3) and h.grid_columns == ((0, 20), (20, 40))
+    on_top = [RegionExtent("grid", 40, 20, -1.0, 1.0, z_min=-1.0, z_max=0.0),
+              RegionExtent("mca", 40, 20, -1.0, 1.0, z_min=-2.0, z_max=-1.0)]
+    h, = Layout(None, on_top, "shared", size=4, block_settings={"grid": (2, 2)}).matching_lines
+    assert h.grid_side == "above" and h.grid_ranks == (0, 2)  # the bottom row of blocks
 
 
 def test_case_keys_and_check_printout():
