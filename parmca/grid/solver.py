@@ -28,7 +28,7 @@ redundant but bit-identical copy of its neighbour's work) from the ghost node co
 too, for zone ``b - 1``.  Only node positions and velocities travel (one column each
 way per step), while the interior zones are updated.
 
-On a :class:`parmca.layout.BlockDecomposition` (``layout.grid_blocks``, pure-grid cases)
+On a :class:`parmca.layout.BlockDecomposition` (``layout.grid_blocks``)
 the rank owns zone rows ``[c, d)`` too, and node rows ``[c, d)`` (``[c, nz+1)`` on the top
 row of blocks).  Local arrays then hold global node rows ``c - 1 .. d`` (from ``c = 0``
 on the bottom row of blocks: no ghost row beyond a physical edge, so the kernels' edge
@@ -769,8 +769,8 @@ class GridSolver:
         if side not in ("left", "right", "top", "bottom"):
             raise ValueError(f"side must be 'left', 'right', 'top' or 'bottom', got {side!r}")
         if self.blocks:
-            raise ValueError("sub-steps at a matching line need the grid in strips (layout.grid_blocks = [ranks, 1]); "
-                             "blocks are built for pure-grid cases only (docs/decomposition.md)")
+            raise ValueError("sub-steps at a matching line need the grid in strips (layout.grid_blocks = [ranks, 1]; "
+                             "docs/decomposition.md)")
         if self.corrected_mass:
             # the corrected mass ties each node's acceleration to its neighbours', across
             # the coarse/fine boundary, which the nodal partition cannot split

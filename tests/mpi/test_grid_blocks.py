@@ -77,3 +77,94 @@ def test_lamb_on_blocks_writes_the_one_rank_file_and_restarts_on_strips(tmp_path
     run_mpi(2, ["-m", "parmca.cli", "run", *LAMB, "--set", "layout.grid_blocks=[2,1]", "--out", again,
                 "--restart", again / "checkpoint.h5"], timeout=300)
     assert_same_output(ref / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
+
+
+# -- hybrid cases: the grid on blocks meets the automata (strips) at a matching line -----
+#
+# Reference: the 1-rank run of the same case. Only the grid blocks along the line take
+# part in the coupling, each with the stretch of node rows (vertical line) or columns
+# (horizontal line) it holds; the reactions on a node are summed in the one global
+# contact order, so every dataset agrees bit for bit, the energies (sums over ranks) to
+# round-off. 40 x 20 zones and 40 x 20 automata, 90 steps.
+
+#: lamb-hybrid on 800 m x 200 m at dx = d = 10 m: grid left of x = 0, automata right
+HYBRID = ["lamb-hybrid", "--set", "medium.x_min=-400", "--set", "medium.x_max=400", "--set", "medium.depth=200",
+          "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "boundaries.absorbing_width=50",
+          "--set", "time.duration=0.15", "--set", "output.snapshot_interval=0.05",
+          "--set", 'receiver_lines=[{name="surface", x_start=-300.0, x_end=300.0, z_start=0.0, z_end=0.0, '
+                   'count=13}]']
+#: a horizontal line z = -200 m: automata above, the grid (20 x 20 zones) below
+HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "--set", "medium.x_max=100",
+              "--set", "medium.depth=400", "--set", "medium.matching_lines=[-200.0]", "--set", "grid.dx=10",
+              "--set", "mca.d=10", "--set", "receivers=[]", "--set", "boundaries.absorbing_width=60",
+              "--set", "time.duration=0.15", "--set", "output.snapshot_interval=0.05"]
+
+
+def run_case(nranks, case, out, *extra):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *case, *extra, "--out", out], timeout=300)
+    return out / "parmca.h5"
+
+
+@pytest.fixture(scope="module")
+def hybrid_serial(tmp_path_factory):
+    return run_case(1, HYBRID, tmp_path_factory.mktemp("hybrid_serial"))
+
+
+def assert_moves(path, regions=("grid", "mca")):
+    """The reference is not a field at rest (a comparison of zeros proves nothing)."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        for region in regions:
+            assert np.abs(f[f"snapshots/{region}/vz"][...]).max() > 0, region
+
+
+def test_lamb_hybrid_on_2x2_grid_blocks_writes_the_one_rank_file(hybrid_serial, tmp_path):
+    """The done-means of issue 13: ``mpirun -n 4 parmca run lamb-hybrid --set
+    layout.grid_blocks=[2,2]`` gives the 1-rank traces and fields. The line's node
+    columns are split in z over the two blocks of the right-hand block column (ranks 2
+    and 3), and the automata next to the line are on rank 0 (shared placement), so
+    every stretch travels between two ranks."""
+    got = run_case(4, HYBRID, tmp_path, "--set", "layout.grid_blocks=[2,2]", "--set", "layout.placement=shared")
+    assert_moves(hybrid_serial)
+    assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
+
+
+@pytest.mark.parametrize("strips, blocks", [("2,1", "1,2"), pytest.param("4,1", "2,2", marks=full_only)])
+def test_lamb_hybrid_checkpoint_of_strips_restarts_on_blocks(hybrid_serial, tmp_path, strips, blocks):
+    """A hybrid run on strips with a checkpoint at step 50, restarted from it on the
+    same ranks with the grid cut into blocks: the grid state is re-cut by columns and
+    rows, the automata and the line's contacts stay on their strips; the output is the
+    1-rank file. In CI 2 x 1 -> 1 x 2 on 2 ranks (the automata next to the line are on
+    rank 0, which also holds the bottom stretch of the line: the copy path), 4 x 1 ->
+    2 x 2 with ``PARMCA_TEST_FULL=1``."""
+    n = 2 if strips == "2,1" else 4
+    first = tmp_path / "strips"
+    run_case(n, HYBRID, first, "--set", "layout.placement=shared", "--set", f"layout.grid_blocks=[{strips}]",
+             "--set", "output.checkpoint_interval=50")
+    assert_same_output(hybrid_serial, first / "parmca.h5", energy_rtol=1e-12)
+    again = tmp_path / "again"
+    shutil.copytree(first, again)
+    run_case(n, HYBRID, again, "--set", "layout.placement=shared", "--set", f"layout.grid_blocks=[{blocks}]",
+             "--restart", again / "checkpoint.h5")
+    assert_same_output(hybrid_serial, again / "parmca.h5", energy_rtol=1e-12)
+
+
+def test_horizontal_line_on_1x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
+    """The grid below a horizontal line on 1 x 2 blocks: only the top block (rank 1)
+    holds the line's node rows and couples, with both automata strips; the bottom
+    block takes no part in the line."""
+    ref = run_case(1, HORIZONTAL, tmp_path / "serial")
+    got = run_case(2, HORIZONTAL, tmp_path / "blocks", "--set", "layout.grid_blocks=[1,2]",
+                   "--set", "layout.placement=shared")
+    assert_moves(ref)
+    assert_same_output(ref, got, energy_rtol=1e-12)
+
+
+@pytest.mark.skipif(not FULL, reason="4 ranks on a horizontal line: set PARMCA_TEST_FULL=1 (1 x 2 runs in CI)")
+def test_horizontal_line_on_2x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
+    """2 x 2 blocks: the top row of blocks (ranks 1 and 3) shares the line with the
+    four automata strips, each pair over the x range they share."""
+    ref = run_case(1, HORIZONTAL, tmp_path / "serial")
+    got = run_case(4, HORIZONTAL, tmp_path / "blocks", "--set", "layout.grid_blocks=[2,2]",
+                   "--set", "layout.placement=shared")
+    assert_same_output(ref, got, energy_rtol=1e-12)

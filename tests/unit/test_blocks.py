@@ -148,3 +148,15 @@ def test_case_keys_and_check_printout():
         load_case("lamb-grid", ["layout.grid_blocks=[2]"])
     with pytest.raises(CaseError, match=r"layout.grid_blocks = \[0, 3\]"):
         load_case("lamb-grid", ["layout.grid_blocks=[0, 3]"])
+
+
+def test_hybrid_check_printout_and_the_sub_step_refusal():
+    case = load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "layout.placement=shared"])
+    text = check_report(case, None, ranks=4)
+    assert "grid: 520 columns x 440 rows in 2 x 2 blocks" in text
+    assert "matching line x = 0 m: grid on the left, grid ranks 2 (node rows 0-219), 3 (node rows 220-440) " \
+           "<-> mca rank 0" in text
+    fine = load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25"])
+    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\] \(here 2 x 2 blocks\): automata smaller "
+                                          r"than the grid pitch take 2 sub-steps"):
+        check_report(fine, None, ranks=4)
