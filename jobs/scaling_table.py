@@ -6,7 +6,10 @@ Reads run logs (files, or folders searched for ``*.log`` and ``*.out``): the lin
 counts from the ``[parmca-job] ranks=R threads=T ...`` line of jobs/common.sh (or, if
 absent, ``mpi_size`` of the run file named by ``output: PATH``, or ``nRANKS`` in the
 log's name). Speed-up and efficiency are relative to the run on the fewest cores,
-per step (so runs of different lengths compare).
+per step (so runs of different lengths compare). The ``grid`` column is the grid's
+decomposition from the layout parmca logs (``P x Q`` blocks, or strips); where the log
+also holds the table of ``parmca bench scaling`` (jobs/slurm/scaling.sbatch with
+``PARMCA_SCALING_BENCH=1``), its worst rank's messages and bytes per step are added.
 
     python jobs/scaling_table.py runs/scaling-12345
     python jobs/scaling_table.py runs/scaling-12345/*.log -o scaling.md
@@ -22,6 +25,10 @@ FINISHED = re.compile(r"finished (\d+) steps in ([0-9.]+(?:[eE][-+]?\d+)?) s")
 JOB = re.compile(r"\[parmca-job\] ranks=(\d+) threads=(\d+)(?: case=(\S+))?")
 OUTPUT = re.compile(r"output: (\S+\.h5)")
 NAME_RANKS = re.compile(r"n0*(\d+)")
+BLOCKS = re.compile(r"grid: \d+ columns x \S+ rows in (\d+) x (\d+) blocks")
+STRIPS = re.compile(r"grid: \d+ columns x \S+ items;")
+#: the worst-rank row of parmca bench scaling's table: | max | messages | bytes | ...
+BENCH_MAX = re.compile(r"^\| max \| ([0-9.]+) \| ([0-9.]+) \|", re.M)
 
 
 def parse_log(path: Path) -> dict | None:
@@ -31,7 +38,16 @@ def parse_log(path: Path) -> dict | None:
     if not fin:
         return None
     steps, secs = fin[-1]
-    rec = {"log": str(path), "steps": int(steps), "seconds": float(secs), "ranks": None, "threads": 1, "case": ""}
+    rec = {"log": str(path), "steps": int(steps), "seconds": float(secs), "ranks": None, "threads": 1, "case": "",
+           "grid": "-", "messages": None, "bytes": None}
+    blocks = BLOCKS.findall(text)
+    if blocks:
+        rec["grid"] = f"{blocks[-1][0]} x {blocks[-1][1]}"
+    elif STRIPS.search(text):
+        rec["grid"] = "strips"
+    bench = BENCH_MAX.findall(text)
+    if bench:
+        rec["messages"], rec["bytes"] = float(bench[-1][0]), float(bench[-1][1])
     job = JOB.findall(text)
     if job:
         r, t, c = job[-1]
@@ -64,9 +80,11 @@ def collect(paths) -> list:
 
 
 def table(recs) -> str:
-    """Markdown table: ranks, threads, cores, steps, wall time, steps/s, speed-up, efficiency."""
-    head = ("| ranks | threads | cores | steps | wall time (s) | steps/s | speed-up | efficiency | log |\n"
-            "|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    """Markdown table: ranks, threads, cores, steps, wall time, steps/s, speed-up, efficiency, the
+    grid's decomposition and (from parmca bench scaling) messages and bytes per rank per step."""
+    head = ("| ranks | threads | cores | steps | wall time (s) | steps/s | speed-up | efficiency | grid "
+            "| messages per rank per step (max) | bytes per rank per step (max) | log |\n"
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|")
     if not recs:
         return head + "\n"
     base = recs[0]
@@ -79,7 +97,9 @@ def table(recs) -> str:
         speedup = base_tps / tps if tps > 0 else float("nan")
         eff = speedup * base_cores / cores
         rows.append(f"| {r['ranks']} | {r['threads']} | {cores} | {r['steps']} | {r['seconds']:.1f} | "
-                    f"{r['steps'] / r['seconds']:.2f} | {speedup:.2f} | {100 * eff:.0f} % | {Path(r['log']).name} |")
+                    f"{r['steps'] / r['seconds']:.2f} | {speedup:.2f} | {100 * eff:.0f} % | {r.get('grid', '-')} | "
+                    f"{'-' if r.get('messages') is None else format(r['messages'], '.0f')} | "
+                    f"{'-' if r.get('bytes') is None else format(r['bytes'], '.0f')} | {Path(r['log']).name} |")
     return "\n".join(rows) + "\n"
 
 

@@ -59,7 +59,7 @@ def _parser() -> argparse.ArgumentParser:
     case_args(c, optional=True)
     c.add_argument("--ranks", type=int, default=None, help="rank count to lay out for (default: this job's)")
     b = sub.add_parser("bench", help="measure throughput of the solvers (see BENCHMARKS.md)")
-    b.add_argument("what", nargs="?", default="all", choices=("all", "grid", "mca", "hybrid", "lamb"))
+    b.add_argument("what", nargs="?", default="all", choices=("all", "grid", "mca", "hybrid", "lamb", "scaling"))
     b.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     b.add_argument("options", nargs=argparse.REMAINDER,
                    help="options of the benchmark (e.g. 'parmca bench grid --n 1000'; see BENCHMARKS.md)")

@@ -1,7 +1,7 @@
 """Non-blocking exchange of ghost layers between neighbouring ranks of a region.
 
 Regions are split into strips along x (see :mod:`parmca.layout`), so a rank talks
-to at most two neighbours of the same region; a pure grid may be cut into blocks,
+to at most two neighbours of the same region; the grid may be cut into blocks,
 whose ghost layers :class:`BlockExchange` fills from up to eight neighbours. Two kinds
 of exchange are needed for strips:
 
@@ -44,6 +44,45 @@ class HaloClock:
 
 #: the process's halo clock (one per rank)
 halo_clock = HaloClock()
+
+
+class CommMeter:
+    """Point-to-point messages and bytes this rank sends, and the time it waits for
+    messages to complete, counted only while :attr:`on` (``parmca bench scaling``,
+    :mod:`parmca.bench.scaling`); off, the exchanges pay one attribute test per message.
+
+    Waiting is the time spent in ``Waitall`` (and blocking receives) of the halo
+    exchanges (``wait["halo"]``, a part of :data:`halo_clock`) and of the matching lines
+    (``wait["coupling"]``, a part of the stepper's coupling timer). Collectives (the
+    automata's neighbour-search test, receiver reductions) are not counted.
+    """
+
+    def __init__(self):
+        self.on = False
+        self.reset()
+
+    def reset(self) -> None:
+        self.messages = 0
+        self.bytes = 0
+        self.wait = {"halo": 0.0, "coupling": 0.0}
+
+    def sent(self, buf) -> None:
+        """Count one message of ``buf`` (call only when :attr:`on`)."""
+        self.messages += 1
+        self.bytes += np.asarray(buf).nbytes
+
+    def waitall(self, requests, kind: str = "halo") -> None:
+        """``MPI.Request.Waitall(requests)``, timed into ``wait[kind]`` while :attr:`on`."""
+        if not self.on:
+            MPI.Request.Waitall(requests)
+            return
+        t = MPI.Wtime()
+        MPI.Request.Waitall(requests)
+        self.wait[kind] += MPI.Wtime() - t
+
+
+#: the process's communication meter (one per rank)
+comm_meter = CommMeter()
 
 
 @dataclass
@@ -100,9 +139,13 @@ class StripExchange:
             if self.left != MPI.PROC_NULL:
                 reqs.append(self.comm.Irecv(buf_l, source=self.left, tag=_TAG_TO_RIGHT))
                 reqs.append(self.comm.Isend(np.ascontiguousarray(send_l), dest=self.left, tag=_TAG_TO_LEFT))
+                if comm_meter.on:
+                    comm_meter.sent(send_l)
             if self.right != MPI.PROC_NULL:
                 reqs.append(self.comm.Irecv(buf_r, source=self.right, tag=_TAG_TO_LEFT))
                 reqs.append(self.comm.Isend(np.ascontiguousarray(send_r), dest=self.right, tag=_TAG_TO_RIGHT))
+                if comm_meter.on:
+                    comm_meter.sent(send_r)
             rl.append(buf_l)
             rr.append(buf_r)
             dl.append(dst_l)
@@ -117,7 +160,7 @@ class StripExchange:
         if p is None:
             return
         c0 = time.perf_counter()
-        MPI.Request.Waitall(p.requests)
+        comm_meter.waitall(p.requests)
         have_l = self.left != MPI.PROC_NULL
         have_r = self.right != MPI.PROC_NULL
         for buf_l, buf_r, dst_l, dst_r in zip(p.recv_left, p.recv_right, p.dst_left, p.dst_right):
@@ -164,20 +207,28 @@ def exchange_records(comm: MPI.Comm, left: int, right: int, to_left: np.ndarray,
     if left != MPI.PROC_NULL:
         reqs.append(comm.Irecv(cnt_from_left, source=left, tag=_TAG_TO_RIGHT))
         reqs.append(comm.Isend(counts_send[0:1], dest=left, tag=_TAG_TO_LEFT))
+        if comm_meter.on:
+            comm_meter.sent(counts_send[0:1])
     if right != MPI.PROC_NULL:
         reqs.append(comm.Irecv(cnt_from_right, source=right, tag=_TAG_TO_LEFT))
         reqs.append(comm.Isend(counts_send[1:2], dest=right, tag=_TAG_TO_RIGHT))
-    MPI.Request.Waitall(reqs)
+        if comm_meter.on:
+            comm_meter.sent(counts_send[1:2])
+    comm_meter.waitall(reqs)
     from_left = np.empty((int(cnt_from_left[0]),) + trailing, dtype)
     from_right = np.empty((int(cnt_from_right[0]),) + trailing, dtype)
     reqs = []
     if left != MPI.PROC_NULL:
         reqs.append(comm.Irecv(from_left, source=left, tag=_TAG_TO_RIGHT))
         reqs.append(comm.Isend(np.ascontiguousarray(to_left), dest=left, tag=_TAG_TO_LEFT))
+        if comm_meter.on:
+            comm_meter.sent(to_left)
     if right != MPI.PROC_NULL:
         reqs.append(comm.Irecv(from_right, source=right, tag=_TAG_TO_LEFT))
         reqs.append(comm.Isend(np.ascontiguousarray(to_right), dest=right, tag=_TAG_TO_RIGHT))
-    MPI.Request.Waitall(reqs)
+        if comm_meter.on:
+            comm_meter.sent(to_right)
+    comm_meter.waitall(reqs)
     return from_left, from_right
 
 
@@ -249,6 +300,8 @@ class BlockExchange:
                 if send_down is not None:
                     reqs.append(self.comm.Isend(np.ascontiguousarray(inner[..., send_down]), dest=self.below,
                                                 tag=_TAG_DOWN))
+                    if comm_meter.on:
+                        comm_meter.sent(inner[..., send_down])
             if self.above != MPI.PROC_NULL:
                 if recv_up is not None:
                     buf = np.empty_like(inner[..., recv_up])
@@ -257,6 +310,8 @@ class BlockExchange:
                 if send_up is not None:
                     reqs.append(self.comm.Isend(np.ascontiguousarray(inner[..., send_up]), dest=self.above,
                                                 tag=_TAG_UP))
+                    if comm_meter.on:
+                        comm_meter.sent(inner[..., send_up])
         self._pending = (tuple(arrays), reqs, places)
         halo_clock.seconds += time.perf_counter() - c0
 
@@ -266,7 +321,7 @@ class BlockExchange:
             return
         arrays, reqs, places = self._pending
         c0 = time.perf_counter()
-        MPI.Request.Waitall(reqs)
+        comm_meter.waitall(reqs)
         for inner, k, buf in places:
             inner[..., k] = buf
         self._pending = None

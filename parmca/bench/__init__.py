@@ -2,8 +2,9 @@
 BENCHMARKS.md, never to tests).
 
 ``parmca bench grid`` (:mod:`.grid`), ``parmca bench mca`` (:mod:`.mca`), ``parmca bench
-hybrid`` (:mod:`.hybrid`) and ``parmca bench lamb`` (:mod:`.lamb`, misfit against the
-analytic Lamb solution and wall time per grid option).  They are part of the package,
+hybrid`` (:mod:`.hybrid`), ``parmca bench lamb`` (:mod:`.lamb`, misfit against the
+analytic Lamb solution and wall time per grid option) and ``parmca bench scaling``
+(:mod:`.scaling`, messages, bytes and the time split of a case's step per rank).  They are part of the package,
 so they run from any installation; run them under ``mpirun -n 2`` for the parallel
 figures.  Options after the benchmark's name go to it (``parmca bench grid --n 1000``).
 """
@@ -13,7 +14,7 @@ import sys
 
 from mpi4py import MPI
 
-BENCHMARKS = ("all", "grid", "mca", "hybrid", "lamb")
+BENCHMARKS = ("all", "grid", "mca", "hybrid", "lamb", "scaling")
 
 
 def run_bench(what: str, comm, quick: bool = False, options=()) -> int:
@@ -29,6 +30,9 @@ def run_bench(what: str, comm, quick: bool = False, options=()) -> int:
         main(argv)
     if what == "lamb":
         from .lamb import main
+        main(argv, comm)
+    if what == "scaling":
+        from .scaling import main
         main(argv, comm)
     if what in ("hybrid", "all"):
         from .hybrid import bench_hybrid, report_hybrid

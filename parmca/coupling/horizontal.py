@@ -40,9 +40,9 @@ than the pitch take sub-steps with the grid's two node rows at the line
 from __future__ import annotations
 
 import numpy as np
-from mpi4py import MPI
 
 from ..geometry import mca_bounds
+from ..halo import comm_meter
 from ..layout import split_columns
 from ..mca.packing import centres, geometry
 from . import kernels as K
@@ -217,10 +217,12 @@ class HorizontalLineCoupling(ContactSet):
                 local[rank] = buf
             else:
                 reqs.append(self.comm.Isend(buf, dest=dest, tag=tag))
+                if comm_meter.on:
+                    comm_meter.sent(buf)
         for src, _, buf in incoming:
             if src == rank:
                 buf[...] = local[rank]
-        MPI.Request.Waitall(reqs)
+        comm_meter.waitall(reqs, "coupling")
 
     # -- the step --------------------------------------------------------------------
     def exchange_forces(self) -> None:

@@ -55,8 +55,8 @@ non-blocking messages.
 from __future__ import annotations
 
 import numpy as np
-from mpi4py import MPI
 
+from ..halo import comm_meter
 from ..mca.packing import centres, geometry
 from . import kernels as K
 from .contacts import ContactSet, lattice_directions
@@ -168,17 +168,19 @@ class MatchingLineCoupling(ContactSet):
                 buf[...] = self._reaction[rows]
                 if g != rank:
                     reqs.append(self.comm.Isend(buf, dest=g, tag=tag_f))
+                    if comm_meter.on:
+                        comm_meter.sent(buf)
             # the velocities of the next exchange may arrive while this rank works
             self._req_v = [self.comm.Irecv(buf, source=g, tag=tag_v) for g, _, buf in self._v_in if g != rank]
         if self.is_grid:
             if self.is_mca:
                 self._f_in[...] = next(buf for g, _, buf in self._f_out if g == rank)
             else:
-                self.comm.Recv(self._f_in, source=self.line.mca_rank, tag=tag_f)
+                comm_meter.waitall([self.comm.Irecv(self._f_in, source=self.line.mca_rank, tag=tag_f)], "coupling")
             n = self._mine
             for b, c in enumerate(self._grid_cols):
                 self.grid.node_force[c, self._grid_rows] += self._f_in[b * n:(b + 1) * n]
-        MPI.Request.Waitall(reqs)
+        comm_meter.waitall(reqs, "coupling")
 
     def exchange_velocities(self) -> None:
         """Hand the new interface node velocities to the MCA side."""
@@ -189,9 +191,12 @@ class MatchingLineCoupling(ContactSet):
             for b, c in enumerate(self._grid_cols):
                 self._v_out[b * n:(b + 1) * n] = v[c, self._grid_rows]
             if not self.is_mca:
-                self.comm.Send(self._v_out, dest=self.line.mca_rank, tag=_TAG_VELOCITY + 10 * self.index)
+                if comm_meter.on:
+                    comm_meter.sent(self._v_out)
+                comm_meter.waitall([self.comm.Isend(self._v_out, dest=self.line.mca_rank,
+                                                    tag=_TAG_VELOCITY + 10 * self.index)], "coupling")
         if self.is_mca:
-            MPI.Request.Waitall(self._req_v)
+            comm_meter.waitall(self._req_v, "coupling")
             for g, rows, buf in self._v_in:
                 self._vnode[rows] = self._v_out if g == rank else buf
 

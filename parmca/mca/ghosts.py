@@ -12,7 +12,7 @@ import time
 import numpy as np
 from mpi4py import MPI
 
-from ..halo import halo_clock
+from ..halo import comm_meter, halo_clock
 
 _TAG_TO_RIGHT = 31
 _TAG_TO_LEFT = 32
@@ -55,10 +55,14 @@ class GhostPlan:
                 reqs.append(self.comm.Irecv(arr[n0:n0 + self.nl], source=self.left, tag=_TAG_TO_RIGHT))
                 np.take(arr, self.send_left, axis=0, out=bl)
                 reqs.append(self.comm.Isend(bl, dest=self.left, tag=_TAG_TO_LEFT))
+                if comm_meter.on:
+                    comm_meter.sent(bl)
             if self.right != MPI.PROC_NULL:
                 reqs.append(self.comm.Irecv(arr[n0 + self.nl:n0 + self.nl + self.nr], source=self.right,
                                             tag=_TAG_TO_LEFT))
                 np.take(arr, self.send_right, axis=0, out=br)
                 reqs.append(self.comm.Isend(br, dest=self.right, tag=_TAG_TO_RIGHT))
-        MPI.Request.Waitall(reqs)
+                if comm_meter.on:
+                    comm_meter.sent(br)
+        comm_meter.waitall(reqs)
         halo_clock.seconds += time.perf_counter() - c0

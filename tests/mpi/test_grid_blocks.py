@@ -168,3 +168,17 @@ def test_horizontal_line_on_2x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
     got = run_case(4, HORIZONTAL, tmp_path / "blocks", "--set", "layout.grid_blocks=[2,2]",
                    "--set", "layout.placement=shared")
     assert_same_output(ref, got, energy_rtol=1e-12)
+
+
+def test_bench_scaling_counts_the_block_halo():
+    """``parmca bench scaling`` on 1 x 2 blocks of lamb-grid's 80 x 20 grid (corrected
+    mass): per step each block sends the other two messages, its owned node row (81
+    nodes of x, z, vx, vz: 81 x 32 B) and the F/m of that row (81 x 16 B), and nothing
+    else point to point (the counts its BENCHMARKS.md figures rest on)."""
+    proc = run_mpi(2, ["-m", "parmca.cli", "bench", "scaling", "--quick", "--case", "lamb-grid",
+                       "--set", "layout.grid_blocks=[1,2]"], timeout=300)
+    rows = {r.split("|")[1].strip(): [c.strip() for c in r.strip().strip("|").split("|")]
+            for r in proc.stdout.splitlines() if r.startswith("| ")}
+    for rank in ("0", "1"):
+        assert rows[rank][1:3] == ["2", str(81 * 32 + 81 * 16)], rows[rank]
+    assert "1 x 2 blocks" in proc.stdout

@@ -130,6 +130,32 @@ def test_scaling_array_runs_the_same_command_with_its_rank_count(tmp_path):
                                         "--set grid.dx=10 --force")
 
 
+def test_scaling_array_cuts_the_grid_into_blocks(tmp_path):
+    """PARMCA_SCALING_BLOCKS: one PXxPZ per rank count, or auto ([0, 0]); a shape that
+    does not multiply to the element's ranks, or a list of the wrong length, stops the
+    element with an error naming the variable. PARMCA_SCALING_BENCH=1 adds parmca bench
+    scaling on the same ranks and overrides."""
+    common = dict(SLURM_NTASKS="16", SLURM_ARRAY_TASK_ID="2", SLURM_ARRAY_JOB_ID="77", SLURM_JOB_ID="78",
+                  SLURM_SUBMIT_DIR=str(tmp_path), PARMCA_OUT="")
+    d = _dry(SCRIPTS["scaling"], tmp_path, PARMCA_SCALING_BLOCKS="1x1 2x1 2x2 4x2 4x4", PARMCA_SCALING_BENCH="1",
+             **common)
+    # (printed with printf %q: the brackets and the comma escaped)
+    assert d["parmca-command"].endswith(r"--set grid.dx=10 --set layout.grid_blocks=\[2\,2\] --force")
+    assert d["parmca-bench"].startswith("srun --ntasks=4 ")
+    assert d["parmca-bench"].endswith("bench scaling --case lamb-grid --set time.duration=0.01 --set grid.dx=10 "
+                                      r"--set layout.grid_blocks=\[2\,2\]")
+    d = _dry(SCRIPTS["scaling"], tmp_path, PARMCA_SCALING_BLOCKS="auto", **common)
+    assert d["parmca-command"].endswith(r"--set layout.grid_blocks=\[0\,0\] --force") and "parmca-bench" not in d
+    assert "layout.grid_blocks" not in _dry(SCRIPTS["scaling"], tmp_path, **common)["parmca-command"]
+    for shapes, message in (("1x1 2x1 3x1 4x2 4x4", "'3x1' for 4 ranks"), ("1x1 2x1", "has 2 shapes for the 5"),
+                            ("1x1 2x1 2,2 4x2 4x4", "'2,2' for 4 ranks")):
+        env = _env(tmp_path, PARMCA_DRY_RUN="1", PARMCA_SCALING_BLOCKS=shapes, **common)
+        proc = subprocess.run(["bash", str(SCRIPTS["scaling"])], capture_output=True, text=True, env=env,
+                              cwd=tmp_path, timeout=30)
+        assert proc.returncode == 2 and "PARMCA_SCALING_BLOCKS" in proc.stdout and message in proc.stdout, \
+            proc.stdout
+
+
 def test_romio_switch_and_restart(tmp_path):
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "checkpoint.h5").write_bytes(b"")
@@ -305,6 +331,31 @@ def test_scaling_table(tmp_path):
     assert [c[0] for c in cells] == ["1", "2", "4"]
     assert cells[1][6] == f"{100 / 52:.2f}" and cells[2][7] == f"{100 * 100 / 30 / 4:.0f} %"
     assert (tmp_path / "t.md").read_text() == text
+    assert [c[8] for c in cells] == ["-", "-", "-"] and [c[9] for c in cells] == ["-", "-", "-"]
+
+
+def test_scaling_table_reads_the_blocks_and_the_bench_figures(tmp_path):
+    sys.path.insert(0, str(JOBS))
+    import scaling_table
+
+    (tmp_path / "n002.log").write_text(
+        "[parmca-job] blocks=strips\n[parmca-job] ranks=2 threads=1 case=lamb-hybrid out=x job=1\n"
+        "12:00:00 parmca [0/2] INFO: layout: 2 rank(s), placement shared\n"
+        "      grid: 130 columns x 110 items; rank 0: columns 0-64, rank 1: columns 65-129\n"
+        "12:00:09 parmca [0/2] INFO: finished 100 steps in 10.0 s; timers (s): grid 1.0\n")
+    (tmp_path / "n004.log").write_text(
+        "[parmca-job] blocks=[0,0]\n[parmca-job] ranks=4 threads=1 case=lamb-hybrid out=x job=1\n"
+        "12:00:00 parmca [0/4] INFO: layout: 4 rank(s), placement shared\n"
+        "      grid: 130 columns x 110 rows in 2 x 2 blocks (columns x rows)\n"
+        "12:00:06 parmca [0/4] INFO: finished 100 steps in 6.0 s; timers (s): grid 1.0\n"
+        "| rank | messages | bytes | compute | halo | coupling | waiting | receivers | other | step |\n"
+        "| 3 | 5 | 2368 | 4.49 | 0.28 | 0.12 | 24.90 | 1.00 | 0.53 | 31.32 |\n"
+        "| mean | 6.0 | 3520 | 4.04 | 0.28 | 0.10 | 19.78 | 1.00 | 6.93 | 32.13 |\n"
+        "| max | 7.0 | 4224 | 5.57 | 0.30 | 0.16 | 25.00 | 1.00 | 17.02 | 32.56 |\n")
+    rows = [r for r in scaling_table.main([str(tmp_path)]).splitlines() if r.startswith("| ") and "ranks" not in r]
+    cells = [[c.strip() for c in r.strip("|").split("|")] for r in rows]
+    assert [c[8] for c in cells] == ["strips", "2 x 2"]
+    assert cells[1][9:11] == ["7", "4224"] and cells[0][9:11] == ["-", "-"]
 
 
 def test_local_script_runs_parmca_for_real(tmp_path):
