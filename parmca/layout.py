@@ -13,9 +13,8 @@ The grid may instead be cut into ``px x pz`` blocks (``layout.grid_blocks``,
 times a range of zone rows and talks to up to eight neighbours through a 2D Cartesian
 sub-communicator. ``[px, 1]`` is the strip decomposition, bit for bit and by the same
 code. At a matching line only the blocks along the line take part in the coupling
-(:class:`MatchingLine`, :class:`HorizontalMatchingLine`). Blocks of the automata, and
-grid blocks in a hybrid case whose automata take sub-steps, are not built yet; asking
-for them is an error that says so.
+(:class:`MatchingLine`, :class:`HorizontalMatchingLine`). Blocks of the automata are
+not built yet; asking for them is an error that says so.
 
 Three placements are offered:
 
@@ -419,19 +418,7 @@ class Layout:
             px, pz = out[r.name]
             if pz > 1 and not BLOCK_SOLVERS.get(r.name, False):
                 raise LayoutError(self._unsupported(r.name, key, f"[{px}, {pz}]"))
-            if pz > 1 and r.name == "grid" and self._substepped():
-                value = "[0, 0]" if want == (0, 0) else f"[{px}, {pz}]"
-                raise LayoutError(
-                    f"{key} = {value} (here {px} x {pz} blocks): automata smaller than the grid pitch take "
-                    f"{self._substepped()} sub-steps per grid step, and the sub-stepped grid edge at the "
-                    f"matching line needs the grid in strips so far; leave {key} out (or give [{px * pz}, 1]), "
-                    f"or make mca.d equal to grid.dx (docs/decomposition.md)")
         return out
-
-    def _substepped(self) -> int:
-        """Sub-steps of the automata per grid step in a hybrid case (0 when they take the grid's step)."""
-        ns = max((r.substeps for r in self.regions if r.name == "mca"), default=1)
-        return ns if ns > 1 and any(r.name == "grid" for r in self.regions) else 0
 
     def _unsupported(self, name: str, key: str, value: str) -> str:
         return (f"{key} = {value}: blocks of the automata (pz > 1) are not built yet; only strips "

@@ -308,8 +308,8 @@ class LayoutSettings:
     placement: str = setting("auto", doc="'shared': every rank holds a strip of each region; "
                              "'split': one rank group per region; 'auto': split if balanced within 5%",
                              choices=("auto", "shared", "split"))
-    grid_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the grid into px x pz blocks (columns x rows; "
-                                           "not with automaton sub-steps); [0, 0]: the px x pz with the smallest halo; "
+    grid_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the grid into px x pz blocks (columns x rows); "
+                                           "[0, 0]: the px x pz with the smallest halo; "
                                            "empty: strips [ranks, 1] (docs/decomposition.md)")
     mca_blocks: tuple[int, ...] = setting((), doc="[px, pz] of the automata; only strips [ranks, 1] are built "
                                           "so far (empty: strips)")

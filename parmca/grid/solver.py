@@ -513,11 +513,11 @@ class GridSolver:
             vb[...] = f["bvsum"] / f["substeps"]
         if self.blocks:
             self._block_zones(dt)
-            return
-        self._halo.start((self._P,), 1)
-        self._zones(dt, self._jin0, self._jin1)
-        self._halo.finish()
-        self._edge_zones(dt)
+        else:
+            self._halo.start((self._P,), 1)
+            self._zones(dt, self._jin0, self._jin1)
+            self._halo.finish()
+            self._edge_zones(dt)
         if f is not None:
             vb[...] = last
             f["bvsum"][...] = 0.0
@@ -527,18 +527,21 @@ class GridSolver:
         rows travel, then the zone rows next to the blocks below and above and the edge
         zone columns (all rows, the corner zones included)."""
         nz = self.nz
-        k0 = 0 if self.bottom else 1
-        k1 = nz if self.top else nz - 1
-        j0, j1 = self._jin0, self._jin1
+        # the coarse zones only: with sub-steps at a matching line the fine zone columns
+        # (rows) are left out, as :meth:`_zones` does on strips
+        lo, hi = self._zk0, self._zk1
+        k0 = max(0 if self.bottom else 1, lo)
+        k1 = min(nz if self.top else nz - 1, hi)
+        j0, j1 = max(self._jin0, self._zc0), min(self._jin1, self._zc1)
         self._halo.start((self._P,), 1)
         if j1 > j0 and k1 > k0:
             self._zone_rows(dt, j0, j1, k0, k1, self._zcolfac, self._zrowfac)
         self._halo.finish()
         if j1 > j0:
-            if k0 > 0:
-                self._zone_rows(dt, j0, j1, 0, k0, self._zcolfac, self._zrowfac)
-            if k1 < nz:
-                self._zone_rows(dt, j0, j1, k1, nz, self._zcolfac, self._zrowfac)
+            if k0 > lo:
+                self._zone_rows(dt, j0, j1, lo, k0, self._zcolfac, self._zrowfac)
+            if k1 < hi:
+                self._zone_rows(dt, j0, j1, k1, hi, self._zcolfac, self._zrowfac)
         self._edge_zones(dt)
 
     def _zones(self, dt, j0, j1, forces=True):
@@ -757,7 +760,11 @@ class GridSolver:
         :meth:`fine_update_internal`, then :meth:`update_internal` for the coarse zones.
         A column strip lies on one rank (ranks whose strip does not reach ``side`` keep
         only the coarse part); a row band crosses every rank, which then trade their
-        edge columns at every sub-step (collective over the strip).
+        edge columns at every sub-step (collective over the strip).  On blocks the
+        column band lies in the block column at the line, whose blocks also trade the
+        band's ghost node rows at every sub-step, and the row band in the row of blocks
+        at the line, which trade their edge columns; the other blocks keep only the
+        coarse part.
 
         Parameters
         ----------
@@ -768,9 +775,6 @@ class GridSolver:
         """
         if side not in ("left", "right", "top", "bottom"):
             raise ValueError(f"side must be 'left', 'right', 'top' or 'bottom', got {side!r}")
-        if self.blocks:
-            raise ValueError("sub-steps at a matching line need the grid in strips (layout.grid_blocks = [ranks, 1]; "
-                             "docs/decomposition.md)")
         if self.corrected_mass:
             # the corrected mass ties each node's acceleration to its neighbours', across
             # the coarse/fine boundary, which the nodal partition cannot split
@@ -797,6 +801,8 @@ class GridSolver:
                 self._ci0, self._pi0, self._zc0 = self._i0 + 2, self._i0 + 3, 3
             prows = rows
         else:
+            if not (self.top if side == "top" else self.bottom):
+                return  # a block away from the line: coarse only
             if nz < 4:
                 raise ValueError(f"the grid has {nz} zone rows; sub-steps at a horizontal line need at least 4")
             zcols, pcols = (self._j0, self._j1), cols
@@ -815,6 +821,18 @@ class GridSolver:
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
                           zrowfac=np.ascontiguousarray(self._zrowfac ** root))
         self._fine.update(self._boundary_tables(side))
+        # on blocks: a column band (vertical line) crosses the blocks above and below,
+        # which trade the ghost node rows of its node columns (boundary included) at every
+        # sub-step; a row band (horizontal line) lies in one row of blocks, which trade
+        # their edge columns with the left and right neighbours only
+        self._fine["rowx"] = None
+        if self.blocks and side in ("left", "right"):
+            pc0, pc1 = pcols
+            view = self._P[pc0 - 1:pc1 + 1]  # one column each side of the band: BlockExchange sends a[1:-1]
+            rowx = BlockExchange(self.comm, MPI.PROC_NULL, MPI.PROC_NULL, self.strip.below, self.strip.above)
+            rowx.register(view, send_down=1, recv_down=0, send_up=nz - 1, recv_up=nz)
+            self._fine.update(rowx=rowx, rowview=view)
+        self._fine["colx"] = StripExchange(self.comm, self.strip.left, self.strip.right) if self.blocks else self._halo
         self._fine_k = 0
 
     def _boundary_tables(self, side):
@@ -891,6 +909,10 @@ class GridSolver:
         f = self._fine
         if f is None:
             return
+        if f["rowx"] is not None:
+            # the band's ghost node rows: the neighbours' new velocities before they move
+            # the nodes and enter the boundary's mean (the same bits as the owner's)
+            f["rowx"].exchange((f["rowview"],), 1)
         f["bvsum"] += self._boundary_velocity()
         self._position_rows(h, *f["pcols"], *f["prows"])
 
@@ -901,7 +923,7 @@ class GridSolver:
         if f is None:
             return
         if f["band"]:
-            self._halo.exchange((self._P,), 1)
+            f["colx"].exchange((self._P,), 1)
         self._zone_rows(h, *f["zcols"], *f["zrows"], f["zcolfac"], f["zrowfac"])
         self._fine_k += 1
 

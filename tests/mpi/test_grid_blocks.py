@@ -170,6 +170,33 @@ def test_horizontal_line_on_2x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
     assert_same_output(ref, got, energy_rtol=1e-12)
 
 
+#: automata half the pitch: two sub-steps per grid step, with the grid's edge at the line
+SUBSTEPS = ["--set", "mca.d=5"]
+
+
+@pytest.fixture(scope="module")
+def substeps_serial(tmp_path_factory):
+    return {"vertical": run_case(1, HYBRID + SUBSTEPS, tmp_path_factory.mktemp("sub_v")),
+            "horizontal": run_case(1, HORIZONTAL + SUBSTEPS, tmp_path_factory.mktemp("sub_h"))}
+
+
+@pytest.mark.parametrize("line, blocks", [("vertical", "1,2"), ("horizontal", "1,2"),
+                                          pytest.param("vertical", "2,2", marks=full_only),
+                                          pytest.param("horizontal", "2,2", marks=full_only)])
+def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_path, line, blocks):
+    """Automata half the pitch (two sub-steps per grid step) on grid blocks. Vertical
+    line: the sub-stepped node columns at the line cross the blocks of the block column,
+    which trade the band's ghost node rows at every sub-step. Horizontal line: only the
+    row of blocks at the line sub-steps its node rows, trading edge columns with its
+    left and right neighbours (2 x 2, with PARMCA_TEST_FULL=1); the blocks below keep
+    the grid step."""
+    n = 2 if blocks == "1,2" else 4
+    got = run_case(n, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS, tmp_path,
+                   "--set", f"layout.grid_blocks=[{blocks}]", "--set", "layout.placement=shared")
+    assert_moves(substeps_serial[line])
+    assert_same_output(substeps_serial[line], got, energy_rtol=1e-12)
+
+
 def test_bench_scaling_counts_the_block_halo():
     """``parmca bench scaling`` on 1 x 2 blocks of lamb-grid's 80 x 20 grid (corrected
     mass): per step each block sends the other two messages, its owned node row (81

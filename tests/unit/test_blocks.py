@@ -99,18 +99,16 @@ def test_bad_blocks_name_the_key(blocks, match):
 
 def test_blocks_that_are_not_built_yet_are_refused():
     hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
-    # automata smaller than the pitch (2 sub-steps per grid step) need the grid in strips
-    fine = [hybrid[0], RegionExtent("mca", 80, 40, 0.0, 1.0, substeps=2)]
-    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\] \(here 2 x 2 blocks\): automata smaller "
-                                          r"than the grid pitch take 2 sub-steps .* needs the grid in strips"):
-        Layout(None, fine, "shared", size=4, block_settings={"grid": (2, 2)})
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata"):
         Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[0, 0\]: blocks of the automata"):
         Layout(None, hybrid, "shared", size=4, block_settings={"mca": (0, 0)})
-    # strips stay allowed everywhere, also with sub-steps
+    # strips stay allowed everywhere; grid blocks in hybrid cases, also with automaton
+    # sub-steps (2 per grid step here)
     Layout(None, hybrid, "shared", size=4, block_settings={"grid": (4, 1), "mca": (4, 1)})
-    Layout(None, fine, "shared", size=4, block_settings={"grid": (4, 1)})
+    fine = [hybrid[0], RegionExtent("mca", 80, 40, 0.0, 1.0, substeps=2)]
+    assert Layout(None, fine, "shared", size=4, block_settings={"grid": (2, 2)}).blocks["grid"] == (2, 2)
+    assert Layout(None, hybrid, "shared", size=4, block_settings={"grid": (0, 0)}).blocks["grid"] == (2, 2)
 
 
 def test_hybrid_grid_blocks_find_the_ranks_along_the_line():
@@ -150,13 +148,11 @@ def test_case_keys_and_check_printout():
         load_case("lamb-grid", ["layout.grid_blocks=[0, 3]"])
 
 
-def test_hybrid_check_printout_and_the_sub_step_refusal():
+def test_hybrid_check_printout():
     case = load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "layout.placement=shared"])
     text = check_report(case, None, ranks=4)
     assert "grid: 520 columns x 440 rows in 2 x 2 blocks" in text
     assert "matching line x = 0 m: grid on the left, grid ranks 2 (node rows 0-219), 3 (node rows 220-440) " \
            "<-> mca rank 0" in text
-    fine = load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25"])
-    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\] \(here 2 x 2 blocks\): automata smaller "
-                                          r"than the grid pitch take 2 sub-steps"):
-        check_report(fine, None, ranks=4)
+    fine = check_report(load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25"]), None, ranks=4)
+    assert "sub-steps        2 automaton steps" in fine and "2 x 2 blocks" in fine
