@@ -3,8 +3,10 @@ BENCHMARKS.md, never to tests).
 
 ``parmca bench grid`` (:mod:`.grid`), ``parmca bench mca`` (:mod:`.mca`), ``parmca bench
 hybrid`` (:mod:`.hybrid`), ``parmca bench lamb`` (:mod:`.lamb`, misfit against the
-analytic Lamb solution and wall time per grid option) and ``parmca bench zone``
-(:mod:`.zone`, an automata zone against the pure automata on the impact problem).  They are part of the package,
+analytic Lamb solution and wall time per grid option), ``parmca bench zone``
+(:mod:`.zone`, an automata zone against the pure automata on the impact problem) and
+``parmca bench scaling`` (:mod:`.scaling`, messages, bytes and the time split of a case's
+step per rank).  They are part of the package,
 so they run from any installation; run them under ``mpirun -n 2`` for the parallel
 figures.  Options after the benchmark's name go to it (``parmca bench grid --n 1000``).
 """
@@ -14,7 +16,7 @@ import sys
 
 from mpi4py import MPI
 
-BENCHMARKS = ("all", "grid", "mca", "hybrid", "lamb", "zone")
+BENCHMARKS = ("all", "grid", "mca", "hybrid", "lamb", "zone", "scaling")
 
 
 def run_bench(what: str, comm, quick: bool = False, options=()) -> int:
@@ -33,6 +35,9 @@ def run_bench(what: str, comm, quick: bool = False, options=()) -> int:
         main(argv, comm)
     if what == "zone":
         from .zone import main
+        main(argv, comm)
+    if what == "scaling":
+        from .scaling import main
         main(argv, comm)
     if what in ("hybrid", "all"):
         from .hybrid import bench_hybrid, report_hybrid

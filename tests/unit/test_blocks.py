@@ -99,15 +99,42 @@ def test_bad_blocks_name_the_key(blocks, match):
 
 def test_blocks_that_are_not_built_yet_are_refused():
     hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
-    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[2, 2\]: the grid is cut into blocks .* "
-                                          r"only in pure-grid cases"):
-        Layout(None, hybrid, "shared", size=4, block_settings={"grid": (2, 2)})
-    with pytest.raises(LayoutError, match=r"layout.grid_blocks = \[0, 0\]"):
-        Layout(None, hybrid, "shared", size=4, block_settings={"grid": (0, 0)})
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata"):
         Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
-    # strips stay allowed everywhere
+    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[0, 0\]: blocks of the automata"):
+        Layout(None, hybrid, "shared", size=4, block_settings={"mca": (0, 0)})
+    # strips stay allowed everywhere; grid blocks in hybrid cases, also with automaton
+    # sub-steps (2 per grid step here)
     Layout(None, hybrid, "shared", size=4, block_settings={"grid": (4, 1), "mca": (4, 1)})
+    fine = [hybrid[0], RegionExtent("mca", 80, 40, 0.0, 1.0, substeps=2)]
+    assert Layout(None, fine, "shared", size=4, block_settings={"grid": (2, 2)}).blocks["grid"] == (2, 2)
+    assert Layout(None, hybrid, "shared", size=4, block_settings={"grid": (0, 0)}).blocks["grid"] == (2, 2)
+
+
+def test_hybrid_grid_blocks_find_the_ranks_along_the_line():
+    """A vertical line: the block column at the line, its node rows tiling 0..nz; a
+    horizontal line: the row of blocks at the line, its columns tiling the grid."""
+    hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
+    lay = Layout(None, hybrid, "shared", size=4, block_settings={"grid": (2, 2)})
+    line, = lay.matching_lines
+    assert line.grid_side == "left" and line.grid_ranks == (2, 3) and line.grid_rows == ((0, 10), (10, 21))
+    assert line.mca_rank == 0 and "grid ranks 2 (node rows 0-9), 3 (node rows 10-20) <-> mca rank 0" in lay.describe()
+    mirrored = [RegionExtent("mca", 40, 20, -1.0, 0.0), RegionExtent("grid", 40, 20, 0.0, 1.0)]
+    right = Layout(None, mirrored, "shared", size=6, block_settings={"grid": (2, 3)}).matching_lines[0]
+    assert right.grid_side == "right" and right.grid_ranks == (0, 1, 2) and right.mca_rank == 5
+    assert right.grid_rows == ((0, 6), (6, 13), (13, 21))
+    # strips: the one rank at the line, every row
+    strips = Layout(None, hybrid, "shared", size=4).matching_lines[0]
+    assert strips.grid_ranks == (3,) and strips.grid_rank == 3 and strips.grid_rows == ((0, 21),)
+    stacked = [RegionExtent("mca", 40, 20, -1.0, 1.0, z_min=-1.0, z_max=0.0),
+               RegionExtent("grid", 40, 20, -1.0, 1.0, z_min=-2.0, z_max=-1.0)]
+    h, = Layout(None, stacked, "shared", size=4, block_settings={"grid": (2, 2)}).matching_lines
+    # the grid below the line: its top row of blocks (iz = 1)
+    assert h.grid_side == "below" and h.grid_ranks == (1, 3) and h.grid_columns == ((0, 20), (20, 40))
+    on_top = [RegionExtent("grid", 40, 20, -1.0, 1.0, z_min=-1.0, z_max=0.0),
+              RegionExtent("mca", 40, 20, -1.0, 1.0, z_min=-2.0, z_max=-1.0)]
+    h, = Layout(None, on_top, "shared", size=4, block_settings={"grid": (2, 2)}).matching_lines
+    assert h.grid_side == "above" and h.grid_ranks == (0, 2)  # the bottom row of blocks
 
 
 def test_case_keys_and_check_printout():
@@ -119,3 +146,13 @@ def test_case_keys_and_check_printout():
         load_case("lamb-grid", ["layout.grid_blocks=[2]"])
     with pytest.raises(CaseError, match=r"layout.grid_blocks = \[0, 3\]"):
         load_case("lamb-grid", ["layout.grid_blocks=[0, 3]"])
+
+
+def test_hybrid_check_printout():
+    case = load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "layout.placement=shared"])
+    text = check_report(case, None, ranks=4)
+    assert "grid: 520 columns x 440 rows in 2 x 2 blocks" in text
+    assert "matching line x = 0 m: grid on the left, grid ranks 2 (node rows 0-219), 3 (node rows 220-440) " \
+           "<-> mca rank 0" in text
+    fine = check_report(load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25"]), None, ranks=4)
+    assert "sub-steps        2 automaton steps" in fine and "2 x 2 blocks" in fine

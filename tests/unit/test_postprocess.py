@@ -72,7 +72,8 @@ def test_snapshot_panel_draws_the_grid_and_automata_of_the_file(files, tmp_path)
         assert mesh.norm.vmin == pytest.approx(-top) and mesh.norm.vmax == pytest.approx(top)
         # automata discs have their real size: diameter ~ D_MCA in data units
         ax = sc.axes
-        px = ax.transData.transform([(0, 0), (pf.D_MCA, 0)])
+        # the cell, a tenth wider (snapshots.CELL_OVERLAP: no background between cells)
+        px = ax.transData.transform([(0, 0), (snapshots.CELL_OVERLAP * pf.D_MCA, 0)])
         assert math.sqrt(sc.get_sizes()[0]) == pytest.approx(abs(px[1, 0] - px[0, 0]) * 72 / ax.figure.dpi,
                                                                rel=0.05)
 
