@@ -4,22 +4,24 @@ Reference: the 1-rank run of the same case (``inclusion-plane-p`` at 10 m). The 
 contacts are evaluated by the owner of their automaton, copied (never summed) between
 ranks, and every grid node sums the reactions in the global contact order, so the
 receiver traces and all snapshot fields (NaN inside the grid's hole) agree bit for bit,
-with the strips of both regions cutting through the zone (3 ranks shared) or one rank
-group per region (split); also when pairs break inside the zone (``impact-hybrid``).
+with the strips of both regions cutting through the zone (2 and 3 ranks shared, the
+grid in 2 x 2 blocks) or one rank group per region (split); also when pairs break inside
+the zone (``impact-hybrid``).
 """
 import h5py
 import numpy as np
 import pytest
 
 from tests.conftest import run_mpi
+from tests.sizes import full_only
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
         "--set", "output.snapshot_interval=0.1"]
 
 
-def run(nranks, out, placement):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, "--set", f"layout.placement={placement}", "--out", out],
-            timeout=300)
+def run(nranks, out, placement, extra=()):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, *extra, "--set", f"layout.placement={placement}",
+                     "--out", out], timeout=300)
     with h5py.File(out / "parmca.h5", "r") as f:
         assert f.attrs["finished"]
         data = {"receivers": f["receivers/velocity"][...], "force": f["sources/force"][...]}
@@ -47,9 +49,14 @@ def test_hole_is_written_as_nan(serial):
     assert np.isfinite(np.delete(serial["grid/pressure"][-1], np.s_[30:50], axis=0)).all()
 
 
-@pytest.mark.parametrize("nranks, placement", [(2, "split"), (3, "shared")])
-def test_zone_rank_count_invariance(serial, nranks, placement, tmp_path):
-    got = run(nranks, tmp_path, placement)
+@pytest.mark.parametrize("nranks, placement, extra", [
+    pytest.param(2, "shared", (), id="2-shared"), pytest.param(2, "split", (), id="2-split"),
+    pytest.param(3, "shared", (), marks=full_only, id="3-shared"),
+    pytest.param(4, "shared", ("--set", "layout.grid_blocks=[2,2]"), marks=full_only, id="4-blocks-2x2")])
+def test_zone_rank_count_invariance(serial, nranks, placement, extra, tmp_path):
+    """3 ranks, and the grid in 2 x 2 blocks, with ``PARMCA_TEST_FULL=1`` (both passed
+    here)."""
+    got = run(nranks, tmp_path, placement, extra)
     assert np.abs(serial["receivers"]).max() > 0
     for key, ref in serial.items():
         assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on {nranks} ranks ({placement})"
@@ -73,7 +80,7 @@ def serial_fracture(tmp_path_factory):
     return run_fracture(1, tmp_path_factory.mktemp("serial_fracture"), "auto")
 
 
-@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split")])
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), pytest.param(3, "split", marks=full_only)])
 def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
     """Pairs break inside the zone (impact-hybrid at 4 m): the broken pairs per automaton,
     the automata's positions, the grid and the traces are the same bit for bit."""
