@@ -75,6 +75,15 @@ def check_report(case, comm, ranks=None) -> str:
             spacing = size if r.name == "grid" or case.mca.packing == "square" else size * HEX_ROW
             extra = f", {lam / spacing:.1f} cells per S wavelength at {max(freqs):g} Hz"
         lines.append(f"{r.name:16s} {r.columns} x {int(r.items_per_column)} = {n} {what}, size {size:g} m{extra}")
+    if case.medium.stacking == "zones":
+        m = case.medium
+        for k, zn in enumerate(m.zones):
+            on = m.zone_sides(k)
+            edges = ", ".join(f"{side} {'on the ' + getattr(case.boundaries, side) + ' side' if on[side] else 'matching line'}"
+                              for side in ("left", "right", "bottom", "top"))
+            void = int(round((zn.x_max - zn.x_min) / case.grid.dx)) * int(round((zn.z_max - zn.z_min) / case.grid.dx))
+            lines.append(f"zone {k}           automata in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
+                         f"{zn.z_max:g}] m ({void} grid zones void); edges: {edges}")
     if freqs and vs_min / max(freqs) / min(case.grid.dx, case.mca.d) < 10:
         lines.append("warning          fewer than 10 cells per S wavelength: expect visible dispersion")
     nrec = len(case.receiver_points()[0])

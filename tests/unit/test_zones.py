@@ -75,5 +75,7 @@ def test_surface_zone_has_no_contacts_on_the_free_surface():
 
 
 def test_check_describes_the_zone():
-    text = check_report(load_case("inclusion-plane-p"), MPI.COMM_SELF, ranks=2)
-    assert "mca" in text and "grid" in text
+    text = check_report(load_case("lamb-zone"), MPI.COMM_SELF, ranks=2)
+    line = next(t for t in text.splitlines() if t.startswith("zone 0"))
+    assert "x [-150, 150] m, z [-150, 0] m (1800 grid zones void)" in line
+    assert "left matching line" in line and "top on the free side" in line
