@@ -79,8 +79,9 @@ def check_report(case, comm, ranks=None) -> str:
         m = case.medium
         for k, zn in enumerate(m.zones):
             on = m.zone_sides(k)
-            edges = ", ".join(f"{side} {'on the ' + getattr(case.boundaries, side) + ' side' if on[side] else 'matching line'}"
-                              for side in ("left", "right", "bottom", "top"))
+            kinds = {side: f"on the {getattr(case.boundaries, side)} side" if on[side] else "matching line"
+                     for side in ("left", "right", "bottom", "top")}
+            edges = ", ".join(f"{side} {kind}" for side, kind in kinds.items())
             void = int(round((zn.x_max - zn.x_min) / case.grid.dx)) * int(round((zn.z_max - zn.z_min) / case.grid.dx))
             lines.append(f"zone {k}           automata in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                          f"{zn.z_max:g}] m ({void} grid zones void); edges: {edges}")
