@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.numba_warm import kernel_cache_folders, merge_caches, newest, replace_cache_folder
+
 REPO = Path(__file__).resolve().parent.parent
 
 # mpirun as root needs both switches; child ranks must not start thread pools.
@@ -47,101 +49,32 @@ def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=Non
     return proc
 
 
-def _kernel_cache_folders() -> dict[Path, str]:
-    """The source folders of this checkout that hold numba kernels, each with the name
-    of its folder below a numba cache.
-
-    numba names it after the source folder: its last component and the SHA-1 of its
-    absolute path (``numba.core.caching._CacheLocator.get_suitable_cache_subpath``).
-    """
-    import parmca
-    from numba.core.caching import _CacheLocator
-
-    out = {}
-    for py in Path(parmca.__file__).parent.rglob("*.py"):
-        if "njit" in py.read_text():
-            out[py.parent] = _CacheLocator.get_suitable_cache_subpath(os.path.abspath(py))
-    return out
-
-
-def _newest(folder: Path, pattern: str = "*") -> float:
-    """Modification time of the newest file in ``folder`` matching ``pattern`` (-1 if no folder)."""
-    return max((f.stat().st_mtime for f in folder.glob(pattern)), default=0.0) if folder.is_dir() else -1.0
-
-
-def _replace_cache_folder(src: Path, dst: Path) -> None:
-    """Make ``dst`` a copy of ``src``, replaced whole (never half written: the copy is
-    made beside it and renamed).
-
-    Whole folders only: an index file names its data files by number, so index and data
-    files of two caches must never be mixed.
-    """
-    part = dst.with_name(f"{dst.name}.part{os.getpid()}")
-    shutil.rmtree(part, ignore_errors=True)
-    shutil.copytree(src, part)
-    old = dst.with_name(f"{dst.name}.old{os.getpid()}")
-    if dst.exists():
-        os.replace(dst, old)
-    os.replace(part, dst)
-    shutil.rmtree(old, ignore_errors=True)
-
-
-def _merge_rank_caches(folders: list[Path], dst: Path) -> None:
-    """Write into ``dst`` the union, function by function, of the cache folders ``folders``.
-
-    A rank caches the specializations its own strip reaches (rank 1 of a split grid
-    alone calls a few kernels, or calls them with other array layouts), so no one rank's
-    folder holds them all.  An index file (``name-line.py311.nbi``) names its data files
-    (``name-line.py311.N.nbc``) by number, so index and data files of two folders are
-    never mixed: for each function the folder with the most specializations gives all of
-    its files (a superset wherever the ranks share the first calls, as they do here).
-    """
-    chosen: dict[str, Path] = {}
-    for folder in folders:
-        for index in folder.glob("*.nbi") if folder.is_dir() else ():
-            stem = index.name[: -len(".nbi")]
-            count = len(list(folder.glob(f"{stem}.*.nbc")))
-            best = chosen.get(stem)
-            if best is None or count > len(list(best.glob(f"{stem}.*.nbc"))):
-                chosen[stem] = folder
-    part = dst.with_name(f"{dst.name}.part{os.getpid()}")
-    shutil.rmtree(part, ignore_errors=True)
-    part.mkdir(parents=True)
-    for stem, folder in chosen.items():
-        for f in [folder / f"{stem}.nbi", *folder.glob(f"{stem}.*.nbc")]:
-            shutil.copy2(f, part / f.name)
-    old = dst.with_name(f"{dst.name}.old{os.getpid()}")
-    if dst.exists():
-        os.replace(dst, old)
-    os.replace(part, dst)
-    shutil.rmtree(old, ignore_errors=True)
-
-
 def warm_numba_cache() -> None:
-    """Compile the kernels once (``tests/numba_warm.py`` on 2 ranks) and hand the union of
-    both ranks' caches (:func:`_merge_rank_caches`) to the session's folder and every rank
-    folder, so that no test process compiles what another one already did.
+    """Compile the kernels once (``tests/numba_warm.py`` on 2 ranks, each compiling half
+    of them alone first) and hand the union of both ranks' caches
+    (:func:`tests.numba_warm.merge_caches`) to the session's folder and every rank folder,
+    so that no test process compiles what another one already did.
 
     On a fresh clone this replaces the compilation of every kernel family in each rank
     folder and in each serial process (some 80 CPU seconds each) by one.  It is skipped
     when every folder is already newer than the sources it caches.
     """
     try:
-        folders = _kernel_cache_folders()
+        folders = kernel_cache_folders()
     except (ImportError, AttributeError) as exc:  # numba moved its cache naming: only slower
         warnings.warn(f"numba cache not warmed: {exc}", stacklevel=1)
         return
     caches = [NUMBA_CACHE] + [NUMBA_CACHE / f"rank{r}" for r in range(MAX_RANKS)]
-    if all(_newest(c / name) >= _newest(src, "*.py") for src, name in folders.items() for c in caches):
+    if all(newest(c / name) >= newest(src, "*.py") for src, name in folders.items() for c in caches):
         return
     with tempfile.TemporaryDirectory(prefix="parmca-warm-") as out:
         run_mpi(2, ["tests/numba_warm.py", out], timeout=1800)
-    for name in folders.values():
+    for src, name in folders.items():
         merged = NUMBA_CACHE / f"merged-{os.getpid()}" / name
-        _merge_rank_caches([caches[1] / name, caches[2] / name], merged)
+        merge_caches([caches[1] / name, caches[2] / name], merged, src)
         for dst in caches:
             dst.mkdir(parents=True, exist_ok=True)
-            _replace_cache_folder(merged, dst / name)
+            replace_cache_folder(merged, dst / name)
     shutil.rmtree(NUMBA_CACHE / f"merged-{os.getpid()}", ignore_errors=True)
 
 
