@@ -68,7 +68,13 @@ def warm_numba_cache() -> None:
     if all(newest(c / name) >= newest(src, "*.py") for src, name in folders.items() for c in caches):
         return
     with tempfile.TemporaryDirectory(prefix="parmca-warm-") as out:
-        run_mpi(2, ["tests/numba_warm.py", out], timeout=1800)
+        try:
+            run_mpi(2, ["tests/numba_warm.py", out], timeout=1800)
+        except (AssertionError, subprocess.TimeoutExpired, OSError) as exc:
+            # only slower: each test process compiles what it needs, and a broken case
+            # fails the tests that run it, with their own message
+            warnings.warn(f"numba cache not warmed: {str(exc)[-2000:]}", stacklevel=1)
+            return
     for src, name in folders.items():
         merged = NUMBA_CACHE / f"merged-{os.getpid()}" / name
         merge_caches([caches[1] / name, caches[2] / name], merged, src)
