@@ -17,9 +17,12 @@ Compiling is serial work, so the two ranks do it in two steps:
    a 1-rank run) into its own folder, ``rank0`` or ``rank1``, both cores busy with
    different kernels; rank 0 then writes the union of both folders
    (:func:`merge_caches`) into both;
-2. both ranks run :data:`SPLIT` together, the split layouts in which rank 1 reaches
-   kernels (``node_forces_rows``, ``side_forces``) or array layouts that no 1-rank run
-   does; what step 1 compiled is loaded, not compiled again.
+2. both ranks run :data:`SPLIT` together through ``parmca``'s command line, as the MPI
+   tests run it; what step 1 compiled is loaded, not compiled again.  Measured with
+   ``--times`` it adds only the two flush-to-zero kernels of ``parmca/grid/fpu.py``
+   (the command line sets flush-to-zero, ``run_case`` does not), and none of the other
+   runs adds anything on 2 ranks after the union: what rank 1 of a split grid reaches
+   (``node_forces_rows``, ``side_forces``) the 1-rank runs have compiled already.
 
 ``tests/conftest.py`` then writes the union of ``rank0`` and ``rank1`` into the folders
 of every rank and into ``NUMBA_CACHE_DIR`` itself (used by the serial tests and the MPI
@@ -198,8 +201,8 @@ RUNS.update({f"grid-case-{mass}": ("grid_parallel_case", [mass], None) for mass 
 SERIAL = (["hybrid-split", "hybrid-substeps", "horizontal-shared", "horizontal-split", "hybrid-hex", "fracture",
            "hybrid-corrected", "grid-case-corrected", "grid-case-corrected-small", "grid-case-corrected-small-single"],
           ["grid", "grid-small-single", "grid-case-lumped", "grid-case-lumped-small", "grid-case-lumped-small-single"])
-#: the 2-rank runs, after the union of both halves: those in which a rank still compiles
-#: something (``--times``: the others compile nothing more on 2 ranks)
+#: the 2-rank runs, after the union of both halves: the one in which a rank still compiles
+#: something (``--times``: the flush-to-zero kernels; the others compile nothing on 2 ranks)
 SPLIT = ["hybrid-split"]
 
 
