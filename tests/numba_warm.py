@@ -198,9 +198,10 @@ RUNS.update({f"grid-case-{mass}": ("grid_parallel_case", [mass], None) for mass 
 
 #: the 1-rank runs of rank 0 and of rank 1, balanced by the CPU seconds each run compiles
 #: after those before it (``--times``, fresh cache, tests/README.md)
-SERIAL = (["hybrid-split", "hybrid-substeps", "horizontal-shared", "horizontal-split", "hybrid-hex", "fracture",
-           "hybrid-corrected", "grid-case-corrected", "grid-case-corrected-small", "grid-case-corrected-small-single"],
-          ["grid", "grid-small-single", "grid-case-lumped", "grid-case-lumped-small", "grid-case-lumped-small-single"])
+SERIAL = (["hybrid-split", "grid", "hybrid-substeps", "horizontal-shared", "horizontal-split", "hybrid-hex",
+           "fracture", "hybrid-corrected", "grid-case-lumped", "grid-case-corrected", "grid-case-corrected-small"],
+          ["grid-small-single", "grid-case-lumped-small", "grid-case-lumped-small-single",
+           "grid-case-corrected-small-single"])
 #: the 2-rank runs, after the union of both halves: the one in which a rank still compiles
 #: something (``--times``: the flush-to-zero kernels; the others compile nothing on 2 ranks)
 SPLIT = ["hybrid-split"]
