@@ -176,11 +176,18 @@ SUBSTEPS = ["--set", "mca.d=5"]
 
 @pytest.fixture(scope="module")
 def substeps_serial(tmp_path_factory):
-    return {"vertical": run_case(1, HYBRID + SUBSTEPS, tmp_path_factory.mktemp("sub_v")),
-            "horizontal": run_case(1, HORIZONTAL + SUBSTEPS, tmp_path_factory.mktemp("sub_h"))}
+    """The 1-rank runs, made when a test first needs them (CI needs the vertical one only)."""
+    runs = {}
+
+    def get(line):
+        if line not in runs:
+            runs[line] = run_case(1, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS,
+                                  tmp_path_factory.mktemp(f"sub_{line}"))
+        return runs[line]
+    return get
 
 
-@pytest.mark.parametrize("line, blocks", [("vertical", "1,2"), ("horizontal", "1,2"),
+@pytest.mark.parametrize("line, blocks", [("vertical", "1,2"), pytest.param("horizontal", "1,2", marks=full_only),
                                           pytest.param("vertical", "2,2", marks=full_only),
                                           pytest.param("horizontal", "2,2", marks=full_only)])
 def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_path, line, blocks):
@@ -188,13 +195,14 @@ def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_p
     line: the sub-stepped node columns at the line cross the blocks of the block column,
     which trade the band's ghost node rows at every sub-step. Horizontal line: only the
     row of blocks at the line sub-steps its node rows, trading edge columns with its
-    left and right neighbours (2 x 2, with PARMCA_TEST_FULL=1); the blocks below keep
-    the grid step."""
+    left and right neighbours; the blocks below keep the grid step. CI runs the vertical
+    line on 1 x 2; ``PARMCA_TEST_FULL=1`` adds the horizontal line and both on 2 x 2."""
     n = 2 if blocks == "1,2" else 4
     got = run_case(n, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS, tmp_path,
                    "--set", f"layout.grid_blocks=[{blocks}]", "--set", "layout.placement=shared")
-    assert_moves(substeps_serial[line])
-    assert_same_output(substeps_serial[line], got, energy_rtol=1e-12)
+    ref = substeps_serial(line)
+    assert_moves(ref)
+    assert_same_output(ref, got, energy_rtol=1e-12)
 
 
 def test_bench_scaling_counts_the_block_halo():
