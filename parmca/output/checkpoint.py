@@ -192,12 +192,21 @@ def write_checkpoint(path, model, stepper, case_toml: str) -> None:
     comm.Barrier()
 
 
-def _physics(case_toml: str) -> dict:
-    """The case without its run-time knobs, which a restart may change."""
+def _physics(case_toml: str):
+    """The case without its run-time knobs, which a restart may change, with every
+    setting it leaves out at its default: a checkpoint written before a setting existed
+    (``[model]``, ``medium.zones``) still belongs to the case that leaves it at its
+    default. A text the schema does not accept is compared as it stands."""
+    from ..case.schema import Case
+    from ..case.settings import build
+
     data = tomllib.loads(case_toml)
     data.pop("output", None)
     data.pop("layout", None)
-    return data
+    try:
+        return build(Case, data)
+    except (CaseError, TypeError, ValueError):
+        return data
 
 
 def _read_group(group) -> dict:

@@ -194,3 +194,18 @@ def test_a_checkpoint_of_another_case_or_no_hdf5_is_refused(tmp_path):
     junk.write_bytes(b"not hdf5")
     with pytest.raises(ck.CheckpointError, match="cannot open it as an HDF5 checkpoint"):
         ck.restore(junk, FakeModel(None), _stepper(trace=False), CASE_TOML)
+
+
+def test_a_case_written_before_a_setting_existed_is_the_same_case():
+    """A checkpoint's case text from before ``[model]`` existed (the stored text lists
+    every table, so an older one lacks it) belongs to the case that leaves the model at
+    its default; a changed physical setting does not."""
+    import re
+
+    from parmca.case import case_toml, load_case
+
+    today = case_toml(load_case("lamb-hybrid"))
+    older = re.sub(r"\[model\]\n(?:[^\[].*\n)*", "", today)
+    assert "[model]" in today and "[model]" not in older
+    assert ck._physics(older) == ck._physics(today)
+    assert ck._physics(older.replace("\ndx = 2.5", "\ndx = 5.0")) != ck._physics(today)
