@@ -94,3 +94,31 @@ class ContactSet:
         mat, st5 = self.mca.materials, self.mca.stress_state
         p = self.sig - mat[li, MAT_D] * st5[li, ST_MEAN]
         return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))
+
+
+class NumberedContacts:
+    """Restart state of a coupling whose contacts have global numbers: ``mine`` (this
+    rank's contacts, into the global list every rank builds), and ``mca`` (the automata
+    solver, None on a rank without automata). A restart on other ranks hands every rank
+    all old contacts; each takes its own by number."""
+
+    def get_state(self) -> dict:
+        if self.mca is None:
+            return {}
+        return {"contacts": self.mine.copy(), "sig": self.sig.copy(), "tau": self.tau.copy()}
+
+    @staticmethod
+    def redistribute_state(states: list) -> dict:
+        """The contacts of every old rank together (each rank takes its own in :meth:`set_state`)."""
+        held = [s for s in states if s]
+        if not held:
+            return {}
+        return {key: np.concatenate([s[key] for s in held]) for key in ("contacts", "sig", "tau")}
+
+    def set_state(self, state: dict) -> None:
+        if self.mca is None or not self.nc:
+            return
+        where = {int(c): p for p, c in enumerate(state["contacts"])}
+        idx = np.array([where[int(c)] for c in self.mine], dtype=np.int64)
+        self.sig[...] = state["sig"][idx]
+        self.tau[...] = state["tau"][idx]

@@ -46,7 +46,7 @@ from ..halo import comm_meter
 from ..layout import split_columns
 from ..mca.packing import centres, geometry
 from . import kernels as K
-from .contacts import ContactSet, lattice_directions
+from .contacts import ContactSet, NumberedContacts, lattice_directions
 
 _TAG_FORCE = 401
 _TAG_VELOCITY = 402
@@ -63,7 +63,7 @@ def _node_owner(bounds, nx):
     return owner
 
 
-class HorizontalLineCoupling(ContactSet):
+class HorizontalLineCoupling(NumberedContacts, ContactSet):
     """The coupling of one horizontal matching line (collective construction).
 
     Parameters
@@ -251,25 +251,3 @@ class HorizontalLineCoupling(ContactSet):
         for _, sel, buf in self._v_in:
             self._vnode[2 * sel] = buf[:, 0]
             self._vnode[2 * sel + 1] = buf[:, 1]
-
-    # -- restart and diagnostics ---------------------------------------------------------
-    def get_state(self) -> dict:
-        if not self.is_mca:
-            return {}
-        return {"contacts": self.mine.copy(), "sig": self.sig.copy(), "tau": self.tau.copy()}
-
-    @staticmethod
-    def redistribute_state(states: list) -> dict:
-        """The contacts of every old rank together (each rank takes its own in :meth:`set_state`)."""
-        held = [s for s in states if s]
-        if not held:
-            return {}
-        return {key: np.concatenate([s[key] for s in held]) for key in ("contacts", "sig", "tau")}
-
-    def set_state(self, state: dict) -> None:
-        if not self.is_mca or not self.nc:
-            return
-        where = {int(c): p for p, c in enumerate(state["contacts"])}
-        idx = np.array([where[int(c)] for c in self.mine], dtype=np.int64)
-        self.sig[...] = state["sig"][idx]
-        self.tau[...] = state["tau"][idx]

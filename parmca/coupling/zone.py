@@ -66,10 +66,10 @@ import numpy as np
 from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
-from .contacts import ContactSet, lattice_directions
+from .contacts import ContactSet, NumberedContacts, lattice_directions
 
 
-class ZoneCoupling(ContactSet):
+class ZoneCoupling(NumberedContacts, ContactSet):
     """The coupling of one automata zone to the grid around it (collective construction
     over the run's ranks).
 
@@ -159,7 +159,6 @@ class ZoneCoupling(ContactSet):
         self._vnode = np.zeros((nn, 2))
         self._init_contacts(case, geo, xa[a][mine], za[a][mine])
         self._f_recv = np.zeros((nc, 2))
-        self._f_all = np.zeros((nc, 2))
         self._v_recv = np.zeros((nn, 2))
 
         # -- this rank's nodes: where they are, and the reactions they feel --------------------
@@ -173,7 +172,11 @@ class ZoneCoupling(ContactSet):
             local = np.full(nn, -1, dtype=np.int64)
             local[own_nodes] = np.arange(len(own_nodes))
             touch = np.nonzero(np.any(local[nodes_all] >= 0, axis=1))[0]
-            self._touch = touch
+            # where each touching contact's force lands in the gathered buffer (rank order)
+            received_at = np.empty(nc, dtype=np.int64)
+            received_at[self._c_order] = np.arange(nc)
+            self._touch_recv = received_at[touch]
+            self._touch_force = np.zeros((len(touch), 2))
             self._touch_w = np.ascontiguousarray(w_all[touch])
             self._touch_nodes = np.ascontiguousarray(local[nodes_all[touch]])
             self._reaction = np.zeros((len(own_nodes), 2))
@@ -193,10 +196,9 @@ class ZoneCoupling(ContactSet):
             self._apply_contact_forces()
             self._f_send[...] = self._cforce
         self.comm.Allgatherv(self._f_send, [self._f_recv, self._c_counts])
-        self._f_all[self._c_order] = self._f_recv
         if self.grid is not None and len(self._own_nodes):
-            t = self._touch
-            K.spread_reactions(len(t), np.ascontiguousarray(self._f_all[t]), self._touch_w, self._touch_nodes,
+            np.take(self._f_recv, self._touch_recv, axis=0, out=self._touch_force)
+            K.spread_reactions(len(self._touch_force), self._touch_force, self._touch_w, self._touch_nodes,
                                self._reaction)
             self.grid.node_force[self._node_li, self._node_lk] += self._reaction
 
@@ -206,25 +208,3 @@ class ZoneCoupling(ContactSet):
             self._v_send[...] = self.grid.node_velocity[self._node_li, self._node_lk]
         self.comm.Allgatherv(self._v_send, [self._v_recv, self._n_counts])
         self._vnode[self._n_order] = self._v_recv
-
-    # -- restart and diagnostics ---------------------------------------------------------
-    def get_state(self) -> dict:
-        if self.mca is None:
-            return {}
-        return {"contacts": self.mine.copy(), "sig": self.sig.copy(), "tau": self.tau.copy()}
-
-    @staticmethod
-    def redistribute_state(states: list) -> dict:
-        """The contacts of every old rank together (each rank takes its own in :meth:`set_state`)."""
-        held = [s for s in states if s]
-        if not held:
-            return {}
-        return {key: np.concatenate([s[key] for s in held]) for key in ("contacts", "sig", "tau")}
-
-    def set_state(self, state: dict) -> None:
-        if self.mca is None or not self.nc:
-            return
-        where = {int(c): p for p, c in enumerate(state["contacts"])}
-        idx = np.array([where[int(c)] for c in self.mine], dtype=np.int64)
-        self.sig[...] = state["sig"][idx]
-        self.tau[...] = state["tau"][idx]
