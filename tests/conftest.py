@@ -49,6 +49,21 @@ def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=Non
     return proc
 
 
+def read_finished_run(path) -> dict:
+    """Receiver traces, source forces and every snapshot field (``grid/vx``, ``mca/x``,
+    ...) of a finished ``parmca.h5``, for comparing runs on different rank counts."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        assert f.attrs["finished"]
+        data = {"receivers": f["receivers/velocity"][...], "force": f["sources/force"][...]}
+        for region in ("grid", "mca"):
+            if f"snapshots/{region}" in f:
+                for name, d in f[f"snapshots/{region}"].items():
+                    data[f"{region}/{name}"] = d[...]
+    return data
+
+
 def warm_numba_cache() -> None:
     """Compile the kernels once (``tests/numba_warm.py`` on 2 ranks, each compiling half
     of them alone first) and hand the union of both ranks' caches

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.conftest import run_mpi
+from tests.conftest import read_finished_run, run_mpi
 from tests.sizes import full_only
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
@@ -22,13 +22,7 @@ CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set"
 def run(nranks, out, placement, extra=()):
     run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, *extra, "--set", f"layout.placement={placement}",
                      "--out", out], timeout=300)
-    with h5py.File(out / "parmca.h5", "r") as f:
-        assert f.attrs["finished"]
-        data = {"receivers": f["receivers/velocity"][...], "force": f["sources/force"][...]}
-        for region in ("grid", "mca"):
-            for name, d in f[f"snapshots/{region}"].items():
-                data[f"{region}/{name}"] = d[...]
-    return data
+    return read_finished_run(out / "parmca.h5")
 
 
 @pytest.fixture(scope="module")

@@ -52,11 +52,36 @@ def window(t, centre, half_width):
 
 def randomise_velocities(model, seed: int = 7, scale: float = 1e-3) -> None:
     """Random velocities on every grid node and automaton (and automaton spins), ghosts
-    filled: a field with every mode up to the highest excited."""
+    filled: a field with every mode up to the highest excited. The grid's nodes inside an
+    automata zone (no part of the grid) stay at rest."""
     rng = np.random.default_rng(seed)
     g, a = model.solvers["grid"], model.solvers["mca"]
-    g.node_velocity[g.owned_node_slice] = rng.normal(0, scale, g.node_velocity[g.owned_node_slice].shape)
+    o = g.owned_node_slice
+    v = rng.normal(0, scale, g.node_velocity[o].shape)
+    v[g.hole_nodes[o]] = 0.0
+    g.node_velocity[o] = v
     g.refresh_ghosts()
     a.velocity[:] = rng.normal(0, scale, a.velocity.shape)
     a.omega[:] = rng.normal(0, scale, a.omega.shape)
     a.exchange_ghosts()
+
+
+def momentum(model):
+    """Total momentum (kg m/s per m) of grid nodes and automata."""
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    return g.momentum() + (a.mass[:, None] * a.velocity).sum(axis=0)
+
+
+def momentum_change(model):
+    """Random velocities (:func:`randomise_velocities`), then a run to the end. Returns
+    the change of the total momentum, its scale (the material nodes' mass times the
+    velocities' size) and the number of steps."""
+    from parmca.stepper import Stepper
+
+    randomise_velocities(model)
+    g = model.solvers["grid"]
+    st = Stepper(model, progress_interval=1e9)
+    p0 = momentum(model)
+    while st.step < st.n_steps:
+        st.advance()
+    return momentum(model) - p0, np.abs(g.node_mass[~g.hole_nodes]).sum() * 1e-3, st.n_steps

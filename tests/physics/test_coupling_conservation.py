@@ -15,33 +15,20 @@ from mpi4py import MPI
 from parmca.case import load_case
 from parmca.model import Model
 from parmca.stepper import Stepper
-from tests.physics.coupling_helpers import randomise_velocities
+from tests.physics.coupling_helpers import momentum, momentum_change, randomise_velocities
 
 FREE_BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=100.0", "boundaries.left=free",
               "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
               "receivers=[]", "time.duration=0.25")
 
 
-def momentum(model):
-    g, a = model.solvers["grid"], model.solvers["mca"]
-    return g.momentum() + (a.mass[:, None] * a.velocity).sum(axis=0)
-
-
 @pytest.mark.parametrize("packing, mass", [("square", "lumped"), ("hex", "lumped"), ("square", "corrected")])
 def test_momentum_is_conserved_to_round_off(packing, mass):
     """Also with the corrected grid mass, whose ``M_L - M_C`` has zero column sums."""
     case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (f"mca.packing={packing}", f"grid.mass={mass}"))
-    model = Model(case, MPI.COMM_SELF)
-    randomise_velocities(model)
-    g, a = model.solvers["grid"], model.solvers["mca"]
-    st = Stepper(model, progress_interval=1e9)
-    p0 = momentum(model)
-    scale = np.abs(g.node_mass).sum() * 1e-3
-    assert st.n_steps >= 300
-    while st.step < st.n_steps:
-        st.advance()
-    p1 = momentum(model)
-    assert np.all(np.abs(p1 - p0) < 1e-12 * scale), f"momentum change {p1 - p0} of scale {scale:.3g}"
+    dp, scale, steps = momentum_change(Model(case, MPI.COMM_SELF))
+    assert steps >= 300
+    assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
 
 @pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "substeps"])

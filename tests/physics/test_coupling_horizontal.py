@@ -30,7 +30,7 @@ import numpy as np
 import pytest
 
 from parmca.case import load_case
-from tests.physics.coupling_helpers import hybrid_and_reference, randomise_velocities, window
+from tests.physics.coupling_helpers import hybrid_and_reference, momentum_change, window
 
 #: hexagonal layer of n = 138 rows above the line: d/2 + 137.5 sqrt(3)/2 d with d = 5 m
 HEX_LAYER = float(2.5 + 137.5 * np.sqrt(3.0) / 2.0 * 5.0)
@@ -110,20 +110,12 @@ def test_momentum_is_conserved_to_round_off(packing, name):
     from mpi4py import MPI
 
     from parmca.model import Model
-    from parmca.stepper import Stepper
-    from tests.physics.test_coupling_conservation import momentum
 
     case = load_case(name, ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=200.0",
                             "medium.matching_lines=[-100.0]", "boundaries.top=free", "boundaries.bottom=free",
                             "sources=[]", "receivers=[]", "time.duration=0.25", f"mca.packing={packing}"))
     model = Model(case, MPI.COMM_SELF)
-    randomise_velocities(model)
-    g, a = model.solvers["grid"], model.solvers["mca"]
-    st = Stepper(model, progress_interval=1e9)
-    p0 = momentum(model)
-    scale = np.abs(g.node_mass).sum() * 1e-3
-    assert st.n_steps >= 250 and model.couplings[0].nc > 0
-    while st.step < st.n_steps:
-        st.advance()
-    p1 = momentum(model)
-    assert np.all(np.abs(p1 - p0) < 1e-12 * scale), f"momentum change {p1 - p0} of scale {scale:.3g}"
+    assert model.couplings[0].nc > 0
+    dp, scale, steps = momentum_change(model)
+    assert steps >= 250
+    assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"

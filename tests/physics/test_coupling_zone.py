@@ -32,6 +32,7 @@ from parmca.case import load_case
 from parmca.model import Model
 from parmca.run import simulate
 from parmca.stepper import Stepper
+from tests.physics.coupling_helpers import momentum_change
 from tests.sizes import full_only
 
 _runs: dict = {}
@@ -94,36 +95,15 @@ def _block(zone, d, mass="lumped", kinematics="large"):
     return Model(case, MPI.COMM_SELF)
 
 
-def momentum(model):
-    g, a = model.solvers["grid"], model.solvers["mca"]
-    return g.momentum() + (a.mass[:, None] * a.velocity).sum(axis=0)
-
-
 @pytest.mark.parametrize("zone, d, mass", [("inside", 5.0, "lumped"), ("at-surface", 2.5, "lumped"),
                                            ("inside", 5.0, "corrected")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included: the total momentum
     stays what it was to round-off over 120+ steps."""
-    model = _block(zone, d, mass)
-    g, a = model.solvers["grid"], model.solvers["mca"]
-    rng = np.random.default_rng(3)
-    o = g.owned_node_slice
-    v = rng.normal(0, 1e-3, g.node_velocity[o].shape)
-    v[g.hole_nodes[o]] = 0.0
-    g.node_velocity[o] = v
-    g.refresh_ghosts()
-    a.velocity[:] = rng.normal(0, 1e-3, a.velocity.shape)
-    a.omega[:] = rng.normal(0, 1e-3, a.omega.shape)
-    a.exchange_ghosts()
-    st = Stepper(model, progress_interval=1e9)
-    p0 = momentum(model)
-    scale = np.abs(g.node_mass[~g.hole_nodes]).sum() * 1e-3
-    assert st.n_steps >= 120
-    while st.step < st.n_steps:
-        st.advance()
-    p1 = momentum(model)
-    assert np.all(np.abs(p1 - p0) < 1e-12 * scale), f"momentum change {p1 - p0} of scale {scale:.3g}"
+    dp, scale, steps = momentum_change(_block(zone, d, mass))
+    assert steps >= 120
+    assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
 
 @pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "half-pitch"])
