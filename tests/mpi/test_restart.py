@@ -31,6 +31,10 @@ HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "-
               "--set", "time.duration=0.36",
               "--set", "output.snapshot_interval=0.05"]
 
+#: an automata zone in the grid whose pairs break (from 0.03 s), checkpointed at step 170 of 180
+ZONE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.12",
+        "--set", "output.snapshot_interval=0.04"]
+
 
 def contents(path):
     out = {}
@@ -44,8 +48,9 @@ def contents(path):
 
 
 def assert_same_output(a, b, energy_rtol=0.0):
-    """Every dataset equal bit for bit; the energy sums to ``energy_rtol`` (sums over
-    ranks are added in another order when the rank count changes)."""
+    """Every dataset equal bit for bit (NaN in the same places); the energy sums to
+    ``energy_rtol`` (sums over ranks are added in another order when the rank count
+    changes)."""
     da, aa = contents(a)
     db, ab = contents(b)
     assert aa["finished"] and ab["finished"]
@@ -54,7 +59,9 @@ def assert_same_output(a, b, energy_rtol=0.0):
         if k.startswith("diagnostics/energy/") and energy_rtol:
             np.testing.assert_allclose(db[k], da[k], rtol=energy_rtol, atol=0, err_msg=k)
         else:
-            assert np.array_equal(da[k], db[k]), f"{k} differs after restart"
+            # NaN where the grid has a hole under an automata zone: the same places in both
+            nan = np.issubdtype(da[k].dtype, np.floating)
+            assert np.array_equal(da[k], db[k], equal_nan=nan), f"{k} differs after restart"
 
 
 @pytest.fixture(scope="module")
@@ -123,8 +130,8 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
 
 
 @pytest.mark.parametrize("case, nranks", [(HYBRID, 1), (HYBRID, 3), (FRACTURE, 1), (FRACTURE, 4),
-                                          (HORIZONTAL, 3)],
-                         ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4", "horizontal-3"])
+                                          (HORIZONTAL, 3), (ZONE, 1)],
+                         ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4", "horizontal-3", "zone-1"])
 def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, checkpointed, tmp_path):
     """A checkpoint written on 2 ranks continues on 1, 3 or 4: the grid is reassembled by
     columns and the automata by their strip at the last neighbour search, and since every
