@@ -265,13 +265,9 @@ def body_phase_errors(cb: CouplingBlocks, ppw: float, angle_deg: float, blend=0.
     return tuple(out)
 
 
-def rayleigh_omega(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelengths: float = 4.0,
-                   time: bool = True) -> float:
-    """Frequency of the Rayleigh mode of wavenumber ``kx`` (1/d) of a half-space.
-
-    A slab of rows Bloch-periodic along x, free at the top (the surface rows' couplings
-    of ``cb``), fixed ``wavelengths`` Rayleigh wavelengths down; the lowest mode.
-    """
+def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float):
+    """Stiffness ``S`` and inverse mass ``W`` (Hermitian, 3 dofs per row: x, z, rotation)
+    of the Bloch slab of :func:`rayleigh_omega`."""
     nrows = int(math.ceil(wavelengths * 2.0 * math.pi / kx / cb.row_spacing)) + 1
     n = 3 * nrows
     S = np.zeros((n, n), complex)
@@ -304,9 +300,81 @@ def rayleigh_omega(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelength
                 winv[3 * r:3 * r + 2, 3 * r:3 * r + 2] += P
                 if rr < nrows:  # (below the slab: a fixed automaton, zero acceleration)
                     winv[3 * r:3 * r + 2, 3 * rr:3 * rr + 2] -= P * np.exp(1j * kx * nv[0])
+    return S, winv
+
+
+def rayleigh_omega(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelengths: float = 4.0,
+                   time: bool = True) -> float:
+    """Frequency of the Rayleigh mode of wavenumber ``kx`` (1/d) of a half-space.
+
+    A slab of rows Bloch-periodic along x, free at the top (the surface rows' couplings
+    of ``cb``), fixed ``wavelengths`` Rayleigh wavelengths down; the lowest mode.
+    """
+    S, winv = _rayleigh_slab(cb, kx, blend, wavelengths)
     sq = _sqrtm(winv)
     om = math.sqrt(max(np.linalg.eigvalsh(sq @ S @ sq)[0], 0.0))
     return float(leapfrog(om, step_for(cb, blend))) if time else om
+
+
+def rayleigh_mode(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelengths: float = 4.0):
+    """The semi-discrete Rayleigh mode of :func:`rayleigh_omega`: ``(omega, U)``.
+
+    ``U`` (nrows, 3): x, z and rotation amplitudes of row ``r``'s automaton of one cell
+    of the row (each at its own centre, ``u_i = U_r exp(i kx x_i)``), normalised to unit
+    mass per cell (``U^H W^-1 U = 1``, ``W`` the scheme's inverse mass, corrected or
+    lumped) and phased so that ``U[0, 1]`` is real and positive. Under that
+    normalisation a force ``F exp(i kx x_i)`` on each top-row automaton excites
+    ``U conj(U[0, 1]) F / (omega^2 - omega_drive^2)`` of the mode.
+    """
+    S, winv = _rayleigh_slab(cb, kx, blend, wavelengths)
+    sq = _sqrtm(winv)
+    w, y = np.linalg.eigh(sq @ S @ sq)
+    u = (sq @ y[:, 0]).reshape(-1, 3)
+    u *= abs(u[0, 1]) / u[0, 1]
+    return math.sqrt(max(w[0], 0.0)), u
+
+
+def rayleigh_excitation(cb: CouplingBlocks, ppw: float, blend: float = 0.0) -> dict:
+    """How strongly a vertical line load on the top row excites the lattice's Rayleigh
+    wave, against the continuum (``docs/mca-dispersion.md``, section 6).
+
+    Modal superposition: the response of the top row to a vertical force on it is
+    ``G = U_r conj(U_0z) / a`` per unit length (``a = d``, the automata's spacing
+    along a row) for the lattice mode of :func:`rayleigh_mode`, and ``u(z)
+    conj(u_z(z_0))`` for the continuum's (:func:`parmca.reference.rayleigh_eigenfunction`),
+    both normalised to unit mass per unit length.
+
+    Where the continuum's surface lies: each row of automata carries the mass of a band
+    one row spacing thick, so the lattice's material ends half a row spacing above the
+    top row's centres: ``h = d/2`` on the square packing, ``h = sqrt(3)/4 d`` on the
+    hexagonal one, whose material surface therefore lies ``(1/2 - sqrt(3)/4) d = 0.067 d``
+    below the region's top ``z1`` (where the automata's discs touch it). Measured against
+    the continuum at depth ``h`` the top row's mode shape converges at second order on both
+    packings; at depth ``d/2`` the hexagonal one has a first-order error (tests/physics/
+    test_mca_dispersion.py).
+
+    Returns ratios lattice / continuum at ``ppw`` automata per Rayleigh wavelength:
+    ``zz`` and ``xz`` (vertical and horizontal response to the vertical load) with the
+    continuum's load and receiver both at the centres' depth ``h`` (the lattice's own
+    error), ``zz_surface_load`` and ``xz_surface_load`` with the continuum's load on its
+    surface (what a surface load on the top automaton is meant to be), and ``hv``, the
+    top row's ``|U_x / U_z|`` against the continuum's at ``h``.
+    """
+    from ..reference import rayleigh_eigenfunction
+    k = 2.0 * math.pi / ppw
+    _, U = rayleigh_mode(cb, k, blend)
+    # the automata's mass is RHO times their area (coupling_blocks), so the continuum of density RHO
+    h = 0.5 * cb.row_spacing
+    ux_c, uz_c = rayleigh_eigenfunction(cb.vp, cb.vs, RHO, k, np.array([-h, 0.0]))
+    a = 1.0
+    gz, gx = U[0, 1] * np.conj(U[0, 1]) * a, U[0, 0] * np.conj(U[0, 1]) * a
+    return {
+        "zz": float(abs(gz) / abs(uz_c[0] * np.conj(uz_c[0]))),
+        "xz": float(abs(gx) / abs(ux_c[0] * np.conj(uz_c[0]))),
+        "zz_surface_load": float(abs(gz) / abs(uz_c[0] * np.conj(uz_c[1]))),
+        "xz_surface_load": float(abs(gx) / abs(ux_c[0] * np.conj(uz_c[1]))),
+        "hv": float(abs(U[0, 0] / U[0, 1]) / abs(ux_c[0] / uz_c[0])),
+    }
 
 
 def rayleigh_phase_error(cb: CouplingBlocks, ppw: float, blend: float = 0.0, time: bool = True, **kw) -> float:

@@ -186,6 +186,53 @@ def rayleigh_speed(vp, vs):
     return vs * math.sqrt(xi)
 
 
+def rayleigh_eigenfunction(vp, vs, rho, k, z):
+    """Displacement of the Rayleigh mode of an elastic half-space ``z < 0`` at depth ``z``.
+
+    ``u = (u_x, u_z) exp(i (k x - omega t))`` with ``omega = c_R k``: potentials
+    ``phi = A exp(q z)``, ``psi = B exp(s z)`` (``q = k sqrt(1 - c_R^2/vp^2)``,
+    ``s = k sqrt(1 - c_R^2/vs^2)``), ``u_x = d_x phi - d_z psi``, ``u_z = d_z phi + d_x psi``;
+    the free surface's ``sigma_xz = 0`` gives ``B = 2 i k q A / (k^2 + s^2)``, so ::
+
+        u_x = i k (exp(q z) - 2 q s / (k^2 + s^2) exp(s z)) A
+        u_z =   q (exp(q z) - 2 k^2  / (k^2 + s^2) exp(s z)) A
+
+    (``sigma_zz = 0`` holds by the Rayleigh equation; Achenbach 1973, sec. 5.11).
+    ``A`` is real and positive and normalises the mode to unit mass per unit length of
+    surface: ``int_{-inf}^0 rho |u|^2 dz = 1``, the normalisation under which a line
+    force ``f exp(i k x)`` on the surface excites ``u(z) conj(u_z(0)) f / (omega_R^2 -
+    omega^2)`` of this mode (modal superposition).
+
+    Parameters
+    ----------
+    vp, vs, rho : float
+        Wave speeds (m/s) and density (kg/m^3).
+    k : float
+        Wavenumber (1/m), ``k > 0``.
+    z : float or array_like
+        Height (m), ``z <= 0`` (0 is the surface).
+
+    Returns
+    -------
+    ux, uz : complex ndarrays shaped like ``z`` (``u_x`` imaginary, ``u_z`` real)
+    """
+    z = np.asarray(z, float)
+    if np.any(z > 0):
+        raise ValueError("rayleigh_eigenfunction: the half-space is z <= 0")
+    c = rayleigh_speed(vp, vs)
+    q = k * math.sqrt(1.0 - (c / vp) ** 2)
+    s = k * math.sqrt(1.0 - (c / vs) ** 2)
+    c1 = 2.0 * q * s / (k * k + s * s)
+    c2 = 2.0 * k * k / (k * k + s * s)
+    # int of exp(a z) over z < 0 is 1/a
+    norm = (k * k * (0.5 / q - 2.0 * c1 / (q + s) + 0.5 * c1 * c1 / s)
+            + q * q * (0.5 / q - 2.0 * c2 / (q + s) + 0.5 * c2 * c2 / s))
+    a = 1.0 / math.sqrt(rho * norm)
+    ux = 1j * k * a * (np.exp(q * z) - c1 * np.exp(s * z))
+    uz = (q * a * (np.exp(q * z) - c2 * np.exp(s * z))).astype(complex)
+    return ux, uz
+
+
 def ricker(t, f0, t0):
     """Ricker wavelet (second derivative of a Gaussian, peak value 1).
 

@@ -27,6 +27,7 @@ from parmca.reference import (
     lame_from_velocities,
     normalised_l2_misfit,
     poisson_ratio,
+    rayleigh_eigenfunction,
     rayleigh_line_load_amplitudes,
     rayleigh_speed,
     ricker,
@@ -270,6 +271,31 @@ def test_rayleigh_pole_amplitudes_satisfy_flamant():
     _, c_x = rayleigh_line_load_amplitudes(RHO, VP, VS)
     body = quad(lambda tau: float(_cagniard_gx(np.array([tau]), x)[0]), x / VP, x / VS, limit=400)[0]
     assert body + c_x == pytest.approx(-(1.0 - 2.0 * NU) / (4.0 * MU), rel=1e-4)
+
+
+@pytest.mark.parametrize("vp, vs, rho", [(VP, VS, RHO), (3240.37, 1732.05, 2500.0), (5000.0, 1000.0, 3000.0)])
+def test_rayleigh_eigenfunction_is_the_cagniard_pole(vp, vs, rho):
+    """The Rayleigh mode (:func:`parmca.reference.rayleigh_eigenfunction`), normalised to
+    unit mass per unit length, is traction free at the surface, and by modal
+    superposition a surface line load excites it with the Cagniard-de Hoop pole
+    amplitudes: the residue of ``|u_z(0)|^2 / (c_R^2 k^2 - omega^2)`` at ``k = omega/c_R``
+    gives ``u_z^R = |u_z(0)|^2 / (2 c_R^2 k) H[F]``, hence ``|u_z(0)|^2 / k = 2 pi c_R^2 |c_z|``
+    and ``|u_x(0) u_z(0)| / k = 2 c_R^2 |c_x|`` (equal to 1e-15 when written)."""
+    k = 0.0123
+    z = np.linspace(-60.0 / k, 0.0, 200001)
+    ux, uz = rayleigh_eigenfunction(vp, vs, rho, k, z)
+    assert np.trapezoid(rho * (np.abs(ux) ** 2 + np.abs(uz) ** 2), z) == pytest.approx(1.0, rel=1e-7)
+    mu, lam = rho * vs ** 2, rho * vp ** 2 - 2 * rho * vs ** 2
+    h = 1e-4 / k
+    (uxh, ux0), (uzh, uz0) = rayleigh_eigenfunction(vp, vs, rho, k, np.array([-h, 0.0]))
+    dux, duz = (ux0 - uxh) / h, (uz0 - uzh) / h  # one-sided: errors O(k h) = 1e-4 of k |u|
+    # each traction against the size of its terms
+    assert abs(mu * (dux + 1j * k * uz0)) < 1e-3 * mu * k * abs(uz0)
+    assert abs(lam * (1j * k * ux0 + duz) + 2 * mu * duz) < 1e-3 * (lam + 2 * mu) * k * abs(uz0)
+    c = rayleigh_speed(vp, vs)
+    c_z, c_x = rayleigh_line_load_amplitudes(rho, vp, vs)
+    assert abs(uz0) ** 2 / k == pytest.approx(2 * math.pi * c * c * abs(c_z), rel=1e-12)
+    assert abs(ux0 * uz0) / k == pytest.approx(2 * c * c * abs(c_x), rel=1e-12)
 
 
 # ---------------------------------------------------------------------------

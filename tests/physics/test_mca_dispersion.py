@@ -153,3 +153,44 @@ def test_blend_and_the_stable_step(blocks, packing):
         assert r1 ** 2 <= max(r0 ** 2, (1.0 + 4.0 * alpha / 3.0) * t0 ** 2) * (1 + 1e-9)
     # at the Rayleigh blends (square 0.35-0.375, hex 0.52-0.55) the step is unchanged
     assert maxima(0.375 if packing == "square" else 0.55)[1] == pytest.approx(r0, rel=1e-9)
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_rayleigh_mode_and_its_excitation_converge_at_second_order(blocks, packing):
+    """The Rayleigh wave's amplitude, not its phase: the top row's mode shape (``|U_x /
+    U_z|``) and its response to a vertical load on it (modal superposition,
+    :func:`parmca.mca.dispersion.rayleigh_excitation`) against the continuum's
+    (:func:`parmca.reference.rayleigh_eigenfunction`) at the top row's depth below the
+    lattice's material surface, half a row spacing (d/2 square, sqrt(3)/4 d hex),
+    at the default blend. Second order: the errors fall about 4x from 23 to 46 automata
+    per Rayleigh wavelength (bound 3). Measured at 23 (nu = 1/4): square hv +1.5 %, zz
+    +1.2 %, xz +2.7 %; hex +1.5, +1.0, +2.6 %; at 11.5 four times that (+4.6-11 %): the
+    second-order amplitude error that dominates the pure-automata Lamb misfit
+    (docs/mca-dispersion.md, section 6).
+
+    Two first-order terms, asserted as such (ratio between 1.5 and 3): the load on the top
+    automaton acts at its centre, half a row spacing deep, not on the surface
+    (``zz_surface_load``: +3.8 % square, +3.3 % hex at 23); and the hexagonal mode
+    compared at d/2 instead of sqrt(3)/4 d below the surface (its material ends 0.067 d
+    below the region's top)."""
+    from parmca.reference import rayleigh_eigenfunction
+    from parmca.stability import DEFAULT_MASS_BLEND
+    cb = blocks(packing)
+    blend = DEFAULT_MASS_BLEND[packing]
+    e = {n: Dp.rayleigh_excitation(cb, n, blend) for n in (23.0, 46.0)}
+    for key in ("hv", "zz", "xz"):
+        r = (e[23.0][key] - 1.0) / (e[46.0][key] - 1.0)
+        print(f"{packing} {key}: {e[23.0][key] - 1:+.4f} -> {e[46.0][key] - 1:+.4f} (ratio {r:.2f})")
+        assert e[46.0][key] > 1.0 and r > 3.0
+    r = (e[23.0]["zz_surface_load"] - 1.0) / (e[46.0]["zz_surface_load"] - 1.0)
+    print(f"{packing} zz, load on the surface: ratio {r:.2f}")
+    assert 1.5 < r < 3.0
+    if packing == "hex":
+        hv = []
+        for n in (23.0, 46.0):
+            k = 2.0 * math.pi / n
+            _, U = Dp.rayleigh_mode(cb, k, blend)
+            ux, uz = rayleigh_eigenfunction(cb.vp, cb.vs, Dp.RHO, k, -0.5)
+            hv.append(abs(U[0, 0] / U[0, 1]) / abs(ux / uz) - 1.0)
+        print(f"hex hv at d/2: {hv[0]:+.4f} -> {hv[1]:+.4f}")
+        assert 1.5 < hv[0] / hv[1] < 3.0
