@@ -176,16 +176,18 @@ def merge_caches(folders: list[Path], dst: Path, source_dir: Path) -> None:
 # --- the runs ----------------------------------------------------------------------------
 
 COARSE = ["grid.dx=10", "mca.d=10", "boundaries.absorbing_width=100"]
+#: the lumped masses of the hybrid MPI tests (lamb-hybrid's file corrects both)
+LUMPED = ["grid.mass=lumped", "mca.mass=lumped"]
 HORIZONTAL = ["medium.x_min=-100", "medium.x_max=100", "medium.depth=400", "medium.matching_lines=[-200.0]",
               "grid.dx=10", "mca.d=10", "receivers=[]", "boundaries.absorbing_width=60"]
 
 #: name: (case, overrides, duration in s), a few steps each; every one writes receivers
 #: and a snapshot.  ``grid-case-MASS``: the grid of ``tests/mpi/grid_parallel_case.py``.
 RUNS = {
-    "hybrid-split": ("lamb-hybrid", [*COARSE, "layout.placement=split"], 0.02),
-    "hybrid-corrected": ("lamb-hybrid", [*COARSE, "layout.placement=shared", "grid.mass=corrected"], 0.02),
-    "hybrid-substeps": ("lamb-hybrid", [*COARSE, "mca.d=5", "boundaries.absorbing_width=60"], 0.01),
-    "hybrid-hex": ("lamb-hybrid", [*COARSE, "mca.packing=hex"], 0.02),
+    "hybrid-split": ("lamb-hybrid", [*COARSE, *LUMPED, "layout.placement=split"], 0.02),
+    "hybrid-corrected": ("lamb-hybrid", [*COARSE, "layout.placement=shared"], 0.02),
+    "hybrid-substeps": ("lamb-hybrid", [*COARSE, *LUMPED, "mca.d=5", "boundaries.absorbing_width=60"], 0.01),
+    "hybrid-hex": ("lamb-hybrid", [*COARSE, *LUMPED, "mca.packing=hex"], 0.02),
     "horizontal-shared": ("plane-p-grid-to-mca-horizontal", [*HORIZONTAL, "layout.placement=shared"], 0.02),
     "horizontal-split": ("plane-p-grid-to-mca-horizontal", [*HORIZONTAL, "layout.placement=split", "mca.d=5"], 0.02),
     "fracture": ("fracture-notched-plate", [], 0.005),

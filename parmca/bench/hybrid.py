@@ -26,8 +26,10 @@ def bench_hybrid(comm, quick: bool = False, steps: int = 20) -> dict:
     from ..stepper import Stepper
 
     d = 10.0 if quick else 1.0
-    # the benchmark's own domain (2400 m x 800 m), whatever the case file's
-    case = load_case("lamb-hybrid", [f"grid.dx={d}", f"mca.d={d}", "time.duration=10.0",
+    # the benchmark's own domain (2400 m x 800 m), whatever the case file's, and the lumped
+    # masses of the figures in BENCHMARKS.md (the case file corrects both, about 1.5x the cost)
+    case = load_case("lamb-hybrid", ["grid.mass=lumped", "mca.mass=lumped", f"grid.dx={d}", f"mca.d={d}",
+                                     "time.duration=10.0",
                                      "medium.x_min=-1200.0", "medium.x_max=1200.0", "medium.depth=800.0",
                                      "boundaries.absorbing_width=100"])
     model = Model(case, comm)

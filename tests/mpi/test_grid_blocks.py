@@ -171,7 +171,8 @@ def test_horizontal_line_on_2x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
 
 
 #: automata half the pitch: two sub-steps per grid step, with the grid's edge at the line
-SUBSTEPS = ["--set", "mca.d=5"]
+#: automata half the pitch, on a lumped grid (a corrected grid mass takes no sub-steps)
+SUBSTEPS = ["--set", "mca.d=5", "--set", "grid.mass=lumped"]
 
 
 @pytest.fixture(scope="module")

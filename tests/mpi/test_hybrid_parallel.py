@@ -11,7 +11,12 @@ import pytest
 
 from tests.conftest import read_finished_run, run_mpi
 
-CASE = ["lamb-hybrid", "--set", "time.duration=0.25", "--set", "grid.dx=10", "--set", "mca.d=10",
+#: lamb-hybrid with the lumped masses these tests were written for (the case file corrects
+#: both; sub-steps need a lumped grid): the corrected masses' rank invariance is tested in
+#: test_mca_dispersion_mass.py (automata), test_grid_parallel.py (grid) and, with this case
+#: file's own settings, test_grid_blocks.py
+CASE = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
+        "--set", "time.duration=0.25", "--set", "grid.dx=10", "--set", "mca.d=10",
         "--set", "boundaries.absorbing_width=100", "--set", "output.snapshot_interval=0.05"]
 
 

@@ -19,7 +19,9 @@ import pytest
 from parmca.output.checkpoint import EXIT_STOPPED
 from tests.conftest import REPO, run_mpi
 
-HYBRID = ["lamb-hybrid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "mca.d=10",
+#: lamb-hybrid with lumped masses (its file corrects both; the sub-step variant needs a lumped grid)
+HYBRID = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
+          "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "mca.d=10",
           "--set", "boundaries.absorbing_width=100", "--set", "output.snapshot_interval=0.05"]
 FRACTURE = ["fracture-notched-plate", "--set", "time.duration=0.15"]
 #: automata half the pitch: the checkpoint falls between grid steps of two sub-steps each

@@ -52,6 +52,16 @@ below run them at 5 m, ``SMALL``, 2.5 m, ``MEDIUM``, and 10 m, ``COARSE``):
   hexagonal field is itself 0.1-0.7% asymmetric about the source line (rows offset by
   a quarter cell).
 
+The case files correct both masses (``grid.mass`` and ``mca.mass = "corrected"``,
+docs/mca-dispersion.md, section 8); the figures above are those of the lumped masses,
+and the bounds are the same physics. Measured with the case files as they are (serial,
+2026-12-18): at 5 m the radiation allowance is 7.5% (square) and 10.2% (hex), the
+mirror error at 0.45 s 0.104 (square; grid/automata 0.107) and 0.202 (hex; 0.212); at
+0.35 s the mirror error falls from 10 to 5 m as 0.373 -> 0.079 (4.7x, square) and 0.532
+-> 0.145 (3.7x, hex); at 2.5 m (square) it is 0.0076-0.0192 over the snapshots 0.1-0.35
+s. The case file's own run (2.5 m, 2 ranks) is within 0.9% of the analytic solution on
+the grid side and 2.2% on the automata side at 100-1000 m.
+
 Case 2, source shifted 300 m into one region (``lamb-shifted-grid``,
 ``lamb-shifted-mca`` and their ``-hex`` variants, 2.5 m): on the source side, where every wave comes straight
 from the source, any difference from the single-region run of the source's method is

@@ -154,5 +154,5 @@ def test_hybrid_check_printout():
     assert "grid: 520 columns x 440 rows in 2 x 2 blocks" in text
     assert "matching line x = 0 m: grid on the left, grid ranks 2 (node rows 0-219), 3 (node rows 220-440) " \
            "<-> mca rank 0" in text
-    fine = check_report(load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25"]), None, ranks=4)
+    fine = check_report(load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25", "grid.mass=lumped"]), None, ranks=4)
     assert "sub-steps        2 automaton steps" in fine and "2 x 2 blocks" in fine
