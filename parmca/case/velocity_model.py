@@ -26,6 +26,7 @@ samples it at zone centres and automaton centres.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from pathlib import Path
 
@@ -62,6 +63,16 @@ class VelocityModel:
         self.fields = {k: np.ascontiguousarray(v, dtype=float) for k, v in fields.items()}
         self.hx = (self.x[-1] - self.x[0]) / (len(self.x) - 1)
         self.hz = (self.z[-1] - self.z[0]) / (len(self.z) - 1)
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of what the run uses of the file: the axes and the fields, names and
+        values (a restart compares it with the checkpoint's, ``docs/models.md``)."""
+        h = hashlib.sha256()
+        for name, a in (("x", self.x), ("z", self.z), *sorted(self.fields.items())):
+            h.update(name.encode() + b"\0" + str(a.shape).encode() + b"\0")
+            h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
+        return h.hexdigest()
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -171,6 +171,7 @@ def write_checkpoint(path, model, stepper, case_toml: str) -> None:
         f.attrs["dt"] = stepper.dt
         f.attrs["mpi_size"] = comm.Get_size()
         f.attrs["case_toml"] = case_toml
+        f.attrs["model_digest"] = _model_digest(case_toml)
         f.attrs["flushed"] = stepper._flushed
         dsets = {}
         for r, (rgroups, shapes, rattrs) in enumerate(tables):
@@ -207,6 +208,15 @@ def _physics(case_toml: str):
         return build(Case, data)
     except (CaseError, TypeError, ValueError):
         return data
+
+
+def _model_digest(case_toml: str) -> str:
+    """:attr:`~parmca.case.velocity_model.VelocityModel.digest` of the case's model file
+    (``[model] file``, an absolute path in the stored case text), "" without one."""
+    from ..case.velocity_model import read_model
+
+    file = tomllib.loads(case_toml).get("model", {}).get("file") or ""
+    return read_model(file).digest if file else ""
 
 
 def _read_group(group) -> dict:
@@ -284,6 +294,12 @@ def restore(path, model, stepper, case_toml: str) -> None:
             raise CheckpointError(f"--restart {path}: the checkpoint belongs to a different case; restart with the "
                                   f"case (and --set overrides) of the original run (only [output] and [layout] "
                                   f"may change)")
+        stored = f.attrs.get("model_digest")  # checkpoints before it existed are not checked
+        if stored is not None and str(stored) != _model_digest(case_toml):
+            file = tomllib.loads(case_toml).get("model", {}).get("file")
+            raise CheckpointError(f"--restart {path}: model.file = {file!r} holds other values than when the "
+                                  f"checkpoint was written (the checkpoint keeps a digest of its axes and fields); "
+                                  f"restart with the model file of the original run")
         written_on = int(f.attrs["mpi_size"])
         same = written_on == comm.Get_size()
         if same:

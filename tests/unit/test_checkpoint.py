@@ -209,3 +209,25 @@ def test_a_case_written_before_a_setting_existed_is_the_same_case():
     assert "[model]" in today and "[model]" not in older
     assert ck._physics(older) == ck._physics(today)
     assert ck._physics(older.replace("\ndx = 2.5", "\ndx = 5.0")) != ck._physics(today)
+
+
+def test_a_model_file_changed_since_the_checkpoint_is_refused(tmp_path):
+    """The checkpoint keeps a digest of the model file's axes and fields: the same values
+    written anew (a new modification time) restart; one changed value is refused with
+    an error naming ``model.file``; a checkpoint without a digest (older) is not checked."""
+    x, z = np.linspace(0.0, 100.0, 11), np.linspace(-50.0, 0.0, 6)
+    fields = {k: np.full((11, 6), v) for k, v in (("vp", 3000.0), ("vs", 1700.0), ("rho", 2500.0))}
+    file = tmp_path / "model.npz"
+    np.savez(file, x=x, z=z, **fields)
+    case = f'[case]\nname = "unit"\n[model]\nfile = "{file}"\n'
+    path = tmp_path / "checkpoint.h5"
+    ck.write_checkpoint(path, FakeModel({"mca": {"aut": np.zeros((2, 33))}}), _stepper(trace=False), case)
+    np.savez(file, x=x, z=z, **fields)
+    ck.restore(path, FakeModel(None), _stepper(trace=False), case)
+    fields["vs"][3, 2] = 1650.0
+    np.savez(file, x=x, z=z, **fields)
+    with pytest.raises(ck.CheckpointError, match=r"model.file = .*model.npz.* holds other values"):
+        ck.restore(path, FakeModel(None), _stepper(trace=False), case)
+    with h5py.File(path, "a") as f:
+        del f.attrs["model_digest"]
+    ck.restore(path, FakeModel(None), _stepper(trace=False), case)
