@@ -129,6 +129,18 @@ def test_lamb_hybrid_on_2x2_grid_blocks_writes_the_one_rank_file(hybrid_serial, 
     assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
 
 
+@pytest.mark.parametrize("blocks", ["1,3", pytest.param("3,2", marks=full_only)])
+def test_lamb_hybrid_on_3_and_6_ranks_of_grid_blocks(hybrid_serial, tmp_path, blocks):
+    """Issue 13's 3- and 6-rank hybrid runs: 1 x 3 blocks split the line's node columns
+    over three ranks in z (CI, 6 CPU s); 3 x 2 blocks put the line in the right-hand block
+    column of two ranks and four grid blocks take no part in it (shared placement: the
+    automata strips lie on the same six ranks; ``PARMCA_TEST_FULL=1``, 80 CPU s: six
+    ranks oversubscribed on two cores). Bit for bit the 1-rank file."""
+    n = int(np.prod([int(b) for b in blocks.split(",")]))
+    got = run_case(n, HYBRID, tmp_path, "--set", f"layout.grid_blocks=[{blocks}]", "--set", "layout.placement=shared")
+    assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
+
+
 @pytest.mark.parametrize("strips, blocks", [("2,1", "1,2"), pytest.param("4,1", "2,2", marks=full_only)])
 def test_lamb_hybrid_checkpoint_of_strips_restarts_on_blocks(hybrid_serial, tmp_path, strips, blocks):
     """A hybrid run on strips with a checkpoint at step 50, restarted from it on the
@@ -170,8 +182,8 @@ def test_horizontal_line_on_2x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
     assert_same_output(ref, got, energy_rtol=1e-12)
 
 
-#: automata half the pitch: two sub-steps per grid step, with the grid's edge at the line
-#: automata half the pitch, on a lumped grid (a corrected grid mass takes no sub-steps)
+#: automata half the pitch: two sub-steps per grid step, with the grid's edge at the line,
+#: on a lumped grid (a corrected grid mass takes no sub-steps)
 SUBSTEPS = ["--set", "mca.d=5", "--set", "grid.mass=lumped"]
 
 
