@@ -9,7 +9,8 @@ of exchange are needed for strips:
   ``Irecv``/``Isend`` pairs on contiguous buffers and lets the caller overlap work
   with the transfer between :meth:`StripExchange.start` and :meth:`StripExchange.finish`;
 * variable-size records (ghost and migrating automata): :func:`exchange_records`
-  first trades the counts, then the payloads.
+  first trades the counts, then the payloads; :func:`exchange_neighbour_records` does
+  the same with any list of neighbours (the up to eight of a block of automata).
 
 Arrays are laid out with x as the leading axis, so a strip of columns is contiguous
 and is sent without packing.
@@ -230,6 +231,64 @@ def exchange_records(comm: MPI.Comm, left: int, right: int, to_left: np.ndarray,
             comm_meter.sent(to_right)
     comm_meter.waitall(reqs)
     return from_left, from_right
+
+
+def neighbour_tag(base: int, dx: int, dz: int) -> int:
+    """Tag of a message travelling by ``(dx, dz)`` (each -1, 0 or 1) from one block to its
+    neighbour: the receiver from the neighbour at ``(dx, dz)`` expects
+    ``neighbour_tag(base, -dx, -dz)``. Directions keep apart messages of several kinds
+    between the same two ranks."""
+    return base + (dx + 1) * 3 + (dz + 1)
+
+
+#: tag bases of :func:`exchange_neighbour_records` (counts, then payloads)
+_TAG_RECORDS = 70
+
+
+def exchange_neighbour_records(comm: MPI.Comm, links, sends) -> list:
+    """Send variable-length record arrays to several neighbours and receive theirs.
+
+    Parameters
+    ----------
+    comm : MPI.Comm
+    links : sequence of (dx, dz, rank)
+        The neighbours, each by its direction (``dx, dz`` in -1, 0, 1) and its rank in
+        ``comm`` (never ``MPI.PROC_NULL``); each rank must list the other with the
+        opposite direction (a Cartesian communicator does).
+    sends : sequence of ndarray
+        One array per link, shapes ``(n_k, ...)`` with the same trailing shape and dtype
+        (``n_k`` may be zero).
+
+    Returns
+    -------
+    list of ndarray
+        What each neighbour sent, in the order of ``links``.
+
+    On a strip, ``links = [(-1, 0, left), (1, 0, right)]`` sends the messages of
+    :func:`exchange_records` (one count and one payload each way per neighbour).
+    """
+    if len(links) == 0:
+        return []
+    trailing = sends[0].shape[1:]
+    dtype = sends[0].dtype
+    counts = [np.array([s.shape[0]], np.int64) for s in sends]
+    got = [np.zeros(1, np.int64) for _ in links]
+    reqs = []
+    for (dx, dz, rank), c, g in zip(links, counts, got):
+        reqs.append(comm.Irecv(g, source=rank, tag=neighbour_tag(_TAG_RECORDS, -dx, -dz)))
+        reqs.append(comm.Isend(c, dest=rank, tag=neighbour_tag(_TAG_RECORDS, dx, dz)))
+        if comm_meter.on:
+            comm_meter.sent(c)
+    comm_meter.waitall(reqs)
+    out = [np.empty((int(g[0]),) + trailing, dtype) for g in got]
+    reqs = []
+    for (dx, dz, rank), s, r in zip(links, sends, out):
+        reqs.append(comm.Irecv(r, source=rank, tag=neighbour_tag(_TAG_RECORDS, -dx, -dz)))
+        reqs.append(comm.Isend(np.ascontiguousarray(s), dest=rank, tag=neighbour_tag(_TAG_RECORDS, dx, dz)))
+        if comm_meter.on:
+            comm_meter.sent(s)
+    comm_meter.waitall(reqs)
+    return out
 
 
 class BlockExchange:

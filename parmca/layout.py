@@ -13,8 +13,10 @@ The grid may instead be cut into ``px x pz`` blocks (``layout.grid_blocks``,
 times a range of zone rows and talks to up to eight neighbours through a 2D Cartesian
 sub-communicator. ``[px, 1]`` is the strip decomposition, bit for bit and by the same
 code. At a matching line only the blocks along the line take part in the coupling
-(:class:`MatchingLine`, :class:`HorizontalMatchingLine`). Blocks of the automata are
-not built yet; asking for them is an error that says so.
+(:class:`MatchingLine`, :class:`HorizontalMatchingLine`). The automata may be cut into
+blocks too (``layout.mca_blocks``) where they are the only region; in a hybrid or
+zoned case they stay in strips (the matching lines and zones talk to automaton strips),
+and asking for blocks there is an error that says so.
 
 Three placements are offered:
 
@@ -62,8 +64,9 @@ class LayoutError(ValueError):
 #: Case keys of the forced block shapes, per region.
 BLOCK_KEYS = {"grid": "layout.grid_blocks", "mca": "layout.mca_blocks"}
 
-#: Regions whose solver runs on a :class:`BlockDecomposition` (the others need strips).
-BLOCK_SOLVERS = {"grid": True, "mca": False}
+#: Regions whose solver runs on a :class:`BlockDecomposition` in every case (the automata
+#: do only where they are the case's only region, see :meth:`Layout._blocks_allowed`).
+BLOCK_SOLVERS = {"grid": True, "mca": True}
 
 
 @dataclass(frozen=True)
@@ -152,6 +155,11 @@ class StripDecomposition:
     def right(self) -> int:
         return self.index + 1 if self.index < self.size - 1 else MPI.PROC_NULL
 
+    @property
+    def links(self) -> tuple:
+        """The neighbours as ``(dx, dz, rank in comm)``: left, then right, those that exist."""
+        return tuple((dx, 0, k) for dx, k in ((-1, self.left), (1, self.right)) if k != MPI.PROC_NULL)
+
 
 @dataclass(frozen=True)
 class BlockDecomposition:
@@ -238,6 +246,19 @@ class BlockDecomposition:
     @property
     def above(self) -> int:
         return self._neighbour(0, 1)
+
+    @property
+    def links(self) -> tuple:
+        """The up to eight neighbours (edges and corners) as ``(dx, dz, rank in comm)``,
+        ``dx`` then ``dz`` increasing (from the lower left to the upper right), those that
+        exist. A ``[px, 1]`` block lists left and right, as a strip."""
+        out = []
+        for dx in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                k = self._neighbour(dx, dz) if (dx, dz) != (0, 0) else MPI.PROC_NULL
+                if k != MPI.PROC_NULL:
+                    out.append((dx, dz, k))
+        return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -413,7 +434,7 @@ class Layout:
                                   f"from the halo perimeter, or leave it out for strips")
             try:
                 if want == (0, 0):
-                    if not BLOCK_SOLVERS.get(r.name, False):
+                    if not self._blocks_allowed(r.name):
                         raise BlockError(self._unsupported(r.name, key, "[0, 0]"))
                     out[r.name] = choose_blocks(nx, nz, p, MIN_COLUMNS_PER_RANK)
                 else:
@@ -421,13 +442,22 @@ class Layout:
             except BlockError as exc:
                 raise LayoutError(str(exc)) from None
             px, pz = out[r.name]
-            if pz > 1 and not BLOCK_SOLVERS.get(r.name, False):
+            if pz > 1 and not self._blocks_allowed(r.name):
                 raise LayoutError(self._unsupported(r.name, key, f"[{px}, {pz}]"))
         return out
 
+    def _blocks_allowed(self, name: str) -> bool:
+        """Can region ``name`` run on ``px x pz`` blocks with ``pz > 1`` in this medium?
+        The grid always; the automata only where they are the only region (the matching
+        lines and the zone couplings talk to automaton strips)."""
+        if not BLOCK_SOLVERS.get(name, False):
+            return False
+        return name != "mca" or len(self.regions) == 1
+
     def _unsupported(self, name: str, key: str, value: str) -> str:
-        return (f"{key} = {value}: blocks of the automata (pz > 1) are not built yet; only strips "
-                f"[ranks, 1] are supported (docs/decomposition.md)")
+        return (f"{key} = {value}: blocks of the automata (pz > 1) are built for cases whose only region "
+                f"is the automata; with a grid region (matching lines, zones) only strips [ranks, 1] are "
+                f"supported (docs/decomposition.md)")
 
     def _make_decompositions(self) -> dict:
         rank = self.comm.Get_rank()
@@ -440,9 +470,8 @@ class Layout:
             sub = self.comm.Create_group(group)
             group.Free()
             px, pz = self.blocks[r.name]
-            if pz > 1 and not BLOCK_SOLVERS.get(r.name, False):
-                raise LayoutError(f"{BLOCK_KEYS[r.name]} = [{px}, {pz}]: no solver of this revision runs on blocks; "
-                                  f"use strips [{px * pz}, 1]")
+            if pz > 1 and not self._blocks_allowed(r.name):
+                raise LayoutError(self._unsupported(r.name, BLOCK_KEYS[r.name], f"[{px}, {pz}]"))
             if rank in members and pz > 1:
                 cart = sub.Create_cart([px, pz], periods=[False, False], reorder=False)
                 sub.Free()

@@ -352,8 +352,8 @@ class Model:
         if "mca" in self.solvers and mca_parts:
             m = self.solvers["mca"]
             aut = np.concatenate([p["aut"] for p in mca_parts])
-            xref = aut[:, AUT_SLICES["xref"].start]
-            mine = (xref >= m.x_lo) & (xref < m.x_hi)
+            xref = aut[:, AUT_SLICES["xref"]]
+            mine = m.owns(xref[:, 0], xref[:, 1])
             first = m.strip.index == 0
             out["mca"] = {"aut": aut[mine], "pairs": np.concatenate([p["pairs"] for p in mca_parts]),
                           "steps": mca_parts[0]["steps"], "t": mca_parts[0]["t"],
@@ -370,6 +370,16 @@ class Model:
         """Is ``state`` (one rank's, as read from a checkpoint) exactly what this rank
         owns?  False where the grid was cut otherwise (the automata and contacts are
         sorted into place by :meth:`set_state` on the same rank count)."""
+        m = self.solvers.get("mca")
+        if m is not None:
+            # the automata of a strip or block of the same rank count cut otherwise
+            # (4 x 1 strips -> 2 x 2 blocks) lie partly outside this rank's box
+            aut = state.get("mca", {}).get("aut")
+            if aut is None:
+                return False
+            xref = aut[:, AUT_SLICES["xref"]]
+            if not m.owns(xref[:, 0], xref[:, 1]).all():
+                return False
         g = self.solvers.get("grid")
         if g is None:
             return "grid" not in state

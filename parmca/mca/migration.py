@@ -1,17 +1,22 @@
-"""Migration of automata between strips, and the ghost records of the neighbour bands.
+"""Migration of automata between strips or blocks, and the ghost records of the neighbour bands.
 
-A rank owns the automata whose x (at the last neighbour search) lies in its strip's
-x-range. At a neighbour search the automata that have left it move to the neighbouring
-strip as records of :mod:`.records` (``AUT_FIELDS``), together with every pair record
-that touches them; each rank then receives copies (ghost records, ``GHOST_FIELDS``) of
-its neighbours' automata within the ghost band.
+A rank owns the automata whose centre (at the last neighbour search) lies in its box
+(:func:`owned_box`): the x-range of its strip, or the x-range times the z-range of its
+block. At a neighbour search the automata that have left it move to the neighbour whose
+box they entered (left or right on strips; any of the eight edge and corner neighbours
+on blocks) as records of :mod:`.records` (``AUT_FIELDS``), together with every pair
+record that touches them; each rank then receives copies (ghost records,
+``GHOST_FIELDS``) of its neighbours' automata within the ghost band around its box,
+the corner neighbours' included (:func:`ghost_sends`).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..halo import exchange_records
-from .records import AUT_COLS, AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_X, PAIR_COLS, PR_GID_A, PR_GID_B, pack, unpack
+from ..halo import exchange_neighbour_records
+from .records import AUT_COLS, AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_X, KIN_Z, PAIR_COLS, PR_GID_A, PR_GID_B, pack, unpack
 
 
 def aut_records(arrays, idx):
@@ -19,40 +24,101 @@ def aut_records(arrays, idx):
     return pack(AUT_FIELDS, arrays, idx) if len(idx) else np.zeros((0, AUT_COLS))
 
 
-def migrate(comm, left, right, own, pairs, x_lo, x_hi):
-    """Send the automata of ``own`` (dict of the owned arrays) whose x left
-    ``[x_lo, x_hi)`` to the neighbouring strip, with every pair record touching them
-    (collective between neighbours).
+def owned_box(decomposition, spec):
+    """``(x_lo, x_hi, z_lo, z_hi)`` of the centres a rank owns: ``[x_lo, x_hi) x [z_lo, z_hi)``.
+
+    A strip owns columns ``[start, stop)``: ``x0 + start d <= x < x0 + stop d``, any z.
+    A block (:class:`parmca.layout.BlockDecomposition`, rows counted from the bottom)
+    owns rows ``[c, e)`` too; its z-edges lie half-way between two rows of centres (the
+    edge below bottom row ``j`` is ``z1 - d/2 - (nrows - j - 1/2) s``, one formula for
+    both blocks that share it, so they agree to the bit). Edges on the region's sides
+    are infinite, so an automaton that leaves the region stays with its rank.
+    """
+    st = decomposition
+    d = spec.d
+    x_lo = -math.inf if st.start == 0 else spec.x0 + st.start * d
+    x_hi = math.inf if st.stop == st.columns else spec.x0 + st.stop * d
+    rows = getattr(st, "zbounds", None)
+    if rows is None or len(rows) == 1:
+        return x_lo, x_hi, -math.inf, math.inf
+    from .packing import geometry
+    sp = geometry(spec.packing, d).row_spacing
+    nrows = st.rows
+
+    def edge(j):
+        return spec.z1 - 0.5 * d - (nrows - j - 0.5) * sp
+
+    c, e = st.row_start, st.row_stop
+    return x_lo, x_hi, (-math.inf if c == 0 else edge(c)), (math.inf if e == nrows else edge(e))
+
+
+def directions(x, z, box):
+    """Per centre, the direction ``(dx, dz)`` (each -1, 0, 1) of the box it lies in,
+    seen from ``box``; ``(0, 0)`` inside it."""
+    x_lo, x_hi, z_lo, z_hi = box
+    dx = np.where(x < x_lo, -1, np.where(x >= x_hi, 1, 0))
+    dz = np.where(z < z_lo, -1, np.where(z >= z_hi, 1, 0))
+    return dx, dz
+
+
+def migrate(comm, links, own, pairs, box):
+    """Send the automata of ``own`` (dict of the owned arrays) whose centre left ``box``
+    (:func:`owned_box`) to the neighbour whose box they entered, with every pair record
+    touching them (collective between neighbours).
+
+    Parameters
+    ----------
+    links : sequence of (dx, dz, rank)
+        The neighbours (``decomposition.links``).
 
     Returns the automata this rank owns now (dict: the kept ones in their order, then
-    those received from the left and from the right) and the pair records (the old ones,
-    then the received ones; deduplicated later by :func:`.neighbours.dedupe_pairs`).
+    those received, in link order) and the pair records (the old ones, then the
+    received ones; deduplicated later by :func:`.neighbours.dedupe_pairs`).
     """
-    x = own["kin"][:, KIN_X]
-    go_l = np.nonzero(x < x_lo)[0]
-    go_r = np.nonzero(x >= x_hi)[0]
-    stay = np.nonzero((x >= x_lo) & (x < x_hi))[0]
-    rec_l, rec_r = aut_records(own, go_l), aut_records(own, go_r)
+    x, z = own["kin"][:, KIN_X], own["kin"][:, KIN_Z]
+    dx, dz = directions(x, z, box)
+    stay = np.nonzero((dx == 0) & (dz == 0))[0]
+    known = np.zeros(x.shape, bool)
+    known[stay] = True
     pg = pairs[:, PR_GID_A:PR_GID_B + 1].astype(np.int64)
-    gl, gr = own["gid"][go_l], own["gid"][go_r]
-    pl = pairs[np.isin(pg[:, 0], gl) | np.isin(pg[:, 1], gl)]
-    pr_ = pairs[np.isin(pg[:, 0], gr) | np.isin(pg[:, 1], gr)]
-    in_l, in_r = exchange_records(comm, left, right, rec_l.reshape(-1, AUT_COLS), rec_r.reshape(-1, AUT_COLS))
-    pin_l, pin_r = exchange_records(comm, left, right, pl.reshape(-1, PAIR_COLS), pr_.reshape(-1, PAIR_COLS))
+    recs, prs = [], []
+    for lx, lz, _ in links:
+        go = np.nonzero((dx == lx) & (dz == lz))[0]
+        known[go] = True
+        recs.append(aut_records(own, go).reshape(-1, AUT_COLS))
+        g = own["gid"][go]
+        prs.append(pairs[np.isin(pg[:, 0], g) | np.isin(pg[:, 1], g)].reshape(-1, PAIR_COLS))
+    if not known.all():
+        # every direction out of a box whose edge is finite has a neighbour there
+        raise RuntimeError("internal: an automaton left its box towards no neighbour")
+    got = exchange_neighbour_records(comm, links, recs)
+    pgot = exchange_neighbour_records(comm, links, prs)
     kept = {k: v[stay] for k, v in own.items()}
-    recv = np.concatenate([in_l, in_r])
+    recv = np.concatenate(got) if got else np.zeros((0, AUT_COLS))
     if recv.shape[0]:
         ra = unpack(AUT_FIELDS, recv)
-        if np.any((ra["kin"][:, KIN_X] < x_lo) | (ra["kin"][:, KIN_X] >= x_hi)):
-            raise RuntimeError("an automaton crossed more than one strip between two neighbour searches")
+        rx, rz = directions(ra["kin"][:, KIN_X], ra["kin"][:, KIN_Z], box)
+        if np.any((rx != 0) | (rz != 0)):
+            raise RuntimeError("an automaton crossed more than one strip or block between two neighbour searches")
         kept = {k: np.concatenate([kept[k], ra[k]]) for k in kept}
-    return kept, np.concatenate([pairs, pin_l, pin_r])
+    return kept, np.concatenate([pairs] + pgot)
 
 
-def exchange_ghosts(comm, left, right, arrays, send_l, send_r, multi):
-    """Ghost records (GHOST_FIELDS) from the left and the right neighbour, for the rows
-    ``send_l``, ``send_r`` of the named arrays sent to them (collective between
-    neighbours; ``multi`` False: a single strip, nothing to exchange)."""
-    if not multi:
-        return np.zeros((0, GHOST_COLS)), np.zeros((0, GHOST_COLS))
-    return exchange_records(comm, left, right, pack(GHOST_FIELDS, arrays, send_l), pack(GHOST_FIELDS, arrays, send_r))
+def ghost_sends(x, z, box, band, links):
+    """Per link, the owned rows whose centre lies within ``band`` of that neighbour's
+    box: within ``band`` of the shared edge (edge neighbours) or of the shared corner in
+    both x and z (corner neighbours), so that every rank gets the automata of the band
+    around its box."""
+    x_lo, x_hi, z_lo, z_hi = box
+    near_x = {-1: x < x_lo + band, 0: np.ones(x.shape, bool), 1: x >= x_hi - band}
+    near_z = {-1: z < z_lo + band, 0: np.ones(z.shape, bool), 1: z >= z_hi - band}
+    return [np.nonzero(near_x[dx] & near_z[dz])[0] for dx, dz, _ in links]
+
+
+def exchange_ghosts(comm, links, arrays, sends):
+    """Ghost records (GHOST_FIELDS) from every neighbour, in link order, for the rows
+    ``sends`` of the named arrays sent to them (collective between neighbours)."""
+    if not links:
+        return []
+    return exchange_neighbour_records(comm, links, [pack(GHOST_FIELDS, arrays, s).reshape(-1, GHOST_COLS)
+                                                    for s in sends])

@@ -94,10 +94,10 @@ from .ghosts import GhostPlan
 from .inertia import CorrectedMass
 from .loads import (applied_source_force, damping_rates, group_velocities, local_loads, plane_wave_weights,
                     source_terms, source_weights)
-from .migration import aut_records, exchange_ghosts, migrate
+from .migration import aut_records, exchange_ghosts, ghost_sends, migrate, owned_box
 from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
 from .packing import centres, geometry
-from .records import (AUT_FIELDS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D, MAT_G, MAT_K,
+from .records import (AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D, MAT_G, MAT_K,
                       MAT_RHO, PAIR_COLS, PR_N, PR_R, PR_SIGMA, PR_STATE, PR_TAU, ST_MEAN, ST_XX, ST_XZ, ST_YY,
                       ST_ZZ, SUM_COLS, unpack)
 from .sampling import stencil
@@ -141,8 +141,9 @@ class MCASolver:
         self.nrows = spec.nrows
         self.ncols = spec.ncols
         self.n_global = self.nrows * self.ncols
-        self.x_lo = -math.inf if strip.index == 0 else spec.x0 + strip.start * spec.d
-        self.x_hi = math.inf if strip.index == strip.size - 1 else spec.x0 + strip.stop * spec.d
+        #: the centres this rank owns: [x_lo, x_hi) x [z_lo, z_hi) (z unbounded on strips)
+        self.box = owned_box(strip, spec)
+        self.x_lo, self.x_hi, self.z_lo, self.z_hi = self.box
         self.r_cut = spec.d * (1.0 + spec.skin)
         self.band = self.r_cut + spec.skin * spec.d
         self.rebuild_move = 0.5 * spec.skin * spec.d
@@ -167,6 +168,10 @@ class MCASolver:
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
                                       strip.start, strip.stop)
+        if getattr(strip, "zbounds", None) is not None and len(strip.zbounds) > 1:
+            # a block: its rows [c, e) counted from the bottom (rows k count from the top)
+            keep = (row >= self.nrows - strip.row_stop) & (row < self.nrows - strip.row_start)
+            gid, x, z, col, row = gid[keep], x[keep], z[keep], col[keep], row[keep]
         n = gid.size
         mats = {name: evaluate_material(getattr(spec, name), x, z, name) for name in MATERIAL_FIELDS}
         MCASpec.check_materials(x, z, *(mats[nm] for nm in MATERIAL_FIELDS))
@@ -280,7 +285,7 @@ class MCASolver:
         pairs = self._pair_records(slice(0, self._npairs)) if self._npairs else np.zeros((0, PAIR_COLS))
         if not initial and st.size > 1:
             own = {k: getattr(self, "_" + k)[:n0] for k in self._SHARED + self._OWNED}
-            kept, pairs = migrate(self.comm, st.left, st.right, own, pairs, self.x_lo, self.x_hi)
+            kept, pairs = migrate(self.comm, st.links, own, pairs, self.box)
             self._set_owned(kept)
         self._setup(pairs, search=True, initial=initial)
         self._xref[:] = self._kin[:self.n_own, KIN_X:KIN_Z + 1]
@@ -288,23 +293,20 @@ class MCASolver:
 
     def _setup(self, pairs, search, initial=False):
         """Ghost exchange, pair list (dedupe, drop, optional search), CSR, ghost plan."""
-        comm, st = self.comm, self.strip
-        left, right = st.left, st.right
+        comm, links = self.comm, self.strip.links
         n_own = self.n_own
-        # ghosts: owned automata in the band of each neighbour
-        x = self._kin[:n_own, KIN_X]
-        send_l = np.nonzero(x < self.x_lo + self.band)[0] if left != MPI.PROC_NULL else np.zeros(0, np.int64)
-        send_r = np.nonzero(x >= self.x_hi - self.band)[0] if right != MPI.PROC_NULL else np.zeros(0, np.int64)
-        g_l, g_r = exchange_ghosts(comm, left, right, self, send_l, send_r, st.size > 1)
-        ghosts = unpack(GHOST_FIELDS, np.concatenate([g_l, g_r]))
-        ng = g_l.shape[0] + g_r.shape[0]
+        # ghosts: owned automata in the band of each neighbour (corners included)
+        sends = ghost_sends(self._kin[:n_own, KIN_X], self._kin[:n_own, KIN_Z], self.box, self.band, links)
+        got = exchange_ghosts(comm, links, self, sends)
+        ghosts = unpack(GHOST_FIELDS, np.concatenate(got) if got else np.zeros((0, GHOST_COLS)))
+        ng = sum(g.shape[0] for g in got)
         self._gid = np.concatenate([self._gid[:n_own], ghosts["gid"]])
         self._kin = np.ascontiguousarray(np.concatenate([self._kin[:n_own], ghosts["kin"]]))
         self._mat = np.ascontiguousarray(np.concatenate([self._mat[:n_own], ghosts["mat"]]))
         self._st5 = np.ascontiguousarray(np.concatenate([self._st5[:n_own], ghosts["st5"]]))
         self._dth = np.zeros(n_own + ng)
         self.n_tot = n_own + ng
-        self._plan = GhostPlan(comm, left, right, send_l, send_r, n_own, g_l.shape[0], g_r.shape[0])
+        self._plan = GhostPlan(comm, links, sends, n_own, [g.shape[0] for g in got])
         self._lookup = gid_lookup(self._gid)
         self._surface_setup()
         pairs, pg, key = dedupe_pairs(pairs, self.n_global)
@@ -792,6 +794,13 @@ class MCASolver:
         o = np.lexsort((loc[:, 1], loc[:, 0]))
         return loc[o].astype(np.int64)
 
+    def owns(self, x, z):
+        """Does this rank own a centre at ``(x, z)`` (arrays)? Its strip's x-range, on
+        blocks times the block's z-range (:func:`.migration.owned_box`); ownership
+        follows the position at the last neighbour search."""
+        x, z = np.asarray(x, float), np.asarray(z, float)
+        return (x >= self.x_lo) & (x < self.x_hi) & (z >= self.z_lo) & (z < self.z_hi)
+
     def sample_velocity(self, points):
         """Velocity interpolated from the automata around each point (NON-collective).
 
@@ -819,7 +828,7 @@ class MCASolver:
         pts = np.atleast_2d(np.asarray(points, float))
         key = (pts.tobytes(), self.n_searches)
         if self._sample_cache is None or self._sample_cache[0] != key:
-            owned = (pts[:, 0] >= self.x_lo) & (pts[:, 0] < self.x_hi)
+            owned = self.owns(pts[:, 0], pts[:, 1])
             idx, w = stencil(self.spec, self.ncols, self.nrows, self._gid, self.n_tot, self._lookup, pts)
             self._sample_cache = (key, owned, idx, w)
         _, owned, idx, w = self._sample_cache

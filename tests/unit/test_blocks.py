@@ -98,9 +98,16 @@ def test_bad_blocks_name_the_key(blocks, match):
 
 
 def test_blocks_that_are_not_built_yet_are_refused():
+    """Automata blocks are built for pure-automata cases only; in a hybrid case the
+    error names the key and what is allowed."""
     hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
-    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata"):
-        Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
+    pure = Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
+    assert pure.blocks["mca"] == (2, 2)
+    assert Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4,
+                  block_settings={"mca": (0, 0)}).blocks["mca"] == (2, 2)
+    allowed = r"only region is the automata; with a grid region .* only strips \[ranks, 1\]"
+    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata .*" + allowed):
+        Layout(None, hybrid, "shared", size=4, block_settings={"mca": (2, 2)})
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[0, 0\]: blocks of the automata"):
         Layout(None, hybrid, "shared", size=4, block_settings={"mca": (0, 0)})
     # strips stay allowed everywhere; grid blocks in hybrid cases, also with automaton
