@@ -340,7 +340,7 @@ class Model:
 
         Grid: the owned block (columns x rows) of the fields assembled from every part
         (strips or blocks of any shape). Automata: the records
-        whose position at the last neighbour search lies in this rank's strip, with every
+        whose position at the last neighbour search lies in this rank's strip or block, with every
         pair record (the solver keeps those touching its automata and dedupes the copies
         that straddled strips). Contacts: each coupling's ``redistribute_state``.
         """
@@ -368,8 +368,8 @@ class Model:
 
     def holds(self, state: dict) -> bool:
         """Is ``state`` (one rank's, as read from a checkpoint) exactly what this rank
-        owns?  False where the grid was cut otherwise (the automata and contacts are
-        sorted into place by :meth:`set_state` on the same rank count)."""
+        owns?  False where the grid was cut otherwise, or where the automata lie outside
+        this rank's strip or block (strips and blocks of the same rank count)."""
         m = self.solvers.get("mca")
         if m is not None:
             # the automata of a strip or block of the same rank count cut otherwise

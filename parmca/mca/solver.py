@@ -74,11 +74,15 @@ diagnostics and the checkpoint state; what does not touch that state lives in th
 modules above.
 
 Parallel layout: the region is cut into strips of automaton columns
-(``parmca.layout.StripDecomposition``); a rank owns the automata whose x (at the last
-neighbour search) lies in ``[x0 + start d, x0 + stop d)`` (the outer strips extend to
-+-inf). Each owned automaton sums its pair contributions in the order of the
-neighbours' gids, and pairs that straddle two strips are held and updated identically
-by both ranks, so results are bit-for-bit independent of the rank count.
+(``parmca.layout.StripDecomposition``) or, in a pure-automata case, into ``px x pz``
+blocks of columns and rows (``parmca.layout.BlockDecomposition``, docs/decomposition.md);
+a rank owns the automata whose centre (at the last neighbour search) lies in its box
+(:func:`.migration.owned_box`): ``[x0 + start d, x0 + stop d)``, on blocks times a
+z-range whose edges lie half-way between two rows (the outer edges extend to +-inf). Its
+ghosts are the automata of its up to eight neighbours (edges and corners) within the
+band around the box. Each owned automaton sums its pair contributions in the order of
+the neighbours' gids, and pairs that straddle two strips or blocks are held and updated
+identically by both ranks, so results are bit-for-bit independent of the decomposition.
 """
 from __future__ import annotations
 
@@ -111,8 +115,9 @@ class MCASolver:
     Parameters
     ----------
     spec : MCASpec
-    strip : parmca.layout.StripDecomposition
-        Strip of AUTOMATON COLUMNS (``strip.columns == spec.ncols``).
+    strip : parmca.layout.StripDecomposition or parmca.layout.BlockDecomposition
+        Strip of AUTOMATON COLUMNS (``strip.columns == spec.ncols``), or block of
+        columns times rows (rows counted from the bottom, ``strip.rows == spec.nrows``).
     forces : sequence of Force
     plane_waves : sequence of PlaneWave
 
@@ -132,6 +137,9 @@ class MCASolver:
         if strip.columns != spec.ncols:
             raise ValueError(f"strip has {strip.columns} columns but the MCA region has {spec.ncols} "
                              f"automaton columns ((x1 - x0)/d)")
+        if getattr(strip, "rows", spec.nrows) != spec.nrows:
+            raise ValueError(f"block decomposition has {strip.rows} rows but the MCA region has {spec.nrows} "
+                             f"rows of automata")
         self.spec = spec
         self.strip = strip
         self.comm = strip.comm
@@ -810,7 +818,7 @@ class MCASolver:
         Returns
         -------
         values : (m, 2) vx, vz at the half step (NaN where not owned)
-        owned : (m,) bool, the point's x lies in this rank's strip x-range
+        owned : (m,) bool, the point lies in this rank's box (:meth:`owns`)
 
         The lattice interpolant of :func:`.packing.interpolation_stencil` (linear on the
         triangles of the hexagonal lattice, bilinear on the squares of the square one,
