@@ -163,3 +163,44 @@ def test_hybrid_check_printout():
            "<-> mca rank 0" in text
     fine = check_report(load_case("lamb-hybrid", ["layout.grid_blocks=[2, 2]", "mca.d=1.25"]), None, ranks=4)
     assert "sub-steps        2 automaton steps" in fine and "2 x 2 blocks" in fine
+
+
+def test_check_prints_the_automata_blocks():
+    """``parmca check`` (Layout.describe) lists the automata's blocks, every rank's columns
+    and rows and its halo, as for the grid."""
+    lay = Layout(None, [RegionExtent("mca", 30, 20, 0.0, 30.0)], size=4, block_settings={"mca": (2, 2)})
+    text = lay.describe(every_rank=True)
+    assert "mca: 30 columns x 20 rows in 2 x 2 blocks (columns x rows)" in text
+    assert "rank 1: columns 0-14, rows 10-19 (150 items)" in text
+    assert "mca halo per rank: 0: 26, 1: 26, 2: 26, 3: 26 items" in text
+
+
+@pytest.mark.parametrize("packing", ["hex", "square"])
+def test_automata_boxes_tile_the_region_and_hold_their_rows(packing):
+    """The boxes of 3 x 4 automata blocks (:func:`parmca.mca.migration.owned_box`) share
+    their edges to the bit, and every initial centre lies in the box of the block of its
+    column and row, and in no other."""
+    from types import SimpleNamespace
+
+    from parmca.mca.migration import owned_box
+    from parmca.mca.packing import centres, n_rows
+
+    spec = SimpleNamespace(packing=packing, d=2.0, x0=-10.0, x1=20.0, z0=-37.0, z1=0.0)
+    ncols, nrows = 15, n_rows(packing, spec.d, spec.z0, spec.z1)
+    xb, zb = split_range(ncols, 3), split_range(nrows, 4)
+    boxes = {}
+    for ix, (a, b) in enumerate(xb):
+        for iz, (c, e) in enumerate(zb):
+            blk = SimpleNamespace(start=a, stop=b, columns=ncols, rows=nrows, zbounds=zb, row_start=c, row_stop=e)
+            boxes[ix, iz] = owned_box(blk, spec)
+    for (ix, iz), (x_lo, x_hi, z_lo, z_hi) in boxes.items():
+        if ix + 1 < 3:
+            assert x_hi == boxes[ix + 1, iz][0]
+        if iz + 1 < 4:
+            assert z_hi == boxes[ix, iz + 1][2]
+    _, x, z, col, row = centres(packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1)
+    up = nrows - 1 - row  # rows counted from the bottom, as the blocks count them
+    for (ix, iz), (x_lo, x_hi, z_lo, z_hi) in boxes.items():
+        inside = (x >= x_lo) & (x < x_hi) & (z >= z_lo) & (z < z_hi)
+        mine = (col >= xb[ix][0]) & (col < xb[ix][1]) & (up >= zb[iz][0]) & (up < zb[iz][1])
+        assert np.array_equal(inside, mine)
