@@ -38,6 +38,7 @@ from mpi4py import MPI
 from parmca.layout import Layout, RegionExtent
 from parmca.loads import Force
 from parmca.mca.examples import RHO, VP, VS, gather_sorted
+from parmca.mca.records import AUT_SLICES
 from parmca.mca.solver import MCASolver
 from parmca.mca.spec import MCASpec
 from parmca.sources import RickerSource
@@ -110,8 +111,8 @@ def run(comm, out, case, shape, before=None):
         if before and n == nt // 2:
             parts = comm.allgather(s.get_state())
             s, spec = solver_on(comm, case, shape)
+            s.track_energy = not case.startswith("tear")
             aut = np.concatenate([p["aut"] for p in parts])
-            from parmca.mca.records import AUT_SLICES
             xref = aut[:, AUT_SLICES["xref"]]
             mine = s.owns(xref[:, 0], xref[:, 1])
             s.set_state({"aut": aut[mine], "pairs": np.concatenate([p["pairs"] for p in parts]),
