@@ -16,7 +16,9 @@ import math
 import numpy as np
 
 from ..halo import exchange_neighbour_records
-from .records import AUT_COLS, AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_X, KIN_Z, PAIR_COLS, PR_GID_A, PR_GID_B, pack, unpack
+from .packing import geometry
+from .records import (AUT_COLS, AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_X, KIN_Z, PAIR_COLS, PR_GID_A, PR_GID_B,
+                      pack, unpack)
 
 
 def aut_records(arrays, idx):
@@ -41,7 +43,6 @@ def owned_box(decomposition, spec):
     rows = getattr(st, "zbounds", None)
     if rows is None or len(rows) == 1:
         return x_lo, x_hi, -math.inf, math.inf
-    from .packing import geometry
     sp = geometry(spec.packing, d).row_spacing
     nrows = st.rows
 

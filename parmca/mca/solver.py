@@ -101,8 +101,8 @@ from .loads import (applied_source_force, damping_rates, group_velocities, local
 from .migration import aut_records, exchange_ghosts, ghost_sends, migrate, owned_box
 from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
 from .packing import centres, geometry
-from .records import (AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D, MAT_G, MAT_K,
-                      MAT_RHO, PAIR_COLS, PR_N, PR_R, PR_SIGMA, PR_STATE, PR_TAU, ST_MEAN, ST_XX, ST_XZ, ST_YY,
+from .records import (AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D,
+                      MAT_G, MAT_K, MAT_RHO, PAIR_COLS, PR_N, PR_R, PR_SIGMA, PR_STATE, PR_TAU, ST_MEAN, ST_XX, ST_XZ, ST_YY,
                       ST_ZZ, SUM_COLS, unpack)
 from .sampling import stencil
 from .spec import MATERIAL_FIELDS, MCASpec, evaluate_material
