@@ -34,6 +34,8 @@ def gid_lookup(gid):
     g0 = int(sorted_gid[0]) if len(sorted_gid) else 0
 
     def lookup(g, order=order, sorted_gid=sorted_gid, dense=dense, g0=g0):
+        if len(sorted_gid) == 0:  # a block that holds no automaton (all moved away)
+            return np.full(np.shape(g), -1, np.int64)
         if dense:  # a contiguous gid range: direct offset
             pos = g - g0
             ok = (pos >= 0) & (pos < len(sorted_gid))

@@ -100,7 +100,7 @@ from .loads import (applied_source_force, damping_rates, group_velocities, local
                     source_terms, source_weights)
 from .migration import aut_records, exchange_ghosts, ghost_sends, migrate, owned_box
 from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
-from .packing import centres, geometry
+from .packing import centres, geometry, interpolation_stencil
 from .records import (AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D,
                       MAT_G, MAT_K, MAT_RHO, PAIR_COLS, PR_N, PR_R, PR_SIGMA, PR_STATE, PR_TAU, ST_MEAN, ST_XX, ST_XZ, ST_YY,
                       ST_ZZ, SUM_COLS, unpack)
@@ -802,6 +802,15 @@ class MCASolver:
         o = np.lexsort((loc[:, 1], loc[:, 0]))
         return loc[o].astype(np.int64)
 
+    def _sample_owned(self, pts):
+        """Which of the points ``pts`` (m, 2) this rank samples (see :meth:`sample_velocity`)."""
+        if self.ncols < 2 or self.nrows < 2:
+            return self.owns(pts[:, 0], pts[:, 1])
+        g, w = interpolation_stencil(self.spec.packing, self.d, self.spec.x0, self.spec.z1, self.ncols, self.nrows,
+                                     pts[:, 0], pts[:, 1])
+        heaviest = g[np.arange(g.shape[0]), np.argmax(w, axis=1)]
+        return self.local_index(heaviest) >= 0
+
     def owns(self, x, z):
         """Does this rank own a centre at ``(x, z)`` (arrays)? Its strip's x-range, on
         blocks times the block's z-range (:func:`.migration.owned_box`); ownership
@@ -818,7 +827,7 @@ class MCASolver:
         Returns
         -------
         values : (m, 2) vx, vz at the half step (NaN where not owned)
-        owned : (m,) bool, the point lies in this rank's box (:meth:`owns`)
+        owned : (m,) bool, this rank samples the point (one rank for each point, below)
 
         The lattice interpolant of :func:`.packing.interpolation_stencil` (linear on the
         triangles of the hexagonal lattice, bilinear on the squares of the square one,
@@ -832,11 +841,19 @@ class MCASolver:
         A lattice of one row or column falls back to the kernel average of
         :func:`.automaton_kernels.sample_weights` (see :mod:`.sampling`). The stencil is cached until the local indices
         change at the next neighbour search.
+
+        A point belongs to the rank that owns its stencil's heaviest automaton (the
+        first of equal weights), so it follows the material across strips and blocks:
+        the stencil's other automata are that automaton's lattice neighbours, within its
+        rank's ghost band while the lattice holds, and the sample is the one rank's
+        sample even where the material has drifted far (a point fixed to a rank's box
+        would lose the stencil automata that left it). On a lattice of one row or
+        column a point belongs to the rank whose box holds it.
         """
         pts = np.atleast_2d(np.asarray(points, float))
         key = (pts.tobytes(), self.n_searches)
         if self._sample_cache is None or self._sample_cache[0] != key:
-            owned = self.owns(pts[:, 0], pts[:, 1])
+            owned = self._sample_owned(pts)
             idx, w = stencil(self.spec, self.ncols, self.nrows, self._gid, self.n_tot, self._lookup, pts)
             self._sample_cache = (key, owned, idx, w)
         _, owned, idx, w = self._sample_cache

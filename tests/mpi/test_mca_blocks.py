@@ -16,7 +16,8 @@ the tear handed half-way from 4 x 1 strips to 2 x 2 blocks.
 
 ``parmca run`` of the notched plate (1 m automata) on 2 x 2 blocks writes the 1-rank
 output file (fields at gids, broken pairs, damage) and its checkpoint restarts on one
-rank with it too.
+rank with it too; the plate sinking out of the upper of 1 x 2 blocks leaves its rank
+with no automaton, which writes, checkpoints and restarts as well.
 """
 import shutil
 
@@ -103,6 +104,32 @@ def test_fracture_on_blocks_writes_the_one_rank_file_and_restarts_on_one_rank(tm
     again = tmp_path / "again"
     shutil.copytree(blk, again)
     run_mpi(1, ["-m", "parmca.cli", "run", *FRACTURE, "--out", again, "--restart", again / "checkpoint.h5"],
+            timeout=300)
+    assert_same_output(ref / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
+
+
+#: the notched plate held by a layer as thick as the plate, moving down at 80 m/s: it
+#: sinks 12 m in 0.15 s, so the upper of 1 x 2 blocks is empty from about step 420 on
+SINKING = FRACTURE + ["--set", 'loads=[{kind="velocity", side="top", thickness=25.0, velocity=[0.0, -80.0]}]']
+
+
+def test_a_block_left_by_every_automaton_writes_and_restarts(tmp_path):
+    """The automata leave the upper of 1 x 2 blocks: its rank samples no receiver,
+    writes empty selections of the snapshots and a checkpoint with no records (step
+    440), and the run and its restart on one rank give the 1-rank file. The receivers
+    follow the material (the rank of the heaviest stencil automaton samples them), so
+    the lower block samples the points the material left behind."""
+    ref, blk = tmp_path / "ref", tmp_path / "blocks"
+    run_mpi(1, ["-m", "parmca.cli", "run", *SINKING, "--out", ref], timeout=300)
+    run_mpi(2, ["-m", "parmca.cli", "run", *SINKING, "--set", "layout.mca_blocks=[1,2]",
+                "--set", "output.checkpoint_interval=440", "--out", blk], timeout=300)
+    with h5py.File(blk / "checkpoint.h5", "r") as f:
+        assert int(f.attrs["step"]) == 440
+        assert f["rank_1/mca/aut"].shape[0] == 0 and f["rank_0/mca/aut"].shape[0] > 0
+    assert_same_output(ref / "parmca.h5", blk / "parmca.h5", energy_rtol=1e-12)
+    again = tmp_path / "again"
+    shutil.copytree(blk, again)
+    run_mpi(1, ["-m", "parmca.cli", "run", *SINKING, "--out", again, "--restart", again / "checkpoint.h5"],
             timeout=300)
     assert_same_output(ref / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
 
