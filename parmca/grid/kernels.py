@@ -30,7 +30,10 @@ contiguous memory and LLVM vectorises it):
 kernels widen each value they load (``np.float64(...)``), so the arithmetic is float64
 in both and the float32 state is rounded once per store.
 ``zidx`` : (nzc, nz) small unsigned integers into ``mtab`` (nmat, 6) = ``(K, G, Y,
-    rho0, c_p, K_hg)``: one byte per zone instead of 48.
+    rho0, c_p, K_hg)``: one byte per zone instead of 48.  The loops read the material
+    as rows ``mcols[zcol[j]]`` (1 + nc, 6, nz): stored for a rank's most common zone
+    columns (all of them in a uniform or layered model), gathered once per column and
+    step into the scratch ``mcols[0]`` for the others (:func:`.zone_kernels._material`).
 
 Zone ``j`` has the node columns ``j`` and ``j + 1`` and rows ``k``, ``k + 1``; its
 corners are numbered counter-clockwise ``n0 = (j, k)``, ``n1 = (j+1, k)``,
@@ -67,8 +70,8 @@ __all__ = ["accel_columns", "accel_columns_small", "accel_from_force", "advance_
 
 
 @njit(**OPTS)
-def sweep(P, Z, mass, invm, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
-          ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac, zplastic):
+def sweep(P, Z, mass, invm, zidx, mtab, stab, mcols, zcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot,
+          dtop, ext_idx, ext_f, colfac, rowfac, ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac, zplastic):
     """Fused step over node columns ``a <= i < b``: forces, velocity and position of column
     ``i``, then immediately the stress of zone column ``i - 1`` if ``zlo <= i - 1 < zhi``.
 
@@ -91,13 +94,13 @@ def sweep(P, Z, mass, invm, zidx, mtab, stab, mcol, a, b, zlo, zhi, nz, dt, colk
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+            _zone_any(P, Z, zidx, mtab, stab, mcols, zcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
                       zrowfac, zplastic[j], True)
 
 
 @njit(**OPTS)
-def sweep_small(P, Z, mass, invm, zidx, stab, mcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot, dtop,
-                ext_idx, ext_f, colfac, rowfac, ecol, ih2, hh, zcolfac, zrowfac, bufs, w0, west_given, elast,
+def sweep_small(P, Z, mass, invm, zidx, stab, mcols, zcol, a, b, zlo, zhi, nz, dt, colkind, dleft, dright, dzero, dbot,
+                dtop, ext_idx, ext_f, colfac, rowfac, ecol, ih2, hh, zcolfac, zrowfac, bufs, w0, west_given, elast,
                 east_given, jr0, jr1):
     """:func:`sweep` on the small-strain path without stored corner forces.
 
@@ -119,12 +122,12 @@ def sweep_small(P, Z, mass, invm, zidx, stab, mcol, a, b, zlo, zhi, nz, dt, colk
     p = _first_source(a, nk, ext_idx)
     w = w0
     if not west_given and b > a:
-        small_forces_or_zero(P, Z, zidx, stab, mcol, a - 1, nz, ih2, hh, bufs[w], jr0, jr1)
+        small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, a - 1, nz, ih2, hh, bufs[w], jr0, jr1)
     for i in range(a, b):
         if east_given and i == b - 1:
             E = elast
         else:
-            small_forces_or_zero(P, Z, zidx, stab, mcol, i, nz, ih2, hh, bufs[1 - w], jr0, jr1)
+            small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, i, nz, ih2, hh, bufs[1 - w], jr0, jr1)
             E = bufs[1 - w]
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
@@ -134,7 +137,7 @@ def sweep_small(P, Z, mass, invm, zidx, stab, mcol, a, b, zlo, zhi, nz, dt, colk
         _clear_column_sources(i, nk, ext_idx, p0, p, ecol)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)
+            _zone_column_small(P, Z, zidx, stab, mcols, zcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)
         w = 1 - w
 
 

@@ -194,8 +194,8 @@ def corrected_update(P, mass, invm, zmass, i0, i1, nz, dt, alpha36, acc, colkind
 
 
 @njit(**OPTS)
-def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring, acc,
-                    colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask, rowmask,
+def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcols, zcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring,
+                    acc, colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask, rowmask,
                     ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac, zplastic):
     """Fused corrected step over node columns ``a <= i < b`` (see :func:`sweep`).
 
@@ -225,12 +225,12 @@ def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcol, a, b, cut, 
                           dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(small, colkind[i]), True)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+            _zone_any(P, Z, zidx, mtab, stab, mcols, zcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
                       zrowfac, zplastic[j], True)
 
 
 @njit(**OPTS)
-def accel_columns_small(P, Z, zidx, stab, mcol, ih2, hh, bufs, invm, a, b, nz, ext_idx, ext_f, ecol, cmask,
+def accel_columns_small(P, Z, zidx, stab, mcols, zcol, ih2, hh, bufs, invm, a, b, nz, ext_idx, ext_f, ecol, cmask,
                         rowmask, acc, jr0, jr1):
     """:func:`accel_columns` on the small-strain path without stored corner forces: the
     corner forces of zone columns ``i - 1`` and ``i`` computed into ``bufs`` (2, 6, nz)
@@ -239,8 +239,8 @@ def accel_columns_small(P, Z, zidx, stab, mcol, ih2, hh, bufs, invm, a, b, nz, e
     nk = nz + 1
     p = _first_source(a, nk, ext_idx)
     for i in range(a, b):
-        small_forces_or_zero(P, Z, zidx, stab, mcol, i - 1, nz, ih2, hh, bufs[0], jr0, jr1)
-        small_forces_or_zero(P, Z, zidx, stab, mcol, i, nz, ih2, hh, bufs[1], jr0, jr1)
+        small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, i - 1, nz, ih2, hh, bufs[0], jr0, jr1)
+        small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, i, nz, ih2, hh, bufs[1], jr0, jr1)
         p0 = p
         p = _load_column_sources(i, nk, ext_idx, ext_f, p, ecol)
         _accel_column_b(bufs[0], bufs[1], invm[i], nz, ecol, cmask[i, 0], cmask[i, 1], rowmask, acc[i])
@@ -248,7 +248,7 @@ def accel_columns_small(P, Z, zidx, stab, mcol, ih2, hh, bufs, invm, a, b, nz, e
 
 
 @njit(**OPTS)
-def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring,
+def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcols, zcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring,
                           acc, colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask,
                           rowmask, ecol, ih2, hh, zcolfac, zrowfac, bufs, jr0, jr1):
     """:func:`sweep_corrected` on the small-strain path without stored corner forces.
@@ -265,13 +265,13 @@ def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcol, a, b, cut, 
     p = _first_source(a + 1, nk, ext_idx)
     w = 0
     if a + 1 < cut and b > a:
-        small_forces_or_zero(P, Z, zidx, stab, mcol, a, nz, ih2, hh, bufs[w], jr0, jr1)
+        small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, a, nz, ih2, hh, bufs[w], jr0, jr1)
     for i in range(a, b):
         n = i + 1
         if n >= cut:
             ring[n % 3, :, :] = acc[n]
         else:
-            small_forces_or_zero(P, Z, zidx, stab, mcol, n, nz, ih2, hh, bufs[1 - w], jr0, jr1)
+            small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, n, nz, ih2, hh, bufs[1 - w], jr0, jr1)
             p0 = p
             p = _load_column_sources(n, nk, ext_idx, ext_f, p, ecol)
             _accel_column_b(bufs[w], bufs[1 - w], invm[n], nz, ecol, cmask[n, 0], cmask[n, 1], rowmask,
@@ -283,4 +283,4 @@ def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcol, a, b, cut, 
                           dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(True, colkind[i]), True)
         j = i - 1
         if zlo <= j < zhi:
-            _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)
+            _zone_column_small(P, Z, zidx, stab, mcols, zcol, j, nz, dt, ih2, hh, zcolfac[j], zrowfac, False)

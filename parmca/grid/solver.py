@@ -73,6 +73,41 @@ def serial_strip(spec: GridSpec, comm=MPI.COMM_SELF):
     return Layout(comm, [RegionExtent("grid", spec.nx, spec.nz, spec.x0, spec.x1)]).strip("grid")
 
 
+#: zone columns of a rank whose material the kernels read as stored rows (the most common ones)
+MATERIAL_COLUMNS = 8
+
+
+def material_columns(zidx, table, limit=MATERIAL_COLUMNS):
+    """The material rows of the ``limit`` most common zone columns, and each column's entry.
+
+    Parameters
+    ----------
+    zidx : ndarray (nzc, nz)
+        Material index of each zone into ``table``.
+    table : ndarray (nmat, 6)
+        Constants per material.
+
+    Returns
+    -------
+    mcols : ndarray (1 + nc, 6, nz)
+        ``mcols[e, r, k] = table[zidx[j, k], r]`` for every zone column ``j`` with
+        ``zcol[j] = e >= 1``; ``mcols[0]`` is the scratch into which the kernels gather
+        the material of the other columns (:func:`.zone_kernels._material`).
+    zcol : ndarray (nzc,) of int64
+        Entry of each zone column, 0 for a column that is gathered.
+    """
+    nzc, nz = zidx.shape
+    cols, inverse, counts = np.unique(zidx, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    keep = np.argsort(-counts, kind="stable")[:limit]
+    mcols = np.zeros((1 + len(keep), 6, nz))
+    zcol = np.zeros(nzc, np.int64)
+    for e, c in enumerate(keep, start=1):
+        mcols[e] = table[cols[c]].T
+        zcol[inverse == c] = e
+    return mcols, zcol
+
+
 class GridSolver:
     """Explicit Lagrangian Wilkins solver (2D plane strain) on a strip of zone columns.
 
@@ -197,7 +232,6 @@ class GridSolver:
         itype = np.uint8 if len(table) <= 256 else (np.uint16 if len(table) <= 65536 else np.int32)
         self._mtab = np.ascontiguousarray(table, dtype=np.float64)
         self._zidx = np.ascontiguousarray(inverse.reshape(nzc, nz).astype(itype))
-        self._mcol = np.zeros((6, nz))  # scratch: material of one zone column
         # zone columns with a finite yield stress (the others skip the radial return)
         self._zplastic = np.ascontiguousarray(np.isfinite(self._mtab[self._zidx, 2]).any(axis=1).astype(np.uint8))
         # (S_xx, S_zz, S_xz, P) and the corner forces (A, B, C) per zone; public views
@@ -285,6 +319,8 @@ class GridSolver:
         self._stab = np.ascontiguousarray(np.stack(
             [mt[:, 0], 2.0 * mt[:, 1], mt[:, 3] * self._c0sq * h * h, mt[:, 3] * self._c1 * mt[:, 4] * h,
              -self._kappa4 * mt[:, 3] * mt[:, 4] * h, mt[:, 5]], axis=-1))
+        # the material tables as rows of the most common zone columns (zone_kernels._material)
+        self._mcols, self._zcol = material_columns(self._zidx, self._stab if self.small_strain else self._mtab)
         self._ih2 = 0.5 / h
         self._hh = 0.5 * h
         # the fused small-strain step stores no corner forces (Z[:, 4:10]): its node pass
@@ -453,8 +489,8 @@ class GridSolver:
         steps, which do not store them (the same values: from the state and the
         velocities it was updated with)."""
         if self._zf_stale:
-            K.small_corner_forces_columns(self._P, self._Z, self._zidx, self._stab, self._mcol, self._j0, self._j1,
-                                          self.nz, self._ih2, self._hh)
+            K.small_corner_forces_columns(self._P, self._Z, self._zidx, self._stab, self._mcols, self._zcol, self._j0,
+                                          self._j1, self.nz, self._ih2, self._hh)
             self._zf_stale = False
 
     def advance_velocity(self, dt: float) -> None:
@@ -500,9 +536,9 @@ class GridSolver:
 
     def _accel_small(self, a, b):
         if b > a:
-            K.accel_columns_small(self._P, self._Z, self._zidx, self._stab, self._mcol, self._ih2, self._hh,
-                                  self._fbufs[0], self._invm, a, b, self.nz, self._ext_idx, self._ext_f, self._ecol,
-                                  self._cmask, self._rmask, self._acc, self._j0, self._j1)
+            K.accel_columns_small(self._P, self._Z, self._zidx, self._stab, self._mcols, self._zcol, self._ih2,
+                                  self._hh, self._fbufs[0], self._invm, a, b, self.nz, self._ext_idx, self._ext_f,
+                                  self._ecol, self._cmask, self._rmask, self._acc, self._j0, self._j1)
 
     def _accel(self, a, b):
         if b > a:
@@ -579,13 +615,14 @@ class GridSolver:
         ``forces``: store the corner forces on the small-strain path (the phases need
         them, the fused step does not)."""
         if (k0, k1) == (0, self.nz):
-            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcol, j0, j1, self.nz, dt,
-                        self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
+            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcols, self._zcol, j0, j1, self.nz,
+                        dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
                         zcolfac, zrowfac, self._zplastic, forces)
             return
         K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
-                    self._mcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
-                    self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic, forces)
+                    self._mcols[:, :, k0:k1], self._zcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1,
+                    self._kappa4, self._ih2, self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic,
+                    forces)
 
     def _edge_zones(self, dt, forces=True):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -594,11 +631,11 @@ class GridSolver:
 
     def _sweep(self, dt, a, b, zlo, zhi):
         if b > a:
-            K.sweep(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._mtab, self._stab, self._mcol, a, b, zlo, zhi,
-                    self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
-                    self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol, self._v0, self._c0sq,
-                    self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, self._zcolfac, self._zrowfac,
-                    self._zplastic)
+            K.sweep(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._mtab, self._stab, self._mcols,
+                    self._zcol, a, b, zlo, zhi, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero,
+                    self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol,
+                    self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, self._zcolfac,
+                    self._zrowfac, self._zplastic)
 
     def step(self, dt: float, t: float) -> None:
         """One full step from ``t`` to ``t + dt`` (bit-for-bit the four phases in order).
@@ -675,10 +712,10 @@ class GridSolver:
 
     def _sweep_small(self, dt, a, b, zlo, zhi, bufs, w0=0, west=False, elast=None):
         if b > a:
-            K.sweep_small(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._stab, self._mcol, a, b, zlo,
-                          zhi, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
-                          self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol, self._ih2,
-                          self._hh, self._zcolfac, self._zrowfac, bufs, w0, west,
+            K.sweep_small(self._P, self._Z, self.node_mass, self._invm, self._zidx, self._stab, self._mcols, self._zcol,
+                          a, b, zlo, zhi, self.nz, dt, self._colkind, self._dleft, self._dright, self._dzero,
+                          self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._ecol,
+                          self._ih2, self._hh, self._zcolfac, self._zrowfac, bufs, w0, west,
                           bufs[0] if elast is None else elast, elast is not None, self._j0, self._j1)
 
     def _step_small(self, dt: float, t: float) -> None:
@@ -739,15 +776,15 @@ class GridSolver:
         self._halo.start((self._P,), 1)
         if i1 - 1 > i0 + 1 and small:
             K.sweep_corrected_small(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._stab,
-                                    self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
+                                    self._mcols, self._zcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
                                     self._ring, self._acc, self._colkind, self._dleft, self._dright, self._dzero,
                                     self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac,
                                     self._cmask, self._rmask, self._ecol, self._ih2, self._hh, self._zcolfac,
                                     self._zrowfac, self._fbufs[2], self._j0, self._j1)
         elif i1 - 1 > i0 + 1:
             K.sweep_corrected(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._mtab, self._stab,
-                              self._mcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36, self._ring,
-                              self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
+                              self._mcols, self._zcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
+                              self._ring, self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                               self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask,
                               self._rmask, self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
                               self._hh, self.small_strain, self._zcolfac, self._zrowfac, self._zplastic)

@@ -9,9 +9,51 @@ from numba import njit
 
 from .jit import OPTS
 
+# -- material of a zone column ----------------------------------------------------------
+# ``mcols`` (1 + nc, 6, nz) holds, from entry 1 on, the material table (``mtab`` on the
+# Lagrangian path, ``stab`` on the small-strain one) laid out as rows for the ``nc`` most
+# common zone columns of the rank (a layered or uniform model has one or a few), and
+# ``zcol`` (nzc,) the entry of each zone column: those loops read their constants as
+# contiguous rows, with no gather through ``zidx`` per zone and step.  Entry 0 is a
+# scratch column: a zone column with ``zcol = 0`` gathers its material into it first.
+# The same values either way, so the same bits.
+
+@njit(**OPTS)
+def _material(zidx, tab, mcols, zcol, j, nz):
+    """The (6, nz) rows of ``tab`` for zone column ``j``: its table entry, or gathered
+    into the scratch ``mcols[0]``."""
+    c = zcol[j]
+    if c == 0:
+        M = mcols[0]
+        for k in range(nz):
+            m = zidx[j, k]
+            M[0, k] = tab[m, 0]
+            M[1, k] = tab[m, 1]
+            M[2, k] = tab[m, 2]
+            M[3, k] = tab[m, 3]
+            M[4, k] = tab[m, 4]
+            M[5, k] = tab[m, 5]
+    return mcols[c]
+
+
+@njit(**OPTS)
+def _material_rows(zidx, tab, mcols, zcol, j, nz, r0, r1, r2):
+    """:func:`_material` where the caller reads only rows ``r0, r1, r2`` (only those are
+    gathered)."""
+    c = zcol[j]
+    if c == 0:
+        M = mcols[0]
+        for k in range(nz):
+            m = zidx[j, k]
+            M[r0, k] = tab[m, r0]
+            M[r1, k] = tab[m, r1]
+            M[r2, k] = tab[m, r2]
+    return mcols[c]
+
+
 # -- zone side -------------------------------------------------------------------------
 @njit(**OPTS)
-def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic):
+def _zone_column(P, Z, zidx, mtab, mcols, zcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic):
     """Stress update of zone column ``j`` from the node state at n+1/2 (velocity), n+1 (position).
 
     Velocity gradient from the half-step geometry ``x - dt/2 v``; strain rate ``D``
@@ -30,16 +72,9 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
     ``plastic``: the column has a zone of finite ``Y`` (else the return, which would
     give exactly 1, is skipped with its division and square root).
     """
-    # material of the column into the contiguous scratch ``mcol`` (6, nz), so that the
-    # main loop has no indirect loads and vectorises
-    for k in range(nz):
-        m = zidx[j, k]
-        mcol[0, k] = mtab[m, 0]
-        mcol[1, k] = mtab[m, 1]
-        mcol[2, k] = mtab[m, 2]
-        mcol[3, k] = mtab[m, 3]
-        mcol[4, k] = mtab[m, 4]
-        mcol[5, k] = mtab[m, 5]
+    # material of the column as contiguous rows (6, nz), so that the main loop has no
+    # indirect loads and vectorises
+    mcol = _material(zidx, mtab, mcols, zcol, j, nz)
     hdt = 0.5 * dt
     # the loop twice, with and without the radial return: a flag inside the loop
     # would be if-converted by the vectoriser (both sides computed), and the body as
@@ -264,7 +299,7 @@ def _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, z
 
 
 @njit(**OPTS)
-def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac, forces):
+def _zone_column_small(P, Z, zidx, stab, mcols, zcol, j, nz, dt, ih2, hh, zcf, zrowfac, forces):
     """Small-strain stress update of zone column ``j`` from the node velocities at n+1/2.
 
     The geometry is the initial mesh of square zones of side ``h``: no half-step or
@@ -284,11 +319,7 @@ def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac,
     computes them from the state when it needs them (:func:`.kernels.sweep`), so the
     step streams 6 rows per zone fewer.
     """
-    for k in range(nz):
-        m = zidx[j, k]
-        mcol[0, k] = stab[m, 0]
-        mcol[1, k] = stab[m, 1]
-        mcol[5, k] = stab[m, 5]
+    mcol = _material_rows(zidx, stab, mcols, zcol, j, nz, 0, 1, 5)
     for k in range(nz):
         # widened on load: float32 state (GridSpec.precision = "single"), float64 arithmetic
         u0 = np.float64(P[j, 2, k])
@@ -324,11 +355,11 @@ def _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac,
         Z[j, 10, k] = (np.float64(Z[j, 10, k]) - khg * qx) * g
         Z[j, 11, k] = (np.float64(Z[j, 11, k]) - khg * qz) * g
     if forces:
-        small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, Z[j], 4)
+        small_corner_forces(P, Z, zidx, stab, mcols, zcol, j, nz, ih2, hh, Z[j], 4)
 
 
 @njit(**OPTS)
-def small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, o):
+def small_corner_forces(P, Z, zidx, stab, mcols, zcol, j, nz, ih2, hh, out, o):
     """Corner forces of the small-strain zone column ``j`` into rows ``o .. o + 5`` of
     ``out`` (., nz): ``(f0_x, f0_z, f1_x, f1_z, 2Q_x, 2Q_z)`` from the state ``Z[j, 0:4]``,
     ``Z[j, 10:12]`` and the node velocities the state was updated with (n+1/2).
@@ -338,11 +369,7 @@ def small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, o):
     Q_s`` (``q_v`` the hourglass velocity): the expressions of the update itself, so
     the values are those it would store (rounded to the dtype of ``out``).
     """
-    for k in range(nz):
-        m = zidx[j, k]
-        mcol[2, k] = stab[m, 2]
-        mcol[3, k] = stab[m, 3]
-        mcol[4, k] = stab[m, 4]
+    mcol = _material_rows(zidx, stab, mcols, zcol, j, nz, 2, 3, 4)
     for k in range(nz):
         u0 = np.float64(P[j, 2, k])
         w0 = np.float64(P[j, 3, k])
@@ -379,40 +406,40 @@ def small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, o):
 
 
 @njit(**OPTS)
-def small_forces_or_zero(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, jr0, jr1):
+def small_forces_or_zero(P, Z, zidx, stab, mcols, zcol, j, nz, ih2, hh, out, jr0, jr1):
     """:func:`small_corner_forces` of zone column ``j`` into ``out`` (6, nz) if it is one
     the rank updates (``jr0 <= j < jr1``), else zeros: the inert dummy columns beyond
     the physical edges, whose stored corner forces stay 0."""
     if jr0 <= j < jr1:
-        small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, out, 0)
+        small_corner_forces(P, Z, zidx, stab, mcols, zcol, j, nz, ih2, hh, out, 0)
     else:
         out[:, :] = 0.0
 
 
 @njit(**OPTS)
-def small_corner_forces_columns(P, Z, zidx, stab, mcol, j0, j1, nz, ih2, hh):
+def small_corner_forces_columns(P, Z, zidx, stab, mcols, zcol, j0, j1, nz, ih2, hh):
     """:func:`small_corner_forces` of zone columns ``j0 <= j < j1`` into ``Z[j, 4:10]``."""
     for j in range(j0, j1):
-        small_corner_forces(P, Z, zidx, stab, mcol, j, nz, ih2, hh, Z[j], 4)
+        small_corner_forces(P, Z, zidx, stab, mcols, zcol, j, nz, ih2, hh, Z[j], 4)
 
 
 @njit(**OPTS, inline="always")
-def _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac, plastic,
-              forces):
+def _zone_any(P, Z, zidx, mtab, stab, mcols, zcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcf, zrowfac,
+              plastic, forces):
     """:func:`_zone_column_small` if ``small`` (corner forces stored if ``forces``), else
     :func:`_zone_column` (which always stores them)."""
     if small:
-        _zone_column_small(P, Z, zidx, stab, mcol, j, nz, dt, ih2, hh, zcf, zrowfac, forces)
+        _zone_column_small(P, Z, zidx, stab, mcols, zcol, j, nz, dt, ih2, hh, zcf, zrowfac, forces)
     else:
-        _zone_column(P, Z, zidx, mtab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic)
+        _zone_column(P, Z, zidx, mtab, mcols, zcol, j, nz, dt, v0, c0sq, c1, kappa4, zcf, zrowfac, plastic)
 
 
 @njit(**OPTS)
-def zone_pass(P, Z, zidx, mtab, stab, mcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac,
+def zone_pass(P, Z, zidx, mtab, stab, mcols, zcol, j0, j1, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac,
               zrowfac, zplastic, forces):
     """Stress update of zone columns ``j0 <= j < j1`` (see :func:`_zone_column`, and
     :func:`_zone_column_small` if ``small``, with its ``forces``; a band of rows is
     updated by passing views of the arrays that start at its first row)."""
     for j in range(j0, j1):
-        _zone_any(P, Z, zidx, mtab, stab, mcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
+        _zone_any(P, Z, zidx, mtab, stab, mcols, zcol, j, nz, dt, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac[j],
                   zrowfac, zplastic[j], forces)
