@@ -49,8 +49,8 @@ def make(comm, nx, nz, with_source=False, mass="lumped", kinematics="large", pre
 
 def array_bytes(s):
     """Bytes of the arrays the step touches (node state, masses, zone state and corner
-    forces, material index), per rank; ``node_force`` is only used by the separate phases."""
-    arrays = [s._P, s.node_mass, s._invm, s._Z, s._zidx, s._mtab]
+    forces, material index and rows), per rank; ``node_force`` is only used by the separate phases."""
+    arrays = [s._P, s.node_mass, s._invm, s._Z, s._zidx, s._mtab, s._mcols]
     if s.single_precision:
         arrays.append(s._geo)
     return sum(a.nbytes for a in arrays)

@@ -243,3 +243,45 @@ def test_side_forces_split_the_node_forces():
     np.testing.assert_allclose(parts[0] + parts[1], full, rtol=0, atol=1e-13 * scale)
     np.testing.assert_allclose(parts[2] + parts[3], full, rtol=0, atol=1e-13 * scale)
     assert np.abs(parts[0]).max() > 0.1 * scale and np.abs(parts[2]).max() > 0.1 * scale
+
+
+@pytest.mark.parametrize("variant", [dict(yield_stress=2e5), dict(kinematics="small", mass="corrected")])
+def test_stored_material_rows_give_the_bits_of_the_gathered_material(variant):
+    """The zone loops read the material of a rank's most common zone columns from stored
+    rows (``solver.material_columns``) and gather the others: both give the same bits.
+
+    10 distinct zone columns (and a layered profile), more than the 8 stored, so both
+    paths run; a run with every column gathered is the reference.
+    """
+    from parmca.grid.solver import MATERIAL_COLUMNS
+
+    nx, nz = 12, 6
+    col = np.arange(nx) % 10
+    rho = RHO + 50.0 * col[:, None] + 20.0 * np.arange(nz)[None, :]
+    kw = dict(variant)
+    if "yield_stress" in kw:  # plastic below the top rows, elastic (Y = inf) above
+        kw["yield_stress"] = np.where(np.arange(nz)[None, :] < 4, kw["yield_stress"], np.inf) * np.ones((nx, 1))
+    runs = []
+    for gathered in (False, True):
+        spec = GridSpec(nx=nx, nz=nz, dx=1.0, x0=0.0, z0=-6.0, rho=rho, vp=VP, vs=VS, absorbing_width=2,
+                        boundaries=dict(left="absorbing", right="absorbing", bottom="absorbing", top="free"), **kw)
+        s = GridSolver(spec, serial_strip(spec), forces=[Force(x=5.0, z=0.0, width=2.0, direction=(0.0, -1.0),
+                                                               magnitude=1e7, stf=lambda t: 1.0)])
+        stored = s._zcol > 0
+        assert 0 < stored.sum() and not stored.all() and len(s._mcols) == 1 + MATERIAL_COLUMNS
+        tab = s._stab if s.small_strain else s._mtab
+        for j in np.flatnonzero(stored):
+            assert np.array_equal(s._mcols[s._zcol[j]], tab[s._zidx[j]].T)
+        if gathered:
+            s._zcol[:] = 0
+        dt = s.stable_dt()
+        for n in range(30):
+            s.step(dt, n * dt)
+        runs.append((s._P.copy(), s._Z.copy()))
+    if "yield_stress" in kw:  # the radial return acted: von Mises stress at Y in a plastic zone
+        Z = runs[0][1][1:-1, :, :4]
+        sxx, szz, sxz = Z[:, 0], Z[:, 1], Z[:, 2]
+        vm = np.sqrt(1.5 * (sxx ** 2 + szz ** 2 + (sxx + szz) ** 2 + 2.0 * sxz ** 2))
+        assert 0.99 * 2e5 < vm.max() <= 2e5 * (1.0 + 1e-12)
+    assert np.abs(runs[0][0][:, 2:]).max() > 0.0
+    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])
