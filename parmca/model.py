@@ -60,6 +60,9 @@ class RegionStep:
         self.advance_position = solver.advance_position
         self.update_internal = solver.update_internal
         self._claims = claims
+        # the receivers ask for the same points every step, and which of them this region
+        # claims does not change: the last answer is kept
+        self._claimed = (None, None)
         if name == "grid":
             #: the sub-step phases of the grid's edge at a matching line (same names)
             self.fine = RegionPhases(name, solver.fine_compute_forces, solver.fine_advance_velocity,
@@ -69,7 +72,10 @@ class RegionStep:
         """The solver's samples, restricted to the points this region claims (a point on
         a matching line belongs to the grid)."""
         points = np.asarray(points)
-        claimed = self._claims(points)
+        key = (points.shape, points.tobytes())
+        if self._claimed[0] != key:
+            self._claimed = (key, self._claims(points))
+        claimed = self._claimed[1]
         values = np.full((len(points), 2), np.nan)
         owned = np.zeros(len(points), dtype=bool)
         if claimed.any():

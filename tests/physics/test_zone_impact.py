@@ -1,8 +1,10 @@
 """Fracture inside an automata zone: the hybrid gives the pure-automata answer.
 
-``impact-hybrid`` (a strong short surface load on breakable rock, automata in a 200 m x
-80 m zone around it, grid outside) against ``impact-mca`` (the same all in automata),
-both to 0.12 s and with the hybrid's time step, so that the automata under the load take the same steps in both runs.
+``impact-hybrid`` (a strong short surface load on breakable rock, automata of 2 m in a
+200 m x 80 m zone around it, a grid of 4 m outside) against ``impact-mca`` (the same all
+in automata of 2 m), both to 0.12 s and with the hybrid's time step (the automata's own:
+the coarser grid is stable at twice it), so that the automata under the load take the
+same steps in both runs.
 Measured (AMD EPYC VM, this version) in the docstrings of the tests.
 """
 import numpy as np
@@ -51,9 +53,10 @@ def lowpass(trace, dt, f_cut):
 
 
 def test_fracture_matches_the_pure_automata():
-    """The same crack: broken pairs within 10% of the pure-automata run's (measured 259
-    against 261), and the damage map, broken pairs per 10 m bin, within 15% in L1 of the
-    total (measured 6.1%). The crack is sensitive: it runs where the stress
+    """The same crack: broken pairs within 10% of the pure-automata run's (measured 266
+    against 256; 259 against 261 with the grid at 2 m), and the damage map, broken pairs
+    per 10 m bin, within 15% in L1 of the total (measured 3.9%; 6.1% with the grid at
+    2 m: the grid's pitch outside the zone does not set the crack). The crack is sensitive: it runs where the stress
     first reaches the strength, so a small change of the wave field moves a few pairs'
     breaking to a neighbour; 10 m bins (five automata) average that out. Before the free
     surface's corner automata of the zone were corrected (parmca/mca/surface.py) their
@@ -72,11 +75,13 @@ def test_far_field_matches_the_pure_automata():
     """Surface seismograms 100-140 m from the load, on the grid 0-40 m outside the zone.
 
     Elastic (the same load, the rock unbreakable): within 3% of the pure automata's
-    (normalised L2; measured 1.6%, 1.1%, 1.1%). With fracture the breaking pairs radiate
-    at the lattice scale, where neither method is accurate and the two differ by 23-38%;
-    in the band the grid resolves (the pulse's main lobe, up to 50 Hz: 17 cells per S
-    wavelength; a raised-cosine low-pass from 50 to 100 Hz) they agree within 5%
-    (measured 3.8% at 100 m, on the zone's edge, 2.2% and 2.1% beyond)."""
+    (normalised L2; measured 2.7%, 1.4%, 1.8% with the grid at 4 m, 1.6%, 1.1%, 1.1% at
+    2 m, 3.8%, 3.2%, 5.8% at 6 m: the pulse's main lobe reaches 50 Hz, 8.7 grid cells
+    per S wavelength at 4 m and 5.8 at 6 m, where the grid's phase error, growing with
+    the distance run, passes 3%). With fracture the breaking pairs radiate at the
+    lattice scale, where neither method is accurate and the two differ by 19-39%; in
+    the band of the main lobe (a raised-cosine low-pass from 50 to 100 Hz) they agree
+    within 5% (measured 4.0% at 100 m, on the zone's edge, 2.5% and 1.7% beyond)."""
     for extra in (ELASTIC, ()):
         hyb, mca = run("impact-hybrid", extra), run("impact-mca", extra)
         for k in range(hyb["trace"].shape[0]):
