@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .case.velocity_model import velocity_model
+from .case.zones import box_sides
 from .layout import RegionExtent
 from .mca.packing import n_rows
 from .stability import HEX_ROW
@@ -108,10 +109,11 @@ def coupled_sides(case, name: str) -> tuple:
     """The sides of region ``name`` that lie on a matching line."""
     regions = case.medium.regions
     if case.medium.stacking == "zones":
-        # the zone's sides inside the background; the background's own sides are the medium's
+        # the sides of the zones' bounding box inside the background; the background's own
+        # sides are the medium's
         if name == regions[0]:
             return ()
-        return tuple(s for s, on_medium in case.medium.zone_sides(0).items() if not on_medium)
+        return tuple(s for s, on_medium in box_sides(case.medium).items() if not on_medium)
     k = regions.index(name)
     first, last = ("left", "right") if case.medium.stacking == "x" else ("top", "bottom")
     return tuple(s for s, on in ((first, k > 0), (last, k < len(regions) - 1)) if on)

@@ -10,6 +10,7 @@ import math
 import numpy as np
 from mpi4py import MPI
 
+from .case.zones import in_zones
 from .check import block_settings
 from .coupling import build_couplings
 from .geometry import coupled_sides, material_field, mca_bounds, region_boundaries, region_extents
@@ -138,13 +139,10 @@ class Model:
         ncols, nrows = ext.columns, int(ext.items_per_column)
         m = self.case.medium
         if m.stacking == "zones":
-            zn = m.zones[0]
-            at = {"left": ("x", zn.x_min), "right": ("x", zn.x_max), "top": ("z", zn.z_max),
-                  "bottom": ("z", zn.z_min)}
-            for side in coupled_sides(self.case, "mca"):
-                where, value = at[side]
-                watch.add_edge(f"{side} edge of automata zone 0 ({where} = {value:g} m, grid beyond it)",
-                               outer_layer(ncols, nrows, side))
+            from .coupling.zone import edge_layers
+
+            for label, gids in edge_layers(self.case, ext):
+                watch.add_edge(label, gids)
             return watch
         for side in coupled_sides(self.case, "mca"):
             # matching_lines[k] lies between regions k and k + 1
@@ -240,13 +238,17 @@ class Model:
         material = lambda key: material_field(c, key)  # noqa: E731
 
         z0, z1 = mca_bounds(c)
+        # several zones share one packing over their bounding box, empty outside them
+        present = None
+        if c.medium.stacking == "zones" and len(c.medium.zones) > 1:
+            present = lambda x, z: in_zones(c.medium, x, z)  # noqa: E731
         spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=z0, z1=z1,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
                        sigma_t=material("sigma_t"), friction=material("friction"),
                        boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width,
                        surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"),
-                       mass=c.mca.mass, mass_blend=c.mca.mass_blend or None)
+                       mass=c.mca.mass, mass_blend=c.mca.mass_blend or None, present=present)
         forces, waves = self._region_sources("mca")
         solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
         for load in c.loads:
@@ -294,6 +296,8 @@ class Model:
         if "mca" in self.case.medium.regions:
             n = self.solvers["mca"].n_global if "mca" in self.solvers else 0
             shapes["mca_count"] = int(self.comm.allreduce(n, op=MPI.MAX))
+            # several zones: one packing over their bounding box, empty between them
+            shapes["mca_sites_empty"] = self.case.medium.stacking == "zones" and len(self.case.medium.zones) > 1
         return shapes
 
     def write_static(self, runfile) -> None:

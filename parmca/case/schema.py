@@ -17,7 +17,7 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
-from .zones import Zone, check_case_zones, check_medium_zones, zone_sides
+from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
 SIDES = ("left", "right", "bottom", "top")
@@ -81,7 +81,8 @@ class Medium:
                                                     "between consecutive regions")
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
-                                      "(x_min, x_max, z_min, z_max)")
+                                      "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
+                                      "apart")
 
     def check(self, where: str) -> None:
         if not self.x_max > self.x_min:
@@ -119,8 +120,7 @@ class Medium:
     def region_extent(self, name: str) -> tuple[float, float]:
         """(x_min, x_max) of region ``name``."""
         if self.stacking == "zones":
-            return (self.x_min, self.x_max) if name == self.regions[0] else (self.zones[0].x_min,
-                                                                              self.zones[0].x_max)
+            return (self.x_min, self.x_max) if name == self.regions[0] else bounding_box(self)[:2]
         if self.stacking == "z":
             return self.x_min, self.x_max
         k = self.regions.index(name)
@@ -130,7 +130,7 @@ class Medium:
     def region_depths(self, name: str) -> tuple[float, float]:
         """(z_min, z_max) of region ``name``."""
         if self.stacking == "zones":
-            return (-self.depth, 0.0) if name == self.regions[0] else (self.zones[0].z_min, self.zones[0].z_max)
+            return (-self.depth, 0.0) if name == self.regions[0] else bounding_box(self)[2:]
         if self.stacking == "x":
             return -self.depth, 0.0
         k = self.regions.index(name)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .settings import CaseError, setting
 
 
@@ -45,9 +47,9 @@ def check_medium_zones(medium, where: str) -> None:
     if medium.matching_lines:
         raise CaseError(f"{where}.matching_lines = {list(medium.matching_lines)}: with stacking = 'zones' the "
                         f"matching lines are the edges of {where}.zones; leave matching_lines out")
-    if len(medium.zones) != 1:
-        raise CaseError(f"{where}.zones has {len(medium.zones)} zone(s); this version couples exactly one "
-                        f"automata zone to the grid (give one [[medium.zones]] table)")
+    if not medium.zones:
+        raise CaseError(f"{where}.zones is empty: stacking = 'zones' needs at least one [[medium.zones]] table "
+                        f"(x_min, x_max, z_min, z_max of a rectangle of automata)")
     tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
     for k, zn in enumerate(medium.zones):
         if not (zn.x_min >= medium.x_min - tol and zn.x_max <= medium.x_max + tol
@@ -59,6 +61,57 @@ def check_medium_zones(medium, where: str) -> None:
                 (abs(zn.z_max) < tol and abs(zn.z_min + medium.depth) < tol):
             raise CaseError(f"{where}.zones[{k}] spans the medium from side to side; use stacking 'x' or "
                             f"'z' with matching_lines for regions side by side or stacked")
+    for k, a in enumerate(medium.zones):
+        for j, b in enumerate(medium.zones[:k]):
+            if a.x_min < b.x_max - tol and b.x_min < a.x_max - tol and a.z_min < b.z_max - tol \
+                    and b.z_min < a.z_max - tol:
+                raise CaseError(f"{where}.zones[{j}] (x [{b.x_min:g}, {b.x_max:g}] m, z [{b.z_min:g}, "
+                                f"{b.z_max:g}] m) and {where}.zones[{k}] (x [{a.x_min:g}, {a.x_max:g}] m, "
+                                f"z [{a.z_min:g}, {a.z_max:g}] m) overlap; zones may not overlap")
+
+
+def zone_gap(a: Zone, b: Zone) -> float:
+    """The distance (m) between two rectangles that do not overlap: the larger of their
+    gaps along x and along z (0 where they touch)."""
+    return max(a.x_min - b.x_max, b.x_min - a.x_max, a.z_min - b.z_max, b.z_min - a.z_max, 0.0)
+
+
+def bounding_box(medium) -> tuple[float, float, float, float]:
+    """(x_min, x_max, z_min, z_max) of the smallest rectangle holding every zone: the
+    extent of the automata's packing, whose sites outside the zones hold no automaton
+    (:attr:`parmca.mca.MCASpec.present`)."""
+    zs = medium.zones
+    return (min(z.x_min for z in zs), max(z.x_max for z in zs), min(z.z_min for z in zs),
+            max(z.z_max for z in zs))
+
+
+def box_sides(medium) -> dict:
+    """Which sides of the zones' bounding box (:func:`bounding_box`) lie on the medium's
+    sides (``True``); the others hold only matching edges. For one zone,
+    :func:`zone_sides`."""
+    x0, x1, z0, z1 = bounding_box(medium)
+    tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
+    return {"left": abs(x0 - medium.x_min) < tol, "right": abs(x1 - medium.x_max) < tol,
+            "bottom": abs(z0 + medium.depth) < tol, "top": abs(z1) < tol}
+
+
+def in_zones(medium, x, z):
+    """Whether points (arrays) lie strictly inside one of the zones: the automata's
+    centres that hold an automaton (they lie d/2 or more inside their zone's edges)."""
+    x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+    out = np.zeros(x.shape, dtype=bool)
+    for zn in medium.zones:
+        out |= zn.contains(x, z)
+    return out
+
+
+def zone_of(medium, x, z):
+    """Index of the zone holding each point strictly inside (-1: none)."""
+    x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+    out = np.full(x.shape, -1, dtype=np.int64)
+    for k, zn in enumerate(medium.zones):
+        out[zn.contains(x, z)] = k
+    return out
 
 
 def zone_sides(medium, k: int = 0) -> dict:
@@ -91,6 +144,12 @@ def check_case_zones(case):
                 raise CaseError(f"{key} touches the {side} side of the medium, which is absorbing "
                                 f"(boundaries.{side}); keep zones off absorbing sides (the damping strip "
                                 f"would cross the matching line) or make that side free, fixed or roller")
+        for j, other in enumerate(m.zones[:k]):
+            if zone_gap(zn, other) < dx * (1 - 1e-9):
+                raise CaseError(f"medium.zones[{j}] and {key} lie {zone_gap(zn, other):g} m apart, closer than "
+                                f"one grid zone (grid.dx = {dx:g} m): every edge of a zone is a matching line "
+                                f"with material grid beyond it; leave at least one grid zone between two "
+                                f"zones, or make them one zone")
         for j, src in enumerate(case.sources):
             if src.kind == "plane_wave" and m.zone_sides(k)[src.side]:
                 raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, which {key} touches; "

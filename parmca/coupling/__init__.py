@@ -15,9 +15,10 @@ from .zone import ZoneCoupling
 def build_couplings(model) -> list:
     """One coupling per matching line of the model's layout: :class:`MatchingLineCoupling`
     for a vertical line, :class:`HorizontalLineCoupling` for a horizontal one; one
-    :class:`ZoneCoupling` per automata zone (``medium.stacking = "zones"``)."""
+    :class:`ZoneCoupling` for all the automata zones (``medium.stacking = "zones"``:
+    the automata hold one coupling, and one set of contacts serves every zone)."""
     if model.case.medium.stacking == "zones":
-        return [ZoneCoupling(model, k) for k in range(len(model.case.medium.zones))]
+        return [ZoneCoupling(model)]
     return [HorizontalLineCoupling(model, line, k) if isinstance(line, HorizontalMatchingLine)
             else MatchingLineCoupling(model, line, k) for k, line in enumerate(model.layout.matching_lines)]
 

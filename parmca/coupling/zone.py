@@ -10,6 +10,15 @@ carry the mass of the grid zones outside it, and the nodes strictly inside stay 
 and are written as NaN. Edges of the rectangle on a side of the medium are that side
 (the automata take its boundary condition); the others are matching lines.
 
+Several zones (any number of ``[[medium.zones]]``, at least one grid zone apart) share
+one packing over their bounding box whose sites outside the zones hold no automaton
+(:attr:`parmca.mca.MCASpec.present`; docs/zones.md says why one packing rather than a
+region per zone). Each zone is coupled as it would be alone: an automaton's missing
+pairs are the directions whose partner site lies outside its own zone, and since zones
+are a grid zone apart or more that site lies in material grid. One
+:class:`ZoneCoupling` holds the contacts of all zones, so the exchange below is one
+gather of forces and one of velocities per step whatever their number.
+
 Interface treatment
 -------------------
 The treatment of the straight lines (:mod:`.line`, :mod:`.horizontal`) applied to every
@@ -63,29 +72,53 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..case.zones import bounding_box, zone_of
 from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
 from .contacts import ContactSet, NumberedContacts, lattice_directions
 
 
+def edge_layers(case, ext):
+    """``(label, gids)`` of the automata layer next to every matching edge of every zone
+    (the edges on the medium's sides are no matching lines), for the damage watch
+    (:class:`parmca.mca.damage.EdgeDamageWatch`). ``ext``: the automata's region extent
+    (the zones' bounding box); square packing, rows counted from its top."""
+    m = case.medium
+    d = case.mca.d
+    nrows = int(ext.items_per_column)
+    _, _, _, z_top = bounding_box(m)
+    out = []
+    for k, zn in enumerate(m.zones):
+        c0, c1 = int(round((zn.x_min - ext.x_min) / d)), int(round((zn.x_max - ext.x_min) / d))
+        r0, r1 = int(round((z_top - zn.z_max) / d)), int(round((z_top - zn.z_min) / d))
+        cols, rows = np.arange(c0, c1, dtype=np.int64), np.arange(r0, r1, dtype=np.int64)
+        layer = {"left": c0 * nrows + rows, "right": (c1 - 1) * nrows + rows, "top": cols * nrows + r0,
+                 "bottom": cols * nrows + r1 - 1}
+        at = {"left": ("x", zn.x_min), "right": ("x", zn.x_max), "top": ("z", zn.z_max), "bottom": ("z", zn.z_min)}
+        for side, on_medium in m.zone_sides(k).items():
+            if not on_medium:
+                where, value = at[side]
+                out.append((f"{side} edge of automata zone {k} ({where} = {value:g} m, grid beyond it)",
+                            layer[side]))
+    return out
+
+
 class ZoneCoupling(NumberedContacts, ContactSet):
-    """The coupling of one automata zone to the grid around it (collective construction
-    over the run's ranks).
+    """The coupling of the automata zones to the grid around them (collective
+    construction over the run's ranks): the contacts of every zone's edges as one set,
+    in the automata's gid order (column-major over the zones' bounding box).
 
     Parameters
     ----------
     model : parmca.model.Model
-    zone : int
-        Index into ``case.medium.zones``.
     """
 
-    def __init__(self, model, zone: int = 0):
+    def __init__(self, model):
         case = model.case
         m = case.medium
         self.comm = model.comm
-        self.zone = m.zones[zone]
-        self.zone_index = zone
+        self.zones = m.zones
         rank = self.comm.Get_rank()
         grid_ext = next(r for r in model.layout.regions if r.name == "grid")
         mca_ext = next(r for r in model.layout.regions if r.name == "mca")
@@ -98,16 +131,25 @@ class ZoneCoupling(NumberedContacts, ContactSet):
         # -- every contact of the zone, in global order (every rank) --------------------
         zb, zt = mca_bounds(case)
         gid, xa, za, _, _ = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
+        # the packing spans the zones' bounding box: the automata are its sites inside a zone
+        own = zone_of(m, xa, za)
+        held = own >= 0
+        gid, xa, za, own = gid[held], xa[held], za[held], own[held]
         dirs = lattice_directions(case.mca.packing)
         tol = 1e-9 * max(1.0, d)
         sx = xa[:, None] + d * dirs[None, :, 0]
         sz = za[:, None] + d * dirs[None, :, 1]
-        zn = self.zone
-        outside = ~((sx > zn.x_min - tol) & (sx < zn.x_max + tol) & (sz > zn.z_min - tol) & (sz < zn.z_max + tol))
+        # a missing pair: the partner site lies outside the automaton's own zone (and so,
+        # zones being a grid zone apart or more, in material grid)
+        bx0, bx1, bz0, bz1 = (np.array([getattr(zn, key) for zn in m.zones])[own][:, None]
+                              for key in ("x_min", "x_max", "z_min", "z_max"))
+        outside = ~((sx > bx0 - tol) & (sx < bx1 + tol) & (sz > bz0 - tol) & (sz < bz1 + tol))
         in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
         a, j = np.nonzero(outside & in_medium)  # row-major: by automaton (gid order), then direction
         self.nc_total = nc = len(a)
         gid_all = gid[a].astype(np.int64)
+        #: the zone of each of this coupling's contacts (all ranks' contacts, global order)
+        self.contact_zone = own[a]
         n_all = np.ascontiguousarray(dirs[j])
         px = xa[a] + geo.q * n_all[:, 0]
         pz = za[a] + geo.q * n_all[:, 1]

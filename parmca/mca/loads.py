@@ -69,6 +69,11 @@ def source_weights(spec: MCASpec, geo, ncols, nrows, f: Force):
     nearest automaton alone when no centre lies under the hat)."""
     k = _row_of(spec, geo, nrows, f.z)
     gids, x = _row_centres(spec, ncols, nrows, k)
+    if spec.present is not None:
+        # the row's sites that hold an automaton (MCASpec.present)
+        _, zr = centre(spec.packing, spec.d, spec.x0, spec.z1, np.arange(ncols), k)
+        keep = np.asarray(spec.present(x, zr), dtype=bool)
+        gids, x = gids[keep], x[keep]
     h = max(0.5 * f.width, spec.d)
     w = np.clip(1.0 - np.abs(x - f.x) / h, 0.0, None)
     if w.sum() == 0:

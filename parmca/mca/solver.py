@@ -96,7 +96,7 @@ from .loads import (applied_source_force, damping_rates, group_velocities, local
                     source_terms, source_weights)
 from .migration import aut_records, exchange_ghosts, migrate
 from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
-from .packing import centres, geometry
+from .packing import centre, centres, geometry
 from .records import (AUT_FIELDS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D, MAT_G, MAT_K,
                       MAT_RHO, PAIR_COLS, PR_N, PR_R, PR_SIGMA, PR_STATE, PR_TAU, ST_MEAN, ST_XX, ST_XZ, ST_YY,
                       ST_ZZ, SUM_COLS, unpack)
@@ -167,6 +167,13 @@ class MCASolver:
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
                                       strip.start, strip.stop)
+        #: which lattice sites (col, row) hold an automaton (None: all; see MCASpec.present)
+        self._site_present = None
+        if spec.present is not None:
+            self._site_present = lambda c, r: np.asarray(
+                spec.present(*centre(spec.packing, spec.d, spec.x0, spec.z1, c, r)), dtype=bool)
+            keep = np.asarray(spec.present(x, z), dtype=bool)
+            gid, x, z, col, row = gid[keep], x[keep], z[keep], col[keep], row[keep]
         n = gid.size
         mats = {name: evaluate_material(getattr(spec, name), x, z, name) for name in MATERIAL_FIELDS}
         MCASpec.check_materials(x, z, *(mats[nm] for nm in MATERIAL_FIELDS))
@@ -850,7 +857,7 @@ class MCASolver:
                 "syy": s[:, ST_YY].copy(),
                 "broken_pairs": self._damage.copy(),
                 "damage": self._damage / np.maximum(lattice_pairs(self.spec.packing, self.ncols, self.nrows,
-                                                                  self.gid), 1)}
+                                                                  self.gid, self._site_present), 1)}
 
     # ------------------------------------------------------------------ restart
     def get_state(self):

@@ -111,6 +111,11 @@ class MCASpec:
         The blend ``alpha`` of ``mass = "corrected"`` (``0 <= alpha <= 1``); None: the
         packing's Rayleigh blend (:data:`parmca.stability.DEFAULT_MASS_BLEND`, square
         0.36, hex 0.535). Ignored with ``mass = "lumped"``.
+    present : callable (x, z) -> bool array, or None
+        Which sites of the packing hold an automaton, from their initial centres (None:
+        all). Several automata zones inside a grid share one packing over their bounding
+        box, and its sites outside the zones are empty (docs/zones.md); global ids keep
+        their lattice numbering, with gaps.
     """
 
     packing: str = "hex"
@@ -134,6 +139,7 @@ class MCASpec:
     coupled_sides: tuple = ()
     mass: str = MCASettings.mass
     mass_blend: float | None = None
+    present: object = None
 
     def __post_init__(self):
         if self.packing not in PACKINGS:

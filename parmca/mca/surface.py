@@ -158,18 +158,23 @@ def neighbour_site(packing: str, col, row, slot):
     return col + dc, row + dr
 
 
-def lattice_pairs(packing: str, ncols: int, nrows: int, gid) -> np.ndarray:
+def lattice_pairs(packing: str, ncols: int, nrows: int, gid, present=None) -> np.ndarray:
     """Number of lattice pairs of each automaton ``gid``: the slots of the initial lattice
     whose partner site lies in the region (4 square, 6 hexagonal in the bulk; fewer at a
     free surface, a side or a matching line, where the slot is missing or filled by a
     contact). These are the pairs the initial search links (:func:`.neighbours.new_pairs`,
-    within ``d (1 + skin)``, skin < sqrt(2) - 1), the ones fracture can break."""
+    within ``d (1 + skin)``, skin < sqrt(2) - 1), the ones fracture can break.
+    ``present(col, row)``: which sites hold an automaton (None: all;
+    :attr:`.spec.MCASpec.present`)."""
     gid = np.asarray(gid, np.int64)
     col, row = gid // nrows, gid % nrows
     count = np.zeros(gid.shape, np.int64)
     for s in range(lattice_angles(packing).size):
         c2, r2 = neighbour_site(packing, col, row, np.full(gid.shape, s))
-        count += (c2 >= 0) & (c2 < ncols) & (r2 >= 0) & (r2 < nrows)
+        inside = (c2 >= 0) & (c2 < ncols) & (r2 >= 0) & (r2 < nrows)
+        if present is not None and inside.any():
+            inside[inside] = present(c2[inside], r2[inside])
+        count += inside
     return count
 
 

@@ -80,9 +80,10 @@ def open_parallel(path, mode: str, comm: MPI.Comm) -> h5py.File:
     return h5py.File(path, mode, driver="mpio", comm=comm)
 
 
-def create(group, name: str, shape, dtype="f8", units: str = "", description: str = "", dims=()):
-    """Create a dataset with its units, meaning and axis names as attributes (collective)."""
-    dset = group.create_dataset(name, shape=tuple(int(s) for s in shape), dtype=dtype)
+def create(group, name: str, shape, dtype="f8", units: str = "", description: str = "", dims=(), fill=None):
+    """Create a dataset with its units, meaning and axis names as attributes (collective);
+    ``fill``: the value of entries never written (None: HDF5's default, zero)."""
+    dset = group.create_dataset(name, shape=tuple(int(s) for s in shape), dtype=dtype, fillvalue=fill)
     dset.attrs["units"] = units
     dset.attrs["description"] = description
     if dims:

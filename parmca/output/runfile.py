@@ -69,13 +69,16 @@ class RunFile:
     n_snapshots : int
     grid_nodes : tuple (nx+1, nz+1) or None
     mca_count : int or None
-        Number of automata.
+        Number of automata (of lattice sites: the global ids).
+    mca_sites_empty : bool
+        Some sites hold no automaton (several zones share one packing,
+        :attr:`parmca.mca.MCASpec.present`): their entries of the automata's fields are NaN.
     """
 
     def __init__(self, path, comm, *, case_toml: str, case_name: str, layout_text: str, receiver_names,
                  receiver_positions, source_positions, n_samples: int, n_snapshots: int, grid_nodes=None,
                  grid_zones=None, mca_count=None, dt: float, command_line: str | None = None, extra_attrs=None,
-                 energy_terms=()):
+                 energy_terms=(), mca_sites_empty: bool = False):
         self.comm = comm
         self.path = Path(path)
         self.f = f = hdf5.open_parallel(self.path, "w", comm)
@@ -152,7 +155,8 @@ class RunFile:
                                                       "pairs (0 intact .. 1 every pair broken; slots at a free "
                                                       "surface or a matching line are not pairs)")):
                 self.fields[f"mca/{name}"] = hdf5.create(m, name, (n_snapshots, mca_count), units=units,
-                                                         description=desc, dims=("snapshot", "automaton"))
+                                                         description=desc, dims=("snapshot", "automaton"),
+                                                         fill=np.nan if mca_sites_empty else None)
         diag = f.create_group("diagnostics/energy")
         diag.attrs["description"] = ("energy of the medium at the snapshot times (J/m per unit thickness); "
                                      "see parmca.model.Model.energy_terms for each term")

@@ -73,6 +73,21 @@ def test_zone_is_invisible(name, overrides, dt):
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+#: two zones in the footprint of inclusion-plane-p's one, 20 m (four grid zones) apart
+TWO_ZONES = ("medium.zones=[{x_min = -100.0, x_max = -10.0, z_min = -600.0, z_max = -400.0}, "
+             "{x_min = 10.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",)
+
+
+def test_two_zones_are_invisible():
+    """Two automata zones (90 m x 200 m each, 20 m of grid between them) in the place of
+    ``inclusion-plane-p``'s one, P at 5 m, against the same grid reference: the scattered
+    field stays below 1% (measured 0.25% / 0.16% / 0.19%, where the one zone gives
+    0.28% / 0.16% / 0.20%): the two facing edges and their four corners, with a grid
+    column pair between them, scatter no more than the one zone's edges."""
+    err = scattered("inclusion-plane-p", TWO_ZONES, 4e-4)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
 @full_only
 def test_zone_is_invisible_s_half_pitch():
     """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, one
@@ -86,7 +101,13 @@ BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=200.0", "bou
          "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
          "receiver_lines=[]", "grid.dx=5.0", "time.duration=0.1")
 ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]",),
-         "at-surface": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",)}
+         "at-surface": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",),
+         # one inside, one at the surface, one grid zone apart, of different materials
+         "two": ("medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -60.0}, "
+                 "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",
+                 "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                 "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0, "
+                 "material = 'soft'}]")}
 
 
 def _block(zone, d, mass="lumped", kinematics="large"):
@@ -96,11 +117,13 @@ def _block(zone, d, mass="lumped", kinematics="large"):
 
 
 @pytest.mark.parametrize("zone, d, mass", [("inside", 5.0, "lumped"), ("at-surface", 2.5, "lumped"),
-                                           ("inside", 5.0, "corrected")])
+                                           ("inside", 5.0, "corrected"), ("two", 2.5, "lumped")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass):
     """Random velocities on every material node and automaton of a closed block (free
-    sides) with a zone inside it or at its surface, corners included: the total momentum
-    stays what it was to round-off over 120+ steps."""
+    sides) with a zone inside it or at its surface, corners included, or with two zones
+    of different materials one grid zone apart (one inside, one at the surface; the grid
+    column between them touches the contacts of both): the total momentum stays what it
+    was to round-off over 120+ steps."""
     dp, scale, steps = momentum_change(_block(zone, d, mass))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"

@@ -18,8 +18,12 @@ def error_of(overrides, case="inclusion-plane-p"):
 
 
 @pytest.mark.parametrize("overrides, words", [
-    (("medium.zones=[]",), "exactly one automata zone"),
-    ((ZONE[:-1] + ", {x_min = 150.0, x_max = 200.0, z_min = -600.0, z_max = -400.0}]",), "exactly one"),
+    (("medium.zones=[]",), "needs at least one [[medium.zones]]"),
+    ((ZONE[:-1] + ", {x_min = 50.0, x_max = 200.0, z_min = -450.0, z_max = -300.0}]",),
+     "medium.zones[0] (x [-100, 100] m, z [-600, -400] m) and medium.zones[1] (x [50, 200] m, z [-450, -300] m) "
+     "overlap"),
+    ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -600.0, z_max = -400.0}]",),
+     "medium.zones[0] and medium.zones[1] lie 0 m apart, closer than one grid zone (grid.dx = 5 m)"),
     (('medium.regions=["mca", "grid"]',), "grid zone inside automata is not built yet"),
     (("medium.matching_lines=[0.0]",), "leave matching_lines out"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.0}]",),
@@ -79,3 +83,48 @@ def test_check_describes_the_zone():
     line = next(t for t in text.splitlines() if t.startswith("zone 0"))
     assert "x [-150, 150] m, z [-150, 0] m (1800 grid zones void)" in line
     assert "left matching line" in line and "top on the free side" in line
+
+
+#: two zones of inclusion-plane-p's medium at 10 m, four grid zones apart, the second of
+#: another material and lower than the first
+TWO = ("grid.dx=10.0", "mca.d=5.0", "mca.substeps=1",
+       "medium.zones=[{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
+       "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]",
+       "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+       "inclusions=[{shape = 'rectangle', x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0, "
+       "material = 'soft'}]")
+
+
+def test_two_zones_share_one_packing_empty_between_them():
+    """One packing over the zones' bounding box (40 x 40 sites of 5 m), automata only
+    inside the zones (20 x 40 and 12 x 20); the grid's hole is both rectangles; every
+    edge automaton has its contacts, the facing edges included; the second zone holds
+    its own material; an automaton on a facing edge has three lattice pairs (its damage
+    counts no pair across the gap); each zone's four edges are watched."""
+    model = Model(load_case("inclusion-plane-p", TWO), MPI.COMM_SELF)
+    a, g, zc = model.solvers["mca"], model.solvers["grid"], model.couplings[0]
+    assert len(model.couplings) == 1 and a.n_global == 40 * 40
+    assert a.n_own == 20 * 40 + 12 * 20
+    assert g.spec.void.sum() == 10 * 20 + 6 * 10
+    assert list(np.bincount(zc.contact_zone)) == [2 * (20 + 40), 2 * (12 + 20)]
+    assert np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    x = a.position[:, 0]
+    G = a._mat[:a.n_own, 0]
+    assert np.allclose(G[x > 20.0], 2000.0 * 1000.0 ** 2) and np.allclose(G[x < 0.0], 2500.0 * 1732.0508 ** 2)
+    from parmca.mca.surface import lattice_pairs
+    pairs = lattice_pairs("square", a.ncols, a.nrows, a.gid, a._site_present)
+    edge = (np.abs(x + 2.5) < 1e-9) | (np.abs(x - 42.5) < 1e-9)  # facing edges: right of 0, left of 1
+    assert edge.sum() == 40 + 20 and np.all(pairs[edge & (np.abs(a.position[:, 1] + 500.0) < 40.0)] == 3)
+    assert len(model.edge_watch.labels) == 8 and "right edge of automata zone 0 (x = 0 m" in model.edge_watch.labels[1]
+
+
+@pytest.mark.parametrize("second, words", [
+    ("{x_min = -50.0, x_max = 100.0, z_min = -500.0, z_max = -300.0}", "overlap"),
+    ("{x_min = 0.0, x_max = 100.0, z_min = -400.0, z_max = -300.0}", "lie 0 m apart, closer than one grid zone"),
+])
+def test_two_zones_errors(second, words):
+    """Overlapping zones, and zones touching at a corner (on grid lines two zones are
+    either touching or a grid zone apart or more)."""
+    over = ("grid.dx=10.0", "mca.d=5.0",
+            f"medium.zones=[{{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}}, {second}]")
+    assert words in error_of(over)
