@@ -1,17 +1,21 @@
 """``parmca bench zone``: what an automata zone saves, on the impact problem.
 
-Runs ``impact-hybrid`` (automata in a 200 m x 80 m zone around the load, grid outside)
-and ``impact-mca`` (the same all in automata) with the hybrid's time step, on the
-ranks it is started on, and prints for each the wall time of its time loop, the steps,
-the automata and grid zones it holds, the broken pairs at the end, and the hybrid's
-time as a fraction of the pure automata's. ``--quick`` runs 0.03 s of the 0.15 s.
-Run it under ``mpirun -n 2`` for the workstation figure; BENCHMARKS.md records it.
+Runs ``impact-hybrid`` (automata of 2 m in a 200 m x 80 m zone around the load, a
+grid of 4 m outside) and ``impact-mca`` (the same all in automata of 2 m) with the
+hybrid's time step (the automata's own), on the ranks it is started on, and prints for
+each the wall time of its time loop, the steps, the automata and grid zones it holds,
+the broken pairs at the end, and the hybrid's time as a fraction of the pure automata's.
+``--quick`` runs 0.03 s of the 0.15 s. ``--repeat N`` runs the two N times, alternating
+(hybrid, automata, hybrid, ...), and reports the medians: on a shared machine only
+such interleaved ratios mean something. Run it under ``mpirun -n 2`` for the workstation
+figure; BENCHMARKS.md records it.
 """
 from __future__ import annotations
 
 import argparse
 import time
 
+import numpy as np
 from mpi4py import MPI
 
 
@@ -40,31 +44,48 @@ def _one(name, comm, extra):
     return {"wall": wall, "steps": st.n_steps - 1, "automata": n_aut, "zones": n_zones, "broken": broken}
 
 
-def bench_zone(comm, quick: bool = False) -> dict:
-    """Both runs; returns their figures (on every rank)."""
+def bench_zone(comm, quick: bool = False, repeat: int = 1) -> dict:
+    """Both runs, ``repeat`` times alternating; returns their figures (on every rank),
+    the wall time the median over the repeats, ``walls`` every repeat's."""
     from ..case import load_case
     from ..timestep import time_step
 
     dt, _ = time_step(load_case("impact-hybrid"))
     extra = [f"time.dt={dt!r}"] + (["time.duration=0.03"] if quick else [])
-    return {name: _one(name, comm, extra) for name in ("impact-hybrid", "impact-mca")}
+    names = ("impact-hybrid", "impact-mca")
+    runs = {name: [] for name in names}
+    for _ in range(max(1, repeat)):
+        for name in names:
+            runs[name].append(_one(name, comm, extra))
+    out = {}
+    for name, rs in runs.items():
+        walls = [r["wall"] for r in rs]
+        out[name] = dict(rs[-1], wall=float(np.median(walls)), walls=walls)
+    return out
 
 
 def report_zone(res, comm) -> str:
-    lines = [f"parmca bench zone: impact problem on {comm.Get_size()} rank(s), time loop only"]
+    h, m = res["impact-hybrid"], res["impact-mca"]
+    n = len(h["walls"])
+    lines = [f"parmca bench zone: impact problem on {comm.Get_size()} rank(s), time loop only"
+             + (f", median of {n} alternating runs" if n > 1 else "")]
     for name, r in res.items():
         lines.append(f"  {name:14s} {r['wall']:8.2f} s  {r['steps']:5d} steps  {r['automata']:7d} automata  "
                      f"{r['zones']:7d} grid zones  {r['broken']:6d} broken pairs")
-    h, m = res["impact-hybrid"], res["impact-mca"]
-    lines.append(f"  hybrid / pure automata: time {h['wall'] / m['wall']:.3f}, broken pairs "
-                 f"{h['broken'] / max(1, m['broken']):.3f}")
+    ratios = ", ".join(f"{a / b:.3f}" for a, b in zip(h["walls"], m["walls"]))
+    lines.append(f"  hybrid / pure automata: time {h['wall'] / m['wall']:.3f}"
+                 + (f" (each pair: {ratios})" if n > 1 else "")
+                 + f", broken pairs {h['broken'] / max(1, m['broken']):.3f}")
     return "\n".join(lines)
 
 
 def main(argv, comm) -> None:
     p = argparse.ArgumentParser(prog="parmca bench zone", description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="0.03 s of simulated time instead of 0.15 s")
+    p.add_argument("--repeat", type=int, default=1, help="run both this many times, alternating; report medians")
     args = p.parse_args(argv)
-    res = bench_zone(comm, quick=args.quick)
+    if args.repeat < 1:
+        p.error(f"--repeat {args.repeat}: give a whole number of runs, 1 or more")
+    res = bench_zone(comm, quick=args.quick, repeat=args.repeat)
     if comm.Get_rank() == 0:
         print(report_zone(res, comm))

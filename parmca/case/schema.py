@@ -460,7 +460,11 @@ class Case:
     def _check_small_strain(self):
         """``grid.kinematics = 'small'`` holds only for an elastic grid next to automata
         that cannot break (broken automata move the matching line by more than a small
-        strain)."""
+        strain), or around automata zones (``stacking = 'zones'``): a zone's edges are
+        where its damage must not reach (rank 0 warns once it does, docs/zones.md), and
+        while the zone holds it the edges move with intact rock, whose strain is bounded
+        by its strength over its stiffness (sigma_c / (rho vp^2), 2e-3 for impact-hybrid's
+        rock), where the small-strain update errs by the order of the strain."""
         m = self.medium
         used = {m.material, *(inc.material for inc in self.inclusions)}
         for name in sorted(used):
@@ -468,7 +472,7 @@ class Case:
                 raise CaseError(f"grid.kinematics = 'small' is elastic only, but materials.{name}.yield_stress = "
                                 f"{self.materials[name].yield_stress:g} Pa; use grid.kinematics = 'large' for "
                                 f"plasticity")
-            if "mca" in m.regions and math.isfinite(self.materials[name].sigma_c):
+            if "mca" in m.regions and m.stacking != "zones" and math.isfinite(self.materials[name].sigma_c):
                 raise CaseError(f"grid.kinematics = 'small' assumes small motion of the matching line, but "
                                 f"materials.{name} is breakable (sigma_c = {self.materials[name].sigma_c:g} Pa) "
                                 f"and the automata next to the grid can break; use grid.kinematics = 'large'")

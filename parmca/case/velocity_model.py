@@ -329,7 +329,8 @@ def check_model(case, where: str = "model") -> None:
             if region == "grid" and "yield_stress" in f and np.isfinite(f["yield_stress"]).any():
                 fail(np.isfinite(f["yield_stress"]), "grid.kinematics = 'small' is elastic only, but yield_stress "
                      "is finite; use grid.kinematics = 'large' for plasticity")
-            if region == "mca" and "sigma_c" in f and np.isfinite(f["sigma_c"]).any():
+            if region == "mca" and case.medium.stacking != "zones" and "sigma_c" in f \
+                    and np.isfinite(f["sigma_c"]).any():
                 fail(np.isfinite(f["sigma_c"]), "grid.kinematics = 'small' assumes small motion of the matching "
                      "line, but the automata are breakable (finite sigma_c); use grid.kinematics = 'large'")
 

@@ -1019,8 +1019,24 @@ class GridSolver:
             belongs to column ``nx - 1``; rows likewise (the top edge to row
             ``nz - 1``); so every point of the grid has exactly one owner.
         """
-        spec = self.spec
         p = np.atleast_2d(np.asarray(points, dtype=float))
+        # the receivers ask for the same reference points every step: their zones and
+        # weights are worked out once (the last set of points is kept)
+        key = (p.shape, p.tobytes())
+        cached = getattr(self, "_sample_stencil", None)
+        if cached is None or cached[0] != key:
+            cached = self._sample_stencil = (key, *self._sample_weights(p))
+        _, owned, i, k, w00, w10, w11, w01 = cached
+        out = np.full((len(p), 2), np.nan)
+        if len(i):
+            v = self.node_velocity
+            out[owned] = ((w00 * v[i, k] + w10 * v[i + 1, k]) + w11 * v[i + 1, k + 1]) + w01 * v[i, k + 1]
+        return out, owned
+
+    def _sample_weights(self, p):
+        """Owned mask, local node indices and bilinear weights of reference points ``p``
+        (:meth:`sample_velocity`)."""
+        spec = self.spec
         tol = 1e-9 * spec.dx
         if np.any((p[:, 0] < spec.x0 - tol) | (p[:, 0] > spec.x1 + tol) |
                   (p[:, 1] < spec.z0 - tol) | (p[:, 1] > spec.z1 + tol)):
@@ -1032,16 +1048,12 @@ class GridSolver:
         owned = (ci >= self.strip.start) & (ci < self.strip.stop)
         if self.blocks:
             owned &= (ck >= self.owned_zone_rows[0]) & (ck < self.owned_zone_rows[1])
-        out = np.full((len(p), 2), np.nan)
-        if np.any(owned):
-            i = ci[owned] - (self.strip.start - 1)
-            k = ck[owned] - self._g0
-            xi = (sx[owned] - ci[owned])[:, None]
-            eta = (sz[owned] - ck[owned])[:, None]
-            v = self.node_velocity
-            out[owned] = (((1 - xi) * (1 - eta) * v[i, k] + xi * (1 - eta) * v[i + 1, k])
-                          + xi * eta * v[i + 1, k + 1]) + (1 - xi) * eta * v[i, k + 1]
-        return out, owned
+        i = ci[owned] - (self.strip.start - 1)
+        k = ck[owned] - self._g0
+        xi = (sx[owned] - ci[owned])[:, None]
+        eta = (sz[owned] - ck[owned])[:, None]
+        # the products of the interpolation, in its order of operations
+        return owned, i, k, (1 - xi) * (1 - eta), xi * (1 - eta), xi * eta, (1 - xi) * eta
 
     def snapshot(self) -> dict:
         """Owned fields: ``vx``, ``vz`` (owned node columns x owned node rows: nz+1 on a

@@ -128,3 +128,14 @@ def test_two_zones_errors(second, words):
     over = ("grid.dx=10.0", "mca.d=5.0",
             f"medium.zones=[{{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}}, {second}]")
     assert words in error_of(over)
+
+
+def test_small_strain_grid_around_a_breakable_zone():
+    """A small-strain grid is accepted around breakable automata zones (their edges are
+    kept off the damage, with a warning), still refused next to a breakable straight
+    matching line."""
+    assert load_case("impact-hybrid").grid.kinematics == "small"
+    load_case("impact-hybrid", ("grid.kinematics=small",))
+    msg = error_of(("grid.kinematics=small", "materials.rock.sigma_c=1e8", "materials.rock.sigma_t=1e7"),
+                   case="lamb-hybrid")
+    assert "breakable" in msg and "grid.kinematics = 'large'" in msg
