@@ -1,10 +1,11 @@
 """Fracture inside an automata zone: the hybrid gives the pure-automata answer.
 
 ``impact-hybrid`` (a strong short surface load on breakable rock, automata of 2 m in a
-200 m x 80 m zone around it, a grid of 4 m outside) against ``impact-mca`` (the same all
-in automata of 2 m), both to 0.12 s and with the hybrid's time step (the automata's own:
-the coarser grid is stable at twice it), so that the automata under the load take the
-same steps in both runs.
+200 m x 80 m zone around it, a small-strain grid of 4 m outside) against ``impact-mca``
+(the same all in automata of 2 m), both to 0.12 s and with the hybrid's time step (the
+automata's own: the coarser grid is stable at twice it), so that the automata under the
+load take the same steps in both runs. The Lagrangian grid gives the same figures to the
+digits quoted below.
 Measured (AMD EPYC VM, this version) in the docstrings of the tests.
 """
 import numpy as np
