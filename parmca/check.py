@@ -67,6 +67,13 @@ def check_report(case, comm, ranks=None) -> str:
         else:
             size, what = case.mca.d, "automata"
             n = r.columns * int(r.items_per_column)
+            if case.medium.stacking == "zones" and len(case.medium.zones) > 1:
+                # one packing over the zones' bounding box, automata only inside the zones
+                d = case.mca.d
+                n = sum(int(round((zn.x_max - zn.x_min) / d)) * int(round((zn.z_max - zn.z_min) / d))
+                        for zn in case.medium.zones)
+                what = (f"automata in {len(case.medium.zones)} zones (one packing of {r.columns} x "
+                        f"{int(r.items_per_column)} sites over their bounding box)")
             mem += n * BYTES_PER_AUTOMATON
         items += n * (ns if r.name == "mca" else 1)
         extra = ""
@@ -74,7 +81,8 @@ def check_report(case, comm, ranks=None) -> str:
             lam = vs_min / max(freqs)
             spacing = size if r.name == "grid" or case.mca.packing == "square" else size * HEX_ROW
             extra = f", {lam / spacing:.1f} cells per S wavelength at {max(freqs):g} Hz"
-        lines.append(f"{r.name:16s} {r.columns} x {int(r.items_per_column)} = {n} {what}, size {size:g} m{extra}")
+        count = f"{n}" if what.startswith("automata in") else f"{r.columns} x {int(r.items_per_column)} = {n}"
+        lines.append(f"{r.name:16s} {count} {what}, size {size:g} m{extra}")
     if case.medium.stacking == "zones":
         m = case.medium
         for k, zn in enumerate(m.zones):

@@ -116,6 +116,9 @@ def test_two_zones_share_one_packing_empty_between_them():
     edge = (np.abs(x + 2.5) < 1e-9) | (np.abs(x - 42.5) < 1e-9)  # facing edges: right of 0, left of 1
     assert edge.sum() == 40 + 20 and np.all(pairs[edge & (np.abs(a.position[:, 1] + 500.0) < 40.0)] == 3)
     assert len(model.edge_watch.labels) == 8 and "right edge of automata zone 0 (x = 0 m" in model.edge_watch.labels[1]
+    text = check_report(load_case("inclusion-plane-p", TWO), MPI.COMM_SELF)
+    assert "1040 automata in 2 zones (one packing of 40 x 40 sites" in text
+    assert sum(t.startswith("zone ") for t in text.splitlines()) == 2
 
 
 @pytest.mark.parametrize("second, words", [
