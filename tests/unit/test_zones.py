@@ -142,3 +142,18 @@ def test_small_strain_grid_around_a_breakable_zone():
     msg = error_of(("grid.kinematics=small", "materials.rock.sigma_c=1e8", "materials.rock.sigma_t=1e7"),
                    case="lamb-hybrid")
     assert "breakable" in msg and "grid.kinematics = 'large'" in msg
+
+
+def test_a_force_near_a_zone_edge_spreads_over_held_automata_only():
+    """A line load in the second zone, 2.5 m from its left edge, whose hat (half-width
+    10 m) reaches across the edge into the empty sites between the zones: its weights lie
+    on held automata only and sum to one, so the whole load acts."""
+    force = ("sources=[{kind = 'force', x = 42.5, z = -502.5, width = 20.0, direction = [0.0, -1.0], "
+             "magnitude = 1.0e6, time_function = 'ricker', frequency = 10.0}]")
+    a = Model(load_case("inclusion-plane-p", TWO + (force,)), MPI.COMM_SELF).solvers["mca"]
+    gids, w = a._sources[0]
+    assert np.isin(gids, a.gid).all() and abs(w.sum() - 1.0) < 1e-14
+    x = a.position[a.local_index(gids), 0]
+    # the hat's automata: 42.5 and 47.5 m (weights 1 and 1/2 before normalising); the
+    # empty site at 37.5 m (1/2) would take a third of the load
+    assert sorted(x) == [42.5, 47.5] and np.allclose(sorted(w), [1 / 3, 2 / 3], rtol=0, atol=1e-14)
