@@ -371,7 +371,10 @@ class Model:
                           "broken_log": (np.concatenate([np.asarray(p["broken_log"], np.int64).reshape(-1, 3)
                                                          for p in mca_parts]) if first
                                          else np.zeros((0, 3), np.int64)),
-                          "ke": np.zeros(3)}
+                          # the energies of the last step (read by a snapshot at the restart
+                          # step, before any step refreshes them): their sum, once
+                          "ke": (np.sum([np.asarray(p["ke"], np.float64) for p in mca_parts], axis=0) if first
+                                 else np.zeros(3))}
         for k, line in enumerate(self.couplings):
             out[f"coupling_{k}"] = line.redistribute_state([s.get(f"coupling_{k}", {}) for s in states])
         return out

@@ -33,7 +33,7 @@ HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "-
               "--set", "time.duration=0.36",
               "--set", "output.snapshot_interval=0.05"]
 
-#: an automata zone in the grid whose pairs break (from 0.03 s), checkpointed at step 170 of 180
+#: an automata zone in the grid whose pairs break (from 0.03 s), checkpointed at step 120 of 180
 ZONE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.12",
         "--set", "output.snapshot_interval=0.04"]
 
@@ -68,15 +68,19 @@ def assert_same_output(a, b, energy_rtol=0.0):
 
 @pytest.fixture(scope="module")
 def checkpointed(tmp_path_factory):
-    """The uninterrupted 2-rank run of a case with a checkpoint every 170 steps, run once
-    per case for this module (the tests below only read it and restart copies of it)."""
+    """The uninterrupted 2-rank run of a case with a checkpoint every 120 steps, run once
+    per case for this module (the tests below only read it and restart copies of it).
+    Step 120 is a snapshot step of the hybrid, sub-step, horizontal and zone cases (every
+    30 or 60 steps): the restarted run writes that snapshot again from the restored state,
+    before any step refreshes the regions' energies, so they must come from the checkpoint
+    (on another rank count too: the automata's once, on the first strip)."""
     done = {}
 
     def get(case):
         key = tuple(case)
         if key not in done:
             full = tmp_path_factory.mktemp("full")
-            run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=170", "--out",
+            run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=120", "--out",
                         full], timeout=300)
             done[key] = full
         return done[key]
