@@ -14,9 +14,10 @@ times a range of zone rows and talks to up to eight neighbours through a 2D Cart
 sub-communicator. ``[px, 1]`` is the strip decomposition, bit for bit and by the same
 code. At a matching line only the blocks along the line take part in the coupling
 (:class:`MatchingLine`, :class:`HorizontalMatchingLine`). The automata may be cut into
-blocks too (``layout.mca_blocks``) where they are the only region; in a hybrid or
-zoned case they stay in strips (the matching lines and zones talk to automaton strips),
-and asking for blocks there is an error that says so.
+blocks too (``layout.mca_blocks``), alone or meeting the grid at matching lines (only
+the automata blocks along the line take part in its coupling); automata zones inside
+the grid stay in strips (the zone coupling talks to automaton strips), and asking for
+blocks there is an error that says so.
 
 Three placements are offered:
 
@@ -65,7 +66,7 @@ class LayoutError(ValueError):
 BLOCK_KEYS = {"grid": "layout.grid_blocks", "mca": "layout.mca_blocks"}
 
 #: Regions whose solver runs on a :class:`BlockDecomposition` in every case (the automata
-#: do only where they are the case's only region, see :meth:`Layout._blocks_allowed`).
+#: do but as zones inside the grid, see :meth:`Layout._blocks_allowed`).
 BLOCK_SOLVERS = {"grid": True, "mca": True}
 
 
@@ -269,9 +270,12 @@ class MatchingLine:
     node columns next to the line, from the bottom up, and ``grid_rows`` the global node
     rows ``[c, d)`` each of them owns: one rank and all ``nz + 1`` rows on strips, the
     ``pz`` blocks of the block column at the line on ``px x pz`` blocks. ``mca_rank``
-    owns the automaton column touching the line. Only these ranks take part in the
-    coupling step (:mod:`parmca.coupling.line`); ``grid_rank`` is the first of
-    ``grid_ranks`` (the only one on strips).
+    owns the automaton column touching the line on strips; on ``px x pz`` blocks of the
+    automata that column is split in z over the block column at the line:
+    ``mca_ranks`` are its ranks from the bottom up and ``mca_rows`` the automaton rows
+    ``[c, d)`` (counted from the bottom) of each (one rank and all rows on strips). Only
+    these ranks take part in the coupling step (:mod:`parmca.coupling.line`);
+    ``grid_rank`` and ``mca_rank`` are the first of ``grid_ranks`` and ``mca_ranks``.
     """
 
     x: float
@@ -280,6 +284,8 @@ class MatchingLine:
     mca_rank: int
     grid_ranks: tuple = ()
     grid_rows: tuple = ()
+    mca_ranks: tuple = ()
+    mca_rows: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -291,7 +297,9 @@ class HorizontalMatchingLine:
     the two grid node rows next to the line, ``grid_columns`` the zone columns ``[a, b)``
     of each (every rank of the grid on strips, the ``px`` blocks of the block row at the
     line on ``px x pz`` blocks); ``mca_ranks`` are the ranks of the automata, left to
-    right. Each pair that shares an x range exchanges the interface data of that range
+    right, and ``mca_columns`` the automaton columns ``[a, b)`` of each (every rank of the
+    automata on strips, the ``px`` blocks of the automata's row of blocks at the line on
+    blocks). Each pair that shares an x range exchanges the interface data of that range
     (:mod:`parmca.coupling.horizontal`).
     """
 
@@ -300,6 +308,7 @@ class HorizontalMatchingLine:
     grid_ranks: tuple
     mca_ranks: tuple
     grid_columns: tuple = ()
+    mca_columns: tuple = ()
 
 
 def split_columns(columns: int, parts: int) -> tuple:
@@ -448,16 +457,17 @@ class Layout:
 
     def _blocks_allowed(self, name: str) -> bool:
         """Can region ``name`` run on ``px x pz`` blocks with ``pz > 1`` in this medium?
-        The grid always; the automata only where they are the only region (the matching
-        lines and the zone couplings talk to automaton strips)."""
+        The grid always; the automata where they are the only region or meet the grid at
+        matching lines, not as zones inside the grid (the zone coupling talks to
+        automaton strips)."""
         if not BLOCK_SOLVERS.get(name, False):
             return False
-        return name != "mca" or len(self.regions) == 1
+        return name != "mca" or not self.nested
 
     def _unsupported(self, name: str, key: str, value: str) -> str:
-        return (f"{key} = {value}: blocks of the automata (pz > 1) are built for cases whose only region "
-                f"is the automata; with a grid region (matching lines, zones) only strips [ranks, 1] are "
-                f"supported (docs/decomposition.md)")
+        return (f"{key} = {value}: blocks of the automata (pz > 1) are not built for automata zones inside "
+                f"the grid (medium.stacking = 'zones'); there only strips [ranks, 1] are supported "
+                f"(docs/decomposition.md)")
 
     def _make_decompositions(self) -> dict:
         rank = self.comm.Get_rank()
@@ -502,35 +512,39 @@ class Layout:
                                       f"z_max = {b.z_max}")
                 above = a.name == "grid"
                 ranks, columns = self._line_row_of_blocks(grid, top=not above)
+                # the automata's row next to the line: their bottom one with the grid below
+                mranks, mcolumns = self._line_row_of_blocks(b if above else a, top=above)
                 lines.append(HorizontalMatchingLine(a.z_min, "above" if above else "below", ranks,
-                                                    tuple(self.groups["mca"]), columns))
+                                                    mranks, columns, mcolumns))
                 continue
             if not np.isclose(a.x_max, b.x_min, rtol=0, atol=1e-9 * max(1.0, abs(a.x_max))):
                 raise LayoutError(f"regions {a.name} and {b.name} do not touch: x_max = {a.x_max} vs x_min = {b.x_min}")
-            mca_ranks = self.groups["mca"]
             left = a.name == "grid"
             ranks, rows = self._line_column_of_blocks(grid, right=left)
-            lines.append(MatchingLine(a.x_max, "left" if left else "right", ranks[0],
-                                      mca_ranks[0] if left else mca_ranks[-1], ranks, rows))
+            mranks, mrows = self._line_column_of_blocks(b if left else a, right=not left)
+            lines.append(MatchingLine(a.x_max, "left" if left else "right", ranks[0], mranks[0], ranks, rows,
+                                      mranks, mrows))
         return lines
 
-    def _line_column_of_blocks(self, grid: RegionExtent, right: bool):
-        """The grid ranks of the block column at the left or right edge, from the bottom
-        up, and the global node rows ``[c, d)`` each owns (the top block the last row too)."""
-        members = self.groups["grid"]
-        px, pz = self.blocks["grid"]
-        nz = int(round(grid.items_per_column))
+    def _line_column_of_blocks(self, region: RegionExtent, right: bool):
+        """The ranks of region's block column at its left or right edge, from the bottom
+        up, and the rows ``[c, d)`` (counted from the bottom) each owns: for the grid node
+        rows (the top block the last one too), for the automata rows of automata."""
+        members = self.groups[region.name]
+        px, pz = self.blocks[region.name]
+        nz = int(round(region.items_per_column))
         ix = px - 1 if right else 0
-        rows = tuple((c, d + 1 if d == nz else d) for c, d in split_range(nz, pz))
+        extra = 1 if region.name == "grid" else 0
+        rows = tuple((c, d + extra if d == nz else d) for c, d in split_range(nz, pz))
         return tuple(members[ix * pz + iz] for iz in range(pz)), rows
 
-    def _line_row_of_blocks(self, grid: RegionExtent, top: bool):
-        """The grid ranks of the row of blocks at the top or bottom edge, left to right,
-        and the zone columns ``[a, b)`` of each."""
-        members = self.groups["grid"]
-        px, pz = self.blocks["grid"]
+    def _line_row_of_blocks(self, region: RegionExtent, top: bool):
+        """The ranks of region's row of blocks at its top or bottom edge, left to right,
+        and the columns ``[a, b)`` (grid zone columns or automaton columns) of each."""
+        members = self.groups[region.name]
+        px, pz = self.blocks[region.name]
         iz = pz - 1 if top else 0
-        return tuple(members[ix * pz + iz] for ix in range(px)), split_range(grid.columns, px)
+        return tuple(members[ix * pz + iz] for ix in range(px)), split_range(region.columns, px)
 
     # -- queries -----------------------------------------------------------------
     def has(self, name: str) -> bool:
@@ -599,13 +613,18 @@ class Layout:
                              f"{', '.join(map(str, m.grid_ranks))} <-> mca ranks {', '.join(map(str, m.mca_ranks))} "
                              f"(each pair sharing an x range)")
                 continue
+            if len(m.mca_ranks) > 1:
+                mca = "mca ranks " + ", ".join(f"{k} (automaton rows {c}-{d - 1})"
+                                               for k, (c, d) in zip(m.mca_ranks, m.mca_rows))
+            else:
+                mca = f"mca rank {m.mca_rank}"
             if len(m.grid_ranks) == 1:
                 lines.append(f"  matching line x = {m.x:g} m: grid on the {m.grid_side}, "
-                             f"grid rank {m.grid_rank} <-> mca rank {m.mca_rank}")
+                             f"grid rank {m.grid_rank} <-> {mca}")
                 continue
             parts = ", ".join(f"{k} (node rows {c}-{d - 1})" for k, (c, d) in zip(m.grid_ranks, m.grid_rows))
             lines.append(f"  matching line x = {m.x:g} m: grid on the {m.grid_side}, grid ranks {parts} "
-                         f"<-> mca rank {m.mca_rank}")
+                         f"<-> {mca}")
         load = self.expected_load()
         mean = sum(load) / len(load)
         if every_rank or len(load) <= MAX_LISTED:

@@ -354,8 +354,8 @@ class LayoutSettings:
     grid_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the grid into px x pz blocks (columns x rows); "
                                            "[0, 0]: the px x pz with the smallest halo; "
                                            "empty: strips [ranks, 1] (docs/decomposition.md)")
-    mca_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the automata into px x pz blocks where they "
-                                          "are the only region (with a grid region only strips [ranks, 1]); "
+    mca_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the automata into px x pz blocks (alone or at "
+                                          "matching lines; zones inside the grid: only strips [ranks, 1]); "
                                           "[0, 0]: the px x pz with the smallest halo; empty: strips "
                                           "(docs/decomposition.md)")
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import material_field
+from ..halo import comm_meter
 from ..mca.records import MAT_D, ST_MEAN
 from . import kernels as K
 
@@ -23,6 +24,26 @@ def lattice_directions(packing: str) -> np.ndarray:
     step = 90.0 if packing == "square" else 60.0
     ang = np.deg2rad(np.arange(0.0, 360.0, step))
     return np.column_stack([np.cos(ang), np.sin(ang)])
+
+
+def pairwise_exchange(comm, outgoing, incoming, tag) -> None:
+    """Non-blocking exchange between pairs of ranks of a matching line: ``outgoing`` and
+    ``incoming`` are lists of ``(rank, positions, buffer)``; a buffer to this rank itself
+    is copied (a rank on both sides of the line)."""
+    rank = comm.Get_rank()
+    reqs = [comm.Irecv(buf, source=src, tag=tag) for src, _, buf in incoming if src != rank]
+    local = {}
+    for dest, _, buf in outgoing:
+        if dest == rank:
+            local[rank] = buf
+        else:
+            reqs.append(comm.Isend(buf, dest=dest, tag=tag))
+            if comm_meter.on:
+                comm_meter.sent(buf)
+    for src, _, buf in incoming:
+        if src == rank:
+            buf[...] = local[rank]
+    comm_meter.waitall(reqs, "coupling")
 
 
 class ContactSet:
@@ -58,7 +79,7 @@ class ContactSet:
             li = self.mca.local_index(self.gid)
             if np.any(li < 0):
                 raise RuntimeError("an automaton of the matching line left the MCA rank that owned it at the "
-                                   "start; the interfacial automata must stay within their strips")
+                                   "start; the interfacial automata must stay within their strips (blocks)")
             self._li = li.astype(np.int64)
             self._li_key = key
         return self._li

@@ -42,11 +42,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import mca_bounds
-from ..halo import comm_meter
 from ..layout import split_columns
 from ..mca.packing import centres, geometry
 from . import kernels as K
-from .contacts import ContactSet, NumberedContacts, lattice_directions
+from .contacts import ContactSet, NumberedContacts, lattice_directions, pairwise_exchange
 
 _TAG_FORCE = 401
 _TAG_VELOCITY = 402
@@ -130,12 +129,14 @@ class HorizontalLineCoupling(NumberedContacts, ContactSet):
         w_all = np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta, xi * eta], axis=1)
 
         # -- who owns what ----------------------------------------------------------
-        mca_group = tuple(model.layout.groups["mca"])
+        # the automata ranks holding the row next to the line (all of the automata's ranks on
+        # strips, the row of blocks at the line on blocks), left to right
+        mca_group = tuple(line.mca_ranks)
         # the grid ranks holding the two node rows at the line (all of the grid's ranks on
         # strips, the row of blocks at the line on blocks), left to right
         grid_group = tuple(line.grid_ranks)
         grid_bounds = line.grid_columns or split_columns(nx, len(grid_group))
-        mca_cols = split_columns(mca_ext.columns, len(mca_group))
+        mca_cols = line.mca_columns or split_columns(mca_ext.columns, len(mca_group))
         aut_col = np.floor((r_x - mca_ext.x_min) / d).astype(np.int64)
         c_owner = np.empty(nc, dtype=np.int64)
         for k, (a, b) in enumerate(mca_cols):
@@ -206,24 +207,6 @@ class HorizontalLineCoupling(NumberedContacts, ContactSet):
             self.mca.interface = self
             self.mca.register_interface_slots(self.gid, self.n)
 
-    # -- helpers -------------------------------------------------------------------
-    def _exchange(self, outgoing, incoming, tag):
-        """Non-blocking pairwise exchange; buffers to this rank itself are copied."""
-        rank = self.comm.Get_rank()
-        reqs = [self.comm.Irecv(buf, source=src, tag=tag) for src, _, buf in incoming if src != rank]
-        local = {}
-        for dest, _, buf in outgoing:
-            if dest == rank:
-                local[rank] = buf
-            else:
-                reqs.append(self.comm.Isend(buf, dest=dest, tag=tag))
-                if comm_meter.on:
-                    comm_meter.sent(buf)
-        for src, _, buf in incoming:
-            if src == rank:
-                buf[...] = local[rank]
-        comm_meter.waitall(reqs, "coupling")
-
     # -- the step --------------------------------------------------------------------
     def exchange_forces(self) -> None:
         """Contact forces on the automata and their reactions on the interface nodes."""
@@ -231,7 +214,7 @@ class HorizontalLineCoupling(NumberedContacts, ContactSet):
             self._apply_contact_forces()
         for _, sel, buf in self._f_out:
             buf[...] = self._cforce[sel]
-        self._exchange(self._f_out, self._f_in, self._tag_f)
+        pairwise_exchange(self.comm, self._f_out, self._f_in, self._tag_f)
         if self.is_grid:
             for _, sel, buf in self._f_in:
                 self._touch_force[sel] = buf
@@ -247,7 +230,7 @@ class HorizontalLineCoupling(NumberedContacts, ContactSet):
             v = self.grid.node_velocity
             for _, lc, buf in self._v_out:
                 buf[...] = v[lc][:, self._row_idx]
-        self._exchange(self._v_out, self._v_in, self._tag_v)
+        pairwise_exchange(self.comm, self._v_out, self._v_in, self._tag_v)
         for _, sel, buf in self._v_in:
             self._vnode[2 * sel] = buf[:, 0]
             self._vnode[2 * sel + 1] = buf[:, 1]
