@@ -218,6 +218,77 @@ def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_p
     assert_same_output(ref, got, energy_rtol=1e-12)
 
 
+# -- automata on blocks at a matching line ------------------------------------------
+#
+# The automata next to a vertical line are split in z over their block column at the
+# line (at a horizontal line: in x over their row of blocks at the line); each automata
+# rank and each grid rank whose rows (columns) meet exchange contact forces and node
+# velocities, and the grid rank sums the reactions in the one global contact order, so
+# the 1-rank file comes out bit for bit (energies to round-off).
+
+
+@pytest.mark.parametrize("mca, grid", [("1,2", "2,1"), pytest.param("2,2", "2,2", marks=full_only),
+                                       pytest.param("1,3", "3,1", marks=full_only)])
+def test_lamb_hybrid_on_mca_blocks_is_bit_for_bit_one_rank(hybrid_serial, tmp_path, mca, grid):
+    """lamb-hybrid with the automata on blocks. CI: 1 x 2 automata blocks and 2 x 1 grid
+    strips on 2 ranks: the line's node columns are on rank 1, the automata next to it
+    on ranks 0 (bottom rows, the pair across ranks) and 1 (top rows, the copy path).
+    ``PARMCA_TEST_FULL=1``: 2 x 2 automata and grid blocks on 4 ranks (two grid stretches
+    times two automata stretches, all across ranks; the automata blocks off the line take
+    no part) and 1 x 3 on 3 ranks."""
+    n = int(np.prod([int(b) for b in mca.split(",")]))
+    got = run_case(n, HYBRID, tmp_path, "--set", f"layout.mca_blocks=[{mca}]", "--set",
+                   f"layout.grid_blocks=[{grid}]", "--set", "layout.placement=shared")
+    assert_moves(hybrid_serial)
+    assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
+
+
+@pytest.mark.parametrize("first, then", [("1,2", "2,1"), pytest.param("2,1", "1,2", marks=full_only)])
+def test_lamb_hybrid_checkpoint_of_mca_blocks_restarts_on_strips(hybrid_serial, tmp_path, first, then):
+    """A checkpoint of the automata on 1 x 2 blocks, restarted on 2 x 1 strips (and with
+    ``PARMCA_TEST_FULL=1`` the other way round): the line's contacts are numbered, every
+    automata rank of the line takes its own; the output is the 1-rank file."""
+    one = tmp_path / "first"
+    run_case(2, HYBRID, one, "--set", "layout.placement=shared", "--set", f"layout.mca_blocks=[{first}]",
+             "--set", "output.checkpoint_interval=50")
+    again = tmp_path / "again"
+    shutil.copytree(one, again)
+    run_case(2, HYBRID, again, "--set", "layout.placement=shared", "--set", f"layout.mca_blocks=[{then}]",
+             "--restart", again / "checkpoint.h5")
+    assert_same_output(hybrid_serial, again / "parmca.h5", energy_rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def horizontal_serial(tmp_path_factory):
+    return run_case(1, HORIZONTAL, tmp_path_factory.mktemp("horizontal_serial"))
+
+
+@pytest.mark.parametrize("mca, grid", [("1,2", "1,2"), pytest.param("2,2", "4,1", marks=full_only),
+                                       pytest.param("2,2", "2,2", marks=full_only)])
+def test_horizontal_line_on_mca_blocks_is_bit_for_bit_one_rank(horizontal_serial, tmp_path, mca, grid):
+    """The automata above a horizontal line on blocks: only their bottom row of blocks
+    couples. CI: 1 x 2 automata and grid blocks on 2 ranks (the automata's bottom block
+    on rank 0 meets the grid's top block on rank 1; the others take no part).
+    ``PARMCA_TEST_FULL=1``: 2 x 2 automata blocks (ranks 0 and 2 at the line) with 4 grid
+    strips or 2 x 2 grid blocks."""
+    n = int(np.prod([int(b) for b in mca.split(",")]))
+    got = run_case(n, HORIZONTAL, tmp_path, "--set", f"layout.mca_blocks=[{mca}]", "--set",
+                   f"layout.grid_blocks=[{grid}]", "--set", "layout.placement=shared")
+    assert_moves(horizontal_serial)
+    assert_same_output(horizontal_serial, got, energy_rtol=1e-12)
+
+
+@pytest.mark.skipif(not FULL, reason="sub-steps on automata blocks: set PARMCA_TEST_FULL=1")
+@pytest.mark.parametrize("line", ["vertical", "horizontal"])
+def test_substeps_on_mca_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_path, line):
+    """Automata half the pitch (two sub-steps per grid step) on 2 x 2 automata blocks
+    and 2 x 2 grid blocks: the line's exchange runs once per sub-step between the pairs."""
+    got = run_case(4, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS, tmp_path,
+                   "--set", "layout.mca_blocks=[2,2]", "--set", "layout.grid_blocks=[2,2]",
+                   "--set", "layout.placement=shared")
+    assert_same_output(substeps_serial(line), got, energy_rtol=1e-12)
+
+
 def test_bench_scaling_counts_the_block_halo():
     """``parmca bench scaling`` on 1 x 2 blocks of lamb-grid's 80 x 20 grid (corrected
     mass): per step each block sends the other two messages, its owned node row (81

@@ -98,24 +98,54 @@ def test_bad_blocks_name_the_key(blocks, match):
 
 
 def test_blocks_that_are_not_built_yet_are_refused():
-    """Automata blocks are built for pure-automata cases only; in a hybrid case the
-    error names the key and what is allowed."""
+    """Automata blocks are built alone and at matching lines; as zones inside the grid
+    (``nested``) the error names the key and what is allowed."""
     hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
     pure = Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
     assert pure.blocks["mca"] == (2, 2)
     assert Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4,
                   block_settings={"mca": (0, 0)}).blocks["mca"] == (2, 2)
-    allowed = r"only region is the automata; with a grid region .* only strips \[ranks, 1\]"
+    assert Layout(None, hybrid, "shared", size=4, block_settings={"mca": (2, 2)}).blocks["mca"] == (2, 2)
+    zoned = [RegionExtent("grid", 40, 20, -1.0, 1.0), RegionExtent("mca", 20, 10, -0.5, 0.5)]
+    allowed = r"automata zones inside the grid \(medium.stacking = 'zones'\); there only strips \[ranks, 1\]"
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata .*" + allowed):
-        Layout(None, hybrid, "shared", size=4, block_settings={"mca": (2, 2)})
+        Layout(None, zoned, "shared", size=4, block_settings={"mca": (2, 2)}, nested=True)
     with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[0, 0\]: blocks of the automata"):
-        Layout(None, hybrid, "shared", size=4, block_settings={"mca": (0, 0)})
+        Layout(None, zoned, "shared", size=4, block_settings={"mca": (0, 0)}, nested=True)
     # strips stay allowed everywhere; grid blocks in hybrid cases, also with automaton
     # sub-steps (2 per grid step here)
+    Layout(None, zoned, "shared", size=4, block_settings={"grid": (2, 2), "mca": (4, 1)}, nested=True)
     Layout(None, hybrid, "shared", size=4, block_settings={"grid": (4, 1), "mca": (4, 1)})
     fine = [hybrid[0], RegionExtent("mca", 80, 40, 0.0, 1.0, substeps=2)]
     assert Layout(None, fine, "shared", size=4, block_settings={"grid": (2, 2)}).blocks["grid"] == (2, 2)
     assert Layout(None, hybrid, "shared", size=4, block_settings={"grid": (0, 0)}).blocks["grid"] == (2, 2)
+
+
+def test_hybrid_mca_blocks_find_the_ranks_along_the_line():
+    """Automata on blocks at a vertical line: their block column at the line, its
+    automaton rows tiling 0..nrows; at a horizontal line their row of blocks at the
+    line, its columns tiling the automata."""
+    hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
+    lay = Layout(None, hybrid, "shared", size=6, block_settings={"grid": (2, 3), "mca": (3, 2)})
+    line, = lay.matching_lines
+    # the automata right of the line: their left block column (ix = 0), ranks 0 and 1
+    assert line.mca_ranks == (0, 1) and line.mca_rank == 0 and line.mca_rows == ((0, 10), (10, 20))
+    assert line.grid_ranks == (3, 4, 5)
+    assert "<-> mca ranks 0 (automaton rows 0-9), 1 (automaton rows 10-19)" in lay.describe()
+    mirrored = [RegionExtent("mca", 40, 20, -1.0, 0.0), RegionExtent("grid", 40, 20, 0.0, 1.0)]
+    right = Layout(None, mirrored, "shared", size=6, block_settings={"mca": (2, 3)}).matching_lines[0]
+    assert right.mca_ranks == (3, 4, 5) and right.mca_rows == ((0, 6), (6, 13), (13, 20))
+    strips = Layout(None, hybrid, "shared", size=4).matching_lines[0]
+    assert strips.mca_ranks == (0,) and strips.mca_rows == ((0, 20),)
+    stacked = [RegionExtent("mca", 40, 20, -1.0, 1.0, z_min=-1.0, z_max=0.0),
+               RegionExtent("grid", 40, 20, -1.0, 1.0, z_min=-2.0, z_max=-1.0)]
+    h, = Layout(None, stacked, "shared", size=4, block_settings={"mca": (2, 2)}).matching_lines
+    # the automata above the line: their bottom row of blocks (iz = 0)
+    assert h.mca_ranks == (0, 2) and h.mca_columns == ((0, 20), (20, 40)) and h.grid_ranks == (0, 1, 2, 3)
+    on_top = [RegionExtent("grid", 40, 20, -1.0, 1.0, z_min=-1.0, z_max=0.0),
+              RegionExtent("mca", 40, 20, -1.0, 1.0, z_min=-2.0, z_max=-1.0)]
+    h, = Layout(None, on_top, "shared", size=4, block_settings={"mca": (2, 2)}).matching_lines
+    assert h.mca_ranks == (1, 3)  # the top row of blocks
 
 
 def test_hybrid_grid_blocks_find_the_ranks_along_the_line():
