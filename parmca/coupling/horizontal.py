@@ -23,10 +23,13 @@ allows it above the line).
 
 Parallel layout
 ---------------
-The automata are cut into strips along x, and so is the grid, or into ``px x pz``
-blocks, of which the row of ``px`` blocks at the line holds the line's node rows
-(:attr:`parmca.layout.HorizontalMatchingLine.grid_ranks`; the other blocks take no part):
-the line is shared by every MCA rank and by every grid rank that holds a stretch of it. All ranks build the same global list of contacts, ordered along x. The
+The automata are cut into strips along x, or into ``px x pz`` blocks, of which the row
+of ``px`` blocks at the line holds the automata next to it
+(:attr:`parmca.layout.HorizontalMatchingLine.mca_ranks`, ``mca_columns``); the grid is
+cut into strips too, or into blocks, of which the row of ``px`` blocks at the line holds
+the line's node rows (:attr:`parmca.layout.HorizontalMatchingLine.grid_ranks`); the other
+blocks of either side take no part: the line is shared by every MCA rank and every grid
+rank that holds a stretch of it. All ranks build the same global list of contacts, ordered along x. The
 automaton's owner (MCA rank) computes its contacts; the owner of a node (grid rank)
 sums the reactions of all contacts touching it in that global order, from zero, so the
 result does not depend on how the line is cut. Per step, each MCA rank sends the

@@ -51,6 +51,17 @@ contacts' one order (so each node's sum does not depend on the cut) and sends ea
 rank the rows it owns; each grid rank sends back the velocities of its rows: ``2 (d -
 c)`` force and velocity vectors per grid rank and step (``2 (nz+1)`` in all), with
 non-blocking messages.
+
+With the automata on ``px x pz`` blocks (``layout.mca_blocks``) their column next to the
+line is split in z over their block column at the line
+(:attr:`parmca.layout.MatchingLine.mca_ranks`, each holding a stretch of automaton rows
+and the contacts of its automata). Then every automata rank and every grid rank whose
+rows meet trade, as on a horizontal line (:mod:`.horizontal`), the forces of the
+automata rank's contacts that touch the grid rank's node rows and the velocities of the
+node rows the automata rank's contacts use; the grid rank sums the reactions on its
+nodes in the global contact order, from zero (the same additions as the single automata
+rank's spread), so the result stays that of one rank. Only the ranks that hold
+automata or node rows of the line take part.
 """
 from __future__ import annotations
 
