@@ -101,7 +101,6 @@ class MatchingLineCoupling(NumberedContacts, ContactSet):
         self.stretches = tuple((int(g), int(c), int(e)) for g, (c, e) in
                                zip(line.grid_ranks, line.grid_rows)) or ((line.grid_rank, 0, self.nz + 1),)
         self.is_grid = any(g == rank for g, _, _ in self.stretches)
-        self.is_mca = rank == line.mca_rank
         dx = case.grid.dx
         z0 = -case.medium.depth
         left = line.grid_side == "left"
