@@ -34,6 +34,15 @@ Three placements are offered:
 
 The layout is built from a communicator that is passed in (never read from a global),
 so tests can build 1-rank layouts in-process.
+
+Why one module
+--------------
+The groups of ranks, the strips and blocks of each region and the ranks that hold the
+pieces of every matching line are one decision, computed from the same groups and
+block shapes: the couplings (:mod:`parmca.coupling`) rely on the line partners being
+exactly the owners the decompositions give. Kept together, the rules that must agree
+are read and changed in one place (blocks are counted and chosen in
+:mod:`parmca.blocks`).
 """
 from __future__ import annotations
 
