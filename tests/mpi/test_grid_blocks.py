@@ -243,6 +243,21 @@ def test_lamb_hybrid_on_mca_blocks_is_bit_for_bit_one_rank(hybrid_serial, tmp_pa
     assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
 
 
+@pytest.mark.skipif(not FULL, reason="hexagonal and mirrored lines on automata blocks: set PARMCA_TEST_FULL=1")
+@pytest.mark.parametrize("variant, grid", [("hex", "1,4"), ("mirrored", "2,2")])
+def test_lamb_hybrid_variants_on_mca_blocks_are_bit_for_bit_one_rank(tmp_path, variant, grid):
+    """2 x 2 automata blocks with hexagonal automata (contacts at +-60 degrees, rows
+    shifted by half a cell; the grid on 1 x 4 blocks: four node stretches against two
+    automata stretches) and with the grid on the right of the line (the automata's
+    right-hand block column at the line)."""
+    extra = ["--set", "mca.packing=hex"] if variant == "hex" else ["--set", 'medium.regions=["mca","grid"]']
+    ref = run_case(1, HYBRID + extra, tmp_path / "serial")
+    got = run_case(4, HYBRID + extra, tmp_path / "blocks", "--set", "layout.mca_blocks=[2,2]", "--set",
+                   f"layout.grid_blocks=[{grid}]", "--set", "layout.placement=shared")
+    assert_moves(ref)
+    assert_same_output(ref, got, energy_rtol=1e-12)
+
+
 @pytest.mark.parametrize("first, then", [("1,2", "2,1"), pytest.param("2,1", "1,2", marks=full_only)])
 def test_lamb_hybrid_checkpoint_of_mca_blocks_restarts_on_strips(hybrid_serial, tmp_path, first, then):
     """A checkpoint of the automata on 1 x 2 blocks, restarted on 2 x 1 strips (and with
