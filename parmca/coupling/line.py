@@ -190,7 +190,7 @@ class MatchingLineCoupling(NumberedContacts, ContactSet):
             self._grid_rows = slice(self.grid.local_node_row_index(c), self.grid.local_node_row_index(e - 1) + 1)
             self._f_in = np.zeros((2 * (e - c), 2))
             self._v_out = np.zeros((2 * (e - c), 2))
-            self._mine = e - c
+            self._stretch_rows = e - c
         if self.is_mca:
             self.mca.interface = self
             # the contacts fill these lattice slots: no free-surface correction there
@@ -272,7 +272,7 @@ class MatchingLineCoupling(NumberedContacts, ContactSet):
         comm_meter.waitall(reqs, "coupling")
 
     def _add_reactions(self) -> None:
-        n = self._mine
+        n = self._stretch_rows
         for b, c in enumerate(self._grid_cols):
             self.grid.node_force[c, self._grid_rows] += self._f_in[b * n:(b + 1) * n]
 
@@ -306,7 +306,7 @@ class MatchingLineCoupling(NumberedContacts, ContactSet):
         rank = self.comm.Get_rank()
         if self.is_grid:
             v = self.grid.node_velocity
-            n = self._mine
+            n = self._stretch_rows
             for b, c in enumerate(self._grid_cols):
                 self._v_out[b * n:(b + 1) * n] = v[c, self._grid_rows]
             if not self.is_mca:
