@@ -227,6 +227,16 @@ def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_p
 # the 1-rank file comes out bit for bit (energies to round-off).
 
 
+def assert_mca_blocks_match(case, ref, out, mca, grid):
+    """``case`` with the automata on ``mca`` blocks and the grid on ``grid`` blocks (shared
+    placement) writes the 1-rank file ``ref``."""
+    n = int(np.prod([int(b) for b in mca.split(",")]))
+    got = run_case(n, case, out, "--set", f"layout.mca_blocks=[{mca}]", "--set", f"layout.grid_blocks=[{grid}]",
+                   "--set", "layout.placement=shared")
+    assert_moves(ref)
+    assert_same_output(ref, got, energy_rtol=1e-12)
+
+
 @pytest.mark.parametrize("mca, grid", [("1,2", "2,1"), pytest.param("2,2", "2,2", marks=full_only),
                                        pytest.param("1,3", "3,1", marks=full_only)])
 def test_lamb_hybrid_on_mca_blocks_is_bit_for_bit_one_rank(hybrid_serial, tmp_path, mca, grid):
@@ -236,11 +246,7 @@ def test_lamb_hybrid_on_mca_blocks_is_bit_for_bit_one_rank(hybrid_serial, tmp_pa
     ``PARMCA_TEST_FULL=1``: 2 x 2 automata and grid blocks on 4 ranks (two grid stretches
     times two automata stretches, all across ranks; the automata blocks off the line take
     no part) and 1 x 3 on 3 ranks."""
-    n = int(np.prod([int(b) for b in mca.split(",")]))
-    got = run_case(n, HYBRID, tmp_path, "--set", f"layout.mca_blocks=[{mca}]", "--set",
-                   f"layout.grid_blocks=[{grid}]", "--set", "layout.placement=shared")
-    assert_moves(hybrid_serial)
-    assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
+    assert_mca_blocks_match(HYBRID, hybrid_serial, tmp_path, mca, grid)
 
 
 @pytest.mark.skipif(not FULL, reason="hexagonal and mirrored lines on automata blocks: set PARMCA_TEST_FULL=1")
@@ -286,11 +292,7 @@ def test_horizontal_line_on_mca_blocks_is_bit_for_bit_one_rank(horizontal_serial
     on rank 0 meets the grid's top block on rank 1; the others take no part).
     ``PARMCA_TEST_FULL=1``: 2 x 2 automata blocks (ranks 0 and 2 at the line) with 4 grid
     strips or 2 x 2 grid blocks."""
-    n = int(np.prod([int(b) for b in mca.split(",")]))
-    got = run_case(n, HORIZONTAL, tmp_path, "--set", f"layout.mca_blocks=[{mca}]", "--set",
-                   f"layout.grid_blocks=[{grid}]", "--set", "layout.placement=shared")
-    assert_moves(horizontal_serial)
-    assert_same_output(horizontal_serial, got, energy_rtol=1e-12)
+    assert_mca_blocks_match(HORIZONTAL, horizontal_serial, tmp_path, mca, grid)
 
 
 @pytest.mark.skipif(not FULL, reason="sub-steps on automata blocks: set PARMCA_TEST_FULL=1")

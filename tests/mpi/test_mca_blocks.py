@@ -100,10 +100,16 @@ def test_fracture_on_blocks_writes_the_one_rank_file_and_restarts_on_one_rank(tm
     with h5py.File(blk / "checkpoint.h5", "r") as f:
         step = int(f.attrs["step"])
         assert 0 < step and int(f.attrs["mpi_size"]) == 4
+    assert_run_and_restart_on_one_rank_match(FRACTURE, ref, blk, tmp_path)
+
+
+def assert_run_and_restart_on_one_rank_match(case, ref, blk, tmp_path):
+    """The blocks' file ``blk`` is the 1-rank file ``ref``, and so is the run continued on
+    one rank from the blocks' checkpoint."""
     assert_same_output(ref / "parmca.h5", blk / "parmca.h5", energy_rtol=1e-12)
     again = tmp_path / "again"
     shutil.copytree(blk, again)
-    run_mpi(1, ["-m", "parmca.cli", "run", *FRACTURE, "--out", again, "--restart", again / "checkpoint.h5"],
+    run_mpi(1, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
             timeout=300)
     assert_same_output(ref / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
 
@@ -126,12 +132,7 @@ def test_a_block_left_by_every_automaton_writes_and_restarts(tmp_path):
     with h5py.File(blk / "checkpoint.h5", "r") as f:
         assert int(f.attrs["step"]) == 440
         assert f["rank_1/mca/aut"].shape[0] == 0 and f["rank_0/mca/aut"].shape[0] > 0
-    assert_same_output(ref / "parmca.h5", blk / "parmca.h5", energy_rtol=1e-12)
-    again = tmp_path / "again"
-    shutil.copytree(blk, again)
-    run_mpi(1, ["-m", "parmca.cli", "run", *SINKING, "--out", again, "--restart", again / "checkpoint.h5"],
-            timeout=300)
-    assert_same_output(ref / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
+    assert_run_and_restart_on_one_rank_match(SINKING, ref, blk, tmp_path)
 
 
 @full_only
