@@ -64,10 +64,13 @@ class VelocityModel:
         self.hx = (self.x[-1] - self.x[0]) / (len(self.x) - 1)
         self.hz = (self.z[-1] - self.z[0]) / (len(self.z) - 1)
 
-    @property
+    @functools.cached_property
     def digest(self) -> str:
         """SHA-256 of what the run uses of the file: the axes and the fields, names and
-        values (a restart compares it with the checkpoint's, ``docs/models.md``)."""
+        values (a restart compares it with the checkpoint's, ``docs/models.md``).
+
+        Computed once: every checkpoint stores it, and the fields are not changed after
+        the model is read."""
         h = hashlib.sha256()
         for name, a in (("x", self.x), ("z", self.z), *sorted(self.fields.items())):
             h.update(name.encode() + b"\0" + str(a.shape).encode() + b"\0")
