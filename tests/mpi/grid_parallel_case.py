@@ -3,7 +3,10 @@
 Usage: ``mpirun -n N python -m mpi4py tests/mpi/grid_parallel_case.py OUT.npz [MASS]``
 (``MASS``: ``lumped``, the default, or ``corrected``; ``lumped-small`` and
 ``corrected-small`` with ``kinematics = "small"``, ``lumped-small-single`` and
-``corrected-small-single`` also with ``precision = "single"``)
+``corrected-small-single`` also with ``precision = "single"``), or with a comma-separated
+list of ``MASS`` values ``... OUT_DIR MASS,MASS,...``: each variant in turn in the same
+job, into ``OUT_DIR/MASS.npz`` (a job's start, some 2 CPU seconds per rank, costs far
+more than this grid's 300 steps).
 
 Writes ``traces`` (nt, nrec, 2) summed over ranks from the owned samples of :meth:`GridSolver.sample_velocity`
 and the final ``vx``, ``vz``, ``pressure`` fields gathered on rank 0.
@@ -80,4 +83,9 @@ def main(out, mass="lumped"):
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    out, masses = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "lumped")
+    if "," in masses:
+        for m in masses.split(","):
+            main(f"{out}/{m}.npz", m)
+    else:
+        main(out, masses)

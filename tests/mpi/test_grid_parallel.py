@@ -11,34 +11,37 @@ import pytest
 from tests.conftest import run_mpi
 
 
-@pytest.fixture(scope="module", params=["lumped", "corrected", "lumped-small", "corrected-small",
-                                        "lumped-small-single", "corrected-small-single"])
-def results(request, tmp_path_factory):
+VARIANTS = ["lumped", "corrected", "lumped-small", "corrected-small", "lumped-small-single",
+            "corrected-small-single"]
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
     """1, 2 and 4-rank results of the lumped and the corrected mass (which exchanges
     ``F/m`` of the edge node columns as well), with the Lagrangian and the small-strain
     kinematics, and the small-strain ones with single-precision storage
     (``GridSpec.precision = "single"``: the kernels widen every loaded value to float64
     and round once per store, in the same order on any decomposition, and the halo
-    carries the float32 columns unchanged)."""
-    mass = request.param
-    d = tmp_path_factory.mktemp(f"grid_parallel_{mass}")
+    carries the float32 columns unchanged). One job per rank count runs every variant:
+    the jobs' start costs far more than the grid's steps."""
     out = {}
     for n in (1, 2, 4):
-        f = d / f"case_{n}.npz"
-        run_mpi(n, ["tests/mpi/grid_parallel_case.py", f, mass], timeout=240)
-        out[n] = dict(np.load(f))
-    out["variant"] = mass
+        d = tmp_path_factory.mktemp(f"grid_parallel_{n}")
+        run_mpi(n, ["tests/mpi/grid_parallel_case.py", d, ",".join(VARIANTS)], timeout=240)
+        for v in VARIANTS:
+            out[v, n] = dict(np.load(d / f"{v}.npz"))
     return out
 
 
 @pytest.mark.parametrize("nranks", [2, 4])
-def test_traces_and_fields_bit_for_bit(results, nranks):
-    ref = results[1]
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_traces_and_fields_bit_for_bit(results, variant, nranks):
+    ref, got = results[variant, 1], results[variant, nranks]
     assert np.abs(ref["traces"]).max() > 0
     for name in ("traces", "vx", "vz", "pressure"):
-        assert ref[name].shape == results[nranks][name].shape
-        assert np.array_equal(ref[name], results[nranks][name]), \
-            f"{name}: max |diff| = {np.abs(ref[name] - results[nranks][name]).max()}"
-    if "single" in results["variant"]:
+        assert ref[name].shape == got[name].shape
+        assert np.array_equal(ref[name], got[name]), \
+            f"{name}: max |diff| = {np.abs(ref[name] - got[name]).max()}"
+    if "single" in variant:
         # the state was float32: the snapshot values are float32 numbers widened for output
         assert np.array_equal(ref["vx"].astype(np.float32).astype(np.float64), ref["vx"])
