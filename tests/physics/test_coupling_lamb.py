@@ -68,11 +68,14 @@ from the source, any difference from the single-region run of the source's metho
 a wave sent back by the matching line; it stays below 1% of the direct Rayleigh wave
 (measured on the case files' domain, 2400 m x 800 m for 0.8 s: square at most 0.41%,
 hex 0.54%; at 5 m up to 1.06%, from the two methods' different dispersion). In CI the
-same cases run at the same 2.5 m on a window of them (``SHIFTED_WINDOW``: 1350 m x 550 m,
-0.55 s, the source 300 m from the line as in the files, 15 receivers on the source
-side), a quarter of the cost; the criterion is the same 1%, and the window's largest
-ratios are those of the receivers between the source and the line (square, grid side
-0.49%; hexagonal, automata side 0.48%). ``PARMCA_TEST_FULL=1`` (tests/sizes.py) runs the
+same cases run at the same 2.5 m on a window of them (:func:`shifted_window`: 1125 m x
+550 m, 0.55 s, the source 300 m from the line as in the files, 9 receivers on the source
+side), a fifth of the cost; the criterion is the same 1%, and the window's largest
+ratios are those of the receivers between the source and the line (2026-12-18: square,
+grid side 0.49%, automata side 0.47%; hexagonal, grid side 0.50%, automata side 0.48%;
+the receivers 100-150 m behind the source 0.25-0.47%; the same largest ratios as on
+the earlier 1350 m window, whose receivers 200-450 m behind the source added nothing
+larger). ``PARMCA_TEST_FULL=1`` (tests/sizes.py) runs the
 case files' domain.
 """
 import numpy as np
@@ -248,15 +251,17 @@ def test_mirror_symmetric_within_two_percent():
 
 
 def shifted_window(xs):
-    """The CI window of a case-2 file whose source is at ``xs`` (+-300 m, line at 0): 600 m
+    """The CI window of a case-2 file whose source is at ``xs`` (+-300 m, line at 0): 375 m
     of medium behind the source, 450 m beyond the line, 550 m deep (each with its 150 m
     absorbing strip), 0.55 s, enough for the Rayleigh wave sent back by the line to reach
-    the receivers up to 100 m behind the source; 15 receivers 50 m apart on the source side."""
+    the receivers up to 100 m behind the source; 9 receivers 50 m apart on the source side
+    from 150 m behind the source (75 m before the absorbing strip) to 50 m before the line
+    (5 of them 100 m or more from both)."""
     xs = float(xs)
-    lo, hi = sorted((3.0 * xs, -1.5 * xs))
-    r0, r1 = sorted((2.5 * xs, float(np.copysign(50.0, xs))))
+    lo, hi = sorted((2.25 * xs, -1.5 * xs))
+    r0, r1 = sorted((1.5 * xs, float(np.copysign(50.0, xs))))
     return (f"medium.x_min={lo!r}", f"medium.x_max={hi!r}", "medium.depth=550.0", "time.duration=0.55",
-            f'receiver_lines=[{{name="surface", x_start={r0!r}, x_end={r1!r}, z_start=0.0, z_end=0.0, count=15}}]')
+            f'receiver_lines=[{{name="surface", x_start={r0!r}, x_end={r1!r}, z_start=0.0, z_end=0.0, count=9}}]')
 
 
 @pytest.mark.parametrize("name, region", [("lamb-shifted-grid", "grid"), ("lamb-shifted-mca", "mca"),
