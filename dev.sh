@@ -120,10 +120,11 @@ run_default() {
 run_tests() {
     setup
     # pytest-xdist, one worker per core (PARMCA_TEST_WORKERS=N for N, 0 for none), whole
-    # test modules per worker so that each module's shared runs are made once
-    # (tests/README.md); arguments given here come after and win.
+    # test modules per worker so that each module's shared runs are made once, handed out
+    # heaviest first (tests/conftest.py, HEAVY_FIRST; tests/README.md); arguments given here
+    # come after and win.
     local workers="${PARMCA_TEST_WORKERS:-auto}" xdist=()
-    [ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadscope)
+    [ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadscope --no-loadscope-reorder)
     "$venv/bin/python" -m pytest "${xdist[@]}" "$@"
 }
 

@@ -22,6 +22,12 @@ os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
 os.environ.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+# The two pytest-xdist workers each start MPI jobs on the same 2 cores; Open MPI yields
+# only when it sees more ranks than cores in its own job, so a rank of a 2-rank job
+# waiting for its partner would spin through the time slice the other job's ranks need.
+# Measured (AMD EPYC, two 2-rank lamb-hybrid runs side by side, 2026-12-18): 11-16 CPU s
+# per job spinning, 6-7 yielding; on an otherwise idle machine 54 s wall against 12.
+os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
 
 #: numba cache of the whole session: the in-process tests and the MPI case scripts use it
 #: directly, ``parmca`` on several ranks a folder ``rankR`` below it (``parmca/cli.py``)
@@ -110,6 +116,35 @@ def pytest_sessionstart(session):
     warm_numba_cache()
 
 
+#: The test modules with the most CPU seconds, heaviest first (the per-module table of
+#: ``--cpu-durations=0``, AMD EPYC, 2026-12-18; tests/README.md, "Durations"). pytest-xdist's
+#: ``loadscope`` hands whole modules to the workers in collection order (``./dev.sh test``
+#: passes ``--no-loadscope-reorder``, which would otherwise order them by their number of
+#: tests), so the longest go first and the many short ones fill the end: neither worker is
+#: left running one long module alone while the other idles.  A module not listed keeps
+#: its place after these, the unit tests last.
+HEAVY_FIRST = (
+    "tests/physics/test_coupling_lamb.py", "tests/mpi/test_hybrid_parallel.py",
+    "tests/physics/test_coupling_plane.py", "tests/physics/test_mca_dispersion_mass.py",
+    "tests/mpi/test_grid_blocks.py", "tests/mpi/test_restart.py", "tests/physics/test_coupling_horizontal.py",
+    "tests/mpi/test_mca_parallel.py", "tests/mpi/test_mca_blocks.py", "tests/mpi/test_cli_run.py",
+    "tests/mpi/test_zone_parallel.py", "tests/physics/test_mca_lamb.py", "tests/physics/test_coupling_zone.py",
+    "tests/physics/test_coupling_conservation.py", "tests/physics/test_grid_lamb.py",
+    "tests/physics/test_grid_energy.py", "tests/physics/test_grid_smallstrain.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    place = {name: k for k, name in enumerate(HEAVY_FIRST)}
+    rest = len(HEAVY_FIRST)
+
+    def order(item):
+        module = item.nodeid.split("::")[0]
+        return place.get(module, rest + module.startswith("tests/unit/"))
+
+    items.sort(key=order)  # stable: the collection order within a module and among the rest
+
+
 @pytest.fixture
 def mpi():
     """The :func:`run_mpi` launcher as a fixture."""
@@ -165,15 +200,30 @@ def pytest_terminal_summary(terminalreporter, config):
     n = config.getoption("--cpu-durations")
     if n is None:
         return
-    wall, cpu = {}, {}
+    wall, cpu, workers, modules = {}, {}, {}, {}
     for reports in terminalreporter.stats.values():
         for rep in reports:
             if hasattr(rep, "parmca_cpu_s"):
                 wall[rep.nodeid] = wall.get(rep.nodeid, 0.0) + rep.duration
                 cpu[rep.nodeid] = cpu.get(rep.nodeid, 0.0) + rep.parmca_cpu_s
+                mod = rep.nodeid.split("::")[0]
+                modules[mod] = modules.get(mod, 0.0) + rep.parmca_cpu_s
+                node = getattr(rep, "node", None)  # pytest-xdist: the worker that ran it
+                if node is not None:
+                    workers.setdefault(node.gateway.id, set()).add(rep.nodeid)
     rows = sorted(cpu, key=cpu.get, reverse=True)
     tr = terminalreporter
     tr.write_sep("=", f"CPU seconds per test (setup + call + teardown), total {sum(cpu.values()):.0f} s "
                       f"CPU, {sum(wall.values()):.0f} s wall")
     for nodeid in rows[:n] if n else rows:
         tr.write_line(f"{cpu[nodeid]:9.2f} cpu {wall[nodeid]:9.2f} wall  {nodeid}")
+    if workers:
+        # a worker that ends long before the other shows an unbalanced schedule
+        # (HEAVY_FIRST): its idle tail is wall time of the suite spent on one core
+        tr.write_line("per worker: " + ", ".join(
+            f"{w} {len(workers[w])} tests {sum(wall[i] for i in workers[w]):.0f} s wall "
+            f"{sum(cpu[i] for i in workers[w]):.0f} s CPU" for w in sorted(workers)))
+    if modules and n == 0:
+        tr.write_sep("-", "CPU seconds per module (the order of HEAVY_FIRST in tests/conftest.py)")
+        for mod in sorted(modules, key=modules.get, reverse=True):
+            tr.write_line(f"{modules[mod]:9.2f} cpu  {mod}")
