@@ -93,6 +93,12 @@ def check_report(case, comm, ranks=None) -> str:
             void = int(round((zn.x_max - zn.x_min) / case.grid.dx)) * int(round((zn.z_max - zn.z_min) / case.grid.dx))
             lines.append(f"zone {k}           automata in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                          f"{zn.z_max:g}] m ({void} grid zones void); edges: {edges}")
+        # the pairs of ranks that share a stretch of a zone edge (parmca/coupling/zone.py)
+        from .coupling.zone import ZonePartners, zone_contacts
+
+        grid_ext = next(r for r in lay.regions if r.name == "grid")
+        mca_ext = next(r for r in lay.regions if r.name == "mca")
+        lines.extend(ZonePartners(zone_contacts(case, grid_ext, mca_ext), lay).describe())
     if freqs and vs_min / max(freqs) / min(case.grid.dx, case.mca.d) < 10:
         lines.append("warning          fewer than 10 cells per S wavelength: expect visible dispersion")
     nrec = len(case.receiver_points()[0])

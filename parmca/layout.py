@@ -14,10 +14,11 @@ times a range of zone rows and talks to up to eight neighbours through a 2D Cart
 sub-communicator. ``[px, 1]`` is the strip decomposition, bit for bit and by the same
 code. At a matching line only the blocks along the line take part in the coupling
 (:class:`MatchingLine`, :class:`HorizontalMatchingLine`). The automata may be cut into
-blocks too (``layout.mca_blocks``), alone or meeting the grid at matching lines (only
-the automata blocks along the line take part in its coupling); automata zones inside
-the grid stay in strips (the zone coupling talks to automaton strips), and asking for
-blocks there is an error that says so.
+blocks too (``layout.mca_blocks``), alone, meeting the grid at matching lines (only
+the automata blocks along the line take part in its coupling) or as zones inside the
+grid (only the ranks that hold a stretch of a zone edge take part in the zone
+coupling; the pairs are :class:`parmca.coupling.zone.ZonePartners`, computed from
+:meth:`Layout.shares`).
 
 Three placements are offered:
 
@@ -73,10 +74,6 @@ class LayoutError(ValueError):
 
 #: Case keys of the forced block shapes, per region.
 BLOCK_KEYS = {"grid": "layout.grid_blocks", "mca": "layout.mca_blocks"}
-
-#: Regions whose solver runs on a :class:`BlockDecomposition` in every case (the automata
-#: do but as zones inside the grid, see :meth:`Layout._blocks_allowed`).
-BLOCK_SOLVERS = {"grid": True, "mca": True}
 
 
 @dataclass(frozen=True)
@@ -452,31 +449,12 @@ class Layout:
                                   f"from the halo perimeter, or leave it out for strips")
             try:
                 if want == (0, 0):
-                    if not self._blocks_allowed(r.name):
-                        raise BlockError(self._unsupported(r.name, key, "[0, 0]"))
                     out[r.name] = choose_blocks(nx, nz, p, MIN_COLUMNS_PER_RANK)
                 else:
                     out[r.name] = check_blocks(r.name, key, nx, nz, want, p, MIN_COLUMNS_PER_RANK)
             except BlockError as exc:
                 raise LayoutError(str(exc)) from None
-            px, pz = out[r.name]
-            if pz > 1 and not self._blocks_allowed(r.name):
-                raise LayoutError(self._unsupported(r.name, key, f"[{px}, {pz}]"))
         return out
-
-    def _blocks_allowed(self, name: str) -> bool:
-        """Can region ``name`` run on ``px x pz`` blocks with ``pz > 1`` in this medium?
-        The grid always; the automata where they are the only region or meet the grid at
-        matching lines, not as zones inside the grid (the zone coupling talks to
-        automaton strips)."""
-        if not BLOCK_SOLVERS.get(name, False):
-            return False
-        return name != "mca" or not self.nested
-
-    def _unsupported(self, name: str, key: str, value: str) -> str:
-        return (f"{key} = {value}: blocks of the automata (pz > 1) are not built for automata zones inside "
-                f"the grid (medium.stacking = 'zones'); there only strips [ranks, 1] are supported "
-                f"(docs/decomposition.md)")
 
     def _make_decompositions(self) -> dict:
         rank = self.comm.Get_rank()
@@ -489,8 +467,6 @@ class Layout:
             sub = self.comm.Create_group(group)
             group.Free()
             px, pz = self.blocks[r.name]
-            if pz > 1 and not self._blocks_allowed(r.name):
-                raise LayoutError(self._unsupported(r.name, BLOCK_KEYS[r.name], f"[{px}, {pz}]"))
             if rank in members and pz > 1:
                 cart = sub.Create_cart([px, pz], periods=[False, False], reorder=False)
                 sub.Free()

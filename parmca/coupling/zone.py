@@ -70,13 +70,18 @@ The zone takes one common step with the grid (``mca.substeps = 1``, checked by
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..case.zones import bounding_box, zone_of
 from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
-from .contacts import ContactSet, NumberedContacts, lattice_directions
+from .contacts import ContactSet, NumberedContacts, lattice_directions, pairwise_exchange
+
+_TAG_FORCE = 501
+_TAG_VELOCITY = 502
 
 
 def edge_layers(case, ext):
@@ -104,10 +109,221 @@ def edge_layers(case, ext):
     return out
 
 
+@dataclass(frozen=True)
+class ZoneContacts:
+    """Every contact of the zones' edges, in the one global order (automata in gid
+    order, directions in lattice order), and the grid nodes they use.
+
+    Attributes
+    ----------
+    gid : int64 (nc,)
+        The contact's automaton.
+    x, z : float64 (nc,)
+        Its automaton's initial centre.
+    n : float64 (nc, 2)
+        Unit normal towards the missing partner site.
+    weights : float64 (nc, 4)
+        Bilinear weights of the contact point on its four grid nodes.
+    nodes : int64 (nc, 4)
+        Those nodes, as numbers into :attr:`node_keys`.
+    zone : int64 (nc,)
+        The zone of the contact.
+    column, row : int64 (nc,)
+        The automaton's packing column and row (rows counted from the bottom, as the
+        blocks' ``zbounds``): where it starts, hence which rank owns it.
+    node_keys : int64 (nn,)
+        The nodes used, as ``i (nz + 1) + k`` (global node column i, row k from the
+        bottom), sorted.
+    nz : int
+        Zone rows of the grid.
+    """
+
+    gid: np.ndarray
+    x: np.ndarray
+    z: np.ndarray
+    n: np.ndarray
+    weights: np.ndarray
+    nodes: np.ndarray
+    zone: np.ndarray
+    column: np.ndarray
+    row: np.ndarray
+    node_keys: np.ndarray
+    nz: int
+
+    @property
+    def node_column(self) -> np.ndarray:
+        return self.node_keys // (self.nz + 1)
+
+    @property
+    def node_row(self) -> np.ndarray:
+        return self.node_keys % (self.nz + 1)
+
+
+def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
+    """The contacts of every zone's edges (see the module docstring), from the case and
+    the extents of the grid and of the automata (the zones' bounding box) alone; every
+    rank computes the same list, so no set-up message is needed."""
+    m = case.medium
+    dx = case.grid.dx
+    nx, nz = grid_ext.columns, int(grid_ext.items_per_column)
+    x0, z0 = grid_ext.x_min, grid_ext.z_min
+    d = case.mca.d
+    geo = geometry(case.mca.packing, d)
+    zb, zt = mca_bounds(case)
+    gid, xa, za, col, krow = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
+    nrows = int(round(mca_ext.items_per_column))
+    # the packing spans the zones' bounding box: the automata are its sites inside a zone
+    own = zone_of(m, xa, za)
+    held = own >= 0
+    gid, xa, za, own, col, krow = gid[held], xa[held], za[held], own[held], col[held], krow[held]
+    dirs = lattice_directions(case.mca.packing)
+    tol = 1e-9 * max(1.0, d)
+    sx = xa[:, None] + d * dirs[None, :, 0]
+    sz = za[:, None] + d * dirs[None, :, 1]
+    # a missing pair: the partner site lies outside the automaton's own zone (and so,
+    # zones being a grid zone apart or more, in material grid)
+    bx0, bx1, bz0, bz1 = (np.array([getattr(zn, key) for zn in m.zones])[own][:, None]
+                          for key in ("x_min", "x_max", "z_min", "z_max"))
+    outside = ~((sx > bx0 - tol) & (sx < bx1 + tol) & (sz > bz0 - tol) & (sz < bz1 + tol))
+    in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
+    a, j = np.nonzero(outside & in_medium)  # row-major: by automaton (gid order), then direction
+    n_all = np.ascontiguousarray(dirs[j])
+    px = xa[a] + geo.q * n_all[:, 0]
+    pz = za[a] + geo.q * n_all[:, 1]
+    # the grid zone of the missing partner site: outside the rectangle, so material
+    ci = np.clip(np.floor((sx[a, j] - x0) / dx).astype(np.int64), 0, nx - 1)
+    ck = np.clip(np.floor((sz[a, j] - z0) / dx).astype(np.int64), 0, nz - 1)
+    xi = (px - (x0 + ci * dx)) / dx
+    eta = (pz - (z0 + ck * dx)) / dx
+    w_all = np.ascontiguousarray(np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta, xi * eta],
+                                          axis=1))
+    keys = np.stack([ci * (nz + 1) + ck, (ci + 1) * (nz + 1) + ck, ci * (nz + 1) + ck + 1,
+                     (ci + 1) * (nz + 1) + ck + 1], axis=1)
+    node_keys = np.unique(keys)
+    return ZoneContacts(gid=gid[a].astype(np.int64), x=xa[a], z=za[a], n=n_all, weights=w_all,
+                        nodes=np.searchsorted(node_keys, keys).astype(np.int64), zone=own[a],
+                        column=col[a].astype(np.int64), row=(nrows - 1 - krow[a]).astype(np.int64),
+                        node_keys=node_keys, nz=nz)
+
+
+def _owners(shares, column, row, last_extra: int, columns: int, rows: int) -> np.ndarray:
+    """The rank of :meth:`parmca.layout.Layout.shares` that holds each (column, row):
+    zone or automaton ranges ``[a, b)`` x ``[c, e)``; ``last_extra`` = 1 for grid nodes
+    (the last block of a direction also owns the closing node column or row)."""
+    out = np.full(len(column), -1, dtype=np.int64)
+    for k, (a, b), rr, _ in shares:
+        c, e = rr if rr is not None else (0, rows)
+        b = b + last_extra if b == columns else b
+        e = e + last_extra if e == rows else e
+        out[(column >= a) & (column < b) & (row >= c) & (row < e)] = k
+    return out
+
+
+def _grouped(keys, values) -> dict:
+    """``{key: values of that key, in their order}`` (values sorted within each key)."""
+    order = np.argsort(keys, kind="stable")
+    k, v = keys[order], values[order]
+    cut = np.flatnonzero(np.diff(k)) + 1
+    return {int(kk[0]): vv for kk, vv in zip(np.split(k, cut), np.split(v, cut)) if len(kk)}
+
+
+class ZonePartners:
+    """Who sends what to whom in the zone exchange, for a layout (one built for a run,
+    or planned for ``parmca check --ranks N``): the pairs of ranks that share a stretch
+    of a zone edge.
+
+    A contact belongs to the rank whose automata block (strip) holds its automaton at
+    the start, a node to the grid rank that owns it
+    (:meth:`parmca.layout.Layout.shares`). Per step
+
+    * the owner ``r`` of contacts sends each grid rank ``g`` the forces of its contacts
+      that use a node of ``g``: :attr:`forces` ``[(r, g)]``, contact numbers ascending;
+    * the grid rank ``g`` sends each contacts' rank ``r`` the velocities of its nodes
+      that ``r``'s contacts use: :attr:`velocities` ``[(g, r)]``, node numbers ascending.
+
+    A rank that appears in no pair holds nothing of a zone edge and exchanges nothing.
+
+    Parameters
+    ----------
+    contacts : ZoneContacts
+    layout : parmca.layout.Layout
+    """
+
+    def __init__(self, contacts: ZoneContacts, layout):
+        grid_ext = next(r for r in layout.regions if r.name == "grid")
+        mca_ext = next(r for r in layout.regions if r.name == "mca")
+        nx, nz = grid_ext.columns, int(grid_ext.items_per_column)
+        self.size = layout.size
+        #: the rank that owns each contact's automaton at the start
+        self.contact_owner = _owners(layout.shares("mca"), contacts.column, contacts.row, 0, mca_ext.columns,
+                                     int(round(mca_ext.items_per_column)))
+        #: the grid rank that owns each node
+        self.node_owner = _owners(layout.shares("grid"), contacts.node_column, contacts.node_row, 1, nx, nz)
+        if (self.contact_owner < 0).any() or (self.node_owner < 0).any():
+            raise RuntimeError("internal: a contact of the zone or one of its grid nodes has no owner")
+        nc = len(contacts.gid)
+        owner = np.repeat(self.contact_owner, 4)
+        cnum = np.repeat(np.arange(nc, dtype=np.int64), 4)
+        node = contacts.nodes.ravel()
+        g = self.node_owner[node]
+        size = max(1, self.size)
+        # one entry per (contact, grid rank) and per (contacts' rank, node), sorted
+        fpair = np.unique(np.stack([owner * size + g, cnum], axis=1), axis=0)
+        vpair = np.unique(np.stack([g * size + owner, node], axis=1), axis=0)
+        #: ``{(r, g): contact numbers}`` that rank r sends (forces) to grid rank g
+        self.forces = {divmod(k, size): v for k, v in _grouped(fpair[:, 0], fpair[:, 1]).items()}
+        #: ``{(g, r): node numbers}`` that grid rank g sends (velocities) to rank r
+        self.velocities = {divmod(k, size): v for k, v in _grouped(vpair[:, 0], vpair[:, 1]).items()}
+
+    def contacts_of(self, rank: int) -> np.ndarray:
+        """The contact numbers rank ``rank`` holds, ascending."""
+        return np.flatnonzero(self.contact_owner == rank)
+
+    def nodes_of(self, rank: int) -> np.ndarray:
+        """The node numbers rank ``rank`` owns, ascending."""
+        return np.flatnonzero(self.node_owner == rank)
+
+    def partners(self, rank: int) -> list:
+        """The other ranks ``rank`` exchanges anything with, ascending."""
+        out = set()
+        for (a, b) in list(self.forces) + list(self.velocities):
+            if rank in (a, b):
+                out.add(b if a == rank else a)
+        out.discard(rank)
+        return sorted(out)
+
+    def traffic(self, rank: int) -> tuple:
+        """``(messages, bytes)`` that ``rank`` sends to other ranks per exchange of
+        forces and velocities (two float64 per contact force and per node velocity;
+        what it hands itself is a copy, not a message)."""
+        msgs, nbytes = 0, 0
+        for table in (self.forces, self.velocities):
+            for (a, b), v in table.items():
+                if a == rank and b != rank:
+                    msgs += 1
+                    nbytes += 16 * len(v)
+        return msgs, nbytes
+
+    def describe(self) -> list:
+        """Lines for ``parmca check``: the zone contacts and the stretch partners of every rank."""
+        held = np.bincount(self.contact_owner, minlength=self.size)
+        nodes = np.bincount(self.node_owner, minlength=self.size)
+        lines = [f"edge partners    {len(self.contact_owner)} zone contacts held by {len(held.nonzero()[0])} "
+                 f"rank(s), their {len(self.node_owner)} grid nodes by {len(nodes.nonzero()[0])}; per rank "
+                 "contacts/nodes -> partners (messages, bytes sent per step):"]
+        parts = []
+        for k in range(self.size):
+            m, b = self.traffic(k)
+            who = ",".join(map(str, self.partners(k))) or "none"
+            parts.append(f"{k}: {held[k]}/{nodes[k]} -> {who} ({m}, {b} B)")
+        lines.append("                 " + "; ".join(parts))
+        return lines
+
+
 class ZoneCoupling(NumberedContacts, ContactSet):
-    """The coupling of the automata zones to the grid around them (collective
-    construction over the run's ranks): the contacts of every zone's edges as one set,
-    in the automata's gid order (column-major over the zones' bounding box).
+    """The coupling of the automata zones to the grid around them (construction needs
+    no message): the contacts of every zone's edges as one set, in the automata's gid
+    order (column-major over the zones' bounding box).
 
     Parameters
     ----------
@@ -116,137 +332,107 @@ class ZoneCoupling(NumberedContacts, ContactSet):
 
     def __init__(self, model):
         case = model.case
-        m = case.medium
         self.comm = model.comm
-        self.zones = m.zones
+        self.zones = case.medium.zones
         rank = self.comm.Get_rank()
         grid_ext = next(r for r in model.layout.regions if r.name == "grid")
         mca_ext = next(r for r in model.layout.regions if r.name == "mca")
-        dx = case.grid.dx
-        nx, nz = grid_ext.columns, int(grid_ext.items_per_column)
-        x0, z0 = grid_ext.x_min, grid_ext.z_min
-        d = case.mca.d
-        geo = geometry(case.mca.packing, d)
-
-        # -- every contact of the zone, in global order (every rank) --------------------
-        zb, zt = mca_bounds(case)
-        gid, xa, za, _, _ = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
-        # the packing spans the zones' bounding box: the automata are its sites inside a zone
-        own = zone_of(m, xa, za)
-        held = own >= 0
-        gid, xa, za, own = gid[held], xa[held], za[held], own[held]
-        dirs = lattice_directions(case.mca.packing)
-        tol = 1e-9 * max(1.0, d)
-        sx = xa[:, None] + d * dirs[None, :, 0]
-        sz = za[:, None] + d * dirs[None, :, 1]
-        # a missing pair: the partner site lies outside the automaton's own zone (and so,
-        # zones being a grid zone apart or more, in material grid)
-        bx0, bx1, bz0, bz1 = (np.array([getattr(zn, key) for zn in m.zones])[own][:, None]
-                              for key in ("x_min", "x_max", "z_min", "z_max"))
-        outside = ~((sx > bx0 - tol) & (sx < bx1 + tol) & (sz > bz0 - tol) & (sz < bz1 + tol))
-        in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
-        a, j = np.nonzero(outside & in_medium)  # row-major: by automaton (gid order), then direction
-        self.nc_total = nc = len(a)
-        gid_all = gid[a].astype(np.int64)
+        geo = geometry(case.mca.packing, case.mca.d)
+        zc = zone_contacts(case, grid_ext, mca_ext)
+        plan = ZonePartners(zc, model.layout)
+        self.partners = plan
+        self.nc_total = len(zc.gid)
         #: the zone of each of this coupling's contacts (all ranks' contacts, global order)
-        self.contact_zone = own[a]
-        n_all = np.ascontiguousarray(dirs[j])
-        px = xa[a] + geo.q * n_all[:, 0]
-        pz = za[a] + geo.q * n_all[:, 1]
-        # the grid zone of the missing partner site: outside the rectangle, so material
-        ci = np.clip(np.floor((sx[a, j] - x0) / dx).astype(np.int64), 0, nx - 1)
-        ck = np.clip(np.floor((sz[a, j] - z0) / dx).astype(np.int64), 0, nz - 1)
-        xi = (px - (x0 + ci * dx)) / dx
-        eta = (pz - (z0 + ck * dx)) / dx
-        w_all = np.ascontiguousarray(np.stack([(1 - xi) * (1 - eta), xi * (1 - eta), (1 - xi) * eta, xi * eta],
-                                              axis=1))
-        keys = np.stack([ci * (nz + 1) + ck, (ci + 1) * (nz + 1) + ck, ci * (nz + 1) + ck + 1,
-                         (ci + 1) * (nz + 1) + ck + 1], axis=1)
+        self.contact_zone = zc.zone
         #: the grid nodes the contacts use, as ``i (nz + 1) + k``, sorted
-        self.node_keys = np.unique(keys)
-        nodes_all = np.searchsorted(self.node_keys, keys).astype(np.int64)
-        node_i, node_k = np.divmod(self.node_keys, nz + 1)
-        nn = len(self.node_keys)
+        self.node_keys = zc.node_keys
 
-        # -- who holds what: contacts by their automaton's owner, nodes by their grid owner --
+        # -- what this rank holds: checked against the solvers (the plan is the layout's)
         self.grid = model.solvers.get("grid")
         self.mca = model.solvers.get("mca")
-        if self.mca is not None:
-            mine = np.nonzero(self.mca.local_index(gid_all) >= 0)[0]
-        else:
-            mine = np.zeros(0, np.int64)
+        mine = plan.contacts_of(rank)
+        own_nodes = plan.nodes_of(rank)
+        held = (np.flatnonzero(self.mca.local_index(zc.gid) >= 0) if self.mca is not None
+                else np.zeros(0, np.int64))
+        if not np.array_equal(held, mine):
+            raise RuntimeError(f"internal: rank {rank} holds {len(held)} automata of the zone's contacts, "
+                               f"the layout gives it {len(mine)}")
         if self.grid is not None:
             (lo, hi), (rlo, rhi) = self.grid.owned_node_columns, self.grid.owned_node_rows
-            own_nodes = np.nonzero((node_i >= lo) & (node_i < hi) & (node_k >= rlo) & (node_k < rhi))[0]
+            ni, nk = zc.node_column, zc.node_row
+            owned = np.flatnonzero((ni >= lo) & (ni < hi) & (nk >= rlo) & (nk < rhi))
         else:
-            own_nodes = np.zeros(0, np.int64)
-        contacts_of = self.comm.allgather(mine)
-        nodes_of = self.comm.allgather(own_nodes)
-        self._c_counts = np.array([2 * len(c) for c in contacts_of], dtype=np.int64)
-        self._n_counts = np.array([2 * len(c) for c in nodes_of], dtype=np.int64)
-        self._c_order = np.concatenate(contacts_of).astype(np.int64)
-        self._n_order = np.concatenate(nodes_of).astype(np.int64)
-        if len(self._c_order) != nc or len(np.unique(self._c_order)) != nc:
-            raise RuntimeError(f"internal: the zone's {nc} contacts are held {len(self._c_order)} times over "
-                               f"the ranks ({len(np.unique(self._c_order))} distinct)")
-        if len(self._n_order) != nn or len(np.unique(self._n_order)) != nn:
-            raise RuntimeError(f"internal: the zone's {nn} grid nodes are owned {len(self._n_order)} times")
+            owned = np.zeros(0, np.int64)
+        if not np.array_equal(owned, own_nodes):
+            raise RuntimeError(f"internal: rank {rank} owns {len(owned)} grid nodes of the zone's contacts, "
+                               f"the layout gives it {len(own_nodes)}")
 
-        # -- this rank's contacts (the ContactSet's arrays) ---------------------------------
+        # -- this rank's contacts (the ContactSet's arrays), on its own node block --------
         self.mine = mine
-        self.gid = gid_all[mine]
-        self.n = np.ascontiguousarray(n_all[mine])
-        self.weights = np.ascontiguousarray(w_all[mine])
-        self.nodes = np.ascontiguousarray(nodes_all[mine])
-        self._vnode = np.zeros((nn, 2))
-        self._init_contacts(case, geo, xa[a][mine], za[a][mine])
-        self._f_recv = np.zeros((nc, 2))
-        self._v_recv = np.zeros((nn, 2))
+        self.gid = zc.gid[mine]
+        self.n = np.ascontiguousarray(zc.n[mine])
+        self.weights = np.ascontiguousarray(zc.weights[mine])
+        need = np.unique(zc.nodes[mine])
+        self.nodes = np.ascontiguousarray(np.searchsorted(need, zc.nodes[mine]).astype(np.int64))
+        self._vnode = np.zeros((len(need), 2))
+        self._init_contacts(case, geo, zc.x[mine], zc.z[mine])
+        # (rank, positions, buffer) lists of pairwise_exchange
+        self._f_out = [(g, np.searchsorted(mine, c), np.zeros((len(c), 2)))
+                       for (r, g), c in sorted(plan.forces.items()) if r == rank]
+        self._v_in = [(g, np.searchsorted(need, nd), np.zeros((len(nd), 2)))
+                      for (g, r), nd in sorted(plan.velocities.items()) if r == rank]
 
         # -- this rank's nodes: where they are, and the reactions they feel --------------------
         self._own_nodes = own_nodes
-        if self.grid is not None:
-            li = np.array([self.grid.local_node_index(i) for i in node_i[own_nodes]], dtype=np.int64)
-            lk = (node_k[own_nodes] - self.grid.owned_node_rows[0] + self.grid.local_first_row).astype(np.int64)
+        self._f_in, self._v_out = [], []
+        if self.grid is not None and len(own_nodes):
+            li = np.array([self.grid.local_node_index(int(i)) for i in zc.node_column[own_nodes]], dtype=np.int64)
+            lk = (zc.node_row[own_nodes] - self.grid.owned_node_rows[0] + self.grid.local_first_row).astype(np.int64)
             if np.any(self.grid.hole_nodes[li, lk]):
                 raise RuntimeError("internal: a contact of the zone uses a grid node inside the hole")
             self._node_li, self._node_lk = li, lk
-            local = np.full(nn, -1, dtype=np.int64)
+            local = np.full(len(zc.node_keys), -1, dtype=np.int64)
             local[own_nodes] = np.arange(len(own_nodes))
-            touch = np.nonzero(np.any(local[nodes_all] >= 0, axis=1))[0]
-            # where each touching contact's force lands in the gathered buffer (rank order)
-            received_at = np.empty(nc, dtype=np.int64)
-            received_at[self._c_order] = np.arange(nc)
-            self._touch_recv = received_at[touch]
+            # the contacts that touch this rank's nodes, in the global contact order: the
+            # reactions are summed in that order whichever ranks send them
+            touch = np.flatnonzero(np.any(local[zc.nodes] >= 0, axis=1))
             self._touch_force = np.zeros((len(touch), 2))
-            self._touch_w = np.ascontiguousarray(w_all[touch])
-            self._touch_nodes = np.ascontiguousarray(local[nodes_all[touch]])
+            self._touch_w = np.ascontiguousarray(zc.weights[touch])
+            self._touch_nodes = np.ascontiguousarray(local[zc.nodes[touch]])
             self._reaction = np.zeros((len(own_nodes), 2))
-            self._v_send = np.zeros((len(own_nodes), 2))
-        else:
-            self._v_send = np.zeros((0, 2))
+            self._f_in = [(r, np.searchsorted(touch, c), np.zeros((len(c), 2)))
+                          for (r, g), c in sorted(plan.forces.items()) if g == rank]
+            self._v_out = [(r, np.searchsorted(own_nodes, nd), np.zeros((len(nd), 2)))
+                           for (g, r), nd in sorted(plan.velocities.items()) if g == rank]
+            if sum(len(p) for _, p, _ in self._f_in) != len(touch):
+                raise RuntimeError("internal: the zone's force partners miss contacts on this rank's nodes")
         if self.mca is not None:
             self.mca.interface = self
             # the contacts fill these lattice slots: no free-surface correction there
             self.mca.register_interface_slots(self.gid, self.n)
-        self._f_send = np.zeros((len(mine), 2))
 
     # -- the step --------------------------------------------------------------------
     def exchange_forces(self) -> None:
-        """Contact forces on the automata and their reactions on the grid nodes."""
+        """Contact forces on the automata and their reactions on the grid nodes: each
+        contact's force goes to the grid ranks of its four nodes only."""
         if self.mca is not None:
             self._apply_contact_forces()
-            self._f_send[...] = self._cforce
-        self.comm.Allgatherv(self._f_send, [self._f_recv, self._c_counts])
-        if self.grid is not None and len(self._own_nodes):
-            np.take(self._f_recv, self._touch_recv, axis=0, out=self._touch_force)
+        for _, pos, buf in self._f_out:
+            np.take(self._cforce, pos, axis=0, out=buf)
+        pairwise_exchange(self.comm, self._f_out, self._f_in, _TAG_FORCE)
+        if self._f_in:
+            for _, pos, buf in self._f_in:
+                self._touch_force[pos] = buf
             K.spread_reactions(len(self._touch_force), self._touch_force, self._touch_w, self._touch_nodes,
                                self._reaction)
             self.grid.node_force[self._node_li, self._node_lk] += self._reaction
 
     def exchange_velocities(self) -> None:
-        """Hand the grid nodes' new velocities to the automata."""
-        if self.grid is not None and len(self._own_nodes):
-            self._v_send[...] = self.grid.node_velocity[self._node_li, self._node_lk]
-        self.comm.Allgatherv(self._v_send, [self._v_recv, self._n_counts])
-        self._vnode[self._n_order] = self._v_recv
+        """Hand the grid nodes' new velocities to the ranks whose contacts use them."""
+        if self._v_out:
+            v = self.grid.node_velocity[self._node_li, self._node_lk]
+            for _, pos, buf in self._v_out:
+                np.take(v, pos, axis=0, out=buf)
+        pairwise_exchange(self.comm, self._v_out, self._v_in, _TAG_VELOCITY)
+        for _, pos, buf in self._v_in:
+            self._vnode[pos] = buf

@@ -97,9 +97,9 @@ def test_bad_blocks_name_the_key(blocks, match):
         Layout(None, grid(nz=7), size=6, block_settings={"grid": blocks})
 
 
-def test_blocks_that_are_not_built_yet_are_refused():
-    """Automata blocks are built alone and at matching lines; as zones inside the grid
-    (``nested``) the error names the key and what is allowed."""
+def test_automata_blocks_are_built_in_every_stacking():
+    """Automata blocks are built alone, at matching lines and as zones inside the grid
+    (``nested``, the zone coupling trading each stretch between its owners)."""
     hybrid = [RegionExtent("grid", 40, 20, -1.0, 0.0), RegionExtent("mca", 40, 20, 0.0, 1.0)]
     pure = Layout(None, [RegionExtent("mca", 40, 20, 0.0, 1.0)], size=4, block_settings={"mca": (2, 2)})
     assert pure.blocks["mca"] == (2, 2)
@@ -107,11 +107,8 @@ def test_blocks_that_are_not_built_yet_are_refused():
                   block_settings={"mca": (0, 0)}).blocks["mca"] == (2, 2)
     assert Layout(None, hybrid, "shared", size=4, block_settings={"mca": (2, 2)}).blocks["mca"] == (2, 2)
     zoned = [RegionExtent("grid", 40, 20, -1.0, 1.0), RegionExtent("mca", 20, 10, -0.5, 0.5)]
-    allowed = r"automata zones inside the grid \(medium.stacking = 'zones'\); there only strips \[ranks, 1\]"
-    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[2, 2\]: blocks of the automata .*" + allowed):
-        Layout(None, zoned, "shared", size=4, block_settings={"mca": (2, 2)}, nested=True)
-    with pytest.raises(LayoutError, match=r"layout.mca_blocks = \[0, 0\]: blocks of the automata"):
-        Layout(None, zoned, "shared", size=4, block_settings={"mca": (0, 0)}, nested=True)
+    assert Layout(None, zoned, "shared", size=4, block_settings={"mca": (2, 2)}, nested=True).blocks["mca"] == (2, 2)
+    assert Layout(None, zoned, "shared", size=4, block_settings={"mca": (0, 0)}, nested=True).blocks["mca"] == (2, 2)
     # strips stay allowed everywhere; grid blocks in hybrid cases, also with automaton
     # sub-steps (2 per grid step here)
     Layout(None, zoned, "shared", size=4, block_settings={"grid": (2, 2), "mca": (4, 1)}, nested=True)
