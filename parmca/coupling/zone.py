@@ -17,7 +17,8 @@ region per zone). Each zone is coupled as it would be alone: an automaton's miss
 pairs are the directions whose partner site lies outside its own zone, and since zones
 are a grid zone apart or more that site lies in material grid. One
 :class:`ZoneCoupling` holds the contacts of all zones, so the exchange below is one
-gather of forces and one of velocities per step whatever their number.
+exchange of forces and one of velocities per step between each pair of partners,
+whatever the number of zones.
 
 Interface treatment
 -------------------
@@ -55,15 +56,28 @@ The contacts stay linked; the automata's own pairs may break up to the edge.
 
 Parallel layout
 ---------------
-Every rank builds the same global list of contacts (automata in gid order, directions in
-lattice order) and of the grid nodes they use. Per step the owners of the contacts'
-automata hand their contact forces to every rank, and the owners of the nodes their
-velocities (``Allgatherv``: each value is copied, never summed, so no rounding depends on
-the ranks). A grid rank sums the reactions on its nodes in the global contact order, from
-zero; the result is the same on any number of ranks. This exchanges the whole edge with
-every rank, which is cheap on a workstation (a few kB per step) and does not scale to a
-cluster: the exchange of each stretch between its two owners is the work of the block
-decomposition (docs/decomposition.md).
+Both regions may be cut in strips or ``px x pz`` blocks (``layout.grid_blocks``,
+``layout.mca_blocks``; docs/decomposition.md), with one rank group per region or every
+rank in both. Every rank computes the same global list of contacts from the case alone
+(:func:`zone_contacts`: automata in gid order, directions in lattice order) and, from
+the layout, who holds what (:class:`ZonePartners`): a contact belongs to the rank whose
+strip or block holds its automaton at the start (the contacts' automata must stay there,
+as at the straight lines), a grid node to the rank that owns it. Set-up sends no message.
+Per step
+
+* the owner of a contact sends its force only to the rank(s) that own its four nodes
+  (one, or up to four where a contact's nodes straddle grid blocks), and
+* the owner of a node sends its velocity only to the ranks whose contacts use it,
+
+one message per pair of partners and direction, non-blocking
+(:func:`.contacts.pairwise_exchange`); a rank on both sides copies what it hands
+itself. A rank that holds nothing of any zone edge takes no part. Values are copied,
+never summed, on the way: a grid rank puts the forces it receives at their places in the
+global contact order of the contacts touching its nodes and sums the reactions on each
+node in that order, from zero (:func:`.kernels.spread_reactions`), the same additions on
+any number of ranks and any cut as on one rank; an automaton reads the same node
+velocities. So the results are bit for bit those of one rank (only energy totals, sums
+over ranks, change in the last bits).
 
 The zone takes one common step with the grid (``mca.substeps = 1``, checked by
 :meth:`parmca.case.schema.Case.check`); automata smaller than the pitch then set the step.
