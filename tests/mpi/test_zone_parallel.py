@@ -5,14 +5,19 @@ contacts are evaluated by the owner of their automaton, copied (never summed) be
 ranks, and every grid node sums the reactions in the global contact order, so the
 receiver traces and all snapshot fields (NaN inside the grid's hole) agree bit for bit,
 with the strips of both regions cutting through the zone (2 and 3 ranks shared, the
-grid in 2 x 2 blocks) or one rank group per region (split); also when pairs break inside
-the zone (``impact-hybrid``).
+grid in 2 x 2 blocks) or one rank group per region (split), and with the zone's
+automata on 2 x 2 blocks (each stretch of an edge traded between its two owners only,
+parmca/coupling/zone.py); also when pairs break inside the zone (``impact-hybrid``), on
+automata blocks across their corner, and after a restart on another decomposition.
 """
+import shutil
+
 import h5py
 import numpy as np
 import pytest
 
 from tests.conftest import read_finished_run, run_mpi
+from tests.mpi.test_restart import assert_same_output
 from tests.sizes import full_only
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
@@ -44,16 +49,27 @@ def test_hole_is_written_as_nan(serial):
 
 
 @pytest.mark.parametrize("nranks, placement, extra", [
-    pytest.param(2, "shared", (), id="2-shared"), pytest.param(2, "split", (), id="2-split"),
+    pytest.param(2, "shared", (), marks=full_only, id="2-shared"), pytest.param(2, "split", (), id="2-split"),
     pytest.param(3, "shared", (), marks=full_only, id="3-shared"),
     pytest.param(4, "shared", ("--set", "layout.grid_blocks=[2,2]"), marks=full_only, id="4-blocks-2x2")])
 def test_zone_rank_count_invariance(serial, nranks, placement, extra, tmp_path):
-    """3 ranks, and the grid in 2 x 2 blocks, with ``PARMCA_TEST_FULL=1`` (both passed
-    here)."""
+    """2 shared ranks (the strips of both regions cutting the zone at x = 0; in CI that
+    cut is checked by test_two_zones_rank_count_invariance[shared], whose first zone the
+    same strips cut), 3 ranks, and the grid in 2 x 2 blocks, with ``PARMCA_TEST_FULL=1``."""
     got = run(nranks, tmp_path, placement, extra)
     assert np.abs(serial["receivers"]).max() > 0
     for key, ref in serial.items():
         assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on {nranks} ranks ({placement})"
+
+
+def test_zone_on_automata_blocks_is_bit_for_bit_one_rank(serial, tmp_path):
+    """The zone's 20 x 20 automata on 2 x 2 blocks and the grid on 2 x 2 blocks (4 ranks,
+    shared): every rank holds a corner of the zone, two stretches of its edges and their
+    nodes, and trades them with the two ranks across its block edges only. Traces and
+    every snapshot field are those of one rank."""
+    got = run(4, tmp_path, "shared", ("--set", "layout.mca_blocks=[2,2]", "--set", "layout.grid_blocks=[2,2]"))
+    for key, ref in serial.items():
+        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 x 2 automata blocks"
 
 
 FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
@@ -112,3 +128,46 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     assert np.abs(serial_two["receivers"]).max() > 0
     for key, ref in serial_two.items():
         assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
+
+
+#: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the
+#: load (the 50 x 20 automata of 4 m over x [-100, 100] m, z [-80, 0] m)
+FRACTURE_LONG = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.12",
+                 "--set", "output.snapshot_interval=0.04"]
+#: the automata on 2 x 3 blocks (25 columns; automaton rows 0-6, 7-13, 14-19 from the
+#: bottom: block edges at x = 0 under the load and z = -52, -24 m), the grid on 3 x 2
+BLOCKS_2X3 = ["--set", "layout.placement=shared", "--set", "layout.mca_blocks=[2,3]", "--set",
+              "layout.grid_blocks=[3,2]"]
+BLOCKS_2X2 = ["--set", "layout.placement=shared", "--set", "layout.mca_blocks=[2,2]", "--set",
+              "layout.grid_blocks=[2,2]"]
+
+
+def run_long(nranks, out, *extra):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *FRACTURE_LONG, *extra, "--set", "output.checkpoint_interval=120",
+                     "--out", out], timeout=600)
+    return out / "parmca.h5"
+
+
+@full_only
+def test_zone_fracture_on_automata_blocks_and_restart_across_decompositions(tmp_path):
+    """Pairs break inside the zone on 2 x 3 automata blocks (and 3 x 2 grid blocks, 6
+    ranks): the crack under the load crosses the block corner at (0, -24 m), broken pairs
+    in all four blocks around it; the output file is that of one rank (the energies, sums
+    over ranks, to 1e-12). Its checkpoint (step 120 of 180) restarts on 2 shared strips
+    and on one rank, and the 1-rank checkpoint on 2 x 2 automata and grid blocks (4
+    ranks), each writing the 1-rank file."""
+    ref = run_long(1, tmp_path / "serial")
+    with h5py.File(ref, "r") as f:
+        broken, x, z = f["snapshots/mca/broken"][-1], f["snapshots/mca/x"][0], f["snapshots/mca/z"][0]
+    hit = [int((broken[((x < 0) == left) & ((z > -24) == up) & (z > -52)] > 0).sum())
+           for left in (True, False) for up in (True, False)]
+    assert min(hit) > 0, f"the damage does not reach the four blocks around the corner: {hit}"
+    blocks = run_long(6, tmp_path / "blocks", *BLOCKS_2X3)
+    assert_same_output(ref, blocks, energy_rtol=1e-12)
+    for nranks, extra, source in ((2, ["--set", "layout.placement=shared"], "blocks"), (1, [], "blocks"),
+                                  (4, BLOCKS_2X2, "serial")):
+        again = tmp_path / f"again-{nranks}-from-{source}"
+        shutil.copytree(tmp_path / source, again)
+        run_mpi(nranks, ["-m", "parmca.cli", "run", *FRACTURE_LONG, *extra, "--out", again, "--restart",
+                         again / "checkpoint.h5"], timeout=600)
+        assert_same_output(ref, again / "parmca.h5", energy_rtol=1e-12)
