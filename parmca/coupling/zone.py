@@ -444,9 +444,10 @@ class ZoneCoupling(NumberedContacts, ContactSet):
     def exchange_velocities(self) -> None:
         """Hand the grid nodes' new velocities to the ranks whose contacts use them."""
         if self._v_out:
+            # float64 on the way whatever the grid stores (grid.precision = "single": float32)
             v = self.grid.node_velocity[self._node_li, self._node_lk]
             for _, pos, buf in self._v_out:
-                np.take(v, pos, axis=0, out=buf)
+                buf[...] = v[pos]
         pairwise_exchange(self.comm, self._v_out, self._v_in, _TAG_VELOCITY)
         for _, pos, buf in self._v_in:
             self._vnode[pos] = buf
