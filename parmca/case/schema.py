@@ -354,9 +354,9 @@ class LayoutSettings:
     grid_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the grid into px x pz blocks (columns x rows); "
                                            "[0, 0]: the px x pz with the smallest halo; "
                                            "empty: strips [ranks, 1] (docs/decomposition.md)")
-    mca_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the automata into px x pz blocks (alone or at "
-                                          "matching lines; zones inside the grid: only strips [ranks, 1]); "
-                                          "[0, 0]: the px x pz with the smallest halo; empty: strips "
+    mca_blocks: tuple[int, ...] = setting((), doc="[px, pz]: cut the automata into px x pz blocks (alone, at "
+                                          "matching lines or as zones inside the grid, over the zones' "
+                                          "bounding box); [0, 0]: the px x pz with the smallest halo; empty: strips "
                                           "(docs/decomposition.md)")
 
     def check(self, where: str) -> None:

@@ -353,8 +353,7 @@ class ZoneCoupling(NumberedContacts, ContactSet):
         mca_ext = next(r for r in model.layout.regions if r.name == "mca")
         geo = geometry(case.mca.packing, case.mca.d)
         zc = zone_contacts(case, grid_ext, mca_ext)
-        plan = ZonePartners(zc, model.layout)
-        self.partners = plan
+        plan = ZonePartners(zc, model.layout)  # set-up only: not kept
         self.nc_total = len(zc.gid)
         #: the zone of each of this coupling's contacts (all ranks' contacts, global order)
         self.contact_zone = zc.zone
@@ -444,7 +443,6 @@ class ZoneCoupling(NumberedContacts, ContactSet):
     def exchange_velocities(self) -> None:
         """Hand the grid nodes' new velocities to the ranks whose contacts use them."""
         if self._v_out:
-            # float64 on the way whatever the grid stores (grid.precision = "single": float32)
             v = self.grid.node_velocity[self._node_li, self._node_lk]
             for _, pos, buf in self._v_out:
                 buf[...] = v[pos]
