@@ -327,10 +327,21 @@ class ZonePartners:
                  "contacts/nodes -> partners (messages, bytes sent per step):"]
         parts = []
         for k in range(self.size):
+            if not held[k] and not nodes[k]:
+                continue
             m, b = self.traffic(k)
             who = ",".join(map(str, self.partners(k))) or "none"
             parts.append(f"{k}: {held[k]}/{nodes[k]} -> {who} ({m}, {b} B)")
-        lines.append("                 " + "; ".join(parts))
+        idle = self.size - len(parts)
+        if idle:
+            parts.append(f"{idle} other rank(s) hold nothing of an edge and exchange nothing")
+        row = ""
+        for part in parts:  # a few ranks per line, none cut
+            if row and len(row) + len(part) > 90:
+                lines.append(" " * 17 + row + ";")
+                row = ""
+            row = f"{row}; {part}" if row else part
+        lines.append(" " * 17 + row)
         return lines
 
 

@@ -66,6 +66,9 @@ def test_a_rank_with_nothing_of_a_zone_edge_exchanges_nothing():
     assert p.partners(1) == [3] and p.partners(3) == [1]
     assert set(p.forces) == {(3, 1)} and set(p.velocities) == {(1, 3)}
     assert p.traffic(3) == (1, 80 * 16) and p.traffic(1) == (1, len(zc.node_keys) * 16)
+    text = "\n".join(p.describe())
+    assert "1: 0/164 -> 3 (1, 2624 B); 3: 80/0 -> 1 (1, 1280 B)" in text
+    assert "2 other rank(s) hold nothing of an edge and exchange nothing" in text
 
 
 def test_blocks_of_zone_automata_are_allowed_and_checked():
