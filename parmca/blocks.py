@@ -46,22 +46,25 @@ def block_sizes(nx: int, nz: int, px: int, pz: int):
     return w, h
 
 
-def halo_items(nx: int, nz: int, px: int, pz: int) -> np.ndarray:
-    """Items in the one-item ring around each block that lie inside the region, (px, pz).
+def halo_items(nx: int, nz: int, px: int, pz: int, depth=(1.0, 1.0)) -> np.ndarray:
+    """Items in the ring around each block that lie inside the region, (px, pz).
 
-    That is what a block receives per exchange: its edge neighbours' facing column or
-    row and, where it has them, the four corner items of its diagonal neighbours.
+    That is what a block receives per exchange: its edge neighbours' facing columns or
+    rows and, where it has them, the corner items of its diagonal neighbours. ``depth``
+    is the ring's width in (columns, rows): one item for the grid, the ghost band for the
+    automata (:func:`parmca.mca.migration.ghost_depth`, on average over the rows).
     """
     w, h = block_sizes(nx, nz, px, pz)
+    dx, dz = depth
     has_l = np.arange(px) > 0
     has_r = np.arange(px) < px - 1
     has_b = np.arange(pz) > 0
     has_t = np.arange(pz) < pz - 1
-    sides = ((has_l.astype(int) + has_r)[:, None] * h[None, :]
-             + (has_b.astype(int) + has_t)[None, :] * w[:, None])
+    sides = (dx * (has_l.astype(int) + has_r)[:, None] * h[None, :]
+             + dz * (has_b.astype(int) + has_t)[None, :] * w[:, None])
     corners = ((has_l[:, None] & has_b[None, :]).astype(int) + (has_l[:, None] & has_t[None, :])
                + (has_r[:, None] & has_b[None, :]) + (has_r[:, None] & has_t[None, :]))
-    return sides + corners
+    return sides + dx * dz * corners
 
 
 def block_items(nx: int, nz: int, px: int, pz: int) -> np.ndarray:

@@ -12,7 +12,9 @@ import numpy as np
 from .case.velocity_model import velocity_model
 from .case.zones import box_sides
 from .layout import RegionExtent
+from .mca.migration import ghost_depth
 from .mca.packing import n_rows
+from .mca.spec import MCASpec
 from .stability import HEX_ROW
 
 
@@ -54,7 +56,7 @@ def region_extents(case) -> list:
         else:
             d = case.mca.d
             out.append(RegionExtent("mca", int(round((x1 - x0) / d)), mca_rows(case), x0, x1, case.substeps(),
-                                    z_min=z0, z_max=z1))
+                                    z_min=z0, z_max=z1, halo_depth=ghost_depth(case.mca.packing, MCASpec.skin)))
     return out
 
 

@@ -96,6 +96,10 @@ class RegionExtent:
     z_min, z_max : float
         Extent along z in metres (regions stacked from the top down meet at
         horizontal matching lines).
+    halo_depth : (float, float)
+        Width in (columns, rows) of what a rank receives from its neighbours per
+        exchange, for the halo volume :meth:`Layout.describe` reports: one item for the
+        grid, the automata's ghost band (:func:`parmca.mca.migration.ghost_depth`).
     """
 
     name: str
@@ -106,6 +110,7 @@ class RegionExtent:
     substeps: int = 1
     z_min: float = 0.0
     z_max: float = 0.0
+    halo_depth: tuple = (1.0, 1.0)
 
     @property
     def item_cost(self) -> float:
@@ -548,7 +553,7 @@ class Layout:
         members = self.groups[name]
         px, pz = self.blocks[name]
         nz = int(round(r.items_per_column))
-        halo = halo_items(r.columns, nz, px, pz)
+        halo = np.rint(halo_items(r.columns, nz, px, pz, r.halo_depth))
         xb, zb = split_range(r.columns, px), split_range(nz, pz)
         out = []
         for n, k in enumerate(members):
@@ -590,7 +595,11 @@ class Layout:
                 per_rank = ", ".join(f"{k}: {h}" for (k, *_), h in zip(shares, halos)) + " items"
             else:
                 per_rank = f"{min(halos)} to {max(halos)} items over {len(shares)} ranks"
-            lines.append(f"  {r.name} halo per rank: {per_rank} (the ring of items each rank receives per "
+            if tuple(r.halo_depth) == (1.0, 1.0):
+                ring = "the ring of items"
+            else:
+                ring = f"the band of {r.halo_depth[0]:g} columns and {r.halo_depth[1]:g} rows"
+            lines.append(f"  {r.name} halo per rank: {per_rank} ({ring} each rank receives per "
                          f"exchange; worst {max(halos)})")
         for m in self.matching_lines:
             if isinstance(m, HorizontalMatchingLine):

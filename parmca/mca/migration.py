@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..halo import exchange_neighbour_records
-from .packing import geometry
+from .packing import geometry, row_shift
 from .records import (AUT_COLS, AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_X, KIN_Z, PAIR_COLS, PR_GID_A, PR_GID_B,
                       pack, unpack)
 
@@ -103,6 +103,30 @@ def migrate(comm, links, own, pairs, box):
             raise RuntimeError("an automaton crossed more than one strip or block between two neighbour searches")
         kept = {k: np.concatenate([kept[k], ra[k]]) for k in kept}
     return kept, np.concatenate([pairs] + pgot)
+
+
+def ghost_depth(packing: str, skin: float) -> tuple[float, float]:
+    """Width of the ghost band of :func:`ghost_sends` in lattice units: (columns per row,
+    averaged over two rows, rows), counted on the undisturbed lattice.
+
+    The band is ``d (1 + 2 skin)`` wide (the solver's pair cut-off ``d (1 + skin)`` plus
+    the skin the automata may move between two searches). Centres lie ``s0 + j`` columns
+    from a block's x-edge (``s0`` the row's shift, :func:`.packing.row_shift`, from the
+    left edge, ``1 - s0`` from the right) and ``1/2 + j`` row spacings from its z-edge,
+    which lies half-way between two rows (:func:`owned_box`). A centre exactly on the
+    band's edge is counted: the smallest motion takes it in and out. For the default
+    skin 1/4: square 2 columns and 2 rows, hexagonal 1.5 columns and 2 rows.
+    """
+    band = 1.0 + 2.0 * skin
+    eps = 1e-9
+
+    def count(first, spacing=1.0):
+        return math.floor((band - first * spacing) / spacing + eps) + 1 if band >= first * spacing else 0
+
+    shifts = [row_shift(packing, k) for k in (0, 1)]
+    columns = max(sum(count(s) for s in shifts) / 2.0, sum(count(1.0 - s) for s in shifts) / 2.0)
+    rows = count(0.5, geometry(packing, 1.0).row_spacing)
+    return float(columns), float(rows)
 
 
 def ghost_sends(x, z, box, band, links):

@@ -200,6 +200,10 @@ def test_check_prints_the_automata_blocks():
     assert "mca: 30 columns x 20 rows in 2 x 2 blocks (columns x rows)" in text
     assert "rank 1: columns 0-14, rows 10-19 (150 items)" in text
     assert "mca halo per rank: 0: 26, 1: 26, 2: 26, 3: 26 items" in text
+    # with the hexagonal ghost band (1.5 columns, 2 rows): 10 x 1.5 + 15 x 2 + 1.5 x 2
+    hexa = Layout(None, [RegionExtent("mca", 30, 20, 0.0, 30.0, halo_depth=(1.5, 2.0))], size=4,
+                  block_settings={"mca": (2, 2)}).describe(every_rank=True)
+    assert "mca halo per rank: 0: 48, 1: 48, 2: 48, 3: 48 items (the band of 1.5 columns and 2 rows" in hexa
 
 
 @pytest.mark.parametrize("packing", ["hex", "square"])
