@@ -6,13 +6,13 @@ ranks of its two ends, whatever the decomposition (parmca/mca/solver.py, "Parall
 layout"), so any difference, even in the last bit, is a decomposition bug; only the
 energy, a sum over ranks, is added in another order (agrees to 1e-12).
 
-One 4-rank job (tests/mpi/mca_blocks_case.py) runs the small cases side by side on
+One 6-rank job (tests/mpi/mca_blocks_case.py) runs the small cases side by side on
 every shape: a Ricker wave in a 30 x 20 block (hexagonal and square packing, lumped and
-corrected mass) on 2 x 1, 1 x 2 and 2 x 2, and a plate that tears along a notch while
-drifting diagonally on 2 x 2, so that automata migrate across the block edges and one
-crosses the block corner (from the upper right block to the lower left one at one
-neighbour search). With ``PARMCA_TEST_FULL=1`` the job has 6 ranks and adds 3 x 2, and
-the tear handed half-way from 4 x 1 strips to 2 x 2 blocks.
+corrected mass) on 2 x 1, 1 x 2, 2 x 2 and 3 x 2, and a plate that tears along a notch
+while drifting diagonally on 2 x 2, so that automata migrate across the block edges and
+one crosses the block corner (from the upper right block to the lower left one at one
+neighbour search). With ``PARMCA_TEST_FULL=1`` the job adds the tear on 3 x 2 and the
+tear handed half-way from 4 x 1 strips to 2 x 2 blocks.
 
 ``parmca run`` of the notched plate (1 m automata) on 2 x 2 blocks writes the 1-rank
 output file (fields at gids, broken pairs, damage) and its checkpoint restarts on one
@@ -33,8 +33,9 @@ FIELDS = ("gid", "x", "z", "vx", "vz", "omega", "theta", "mean_stress", "sxx", "
           "broken_pairs", "damage", "traces", "owners", "broken", "nbroken", "linked")
 
 PHASES = ["wave-hex:1x1,wave-square:1x1,tear-hex:1x1,wave-hex-corrected:1x1", "wave-hex:2x1,wave-hex:1x2",
-          "wave-hex:2x2", "wave-square:2x2", "tear-hex:2x2", "wave-hex-corrected:2x2"]
-FULL_PHASES = ["wave-hex:3x2", "wave-square:3x2", "tear-hex:3x2", "tear-hex:2x2<4x1"]
+          "wave-hex:2x2", "wave-square:2x2", "tear-hex:2x2", "wave-hex-corrected:2x2", "wave-hex:3x2",
+          "wave-square:3x2"]
+FULL_PHASES = ["tear-hex:3x2", "tear-hex:2x2<4x1"]
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +43,7 @@ def runs(tmp_path_factory):
     """The results of every case and shape, from one job."""
     d = tmp_path_factory.mktemp("mca_blocks")
     phases = PHASES + (FULL_PHASES if FULL else [])
-    run_mpi(6 if FULL else 4, ["tests/mpi/mca_blocks_case.py", d, ";".join(phases)], timeout=600)
+    run_mpi(6, ["tests/mpi/mca_blocks_case.py", d, ";".join(phases)], timeout=600)
     return lambda case, shape: dict(np.load(d / f"{case}_{shape.replace('<', '-from-')}.npz"))
 
 
@@ -57,8 +58,7 @@ def assert_same(ref, got, handed_over=False):
 
 @pytest.mark.parametrize("case, shape", [
     ("wave-hex", "2x1"), ("wave-hex", "1x2"), ("wave-hex", "2x2"), ("wave-square", "2x2"),
-    ("wave-hex-corrected", "2x2"),
-    pytest.param("wave-hex", "3x2", marks=full_only), pytest.param("wave-square", "3x2", marks=full_only)])
+    ("wave-hex-corrected", "2x2"), ("wave-hex", "3x2"), ("wave-square", "3x2")])
 def test_wave_on_blocks_is_bit_for_bit_one_rank(runs, case, shape):
     ref, got = runs(case, "1x1"), runs(case, shape)
     assert np.abs(ref["traces"]).max() > 0.01, "the wave did not reach the receivers"
