@@ -137,8 +137,10 @@ def check_case_zones(case):
                                 f"grid.dx = {dx:g} m from {'medium.x_min' if name[0] == 'x' else 'the surface'});"
                                 f" nearest: {origin + round(n) * dx:g} m")
         if case.mca.packing != "square":
-            raise CaseError(f"{key}: automata zones are built for mca.packing = 'square' only; hexagonal rows "
-                            f"(sqrt(3)/2 d apart) cannot meet both a lower and an upper grid line")
+            raise CaseError(f"{key}: automata zones are built for mca.packing = 'square' only, not "
+                            f"{case.mca.packing!r}; hexagonal rows (sqrt(3)/2 d apart) cannot lie half a row "
+                            f"from both a lower and an upper grid line, and no choice of contacts keeps the "
+                            f"patch test there (docs/zones.md, 'Why zones take square packing only')")
         for side, on in m.zone_sides(k).items():
             if on and getattr(case.boundaries, side) == "absorbing":
                 raise CaseError(f"{key} touches the {side} side of the medium, which is absorbing "

@@ -54,6 +54,17 @@ Nothing is special at a corner, which is why it needs nothing:
 
 The contacts stay linked; the automata's own pairs may break up to the edge.
 
+Packing
+-------
+Square only (:func:`parmca.case.zones.check_case_zones` refuses ``mca.packing = "hex"``).
+Hexagonal rows, ``sqrt(3)/2 d`` apart, can lie half a row from a top and a bottom edge on
+grid lines only if the zone's height is a whole number of rows, which a rational height
+over ``d`` never is; at the other edge the contact points ``q n`` miss the edge, and
+neither contacts of another length (the automaton's moment balance fails under a uniform
+shear) nor reactions moved onto the edge (the power exchanged differs on the two sides)
+restore the patch test. docs/zones.md ("Why zones take square packing only") has the
+argument and what the zone's code as it is gives with hexagonal rows.
+
 Parallel layout
 ---------------
 Both regions may be cut in strips or ``px x pz`` blocks (``layout.grid_blocks``,
