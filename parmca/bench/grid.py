@@ -49,10 +49,13 @@ def make(comm, nx, nz, with_source=False, mass="lumped", kinematics="large", pre
 
 def array_bytes(s):
     """Bytes of the arrays the step touches (node state, masses, zone state and corner
-    forces, material index and rows), per rank; ``node_force`` is only used by the separate phases."""
+    forces, material index and rows; with the corrected mass also the zone masses and the
+    stored ``(alpha / 36) / m``), per rank; ``node_force`` is only used by the separate phases."""
     arrays = [s._P, s.node_mass, s._invm, s._Z, s._zidx, s._mtab, s._mcols]
     if s.single_precision:
         arrays.append(s._geo)
+    if s.corrected_mass:
+        arrays += [s._zmass, s._amass]
     return sum(a.nbytes for a in arrays)
 
 

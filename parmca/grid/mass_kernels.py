@@ -88,20 +88,18 @@ def _correction(aL, aC, aR, c, p, m_sw, m_se, m_nw, m_ne):
 
 
 @njit(**OPTS, inline="always")
-def _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, cx, cz, facx, facz, mode):
+def _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, cx, cz, facx, facz, mode):
     """``mode`` as in :func:`_set_vel_pos` (and -1: Lagrangian without the position
-    update); the small-strain modes take ``alpha / m`` from
-    the stored ``1 / m`` and ``v + dt a`` where there is no dashpot."""
+    update); the small-strain modes take ``v + dt a`` where there is no dashpot.
+    ``amass`` is the stored ``(alpha / 36) / m`` (``alpha36 * (1 / m)`` on the small-strain
+    path): the values computed here per node and step before, so the same bits."""
     p = k + 1
     m = mass[i, k]
     m_sw = zmass[i - 1, k]
     m_se = zmass[i, k]
     m_nw = zmass[i - 1, k + 1]
     m_ne = zmass[i, k + 1]
-    if mode <= 0:
-        am = alpha36 / m
-    else:
-        am = alpha36 * invm[i, k]
+    am = amass[i, k]
     ax = aC[0, p] + am * _correction(aL, aC, aR, 0, p, m_sw, m_se, m_nw, m_ne)
     az = aC[1, p] + am * _correction(aL, aC, aR, 1, p, m_sw, m_se, m_nw, m_ne)
     if mode <= 0:
@@ -121,8 +119,8 @@ def _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, cx, cz,
 
 
 @njit(**OPTS)
-def _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol, dbot, dtop, cfx, cfz, rowfac,
-                      mode, move):
+def _corrected_column(P, mass, amass, zmass, i, nz, dt, aL, aC, aR, dcol, dbot, dtop, cfx, cfz, rowfac, mode,
+                      move):
     """Velocity (n+1/2) and, if ``move`` (mode 0 only), position (n+1) of node column ``i`` with
     the corrected mass (``mode`` as in :func:`_node_column`).
 
@@ -136,26 +134,26 @@ def _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, aL, aC, aR, dcol
         mode = -1  # Lagrangian velocities without the position update (the phase path)
     edge = min(mode, 1)
     k = 0
-    _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dbot[i, 0],
+    _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, dcol[0, k] + dbot[i, 0],
                     dcol[1, k] + dbot[i, 1], cfx * rowfac[0, k], cfz * rowfac[1, k], edge)
     if mode == 0:
         for k in range(1, nz):
-            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+            _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, dcol[0, k], dcol[1, k],
                             cfx * rowfac[0, k], cfz * rowfac[1, k], 0)
     elif mode == -1:
         for k in range(1, nz):
-            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+            _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, dcol[0, k], dcol[1, k],
                             cfx * rowfac[0, k], cfz * rowfac[1, k], -1)
     elif mode == 2:
         for k in range(1, nz):
-            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+            _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, dcol[0, k], dcol[1, k],
                             cfx * rowfac[0, k], cfz * rowfac[1, k], 2)
     else:
         for k in range(1, nz):
-            _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k], dcol[1, k],
+            _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, dcol[0, k], dcol[1, k],
                             cfx * rowfac[0, k], cfz * rowfac[1, k], 1)
     k = nz
-    _corrected_node(P, mass, invm, zmass, i, k, dt, alpha36, aL, aC, aR, dcol[0, k] + dtop[i, 0],
+    _corrected_node(P, mass, amass, zmass, i, k, dt, aL, aC, aR, dcol[0, k] + dtop[i, 0],
                     dcol[1, k] + dtop[i, 1], cfx * rowfac[0, k], cfz * rowfac[1, k], edge)
 
 
@@ -183,18 +181,18 @@ def accel_from_force(force, invm, i0, i1, nz, cmask, rowmask, acc):
 
 
 @njit(**OPTS)
-def corrected_update(P, mass, invm, zmass, i0, i1, nz, dt, alpha36, acc, colkind, dleft, dright, dzero, dbot, dtop,
+def corrected_update(P, mass, zmass, i0, i1, nz, dt, amass, acc, colkind, dleft, dright, dzero, dbot, dtop,
                      colfac, rowfac, small, move):
     """Corrected velocity (and, if ``move`` and not ``small``, position) update of node
     columns ``i0 <= i < i1`` from ``acc`` (complete on columns ``i0 - 1 .. i1``)."""
     for i in range(i0, i1):
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, acc[i - 1], acc[i], acc[i + 1], dcol, dbot,
+        _corrected_column(P, mass, amass, zmass, i, nz, dt, acc[i - 1], acc[i], acc[i + 1], dcol, dbot,
                           dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(small, colkind[i]), move)
 
 
 @njit(**OPTS)
-def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcols, zcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring,
+def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcols, zcol, a, b, cut, zlo, zhi, nz, dt, amass, ring,
                     acc, colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask, rowmask,
                     ecol, v0, c0sq, c1, kappa4, ih2, hh, small, zcolfac, zrowfac, zplastic):
     """Fused corrected step over node columns ``a <= i < b`` (see :func:`sweep`).
@@ -221,7 +219,7 @@ def sweep_corrected(P, Z, mass, invm, zmass, zidx, mtab, stab, mcols, zcol, a, b
             _accel_column(Z, invm, n, nz, ecol, cmask[n, 0], cmask[n, 1], rowmask, ring[n % 3])
             _clear_column_sources(n, nk, ext_idx, p0, p, ecol)
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, ring[(i - 1) % 3], ring[i % 3], ring[n % 3],
+        _corrected_column(P, mass, amass, zmass, i, nz, dt, ring[(i - 1) % 3], ring[i % 3], ring[n % 3],
                           dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(small, colkind[i]), True)
         j = i - 1
         if zlo <= j < zhi:
@@ -248,7 +246,7 @@ def accel_columns_small(P, Z, zidx, stab, mcols, zcol, ih2, hh, bufs, invm, a, b
 
 
 @njit(**OPTS)
-def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcols, zcol, a, b, cut, zlo, zhi, nz, dt, alpha36, ring,
+def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcols, zcol, a, b, cut, zlo, zhi, nz, dt, amass, ring,
                           acc, colkind, dleft, dright, dzero, dbot, dtop, ext_idx, ext_f, colfac, rowfac, cmask,
                           rowmask, ecol, ih2, hh, zcolfac, zrowfac, bufs, jr0, jr1):
     """:func:`sweep_corrected` on the small-strain path without stored corner forces.
@@ -279,7 +277,7 @@ def sweep_corrected_small(P, Z, mass, invm, zmass, zidx, stab, mcols, zcol, a, b
             _clear_column_sources(n, nk, ext_idx, p0, p, ecol)
             w = 1 - w
         dcol = _select_dashpots(colkind[i], dleft, dright, dzero)
-        _corrected_column(P, mass, invm, zmass, i, nz, dt, alpha36, ring[(i - 1) % 3], ring[i % 3], ring[n % 3],
+        _corrected_column(P, mass, amass, zmass, i, nz, dt, ring[(i - 1) % 3], ring[i % 3], ring[n % 3],
                           dcol, dbot, dtop, colfac[i, 0], colfac[i, 1], rowfac, _node_mode(True, colkind[i]), True)
         j = i - 1
         if zlo <= j < zhi:

@@ -270,6 +270,15 @@ class GridSolver:
         # above and below (see kernels.py)
         self.corrected_mass = spec.mass == "corrected"
         self._alpha36 = spec.blend / 36.0
+        # (alpha / 36) / m per node, the factor of the correction: the node loops read it
+        # instead of dividing (Lagrangian) or multiplying (small strain, by the stored
+        # 1 / m) per node and step; the same expression, so the same bits
+        if not self.corrected_mass:
+            self._amass = np.zeros((1, 1))
+        elif spec.kinematics == "small":
+            self._amass = self._alpha36 * self._invm
+        else:
+            self._amass = self._alpha36 / self.node_mass
         # (the lumped step keeps its memory: small dummies instead)
         full = self.corrected_mass
         self._zmass = np.ascontiguousarray(zm) if full else np.zeros((1, 1))
@@ -530,7 +539,7 @@ class GridSolver:
 
     def _corrected_update(self, dt, i0, i1, move):
         if i1 > i0:
-            K.corrected_update(self._P, self.node_mass, self._invm, self._zmass, i0, i1, self.nz, dt, self._alpha36,
+            K.corrected_update(self._P, self.node_mass, self._zmass, i0, i1, self.nz, dt, self._amass,
                                self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                                self._dtop, self._colfac, self._rowfac, self.small_strain, move)
 
@@ -776,14 +785,14 @@ class GridSolver:
         self._halo.start((self._P,), 1)
         if i1 - 1 > i0 + 1 and small:
             K.sweep_corrected_small(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._stab,
-                                    self._mcols, self._zcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
+                                    self._mcols, self._zcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._amass,
                                     self._ring, self._acc, self._colkind, self._dleft, self._dright, self._dzero,
                                     self._dbot, self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac,
                                     self._cmask, self._rmask, self._ecol, self._ih2, self._hh, self._zcolfac,
                                     self._zrowfac, self._fbufs[2], self._j0, self._j1)
         elif i1 - 1 > i0 + 1:
             K.sweep_corrected(self._P, self._Z, self.node_mass, self._invm, self._zmass, self._zidx, self._mtab, self._stab,
-                              self._mcols, self._zcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._alpha36,
+                              self._mcols, self._zcol, i0 + 1, i1 - 1, cut, zlo, zhi, self.nz, dt, self._amass,
                               self._ring, self._acc, self._colkind, self._dleft, self._dright, self._dzero, self._dbot,
                               self._dtop, self._ext_idx, self._ext_f, self._colfac, self._rowfac, self._cmask,
                               self._rmask, self._ecol, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2,
