@@ -265,9 +265,17 @@ def body_phase_errors(cb: CouplingBlocks, ppw: float, angle_deg: float, blend=0.
     return tuple(out)
 
 
-def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float):
+def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float, top_mass: float = 1.0,
+                   top_spring: float = 0.0):
     """Stiffness ``S`` and inverse mass ``W`` (Hermitian, 3 dofs per row: x, z, rotation)
-    of the Bloch slab of :func:`rayleigh_omega`."""
+    of the Bloch slab of :func:`rayleigh_omega`.
+
+    ``top_mass``, ``top_spring``: surface-row parameters of the analysis
+    (:func:`surface_response`): the top row's translational mass is ``top_mass m``
+    (also in the ``mu`` of its pairs), and its in-row pairs' normal springs are stiffer
+    by ``top_spring`` times the plain pair spring ``S k`` (``k = 2 G / d``,
+    :func:`parmca.mca.formulas.pair_law`; on top of the hexagonal membrane factor the
+    couplings already hold)."""
     nrows = int(math.ceil(wavelengths * 2.0 * math.pi / kx / cb.row_spacing)) + 1
     n = 3 * nrows
     S = np.zeros((n, n), complex)
@@ -281,25 +289,32 @@ def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float):
             rr = r + dr
             if 0 <= rr < nrows:
                 S[3 * r:3 * r + 3, 3 * rr:3 * rr + 3] -= B * np.exp(1j * kx * dx)
+    if top_spring:
+        # two in-row neighbours at +-d along x: a spring along the row, Bloch sum 2 - 2 cos k d
+        g = geometry(cb.packing, 1.0)
+        S[0, 0] += top_spring * g.contact * 2.0 * RHO * cb.vs ** 2 * (2.0 - 2.0 * math.cos(kx))
     S = 0.5 * (S + S.conj().T)  # symmetric to rounding already; removes the h-noise
     # inverse mass: lumped plus M^-1 L M^-1 over the present (linked) pairs
     winv = np.zeros((n, n), complex)
-    m, inertia = cb.mass, cb.inertia
+    mr = np.full(nrows, cb.mass)
+    mr[0] *= top_mass
     for r in range(nrows):
         for c in range(2):
-            winv[3 * r + c, 3 * r + c] = 1.0 / m
-        winv[3 * r + 2, 3 * r + 2] = 1.0 / inertia
+            winv[3 * r + c, 3 * r + c] = 1.0 / mr[r]
+        winv[3 * r + 2, 3 * r + 2] = 1.0 / cb.inertia
     if np.any(np.array(_blends(blend)) != 0.0):
-        mu = m / (1.5 * cb.nbr.shape[0])
+        cl = 1.5 * cb.nbr.shape[0]
         for r in range(nrows):
             for nv in cb.nbr:
                 rr = r + int(round(-nv[1] / cb.row_spacing))
                 if rr < 0:
                     continue  # beyond the free surface: no pair
-                P = pair_projector(nv, blend) * (mu / m ** 2)
-                winv[3 * r:3 * r + 2, 3 * r:3 * r + 2] += P
+                mj = mr[rr] if rr < nrows else cb.mass
+                mu = 0.5 * (mr[r] + mj) / cl
+                Pn = pair_projector(nv, blend)
+                winv[3 * r:3 * r + 2, 3 * r:3 * r + 2] += Pn * (mu / mr[r] ** 2)
                 if rr < nrows:  # (below the slab: a fixed automaton, zero acceleration)
-                    winv[3 * r:3 * r + 2, 3 * rr:3 * rr + 2] -= P * np.exp(1j * kx * nv[0])
+                    winv[3 * r:3 * r + 2, 3 * rr:3 * rr + 2] -= Pn * (mu / (mr[r] * mj)) * np.exp(1j * kx * nv[0])
     return S, winv
 
 
@@ -316,7 +331,7 @@ def rayleigh_omega(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelength
     return float(leapfrog(om, step_for(cb, blend))) if time else om
 
 
-def rayleigh_mode(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelengths: float = 4.0):
+def rayleigh_mode(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelengths: float = 4.0, **surface):
     """The semi-discrete Rayleigh mode of :func:`rayleigh_omega`: ``(omega, U)``.
 
     ``U`` (nrows, 3): x, z and rotation amplitudes of row ``r``'s automaton of one cell
@@ -324,9 +339,10 @@ def rayleigh_mode(cb: CouplingBlocks, kx: float, blend: float = 0.0, wavelengths
     mass per cell (``U^H W^-1 U = 1``, ``W`` the scheme's inverse mass, corrected or
     lumped) and phased so that ``U[0, 1]`` is real and positive. Under that
     normalisation a force ``F exp(i kx x_i)`` on each top-row automaton excites
-    ``U conj(U[0, 1]) F / (omega^2 - omega_drive^2)`` of the mode.
+    ``U conj(U[0, 1]) F / (omega^2 - omega_drive^2)`` of the mode. ``surface``: the
+    surface-row parameters ``top_mass``, ``top_spring`` of :func:`surface_response`.
     """
-    S, winv = _rayleigh_slab(cb, kx, blend, wavelengths)
+    S, winv = _rayleigh_slab(cb, kx, blend, wavelengths, **surface)
     sq = _sqrtm(winv)
     w, y = np.linalg.eigh(sq @ S @ sq)
     u = (sq @ y[:, 0]).reshape(-1, 3)
@@ -374,6 +390,44 @@ def rayleigh_excitation(cb: CouplingBlocks, ppw: float, blend: float = 0.0) -> d
         "zz_surface_load": float(abs(gz) / abs(uz_c[0] * np.conj(uz_c[1]))),
         "xz_surface_load": float(abs(gx) / abs(ux_c[0] * np.conj(uz_c[1]))),
         "hv": float(abs(U[0, 0] / U[0, 1]) / abs(ux_c[0] / uz_c[0])),
+    }
+
+
+def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mass: float = 1.0,
+                     top_spring: float = 0.0, load_row1: float = 0.0) -> dict:
+    """The top row's response to a vertical surface line load, against the continuum's,
+    with surface-row parameters (docs/mca-dispersion.md, section 6).
+
+    As :func:`rayleigh_excitation` (``zz_surface_load``, ``xz_surface_load``: the
+    receiver at the top row's centre, half a row spacing below the material surface, the
+    continuum's load on its surface, the comparison of the Lamb runs), with three
+    candidate parameters of the surface rows:
+
+    * ``top_mass``: the top row's translational mass is ``top_mass rho A`` (a first-order
+      term in ``k d`` of the mode's normalisation and of the Rayleigh speed: extra mass on
+      the surface slows the wave);
+    * ``top_spring``: the top row's in-row pair springs stiffer by ``top_spring S k``
+      (first order too: an extra membrane stiffness speeds the wave);
+    * ``load_row1``: a share ``w`` of the load moved to the second row (hexagonal: the
+      two automata at ``+-d/2``, half each), ``1 - w`` left on the top automaton; the
+      total force is unchanged. ``w < 0`` extrapolates the load towards the surface.
+
+    Returns ``zz``, ``xz`` (ratios lattice / continuum of the vertical and horizontal
+    response, minus 1) and ``phase`` (the Rayleigh wave's semi-discrete phase-speed
+    error) at ``ppw`` automata per Rayleigh wavelength.
+    """
+    from ..reference import rayleigh_eigenfunction, rayleigh_speed
+    k = 2.0 * math.pi / ppw
+    om, U = rayleigh_mode(cb, k, blend, top_mass=top_mass, top_spring=top_spring)
+    h = 0.5 * cb.row_spacing
+    ux_c, uz_c = rayleigh_eigenfunction(cb.vp, cb.vs, RHO, k, np.array([-h, 0.0]))
+    # the second row's load automata: below the top one (square), at +-d/2 (hex)
+    bloch1 = 1.0 if cb.packing == "square" else math.cos(0.5 * k)
+    e = (1.0 - load_row1) * np.conj(U[0, 1]) + load_row1 * bloch1 * np.conj(U[1, 1])
+    return {
+        "zz": float(abs(U[0, 1] * e) / abs(uz_c[0] * uz_c[1])) - 1.0,
+        "xz": float(abs(U[0, 0] * e) / abs(ux_c[0] * uz_c[1])) - 1.0,
+        "phase": om / (k * rayleigh_speed(cb.vp, cb.vs)) - 1.0,
     }
 
 

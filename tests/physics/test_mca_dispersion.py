@@ -194,3 +194,63 @@ def test_rayleigh_mode_and_its_excitation_converge_at_second_order(blocks, packi
             hv.append(abs(U[0, 0] / U[0, 1]) / abs(ux / uz) - 1.0)
         print(f"hex hv at d/2: {hv[0]:+.4f} -> {hv[1]:+.4f}")
         assert 1.5 < hv[0] / hv[1] < 3.0
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_surface_row_parameters_cannot_fix_the_top_rows_amplitude(blocks, packing):
+    """Issue 16's Lamb residual is the top row's amplitude (docs/mca-dispersion.md,
+    section 6). What the candidate surface-row parameters of
+    :func:`parmca.mca.dispersion.surface_response` can do about it, at the default blend
+    and nu = 1/4, from the modal analysis (no time stepping):
+
+    * the ratio ``hv = (1 + xz) / (1 + zz)`` of the top row's horizontal and vertical
+      response is the lattice's own mode shape ``|U_x / U_z|`` against the continuum's:
+      no load representation changes it (a share of the load moved to the second row
+      scales both responses alike, to round-off). It is +1.5 % at 23 automata per
+      Rayleigh wavelength and +6.4-6.7 % at 11.5 (second order), so vx and vz cannot both
+      come within 1 % up to 11.5 by the load alone;
+    * a top-row mass factor hardly moves ``hv`` (< 0.3 % at 11.5) and costs the Rayleigh phase
+      at first order (-0.29 % square, -0.25 % hex at 23 for 5 % more mass);
+    * stiffer in-row springs of the top row lower ``hv``, but at first order (-1.7, -3.0,
+      -5.3 % at 46, 23, 11.5 for 0.1 of the pair spring, square), not at the second order
+      of the error: the factor that brings ``hv`` to +1 % at 11.5 leaves it below -1 % at
+      46 (and costs the phase +0.1-0.2 % at first order).
+    """
+    from parmca.stability import DEFAULT_MASS_BLEND
+    cb = blocks(packing)
+    blend = DEFAULT_MASS_BLEND[packing]
+
+    def resp(ppw, **kw):
+        r = Dp.surface_response(cb, ppw, blend, **kw)
+        r["hv"] = (1.0 + r["xz"]) / (1.0 + r["zz"]) - 1.0
+        return r
+
+    base = {n: resp(n) for n in (11.5, 23.0, 46.0)}
+    ex = Dp.rayleigh_excitation(cb, 23.0, blend)
+    assert base[23.0]["zz"] == pytest.approx(ex["zz_surface_load"] - 1.0, rel=1e-9, abs=1e-12)
+    assert base[23.0]["xz"] == pytest.approx(ex["xz_surface_load"] - 1.0, rel=1e-9, abs=1e-12)
+    assert base[23.0]["hv"] == pytest.approx(ex["hv"] - 1.0, rel=1e-9, abs=1e-12)
+    assert base[23.0]["hv"] > 0.01 and base[11.5]["hv"] > 0.05
+    # the load: both responses alike
+    for n in (11.5, 23.0):
+        moved = resp(n, load_row1=-0.5)
+        assert abs(moved["zz"] - base[n]["zz"]) > 5e-3
+        assert moved["hv"] == pytest.approx(base[n]["hv"], abs=1e-12)
+    # a top-row mass: phase at first order, hv untouched
+    dph = {}
+    for n in (11.5, 23.0):
+        r = resp(n, top_mass=1.05)
+        dph[n] = r["phase"] - base[n]["phase"]
+        assert abs(r["hv"] - base[n]["hv"]) < 3e-3
+    assert dph[23.0] < -1e-3 and 1.5 < dph[11.5] / dph[23.0] < 3.0
+    # stiffer in-row springs: hv and phase at first order
+    c = 0.1
+    dhv = resp(11.5, top_spring=c)["hv"] - base[11.5]["hv"]
+    c1 = c * (base[11.5]["hv"] - 0.01) / -dhv  # the spring that brings hv(11.5) to ~ +1 %
+    at = {n: resp(n, top_spring=c1) for n in (11.5, 46.0)}
+    print(f"{packing}: hv base {base[46.0]['hv']:+.4f} / {base[23.0]['hv']:+.4f} / {base[11.5]['hv']:+.4f}; "
+          f"top_spring {c1:.3f}: hv {at[46.0]['hv']:+.4f} (46) {at[11.5]['hv']:+.4f} (11.5), "
+          f"phase {at[46.0]['phase']:+.5f} (46)")
+    assert at[11.5]["hv"] < 0.02
+    assert at[46.0]["hv"] < -0.01
+    assert at[46.0]["phase"] - base[46.0]["phase"] > 5e-4
