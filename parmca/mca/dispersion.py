@@ -266,16 +266,17 @@ def body_phase_errors(cb: CouplingBlocks, ppw: float, angle_deg: float, blend=0.
 
 
 def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float, top_mass: float = 1.0,
-                   top_spring: float = 0.0):
+                   top_spring: float = 0.0, top_inertia: float = 1.0, top_blend=(0.0, 0.0)):
     """Stiffness ``S`` and inverse mass ``W`` (Hermitian, 3 dofs per row: x, z, rotation)
     of the Bloch slab of :func:`rayleigh_omega`.
 
-    ``top_mass``, ``top_spring``: surface-row parameters of the analysis
-    (:func:`surface_response`): the top row's translational mass is ``top_mass m``
-    (also in the ``mu`` of its pairs), and its in-row pairs' normal springs are stiffer
-    by ``top_spring`` times the plain pair spring ``S k`` (``k = 2 G / d``,
+    ``top_mass``, ``top_spring``, ``top_inertia``, ``top_blend``: surface-row parameters
+    of the analysis (:func:`surface_response`): the top row's translational mass is
+    ``top_mass m`` (also in the ``mu`` of its pairs), its in-row pairs' normal springs
+    are stiffer by ``top_spring`` times the plain pair spring ``S k`` (``k = 2 G / d``,
     :func:`parmca.mca.formulas.pair_law`; on top of the hexagonal membrane factor the
-    couplings already hold)."""
+    couplings already hold), its rotational inertia is ``top_inertia I``, and its in-row
+    pairs add ``(alpha_n, alpha_t) = top_blend`` to the blend of their mass Laplacian."""
     nrows = int(math.ceil(wavelengths * 2.0 * math.pi / kx / cb.row_spacing)) + 1
     n = 3 * nrows
     S = np.zeros((n, n), complex)
@@ -302,7 +303,8 @@ def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float, top
         for c in range(2):
             winv[3 * r + c, 3 * r + c] = 1.0 / mr[r]
         winv[3 * r + 2, 3 * r + 2] = 1.0 / cb.inertia
-    if np.any(np.array(_blends(blend)) != 0.0):
+    winv[2, 2] = 1.0 / (top_inertia * cb.inertia)
+    if np.any(np.array(_blends(blend)) != 0.0) or np.any(np.array(_blends(top_blend)) != 0.0):
         cl = 1.5 * cb.nbr.shape[0]
         for r in range(nrows):
             for nv in cb.nbr:
@@ -312,6 +314,8 @@ def _rayleigh_slab(cb: CouplingBlocks, kx: float, blend, wavelengths: float, top
                 mj = mr[rr] if rr < nrows else cb.mass
                 mu = 0.5 * (mr[r] + mj) / cl
                 Pn = pair_projector(nv, blend)
+                if r == 0 and rr == 0:  # an in-row pair of the top row
+                    Pn = Pn + pair_projector(nv, top_blend)
                 winv[3 * r:3 * r + 2, 3 * r:3 * r + 2] += Pn * (mu / mr[r] ** 2)
                 if rr < nrows:  # (below the slab: a fixed automaton, zero acceleration)
                     winv[3 * r:3 * r + 2, 3 * rr:3 * rr + 2] -= Pn * (mu / (mr[r] * mj)) * np.exp(1j * kx * nv[0])
@@ -394,7 +398,8 @@ def rayleigh_excitation(cb: CouplingBlocks, ppw: float, blend: float = 0.0) -> d
 
 
 def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mass: float = 1.0,
-                     top_spring: float = 0.0, load_row1: float = 0.0) -> dict:
+                     top_spring: float = 0.0, load_row1: float = 0.0, top_inertia: float = 1.0,
+                     top_blend=(0.0, 0.0)) -> dict:
     """The top row's response to a vertical surface line load, against the continuum's,
     with surface-row parameters (docs/mca-dispersion.md, section 6).
 
@@ -410,7 +415,10 @@ def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mas
       (first order too: an extra membrane stiffness speeds the wave);
     * ``load_row1``: a share ``w`` of the load moved to the second row (hexagonal: the
       two automata at ``+-d/2``, half each), ``1 - w`` left on the top automaton; the
-      total force is unchanged. ``w < 0`` extrapolates the load towards the surface.
+      total force is unchanged. ``w < 0`` extrapolates the load towards the surface;
+    * ``top_inertia``: the top row's rotational inertia ``top_inertia I``;
+    * ``top_blend``: ``(alpha_n, alpha_t)`` added to the mass-Laplacian blend of the top
+      row's in-row pairs (a second-order symbol: third order in the mode).
 
     Returns ``zz``, ``xz`` (ratios lattice / continuum of the vertical and horizontal
     response, minus 1) and ``phase`` (the Rayleigh wave's semi-discrete phase-speed
@@ -418,7 +426,8 @@ def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mas
     """
     from ..reference import rayleigh_eigenfunction, rayleigh_speed
     k = 2.0 * math.pi / ppw
-    om, U = rayleigh_mode(cb, k, blend, top_mass=top_mass, top_spring=top_spring)
+    om, U = rayleigh_mode(cb, k, blend, top_mass=top_mass, top_spring=top_spring, top_inertia=top_inertia,
+                          top_blend=top_blend)
     h = 0.5 * cb.row_spacing
     ux_c, uz_c = rayleigh_eigenfunction(cb.vp, cb.vs, RHO, k, np.array([-h, 0.0]))
     # the second row's load automata: below the top one (square), at +-d/2 (hex)
