@@ -399,7 +399,7 @@ def rayleigh_excitation(cb: CouplingBlocks, ppw: float, blend: float = 0.0) -> d
 
 def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mass: float = 1.0,
                      top_spring: float = 0.0, load_row1: float = 0.0, top_inertia: float = 1.0,
-                     top_blend=(0.0, 0.0)) -> dict:
+                     top_blend=(0.0, 0.0), load_rows=None, load_spread: float = 0.0) -> dict:
     """The top row's response to a vertical surface line load, against the continuum's,
     with surface-row parameters (docs/mca-dispersion.md, section 6).
 
@@ -418,7 +418,13 @@ def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mas
       total force is unchanged. ``w < 0`` extrapolates the load towards the surface;
     * ``top_inertia``: the top row's rotational inertia ``top_inertia I``;
     * ``top_blend``: ``(alpha_n, alpha_t)`` added to the mass-Laplacian blend of the top
-      row's in-row pairs (a second-order symbol: third order in the mode).
+      row's in-row pairs (a second-order symbol: third order in the mode);
+    * ``load_rows``: the load's shares on the rows 0, 1, 2 ... (summing to 1; replaces
+      ``load_row1``), e.g. ``(15/8, -5/4, 3/8)``, the quadratic extrapolation of the
+      three top rows to the material surface half a row spacing above the first
+      (hexagonal odd rows: the two automata at ``+-d/2``, half each);
+    * ``load_spread``: each row's share spread along the row as ``(1 - 2 a, a, a)`` on
+      the automata at ``0, -d, +d`` (a factor ``1 - 2 a (1 - cos k d)`` on the excitation).
 
     Returns ``zz``, ``xz`` (ratios lattice / continuum of the vertical and horizontal
     response, minus 1) and ``phase`` (the Rayleigh wave's semi-discrete phase-speed
@@ -432,7 +438,10 @@ def surface_response(cb: CouplingBlocks, ppw: float, blend: float = 0.0, top_mas
     ux_c, uz_c = rayleigh_eigenfunction(cb.vp, cb.vs, RHO, k, np.array([-h, 0.0]))
     # the second row's load automata: below the top one (square), at +-d/2 (hex)
     bloch1 = 1.0 if cb.packing == "square" else math.cos(0.5 * k)
-    e = (1.0 - load_row1) * np.conj(U[0, 1]) + load_row1 * bloch1 * np.conj(U[1, 1])
+    if load_rows is None:
+        load_rows = (1.0 - load_row1, load_row1)
+    e = sum(w * (bloch1 if r % 2 else 1.0) * np.conj(U[r, 1]) for r, w in enumerate(load_rows))
+    e = e * (1.0 - 2.0 * load_spread * (1.0 - math.cos(k)))
     return {
         "zz": float(abs(U[0, 1] * e) / abs(uz_c[0] * uz_c[1])) - 1.0,
         "xz": float(abs(U[0, 0] * e) / abs(ux_c[0] * uz_c[1])) - 1.0,

@@ -254,3 +254,27 @@ def test_surface_row_parameters_cannot_fix_the_top_rows_amplitude(blocks, packin
     assert at[11.5]["hv"] < 0.02
     assert at[46.0]["hv"] < -0.01
     assert at[46.0]["phase"] - base[46.0]["phase"] > 5e-4
+
+
+
+@pytest.mark.parametrize("packing,spread", [("square", 0.2), ("hex", 0.3)])
+def test_extrapolated_load_fixes_the_vertical_response(blocks, packing, spread):
+    """The load's side of the residual (docs/mca-dispersion.md, section 6): a vertical
+    line load put on the three top rows with the weights of the quadratic extrapolation
+    to the material surface (15/8, -5/4, 3/8; the surface lies half a row spacing above
+    the top centres) and spread along each row as (1 - 2a, a, a) on the automata at 0,
+    -d, +d (a = 0.2 square, 0.3 hex: a factor 1 - a (k d)^2 that takes out the top row's
+    own second-order vz error) brings the vertical response within 1 % of the
+    continuum's up to 11.5 automata per Rayleigh wavelength (nu = 1/4, default blend;
+    today +1.7 / +3.8 / +8.9 % square at 46 / 23 / 11.5). The horizontal one keeps the
+    lattice's mode-shape error ``hv`` (+1.5 / +6.4 %), which no load representation
+    changes: above 5 % at 11.5."""
+    from parmca.stability import DEFAULT_MASS_BLEND
+    cb = blocks(packing)
+    blend = DEFAULT_MASS_BLEND[packing]
+    for n in (11.5, 23.0, 46.0):
+        r = Dp.surface_response(cb, n, blend, load_rows=(15 / 8, -5 / 4, 3 / 8), load_spread=spread)
+        print(f"{packing} {n}: zz {r['zz']:+.4f} xz {r['xz']:+.4f}")
+        assert abs(r["zz"]) < 0.01
+        if n == 11.5:
+            assert r["xz"] > 0.05
