@@ -248,7 +248,8 @@ class Model:
                        sigma_t=material("sigma_t"), friction=material("friction"),
                        boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width,
                        surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"),
-                       mass=c.mca.mass, mass_blend=c.mca.mass_blend or None, present=present)
+                       mass=c.mca.mass, mass_blend=c.mca.mass_blend or None, present=present,
+                       surface_load=c.mca.surface_load)
         forces, waves = self._region_sources("mca")
         solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
         for load in c.loads:

@@ -217,6 +217,11 @@ class MCASettings:
                         "in d at the packing's blend; docs/mca-dispersion.md)", choices=("lumped", "corrected"))
     mass_blend: float = setting(0.0, doc="blend alpha of mass = 'corrected' (dimensionless); 0: the packing's "
                                 "Rayleigh blend (square 0.36, hex 0.535)", ge=0.0, le=1.0)
+    surface_load: str = setting("centre", doc="line loads on the top row of the automata: 'centre' (on the top "
+                                "automata's centres, half a row spacing below the surface) or 'extrapolated' (on the "
+                                "three top rows, extrapolated to the surface and spread along the rows: the Rayleigh "
+                                "wave's vertical response within 1 %; docs/mca-dispersion.md, section 6)",
+                                choices=("centre", "extrapolated"))
 
 
 @dataclass(frozen=True)

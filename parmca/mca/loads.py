@@ -15,6 +15,7 @@ import numpy as np
 from .packing import centre
 from ..loads import Force, PlaneWave
 from .spec import MCASpec
+from .surface import correctable_sides
 
 
 def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs, mass):
@@ -63,21 +64,58 @@ def _row_centres(spec: MCASpec, ncols, nrows, k):
     return i * nrows + k, x
 
 
+#: shares of the three top rows of an extrapolated surface load
+#: (``MCASpec.surface_load = "extrapolated"``): the quadratic extrapolation of their
+#: centres, one row spacing apart, to the material surface half a row spacing above the first
+SURFACE_LOAD_ROWS = (15.0 / 8.0, -5.0 / 4.0, 3.0 / 8.0)
+#: its spread ``a`` along each row, ``(1 - 2a, a, a)`` at ``0, -d, +d``: fitted with the
+#: modal analysis (:func:`parmca.mca.dispersion.surface_response`) so that the Rayleigh
+#: wave's vertical response is within 1 % up to 11.5 automata per wavelength
+#: (docs/mca-dispersion.md, section 6)
+SURFACE_LOAD_SPREAD = {"square": 0.2, "hex": 0.3}
+
+
 def source_weights(spec: MCASpec, geo, ncols, nrows, f: Force):
     """Global ids and weights (summing to 1) of the automata that carry a line load:
     the row nearest to its depth, a hat of half-width ``max(width/2, d)`` along x (the
-    nearest automaton alone when no centre lies under the hat)."""
+    nearest automaton alone when no centre lies under the hat). With
+    ``spec.surface_load = "extrapolated"`` a load on the top row is put on the three top
+    rows (:data:`SURFACE_LOAD_ROWS`, spread along each by :data:`SURFACE_LOAD_SPREAD`:
+    the hats at ``x, x - d, x + d`` with those shares; some weights are negative) when the
+    top is a free surface (free or absorbing, not a matching line: :mod:`.surface`)."""
     k = _row_of(spec, geo, nrows, f.z)
+    if spec.surface_load == "extrapolated" and k == 0 and "top" in correctable_sides(spec.boundaries,
+                                                                                      spec.coupled_sides):
+        if nrows < 3:
+            raise ValueError(f"MCASpec.surface_load = 'extrapolated' needs at least 3 rows of automata; "
+                             f"the region has {nrows}")
+        a = SURFACE_LOAD_SPREAD[spec.packing]
+        acc = {}
+        for r, wr in enumerate(SURFACE_LOAD_ROWS):
+            for dx, wx in ((0.0, 1.0 - 2.0 * a), (-spec.d, a), (spec.d, a)):
+                g, w = _row_weights(spec, ncols, nrows, r, f.x + dx, f.width)
+                for gi, wi in zip(g.tolist(), w.tolist()):
+                    acc[gi] = acc.get(gi, 0.0) + wr * wx * wi
+        gids = np.array(sorted(acc), np.int64)
+        w = np.array([acc[g] for g in gids.tolist()])
+        keep = w != 0.0
+        return gids[keep], w[keep]
+    return _row_weights(spec, ncols, nrows, k, f.x, f.width)
+
+
+def _row_weights(spec: MCASpec, ncols, nrows, k, xf, width):
+    """Global ids and weights (summing to 1) of a hat of half-width ``max(width/2, d)``
+    at ``xf`` on row ``k`` (the nearest automaton alone when no centre lies under it)."""
     gids, x = _row_centres(spec, ncols, nrows, k)
     if spec.present is not None:
         # the row's sites that hold an automaton (MCASpec.present)
         _, zr = centre(spec.packing, spec.d, spec.x0, spec.z1, np.arange(ncols), k)
         keep = np.asarray(spec.present(x, zr), dtype=bool)
         gids, x = gids[keep], x[keep]
-    h = max(0.5 * f.width, spec.d)
-    w = np.clip(1.0 - np.abs(x - f.x) / h, 0.0, None)
+    h = max(0.5 * width, spec.d)
+    w = np.clip(1.0 - np.abs(x - xf) / h, 0.0, None)
     if w.sum() == 0:
-        w[np.argmin(np.abs(x - f.x))] = 1.0
+        w[np.argmin(np.abs(x - xf))] = 1.0
     w = w / w.sum()
     keep = w > 0
     return gids[keep], w[keep]

@@ -116,6 +116,16 @@ class MCASpec:
         all). Several automata zones inside a grid share one packing over their bounding
         box, and its sites outside the zones are empty (docs/zones.md); global ids keep
         their lattice numbering, with gaps.
+    surface_load : {"centre", "extrapolated"}
+        Line loads (:class:`parmca.loads.Force`) on the top row of the region.
+        ``"centre"`` (the default): on the top automata's centres, half a row spacing
+        below the material surface. ``"extrapolated"``: on the three top rows with the
+        weights 15/8, -5/4, 3/8 of the quadratic extrapolation of their centres to the
+        surface, each row's share spread as ``(1 - 2a, a, a)`` over the automata at
+        ``0, -d, +d`` (``a`` = :data:`parmca.mca.loads.SURFACE_LOAD_SPREAD`); the total
+        force is the load. It takes out the first-order load term and the top row's
+        own second-order error of the Rayleigh wave's vertical response
+        (docs/mca-dispersion.md, section 6). Loads below the top row are unchanged.
     """
 
     packing: str = "hex"
@@ -140,6 +150,7 @@ class MCASpec:
     mass: str = MCASettings.mass
     mass_blend: float | None = None
     present: object = None
+    surface_load: str = MCASettings.surface_load
 
     def __post_init__(self):
         if self.packing not in PACKINGS:
@@ -174,6 +185,8 @@ class MCASpec:
             raise ValueError(f"MCASpec.absorbing_reflection = {self.absorbing_reflection}; allowed: 0 < R < 1")
         if not (0.05 <= self.skin <= 0.5):
             raise ValueError(f"MCASpec.skin = {self.skin}; allowed: 0.05 .. 0.5 (fraction of d)")
+        if self.surface_load not in ("centre", "extrapolated"):
+            raise ValueError(f"MCASpec.surface_load = {self.surface_load!r}; allowed: 'centre', 'extrapolated'")
         if self.mass not in MASS_KINDS:
             raise ValueError(f"MCASpec.mass = {self.mass!r}; allowed: {', '.join(repr(k) for k in MASS_KINDS)}")
         if self.mass_blend is not None and not (isinstance(self.mass_blend, (int, float))
