@@ -3,6 +3,10 @@
 usage: python -m mpi4py tests/mpi/mca_parallel_case.py CASE OUT.npz
 CASE: wave-hex | wave-square | fracture-hex | fracture-square | restart-hex, each with an
 optional suffix "-corrected" (MCASpec.mass = "corrected")
+
+or ``... CASE,CASE,... OUT_DIR``: the cases one after the other in the same job, each into
+``OUT_DIR/CASE.npz`` (a job's start costs some 2 CPU seconds per rank, as much as a
+small case).
 """
 import sys
 
@@ -49,4 +53,9 @@ def main(case, out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    cases, out = sys.argv[1], sys.argv[2]
+    if "," in cases:
+        for c in cases.split(","):
+            main(c, f"{out}/{c}.npz")
+    else:
+        main(cases, out)

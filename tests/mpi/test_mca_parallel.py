@@ -4,18 +4,36 @@ Reference: the 1-rank run of the same case (tests/mpi/mca_parallel_case.py). Eac
 automaton sums its pair contributions in neighbour-gid order and pairs across strips
 are updated identically on both ranks, so positions, velocities, stresses and the set
 of broken pairs must be identical, not merely close; the fracture run makes automata
-migrate between strips (whole plate drifting by ~2 d) and opens a crack.
+migrate between strips (whole plate drifting by ~2 d) and opens a crack. The same with
+the dispersion-corrected mass (``mca.mass = "corrected"``, docs/mca-dispersion.md),
+which exchanges the ghosts' ``a0`` as well.
+
+One job per rank count runs every case one after the other (a job's start costs as
+much as a small case): 1, 2 and 4 ranks, and the restart halves on 2.
 """
 import numpy as np
 import pytest
 
+from tests.conftest import run_mpi
+
 FIELDS = ("gid", "x", "z", "vx", "vz", "omega", "theta", "mean_stress", "sxx", "szz", "sxz", "broken_pairs")
 
+CASES = ["wave-hex", "wave-square", "fracture-hex", "fracture-square", "wave-hex-corrected",
+         "wave-square-corrected", "fracture-hex-corrected"]
+#: the cases of the restart tests, on 2 ranks only
+RESTARTS = ["restart-hex", "restart-hex-corrected"]
 
-def _run(mpi, tmp_path, case, n):
-    out = tmp_path / f"{case}-{n}.npz"
-    mpi(n, ["tests/mpi/mca_parallel_case.py", case, out], timeout=240)
-    return dict(np.load(out))
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """``runs(case, n)``: the gathered result of ``case`` on ``n`` ranks."""
+    out = {}
+    for n in (1, 2, 4):
+        d = tmp_path_factory.mktemp(f"mca_parallel_{n}")
+        cases = CASES + (RESTARTS if n == 2 else [])
+        run_mpi(n, ["tests/mpi/mca_parallel_case.py", ",".join(cases), d], timeout=600)
+        out.update({(c, n): dict(np.load(d / f"{c}.npz")) for c in cases})
+    return lambda case, n: out[case, n]
 
 
 def _same(a, b):
@@ -25,25 +43,47 @@ def _same(a, b):
 
 
 @pytest.mark.parametrize("packing", ["hex", "square"])
-def test_elastic_wave_bit_for_bit(mpi, tmp_path, packing):
-    ref = _run(mpi, tmp_path, f"wave-{packing}", 1)
+def test_elastic_wave_bit_for_bit(runs, packing):
+    ref = runs(f"wave-{packing}", 1)
     assert np.abs(ref["vz"]).max() > 0
     for n in (2, 4):
-        _same(ref, _run(mpi, tmp_path, f"wave-{packing}", n))
+        _same(ref, runs(f"wave-{packing}", n))
 
 
-def test_restart_bit_for_bit(mpi, tmp_path):
-    ref = _run(mpi, tmp_path, "wave-hex", 2)
-    _same(ref, _run(mpi, tmp_path, "restart-hex", 2))
+def test_restart_bit_for_bit(runs):
+    _same(runs("wave-hex", 2), runs("restart-hex", 2))
 
 
 @pytest.mark.parametrize("packing", ["hex", "square"])
-def test_fracture_crack_path_identical(mpi, tmp_path, packing):
-    ref = _run(mpi, tmp_path, f"fracture-{packing}", 1)
+def test_fracture_crack_path_identical(runs, packing):
+    ref = runs(f"fracture-{packing}", 1)
     assert ref["nbroken"] > 40
     for n in (2, 4):
-        other = _run(mpi, tmp_path, f"fracture-{packing}", n)
+        other = runs(f"fracture-{packing}", n)
         assert other["migrated"] > 0, "no automaton migrated between strips"
         assert np.array_equal(ref["broken"], other["broken"]), "crack path (broken pair gids/steps) differs"
         assert ref["nbroken"] == other["nbroken"]
+        _same(ref, other)
+
+
+@pytest.mark.parametrize("packing", ["hex", "square"])
+def test_corrected_wave_bit_for_bit_on_1_2_4_ranks(runs, packing):
+    ref = runs(f"wave-{packing}-corrected", 1)
+    assert not np.array_equal(ref["vz"], runs(f"wave-{packing}", 1)["vz"])  # the option acts
+    for n in (2, 4):
+        _same(ref, runs(f"wave-{packing}-corrected", n))
+
+
+def test_corrected_restart_bit_for_bit(runs):
+    _same(runs("wave-hex-corrected", 2), runs("restart-hex-corrected", 2))
+
+
+def test_corrected_fracture_crack_and_migration_bit_for_bit(runs):
+    ref = runs("fracture-hex-corrected", 1)
+    print(f"broken pairs: corrected {ref['nbroken']}, lumped {runs('fracture-hex', 1)['nbroken']}")
+    assert ref["nbroken"] > 40
+    for n in (2, 4):
+        other = runs("fracture-hex-corrected", n)
+        assert other["migrated"] > 0
+        assert np.array_equal(ref["broken"], other["broken"])
         _same(ref, other)

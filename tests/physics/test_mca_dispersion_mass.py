@@ -185,32 +185,8 @@ def test_broken_pairs_couple_no_inertia():
     assert right_velocity(True, "lumped") == 0.0
 
 
-@pytest.mark.parametrize("packing", ["hex", "square"])
-def test_corrected_wave_bit_for_bit_on_1_2_4_ranks(mpi, tmp_path, packing):
-    from tests.mpi.test_mca_parallel import _run, _same
-    ref = _run(mpi, tmp_path, f"wave-{packing}-corrected", 1)
-    lumped = _run(mpi, tmp_path, f"wave-{packing}", 1)
-    assert not np.array_equal(ref["vz"], lumped["vz"])  # the option acts
-    for n in (2, 4):
-        _same(ref, _run(mpi, tmp_path, f"wave-{packing}-corrected", n))
-
-
-def test_corrected_restart_bit_for_bit(mpi, tmp_path):
-    from tests.mpi.test_mca_parallel import _run, _same
-    _same(_run(mpi, tmp_path, "wave-hex-corrected", 2), _run(mpi, tmp_path, "restart-hex-corrected", 2))
-
-
-def test_corrected_fracture_crack_and_migration_bit_for_bit(mpi, tmp_path):
-    from tests.mpi.test_mca_parallel import _run, _same
-    ref = _run(mpi, tmp_path, "fracture-hex-corrected", 1)
-    lumped = _run(mpi, tmp_path, "fracture-hex", 1)
-    print(f"broken pairs: corrected {ref['nbroken']}, lumped {lumped['nbroken']}")
-    assert ref["nbroken"] > 40
-    for n in (2, 4):
-        other = _run(mpi, tmp_path, "fracture-hex-corrected", n)
-        assert other["migrated"] > 0
-        assert np.array_equal(ref["broken"], other["broken"])
-        _same(ref, other)
+# Rank invariance with the corrected mass (waves on 1, 2, 4 ranks, restart, fracture with
+# migration): tests/mpi/test_mca_parallel.py, in the same jobs as the lumped cases.
 
 
 @pytest.mark.parametrize("name, packing, ratio", [("plane-p-grid-to-mca", "square", 1),
