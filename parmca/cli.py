@@ -125,7 +125,8 @@ def main(argv=None) -> int:
         import tempfile
         base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(tempfile.gettempdir(),
                                                                  f"parmca-numba-{getpass.getuser()}")
-        os.environ["NUMBA_CACHE_DIR"] = os.path.join(base, f"rank{rank}")
+        if os.path.basename(base) != f"rank{rank}":  # not yet: main() again in one process keeps it
+            os.environ["NUMBA_CACHE_DIR"] = os.path.join(base, f"rank{rank}")
     from .case import CaseError
     from .layout import LayoutError
     from .log import setup_logging

@@ -4,7 +4,13 @@ Reference: the 1-rank run of the same case. Both solvers sum every force in a fi
 order and the matching-line contacts are evaluated by one rank in one order, so the
 receiver traces and all snapshot fields must agree bit for bit; also with automata half
 the grid pitch, two automaton sub-steps per grid step.
+
+One job per rank count (tests/mpi/cli_runs.py) runs all the ``parmca run`` command lines
+of that rank count one after the other: a job's start costs some 2 CPU seconds per
+rank, more than most of these small runs.
 """
+import json
+
 import h5py
 import numpy as np
 import pytest
@@ -13,7 +19,7 @@ from tests.conftest import read_finished_run, run_mpi
 
 #: lamb-hybrid with the lumped masses these tests were written for (the case file corrects
 #: both; sub-steps need a lumped grid): the corrected masses' rank invariance is tested in
-#: test_mca_dispersion_mass.py (automata), test_grid_parallel.py (grid) and, with this case
+#: test_mca_parallel.py (automata), test_grid_parallel.py (grid) and, with this case
 #: file's own settings, test_grid_blocks.py
 CASE = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
         "--set", "time.duration=0.25", "--set", "grid.dx=10", "--set", "mca.d=10",
@@ -24,103 +30,97 @@ CASE = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
 SUBSTEPS = ["--set", "mca.d=5", "--set", "boundaries.absorbing_width=60", "--set", "time.duration=0.15"]
 
 
-def run(nranks, out, placement, extra=()):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, *extra, "--set", f"layout.placement={placement}",
-                     "--out", out], timeout=300)
-    return read_finished_run(out / "parmca.h5")
+HEXAGONAL = ["--set", "mca.packing=hex", "--set", "output.snapshot_interval=1.0"]
 
-
-@pytest.fixture(scope="module")
-def serial(tmp_path_factory):
-    return run(1, tmp_path_factory.mktemp("serial"), "auto")
-
-
-@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (2, "split"), (3, "auto"), (4, "shared"),
-                                               (4, "split")])
-def test_hybrid_rank_count_invariance(serial, nranks, placement, tmp_path):
-    got = run(nranks, tmp_path, placement)
-    assert np.abs(serial["receivers"]).max() > 0
-    for key, ref in serial.items():
-        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement})"
-
-
-def test_hexagonal_receivers_rank_count_invariance(tmp_path):
-    """Hexagonal automata on three strips (split placement, 4 ranks): the surface
-    receivers at the strips' edges (x = 400 and 800 m) read the lattice interpolant from
-    owned and ghost automata, with the same ids and weights as on one rank."""
-    hexa = ["--set", "mca.packing=hex", "--set", "output.snapshot_interval=1.0"]
-    ref = run(1, tmp_path / "serial", "auto", hexa)
-    got = run(4, tmp_path / "split", "split", hexa)
-    assert np.abs(ref["receivers"]).max() > 0
-    assert np.array_equal(got["receivers"], ref["receivers"])
-
-
-@pytest.fixture(scope="module")
-def serial_substeps(tmp_path_factory):
-    return run(1, tmp_path_factory.mktemp("serial_sub"), "auto", SUBSTEPS)
-
-
-@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split"), (4, "shared")])
-def test_hybrid_with_substeps_rank_count_invariance(serial_substeps, nranks, placement, tmp_path):
-    got = run(nranks, tmp_path, placement, SUBSTEPS)
-    assert np.abs(serial_substeps["receivers"]).max() > 0
-    for key, ref in serial_substeps.items():
-        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, sub-steps)"
-
-
-#: a horizontal matching line: automata above, grid below, a plane wave from the bottom
 HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "--set", "medium.x_max=100",
               "--set", "medium.depth=400", "--set", "medium.matching_lines=[-200.0]", "--set", "grid.dx=10",
               "--set", "mca.d=10", "--set", "receivers=[]", "--set", "boundaries.absorbing_width=60",
               "--set", "time.duration=0.15", "--set", "output.snapshot_interval=0.05"]
+HORIZONTAL_SUBSTEPS = HORIZONTAL + ["--set", "mca.d=5"]
+
+CORRECTED = ["--set", "grid.mass=corrected"]
+
+#: the case of each variant (``parmca run`` arguments)
+VARIANTS = {"lamb": CASE, "hex": CASE + HEXAGONAL, "substeps": CASE + SUBSTEPS, "corrected": CASE + CORRECTED,
+            "horizontal": HORIZONTAL, "horizontal-substeps": HORIZONTAL_SUBSTEPS}
+#: (variant, ranks, placement) of every run; the 1-rank ones are the references
+RUNS = [("lamb", 1, "auto"), ("lamb", 2, "shared"), ("lamb", 2, "split"), ("lamb", 3, "auto"),
+        ("lamb", 4, "shared"), ("lamb", 4, "split"),
+        ("hex", 1, "auto"), ("hex", 4, "split"),
+        ("substeps", 1, "auto"), ("substeps", 2, "shared"), ("substeps", 3, "split"), ("substeps", 4, "shared"),
+        ("horizontal", 1, "auto"), ("horizontal", 2, "shared"), ("horizontal", 2, "split"),
+        ("horizontal", 3, "shared"), ("horizontal", 4, "split"),
+        ("horizontal-substeps", 1, "auto"), ("horizontal-substeps", 2, "shared"),
+        ("horizontal-substeps", 3, "split"), ("horizontal-substeps", 4, "shared"),
+        ("corrected", 1, "auto"), ("corrected", 2, "shared"), ("corrected", 3, "split")]
 
 
-def run_case(nranks, out, placement, case):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *case, "--set", f"layout.placement={placement}", "--out", out],
-            timeout=300)
-    with h5py.File(out / "parmca.h5", "r") as f:
+@pytest.fixture(scope="module")
+def output(tmp_path_factory):
+    """``output(variant, ranks, placement)``: the ``parmca.h5`` of that run."""
+    d = tmp_path_factory.mktemp("hybrid_parallel")
+    for n in sorted({n for _, n, _ in RUNS}):
+        argvs = [["run", *VARIANTS[v], "--set", f"layout.placement={p}", "--out", str(d / f"{v}-{m}-{p}")]
+                 for v, m, p in RUNS if m == n]
+        (d / f"runs-{n}.json").write_text(json.dumps(argvs))
+        run_mpi(n, ["tests/mpi/cli_runs.py", d / f"runs-{n}.json"], timeout=900)
+    return lambda variant, n, placement: d / f"{variant}-{n}-{placement}" / "parmca.h5"
+
+
+def snapshot_fields(path):
+    with h5py.File(path, "r") as f:
         assert f.attrs["finished"]
         return {f"{region}/{name}": d[...] for region in ("grid", "mca")
                 for name, d in f[f"snapshots/{region}"].items()}
 
 
-HORIZONTAL_SUBSTEPS = HORIZONTAL + ["--set", "mca.d=5"]
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (2, "split"), (3, "auto"), (4, "shared"),
+                                               (4, "split")])
+def test_hybrid_rank_count_invariance(output, nranks, placement):
+    serial, got = read_finished_run(output("lamb", 1, "auto")), read_finished_run(output("lamb", nranks, placement))
+    assert np.abs(serial["receivers"]).max() > 0
+    for key, ref in serial.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement})"
 
 
-@pytest.fixture(scope="module")
-def serial_horizontal(tmp_path_factory):
-    return {"common": run_case(1, tmp_path_factory.mktemp("serial_h"), "auto", HORIZONTAL),
-            "substeps": run_case(1, tmp_path_factory.mktemp("serial_hs"), "auto", HORIZONTAL_SUBSTEPS)}
+def test_hexagonal_receivers_rank_count_invariance(output):
+    """Hexagonal automata on three strips (split placement, 4 ranks): the surface
+    receivers at the strips' edges (x = 400 and 800 m) read the lattice interpolant from
+    owned and ghost automata, with the same ids and weights as on one rank."""
+    ref, got = read_finished_run(output("hex", 1, "auto")), read_finished_run(output("hex", 4, "split"))
+    assert np.abs(ref["receivers"]).max() > 0
+    assert np.array_equal(got["receivers"], ref["receivers"])
+
+
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split"), (4, "shared")])
+def test_hybrid_with_substeps_rank_count_invariance(output, nranks, placement):
+    serial = read_finished_run(output("substeps", 1, "auto"))
+    got = read_finished_run(output("substeps", nranks, placement))
+    assert np.abs(serial["receivers"]).max() > 0
+    for key, ref in serial.items():
+        assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, sub-steps)"
 
 
 @pytest.mark.parametrize("variant, nranks, placement", [("common", 2, "shared"), ("common", 2, "split"),
                                                         ("common", 3, "shared"), ("common", 4, "split"),
                                                         ("substeps", 2, "shared"), ("substeps", 3, "split"),
                                                         ("substeps", 4, "shared")])
-def test_horizontal_line_rank_count_invariance(serial_horizontal, variant, nranks, placement, tmp_path):
+def test_horizontal_line_rank_count_invariance(output, variant, nranks, placement):
     """Every rank of both regions shares the horizontal line; the reactions on each node
     are summed in one global contact order, so the fields agree bit for bit; also with
     automata half the pitch, whose two sub-steps per grid step the grid's two node rows
     at the line follow on every rank (edge columns traded at every sub-step)."""
-    got = run_case(nranks, tmp_path, placement, HORIZONTAL if variant == "common" else HORIZONTAL_SUBSTEPS)
-    ref_all = serial_horizontal[variant]
+    name = "horizontal" if variant == "common" else "horizontal-substeps"
+    ref_all, got = snapshot_fields(output(name, 1, "auto")), snapshot_fields(output(name, nranks, placement))
     assert np.abs(ref_all["grid/vz"]).max() > 0 and np.abs(ref_all["mca/vz"]).max() > 0
     for key, ref in ref_all.items():
         assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, {variant})"
 
 
-#: the grid's dispersion-corrected mass (its phase path exchanges F/m of the edge columns)
-CORRECTED = ["--set", "grid.mass=corrected"]
-
-
-@pytest.fixture(scope="module")
-def serial_corrected(tmp_path_factory):
-    return run(1, tmp_path_factory.mktemp("serial_corr"), "auto", CORRECTED)
-
-
 @pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split")])
-def test_hybrid_with_corrected_grid_mass_rank_count_invariance(serial_corrected, nranks, placement, tmp_path):
-    got = run(nranks, tmp_path, placement, CORRECTED)
-    assert np.abs(serial_corrected["receivers"]).max() > 0
-    for key, ref in serial_corrected.items():
+def test_hybrid_with_corrected_grid_mass_rank_count_invariance(output, nranks, placement):
+    serial = read_finished_run(output("corrected", 1, "auto"))
+    got = read_finished_run(output("corrected", nranks, placement))
+    assert np.abs(serial["receivers"]).max() > 0
+    for key, ref in serial.items():
         assert np.array_equal(got[key], ref), f"{key} differs on {nranks} ranks ({placement}, corrected mass)"
