@@ -124,13 +124,13 @@ def pytest_sessionstart(session):
 #: left running one long module alone while the other idles.  A module not listed keeps
 #: its place after these, the unit tests last.
 HEAVY_FIRST = (
-    "tests/physics/test_coupling_lamb.py", "tests/mpi/test_hybrid_parallel.py",
-    "tests/physics/test_coupling_plane.py", "tests/physics/test_mca_dispersion_mass.py",
-    "tests/mpi/test_grid_blocks.py", "tests/mpi/test_restart.py", "tests/physics/test_coupling_horizontal.py",
-    "tests/mpi/test_mca_parallel.py", "tests/mpi/test_mca_blocks.py", "tests/mpi/test_cli_run.py",
-    "tests/mpi/test_zone_parallel.py", "tests/physics/test_mca_lamb.py", "tests/physics/test_coupling_zone.py",
-    "tests/physics/test_coupling_conservation.py", "tests/physics/test_grid_lamb.py",
-    "tests/physics/test_grid_energy.py", "tests/physics/test_grid_smallstrain.py",
+    "tests/physics/test_coupling_lamb.py", "tests/physics/test_coupling_plane.py", "tests/mpi/test_grid_blocks.py",
+    "tests/mpi/test_restart.py", "tests/physics/test_coupling_horizontal.py",
+    "tests/physics/test_mca_dispersion_mass.py", "tests/mpi/test_mca_blocks.py", "tests/mpi/test_hybrid_parallel.py",
+    "tests/mpi/test_cli_run.py", "tests/mpi/test_zone_parallel.py", "tests/physics/test_mca_lamb.py",
+    "tests/physics/test_coupling_zone.py", "tests/physics/test_coupling_conservation.py",
+    "tests/mpi/test_mca_parallel.py", "tests/physics/test_grid_lamb.py", "tests/physics/test_grid_energy.py",
+    "tests/physics/test_grid_smallstrain.py", "tests/mpi/test_grid_parallel.py",
 )
 
 
