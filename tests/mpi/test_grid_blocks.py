@@ -22,8 +22,8 @@ from tests.sizes import FULL, full_only
 from tests.mpi.test_restart import assert_same_output
 
 VARIANTS = ("lumped", "corrected", "lumped-small", "corrected-small")
-#: shapes run in the one job of the fixture (on 6 ranks); 2 x 1 and 4 x 1 are strips
-SHAPES = ["1x1", "1x2", "2x2", "3x2", "2x2<4x1"] + (["2x1", "4x1", "1x4", "2x3"] if FULL else [])
+#: shapes run in the one job of the fixture (on 6 ranks; 1 x 3 the 3-rank case); 2 x 1 and 4 x 1 are strips
+SHAPES = ["1x1", "1x2", "1x3", "2x2", "3x2", "2x2<4x1"] + (["2x1", "4x1", "1x4", "2x3"] if FULL else [])
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def assert_same(ref, got):
         np.testing.assert_allclose(g["energy"], r["energy"], rtol=1e-12, atol=0, err_msg=v)
 
 
-@pytest.mark.parametrize("shape", ["1x2", "2x2", "3x2", pytest.param("2x1", marks=full_only),
+@pytest.mark.parametrize("shape", ["1x2", "1x3", "2x2", "3x2", pytest.param("2x1", marks=full_only),
                                    pytest.param("4x1", marks=full_only), pytest.param("1x4", marks=full_only),
                                    pytest.param("2x3", marks=full_only)])
 def test_blocks_are_bit_for_bit_one_rank(runs, shape):

@@ -8,7 +8,7 @@ energy, a sum over ranks, is added in another order (agrees to 1e-12).
 
 One 6-rank job (tests/mpi/mca_blocks_case.py) runs the small cases side by side on
 every shape: a Ricker wave in a 30 x 20 block (hexagonal and square packing, lumped and
-corrected mass) on 2 x 1, 1 x 2, 2 x 2 and 3 x 2, and a plate that tears along a notch
+corrected mass) on 2 x 1, 1 x 2, 2 x 2, 3 x 2 and on 3 ranks (1 x 3, 3 x 1), and a plate that tears along a notch
 while drifting diagonally on 2 x 2, so that automata migrate across the block edges and
 one crosses the block corner (from the upper right block to the lower left one at one
 neighbour search). With ``PARMCA_TEST_FULL=1`` the job adds the tear on 3 x 2 and the
@@ -34,7 +34,7 @@ FIELDS = ("gid", "x", "z", "vx", "vz", "omega", "theta", "mean_stress", "sxx", "
 
 PHASES = ["wave-hex:1x1,wave-square:1x1,tear-hex:1x1,wave-hex-corrected:1x1", "wave-hex:2x1,wave-hex:1x2",
           "wave-hex:2x2", "wave-square:2x2", "tear-hex:2x2", "wave-hex-corrected:2x2", "wave-hex:3x2",
-          "wave-square:3x2"]
+          "wave-square:3x2", "wave-hex:1x3,wave-square:3x1"]
 FULL_PHASES = ["tear-hex:3x2", "tear-hex:2x2<4x1"]
 
 
@@ -58,7 +58,8 @@ def assert_same(ref, got, handed_over=False):
 
 @pytest.mark.parametrize("case, shape", [
     ("wave-hex", "2x1"), ("wave-hex", "1x2"), ("wave-hex", "2x2"), ("wave-square", "2x2"),
-    ("wave-hex-corrected", "2x2"), ("wave-hex", "3x2"), ("wave-square", "3x2")])
+    ("wave-hex-corrected", "2x2"), ("wave-hex", "3x2"), ("wave-square", "3x2"), ("wave-hex", "1x3"),
+    ("wave-square", "3x1")])
 def test_wave_on_blocks_is_bit_for_bit_one_rank(runs, case, shape):
     ref, got = runs(case, "1x1"), runs(case, shape)
     assert np.abs(ref["traces"]).max() > 0.01, "the wave did not reach the receivers"
