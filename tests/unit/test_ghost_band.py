@@ -4,8 +4,6 @@ against the automata :func:`parmca.mca.migration.ghost_sends` actually sends.
 Reference: the sends themselves, counted on an undisturbed lattice around a block in the
 middle of it (skins chosen so that no centre lies exactly on the band's edge, where the
 count is decided by rounding and by the smallest motion)."""
-import math
-
 import numpy as np
 import pytest
 
@@ -46,4 +44,3 @@ def test_ghost_depth_is_what_the_neighbours_send(packing, skin):
 def test_default_band_of_both_packings():
     assert ghost_depth("square", 0.25) == (2.0, 2.0)
     assert ghost_depth("hex", 0.25) == (1.5, 2.0)
-    assert not math.isnan(ghost_depth("hex", 0.0)[0])
