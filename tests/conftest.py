@@ -29,6 +29,45 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 # per job spinning, 6-7 yielding; on an otherwise idle machine 54 s wall against 12.
 os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
 
+
+
+# --- who gets the cores: the MPI jobs first ---------------------------------------------
+# The two workers share the 2 cores. A rank of an MPI job that loses its core to the other
+# worker's in-process test leaves its partners waiting (yielding or spinning) for it, and
+# a job that needs 24 CPU s alone took 99-107 in the suite (tests/README.md, "The budget").
+# So a worker runs its own work at ``SCHED_IDLE`` (sched(7): it gets a core only when no
+# ordinary process wants it) and starts its MPI jobs at the ordinary policy
+# (:func:`normal_priority` as ``preexec_fn``): a job's ranks take the cores they need and
+# the in-process tests fill what is left, as a 1-rank job leaves one core free.  Going back
+# from ``SCHED_IDLE`` needs root or an ``RLIMIT_NICE`` of 20 or more; without either
+# everything stays at the ordinary policy, as before.
+
+
+def _may_leave_idle_policy() -> bool:
+    if not hasattr(os, "SCHED_IDLE"):
+        return False
+    import resource
+    soft = resource.getrlimit(resource.RLIMIT_NICE)[0]
+    return os.geteuid() == 0 or soft == resource.RLIM_INFINITY or soft >= 20
+
+
+def normal_priority() -> None:
+    """``preexec_fn`` of the processes that start MPI ranks: the ordinary policy again."""
+    if _IDLE_WORKER:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+_IDLE_WORKER = False
+
+
+def pytest_configure(config):
+    global _IDLE_WORKER
+    if hasattr(config, "workerinput") and os.environ.get("PARMCA_TEST_IDLE", "1") != "0" \
+            and _may_leave_idle_policy():
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+        _IDLE_WORKER = True
+
+
 #: numba cache of the whole session: the in-process tests and the MPI case scripts use it
 #: directly, ``parmca`` on several ranks a folder ``rankR`` below it (``parmca/cli.py``)
 NUMBA_CACHE = Path(os.environ.get("NUMBA_CACHE_DIR")
@@ -48,7 +87,8 @@ def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=Non
     full_env = dict(os.environ)
     if env:
         full_env.update(env)
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=full_env, cwd=REPO)
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=full_env, cwd=REPO,
+                          preexec_fn=normal_priority)
     if check and proc.returncode != 0:
         raise AssertionError(f"{' '.join(cmd)} failed with exit code {proc.returncode}\n"
                              f"--- stdout ---\n{proc.stdout[-4000:]}\n--- stderr ---\n{proc.stderr[-4000:]}")

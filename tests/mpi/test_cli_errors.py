@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from tests.conftest import REPO
+from tests.conftest import REPO, normal_priority
 
 PARMCA = [sys.executable, "-c", "import sys; from parmca.cli import main; sys.exit(main())"]
 
@@ -16,7 +16,7 @@ def mpirun(nranks, args, env=None, timeout=60):
     e.update(env or {})
     t0 = time.perf_counter()
     proc = subprocess.run(["mpirun", "--oversubscribe", "-n", str(nranks), *PARMCA, *args], capture_output=True,
-                          text=True, timeout=timeout, env=e, cwd=REPO)
+                          text=True, timeout=timeout, env=e, cwd=REPO, preexec_fn=normal_priority)
     return proc, time.perf_counter() - t0
 
 

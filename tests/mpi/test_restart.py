@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from parmca.output.checkpoint import EXIT_STOPPED
-from tests.conftest import REPO, run_mpi
+from tests.conftest import REPO, normal_priority, run_mpi
 
 #: lamb-hybrid with lumped masses (its file corrects both; the sub-step variant needs a lumped grid)
 HYBRID = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
@@ -116,7 +116,7 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
     cmd = ["mpirun", "--oversubscribe", "-n", "2", sys.executable, "-m", "mpi4py", "-m", "parmca.cli", "run",
            *case, "--out", str(out)]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=dict(os.environ))
+                            env=dict(os.environ), preexec_fn=normal_priority)
     for line in proc.stdout:
         if "INFO: step " in line:
             proc.send_signal(signal.SIGUSR1)
@@ -161,7 +161,8 @@ def test_stopped_console_script_on_two_ranks_exits_3_and_prints_the_restart_comm
     out = tmp_path / "cut"
     env = dict(os.environ, PATH=f"{parmca.parent}:{os.environ['PATH']}")
     proc = subprocess.Popen(["mpirun", "--oversubscribe", "-n", "2", "parmca", "run", *case, "--out", str(out)],
-                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                            preexec_fn=normal_priority)
     for line in proc.stdout:
         if "INFO: step " in line:
             proc.send_signal(signal.SIGUSR1)
@@ -178,7 +179,8 @@ def test_stopped_console_script_on_two_ranks_exits_3_and_prints_the_restart_comm
     assert command == expect
     with h5py.File(out / "parmca.h5", "r") as f:
         assert command in f.attrs["status"]
-    again = subprocess.run(shlex.split(command), cwd=REPO, capture_output=True, text=True, env=env, timeout=300)
+    again = subprocess.run(shlex.split(command), cwd=REPO, capture_output=True, text=True, env=env, timeout=300,
+                           preexec_fn=normal_priority)
     assert again.returncode == 0, again.stdout + again.stderr
     assert "plot it" in again.stdout + again.stderr
     with h5py.File(out / "parmca.h5", "r") as f:
