@@ -10,11 +10,13 @@ import math
 import numpy as np
 from mpi4py import MPI
 
-from .case.zones import in_zones
+from .case.zones import box_sides, in_zones
 from .check import block_settings
 from .coupling import build_couplings
 from .geometry import coupled_sides, material_field, mca_bounds, region_boundaries, region_extents
 from .grid import GridSolver, GridSpec
+from .grid.boundaries import cerjan_factors
+from .grid.spec import DEFAULT_ABSORBING_STRENGTH
 from .layout import Layout
 from .loads import Force, PlaneWave
 from .mca import MCASolver, MCASpec
@@ -184,7 +186,9 @@ class Model:
                 if int(m.region_at(s.x, s.z)) == mine:
                     out.append(k)
             elif m.stacking == "zones":
-                if mine == 0:  # no zone touches a plane wave's side (Case.check)
+                # the grid loads the side's stretches outside the zones, the automata the
+                # stretch of each zone that touches it (the box's side lies on that side)
+                if mine == 0 or box_sides(m)[s.side]:
                     out.append(k)
             elif s.side in along or (s.side == first and mine == 0) or (s.side == last and mine == len(m.regions) - 1):
                 out.append(k)
@@ -242,11 +246,21 @@ class Model:
         present = None
         if c.medium.stacking == "zones" and len(c.medium.zones) > 1:
             present = lambda x, z: in_zones(c.medium, x, z)  # noqa: E731
+        strip = None
+        b = c.boundaries.as_dict()
+        if c.medium.stacking == "zones" and "absorbing" in b.values():
+            # the grid's Cerjan strip, continued into the zones at the common step (a zone
+            # on an absorbing side, or within a strip's width of one; docs/zones.md)
+            m, dx = c.medium, c.grid.dx
+            width = int(round(c.boundaries.absorbing_width / dx))  # as the grid's (_build_grid)
+            strip = lambda x, z: cerjan_factors(  # noqa: E731
+                x, z, b, m.x_min, m.x_max, -m.depth, 0.0, dx, width, DEFAULT_ABSORBING_STRENGTH)
         spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=z0, z1=z1,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
                        sigma_t=material("sigma_t"), friction=material("friction"),
                        boundaries=region_boundaries(c, "mca"), absorbing_width=c.boundaries.absorbing_width,
+                       strip=strip,
                        surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"),
                        mass=c.mca.mass, mass_blend=c.mca.mass_blend or None, present=present,
                        surface_load=c.mca.surface_load)

@@ -220,7 +220,10 @@ class MCASettings:
     surface_load: str = setting("centre", doc="line loads on the top row of the automata: 'centre' (on the top "
                                 "automata's centres, half a row spacing below the surface) or 'extrapolated' (on the "
                                 "three top rows, extrapolated to the surface and spread along the rows: the Rayleigh "
-                                "wave's vertical response within 1 %; docs/mca-dispersion.md, section 6)",
+                                "wave's vertical response within 1 %; docs/mca-dispersion.md, section 6); with "
+                                "square packing 'extrapolated' also puts a plane wave's traction on the three outer "
+                                "layers of its side with the same shares (an automata zone on the side: 0.3 % "
+                                "scattered field instead of 1.3 %; docs/zones.md)",
                                 choices=("centre", "extrapolated"))
 
 

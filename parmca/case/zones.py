@@ -141,11 +141,6 @@ def check_case_zones(case):
                             f"{case.mca.packing!r}; hexagonal rows (sqrt(3)/2 d apart) cannot lie half a row "
                             f"from both a lower and an upper grid line, and no choice of contacts keeps the "
                             f"patch test there (docs/zones.md, 'Why zones take square packing only')")
-        for side, on in m.zone_sides(k).items():
-            if on and getattr(case.boundaries, side) == "absorbing":
-                raise CaseError(f"{key} touches the {side} side of the medium, which is absorbing "
-                                f"(boundaries.{side}); keep zones off absorbing sides (the damping strip "
-                                f"would cross the matching line) or make that side free, fixed or roller")
         for j, other in enumerate(m.zones[:k]):
             if zone_gap(zn, other) < dx * (1 - 1e-9):
                 raise CaseError(f"medium.zones[{j}] and {key} lie {zone_gap(zn, other):g} m apart, closer than "
@@ -153,9 +148,14 @@ def check_case_zones(case):
                                 f"with material grid beyond it; leave at least one grid zone between two "
                                 f"zones, or make them one zone")
         for j, src in enumerate(case.sources):
-            if src.kind == "plane_wave" and m.zone_sides(k)[src.side]:
-                raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, which {key} touches; "
-                                f"a plane wave enters through the background grid only")
+            if src.kind == "plane_wave" and m.zone_sides(k)[src.side] and case.mca.surface_load == "extrapolated":
+                thick = zn.x_max - zn.x_min if src.side in ("left", "right") else zn.z_max - zn.z_min
+                if thick < 3 * d * (1 - 1e-9):
+                    raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, which {key} touches, and "
+                                    f"mca.surface_load = 'extrapolated' puts its load on the zone's three outer "
+                                    f"layers of automata; {key} is {thick:g} m thick across that side, fewer than "
+                                    f"3 automata of mca.d = {d:g} m: make it thicker or use "
+                                    f"mca.surface_load = 'centre'")
     if case.substeps() > 1:
         raise CaseError(f"mca.substeps = {case.mca.substeps}: automata zones take one common step with the "
                         f"grid (mca.substeps = 1, the default for zones); sub-steps around a zone's edges "

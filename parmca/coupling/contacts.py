@@ -93,6 +93,23 @@ class ContactSet:
         K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, solver.surface_alpha, self.weights, self.nodes,
                          self._vnode, solver.kinematics, mat, dt, self.dr, self.dl, dth, st5)
         K.contact_stress(self.nc, li, self.k, mat, dth, self.dr, self.dl, self.sig, self.tau)
+        if solver.spec.strip is not None:
+            self._damp(solver)
+
+    def _damp(self, solver) -> None:
+        """An absorbing strip in the automata (:attr:`parmca.mca.MCASpec.strip`, a zone
+        on an absorbing side): the contacts' updated stresses times the strip's factor at
+        their contact points (lattice site + q n), as the solver damps its pairs'."""
+        if getattr(self, "_strip", None) is None:
+            from ..mca.loads import strip_factors
+
+            x, z = solver.lattice_centres(self.gid)
+            f = strip_factors(solver.spec, x + self.q * self.n[:, 0], z + self.q * self.n[:, 1])
+            c = np.nonzero(f < 1.0)[0]
+            self._strip = (c, f[c])
+        c, f = self._strip
+        self.sig[c] *= f
+        self.tau[c] *= f
 
     def _apply_contact_forces(self) -> None:
         """The contacts' forces on this rank's automata (kept in ``_cforce`` for the grid)."""

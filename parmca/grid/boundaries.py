@@ -14,7 +14,11 @@ no per-node boundary arrays:
 * Lysmer-Kuhlemeyer dashpots (Lysmer & Kuhlemeyer 1969) on the edge nodes of
   ``absorbing`` sides: force ``-c v`` per component with ``c = sum over the two edge
   segments touching the node of (dx/2) rho c_p`` for the normal and ``rho c_s`` for the
-  tangential component (N s/m^2), using the edge zone's material.
+  tangential component (N s/m^2), using the edge zone's material (none for a void
+  zone, :attr:`GridSpec.void`: its stretch of the side is an automata zone's).
+
+:func:`cerjan_factors` gives the same strip to the automata of a zone that touches an
+absorbing side (docs/zones.md).
 """
 from __future__ import annotations
 
@@ -32,6 +36,29 @@ def cerjan_profile(n: int, width: int, strength: float) -> np.ndarray:
     f = np.ones(n)
     inside = d < width
     f[inside] = np.exp(-(strength * (width - d[inside])) ** 2)
+    return f
+
+
+def cerjan_factors(x, z, boundaries, x_min, x_max, z_min, z_max, dx, width, strength):
+    """The grid's Cerjan factor per step at points ``(x, z)`` (m) of a medium
+    ``[x_min, x_max] x [z_min, z_max]``: the strip continued into an automata zone
+    (:attr:`parmca.mca.MCASpec.strip`).
+
+    A point ``s`` metres from an absorbing side is ``j = s / dx`` zones from it; the grid
+    multiplies a node's velocity there by ``exp(-(a (w - j))^2)`` every step
+    (:func:`cerjan_profile`, ``w = width`` zones, ``a = strength``), and a zone's stress
+    likewise at its centre (:func:`stress_factors`); where two strips meet, by the
+    product of their factors. This is that profile at any point, exactly 1 outside the
+    strips.
+    """
+    x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+    f = np.ones(x.shape)
+    dist = {"left": x - x_min, "right": x_max - x, "bottom": z - z_min, "top": z_max - z}
+    for side, kind in boundaries.items():
+        if kind != "absorbing":
+            continue
+        j = np.clip(dist[side] / dx, 0.0, None)
+        f = f * np.where(j < width, np.exp(-(strength * (width - j)) ** 2), 1.0)
     return f
 
 
@@ -96,6 +123,12 @@ def dashpots(spec: GridSpec, gcols: np.ndarray):
     nx, nz, h = spec.nx, spec.nz, spec.dx
     zp = spec.rho * spec.vp * (0.5 * h)  # per half edge segment
     zs = spec.rho * spec.vs * (0.5 * h)
+    if spec.void is not None:
+        # a void zone's edge segment is the automata's (a zone on an absorbing side, whose
+        # outer layer has its own dashpots): the node at the zone's corner keeps the half
+        # segment of its material zone only
+        zp = np.where(spec.void, 0.0, zp)
+        zs = np.where(spec.void, 0.0, zs)
 
     def along(vals_p, vals_s, n, normal):
         # vals_*: impedance per edge segment (n segments), node j touches j-1 and j

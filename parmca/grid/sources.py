@@ -53,7 +53,9 @@ def force_weights(spec: GridSpec, f: Force):
 
 
 def plane_wave_nodes(spec: GridSpec, pw: PlaneWave):
-    """Global nodes ``(columns, rows)`` of the side and their force per unit traction (N/m per Pa)."""
+    """Global nodes ``(columns, rows)`` of the side and their force per unit traction (N/m
+    per Pa): half of each edge segment beside a node, none of a void zone's
+    (:attr:`GridSpec.void`), whose stretch of the side belongs to an automata zone."""
     h = spec.dx
     if pw.side in ("left", "right"):
         n = spec.nz
@@ -63,6 +65,13 @@ def plane_wave_nodes(spec: GridSpec, pw: PlaneWave):
         n = spec.nx
         cols = np.arange(n + 1)
         rows = np.full(n + 1, 0 if pw.side == "bottom" else spec.nz)
-    length = np.full(n + 1, h)
-    length[0] = length[-1] = 0.5 * h
-    return cols, rows, length
+    # each node takes half of each material edge segment beside it: a void zone's
+    # segment (GridSpec.void, an automata zone on this side) is loaded by the automata
+    seg = np.ones(n)
+    if spec.void is not None:
+        edge = {"left": spec.void[0, :], "right": spec.void[-1, :], "bottom": spec.void[:, 0],
+                "top": spec.void[:, -1]}[pw.side]
+        seg = np.where(edge, 0.0, 1.0)
+    length = 0.5 * h * (np.concatenate([[0.0], seg]) + np.concatenate([seg, [0.0]]))
+    keep = length > 0
+    return cols[keep], rows[keep], length[keep]

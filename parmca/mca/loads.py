@@ -27,7 +27,8 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
     ``exp(-eta_max W / (3 vp)) = R`` at normal incidence). Dashpots (Lysmer &
     Kuhlemeyer 1969): the outermost layer gets ``rho vp L / m`` normal and
     ``rho vs L / m`` tangential to the side (L = boundary length the automaton
-    represents).
+    represents). With ``spec.strip`` (an automata zone in a grid) there is no sponge: the
+    solver applies the strip's factors (:class:`MCASpec`).
     """
     sp, g = spec, geo
     eta = np.zeros((x.size, 3))
@@ -38,7 +39,7 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
     for side in ("left", "right", "top", "bottom"):
         if sp.boundary(side) != "absorbing":
             continue
-        if W > 0:
+        if W > 0 and sp.strip is None:
             s = np.clip(dist[side], 0.0, None)
             prof = np.where(s < W, ((W - s) / W) ** 2, 0.0)
             e = prof * 3.0 * vp * math.log(1.0 / R) / W
@@ -49,6 +50,15 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
         eta[sel, normal] += (rho * vp * L / mass)[sel]
         eta[sel, 1 - normal] += (rho * vs * L / mass)[sel]
     return eta
+
+
+def strip_factors(spec: MCASpec, x, z):
+    """The factors per step of ``spec.strip`` at points ``(x, z)``, checked."""
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(spec.strip(x, np.asarray(z, dtype=float)), dtype=float)
+    if f.shape != x.shape or not np.all((f > 0) & (f <= 1)):
+        raise ValueError("MCASpec.strip must give one factor 0 < f <= 1 per point")
+    return f
 
 
 def _row_of(spec: MCASpec, geo, nrows, zq):
@@ -122,17 +132,36 @@ def _row_weights(spec: MCASpec, ncols, nrows, k, xf, width):
 
 
 def plane_wave_weights(spec: MCASpec, geo, ncols, nrows, pw: PlaneWave):
-    """Global ids of the boundary layer a plane wave enters through, the boundary length
-    each represents (m) and the unit direction of the traction."""
+    """Global ids of the boundary layer a plane wave enters through (its sites that hold
+    an automaton, :attr:`MCASpec.present`), the boundary length each represents (m) and
+    the unit direction of the traction."""
     g = geo
-    if pw.side in ("top", "bottom"):
-        k = 0 if pw.side == "top" else nrows - 1
-        gids, _ = _row_centres(spec, ncols, nrows, k)
-        L = np.full(gids.size, g.side_length_x)
+
+    def layer(j):
+        """Global ids and boundary lengths of the ``j``-th layer in from the side."""
+        if pw.side in ("top", "bottom"):
+            ids, _ = _row_centres(spec, ncols, nrows, j if pw.side == "top" else nrows - 1 - j)
+            return ids, np.full(ids.size, g.side_length_x)
+        c = j if pw.side == "left" else ncols - 1 - j
+        return c * nrows + np.arange(nrows), np.full(nrows, g.side_length_z)
+
+    if spec.surface_load == "extrapolated" and spec.packing == "square":
+        n = nrows if pw.side in ("top", "bottom") else ncols
+        if n < 3:
+            raise ValueError(f"MCASpec.surface_load = 'extrapolated' needs at least 3 layers of automata "
+                             f"along the {pw.side} side of a plane wave; the region has {n}")
+        parts = [layer(j) for j in range(3)]
+        gids = np.concatenate([p[0] for p in parts])
+        L = np.concatenate([w * p[1] for w, p in zip(SURFACE_LOAD_ROWS, parts)])
     else:
-        c = 0 if pw.side == "left" else ncols - 1
-        gids = c * nrows + np.arange(nrows)
-        L = np.full(gids.size, g.side_length_z)
+        gids, L = layer(0)
+    if spec.present is not None:
+        # only the layer's sites that hold an automaton (several zones: the zones that
+        # touch the side; the grid loads the rest of it)
+        cols, rows = gids // nrows, gids % nrows
+        xc, zc = centre(spec.packing, spec.d, spec.x0, spec.z1, cols, rows)
+        keep = np.asarray(spec.present(xc, zc), dtype=bool)
+        gids, L = gids[keep], L[keep]
     return gids, L, pw.direction()
 
 

@@ -97,7 +97,7 @@ from .formulas import pair_law
 from .ghosts import GhostPlan
 from .inertia import CorrectedMass
 from .loads import (applied_source_force, damping_rates, group_velocities, local_loads, plane_wave_weights,
-                    source_terms, source_weights)
+                    source_terms, source_weights, strip_factors)
 from .migration import aut_records, exchange_ghosts, ghost_sends, migrate, owned_box
 from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
 from .packing import centre, centres, geometry, interpolation_stencil
@@ -206,6 +206,13 @@ class MCASolver:
         a["extra"] = np.zeros((n, 2))
         a["mass"] = rho * g.area
         a["inertia"] = g.inertia_factor * a["mass"] * spec.d ** 2
+        if spec.strip is not None:
+            # the grid's strip (MCASpec.strip): the outer layer of an absorbing side has
+            # half its translational mass, a quarter at a corner, as the grid's edge nodes
+            for side, sel in (("left", col == 0), ("right", col == self.ncols - 1),
+                              ("top", row == 0), ("bottom", row == self.nrows - 1)):
+                if spec.boundary(side) == "absorbing":
+                    a["mass"][sel] *= 0.5
         a["eta"] = damping_rates(spec, g, self.ncols, self.nrows, x, z, col, row, rho, vp, vs, a["mass"])
         grp = np.zeros(n, np.int8)
         for side, sel in (("left", col == 0), ("right", col == self.ncols - 1),
@@ -404,6 +411,32 @@ class MCASolver:
         self._src_local, self._plane_local = local_loads(self._lookup, n_own, self._sources, self._plane)
         self._sample_cache = None
         self._membrane_setup()
+        self._strip_setup()
+
+    def _strip_setup(self):
+        """The pairs and owned automata inside ``spec.strip`` and their factors per step:
+        the pair's at the midpoint of its two ends' lattice sites, the automaton's at its
+        site (:meth:`lattice_centres`: from global ids, so the same on every rank, for
+        ghosts too, and after a restart)."""
+        self._strip_pairs = self._strip_auts = None
+        if self.spec.strip is None:
+            return
+        x, z = self.lattice_centres(self._gid)
+        la, lb = self._pa[:self._npairs], self._pb[:self._npairs]
+        f = strip_factors(self.spec, 0.5 * (x[la] + x[lb]), 0.5 * (z[la] + z[lb]))
+        p = np.nonzero(f < 1.0)[0]
+        n = self.n_own
+        g = strip_factors(self.spec, x[:n], z[:n])
+        i = np.nonzero(g < 1.0)[0]
+        if p.size or i.size:
+            # (otherwise nothing to damp on this rank: the fused pass and the pair sums stay)
+            self._strip_pairs, self._strip_auts = (p, f[p]), (i, g[i])
+
+    def lattice_centres(self, gids):
+        """The initial centres ``(x, z)`` of the lattice sites of ``gids``."""
+        gids = np.asarray(gids, np.int64)
+        return centre(self.spec.packing, self.spec.d, self.spec.x0, self.spec.z1, gids // self.nrows,
+                      gids % self.nrows)
 
     def _membrane_setup(self):
         """Pairs along a corrected surface row and their spring factors (see :mod:`.surface`);
@@ -646,6 +679,8 @@ class MCASolver:
             force, extra = self._cmass.force(self, dt, gv)
         self._ke_c, self._kr_c = K.advance_velocity(self.n_own, dt, self._kin, force, self.torque, extra,
                                                     self._mass, self._inertia, self._eta, self._group, gv)
+        if self._strip_auts is not None:
+            self._damp_velocities()
         if self._roller_idx.size:
             # roller sides: the normal velocity of their outer layer stays 0 (its v(n-1/2)
             # was 0, so the time-centred kinetic energy above has no share of it)
@@ -701,12 +736,36 @@ class MCASolver:
                                     self._pstate, self._pbroke, self._st5, self._mat, self._plastic, self._fracture)
             if nb:
                 self._record_breaks()
+        if self._strip_pairs is not None:
+            self._damp_stresses()
         self.steps += 1
         d2 = getattr(self, "_dmax2", 0.0)
         if self.comm.Get_size() > 1:
             d2 = self.comm.allreduce(d2, op=MPI.MAX)
         if d2 > self.rebuild_move ** 2:
             self._rebuild()
+
+    def _damp_stresses(self):
+        """The stress half of ``spec.strip``: the pair stresses and mean stresses at
+        t_{n+1} times their factors, after this step's increments, as the grid's Cerjan
+        strip multiplies its updated zone stresses (:mod:`parmca.grid.boundaries`). The
+        pair sums taken in the update are then stale: :meth:`compute_forces` walks the
+        pairs again (a strip costs that walk per step)."""
+        p, f = self._strip_pairs
+        self._psig[p] *= f
+        self._ptau[p] *= f
+        i, f = self._strip_auts
+        self._st5[i, ST_MEAN] *= f
+        self._sums_valid = False
+
+    def _damp_velocities(self):
+        """The velocity half of ``spec.strip``: v(n+1/2) and the spin of the owned
+        automata times their factors, after the update, as the grid multiplies its node
+        velocities (the time-centred kinetic energy of the update is the undamped one's)."""
+        i, f = self._strip_auts
+        self._kin[i, KIN_VX] *= f
+        self._kin[i, KIN_VZ] *= f
+        self._kin[i, KIN_OMEGA] *= f
 
     def _record_breaks(self):
         p = np.nonzero(self._pbroke)[0]
@@ -728,8 +787,8 @@ class MCASolver:
         the bit. ``force`` and ``torque`` are then not filled; the phase API
         (:meth:`compute_forces` ...) does fill them, for couplings that add to them.
         """
-        if not self._sums_valid or self._roller_idx.size:
-            # (roller sides constrain velocities between the phases: no fused pass)
+        if not self._sums_valid or self._roller_idx.size or self._strip_auts is not None:
+            # (roller sides and a strip act on velocities between the phases: no fused pass)
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)

@@ -85,6 +85,20 @@ class MCASpec:
         Width (m) of the damping strip along absorbing sides (0: dashpots only).
     absorbing_reflection : float
         Target round-trip amplitude reflection of the sponge (sets its strength).
+    strip : callable (x, z) -> factors, or None
+        An absorbing strip given as a factor per step (``0 < f <= 1``, 1 outside it) at
+        any point, in place of the sponge of ``absorbing_width``: the form of the grid's
+        Cerjan strip, so that an automata zone inside a grid continues the grid's strip
+        (:func:`parmca.grid.boundaries.cerjan_factors`, docs/zones.md). Every step
+        multiplies the velocity and spin of each automaton by the factor at its lattice
+        site after their update, and each pair's stresses by the factor at the midpoint
+        of its two sites and each automaton's mean stress by its own after theirs, as the
+        grid multiplies its node velocities and zone stresses. The outer layer of each
+        absorbing side keeps its Lysmer dashpots and has half its translational mass (a
+        quarter at a corner of two), as the grid's edge nodes carry half a zone: with the
+        whole mass, a dashpot at the layer's centres, half an automaton in from the side,
+        reflects at first order in ``d`` (docs/zones.md). Phases only (:meth:`MCASolver.step`
+        takes no fused pass). None: the sponge.
     skin : float
         Neighbour-search skin as a fraction of ``d``: pairs are searched within
         ``d (1 + skin)``, the search (and migration) is redone when an automaton has
@@ -144,6 +158,7 @@ class MCASpec:
     boundaries: dict = field(default_factory=dict)
     absorbing_width: float = 0.0
     absorbing_reflection: float = 1e-3
+    strip: object = None
     skin: float = 0.25
     surface_correction: bool = MCASettings.surface_correction
     coupled_sides: tuple = ()
@@ -183,6 +198,9 @@ class MCASpec:
                              f"(d = {self.d}); use 0 (dashpots only) or at least d")
         if not (0 < self.absorbing_reflection < 1):
             raise ValueError(f"MCASpec.absorbing_reflection = {self.absorbing_reflection}; allowed: 0 < R < 1")
+        if self.strip is not None and not callable(self.strip):
+            raise ValueError(f"MCASpec.strip = {self.strip!r}; must be None (the sponge) or a callable "
+                             f"(x, z) -> damping factors per step")
         if not (0.05 <= self.skin <= 0.5):
             raise ValueError(f"MCASpec.skin = {self.skin}; allowed: 0.05 .. 0.5 (fraction of d)")
         if self.surface_load not in ("centre", "extrapolated"):

@@ -96,6 +96,71 @@ def test_zone_is_invisible_s_half_pitch():
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+# -- zones on the sides of the medium: the absorbing exit side, the plane wave's entry side
+#: the two zones of inclusion-plane-p-sides, each alone: on the absorbing bottom (exit) and
+#: on the top the wave is pushed into (entry); "deep": the exit zone reaching the bottom of
+#: the column 600 m deeper
+SIDE_ZONES = {"exit": "{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -450.0}",
+              "entry": "{x_min = -50.0, x_max = 50.0, z_min = -150.0, z_max = 0.0}",
+              "deep": "{x_min = -50.0, x_max = 50.0, z_min = -1200.0, z_max = -450.0}"}
+
+
+def _sides(zone=None, depth=600.0):
+    over = (f"medium.depth={depth}",) + ((f"medium.zones=[{SIDE_ZONES[zone]}]",) if zone else ())
+    names, trace = _traces("inclusion-plane-p-sides" + ("" if zone else "-grid"), over)[:2]
+    return names, trace
+
+
+def _norm_l2(names, a, b, ref):
+    out = {}
+    for line in ("across", "near"):
+        sel = np.char.startswith(names, line)
+        out[line] = float(np.sqrt(np.sum((a[sel] - b[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    return out
+
+
+def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
+    """A plane P wave (``inclusion-plane-p-sides``: 10 Hz, 5 m, roller sides) leaves through
+    the absorbing bottom (dashpots and a 100 m Cerjan strip, 20 grid zones), which a 100 m x
+    150 m zone crosses. The reflection is each run minus the same column 600 m deeper,
+    whose bottom's reflection reaches no receiver within the 0.6 s (for the zone run, the
+    deeper column holds the zone reaching its bottom: the same zone and edges over the
+    receivers' window, so the difference is what the side sends back), normalised L2 over
+    the 41 receivers 150 m and 30 m above the zone against the deeper grid run. With the
+    zone it is no larger than all in grid: measured (AMD EPYC VM) 0.193% / 0.182% against
+    the grid's 0.207% / 0.194%.
+
+    What it takes (docs/zones.md): the automata damped as the grid's strip damps, their
+    velocities and their pair, mean and contact stresses times the grid's Cerjan factor at
+    their sites after each update (velocities alone: 11.7%; the automata's own sponge of the
+    same width: 20%), and the side's outer layer of automata with the grid's half-node
+    mass under its dashpots (with its whole mass 0.30%, the Lysmer dashpot at the layer's
+    centres reflecting at first order in d)."""
+    names, grid = _sides()
+    deep = _sides(depth=1200.0)[1]
+    zone = _sides("exit")[1]
+    zone_deep = _sides("deep", depth=1200.0)[1]
+    r_grid = _norm_l2(names, grid, deep, deep)
+    r_zone = _norm_l2(names, zone, zone_deep, deep)
+    assert max(r_grid.values()) < 0.003, f"the grid's own reflection: {r_grid}"
+    for line in r_grid:
+        assert r_zone[line] <= r_grid[line], f"reflected / incident, zone {r_zone}, grid {r_grid}"
+
+
+def test_plane_wave_enters_through_a_zone_on_its_side():
+    """The plane P wave of ``inclusion-plane-p-sides`` is pushed into the top, which a
+    100 m x 150 m zone touches: the grid's side nodes outside it and the zone's automata
+    (its three top rows, ``mca.surface_load = "extrapolated"``) carry the traction over
+    their own stretches of the side. The scattered field against the same column all in
+    grid, 150 m and 270 m below the zone (normalised L2, as the invisible-zone tests), is
+    below 1%: measured 0.29% / 0.28%. (With the load on the top row's centres, half an
+    automaton below the side, 1.28% / 0.91%: first order in d, 0.65% at d = 2.5 m.)"""
+    names, grid = _sides()
+    zone = _sides("entry")[1]
+    err = _norm_l2(names, zone, grid, grid)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
 # -- a closed block with a zone: momentum and the patch test ---------------------------
 BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=200.0", "boundaries.left=free",
          "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",

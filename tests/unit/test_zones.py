@@ -33,10 +33,10 @@ def error_of(overrides, case="inclusion-plane-p"):
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]",), "spans the medium"),
     (("mca.packing=hex",), "'square' only"),
     (("mca.substeps=2", "mca.d=2.5"), "sub-steps around a zone"),
-    (("medium.zones=[{x_min = -400.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",
-      "boundaries.left=absorbing"), "touches the left side of the medium, which is absorbing"),
-    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -400.0}]",),
-     "plane wave on the bottom side"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -990.0}]",
+      "mca.surface_load=extrapolated"),
+     "sources[0] is a plane wave on the bottom side, which medium.zones[0] touches, and mca.surface_load = "
+     "'extrapolated' puts its load on the zone's three outer layers of automata; medium.zones[0] is 10 m thick"),
     (('medium.stacking="x"',), "zones needs medium.stacking = 'zones'"),
 ])
 def test_zone_errors_name_the_setting(overrides, words):
@@ -157,3 +157,41 @@ def test_a_force_near_a_zone_edge_spreads_over_held_automata_only():
     # the hat's automata: 42.5 and 47.5 m (weights 1 and 1/2 before normalising); the
     # empty site at 37.5 m (1/2) would take a third of the load
     assert sorted(x) == [42.5, 47.5] and np.allclose(sorted(w), [1 / 3, 2 / 3], rtol=0, atol=1e-14)
+
+
+#: inclusion-plane-p-sides at 10 m (automata of 5 m), with two zones on the top side
+#: (90 m of it) and one across the absorbing bottom
+SIDES = ("grid.dx=10.0", "medium.zones=[{x_min = -100.0, x_max = -50.0, z_min = -30.0, z_max = 0.0}, "
+         "{x_min = 20.0, x_max = 60.0, z_min = -50.0, z_max = 0.0}, "
+         "{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -450.0}]")
+
+
+def test_zones_on_the_sides_share_the_load_and_the_dashpots_with_the_grid():
+    """A plane wave pushed into the top: the grid's side nodes carry the traction over the
+    310 m of the side outside the zones (a node at a zone's corner half a segment), the
+    automata of the two zones' three top rows over their 90 m (shares 15/8, -5/4, 3/8), so
+    the whole side carries it once. The absorbing bottom: the grid's dashpots act over the
+    300 m outside the bottom zone (rho vp per metre), whose bottom row takes the grid's
+    half-node mass and whose automata are damped by the grid's Cerjan factor at their
+    sites (10 grid zones wide, ``exp(-(0.015 (10 - j))^2)`` ``j`` zones from the side;
+    none outside the strip, above z = -500 m)."""
+    model = Model(load_case("inclusion-plane-p-sides", SIDES), MPI.COMM_SELF)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    t = 0.12  # the Ricker's peak
+    traction = 1.0e6
+    fg = np.asarray(g.applied_source_force(t)).reshape(-1, 2)[0]
+    fa = np.asarray(a.applied_source_force(t)).reshape(-1, 2)[0]
+    assert fg[0] == 0.0 and fa[0] == 0.0
+    assert np.isclose(fg[1], -traction * 310.0, rtol=1e-12) and np.isclose(fa[1], -traction * 90.0, rtol=1e-12)
+    rows = np.unique(a.gid[a._plane_local[0][0]] % a.nrows)
+    assert list(rows) == [0, 1, 2]
+    rho, vp = 2500.0, 3000.0
+    assert np.isclose(g._dbot[:, 1].sum(), rho * vp * 300.0, rtol=1e-12)
+    z = a.position[:, 1]
+    bottom = np.abs(z + 597.5) < 1e-6
+    assert bottom.sum() == 20 and np.allclose(a.mass[bottom], 0.5 * rho * 25.0, rtol=1e-14)
+    assert np.allclose(a.mass[~bottom], rho * 25.0, rtol=1e-14)
+    i, f = a._strip_auts
+    assert i.size == 20 * 20 and np.all(z[i] < -500.0)
+    j = (z[i] + 600.0) / 10.0  # grid zones from the bottom
+    assert np.allclose(f, np.exp(-(0.015 * (10.0 - j)) ** 2), rtol=0, atol=1e-15)
