@@ -101,9 +101,14 @@ def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement,
 
 
 #: two zones (the second lower, of a softer material), the first cut by the strips of
-#: both regions on 2 shared ranks (at x = 0)
-TWO_ZONES = ["--set", "medium.zones=[{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
-             "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]",
+#: both regions on 2 shared ranks (at x = 0); and two in the bottom corners, on the side
+#: the plane wave enters through and on the left and right sides, made absorbing: their
+#: automata take the wave's load and continue the grid's strip from the first step
+TWO_ZONES = ["--set", "medium.zones=[{x_min = -400.0, x_max = -340.0, z_min = -1000.0, z_max = -900.0}, "
+             "{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
+             "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}, "
+             "{x_min = 340.0, x_max = 400.0, z_min = -1000.0, z_max = -900.0}]",
+             "--set", "boundaries.left=absorbing", "--set", "boundaries.right=absorbing",
              "--set", "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
              "--set", "inclusions=[{shape = 'rectangle', x_min = 40.0, x_max = 100.0, z_min = -550.0, "
              "z_max = -450.0, material = 'soft'}]"]
@@ -117,14 +122,16 @@ def serial_two(tmp_path_factory):
 @pytest.mark.parametrize("placement", ["shared", "split"])
 def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     """Two zones of different materials, 1 rank against 2 (the strips cut the first zone;
-    or one rank per region): traces and every snapshot field bit for bit. The packing's
-    sites between the zones hold no automaton and are NaN in the automata's fields."""
+    or one rank per region), with two more in the bottom corners (on the plane wave's
+    side and in the absorbing strips of the left and right sides): traces and every
+    snapshot field bit for bit. The packing's sites between the zones hold no automaton
+    and are NaN in the automata's fields."""
     got = run(2, tmp_path, placement, TWO_ZONES)
     x = serial_two["mca/x"]
-    # sites of 10 m over x [-100, 100], z [-600, -400]: 20 columns of 20 rows (gid = 20 i + k)
+    # sites of 10 m over x [-400, 400], z [-1000, -400]: 80 columns of 60 rows (gid = 60 i + k)
     held = np.isfinite(x[0])
-    assert held.sum() == 12 * 20 + 6 * 10
-    assert not held[12 * 20:14 * 20].any()  # the columns between the zones, x in [20, 40]
+    assert held.sum() == 12 * 20 + 6 * 10 + 2 * 6 * 10
+    assert not held[6 * 60:30 * 60].any() and not held[42 * 60:44 * 60].any()  # x in [-340, -100], [20, 40]
     assert np.abs(serial_two["receivers"]).max() > 0
     for key, ref in serial_two.items():
         assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
