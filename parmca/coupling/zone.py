@@ -8,7 +8,9 @@ inside the rectangle are void (:attr:`parmca.grid.GridSpec.void`: no mass, no
 stiffness), so no material is counted twice; the grid nodes on the rectangle's edge
 carry the mass of the grid zones outside it, and the nodes strictly inside stay at rest
 and are written as NaN. Edges of the rectangle on a side of the medium are that side
-(the automata take its boundary condition); the others are matching lines.
+(the automata take its boundary condition; on an absorbing side they continue the grid's
+damping strip, :attr:`parmca.mca.MCASpec.strip`, and the grid's dashpots and plane-wave
+tractions leave the zone's stretch of the side to them); the others are matching lines.
 
 Several zones (any number of ``[[medium.zones]]``, at least one grid zone apart) share
 one packing over their bounding box whose sites outside the zones hold no automaton

@@ -134,8 +134,8 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
     velocities and their pair, mean and contact stresses times the grid's Cerjan factor at
     their sites after each update (velocities alone: 11.7%; the automata's own sponge of the
     same width: 20%), and the side's outer layer of automata with the grid's half-node
-    mass under its dashpots (with its whole mass 0.30%, the Lysmer dashpot at the layer's
-    centres reflecting at first order in d)."""
+    mass under its dashpots (with its whole mass 0.335% / 0.335%, the Lysmer dashpot at
+    the layer's centres reflecting at first order in d)."""
     names, grid = _sides()
     deep = _sides(depth=1200.0)[1]
     zone = _sides("exit")[1]
