@@ -132,36 +132,45 @@ def _row_weights(spec: MCASpec, ncols, nrows, k, xf, width):
 
 
 def plane_wave_weights(spec: MCASpec, geo, ncols, nrows, pw: PlaneWave):
-    """Global ids of the boundary layer a plane wave enters through (its sites that hold
-    an automaton, :attr:`MCASpec.present`), the boundary length each represents (m) and
-    the unit direction of the traction."""
+    """Global ids of the automata a plane wave's traction acts on, the boundary length
+    each carries (m) and the unit direction of the traction.
+
+    The side's outer layer, each automaton with its boundary length; with
+    ``spec.surface_load = "extrapolated"`` on square packing the three outer layers, with
+    the shares :data:`SURFACE_LOAD_ROWS` of that length (the quadratic extrapolation of
+    their centres to the side; the total is the layer's). With :attr:`MCASpec.present`
+    (zones sharing a packing) only the lines across the side whose outer site holds an
+    automaton: the zones that touch the side (each at least three automata thick there,
+    :func:`parmca.case.zones.check_case_zones`), whose stretch of the side the grid then
+    leaves to them.
+    """
     g = geo
 
     def layer(j):
-        """Global ids and boundary lengths of the ``j``-th layer in from the side."""
+        """Global ids and boundary lengths of the ``j``-th layer in from the side, in the
+        same order along the side for every ``j``."""
         if pw.side in ("top", "bottom"):
             ids, _ = _row_centres(spec, ncols, nrows, j if pw.side == "top" else nrows - 1 - j)
             return ids, np.full(ids.size, g.side_length_x)
         c = j if pw.side == "left" else ncols - 1 - j
         return c * nrows + np.arange(nrows), np.full(nrows, g.side_length_z)
 
+    shares = (1.0,)
     if spec.surface_load == "extrapolated" and spec.packing == "square":
         n = nrows if pw.side in ("top", "bottom") else ncols
         if n < 3:
             raise ValueError(f"MCASpec.surface_load = 'extrapolated' needs at least 3 layers of automata "
                              f"along the {pw.side} side of a plane wave; the region has {n}")
-        parts = [layer(j) for j in range(3)]
-        gids = np.concatenate([p[0] for p in parts])
-        L = np.concatenate([w * p[1] for w, p in zip(SURFACE_LOAD_ROWS, parts)])
-    else:
-        gids, L = layer(0)
+        shares = SURFACE_LOAD_ROWS
+    parts = [layer(j) for j in range(len(shares))]
+    keep = np.ones(parts[0][0].size, dtype=bool)
     if spec.present is not None:
-        # only the layer's sites that hold an automaton (several zones: the zones that
-        # touch the side; the grid loads the rest of it)
-        cols, rows = gids // nrows, gids % nrows
-        xc, zc = centre(spec.packing, spec.d, spec.x0, spec.z1, cols, rows)
+        # the lines across the side whose outer site is held (a zone on the side)
+        ids = parts[0][0]
+        xc, zc = centre(spec.packing, spec.d, spec.x0, spec.z1, ids // nrows, ids % nrows)
         keep = np.asarray(spec.present(xc, zc), dtype=bool)
-        gids, L = gids[keep], L[keep]
+    gids = np.concatenate([p[0][keep] for p in parts])
+    L = np.concatenate([w * p[1][keep] for w, p in zip(shares, parts)])
     return gids, L, pw.direction()
 
 

@@ -160,17 +160,20 @@ def test_a_force_near_a_zone_edge_spreads_over_held_automata_only():
 
 
 #: inclusion-plane-p-sides at 10 m (automata of 5 m), with two zones on the top side
-#: (90 m of it) and one across the absorbing bottom
+#: (90 m of it), one a grid zone below it (its top row in the packing's third row) and
+#: one across the absorbing bottom
 SIDES = ("grid.dx=10.0", "medium.zones=[{x_min = -100.0, x_max = -50.0, z_min = -30.0, z_max = 0.0}, "
          "{x_min = 20.0, x_max = 60.0, z_min = -50.0, z_max = 0.0}, "
+         "{x_min = 100.0, x_max = 150.0, z_min = -60.0, z_max = -10.0}, "
          "{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -450.0}]")
 
 
 def test_zones_on_the_sides_share_the_load_and_the_dashpots_with_the_grid():
     """A plane wave pushed into the top: the grid's side nodes carry the traction over the
     310 m of the side outside the zones (a node at a zone's corner half a segment), the
-    automata of the two zones' three top rows over their 90 m (shares 15/8, -5/4, 3/8), so
-    the whole side carries it once. The absorbing bottom: the grid's dashpots act over the
+    automata of the two zones' three top rows over their 90 m (shares 15/8, -5/4, 3/8; none
+    on the zone below the side, whose top row is the packing's third), so the whole side
+    carries it once. The absorbing bottom: the grid's dashpots act over the
     300 m outside the bottom zone (rho vp per metre), whose bottom row takes the grid's
     half-node mass and whose automata are damped by the grid's Cerjan factor at their
     sites (10 grid zones wide, ``exp(-(0.015 (10 - j))^2)`` ``j`` zones from the side;
@@ -183,13 +186,13 @@ def test_zones_on_the_sides_share_the_load_and_the_dashpots_with_the_grid():
     fa = np.asarray(a.applied_source_force(t)).reshape(-1, 2)[0]
     assert fg[0] == 0.0 and fa[0] == 0.0
     assert np.isclose(fg[1], -traction * 310.0, rtol=1e-12) and np.isclose(fa[1], -traction * 90.0, rtol=1e-12)
-    rows = np.unique(a.gid[a._plane_local[0][0]] % a.nrows)
-    assert list(rows) == [0, 1, 2]
+    loaded = a.position[a._plane_local[0][0]]
+    assert sorted(set(np.round(loaded[:, 1], 6))) == [-12.5, -7.5, -2.5] and np.all(loaded[:, 0] < 60.0)
     rho, vp = 2500.0, 3000.0
     assert np.isclose(g._dbot[:, 1].sum(), rho * vp * 300.0, rtol=1e-12)
     z = a.position[:, 1]
     bottom = np.abs(z + 597.5) < 1e-6
-    assert bottom.sum() == 20 and np.allclose(a.mass[bottom], 0.5 * rho * 25.0, rtol=1e-14)
+    assert bottom.sum() == 20 and np.allclose(a.mass[bottom], 0.5 * rho * 25.0, rtol=1e-14)  # half the mass
     assert np.allclose(a.mass[~bottom], rho * 25.0, rtol=1e-14)
     i, f = a._strip_auts
     assert i.size == 20 * 20 and np.all(z[i] < -500.0)
