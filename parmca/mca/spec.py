@@ -193,7 +193,7 @@ class MCASpec:
                 raise ValueError(f"MCASpec.boundaries[{s!r}] = {k!r}; allowed: {', '.join(BOUNDARY_KINDS)}")
         if not (self.absorbing_width >= 0 and math.isfinite(self.absorbing_width)):
             raise ValueError(f"MCASpec.absorbing_width = {self.absorbing_width}; must be >= 0 (m)")
-        if 0 < self.absorbing_width < self.d:
+        if self.strip is None and 0 < self.absorbing_width < self.d:
             raise ValueError(f"MCASpec.absorbing_width = {self.absorbing_width} is narrower than one automaton "
                              f"(d = {self.d}); use 0 (dashpots only) or at least d")
         if not (0 < self.absorbing_reflection < 1):

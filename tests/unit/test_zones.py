@@ -198,3 +198,18 @@ def test_zones_on_the_sides_share_the_load_and_the_dashpots_with_the_grid():
     assert i.size == 20 * 20 and np.all(z[i] < -500.0)
     j = (z[i] + 600.0) / 10.0  # grid zones from the bottom
     assert np.allclose(f, np.exp(-(0.015 * (10.0 - j)) ** 2), rtol=0, atol=1e-15)
+
+
+def test_strip_errors_name_the_setting():
+    """The automata's strip (``MCASpec.strip``, set by the model for zones) must be a
+    callable giving one factor in (0, 1] per point."""
+    from parmca.mca import MCASpec
+    from parmca.mca.loads import strip_factors
+    with pytest.raises(ValueError, match="MCASpec.strip = 3.0; must be None"):
+        MCASpec(packing="square", strip=3.0)
+    x = np.zeros(3)
+    for bad in (lambda x, z: 1.5 + 0 * x, lambda x, z: 0 * x, lambda x, z: np.ones(2)):
+        with pytest.raises(ValueError, match="MCASpec.strip must give one factor 0 < f <= 1 per point"):
+            strip_factors(MCASpec(packing="square", strip=bad), x, x)
+    assert np.array_equal(strip_factors(MCASpec(packing="square", strip=lambda x, z: 0.5 + 0 * x), x, x),
+                          np.full(3, 0.5))
