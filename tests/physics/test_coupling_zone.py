@@ -161,6 +161,36 @@ def test_plane_wave_enters_through_a_zone_on_its_side():
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+#: inclusion-plane-p-sides turned on its side: a 600 m x 400 m block, the plane P wave
+#: pushed into the left side runs along the absorbing bottom (roller top, absorbing right)
+ALONG = ("medium.x_min=-300.0", "medium.x_max=300.0", "medium.depth=400.0", "boundaries.left=free",
+         "boundaries.right=absorbing", "boundaries.top=roller", "boundaries.bottom=absorbing",
+         'sources=[{kind = "plane_wave", side = "left", component = "normal", magnitude = 1.0e6, '
+         'time_function = "ricker", frequency = 10.0}]',
+         'receiver_lines=[{name = "behind", x_start = 150.0, x_end = 150.0, z_start = -400.0, z_end = 0.0, '
+         'count = 41}, {name = "above", x_start = -200.0, x_end = 200.0, z_start = -200.0, z_end = -200.0, '
+         'count = 41}]', "time.duration=0.35")
+
+
+def test_wave_along_an_absorbing_side_meets_one_strip():
+    """The plane P wave runs along the absorbing bottom (its 100 m strip damping the
+    wave's lower part as it goes), which a 100 m x 150 m zone crosses. The scattered field
+    against the same block all in grid, on the 41 receivers of a vertical line 100 m past
+    the zone (from the bottom to the top) and a horizontal one 50 m above it (normalised
+    L2), is below 0.3%: measured 0.071% / 0.069%, less than the zone scatters with a free
+    bottom (0.17%). With the automata's own sponge of the same width beside the grid's
+    strip (a zone's automata taking the side's pure-automata absorber) it is 4.2% / 7.1%:
+    two absorbers of different strength side by side scatter the wave between them."""
+    names, grid = _traces("inclusion-plane-p-sides-grid", ALONG)[:2]
+    zone = _traces("inclusion-plane-p-sides", ALONG + (
+        "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}]",))[1]
+    err = {}
+    for line in ("behind", "above"):
+        sel = np.char.startswith(names, line)
+        err[line] = float(np.sqrt(np.sum((zone[sel] - grid[sel]) ** 2) / np.sum(grid[sel] ** 2)))
+    assert max(err.values()) < 0.003, f"scattered field / incident, per receiver line: {err}"
+
+
 # -- a closed block with a zone: momentum and the patch test ---------------------------
 BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=200.0", "boundaries.left=free",
          "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
