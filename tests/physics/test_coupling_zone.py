@@ -2,7 +2,9 @@
 
 References: the same medium all in grid (an invisible zone), Newton's third law
 (momentum), and the patch test (a uniform strain rate stays uniform across the zone's
-edges and corners).
+edges and corners). Zones on the sides of the medium (``inclusion-plane-p-sides``): the
+same medium all in grid, and the same column deeper, whose bottom sends nothing back
+within the run (the reflection of an absorbing side that a zone crosses).
 
 Invisible zone (built-in ``inclusion-plane-p``/``-s`` against ``inclusion-plane-p-grid``/
 ``-s-grid``): the same material inside and out, a plane wave rising from the bottom
