@@ -27,7 +27,8 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
     ``exp(-eta_max W / (3 vp)) = R`` at normal incidence). Dashpots (Lysmer &
     Kuhlemeyer 1969): the outermost layer gets ``rho vp L / m`` normal and
     ``rho vs L / m`` tangential to the side (L = boundary length the automaton
-    represents).
+    represents). With ``spec.strip`` (an automata zone in a grid) there is no sponge: the
+    solver applies the strip's factors (:class:`MCASpec`).
     """
     sp, g = spec, geo
     eta = np.zeros((x.size, 3))
@@ -38,7 +39,7 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
     for side in ("left", "right", "top", "bottom"):
         if sp.boundary(side) != "absorbing":
             continue
-        if W > 0:
+        if W > 0 and sp.strip is None:
             s = np.clip(dist[side], 0.0, None)
             prof = np.where(s < W, ((W - s) / W) ** 2, 0.0)
             e = prof * 3.0 * vp * math.log(1.0 / R) / W
@@ -49,6 +50,15 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
         eta[sel, normal] += (rho * vp * L / mass)[sel]
         eta[sel, 1 - normal] += (rho * vs * L / mass)[sel]
     return eta
+
+
+def strip_factors(spec: MCASpec, x, z):
+    """The factors per step of ``spec.strip`` at points ``(x, z)``, checked."""
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(spec.strip(x, np.asarray(z, dtype=float)), dtype=float)
+    if f.shape != x.shape or not np.all((f > 0) & (f <= 1)):
+        raise ValueError("MCASpec.strip must give one factor 0 < f <= 1 per point")
+    return f
 
 
 def _row_of(spec: MCASpec, geo, nrows, zq):
@@ -122,17 +132,45 @@ def _row_weights(spec: MCASpec, ncols, nrows, k, xf, width):
 
 
 def plane_wave_weights(spec: MCASpec, geo, ncols, nrows, pw: PlaneWave):
-    """Global ids of the boundary layer a plane wave enters through, the boundary length
-    each represents (m) and the unit direction of the traction."""
+    """Global ids of the automata a plane wave's traction acts on, the boundary length
+    each carries (m) and the unit direction of the traction.
+
+    The side's outer layer, each automaton with its boundary length; with
+    ``spec.surface_load = "extrapolated"`` on square packing the three outer layers, with
+    the shares :data:`SURFACE_LOAD_ROWS` of that length (the quadratic extrapolation of
+    their centres to the side; the total is the layer's). With :attr:`MCASpec.present`
+    (zones sharing a packing) only the lines across the side whose outer site holds an
+    automaton: the zones that touch the side (each at least three automata thick there,
+    :func:`parmca.case.zones.check_case_zones`), whose stretch of the side the grid then
+    leaves to them.
+    """
     g = geo
-    if pw.side in ("top", "bottom"):
-        k = 0 if pw.side == "top" else nrows - 1
-        gids, _ = _row_centres(spec, ncols, nrows, k)
-        L = np.full(gids.size, g.side_length_x)
-    else:
-        c = 0 if pw.side == "left" else ncols - 1
-        gids = c * nrows + np.arange(nrows)
-        L = np.full(gids.size, g.side_length_z)
+
+    def layer(j):
+        """Global ids and boundary lengths of the ``j``-th layer in from the side, in the
+        same order along the side for every ``j``."""
+        if pw.side in ("top", "bottom"):
+            ids, _ = _row_centres(spec, ncols, nrows, j if pw.side == "top" else nrows - 1 - j)
+            return ids, np.full(ids.size, g.side_length_x)
+        c = j if pw.side == "left" else ncols - 1 - j
+        return c * nrows + np.arange(nrows), np.full(nrows, g.side_length_z)
+
+    shares = (1.0,)
+    if spec.surface_load == "extrapolated" and spec.packing == "square":
+        n = nrows if pw.side in ("top", "bottom") else ncols
+        if n < 3:
+            raise ValueError(f"MCASpec.surface_load = 'extrapolated' needs at least 3 layers of automata "
+                             f"along the {pw.side} side of a plane wave; the region has {n}")
+        shares = SURFACE_LOAD_ROWS
+    parts = [layer(j) for j in range(len(shares))]
+    keep = np.ones(parts[0][0].size, dtype=bool)
+    if spec.present is not None:
+        # the lines across the side whose outer site is held (a zone on the side)
+        ids = parts[0][0]
+        xc, zc = centre(spec.packing, spec.d, spec.x0, spec.z1, ids // nrows, ids % nrows)
+        keep = np.asarray(spec.present(xc, zc), dtype=bool)
+    gids = np.concatenate([p[0][keep] for p in parts])
+    L = np.concatenate([w * p[1][keep] for w, p in zip(shares, parts)])
     return gids, L, pw.direction()
 
 
