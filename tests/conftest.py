@@ -73,8 +73,8 @@ def pytest_configure(config):
 NUMBA_CACHE = Path(os.environ.get("NUMBA_CACHE_DIR")
                    or Path(tempfile.gettempdir()) / f"parmca-numba-{getpass.getuser()}")
 os.environ["NUMBA_CACHE_DIR"] = str(NUMBA_CACHE)
-#: the most ranks a test runs on
-MAX_RANKS = 4
+#: the most ranks a ``parmca`` run of a test has (each rank its numba cache folder, warmed)
+MAX_RANKS = 6
 
 
 def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=None) -> subprocess.CompletedProcess:

@@ -12,7 +12,7 @@ today's code path (also in test_grid_parallel.py), so 2 x 1 and 4 x 1 run with
 ``PARMCA_TEST_FULL=1`` only, with 1 x 4 (the bottom absorbing strip crossing a block
 edge) and 2 x 3.
 """
-import shutil
+import json
 
 import numpy as np
 import pytest
@@ -62,23 +62,6 @@ def test_state_of_strips_continues_on_blocks(runs):
 LAMB = ["lamb-grid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "output.snapshot_interval=0.05"]
 
 
-def test_lamb_on_blocks_writes_the_one_rank_file_and_restarts_on_strips(tmp_path):
-    """``parmca run lamb-grid`` on 1 x 2 blocks writes the 1-rank output file (receivers,
-    sources, the 2D hyperslabs of the snapshots and initial positions), and its
-    checkpoint, read on the same 2 ranks cut into 2 x 1 strips, finishes the run with it
-    too (2 ranks keep the test cheap; 2 x 2 on 4 ranks is the same code)."""
-    ref, blk = tmp_path / "ref", tmp_path / "blocks"
-    run_mpi(1, ["-m", "parmca.cli", "run", *LAMB, "--out", ref], timeout=300)
-    run_mpi(2, ["-m", "parmca.cli", "run", *LAMB, "--set", "layout.grid_blocks=[1,2]",
-                "--set", "output.checkpoint_interval=60", "--out", blk], timeout=300)
-    assert_same_output(ref / "parmca.h5", blk / "parmca.h5", energy_rtol=1e-12)
-    again = tmp_path / "again"
-    shutil.copytree(blk, again)
-    run_mpi(2, ["-m", "parmca.cli", "run", *LAMB, "--set", "layout.grid_blocks=[2,1]", "--out", again,
-                "--restart", again / "checkpoint.h5"], timeout=300)
-    assert_same_output(ref / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
-
-
 # -- hybrid cases: the grid on blocks meets the automata (strips) at a matching line -----
 #
 # Reference: the 1-rank run of the same case. Only the grid blocks along the line take
@@ -98,16 +81,99 @@ HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "-
               "--set", "medium.depth=400", "--set", "medium.matching_lines=[-200.0]", "--set", "grid.dx=10",
               "--set", "mca.d=10", "--set", "receivers=[]", "--set", "boundaries.absorbing_width=60",
               "--set", "time.duration=0.15", "--set", "output.snapshot_interval=0.05"]
+#: automata half the pitch: two sub-steps per grid step, with the grid's edge at the line,
+#: on a lumped grid (a corrected grid mass takes no sub-steps)
+SUBSTEPS = ["--set", "mca.d=5", "--set", "grid.mass=lumped"]
+SHARED = ["--set", "layout.placement=shared"]
 
 
-def run_case(nranks, case, out, *extra):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *case, *extra, "--out", out], timeout=300)
-    return out / "parmca.h5"
+def blocks(region, shape):
+    return ["--set", f"layout.{region}_blocks=[{shape}]"]
+
+
+def ranks_of(shape):
+    return int(np.prod([int(b) for b in shape.split(",")]))
+
+
+def planned_runs():
+    """Every ``parmca run`` of the tests below: ``(name, ranks, arguments, first)``, where a
+    run with ``first`` restarts from the checkpoint of a copy of that earlier run's folder.
+    The ``PARMCA_TEST_FULL=1`` shapes are planned only then."""
+    runs = [("hybrid", 1, HYBRID, None), ("horizontal", 1, HORIZONTAL, None),
+            ("substeps-vertical", 1, HYBRID + SUBSTEPS, None), ("lamb", 1, LAMB, None),
+            ("lamb-1,2", 2, LAMB + blocks("grid", "1,2") + ["--set", "output.checkpoint_interval=60"], None),
+            ("lamb-1,2-2,1", 2, LAMB + blocks("grid", "2,1"), "lamb-1,2"),
+            ("grid-2,2", 4, HYBRID + blocks("grid", "2,2") + SHARED, None)]
+    for shape in ["1,3", "3,2"]:
+        runs.append((f"grid-{shape}", ranks_of(shape), HYBRID + blocks("grid", shape) + SHARED, None))
+    for strips, shape in [("2,1", "1,2")] + ([("4,1", "2,2")] if FULL else []):
+        n = ranks_of(strips)
+        runs += [(f"strips-{strips}", n, HYBRID + SHARED + blocks("grid", strips)
+                  + ["--set", "output.checkpoint_interval=50"], None),
+                 (f"strips-{strips}-{shape}", n, HYBRID + SHARED + blocks("grid", shape), f"strips-{strips}")]
+    for shape in ["1,2", "2,2"]:
+        runs.append((f"horizontal-grid-{shape}", ranks_of(shape), HORIZONTAL + blocks("grid", shape) + SHARED, None))
+    for line, shape in [("vertical", "1,2")] + ([("horizontal", "1,2"), ("vertical", "2,2"),
+                                                 ("horizontal", "2,2")] if FULL else []):
+        case = (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS
+        runs.append((f"substeps-{line}-grid-{shape}", ranks_of(shape), case + blocks("grid", shape) + SHARED, None))
+    mca_shapes = [("hybrid", "1,2", "2,1"), ("horizontal", "1,2", "1,2")]
+    if FULL:
+        mca_shapes += [("hybrid", "2,2", "2,2"), ("hybrid", "1,3", "3,1"), ("horizontal", "2,2", "4,1"),
+                       ("horizontal", "2,2", "2,2")]
+    for case, mca, grid in mca_shapes:
+        runs.append((f"{case}-mca-{mca}-grid-{grid}", ranks_of(mca),
+                     (HYBRID if case == "hybrid" else HORIZONTAL) + blocks("mca", mca) + blocks("grid", grid) + SHARED,
+                     None))
+    for first, then in [("1,2", "2,1")] + ([("2,1", "1,2")] if FULL else []):
+        runs += [(f"mca-{first}", 2, HYBRID + SHARED + blocks("mca", first)
+                  + ["--set", "output.checkpoint_interval=50"], None),
+                 (f"mca-{first}-{then}", 2, HYBRID + SHARED + blocks("mca", then), f"mca-{first}")]
+    if FULL:
+        hex_ = ["--set", "mca.packing=hex"]
+        mirrored = ["--set", 'medium.regions=["mca","grid"]']
+        runs += [("hex", 1, HYBRID + hex_, None), ("mirrored", 1, HYBRID + mirrored, None),
+                 ("hex-blocks", 4, HYBRID + hex_ + blocks("mca", "2,2") + blocks("grid", "1,4") + SHARED, None),
+                 ("mirrored-blocks", 4, HYBRID + mirrored + blocks("mca", "2,2") + blocks("grid", "2,2") + SHARED,
+                  None),
+                 ("substeps-horizontal", 1, HORIZONTAL + SUBSTEPS, None)]
+        for line in ("vertical", "horizontal"):
+            case = (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS
+            runs.append((f"substeps-{line}-mca-2,2", 4, case + blocks("mca", "2,2") + blocks("grid", "2,2") + SHARED,
+                         None))
+    return runs
 
 
 @pytest.fixture(scope="module")
-def hybrid_serial(tmp_path_factory):
-    return run_case(1, HYBRID, tmp_path_factory.mktemp("hybrid_serial"))
+def output(tmp_path_factory):
+    """``output(name)``: the ``parmca.h5`` of that planned run. One job per rank count
+    (tests/mpi/cli_runs.py) makes them all, in the order planned: a job's start costs some
+    2 CPU seconds per rank and its first run the numba cache loads, more than most of
+    these runs (33 jobs and 2-rank pairs before, 5 now)."""
+    d = tmp_path_factory.mktemp("grid_blocks_hybrid")
+    runs = planned_runs()
+    for n in sorted({n for _, n, _, _ in runs}):
+        argvs = []
+        for name, m, args, first in runs:
+            if m != n:
+                continue
+            extra = []
+            if first is not None:
+                argvs.append(["copy", str(d / first), str(d / name)])
+                extra = ["--restart", str(d / name / "checkpoint.h5")]
+            argvs.append(["run", *args, "--out", str(d / name), *extra])
+        (d / f"runs-{n}.json").write_text(json.dumps(argvs))
+        run_mpi(n, ["tests/mpi/cli_runs.py", d / f"runs-{n}.json"], timeout=900)
+    return lambda name: d / name / "parmca.h5"
+
+
+def test_lamb_on_blocks_writes_the_one_rank_file_and_restarts_on_strips(output):
+    """``parmca run lamb-grid`` on 1 x 2 blocks writes the 1-rank output file (receivers,
+    sources, the 2D hyperslabs of the snapshots and initial positions), and its
+    checkpoint, read on the same 2 ranks cut into 2 x 1 strips, finishes the run with it
+    too (2 ranks keep the test cheap; 2 x 2 on 4 ranks is the same code)."""
+    assert_same_output(output("lamb"), output("lamb-1,2"), energy_rtol=1e-12)
+    assert_same_output(output("lamb"), output("lamb-1,2-2,1"), energy_rtol=1e-12)
 
 
 def assert_moves(path, regions=("grid", "mca")):
@@ -118,104 +184,62 @@ def assert_moves(path, regions=("grid", "mca")):
             assert np.abs(f[f"snapshots/{region}/vz"][...]).max() > 0, region
 
 
-def test_lamb_hybrid_on_2x2_grid_blocks_writes_the_one_rank_file(hybrid_serial, tmp_path):
+def test_lamb_hybrid_on_2x2_grid_blocks_writes_the_one_rank_file(output):
     """The done-means of issue 13: ``mpirun -n 4 parmca run lamb-hybrid --set
     layout.grid_blocks=[2,2]`` gives the 1-rank traces and fields. The line's node
     columns are split in z over the two blocks of the right-hand block column (ranks 2
     and 3), and the automata next to the line are on rank 0 (shared placement), so
     every stretch travels between two ranks."""
-    got = run_case(4, HYBRID, tmp_path, "--set", "layout.grid_blocks=[2,2]", "--set", "layout.placement=shared")
-    assert_moves(hybrid_serial)
-    assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
+    assert_moves(output("hybrid"))
+    assert_same_output(output("hybrid"), output("grid-2,2"), energy_rtol=1e-12)
 
 
-@pytest.mark.parametrize("blocks", ["1,3", pytest.param("3,2", marks=full_only)])
-def test_lamb_hybrid_on_3_and_6_ranks_of_grid_blocks(hybrid_serial, tmp_path, blocks):
+@pytest.mark.parametrize("shape", ["1,3", "3,2"])
+def test_lamb_hybrid_on_3_and_6_ranks_of_grid_blocks(output, shape):
     """Issue 13's 3- and 6-rank hybrid runs: 1 x 3 blocks split the line's node columns
-    over three ranks in z (CI, 6 CPU s); 3 x 2 blocks put the line in the right-hand block
-    column of two ranks and four grid blocks take no part in it (shared placement: the
-    automata strips lie on the same six ranks; ``PARMCA_TEST_FULL=1``, 80 CPU s: six
-    ranks oversubscribed on two cores). Bit for bit the 1-rank file."""
-    n = int(np.prod([int(b) for b in blocks.split(",")]))
-    got = run_case(n, HYBRID, tmp_path, "--set", f"layout.grid_blocks=[{blocks}]", "--set", "layout.placement=shared")
-    assert_same_output(hybrid_serial, got, energy_rtol=1e-12)
+    over three ranks in z; 3 x 2 blocks put the line in the right-hand block column of
+    two ranks and four grid blocks take no part in it (shared placement: the automata
+    strips lie on the same six ranks; the 6-rank job, oversubscribed on two cores, some
+    9 CPU s). Bit for bit the 1-rank file."""
+    assert_same_output(output("hybrid"), output(f"grid-{shape}"), energy_rtol=1e-12)
 
 
-@pytest.mark.parametrize("strips, blocks", [("2,1", "1,2"), pytest.param("4,1", "2,2", marks=full_only)])
-def test_lamb_hybrid_checkpoint_of_strips_restarts_on_blocks(hybrid_serial, tmp_path, strips, blocks):
+@pytest.mark.parametrize("strips, shape", [("2,1", "1,2"), pytest.param("4,1", "2,2", marks=full_only)])
+def test_lamb_hybrid_checkpoint_of_strips_restarts_on_blocks(output, strips, shape):
     """A hybrid run on strips with a checkpoint at step 50, restarted from it on the
     same ranks with the grid cut into blocks: the grid state is re-cut by columns and
     rows, the automata and the line's contacts stay on their strips; the output is the
     1-rank file. In CI 2 x 1 -> 1 x 2 on 2 ranks (the automata next to the line are on
     rank 0, which also holds the bottom stretch of the line: the copy path), 4 x 1 ->
     2 x 2 with ``PARMCA_TEST_FULL=1``."""
-    n = 2 if strips == "2,1" else 4
-    first = tmp_path / "strips"
-    run_case(n, HYBRID, first, "--set", "layout.placement=shared", "--set", f"layout.grid_blocks=[{strips}]",
-             "--set", "output.checkpoint_interval=50")
-    assert_same_output(hybrid_serial, first / "parmca.h5", energy_rtol=1e-12)
-    again = tmp_path / "again"
-    shutil.copytree(first, again)
-    run_case(n, HYBRID, again, "--set", "layout.placement=shared", "--set", f"layout.grid_blocks=[{blocks}]",
-             "--restart", again / "checkpoint.h5")
-    assert_same_output(hybrid_serial, again / "parmca.h5", energy_rtol=1e-12)
+    assert_same_output(output("hybrid"), output(f"strips-{strips}"), energy_rtol=1e-12)
+    assert_same_output(output("hybrid"), output(f"strips-{strips}-{shape}"), energy_rtol=1e-12)
 
 
-def test_horizontal_line_on_1x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
+@pytest.mark.parametrize("shape", ["1,2", "2,2"])
+def test_horizontal_line_on_grid_blocks_is_bit_for_bit_one_rank(output, shape):
     """The grid below a horizontal line on 1 x 2 blocks: only the top block (rank 1)
     holds the line's node rows and couples, with both automata strips; the bottom
-    block takes no part in the line."""
-    ref = run_case(1, HORIZONTAL, tmp_path / "serial")
-    got = run_case(2, HORIZONTAL, tmp_path / "blocks", "--set", "layout.grid_blocks=[1,2]",
-                   "--set", "layout.placement=shared")
-    assert_moves(ref)
-    assert_same_output(ref, got, energy_rtol=1e-12)
+    block takes no part in the line. On 2 x 2 blocks the top row
+    of blocks (ranks 1 and 3) shares the line with the four automata strips, each pair
+    over the x range they share."""
+    assert_moves(output("horizontal"))
+    assert_same_output(output("horizontal"), output(f"horizontal-grid-{shape}"), energy_rtol=1e-12)
 
 
-@pytest.mark.skipif(not FULL, reason="4 ranks on a horizontal line: set PARMCA_TEST_FULL=1 (1 x 2 runs in CI)")
-def test_horizontal_line_on_2x2_grid_blocks_is_bit_for_bit_one_rank(tmp_path):
-    """2 x 2 blocks: the top row of blocks (ranks 1 and 3) shares the line with the
-    four automata strips, each pair over the x range they share."""
-    ref = run_case(1, HORIZONTAL, tmp_path / "serial")
-    got = run_case(4, HORIZONTAL, tmp_path / "blocks", "--set", "layout.grid_blocks=[2,2]",
-                   "--set", "layout.placement=shared")
-    assert_same_output(ref, got, energy_rtol=1e-12)
-
-
-#: automata half the pitch: two sub-steps per grid step, with the grid's edge at the line,
-#: on a lumped grid (a corrected grid mass takes no sub-steps)
-SUBSTEPS = ["--set", "mca.d=5", "--set", "grid.mass=lumped"]
-
-
-@pytest.fixture(scope="module")
-def substeps_serial(tmp_path_factory):
-    """The 1-rank runs, made when a test first needs them (CI needs the vertical one only)."""
-    runs = {}
-
-    def get(line):
-        if line not in runs:
-            runs[line] = run_case(1, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS,
-                                  tmp_path_factory.mktemp(f"sub_{line}"))
-        return runs[line]
-    return get
-
-
-@pytest.mark.parametrize("line, blocks", [("vertical", "1,2"), pytest.param("horizontal", "1,2", marks=full_only),
-                                          pytest.param("vertical", "2,2", marks=full_only),
-                                          pytest.param("horizontal", "2,2", marks=full_only)])
-def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_path, line, blocks):
+@pytest.mark.parametrize("line, shape", [("vertical", "1,2"), pytest.param("horizontal", "1,2", marks=full_only),
+                                         pytest.param("vertical", "2,2", marks=full_only),
+                                         pytest.param("horizontal", "2,2", marks=full_only)])
+def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(output, line, shape):
     """Automata half the pitch (two sub-steps per grid step) on grid blocks. Vertical
     line: the sub-stepped node columns at the line cross the blocks of the block column,
     which trade the band's ghost node rows at every sub-step. Horizontal line: only the
     row of blocks at the line sub-steps its node rows, trading edge columns with its
     left and right neighbours; the blocks below keep the grid step. CI runs the vertical
     line on 1 x 2; ``PARMCA_TEST_FULL=1`` adds the horizontal line and both on 2 x 2."""
-    n = 2 if blocks == "1,2" else 4
-    got = run_case(n, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS, tmp_path,
-                   "--set", f"layout.grid_blocks=[{blocks}]", "--set", "layout.placement=shared")
-    ref = substeps_serial(line)
+    ref = output(f"substeps-{line}")
     assert_moves(ref)
-    assert_same_output(ref, got, energy_rtol=1e-12)
+    assert_same_output(ref, output(f"substeps-{line}-grid-{shape}"), energy_rtol=1e-12)
 
 
 # -- automata on blocks at a matching line ------------------------------------------
@@ -227,83 +251,56 @@ def test_substeps_on_grid_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_p
 # the 1-rank file comes out bit for bit (energies to round-off).
 
 
-def assert_mca_blocks_match(case, ref, out, mca, grid):
-    """``case`` with the automata on ``mca`` blocks and the grid on ``grid`` blocks (shared
-    placement) writes the 1-rank file ``ref``."""
-    n = int(np.prod([int(b) for b in mca.split(",")]))
-    got = run_case(n, case, out, "--set", f"layout.mca_blocks=[{mca}]", "--set", f"layout.grid_blocks=[{grid}]",
-                   "--set", "layout.placement=shared")
-    assert_moves(ref)
-    assert_same_output(ref, got, energy_rtol=1e-12)
-
-
 @pytest.mark.parametrize("mca, grid", [("1,2", "2,1"), pytest.param("2,2", "2,2", marks=full_only),
                                        pytest.param("1,3", "3,1", marks=full_only)])
-def test_lamb_hybrid_on_mca_blocks_is_bit_for_bit_one_rank(hybrid_serial, tmp_path, mca, grid):
+def test_lamb_hybrid_on_mca_blocks_is_bit_for_bit_one_rank(output, mca, grid):
     """lamb-hybrid with the automata on blocks. CI: 1 x 2 automata blocks and 2 x 1 grid
     strips on 2 ranks: the line's node columns are on rank 1, the automata next to it
     on ranks 0 (bottom rows, the pair across ranks) and 1 (top rows, the copy path).
     ``PARMCA_TEST_FULL=1``: 2 x 2 automata and grid blocks on 4 ranks (two grid stretches
     times two automata stretches, all across ranks; the automata blocks off the line take
     no part) and 1 x 3 on 3 ranks."""
-    assert_mca_blocks_match(HYBRID, hybrid_serial, tmp_path, mca, grid)
+    assert_moves(output("hybrid"))
+    assert_same_output(output("hybrid"), output(f"hybrid-mca-{mca}-grid-{grid}"), energy_rtol=1e-12)
 
 
 @pytest.mark.skipif(not FULL, reason="hexagonal and mirrored lines on automata blocks: set PARMCA_TEST_FULL=1")
-@pytest.mark.parametrize("variant, grid", [("hex", "1,4"), ("mirrored", "2,2")])
-def test_lamb_hybrid_variants_on_mca_blocks_are_bit_for_bit_one_rank(tmp_path, variant, grid):
+@pytest.mark.parametrize("variant", ["hex", "mirrored"])
+def test_lamb_hybrid_variants_on_mca_blocks_are_bit_for_bit_one_rank(output, variant):
     """2 x 2 automata blocks with hexagonal automata (contacts at +-60 degrees, rows
     shifted by half a cell; the grid on 1 x 4 blocks: four node stretches against two
     automata stretches) and with the grid on the right of the line (the automata's
     right-hand block column at the line)."""
-    extra = ["--set", "mca.packing=hex"] if variant == "hex" else ["--set", 'medium.regions=["mca","grid"]']
-    ref = run_case(1, HYBRID + extra, tmp_path / "serial")
-    got = run_case(4, HYBRID + extra, tmp_path / "blocks", "--set", "layout.mca_blocks=[2,2]", "--set",
-                   f"layout.grid_blocks=[{grid}]", "--set", "layout.placement=shared")
-    assert_moves(ref)
-    assert_same_output(ref, got, energy_rtol=1e-12)
+    assert_moves(output(variant))
+    assert_same_output(output(variant), output(f"{variant}-blocks"), energy_rtol=1e-12)
 
 
 @pytest.mark.parametrize("first, then", [("1,2", "2,1"), pytest.param("2,1", "1,2", marks=full_only)])
-def test_lamb_hybrid_checkpoint_of_mca_blocks_restarts_on_strips(hybrid_serial, tmp_path, first, then):
+def test_lamb_hybrid_checkpoint_of_mca_blocks_restarts_on_strips(output, first, then):
     """A checkpoint of the automata on 1 x 2 blocks, restarted on 2 x 1 strips (and with
     ``PARMCA_TEST_FULL=1`` the other way round): the line's contacts are numbered, every
     automata rank of the line takes its own; the output is the 1-rank file."""
-    one = tmp_path / "first"
-    run_case(2, HYBRID, one, "--set", "layout.placement=shared", "--set", f"layout.mca_blocks=[{first}]",
-             "--set", "output.checkpoint_interval=50")
-    again = tmp_path / "again"
-    shutil.copytree(one, again)
-    run_case(2, HYBRID, again, "--set", "layout.placement=shared", "--set", f"layout.mca_blocks=[{then}]",
-             "--restart", again / "checkpoint.h5")
-    assert_same_output(hybrid_serial, again / "parmca.h5", energy_rtol=1e-12)
-
-
-@pytest.fixture(scope="module")
-def horizontal_serial(tmp_path_factory):
-    return run_case(1, HORIZONTAL, tmp_path_factory.mktemp("horizontal_serial"))
+    assert_same_output(output("hybrid"), output(f"mca-{first}-{then}"), energy_rtol=1e-12)
 
 
 @pytest.mark.parametrize("mca, grid", [("1,2", "1,2"), pytest.param("2,2", "4,1", marks=full_only),
                                        pytest.param("2,2", "2,2", marks=full_only)])
-def test_horizontal_line_on_mca_blocks_is_bit_for_bit_one_rank(horizontal_serial, tmp_path, mca, grid):
+def test_horizontal_line_on_mca_blocks_is_bit_for_bit_one_rank(output, mca, grid):
     """The automata above a horizontal line on blocks: only their bottom row of blocks
     couples. CI: 1 x 2 automata and grid blocks on 2 ranks (the automata's bottom block
     on rank 0 meets the grid's top block on rank 1; the others take no part).
     ``PARMCA_TEST_FULL=1``: 2 x 2 automata blocks (ranks 0 and 2 at the line) with 4 grid
     strips or 2 x 2 grid blocks."""
-    assert_mca_blocks_match(HORIZONTAL, horizontal_serial, tmp_path, mca, grid)
+    assert_moves(output("horizontal"))
+    assert_same_output(output("horizontal"), output(f"horizontal-mca-{mca}-grid-{grid}"), energy_rtol=1e-12)
 
 
 @pytest.mark.skipif(not FULL, reason="sub-steps on automata blocks: set PARMCA_TEST_FULL=1")
 @pytest.mark.parametrize("line", ["vertical", "horizontal"])
-def test_substeps_on_mca_blocks_are_bit_for_bit_one_rank(substeps_serial, tmp_path, line):
+def test_substeps_on_mca_blocks_are_bit_for_bit_one_rank(output, line):
     """Automata half the pitch (two sub-steps per grid step) on 2 x 2 automata blocks
     and 2 x 2 grid blocks: the line's exchange runs once per sub-step between the pairs."""
-    got = run_case(4, (HYBRID if line == "vertical" else HORIZONTAL) + SUBSTEPS, tmp_path,
-                   "--set", "layout.mca_blocks=[2,2]", "--set", "layout.grid_blocks=[2,2]",
-                   "--set", "layout.placement=shared")
-    assert_same_output(substeps_serial(line), got, energy_rtol=1e-12)
+    assert_same_output(output(f"substeps-{line}"), output(f"substeps-{line}-mca-2,2"), energy_rtol=1e-12)
 
 
 def test_bench_scaling_counts_the_block_halo():
