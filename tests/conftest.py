@@ -95,6 +95,34 @@ def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=Non
     return proc
 
 
+def run_cli_jobs(folder, runs, timeout: float = 900) -> None:
+    """Make ``runs`` in ``folder``, one MPI job per rank count (tests/mpi/cli_runs.py).
+
+    ``runs`` holds ``(name, ranks, arguments, first)``: the ``parmca run`` arguments of
+    the run whose output goes to ``folder / name``; a run with ``first`` continues from the
+    checkpoint of a copy of that earlier run's folder. The jobs go in the order in which
+    their rank counts first appear in ``runs``, each making its runs in their order, so
+    ``first`` must come before in its own job or belong to an earlier one. A job's start
+    costs some 2 CPU seconds per rank and its first run the numba cache loads, more than
+    most of the runs of a test.
+    """
+    import json
+
+    folder = Path(folder)
+    for n in dict.fromkeys(n for _, n, _, _ in runs):
+        argvs = []
+        for name, m, args, first in runs:
+            if m != n:
+                continue
+            extra = []
+            if first is not None:
+                argvs.append(["copy", str(folder / first), str(folder / name)])
+                extra = ["--restart", str(folder / name / "checkpoint.h5")]
+            argvs.append(["run", *map(str, args), "--out", str(folder / name), *extra])
+        (folder / f"runs-{n}.json").write_text(json.dumps(argvs))
+        run_mpi(n, ["tests/mpi/cli_runs.py", folder / f"runs-{n}.json"], timeout=timeout)
+
+
 def read_finished_run(path) -> dict:
     """Receiver traces, source forces and every snapshot field (``grid/vx``, ``mca/x``,
     ...) of a finished ``parmca.h5``, for comparing runs on different rank counts."""

@@ -12,12 +12,10 @@ today's code path (also in test_grid_parallel.py), so 2 x 1 and 4 x 1 run with
 ``PARMCA_TEST_FULL=1`` only, with 1 x 4 (the bottom absorbing strip crossing a block
 edge) and 2 x 3.
 """
-import json
-
 import numpy as np
 import pytest
 
-from tests.conftest import run_mpi
+from tests.conftest import run_cli_jobs, run_mpi
 from tests.sizes import FULL, full_only
 from tests.mpi.test_restart import assert_same_output
 
@@ -146,24 +144,10 @@ def planned_runs():
 
 @pytest.fixture(scope="module")
 def output(tmp_path_factory):
-    """``output(name)``: the ``parmca.h5`` of that planned run. One job per rank count
-    (tests/mpi/cli_runs.py) makes them all, in the order planned: a job's start costs some
-    2 CPU seconds per rank and its first run the numba cache loads, more than most of
-    these runs (33 jobs and 2-rank pairs before, 5 now)."""
+    """``output(name)``: the ``parmca.h5`` of that planned run, all made by one job per rank
+    count (:func:`tests.conftest.run_cli_jobs`; 5 jobs where there were 17)."""
     d = tmp_path_factory.mktemp("grid_blocks_hybrid")
-    runs = planned_runs()
-    for n in sorted({n for _, n, _, _ in runs}):
-        argvs = []
-        for name, m, args, first in runs:
-            if m != n:
-                continue
-            extra = []
-            if first is not None:
-                argvs.append(["copy", str(d / first), str(d / name)])
-                extra = ["--restart", str(d / name / "checkpoint.h5")]
-            argvs.append(["run", *args, "--out", str(d / name), *extra])
-        (d / f"runs-{n}.json").write_text(json.dumps(argvs))
-        run_mpi(n, ["tests/mpi/cli_runs.py", d / f"runs-{n}.json"], timeout=900)
+    run_cli_jobs(d, planned_runs())
     return lambda name: d / name / "parmca.h5"
 
 

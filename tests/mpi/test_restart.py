@@ -6,7 +6,6 @@ Reference: the uninterrupted run of the same case.
 """
 import os
 import shlex
-import shutil
 import signal
 import subprocess
 import sys
@@ -17,7 +16,7 @@ import numpy as np
 import pytest
 
 from parmca.output.checkpoint import EXIT_STOPPED
-from tests.conftest import REPO, normal_priority, run_mpi
+from tests.conftest import REPO, normal_priority, run_cli_jobs, run_mpi
 
 #: lamb-hybrid with lumped masses (its file corrects both; the sub-step variant needs a lumped grid)
 HYBRID = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
@@ -66,40 +65,39 @@ def assert_same_output(a, b, energy_rtol=0.0):
             assert np.array_equal(da[k], db[k], equal_nan=nan), f"{k} differs after restart"
 
 
+#: the cases whose 2-rank run is checkpointed and continued, by name
+CASES = {"hybrid": HYBRID, "fracture": FRACTURE, "substeps": SUBSTEPS, "horizontal": HORIZONTAL, "zone": ZONE}
+#: continued on 2 ranks from the last periodic checkpoint
+PERIODIC = ["hybrid", "fracture", "substeps"]
+#: continued on another number of ranks from the same checkpoint
+OTHER_RANKS = [("hybrid", 1), ("hybrid", 3), ("fracture", 1), ("fracture", 4), ("horizontal", 3), ("zone", 1)]
+
+
 @pytest.fixture(scope="module")
-def checkpointed(tmp_path_factory):
-    """The uninterrupted 2-rank run of a case with a checkpoint every 120 steps, run once
-    per case for this module (the tests below only read it and restart copies of it).
-    Step 120 is a snapshot step of the hybrid, sub-step, horizontal and zone cases (every
-    30 or 60 steps): the restarted run writes that snapshot again from the restored state,
-    before any step refreshes the regions' energies, so they must come from the checkpoint
-    (on another rank count too: the automata's once, on the first strip)."""
-    done = {}
-
-    def get(case):
-        key = tuple(case)
-        if key not in done:
-            full = tmp_path_factory.mktemp("full")
-            run_mpi(2, ["-m", "parmca.cli", "run", *case, "--set", "output.checkpoint_interval=120", "--out",
-                        full], timeout=300)
-            done[key] = full
-        return done[key]
-    return get
+def restarted(tmp_path_factory):
+    """``restarted(case, n)``: the folder of the uninterrupted 2-rank run of ``case`` with a
+    checkpoint every 120 steps (``n = None``), or of its copy continued on ``n`` ranks from
+    the last checkpoint. Step 120 is a snapshot step of the hybrid, sub-step, horizontal
+    and zone cases (every 30 or 60 steps): the restarted run writes that snapshot again
+    from the restored state, before any step refreshes the regions' energies, so they must
+    come from the checkpoint (on another rank count too: the automata's once, on the first
+    strip). All in one job per rank count (:func:`tests.conftest.run_cli_jobs`)."""
+    d = tmp_path_factory.mktemp("restart")
+    runs = [(name, 2, [*case, "--set", "output.checkpoint_interval=120"], None) for name, case in CASES.items()]
+    runs += [(f"{name}-2", 2, CASES[name], name) for name in PERIODIC]
+    runs += [(f"{name}-{n}", n, CASES[name], name) for name, n in OTHER_RANKS]
+    run_cli_jobs(d, runs, timeout=600)
+    return lambda case, n=None: d / (case if n is None else f"{case}-{n}")
 
 
-@pytest.mark.parametrize("case", [HYBRID, FRACTURE, SUBSTEPS], ids=["hybrid", "fracture", "substeps"])
-def test_restart_from_a_periodic_checkpoint_is_bit_for_bit(case, checkpointed, tmp_path):
-    full = checkpointed(case)
-    assert (full / "checkpoint.h5").exists()
+@pytest.mark.parametrize("case", PERIODIC)
+def test_restart_from_a_periodic_checkpoint_is_bit_for_bit(case, restarted):
+    full = restarted(case)
     with h5py.File(full / "checkpoint.h5", "r") as f:
         step = int(f.attrs["step"])
     assert step > 0
-    # continue a copy of the run from its last checkpoint: it rewrites the steps after it
-    again = tmp_path / "again"
-    shutil.copytree(full, again)
-    run_mpi(2, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
-            timeout=300)
-    assert_same_output(full / "parmca.h5", again / "parmca.h5")
+    # the copy continued from the last checkpoint rewrites the steps after it
+    assert_same_output(full / "parmca.h5", restarted(case, 2) / "parmca.h5")
 
 
 def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
@@ -135,20 +133,13 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
     assert contents(out / "parmca.h5")[1]["restarts"] == 1
 
 
-@pytest.mark.parametrize("case, nranks", [(HYBRID, 1), (HYBRID, 3), (FRACTURE, 1), (FRACTURE, 4),
-                                          (HORIZONTAL, 3), (ZONE, 1)],
-                         ids=["hybrid-1", "hybrid-3", "fracture-1", "fracture-4", "horizontal-3", "zone-1"])
-def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, checkpointed, tmp_path):
+@pytest.mark.parametrize("case, nranks", OTHER_RANKS, ids=[f"{c}-{n}" for c, n in OTHER_RANKS])
+def test_restart_on_another_number_of_ranks_is_bit_for_bit(case, nranks, restarted):
     """A checkpoint written on 2 ranks continues on 1, 3 or 4: the grid is reassembled by
     columns and the automata by their strip at the last neighbour search, and since every
     result is independent of the rank count the output is still bit for bit that of the
     uninterrupted 2-rank run; only the energy totals, sums over ranks, agree to 1e-12."""
-    full = checkpointed(case)
-    again = tmp_path / "again"
-    shutil.copytree(full, again)
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *case, "--out", again, "--restart", again / "checkpoint.h5"],
-            timeout=300)
-    assert_same_output(full / "parmca.h5", again / "parmca.h5", energy_rtol=1e-12)
+    assert_same_output(restarted(case) / "parmca.h5", restarted(case, nranks) / "parmca.h5", energy_rtol=1e-12)
 
 
 def test_stopped_console_script_on_two_ranks_exits_3_and_prints_the_restart_command(tmp_path):
