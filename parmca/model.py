@@ -220,12 +220,16 @@ class Model:
         zc = ext.z_min + (np.arange(nz) + 0.5) * dx
         X, Z = np.meshgrid(xc, zc, indexing="ij")
         zone = {key: material_field(c, key)(X, Z) for key in ("rho", "vp", "vs", "yield_stress")}
-        # automata zones are holes in the grid (their edges, on grid lines, are the matching lines)
+        # automata zones are holes in the grid (their edges, on grid lines, are the matching
+        # lines); grid zones inside automata share one grid over their bounding box, void
+        # outside them
         void = None
-        if c.medium.stacking == "zones":
+        if c.medium.stacking == "zones" and c.medium.regions[0] == "grid":
             void = np.zeros((nx, nz), dtype=bool)
             for zn in c.medium.zones:
                 void |= zn.contains(X, Z)
+        elif c.medium.stacking == "zones" and len(c.medium.zones) > 1:
+            void = ~in_zones(c.medium, X, Z)
         spec = GridSpec(nx=nx, nz=nz, dx=dx, x0=ext.x_min, z0=ext.z_min, rho=zone["rho"], vp=zone["vp"],
                         vs=zone["vs"], yield_stress=zone["yield_stress"],
                         boundaries=region_boundaries(c, "grid"),
@@ -243,12 +247,15 @@ class Model:
 
         z0, z1 = mca_bounds(c)
         # several zones share one packing over their bounding box, empty outside them
+        # (grid zones inside automata: the automata's sites inside the zones are empty)
         present = None
-        if c.medium.stacking == "zones" and len(c.medium.zones) > 1:
+        if c.medium.stacking == "zones" and c.medium.regions[0] == "mca":
+            present = lambda x, z: ~in_zones(c.medium, x, z)  # noqa: E731
+        elif c.medium.stacking == "zones" and len(c.medium.zones) > 1:
             present = lambda x, z: in_zones(c.medium, x, z)  # noqa: E731
         strip = None
         b = c.boundaries.as_dict()
-        if c.medium.stacking == "zones" and "absorbing" in b.values():
+        if c.medium.stacking == "zones" and c.medium.regions[0] == "grid" and "absorbing" in b.values():
             # the grid's Cerjan strip, continued into the zones at the common step (a zone
             # on an absorbing side, or within a strip's width of one; docs/zones.md)
             m, dx = c.medium, c.grid.dx
@@ -312,7 +319,9 @@ class Model:
             n = self.solvers["mca"].n_global if "mca" in self.solvers else 0
             shapes["mca_count"] = int(self.comm.allreduce(n, op=MPI.MAX))
             # several zones: one packing over their bounding box, empty between them
-            shapes["mca_sites_empty"] = self.case.medium.stacking == "zones" and len(self.case.medium.zones) > 1
+            # (grid zones inside automata: empty at the zones' sites)
+            m = self.case.medium
+            shapes["mca_sites_empty"] = m.stacking == "zones" and (len(m.zones) > 1 or m.regions[0] == "mca")
         return shapes
 
     def write_static(self, runfile) -> None:

@@ -145,14 +145,16 @@ class Medium:
         if len(self.regions) == 1:
             return np.zeros(x.shape, dtype=np.int64)
         if self.stacking == "zones":
-            # the edges of a zone go to the grid, as a matching line does
+            # the edges of a zone go to the grid, as a matching line does: an automata
+            # zone holds its inside only, a grid zone its edges too
             tol = 1e-9 * max(1.0, abs(self.x_min), abs(self.x_max), self.depth)
             inside = np.zeros(x.shape, dtype=bool)
             for k, zn in enumerate(self.zones):
                 on_medium = [name for name, on in zone_sides(self, k).items() if on]
+                if self.regions[1] == "grid":
+                    on_medium = ["left", "right", "bottom", "top"]
                 inside |= zn.contains(x, z, tol, closed=on_medium)
-            grid = self.regions.index("grid")
-            return np.where(inside, 1 - grid, grid).astype(np.int64)
+            return np.where(inside, 1, 0).astype(np.int64)  # regions[1] is the zones' kind
         coord = x if self.stacking == "x" else -z
         line = self.matching_lines[0] if self.stacking == "x" else -self.matching_lines[0]
         first = coord < line

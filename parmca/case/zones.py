@@ -12,7 +12,8 @@ from .settings import CaseError, setting
 @dataclass(frozen=True)
 class Zone:
     """A rectangle of the medium given to the second region kind (``medium.stacking =
-    "zones"``): automata inside the grid. Its edges are matching lines
+    "zones"``): automata inside the grid (``regions = ["grid", "mca"]``) or a grid inside
+    the automata (``["mca", "grid"]``). Its edges are matching lines
     (:mod:`parmca.coupling.zone`) and must lie on grid lines."""
 
     x_min: float = setting(0.0, unit="m", doc="left edge")
@@ -40,10 +41,10 @@ class Zone:
 
 def check_medium_zones(medium, where: str) -> None:
     """The zones of a medium with ``stacking = "zones"`` (:meth:`parmca.case.schema.Medium.check`)."""
-    if list(medium.regions) != ["grid", "mca"]:
+    if sorted(medium.regions) != ["grid", "mca"]:
         raise CaseError(f"{where}.stacking = 'zones' needs {where}.regions = ['grid', 'mca'] (automata zones "
-                        f"inside a grid background), got {list(medium.regions)}; a grid zone inside automata "
-                        f"is not built yet")
+                        f"inside a grid background) or ['mca', 'grid'] (grid zones inside automata), got "
+                        f"{list(medium.regions)}")
     if medium.matching_lines:
         raise CaseError(f"{where}.matching_lines = {list(medium.matching_lines)}: with stacking = 'zones' the "
                         f"matching lines are the edges of {where}.zones; leave matching_lines out")
@@ -57,6 +58,12 @@ def check_medium_zones(medium, where: str) -> None:
             raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                             f"{zn.z_max:g}] m leaves the medium x [{medium.x_min:g}, {medium.x_max:g}] m, "
                             f"z [{-medium.depth:g}, 0] m")
+        if medium.regions[0] == "mca" and any(zone_sides(medium, k).values()):
+            on = [name for name, at in zone_sides(medium, k).items() if at]
+            raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
+                            f"{zn.z_max:g}] m touches the medium's {' and '.join(on)} side(s); a grid zone "
+                            f"inside automata must lie inside the medium (every edge a matching line): grid "
+                            f"zones on the sides of the medium are not built yet")
         if (abs(zn.x_min - medium.x_min) < tol and abs(zn.x_max - medium.x_max) < tol) or \
                 (abs(zn.z_max) < tol and abs(zn.z_min + medium.depth) < tol):
             raise CaseError(f"{where}.zones[{k}] spans the medium from side to side; use stacking 'x' or "
@@ -136,6 +143,8 @@ def check_case_zones(case):
                 raise CaseError(f"{key}.{name} = {value:g} m must lie on a grid line (a whole number of "
                                 f"grid.dx = {dx:g} m from {'medium.x_min' if name[0] == 'x' else 'the surface'});"
                                 f" nearest: {origin + round(n) * dx:g} m")
+        if m.regions[0] == "mca":
+            _check_grid_zone(case, k, zn, key)
         if case.mca.packing != "square":
             raise CaseError(f"{key}: automata zones are built for mca.packing = 'square' only, not "
                             f"{case.mca.packing!r}; hexagonal rows (sqrt(3)/2 d apart) cannot lie half a row "
@@ -160,3 +169,34 @@ def check_case_zones(case):
         raise CaseError(f"mca.substeps = {case.mca.substeps}: automata zones take one common step with the "
                         f"grid (mca.substeps = 1, the default for zones); sub-steps around a zone's edges "
                         f"are not built yet")
+
+
+def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
+    """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs: its
+    edges on the automata's cell boundaries (the packing is laid from ``medium.x_min``
+    and from the surface), so that the sites inside it are whole cells and the contact
+    points of the automata beside it lie on its edges; and no part of it where the
+    automata alone are damped or driven (their absorbing sponge, a prescribed-velocity
+    layer), which the grid would not follow."""
+    m = case.medium
+    d = case.mca.d
+    for name, value, origin in (("x_min", zn.x_min, m.x_min), ("x_max", zn.x_max, m.x_min),
+                                ("z_min", zn.z_min, 0.0), ("z_max", zn.z_max, 0.0)):
+        n = (value - origin) / d
+        if abs(n - round(n)) > 1e-6 * max(1.0, abs(n)):
+            raise CaseError(f"{key}.{name} = {value:g} m must lie on a boundary of the automata's cells (a "
+                            f"whole number of mca.d = {d:g} m from "
+                            f"{'medium.x_min' if name[0] == 'x' else 'the surface'}); nearest: "
+                            f"{origin + round(n) * d:g} m")
+    gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
+    w = case.boundaries.absorbing_width
+    for side, kind in case.boundaries.as_dict().items():
+        if kind == "absorbing" and gap[side] < w * (1 - 1e-9):
+            raise CaseError(f"{key} lies {gap[side]:g} m from the absorbing {side} side, inside the automata's "
+                            f"absorbing sponge (boundaries.absorbing_width = {w:g} m), which does not damp a "
+                            f"grid zone: move the zone at least {w:g} m from that side or narrow the sponge")
+    for j, load in enumerate(case.loads):
+        if gap[load.side] < load.thickness * (1 - 1e-9):
+            raise CaseError(f"{key} lies {gap[load.side]:g} m from the {load.side} side, inside the layer of "
+                            f"loads[{j}] (thickness {load.thickness:g} m), which drives automata only: move the "
+                            f"zone out of the layer")

@@ -120,19 +120,27 @@ def edge_layers(case, ext):
     d = case.mca.d
     nrows = int(ext.items_per_column)
     _, _, _, z_top = bounding_box(m)
+    grid_zones = m.regions[0] == "mca"
+    if grid_zones:
+        z_top = 0.0  # the automata's packing is the medium's, rows from the surface
     out = []
     for k, zn in enumerate(m.zones):
         c0, c1 = int(round((zn.x_min - ext.x_min) / d)), int(round((zn.x_max - ext.x_min) / d))
         r0, r1 = int(round((z_top - zn.z_max) / d)), int(round((z_top - zn.z_min) / d))
         cols, rows = np.arange(c0, c1, dtype=np.int64), np.arange(r0, r1, dtype=np.int64)
-        layer = {"left": c0 * nrows + rows, "right": (c1 - 1) * nrows + rows, "top": cols * nrows + r0,
-                 "bottom": cols * nrows + r1 - 1}
+        if grid_zones:  # the layer outside each edge of a grid zone
+            layer = {"left": (c0 - 1) * nrows + rows, "right": c1 * nrows + rows, "top": cols * nrows + r0 - 1,
+                     "bottom": cols * nrows + r1}
+        else:
+            layer = {"left": c0 * nrows + rows, "right": (c1 - 1) * nrows + rows, "top": cols * nrows + r0,
+                     "bottom": cols * nrows + r1 - 1}
         at = {"left": ("x", zn.x_min), "right": ("x", zn.x_max), "top": ("z", zn.z_max), "bottom": ("z", zn.z_min)}
         for side, on_medium in m.zone_sides(k).items():
             if not on_medium:
                 where, value = at[side]
-                out.append((f"{side} edge of automata zone {k} ({where} = {value:g} m, grid beyond it)",
-                            layer[side]))
+                label = (f"{side} edge of grid zone {k} ({where} = {value:g} m, grid inside it)" if grid_zones
+                         else f"{side} edge of automata zone {k} ({where} = {value:g} m, grid beyond it)")
+                out.append((label, layer[side]))
     return out
 
 
@@ -199,25 +207,36 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
     zb, zt = mca_bounds(case)
     gid, xa, za, col, krow = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
     nrows = int(round(mca_ext.items_per_column))
-    # the packing spans the zones' bounding box: the automata are its sites inside a zone
+    # automata zones: the packing spans the zones' bounding box, the automata are its
+    # sites inside a zone; grid zones: the packing is the medium's, the automata its
+    # sites outside every zone
+    grid_zones = m.regions[0] == "mca"
     own = zone_of(m, xa, za)
-    held = own >= 0
+    held = own < 0 if grid_zones else own >= 0
     gid, xa, za, own, col, krow = gid[held], xa[held], za[held], own[held], col[held], krow[held]
     dirs = lattice_directions(case.mca.packing)
     tol = 1e-9 * max(1.0, d)
     sx = xa[:, None] + d * dirs[None, :, 0]
     sz = za[:, None] + d * dirs[None, :, 1]
-    # a missing pair: the partner site lies outside the automaton's own zone (and so,
-    # zones being a grid zone apart or more, in material grid)
-    bx0, bx1, bz0, bz1 = (np.array([getattr(zn, key) for zn in m.zones])[own][:, None]
-                          for key in ("x_min", "x_max", "z_min", "z_max"))
-    outside = ~((sx > bx0 - tol) & (sx < bx1 + tol) & (sz > bz0 - tol) & (sz < bz1 + tol))
-    in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
-    a, j = np.nonzero(outside & in_medium)  # row-major: by automaton (gid order), then direction
+    if grid_zones:
+        # a missing pair: the partner site lies inside a grid zone (an empty site)
+        partner_zone = zone_of(m, sx, sz)
+        missing = partner_zone >= 0
+    else:
+        # a missing pair: the partner site lies outside the automaton's own zone (and so,
+        # zones being a grid zone apart or more, in material grid)
+        bx0, bx1, bz0, bz1 = (np.array([getattr(zn, key) for zn in m.zones])[own][:, None]
+                              for key in ("x_min", "x_max", "z_min", "z_max"))
+        outside = ~((sx > bx0 - tol) & (sx < bx1 + tol) & (sz > bz0 - tol) & (sz < bz1 + tol))
+        in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
+        missing = outside & in_medium
+        partner_zone = np.broadcast_to(own[:, None], missing.shape)
+    a, j = np.nonzero(missing)  # row-major: by automaton (gid order), then direction
     n_all = np.ascontiguousarray(dirs[j])
     px = xa[a] + geo.q * n_all[:, 0]
     pz = za[a] + geo.q * n_all[:, 1]
-    # the grid zone of the missing partner site: outside the rectangle, so material
+    # the grid zone of the missing partner site: outside the automata zone's rectangle,
+    # or inside the grid zone's, so material either way
     ci = np.clip(np.floor((sx[a, j] - x0) / dx).astype(np.int64), 0, nx - 1)
     ck = np.clip(np.floor((sz[a, j] - z0) / dx).astype(np.int64), 0, nz - 1)
     xi = (px - (x0 + ci * dx)) / dx
@@ -228,7 +247,7 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
                      (ci + 1) * (nz + 1) + ck + 1], axis=1)
     node_keys = np.unique(keys)
     return ZoneContacts(gid=gid[a].astype(np.int64), x=xa[a], z=za[a], n=n_all, weights=w_all,
-                        nodes=np.searchsorted(node_keys, keys).astype(np.int64), zone=own[a],
+                        nodes=np.searchsorted(node_keys, keys).astype(np.int64), zone=partner_zone[a, j],
                         column=col[a].astype(np.int64), row=(nrows - 1 - krow[a]).astype(np.int64),
                         node_keys=node_keys, nz=nz)
 
