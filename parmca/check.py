@@ -67,7 +67,14 @@ def check_report(case, comm, ranks=None) -> str:
         else:
             size, what = case.mca.d, "automata"
             n = r.columns * int(r.items_per_column)
-            if case.medium.stacking == "zones" and len(case.medium.zones) > 1:
+            if case.medium.stacking == "zones" and case.medium.regions[0] == "mca":
+                # the medium's packing, its sites inside the grid zones empty
+                d = case.mca.d
+                n -= sum(int(round((zn.x_max - zn.x_min) / d)) * int(round((zn.z_max - zn.z_min) / d))
+                         for zn in case.medium.zones)
+                what = (f"automata (a packing of {r.columns} x {int(r.items_per_column)} sites, empty in the "
+                        f"grid zones)")
+            elif case.medium.stacking == "zones" and len(case.medium.zones) > 1:
                 # one packing over the zones' bounding box, automata only inside the zones
                 d = case.mca.d
                 n = sum(int(round((zn.x_max - zn.x_min) / d)) * int(round((zn.z_max - zn.z_min) / d))
@@ -81,7 +88,7 @@ def check_report(case, comm, ranks=None) -> str:
             lam = vs_min / max(freqs)
             spacing = size if r.name == "grid" or case.mca.packing == "square" else size * HEX_ROW
             extra = f", {lam / spacing:.1f} cells per S wavelength at {max(freqs):g} Hz"
-        count = f"{n}" if what.startswith("automata in") else f"{r.columns} x {int(r.items_per_column)} = {n}"
+        count = f"{n}" if what.startswith("automata ") else f"{r.columns} x {int(r.items_per_column)} = {n}"
         lines.append(f"{r.name:16s} {count} {what}, size {size:g} m{extra}")
     if case.medium.stacking == "zones":
         m = case.medium
@@ -90,6 +97,11 @@ def check_report(case, comm, ranks=None) -> str:
             kinds = {side: f"on the {getattr(case.boundaries, side)} side" if on[side] else "matching line"
                      for side in ("left", "right", "bottom", "top")}
             edges = ", ".join(f"{side} {kind}" for side, kind in kinds.items())
+            if m.regions[0] == "mca":
+                empty = int(round((zn.x_max - zn.x_min) / case.mca.d)) * int(round((zn.z_max - zn.z_min) / case.mca.d))
+                lines.append(f"zone {k}           grid in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
+                             f"{zn.z_max:g}] m ({empty} automaton sites empty); edges: {edges}")
+                continue
             void = int(round((zn.x_max - zn.x_min) / case.grid.dx)) * int(round((zn.z_max - zn.z_min) / case.grid.dx))
             lines.append(f"zone {k}           automata in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                          f"{zn.z_max:g}] m ({void} grid zones void); edges: {edges}")

@@ -172,22 +172,14 @@ def check_case_zones(case):
 
 
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
-    """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs: its
-    edges on the automata's cell boundaries (the packing is laid from ``medium.x_min``
-    and from the surface), so that the sites inside it are whole cells and the contact
-    points of the automata beside it lie on its edges; and no part of it where the
-    automata alone are damped or driven (their absorbing sponge, a prescribed-velocity
-    layer), which the grid would not follow."""
+    """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs
+    beyond an automata zone's checks: no part of it where the automata alone are damped
+    or driven (their absorbing sponge, a prescribed-velocity layer), which the grid
+    would not follow. (Its edges lie on grid lines, a whole number of ``grid.dx`` from
+    ``medium.x_min`` and from the surface, and ``grid.dx`` is a whole multiple of
+    ``mca.d`` (:meth:`parmca.case.schema.Case.check`), so they lie on the automata's cell
+    boundaries too: the medium's packing is laid from ``medium.x_min`` and the surface.)"""
     m = case.medium
-    d = case.mca.d
-    for name, value, origin in (("x_min", zn.x_min, m.x_min), ("x_max", zn.x_max, m.x_min),
-                                ("z_min", zn.z_min, 0.0), ("z_max", zn.z_max, 0.0)):
-        n = (value - origin) / d
-        if abs(n - round(n)) > 1e-6 * max(1.0, abs(n)):
-            raise CaseError(f"{key}.{name} = {value:g} m must lie on a boundary of the automata's cells (a "
-                            f"whole number of mca.d = {d:g} m from "
-                            f"{'medium.x_min' if name[0] == 'x' else 'the surface'}); nearest: "
-                            f"{origin + round(n) * d:g} m")
     gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
     w = case.boundaries.absorbing_width
     for side, kind in case.boundaries.as_dict().items():

@@ -90,6 +90,27 @@ def test_two_zones_are_invisible():
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+def test_grid_zone_is_invisible():
+    """A grid zone inside automata (``inclusion-grid-plane-p``: the 200 m square of
+    ``inclusion-plane-p`` given to a 5 m grid in a medium of 5 m automata, the same
+    material) against the same medium all in automata (``-mca``, the same step), P at
+    5 m. The scattered field, normalised L2 per receiver line as above, is below 0.5%:
+    measured 0.27% / 0.16% / 0.20% behind / beside / before (the automata zone inside the
+    grid: 0.28% / 0.16% / 0.20%). It is the two discretisations' difference inside and
+    along the zone, second order: 0.14% / 0.08% / 0.12% with automata of 2.5 m and
+    0.070% / 0.041% / 0.050% with both pitches at 2.5 m (step 4e-4 s). The bound is
+    twice the largest line's; a contact missing at a corner or a wrong weight breaks the
+    patch test (below) by order one."""
+    names, zone = _traces("inclusion-grid-plane-p")[:2]
+    ref = _traces("inclusion-grid-plane-p-mca")[1]
+    err = {}
+    for line in ("behind", "beside", "before"):
+        sel = np.char.startswith(names, line)
+        err[line] = float(np.sqrt(np.sum((zone[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    assert np.abs(ref).max() > 0
+    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+
+
 @full_only
 def test_zone_is_invisible_s_half_pitch():
     """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, one
@@ -204,7 +225,17 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                  "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",
                  "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                  "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0, "
-                 "material = 'soft'}]")}
+                 "material = 'soft'}]"),
+         # grid zones inside automata: the automata-zone rectangle, and two of different
+         # materials one grid zone apart (one grid over their bounding box, void between them)
+         "grid-inside": ('medium.regions=["mca", "grid"]',
+                         "medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]"),
+         "grid-two": ('medium.regions=["mca", "grid"]',
+                      "medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -60.0}, "
+                      "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = -20.0}]",
+                      "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                      "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = -20.0, "
+                      "material = 'soft'}]")}
 
 
 def _block(zone, d, mass="lumped", kinematics="large"):
@@ -214,20 +245,24 @@ def _block(zone, d, mass="lumped", kinematics="large"):
 
 
 @pytest.mark.parametrize("zone, d, mass", [("inside", 5.0, "lumped"), ("at-surface", 2.5, "lumped"),
-                                           ("inside", 5.0, "corrected"), ("two", 2.5, "lumped")])
+                                           ("inside", 5.0, "corrected"), ("two", 2.5, "lumped"),
+                                           ("grid-inside", 5.0, "lumped"), ("grid-two", 2.5, "lumped")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
     of different materials one grid zone apart (one inside, one at the surface; the grid
     column between them touches the contacts of both): the total momentum stays what it
-    was to round-off over 120+ steps."""
+    was to round-off over 120+ steps. The same for a grid zone inside automata, and two
+    of different materials one grid zone apart (the automata column between them has
+    contacts on both sides; measured 7e-16 and 1.4e-16 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
 
-@pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "half-pitch"])
-def test_patch_test_across_edges_and_corners(d):
+@pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5)],
+                         ids=["equal-size", "half-pitch", "grid-zone-equal-size", "grid-zone-half-pitch"])
+def test_patch_test_across_edges_and_corners(zone, d):
     """A uniform strain rate ``v = L x`` (symmetric L, no spin) given to every node and
     automaton stays uniform once the stresses have built up (three steps): no node and
     no automaton away from the block's free sides accelerates, the zone's edges and its
@@ -239,8 +274,14 @@ def test_patch_test_across_edges_and_corners(d):
     |x|, 2e-14 m) is 1e-8 of the step's displacement; measured 2e-8 (grid nodes) and 6e-8
     (automata) of the scale. The grid takes the small-strain path: the Lagrangian update's
     geometric terms (of the order of the strain, 5e-7) are not what this test is about.
-    Bound 1e-6: a contact missing at a corner, or one weight wrong, gives order 1."""
-    model = _block("inside", d, kinematics="small")
+    Bound 1e-6: a contact missing at a corner, or one weight wrong, gives order 1.
+
+    A grid zone inside automata (the same rectangle): its corners are convex for the grid
+    (a corner node collects the half segments of two edges' contacts) and concave for the
+    automata (the automaton diagonal to a grid corner keeps its four pairs; its two
+    neighbours have one contact each), parmca/coupling/zone.py. Measured 3e-8 / 9e-9
+    (grid nodes, at the corners among them) and 6e-8 / 7e-8 (automata) of the scale."""
+    model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
     L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
     x = np.asarray(g.node_position).copy()
@@ -267,7 +308,12 @@ def test_patch_test_across_edges_and_corners(d):
     rho, vp = 2500.0, 3000.0
     stress = rho * vp ** 2 * np.abs(L).max() * 3 * st.dt
     scale = stress * d / (rho * d * d) * st.dt
-    assert len(dv_mca) == len(x_mca) and dv_grid.size > 1000
+    if zone.startswith("grid"):
+        # the automata fill the block: those four grid zones or more from its free sides
+        # (the zone's edges and corners among them); every node of the zone's 19 x 19
+        assert len(dv_mca) > 0.5 * len(x_mca) and dv_grid.size == 2 * 19 * 19
+    else:
+        assert len(dv_mca) == len(x_mca) and dv_grid.size > 1000
     assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
 

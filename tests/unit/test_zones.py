@@ -24,7 +24,6 @@ def error_of(overrides, case="inclusion-plane-p"):
      "overlap"),
     ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -600.0, z_max = -400.0}]",),
      "medium.zones[0] and medium.zones[1] lie 0 m apart, closer than one grid zone (grid.dx = 5 m)"),
-    (('medium.regions=["mca", "grid"]',), "grid zone inside automata is not built yet"),
     (("medium.matching_lines=[0.0]",), "leave matching_lines out"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.0}]",),
      "z_max = -397 m must lie on a grid line"),
@@ -41,6 +40,25 @@ def error_of(overrides, case="inclusion-plane-p"):
 ])
 def test_zone_errors_name_the_setting(overrides, words):
     assert words in error_of(overrides)
+
+
+@pytest.mark.parametrize("overrides, words", [
+    (('medium.regions=["mca"]',), "needs medium.regions = ['grid', 'mca'] (automata zones inside a grid "
+     "background) or ['mca', 'grid'] (grid zones inside automata)"),
+    (("medium.zones=[{x_min = -400.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",),
+     "touches the medium's left side(s); a grid zone inside automata must lie inside the medium"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -900.0, z_max = 0.0}]",), "touches the medium's top"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",),
+     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing sponge "
+     "(boundaries.absorbing_width = 150 m)"),
+    (("loads=[{side = 'bottom', thickness = 450.0, velocity = [0.0, 1.0]}]",),
+     "medium.zones[0] lies 400 m from the bottom side, inside the layer of loads[0] (thickness 450 m)"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.5}]", "mca.d=2.5"),
+     "z_max = -397.5 m must lie on a grid line"),
+])
+def test_grid_zone_errors_name_the_setting(overrides, words):
+    """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
+    assert words in error_of(overrides, case="inclusion-grid-plane-p")
 
 
 def test_points_on_a_matching_edge_go_to_the_grid_and_on_the_surface_to_the_zone():
@@ -213,3 +231,28 @@ def test_strip_errors_name_the_setting():
             strip_factors(MCASpec(packing="square", strip=bad), x, x)
     assert np.array_equal(strip_factors(MCASpec(packing="square", strip=lambda x, z: 0.5 + 0 * x), x, x),
                           np.full(3, 0.5))
+
+
+def test_grid_zone_model_holds_one_contact_per_missing_pair():
+    """A grid zone inside automata (``inclusion-grid-plane-p`` with automata of half the
+    pitch, 10 m grid): the grid is the zone's 20 x 20 zones, none void; the automata are
+    the medium's sites outside it; every automaton beside an edge has one contact, whose
+    point lies on the edge with weights summing to one on the edge's two nodes, and no
+    automaton has two (the automata's corners are concave: the one diagonal to a grid
+    corner has all four of its pairs). Points on the edges belong to the grid."""
+    case = load_case("inclusion-grid-plane-p", ("grid.dx=10", "mca.d=5"))
+    model = Model(case, MPI.COMM_SELF)
+    g, a, zc = model.solvers["grid"], model.solvers["mca"], model.couplings[0]
+    assert g.spec.void is None and not g.hole_nodes.any()
+    assert a.n_own == 160 * 200 - 40 * 40
+    assert zc.nc == 4 * 40 and np.array_equal(np.bincount(zc.gid)[zc.gid], np.ones(zc.nc, dtype=np.int64))
+    x = a.position[a.local_index(zc.gid)] + 2.5 * zc.n
+    on_x = np.isclose(np.abs(x[:, 0]), 100.0) & (x[:, 1] > -600.0) & (x[:, 1] < -400.0)
+    on_z = (np.isclose(x[:, 1], -600.0) | np.isclose(x[:, 1], -400.0)) & (np.abs(x[:, 0]) < 100.0)
+    assert np.all(on_x | on_z)
+    assert np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    assert np.allclose(np.sort(zc.weights, axis=1)[:, :2], 0.0, atol=1e-14)  # two nodes: the edge's
+    m = case.medium
+    pts = np.array([[0.0, -500.0], [100.0, -500.0], [-100.0, -600.0], [0.0, -400.0], [101.0, -500.0],
+                    [0.0, -399.0]])
+    assert list(m.region_at(pts[:, 0], pts[:, 1])) == [1, 1, 1, 1, 0, 0]
