@@ -1,4 +1,5 @@
-"""An automata zone inside the grid gives the same answer on any number of ranks.
+"""An automata zone inside the grid, and grid zones inside automata, give the same answer on
+any number of ranks.
 
 Reference: the 1-rank run of the same case (``inclusion-plane-p`` at 10 m). The zone's
 contacts are evaluated by the owner of their automaton, copied (never summed) between
@@ -135,6 +136,40 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     assert np.abs(serial_two["receivers"]).max() > 0
     for key, ref in serial_two.items():
         assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
+
+
+#: grid zones inside automata (inclusion-grid-plane-p at 10 m): two, of different
+#: materials, the first cut at x = 0 by the strips of both regions on 2 shared ranks (the
+#: automata's over the medium, the grid's over the zones' bounding box x [-100, 100] m)
+GRID_ZONES = ["inclusion-grid-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.dt=1.6e-3",
+              "--set", "time.duration=0.3", "--set", "output.snapshot_interval=0.1",
+              "--set", "medium.zones=[{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
+              "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]",
+              "--set", "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+              "--set", "inclusions=[{shape = 'rectangle', x_min = 40.0, x_max = 100.0, z_min = -550.0, "
+              "z_max = -450.0, material = 'soft'}]"]
+
+
+def test_grid_zones_rank_count_invariance(tmp_path):
+    """Two grid zones inside automata, 1 rank against 2 shared ranks (the strips of both
+    regions cut the first zone): traces and every snapshot field bit for bit. The
+    automata's sites inside the zones are NaN, and so is the grid between the zones."""
+    got = {}
+    for nranks in (1, 2):
+        out = tmp_path / f"ranks{nranks}"
+        run_mpi(nranks, ["-m", "parmca.cli", "run", *GRID_ZONES, "--set", "layout.placement=shared", "--out", out],
+                timeout=300)
+        got[nranks] = read_finished_run(out / "parmca.h5")
+    ref = got[1]
+    # sites of 10 m over x [-400, 400], z [-1000, 0]: 80 columns of 100 rows (gid = 100 i + k)
+    held = np.isfinite(ref["mca/x"][0])
+    assert (~held).sum() == 12 * 20 + 6 * 10
+    assert not held[30 * 100 + 40:30 * 100 + 60].any() and held[30 * 100 + 39] and held[30 * 100 + 60]
+    # grid nodes over x [-100, 100], z [-600, -400] (10 m): void between the zones, x (20, 40)
+    assert np.isnan(ref["grid/vx"][:, 13, :]).all() and np.isfinite(ref["grid/vx"][:, 12, :]).all()
+    assert np.abs(ref["receivers"]).max() > 0
+    for key, value in ref.items():
+        assert np.array_equal(got[2][key], value, equal_nan=True), f"{key} differs on 2 ranks"
 
 
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the
