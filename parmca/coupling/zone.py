@@ -1,4 +1,5 @@
-"""An automata zone inside the grid: the four edges of a rectangle as matching lines.
+"""An automata zone inside the grid, or a grid zone inside automata: the four edges of a
+rectangle as matching lines.
 
 Geometry
 --------
@@ -55,6 +56,44 @@ Nothing is special at a corner, which is why it needs nothing:
   corner node simply collect two edges' contacts).
 
 The contacts stay linked; the automata's own pairs may break up to the edge.
+
+Grid zones inside automata
+--------------------------
+With ``medium.regions = ["mca", "grid"]`` the roles swap: the automata's packing covers
+the medium and its sites inside the rectangles are empty (:attr:`parmca.mca.MCASpec.present`),
+and one grid covers the zones' bounding box, void outside the zones
+(:attr:`parmca.grid.GridSpec.void`; for one zone, none), its nodes on the rectangles' edges
+coupled. The edges are the same matching lines with the same contacts, seen from the other
+side: every lattice direction of an automaton whose partner site lies inside a grid zone
+is a missing pair, its contact point ``x + q n`` on the edge, its far end in the grid zone
+that holds the partner site (inside the rectangle, so material), bilinear in its four
+nodes, of which the two on the edge carry all the weight. Such zones lie inside the
+medium (every edge a matching line), away from the automata's absorbing sponge and
+load layers (:func:`parmca.case.zones.check_case_zones`). Points on the edges belong to
+the grid, as for an automata zone.
+
+Corners are now convex for the grid and concave for the automata:
+
+* the grid's corner node is the corner of one material zone; under a uniform stress
+  the material beyond the edges would have given it the boundary integral
+  ``-int sigma n N_i ds`` over the two edge segments that meet there. Each edge is
+  covered exactly by the faces (length ``d``) of the automata beside it, and a face's
+  contact puts Hooke's traction at the face's midpoint (the contact point of the
+  automaton next to the corner lies ``d/2`` from it); the bilinear weights of a midpoint
+  are the exact midpoint rule of that face's integral (``N_i`` is linear along an
+  edge), so the corner node gets its share from both edges' faces, as an edge node
+  gets it from one edge's;
+* the automaton diagonal to a grid corner (across the corner, outside both edges) keeps
+  its four square-lattice pairs: its partner sites lie outside the rectangle; its two
+  neighbours along the edges have one contact each, towards the zone. Every automaton's
+  lattice slots are filled, so ``sum_j q S n n / A = I`` holds for all of them and the
+  uniform strain gives each the continuum's stress. No automaton has two contacts, and
+  no contact sits at a corner point itself;
+* every contact force acts once on its automaton and oppositely, with weights summing
+  to one, on the grid: total momentum is exact, as for an automata zone.
+
+So the patch test holds at edges and corners on both sides, and momentum is kept to
+round-off (tests/physics/test_coupling_zone.py).
 
 Packing
 -------
@@ -162,7 +201,8 @@ class ZoneContacts:
     nodes : int64 (nc, 4)
         Those nodes, as numbers into :attr:`node_keys`.
     zone : int64 (nc,)
-        The zone of the contact.
+        The zone of the contact: the automata zone of its automaton, or the grid zone
+        of its missing partner site.
     column, row : int64 (nc,)
         The automaton's packing column and row (rows counted from the bottom, as the
         blocks' ``zbounds``): where it starts, hence which rank owns it.
@@ -378,9 +418,10 @@ class ZonePartners:
 
 
 class ZoneCoupling(NumberedContacts, ContactSet):
-    """The coupling of the automata zones to the grid around them (construction needs
-    no message): the contacts of every zone's edges as one set, in the automata's gid
-    order (column-major over the zones' bounding box).
+    """The coupling of the automata zones to the grid around them, or of the grid zones
+    to the automata around them (construction needs no message): the contacts of every
+    zone's edges as one set, in the automata's gid order (column-major over the
+    automata's packing: the zones' bounding box, or the medium around grid zones).
 
     Parameters
     ----------

@@ -140,7 +140,8 @@ class GridSpec:
         Elastic only: a finite ``yield_stress`` is refused.  The stable step is that
         of ``"large"`` on the initial mesh (the same linear operator).
     void : ndarray of bool (nx, nz) or None
-        Zones that are not part of the grid (a hole where an automata zone lies,
+        Zones that are not part of the grid (a hole where an automata zone lies, or
+        the automata between grid zones that share one grid over their bounding box,
         :mod:`parmca.coupling.zone`): no mass, no stiffness, no stress. The nodes
         inside a hole (all four zones around them void) keep a zero velocity; the
         nodes on its edge carry the mass of the zones outside and take the forces of a

@@ -128,8 +128,9 @@ class MCASpec:
     present : callable (x, z) -> bool array, or None
         Which sites of the packing hold an automaton, from their initial centres (None:
         all). Several automata zones inside a grid share one packing over their bounding
-        box, and its sites outside the zones are empty (docs/zones.md); global ids keep
-        their lattice numbering, with gaps.
+        box, and its sites outside the zones are empty (docs/zones.md); automata around
+        grid zones cover the medium, and their sites inside the zones are empty. Global
+        ids keep their lattice numbering, with gaps.
     surface_load : {"centre", "extrapolated"}
         Line loads (:class:`parmca.loads.Force`) on the top row of the region.
         ``"centre"`` (the default): on the top automata's centres, half a row spacing
