@@ -150,17 +150,31 @@ GRID_ZONES = ["inclusion-grid-plane-p", "--set", "grid.dx=10", "--set", "mca.d=1
               "z_max = -450.0, material = 'soft'}]"]
 
 
-def test_grid_zones_rank_count_invariance(tmp_path):
+def run_grid_zones(nranks, out, extra):
+    run_mpi(nranks, ["-m", "parmca.cli", "run", *GRID_ZONES, *extra, "--out", out], timeout=300)
+    return read_finished_run(out / "parmca.h5")
+
+
+@pytest.fixture(scope="module")
+def serial_grid_zones(tmp_path_factory):
+    return run_grid_zones(1, tmp_path_factory.mktemp("serial_grid_zones"), ())
+
+
+@pytest.mark.parametrize("extra", [
+    ("--set", "layout.placement=shared"),
+    pytest.param(("--set", "layout.placement=split"), marks=full_only, id="split"),
+    pytest.param(("--set", "layout.placement=shared", "--set", "layout.mca_blocks=[1,2]", "--set",
+                  "layout.grid_blocks=[1,2]"), marks=full_only, id="blocks-1x2")],
+    ids=["shared", "split", "blocks-1x2"])
+def test_grid_zones_rank_count_invariance(serial_grid_zones, extra, tmp_path):
     """Two grid zones inside automata, 1 rank against 2 shared ranks (the strips of both
     regions cut the first zone): traces and every snapshot field bit for bit. The
-    automata's sites inside the zones are NaN, and so is the grid between the zones."""
-    got = {}
-    for nranks in (1, 2):
-        out = tmp_path / f"ranks{nranks}"
-        run_mpi(nranks, ["-m", "parmca.cli", "run", *GRID_ZONES, "--set", "layout.placement=shared", "--out", out],
-                timeout=300)
-        got[nranks] = read_finished_run(out / "parmca.h5")
-    ref = got[1]
+    automata's sites inside the zones are NaN, and so is the grid between the zones.
+    With ``PARMCA_TEST_FULL=1`` also one rank per region (split) and both regions on
+    1 x 2 blocks (the automata's cut at z = -500 m through both zones, the grid's at
+    z = -500 m)."""
+    ref = serial_grid_zones
+    got = run_grid_zones(2, tmp_path, extra)
     # sites of 10 m over x [-400, 400], z [-1000, 0]: 80 columns of 100 rows (gid = 100 i + k)
     held = np.isfinite(ref["mca/x"][0])
     assert (~held).sum() == 12 * 20 + 6 * 10
@@ -169,7 +183,7 @@ def test_grid_zones_rank_count_invariance(tmp_path):
     assert np.isnan(ref["grid/vx"][:, 13, :]).all() and np.isfinite(ref["grid/vx"][:, 12, :]).all()
     assert np.abs(ref["receivers"]).max() > 0
     for key, value in ref.items():
-        assert np.array_equal(got[2][key], value, equal_nan=True), f"{key} differs on 2 ranks"
+        assert np.array_equal(got[key], value, equal_nan=True), f"{key} differs on 2 ranks ({extra})"
 
 
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the
