@@ -252,6 +252,12 @@ def test_grid_zone_model_holds_one_contact_per_missing_pair():
     assert np.all(on_x | on_z)
     assert np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
     assert np.allclose(np.sort(zc.weights, axis=1)[:, :2], 0.0, atol=1e-14)  # two nodes: the edge's
+    # the damage watch's layers (one per edge, outside it) are the contacts' automata
+    from parmca.coupling.zone import edge_layers
+    layers = edge_layers(case, next(r for r in model.layout.regions if r.name == "mca"))
+    assert [label.split(" (")[0] for label, _ in layers] == [f"{side} edge of grid zone 0" for side in
+                                                             ("left", "right", "bottom", "top")]
+    assert np.array_equal(np.sort(np.concatenate([g for _, g in layers])), np.sort(zc.gid))
     m = case.medium
     pts = np.array([[0.0, -500.0], [100.0, -500.0], [-100.0, -600.0], [0.0, -400.0], [101.0, -500.0],
                     [0.0, -399.0]])
