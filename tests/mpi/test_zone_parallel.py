@@ -186,6 +186,18 @@ def test_grid_zones_rank_count_invariance(serial_grid_zones, extra, tmp_path):
         assert np.array_equal(got[key], value, equal_nan=True), f"{key} differs on 2 ranks ({extra})"
 
 
+@full_only
+def test_grid_zones_restart_on_two_ranks(tmp_path):
+    """The 1-rank run of the two grid zones, checkpointed at step 100 of 188 and
+    restarted on 2 shared ranks, writes the 1-rank file (the energies to 1e-12)."""
+    run_mpi(1, ["-m", "parmca.cli", "run", *GRID_ZONES, "--set", "output.checkpoint_interval=100",
+                "--out", tmp_path / "a"], timeout=300)
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    run_mpi(2, ["-m", "parmca.cli", "run", *GRID_ZONES, "--set", "layout.placement=shared", "--out", tmp_path / "b",
+                "--restart", tmp_path / "b" / "checkpoint.h5"], timeout=300)
+    assert_same_output(tmp_path / "a" / "parmca.h5", tmp_path / "b" / "parmca.h5", energy_rtol=1e-12)
+
+
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the
 #: load (the 50 x 20 automata of 4 m over x [-100, 100] m, z [-80, 0] m)
 FRACTURE_LONG = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.12",

@@ -112,6 +112,23 @@ def test_grid_zone_is_invisible():
 
 
 @full_only
+def test_grid_zone_is_invisible_s():
+    """A plane S wave (``inclusion-plane-s`` at 2.5 m, its zone given to the grid inside
+    automata) against the same medium all in automata, both at 4e-4 s (about 21 CPU s):
+    below 1%, measured 0.50% / 0.15% / 0.087% behind / beside / before (at 5 m 1.98% /
+    0.61% / 0.34%: second order, as for the automata zone's 1.53% / 0.49%)."""
+    over = ("time.dt=0.0004", "medium.regions=['mca', 'grid']")
+    names, zone = _traces("inclusion-plane-s", over)[:2]
+    ref = _traces("inclusion-plane-s", ("time.dt=0.0004", "medium.regions=['mca']", "medium.stacking=x",
+                                        "medium.zones=[]"))[1]
+    err = {}
+    for line in ("behind", "beside", "before"):
+        sel = np.char.startswith(names, line)
+        err[line] = float(np.sqrt(np.sum((zone[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
+@full_only
 def test_zone_is_invisible_s_half_pitch():
     """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, one
     common step of 2e-4 s for both runs): 16 000 automata, about 2 CPU minutes."""
