@@ -10,6 +10,10 @@ grid in 2 x 2 blocks) or one rank group per region (split), and with the zone's
 automata on 2 x 2 blocks (each stretch of an edge traded between its two owners only,
 parmca/coupling/zone.py); also when pairs break inside the zone (``impact-hybrid``), on
 automata blocks across their corner, and after a restart on another decomposition.
+Grid zones inside automata (``inclusion-grid-plane-p`` at 10 m) likewise, with the same
+contacts. The several-zone runs of both kinds go in one job per rank count
+(:func:`tests.conftest.run_cli_jobs`: 2 jobs where there were 3 for the automata zones
+alone).
 """
 import shutil
 
@@ -17,9 +21,9 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.conftest import read_finished_run, run_mpi
+from tests.conftest import read_finished_run, run_cli_jobs, run_mpi
 from tests.mpi.test_restart import assert_same_output
-from tests.sizes import full_only
+from tests.sizes import FULL, full_only
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
         "--set", "output.snapshot_interval=0.1"]
@@ -115,29 +119,6 @@ TWO_ZONES = ["--set", "medium.zones=[{x_min = -400.0, x_max = -340.0, z_min = -1
              "z_max = -450.0, material = 'soft'}]"]
 
 
-@pytest.fixture(scope="module")
-def serial_two(tmp_path_factory):
-    return run(1, tmp_path_factory.mktemp("serial_two"), "auto", TWO_ZONES)
-
-
-@pytest.mark.parametrize("placement", ["shared", "split"])
-def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
-    """Two zones of different materials, 1 rank against 2 (the strips cut the first zone;
-    or one rank per region), with two more in the bottom corners (on the plane wave's
-    side and in the absorbing strips of the left and right sides): traces and every
-    snapshot field bit for bit. The packing's sites between the zones hold no automaton
-    and are NaN in the automata's fields."""
-    got = run(2, tmp_path, placement, TWO_ZONES)
-    x = serial_two["mca/x"]
-    # sites of 10 m over x [-400, 400], z [-1000, -400]: 80 columns of 60 rows (gid = 60 i + k)
-    held = np.isfinite(x[0])
-    assert held.sum() == 12 * 20 + 6 * 10 + 2 * 6 * 10
-    assert not held[6 * 60:30 * 60].any() and not held[42 * 60:44 * 60].any()  # x in [-340, -100], [20, 40]
-    assert np.abs(serial_two["receivers"]).max() > 0
-    for key, ref in serial_two.items():
-        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
-
-
 #: grid zones inside automata (inclusion-grid-plane-p at 10 m): two, of different
 #: materials, the first cut at x = 0 by the strips of both regions on 2 shared ranks (the
 #: automata's over the medium, the grid's over the zones' bounding box x [-100, 100] m)
@@ -148,33 +129,63 @@ GRID_ZONES = ["inclusion-grid-plane-p", "--set", "grid.dx=10", "--set", "mca.d=1
               "--set", "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
               "--set", "inclusions=[{shape = 'rectangle', x_min = 40.0, x_max = 100.0, z_min = -550.0, "
               "z_max = -450.0, material = 'soft'}]"]
+SHARED, SPLIT = ["--set", "layout.placement=shared"], ["--set", "layout.placement=split"]
+#: both regions on 1 x 2 blocks: the automata's cut at z = -500 m through both grid zones, the grid's too
+BLOCKS_1X2 = SHARED + ["--set", "layout.mca_blocks=[1,2]", "--set", "layout.grid_blocks=[1,2]"]
 
 
-def run_grid_zones(nranks, out, extra):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *GRID_ZONES, *extra, "--out", out], timeout=300)
-    return read_finished_run(out / "parmca.h5")
+def planned_runs():
+    """``(name, ranks, arguments, first)`` of :func:`tests.conftest.run_cli_jobs`: the
+    automata zones' and the grid zones' runs, one job per rank count. The 1-rank grid
+    zones' run writes a checkpoint at step 100 of 188, which a 2-rank run continues
+    (``PARMCA_TEST_FULL=1``)."""
+    runs = [("two-1", 1, CASE + TWO_ZONES + ["--set", "layout.placement=auto"], None),
+            ("grid-1", 1, GRID_ZONES + ["--set", "output.checkpoint_interval=100"], None),
+            ("two-shared", 2, CASE + TWO_ZONES + SHARED, None), ("two-split", 2, CASE + TWO_ZONES + SPLIT, None),
+            ("grid-shared", 2, GRID_ZONES + SHARED, None)]
+    if FULL:
+        runs += [("grid-split", 2, GRID_ZONES + SPLIT, None), ("grid-blocks-1x2", 2, GRID_ZONES + BLOCKS_1X2, None),
+                 ("grid-restart", 2, GRID_ZONES + SHARED, "grid-1")]
+    return runs
 
 
 @pytest.fixture(scope="module")
-def serial_grid_zones(tmp_path_factory):
-    return run_grid_zones(1, tmp_path_factory.mktemp("serial_grid_zones"), ())
+def zone_runs(tmp_path_factory):
+    """``zone_runs(name)``: the folder of that planned run (two jobs where there were five)."""
+    d = tmp_path_factory.mktemp("zone_runs")
+    run_cli_jobs(d, planned_runs(), timeout=600)
+    return lambda name: d / name
 
 
-@pytest.mark.parametrize("extra", [
-    ("--set", "layout.placement=shared"),
-    pytest.param(("--set", "layout.placement=split"), marks=full_only, id="split"),
-    pytest.param(("--set", "layout.placement=shared", "--set", "layout.mca_blocks=[1,2]", "--set",
-                  "layout.grid_blocks=[1,2]"), marks=full_only, id="blocks-1x2")],
-    ids=["shared", "split", "blocks-1x2"])
-def test_grid_zones_rank_count_invariance(serial_grid_zones, extra, tmp_path):
+@pytest.mark.parametrize("placement", ["shared", "split"])
+def test_two_zones_rank_count_invariance(zone_runs, placement):
+    """Two zones of different materials, 1 rank against 2 (the strips cut the first zone;
+    or one rank per region), with two more in the bottom corners (on the plane wave's
+    side and in the absorbing strips of the left and right sides): traces and every
+    snapshot field bit for bit. The packing's sites between the zones hold no automaton
+    and are NaN in the automata's fields."""
+    serial_two = read_finished_run(zone_runs("two-1") / "parmca.h5")
+    got = read_finished_run(zone_runs(f"two-{placement}") / "parmca.h5")
+    x = serial_two["mca/x"]
+    # sites of 10 m over x [-400, 400], z [-1000, -400]: 80 columns of 60 rows (gid = 60 i + k)
+    held = np.isfinite(x[0])
+    assert held.sum() == 12 * 20 + 6 * 10 + 2 * 6 * 10
+    assert not held[6 * 60:30 * 60].any() and not held[42 * 60:44 * 60].any()  # x in [-340, -100], [20, 40]
+    assert np.abs(serial_two["receivers"]).max() > 0
+    for key, ref in serial_two.items():
+        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
+
+
+@pytest.mark.parametrize("variant", ["shared", pytest.param("split", marks=full_only),
+                                     pytest.param("blocks-1x2", marks=full_only)])
+def test_grid_zones_rank_count_invariance(zone_runs, variant):
     """Two grid zones inside automata, 1 rank against 2 shared ranks (the strips of both
     regions cut the first zone): traces and every snapshot field bit for bit. The
     automata's sites inside the zones are NaN, and so is the grid between the zones.
     With ``PARMCA_TEST_FULL=1`` also one rank per region (split) and both regions on
-    1 x 2 blocks (the automata's cut at z = -500 m through both zones, the grid's at
-    z = -500 m)."""
-    ref = serial_grid_zones
-    got = run_grid_zones(2, tmp_path, extra)
+    1 x 2 blocks (cut at z = -500 m through both zones)."""
+    ref = read_finished_run(zone_runs("grid-1") / "parmca.h5")
+    got = read_finished_run(zone_runs(f"grid-{variant}") / "parmca.h5")
     # sites of 10 m over x [-400, 400], z [-1000, 0]: 80 columns of 100 rows (gid = 100 i + k)
     held = np.isfinite(ref["mca/x"][0])
     assert (~held).sum() == 12 * 20 + 6 * 10
@@ -183,19 +194,15 @@ def test_grid_zones_rank_count_invariance(serial_grid_zones, extra, tmp_path):
     assert np.isnan(ref["grid/vx"][:, 13, :]).all() and np.isfinite(ref["grid/vx"][:, 12, :]).all()
     assert np.abs(ref["receivers"]).max() > 0
     for key, value in ref.items():
-        assert np.array_equal(got[key], value, equal_nan=True), f"{key} differs on 2 ranks ({extra})"
+        assert np.array_equal(got[key], value, equal_nan=True), f"{key} differs on 2 ranks ({variant})"
 
 
 @full_only
-def test_grid_zones_restart_on_two_ranks(tmp_path):
+def test_grid_zones_restart_on_two_ranks(zone_runs):
     """The 1-rank run of the two grid zones, checkpointed at step 100 of 188 and
     restarted on 2 shared ranks, writes the 1-rank file (the energies to 1e-12)."""
-    run_mpi(1, ["-m", "parmca.cli", "run", *GRID_ZONES, "--set", "output.checkpoint_interval=100",
-                "--out", tmp_path / "a"], timeout=300)
-    shutil.copytree(tmp_path / "a", tmp_path / "b")
-    run_mpi(2, ["-m", "parmca.cli", "run", *GRID_ZONES, "--set", "layout.placement=shared", "--out", tmp_path / "b",
-                "--restart", tmp_path / "b" / "checkpoint.h5"], timeout=300)
-    assert_same_output(tmp_path / "a" / "parmca.h5", tmp_path / "b" / "parmca.h5", energy_rtol=1e-12)
+    assert_same_output(zone_runs("grid-1") / "parmca.h5", zone_runs("grid-restart") / "parmca.h5",
+                       energy_rtol=1e-12)
 
 
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the
