@@ -121,7 +121,10 @@ class Model:
         self.regions = [RegionStep(name, s, self._claims(name)) for name, s in self.solvers.items()]
         self.couplings = build_couplings(self)
         self.edge_watch = self._edge_watch()
-        if self.substeps > 1 and "grid" in self.solvers:
+        if self.substeps > 1 and "grid" in self.solvers and self.case.medium.stacking == "zones":
+            # the zones' edges: the nodes of their contacts (parmca.coupling.zone)
+            self.solvers["grid"].subcycle_rectangles(self.couplings[0].substep_rects, self.substeps)
+        elif self.substeps > 1 and "grid" in self.solvers:
             edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
             for line in self.layout.matching_lines:
                 self.solvers["grid"].subcycle_edge(edge[line.grid_side], self.substeps)

@@ -156,7 +156,3 @@ def check_case_zones(case):
             if src.kind == "plane_wave" and m.zone_sides(k)[src.side]:
                 raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, which {key} touches; "
                                 f"a plane wave enters through the background grid only")
-    if case.substeps() > 1:
-        raise CaseError(f"mca.substeps = {case.mca.substeps}: automata zones take one common step with the "
-                        f"grid (mca.substeps = 1, the default for zones); sub-steps around a zone's edges "
-                        f"are not built yet")

@@ -90,8 +90,18 @@ any number of ranks and any cut as on one rank; an automaton reads the same node
 velocities. So the results are bit for bit those of one rank (only energy totals, sums
 over ranks, change in the last bits).
 
-The zone takes one common step with the grid (``mca.substeps = 1``, checked by
-:meth:`parmca.case.schema.Case.check`); automata smaller than the pitch then set the step.
+Sub-steps
+---------
+By default the zone takes one common step with the grid (``mca.substeps = 1``);
+automata smaller than the pitch then set the step of the whole grid. With
+``mca.substeps = m > 1`` the automata take ``m`` steps of ``h = dt / m`` per grid step,
+as at the straight lines (:meth:`parmca.stepper.Stepper._subcycled_step`, the exchanges
+above running once per sub-step), and so do the grid nodes the contacts use: each
+zone's edge nodes and the node ring outside (:func:`substep_rectangles`), with the zones
+touching them (:meth:`parmca.grid.GridSolver.subcycle_rectangles`, the nodal partition of
+:meth:`~parmca.grid.GridSolver.subcycle_edge` on a rectangle instead of a band; its
+boundary, the next ring out, takes every zone's impulse at that zone's own sub-step, so
+total momentum stays exact). Both ends of every contact then move with the same sub-step.
 """
 from __future__ import annotations
 
@@ -229,6 +239,23 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
                         nodes=np.searchsorted(node_keys, keys).astype(np.int64), zone=own[a],
                         column=col[a].astype(np.int64), row=(nrows - 1 - krow[a]).astype(np.int64),
                         node_keys=node_keys, nz=nz)
+
+
+def substep_rectangles(case, grid_ext) -> list:
+    """The grid nodes that take the automata's sub-steps (``mca.substeps > 1``), as global
+    node rectangles ``(i0, i1, k0, k1)`` (columns ``i0 <= i < i1``, rows ``k0 <= k < k1``
+    from the bottom), one per zone: its edge nodes and the node ring just outside, which
+    hold every contact's four nodes (:meth:`parmca.grid.GridSolver.subcycle_rectangles`
+    adds the zones touching them and the boundary ring beyond). The nodes strictly
+    inside the rectangle lie in the hole and stay at rest."""
+    dx = case.grid.dx
+    nx, nz = grid_ext.columns, int(grid_ext.items_per_column)
+    out = []
+    for zn in case.medium.zones:
+        i0, i1 = (int(round((x - grid_ext.x_min) / dx)) for x in (zn.x_min, zn.x_max))
+        k0, k1 = (int(round((z - grid_ext.z_min) / dx)) for z in (zn.z_min, zn.z_max))
+        out.append((max(i0 - 1, 0), min(i1 + 2, nx + 1), max(k0 - 1, 0), min(k1 + 2, nz + 1)))
+    return out
 
 
 def _owners(shares, column, row, last_extra: int, columns: int, rows: int) -> np.ndarray:
@@ -381,6 +408,13 @@ class ZoneCoupling(NumberedContacts, ContactSet):
         self.contact_zone = zc.zone
         #: the grid nodes the contacts use, as ``i (nz + 1) + k``, sorted
         self.node_keys = zc.node_keys
+        #: the grid nodes that take the sub-steps (:func:`substep_rectangles`)
+        self.substep_rects = substep_rectangles(case, grid_ext)
+        inside = np.zeros(len(zc.node_keys), bool)
+        for i0, i1, k0, k1 in self.substep_rects:
+            inside |= ((zc.node_column >= i0) & (zc.node_column < i1) & (zc.node_row >= k0) & (zc.node_row < k1))
+        if not inside.all():
+            raise RuntimeError("internal: a contact of the zone uses a grid node outside the sub-stepped rectangles")
 
         # -- what this rank holds: checked against the solvers (the plan is the layout's)
         self.grid = model.solvers.get("grid")

@@ -490,7 +490,10 @@ class GridSolver:
             # the boundary takes the fine zones' force for the first sub-step only; the
             # later sub-steps' impulses follow in fine_advance_velocity
             fb = self._boundary_side_forces()
-            self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
+            if f["rects"]:
+                self.node_force[f["bi"], f["bk"]] -= (1.0 - 1.0 / f["substeps"]) * fb
+            else:
+                self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
             self._fine_k = 0
 
     def _refresh_corner_forces(self) -> None:
@@ -518,7 +521,10 @@ class GridSolver:
             self._ahalo.exchange((self._acc,), 1)
             self._corrected_update(dt, self._i0, self._i1, False)
             return
+        kept = self._keep_fine(self._P, "nodes") if self._fine is not None and self._fine["rects"] else None
         self._velocity_rows(dt, self._ci0, self._ci1, self._ck0, self._ck1, self._colfac, self._rowfac)
+        if kept is not None:
+            self._restore_fine(self._P, "nodes", kept)
 
     def _velocity_rows(self, dt, i0, i1, k0, k1, colfac, rowfac):
         """:func:`.kernels.advance_velocity` on node rows ``k0 <= k < k1``: a band of rows
@@ -557,6 +563,15 @@ class GridSolver:
     def advance_position(self, dt: float) -> None:
         """``x += dt v`` on owned nodes (nothing on the small-strain path: the geometry
         stays the initial mesh, :attr:`node_position` the reference positions)."""
+        f = self._fine
+        if f is not None and f["rects"] and not self.small_strain:
+            # the fine nodes and the boundary move at the sub-steps: keep their positions
+            kept = self._keep_fine(self._P[:, 0:2], "nodes")
+            xb = self._P[f["bi"], 0:2, f["bk"]]
+            self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
+            self._restore_fine(self._P[:, 0:2], "nodes", kept)
+            self._P[f["bi"], 0:2, f["bk"]] = xb
+            return
         self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
 
     def _position_rows(self, dt, i0, i1, k0, k1):
@@ -577,7 +592,14 @@ class GridSolver:
         increment of its actual path.
         """
         f = self._fine
-        if f is not None:
+        kept = None
+        if f is not None and f["rects"]:
+            # rectangles inside the grid: the coarse pass runs over all zones, and the fine
+            # ones, already at t_{n+1}, are put back
+            last = self._P[f["bi"], 2:4, f["bk"]]
+            self._P[f["bi"], 2:4, f["bk"]] = f["bvsum"] / f["substeps"]
+            kept = self._keep_fine(self._Z, "zones")
+        elif f is not None:
             vb = self._boundary_velocity()
             last = vb.copy()
             vb[...] = f["bvsum"] / f["substeps"]
@@ -588,7 +610,11 @@ class GridSolver:
             self._zones(dt, self._jin0, self._jin1)
             self._halo.finish()
             self._edge_zones(dt)
-        if f is not None:
+        if kept is not None:
+            self._restore_fine(self._Z, "zones", kept)
+            self._P[f["bi"], 2:4, f["bk"]] = last
+            f["bvsum"][...] = 0.0
+        elif f is not None:
             vb[...] = last
             f["bvsum"][...] = 0.0
 
@@ -886,7 +912,7 @@ class GridSolver:
         # Cerjan factors act once per update: the m sub-steps together damp as one step
         root = 1.0 / substeps
         self._fine = dict(cols=cols, rows=rows, pcols=pcols, prows=prows, zcols=zcols, zrows=zrows,
-                          band=side in ("top", "bottom"), substeps=substeps,
+                          band=side in ("top", "bottom"), substeps=substeps, rects=False, node_rects=[(cols, rows)],
                           colfac=np.ascontiguousarray(self._colfac ** root),
                           rowfac=np.ascontiguousarray(self._rowfac ** root),
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
@@ -905,6 +931,125 @@ class GridSolver:
             self._fine.update(rowx=rowx, rowview=view)
         self._fine["colx"] = StripExchange(self.comm, self.strip.left, self.strip.right) if self.blocks else self._halo
         self._fine_k = 0
+
+    def subcycle_rectangles(self, rects, substeps: int) -> None:
+        """Hand rectangles of grid nodes inside the grid to ``substeps`` sub-steps per step:
+        :meth:`subcycle_edge` for the edges of automata zones (:mod:`parmca.coupling.zone`).
+
+        The same mixed-time nodal partition as :meth:`subcycle_edge`, with the fine nodes
+        a set of rectangles rather than a band along a side: the fine nodes are those of
+        ``rects``, the fine zones every zone touching one, and the boundary every other node
+        of a fine zone (a ring two nodes out); it takes each fine zone's impulse at that
+        zone's sub-steps and each coarse zone's at the whole step, and the coarse zones see
+        it move by its mean velocity, exactly as the band's boundary column does, so total
+        momentum stays exact. Rectangles whose fine zones would touch or overlap are merged
+        into their bounding box (a node sub-stepped that need not be costs time, nothing
+        else).
+
+        The coarse phases run over the whole grid, the fine nodes' and zones' state kept
+        and put back around them (their share of the work is small: a zone's ring), and
+        every grid rank trades its halo at every sub-step (collective over the grid's
+        ranks, whether or not a rank holds a fine node), so that a rectangle may cross the
+        strips and blocks of any layout; the fine work of a node or zone is the same on any
+        number of ranks.
+
+        Parameters
+        ----------
+        rects : sequence of (i0, i1, k0, k1)
+            Global node columns ``i0 <= i < i1`` and rows ``k0 <= k < k1`` (from the
+            bottom) to sub-step.
+        substeps : int
+            Sub-steps per step (>= 2).
+        """
+        if self.corrected_mass:
+            raise ValueError("sub-steps at a matching line need the lumped mass (GridSpec.mass = 'lumped')")
+        if substeps < 2:
+            raise ValueError(f"substeps must be >= 2, got {substeps}")
+        if self._fine is not None:
+            raise RuntimeError("sub-steps were already set up on this solver")
+        nxg, nzg = self.spec.nx, self.spec.nz
+        boxes = []
+        for i0, i1, k0, k1 in rects:
+            i0, i1, k0, k1 = max(int(i0), 0), min(int(i1), nxg + 1), max(int(k0), 0), min(int(k1), nzg + 1)
+            if i1 <= i0 or k1 <= k0:
+                raise ValueError(f"empty node rectangle {(i0, i1, k0, k1)}")
+            boxes.append([i0, i1, k0, k1])
+        # merge the rectangles whose fine zones ([i0 - 1, i1) x [k0 - 1, k1)) meet: each
+        # zone is then sub-stepped once, and no boundary node is another's fine node
+        merged = True
+        while merged:
+            merged = False
+            for a in range(len(boxes)):
+                for b in range(a + 1, len(boxes)):
+                    p, q = boxes[a], boxes[b]
+                    if p[0] - 1 < q[1] and q[0] - 1 < p[1] and p[2] - 1 < q[3] and q[2] - 1 < p[3]:
+                        boxes[a] = [min(p[0], q[0]), max(p[1], q[1]), min(p[2], q[2]), max(p[3], q[3])]
+                        del boxes[b]
+                        merged = True
+                        break
+                if merged:
+                    break
+        boxes.sort()
+        fine_nodes = np.zeros((nxg + 1, nzg + 1), bool)
+        fine_zones = np.zeros((nxg, nzg), bool)
+        coff, roff = self.strip.start - 1, self._g0  # global = local + offset
+        (lo, hi), (rlo, rhi) = self.owned_node_columns, self.owned_node_rows
+        node_rects, zone_rects = [], []
+        for i0, i1, k0, k1 in boxes:
+            fine_nodes[i0:i1, k0:k1] = True
+            zi0, zi1, zk0, zk1 = max(i0 - 1, 0), min(i1, nxg), max(k0 - 1, 0), min(k1, nzg)
+            fine_zones[zi0:zi1, zk0:zk1] = True
+            a, b, c, e = max(i0, lo), min(i1, hi), max(k0, rlo), min(k1, rhi)
+            if b > a and e > c:  # this rank's owned nodes of it
+                node_rects.append(((a - coff, b - coff), (c - roff, e - roff)))
+            a, b = max(zi0, self._j0 + coff), min(zi1, self._j1 + coff)
+            c, e = max(zk0, roff), min(zk1, roff + self.nz)
+            if b > a and e > c:  # the zones this rank updates (its ghost zones included)
+                zone_rects.append(((a - coff, b - coff), (c - roff, e - roff)))
+        touch = np.zeros_like(fine_nodes)
+        for di in (0, 1):
+            for dk in (0, 1):
+                touch[di:nxg + di, dk:nzg + dk] |= fine_zones
+        bound = touch & ~fine_nodes
+        bound[:lo] = bound[hi:] = False
+        bound[:, :rlo] = bound[:, rhi:] = False
+        gi, gk = np.nonzero(bound)  # this rank's boundary nodes, column by column
+        bi, bk = (gi - coff).astype(np.int64), (gk - roff).astype(np.int64)
+
+        def fine_zone(i, k):
+            ok = (i >= 0) & (i < nxg) & (k >= 0) & (k < nzg)
+            return (ok & fine_zones[np.clip(i, 0, nxg - 1), np.clip(k, 0, nzg - 1)])[:, None]
+
+        bmask = (fine_zone(gi - 1, gk - 1), fine_zone(gi, gk - 1), fine_zone(gi - 1, gk), fine_zone(gi, gk))
+        nzc = self._Z.shape[0]
+        bzones = (np.clip(bi - 1, 0, nzc - 1), np.clip(bi, 0, nzc - 1), np.clip(bk - 1, 0, self.nz - 1),
+                  np.clip(bk, 0, self.nz - 1))
+        # the factors of the boundary's (coarse) velocity update, per node (nb, 2)
+        kind = self._colkind[bi][:, None]
+        dash = np.where(kind == 1, self._dleft[:, bk].T, np.where(kind == 2, self._dright[:, bk].T,
+                                                                    self._dzero[:, bk].T))
+        dash = dash + np.where((bk == 0)[:, None], self._dbot[bi], 0.0) \
+            + np.where((bk == self.nz)[:, None], self._dtop[bi], 0.0)
+        root = 1.0 / substeps
+        self._fine = dict(rects=True, band=False, rowx=None, substeps=substeps, node_rects=node_rects, zone_rects=zone_rects,
+                          boxes=[tuple(b) for b in boxes], bi=bi, bk=bk, bzones=bzones, bmask=bmask,
+                          bdash=np.ascontiguousarray(dash), bfac=self._colfac[bi] * self._rowfac[:, bk].T,
+                          bmass=self.node_mass[bi, bk][:, None], bforce=np.zeros((len(bi), 2)),
+                          bvsum=np.zeros((len(bi), 2)),
+                          colfac=np.ascontiguousarray(self._colfac ** root),
+                          rowfac=np.ascontiguousarray(self._rowfac ** root),
+                          zcolfac=np.ascontiguousarray(self._zcolfac ** root),
+                          zrowfac=np.ascontiguousarray(self._zrowfac ** root))
+        self._fine_k = 0
+
+    def _keep_fine(self, a, which):
+        """Copies of ``a`` (node or zone arrays, (columns, fields, rows)) on this rank's fine
+        node or zone rectangles."""
+        return [a[slice(*c), :, slice(*r)].copy() for c, r in self._fine[f"{which[:-1]}_rects"]]
+
+    def _restore_fine(self, a, which, kept) -> None:
+        for (c, r), v in zip(self._fine[f"{which[:-1]}_rects"], kept):
+            a[slice(*c), :, slice(*r)] = v
 
     def _boundary_tables(self, side):
         """The boundary column (row) of a sub-stepped edge: its node range, which side's
@@ -943,6 +1088,16 @@ class GridSolver:
         """The fine zones' forces on the boundary nodes, now, into ``bforce``."""
         f = self._fine
         self._refresh_corner_forces()
+        if f["rects"]:
+            # each boundary node's fine zones (SW, SE, NW, NE), each term as node_forces adds it
+            Z, (jw, je, ks, kn), (sw, se, nw, ne) = self._Z, f["bzones"], f["bmask"]
+            zero = np.zeros((len(jw), 2))
+            f_sw = np.where(sw, Z[jw, 8:10, ks].astype(np.float64) - Z[jw, 4:6, ks].astype(np.float64), zero)
+            f_se = np.where(se, -(Z[je, 6:8, ks].astype(np.float64) + Z[je, 8:10, ks].astype(np.float64)), zero)
+            f_nw = np.where(nw, Z[jw, 6:8, kn].astype(np.float64), zero)
+            f_ne = np.where(ne, Z[je, 4:6, kn].astype(np.float64), zero)
+            f["bforce"][...] = (f_sw + f_se) + (f_nw + f_ne)
+            return f["bforce"]
         K.side_forces(self._Z, *f["bcols"], *f["brows"], self.nz, f["zside"], f["bforce"])
         return f["bforce"]
 
@@ -957,8 +1112,9 @@ class GridSolver:
         if f is None:
             return
         self._source_forces(t)
-        K.node_forces_rows(self._Z, self.node_force, *f["cols"], *f["rows"], self.nz, self._ext_idx, self._ext_f,
-                           self._ecol)
+        for cols, rows in f["node_rects"]:
+            K.node_forces_rows(self._Z, self.node_force, *cols, *rows, self.nz, self._ext_idx, self._ext_f,
+                               self._ecol)
         if self._fine_k > 0:
             self._boundary_side_forces()
 
@@ -967,11 +1123,17 @@ class GridSolver:
         f = self._fine
         if f is None:
             return
-        self._velocity_rows(h, *f["cols"], *f["rows"], f["colfac"], f["rowfac"])
+        for cols, rows in f["node_rects"]:
+            self._velocity_rows(h, *cols, *rows, f["colfac"], f["rowfac"])
         if self._fine_k > 0:
             # the fine zones' impulse on the boundary at this sub-step, with the factors
             # of its (coarse) velocity update
             dt = h * f["substeps"]
+            if f["rects"]:
+                vb = self._P[f["bi"], 2:4, f["bk"]]
+                vb += (h * f["bforce"] / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
+                self._P[f["bi"], 2:4, f["bk"]] = vb
+                return
             vb = self._boundary_velocity()
             vb += (h * f["bforce"].transpose(0, 2, 1) / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
 
@@ -984,6 +1146,13 @@ class GridSolver:
             # the band's ghost node rows: the neighbours' new velocities before they move
             # the nodes and enter the boundary's mean (the same bits as the owner's)
             f["rowx"].exchange((f["rowview"],), 1)
+        if f["rects"]:
+            f["bvsum"] += self._P[f["bi"], 2:4, f["bk"]]
+            for cols, rows in f["node_rects"]:
+                self._position_rows(h, *cols, *rows)
+            if not self.small_strain:
+                self._P[f["bi"], 0:2, f["bk"]] += h * self._P[f["bi"], 2:4, f["bk"]]
+            return
         f["bvsum"] += self._boundary_velocity()
         self._position_rows(h, *f["pcols"], *f["prows"])
 
@@ -992,6 +1161,13 @@ class GridSolver:
         the edge node columns with the neighbours (their fine rows have moved)."""
         f = self._fine
         if f is None:
+            return
+        if f["rects"]:
+            # the fine nodes of the neighbours have moved: every grid rank trades its edges
+            self._halo.exchange((self._P,), 1)
+            for cols, rows in f["zone_rects"]:
+                self._zone_rows(h, *cols, *rows, f["zcolfac"], f["zrowfac"])
+            self._fine_k += 1
             return
         if f["band"]:
             f["colx"].exchange((self._P,), 1)

@@ -10,6 +10,7 @@ automata on 2 x 2 blocks (each stretch of an edge traded between its two owners 
 parmca/coupling/zone.py); also when pairs break inside the zone (``impact-hybrid``), on
 automata blocks across their corner, and after a restart on another decomposition.
 """
+import json
 import shutil
 
 import h5py
@@ -24,10 +25,29 @@ CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set"
         "--set", "output.snapshot_interval=0.1"]
 
 
+#: automata of half the pitch with two sub-steps per grid step: the grid's nodes at the
+#: zones' edges take the sub-steps (parmca.coupling.zone, "Sub-steps")
+SUBSTEPS = ("--set", "mca.d=5", "--set", "mca.substeps=2")
+
+
 def run(nranks, out, placement, extra=()):
     run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, *extra, "--set", f"layout.placement={placement}",
                      "--out", out], timeout=300)
     return read_finished_run(out / "parmca.h5")
+
+
+#: the grid and the automata both on 1 x 2 blocks (cut in z)
+BLOCKS_1X2 = ("--set", "layout.grid_blocks=[1,2]", "--set", "layout.mca_blocks=[1,2]")
+
+
+def run_many(nranks, out, placement, variants, extra=()):
+    """``{name: output}`` of the case with each of ``variants`` (``{name: extra
+    arguments}``), one after the other in one MPI job (tests/mpi/cli_runs.py)."""
+    argvs = [["run", *CASE, *extra, *more, "--set", f"layout.placement={placement}", "--out", str(out / key)]
+             for key, more in variants.items()]
+    (out / "runs.json").write_text(json.dumps(argvs))
+    run_mpi(nranks, ["tests/mpi/cli_runs.py", out / "runs.json"], timeout=300)
+    return {key: read_finished_run(out / key / "parmca.h5") for key in variants}
 
 
 @pytest.fixture(scope="module")
@@ -111,23 +131,39 @@ TWO_ZONES = ["--set", "medium.zones=[{x_min = -100.0, x_max = 20.0, z_min = -600
 
 @pytest.fixture(scope="module")
 def serial_two(tmp_path_factory):
-    return run(1, tmp_path_factory.mktemp("serial_two"), "auto", TWO_ZONES)
+    return run_many(1, tmp_path_factory.mktemp("serial_two"), "auto", {"common": (), "substeps": SUBSTEPS},
+                    TWO_ZONES)
 
 
 @pytest.mark.parametrize("placement", ["shared", "split"])
 def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     """Two zones of different materials, 1 rank against 2 (the strips cut the first zone;
     or one rank per region): traces and every snapshot field bit for bit. The packing's
-    sites between the zones hold no automaton and are NaN in the automata's fields."""
-    got = run(2, tmp_path, placement, TWO_ZONES)
-    x = serial_two["mca/x"]
+    sites between the zones hold no automaton and are NaN in the automata's fields.
+
+    Also with automata of half the pitch and two sub-steps (:data:`SUBSTEPS`): the
+    sub-stepped nodes of the two zones (2 grid zones apart) form one rectangle, which the
+    shared strips cut at x = 0, and on 2 shared ranks also with the grid and the automata
+    on 1 x 2 blocks, whose edge at z = -500 m cuts both zones (every grid rank trades its
+    halo, rows and columns, at every sub-step). The sub-stepped run differs from the
+    common step's."""
+    variants = {"common": (), "substeps": SUBSTEPS}
+    if placement == "shared":
+        variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
+    got = run_many(2, tmp_path, placement, variants, TWO_ZONES)
+    x = serial_two["common"]["mca/x"]
     # sites of 10 m over x [-100, 100], z [-600, -400]: 20 columns of 20 rows (gid = 20 i + k)
     held = np.isfinite(x[0])
     assert held.sum() == 12 * 20 + 6 * 10
     assert not held[12 * 20:14 * 20].any()  # the columns between the zones, x in [20, 40]
-    assert np.abs(serial_two["receivers"]).max() > 0
-    for key, ref in serial_two.items():
-        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
+    assert np.isfinite(serial_two["substeps"]["mca/x"][0]).sum() == 4 * (12 * 20 + 6 * 10)
+    assert not np.array_equal(serial_two["substeps"]["receivers"], serial_two["common"]["receivers"])
+    for kind in variants:
+        ref = serial_two[kind.split("-")[0]]
+        assert np.abs(ref["receivers"]).max() > 0
+        for key, value in ref.items():
+            assert np.array_equal(got[kind][key], value, equal_nan=True), \
+                f"{key} differs on 2 ranks ({placement}, {kind})"
 
 
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the

@@ -64,11 +64,14 @@ def scattered(name, overrides=(), dt=None):
 @pytest.mark.parametrize("name, overrides, dt", [
     ("inclusion-plane-p", (), 4e-4),
     ("inclusion-plane-p", ("mca.d=2.5",), 4e-4),
+    ("inclusion-plane-p", ("mca.d=2.5", "mca.substeps=2"), 8e-4),
     ("inclusion-plane-s", (), None),
-], ids=["P-equal-size", "P-half-pitch", "S-equal-size"])
+], ids=["P-equal-size", "P-half-pitch", "P-half-pitch-substeps", "S-equal-size"])
 def test_zone_is_invisible(name, overrides, dt):
-    """The P runs share one grid reference at the half-pitch run's step (4e-4 s, below
-    both stable steps); the S run and its reference take the automata's stable step."""
+    """The P runs with one common step share one grid reference at the half-pitch run's
+    step (4e-4 s, below both stable steps); the S run and its reference take the
+    automata's stable step. With two sub-steps the half-pitch automata take 4e-4 s and
+    the grid, its zones' edges apart, 8e-4 s (Courant 0.48), as does its reference."""
     err = scattered(name, overrides, dt)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
@@ -107,24 +110,41 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                  "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",
                  "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                  "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0, "
-                 "material = 'soft'}]")}
+                 "material = 'soft'}]"),
+         # the same four grid zones apart: with sub-steps their node rings stay apart, and
+         # the node column halfway between them is the boundary of both
+         "two-apart": ("medium.zones=[{x_min = -50.0, x_max = -20.0, z_min = -150.0, z_max = -60.0}, "
+                       "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",
+                       "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                       "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, "
+                       "z_max = 0.0, material = 'soft'}]")}
 
 
-def _block(zone, d, mass="lumped", kinematics="large"):
+def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + (f"mca.d={d}", f"grid.mass={mass}",
-                                                                f"grid.kinematics={kinematics}"))
+                                                                f"grid.kinematics={kinematics}",
+                                                                f"mca.substeps={substeps}"))
     return Model(case, MPI.COMM_SELF)
 
 
-@pytest.mark.parametrize("zone, d, mass", [("inside", 5.0, "lumped"), ("at-surface", 2.5, "lumped"),
-                                           ("inside", 5.0, "corrected"), ("two", 2.5, "lumped")])
-def test_momentum_is_conserved_to_round_off(zone, d, mass):
+@pytest.mark.parametrize("zone, d, mass, substeps", [
+    ("inside", 5.0, "lumped", 1), ("at-surface", 2.5, "lumped", 1), ("inside", 5.0, "corrected", 1),
+    ("two", 2.5, "lumped", 1), ("inside", 2.5, "lumped", 2), ("at-surface", 1.25, "lumped", 4),
+    ("two", 2.5, "lumped", 2), ("two-apart", 2.5, "lumped", 2)])
+def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
     of different materials one grid zone apart (one inside, one at the surface; the grid
     column between them touches the contacts of both): the total momentum stays what it
-    was to round-off over 120+ steps."""
-    dp, scale, steps = momentum_change(_block(zone, d, mass))
+    was to round-off over 120+ steps.
+
+    Also with sub-steps (automata of half or a quarter of the pitch, 2 or 4 per grid
+    step): the sub-stepped node ring of each zone meets the rest of the grid through its
+    boundary ring, which takes every zone's impulse at that zone's own sub-step; two
+    zones one grid zone apart share one sub-stepped rectangle, four apart each has its
+    own, with one boundary node column between them. Without the boundary's impulses at
+    the later sub-steps the change is 1e-5 to 1e-4 of the scale."""
+    dp, scale, steps = momentum_change(_block(zone, d, mass, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
