@@ -167,7 +167,8 @@ def strain_energy(P, Z, zidx, mtab, j0, j1, nz):
             ss = sxx * sxx + szz * szz + syy * syy + 2.0 * sxz * sxz
             m = zidx[j, k]
             g = mtab[m, 1]
-            w = p * p / (2.0 * mtab[m, 0])
+            # a void zone (an automata zone's hole) has neither stiffness nor stress
+            w = p * p / (2.0 * mtab[m, 0]) if mtab[m, 0] > 0.0 else 0.0
             if g > 0.0:
                 w += ss / (4.0 * g)
             e += a * w

@@ -32,7 +32,7 @@ from parmca.case import load_case
 from parmca.model import Model
 from parmca.run import simulate
 from parmca.stepper import Stepper
-from tests.physics.coupling_helpers import momentum_change
+from tests.physics.coupling_helpers import momentum, momentum_change, randomise_velocities
 from tests.sizes import full_only
 
 _runs: dict = {}
@@ -143,10 +143,50 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps):
     boundary ring, which takes every zone's impulse at that zone's own sub-step; two
     zones one grid zone apart share one sub-stepped rectangle, four apart each has its
     own, with one boundary node column between them. Without the boundary's impulses at
-    the later sub-steps the change is 1e-5 to 1e-4 of the scale."""
+    the later sub-steps the change is some 1% of the scale."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
+
+
+def test_substeps_are_stable_and_keep_energy_and_momentum():
+    """Two zones four grid zones apart (one inside, one softer at the surface), automata of
+    half the pitch with two sub-steps, random velocities on every node and automaton, no
+    damping at all (hourglass viscosity 0), 3000 grid steps: the protocol of the straight
+    lines' test (tests/physics/test_coupling_conservation.py), since a multi-time-step
+    scheme can be weakly unstable where the coarse step resonates with fast modes.
+
+    Reference: energy and momentum conservation. The energy (grid kinetic + strain,
+    automata kinetic + rotational + stored, contacts) stays within 5% of its value after
+    100 steps: measured 1.0% (one zone inside: 1.1%; at the surface with 4 sub-steps:
+    0.9%; the common step 3.4%, the fluctuation of the energy measure for a field at the
+    highest frequencies). Over 24000 steps by hand the largest deviation per eighth stays
+    at 1.0-1.4% (the zone inside, 2 sub-steps; at the surface with 4 the same over 48000
+    steps), no growth. Momentum: 1.5e-16 of ``sum m |v|``."""
+    case = load_case("inclusion-plane-p", BLOCK + ZONES["two-apart"] + (
+        "mca.d=2.5", "mca.substeps=2", "grid.hourglass=0.0", "time.duration=3.0"))
+    model = Model(case, MPI.COMM_SELF)
+    assert model.substeps == 2
+    randomise_velocities(model)
+    model.track_energy(True)
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
+    st = Stepper(model, progress_interval=1e9)
+    g = model.solvers["grid"]
+    p0 = momentum(model)
+    scale = np.abs(g.node_mass).sum() * 1e-3
+    for _ in range(100):
+        st.advance()
+    terms = model.energy_terms()
+    assert all(np.isfinite(v) for v in terms.values()), terms  # the hole's void zones store nothing
+    e0 = sum(terms.values())
+    dev, dp = 0.0, 0.0
+    for n in range(3000):
+        st.advance()
+        if (n + 1) % 100 == 0:
+            dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
+            dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
+    assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
 
 @pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "half-pitch"])
