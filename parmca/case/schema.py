@@ -207,8 +207,10 @@ class MCASettings:
     packing: str = setting("square", doc="packing of the automata", choices=("square", "hex"))
     courant: float = setting(0.8, doc="fraction of the automata's stability limit 2/omega_max "
                              "(translational and rotational modes)", gt=0.0, le=1.0)
-    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d, "
-                            "1 for zones; 1: one common step, the automata's)", ge=0, le=64)
+    substeps: int = setting(0, doc="MCA steps per grid step in a hybrid medium (0: the size ratio grid.dx / mca.d at "
+                            "matching lines, 1 for zones; 1: one common step, the automata's; n > 1: the automata "
+                            "and the grid nodes at the lines or the zones' edges take n steps of dt / n, the rest "
+                            "of the grid dt; needs grid.mass = 'lumped')", ge=0, le=64)
     surface_correction: bool = setting(True, doc="free-surface correction of the automata with missing lattice "
                                        "slots (exact for uniform traction-free states; makes the Rayleigh wave's "
                                        "phase error second order in d); false: the plain MCA pair sums")
@@ -436,7 +438,9 @@ class Case:
         if self.grid.mass == "corrected":
             ns = self.substeps()
             if ns > 1:
+                at_zones = "(the zones' edges) " if m.stacking == "zones" else ""
                 raise CaseError(f"grid.mass = 'corrected' cannot take sub-steps at the matching line "
+                                f"{at_zones}"
                                 f"(mca.substeps = {self.mca.substeps}, grid.dx / mca.d = "
                                 f"{self.grid.dx / self.mca.d:g}: {ns} sub-steps): the corrected mass ties each "
                                 f"node's acceleration to its neighbours', across the sub-stepped edge; use "

@@ -32,7 +32,7 @@ def error_of(overrides, case="inclusion-plane-p"):
     (("medium.zones=[{x_min = -500.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",), "leaves the medium"),
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]",), "spans the medium"),
     (("mca.packing=hex",), "'square' only"),
-    (("mca.substeps=2", "mca.d=2.5"), "sub-steps around a zone"),
+    (("mca.substeps=2", "mca.d=2.5", "grid.mass=corrected"), "grid.mass = 'corrected' cannot take sub-steps"),
     (("medium.zones=[{x_min = -400.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",
       "boundaries.left=absorbing"), "touches the left side of the medium, which is absorbing"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -400.0}]",),
@@ -67,6 +67,38 @@ def test_model_has_a_hole_and_one_contact_per_missing_pair():
     assert np.sum(counts == 2) == 4 and np.sum(counts == 1) == 4 * (per_edge - 2)
     assert np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
     assert zc.weights.min() >= -1e-14
+
+
+@pytest.mark.parametrize("zones, boxes", [
+    # one zone: its edge nodes and the ring outside (node columns 29-51, rows 39-61 of the 10 m grid)
+    ((ZONE,), [(29, 52, 39, 62)]),
+    # two zones one grid zone apart: their rings overlap, one rectangle
+    (("medium.zones=[{x_min = -100.0, x_max = -10.0, z_min = -600.0, z_max = -400.0}, "
+      "{x_min = 0.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]",), [(29, 52, 39, 62)]),
+    # four grid zones apart: two rectangles, the node column between them the boundary of both
+    (("medium.zones=[{x_min = -100.0, x_max = -40.0, z_min = -600.0, z_max = -400.0}, "
+      "{x_min = 0.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]",), [(29, 38, 39, 62), (39, 52, 44, 57)]),
+])
+def test_substeps_take_the_contacts_nodes_and_a_boundary_ring(zones, boxes):
+    """With sub-steps (10 m grid, automata of 5 m, 2 sub-steps) the grid nodes of the
+    zones' contacts take them: per zone its edge nodes and the node ring outside, merged
+    into one rectangle where two zones' fine zones would meet; the boundary is the ring
+    of nodes beyond (each of its nodes touches a fine zone), every contact's nodes are
+    fine, and the nodes strictly inside the zone stay in the hole."""
+    case = load_case("inclusion-plane-p", ("grid.dx=10.0", "mca.d=5.0", "mca.substeps=2") + zones)
+    model = Model(case, MPI.COMM_SELF)
+    g, zc = model.solvers["grid"], model.couplings[0]
+    f = g._fine
+    assert f["rects"] and f["substeps"] == 2 and f["boxes"] == boxes
+    fine = np.zeros((81, 101), bool)
+    for i0, i1, k0, k1 in boxes:
+        fine[i0:i1, k0:k1] = True
+    ring = np.zeros_like(fine)
+    for i0, i1, k0, k1 in boxes:
+        ring[i0 - 1:i1 + 1, k0 - 1:k1 + 1] = True
+    ring &= ~fine
+    assert sorted(zip(f["bi"] - 1, f["bk"])) == sorted(zip(*np.nonzero(ring)))
+    assert fine[zc.node_keys // 101, zc.node_keys % 101].all()
 
 
 def test_surface_zone_has_no_contacts_on_the_free_surface():
