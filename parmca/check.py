@@ -51,8 +51,9 @@ def check_report(case, comm, ranks=None) -> str:
     limits = ", ".join(f"{name} {v:.4g} s" for name, v in region_dts(case).items())
     lines.append(f"stable steps     {limits} (Courant factors included)")
     if ns > 1:
-        lines.append(f"sub-steps        {ns} automaton steps of {dt / ns:.6g} s per grid step "
-                     f"(with the grid's two node columns at the matching line)")
+        where = ("the grid nodes of the zones' edges and the ring outside them" if case.medium.stacking == "zones"
+                 else "the grid's two node columns at the matching line")
+        lines.append(f"sub-steps        {ns} automaton steps of {dt / ns:.6g} s per grid step (with {where})")
     if case.model.file:
         lines.append("model            " + describe_model(case).replace("\n", "\n                 "))
     vs_min = float(medium_speeds(case)[1].min())

@@ -18,7 +18,8 @@ same result as doing the grid first: the regions interact only through step 2.
 With automata smaller than the grid pitch the automata take ``substeps`` steps of
 ``h = dt / substeps`` per grid step (:func:`parmca.timestep.substeps`), and so do the two
 grid node columns (rows, at a horizontal line) at the matching line and the zones touching them
-(:meth:`parmca.grid.GridSolver.subcycle_edge`): the rest of the grid does steps 1, 3
+(:meth:`parmca.grid.GridSolver.subcycle_edge`; around automata zones the grid nodes of
+their edges, :meth:`parmca.grid.GridSolver.subcycle_rectangles`): the rest of the grid does steps 1, 3
 with ``dt``, then steps 1-4 run ``substeps`` times for the automata, the contacts and
 the grid's edge, then the grid's other zones take step 4. Every force on an automaton or
 a fine node is then evaluated at its own sub-step; the coarse grid meets the fine edge

@@ -933,8 +933,9 @@ class GridSolver:
         self._fine_k = 0
 
     def subcycle_rectangles(self, rects, substeps: int) -> None:
-        """Hand rectangles of grid nodes inside the grid to ``substeps`` sub-steps per step:
-        :meth:`subcycle_edge` for the edges of automata zones (:mod:`parmca.coupling.zone`).
+        """Hand rectangles of grid nodes to ``substeps`` sub-steps per step: what
+        :meth:`subcycle_edge` does at a matching line, around the edges of automata zones
+        (:mod:`parmca.coupling.zone`).
 
         The same mixed-time nodal partition as :meth:`subcycle_edge`, with the fine nodes
         a set of rectangles rather than a band along a side: the fine nodes are those of
@@ -1031,8 +1032,9 @@ class GridSolver:
         dash = dash + np.where((bk == 0)[:, None], self._dbot[bi], 0.0) \
             + np.where((bk == self.nz)[:, None], self._dtop[bi], 0.0)
         root = 1.0 / substeps
-        self._fine = dict(rects=True, band=False, rowx=None, substeps=substeps, node_rects=node_rects, zone_rects=zone_rects,
-                          boxes=[tuple(b) for b in boxes], bi=bi, bk=bk, bzones=bzones, bmask=bmask,
+        self._fine = dict(rects=True, band=False, rowx=None, substeps=substeps, node_rects=node_rects,
+                          zone_rects=zone_rects, boxes=[tuple(b) for b in boxes], bi=bi, bk=bk, bzones=bzones,
+                          bmask=bmask,
                           bdash=np.ascontiguousarray(dash), bfac=self._colfac[bi] * self._rowfac[:, bk].T,
                           bmass=self.node_mass[bi, bk][:, None], bforce=np.zeros((len(bi), 2)),
                           bvsum=np.zeros((len(bi), 2)),

@@ -8,7 +8,9 @@ with the strips of both regions cutting through the zone (2 and 3 ranks shared, 
 grid in 2 x 2 blocks) or one rank group per region (split), and with the zone's
 automata on 2 x 2 blocks (each stretch of an edge traded between its two owners only,
 parmca/coupling/zone.py); also when pairs break inside the zone (``impact-hybrid``), on
-automata blocks across their corner, and after a restart on another decomposition.
+automata blocks across their corner, and after a restart on another decomposition; and
+with automata of half the pitch taking two sub-steps per grid step (two zones: strips
+shared and split, 1 x 2 blocks), the sub-stepped runs in the jobs of the common step's.
 """
 import json
 import shutil

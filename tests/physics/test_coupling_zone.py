@@ -1,8 +1,8 @@
 """An automata zone inside the grid (``medium.stacking = "zones"``, :mod:`parmca.coupling.zone`).
 
 References: the same medium all in grid (an invisible zone), Newton's third law
-(momentum), and the patch test (a uniform strain rate stays uniform across the zone's
-edges and corners).
+(momentum), the patch test (a uniform strain rate stays uniform across the zone's
+edges and corners), and with sub-steps energy conservation (no growth: stability).
 
 Invisible zone (built-in ``inclusion-plane-p``/``-s`` against ``inclusion-plane-p-grid``/
 ``-s-grid``): the same material inside and out, a plane wave rising from the bottom
@@ -14,6 +14,7 @@ version), behind / beside / before:
 
 * P, 5 m (60 cells per P wavelength), d = 5 m: 0.28% / 0.16% / 0.20%;
   d = 2.5 m (half the pitch, one common step): 0.14% / 0.08% / 0.12%;
+  the same with two sub-steps (grid 8e-4 s, automata 4e-4 s): 0.20% / 0.09% / 0.10%;
 * S, 2.5 m (69 cells per S wavelength), d = 2.5 m: 0.49% / 0.16% / 0.09%;
   d = 1.25 m (half the pitch, ``PARMCA_TEST_FULL=1``): 0.48% / 0.13% / 0.07%.
 
