@@ -16,7 +16,8 @@ version), behind / beside / before:
   d = 2.5 m (half the pitch, one common step): 0.14% / 0.08% / 0.12%;
   the same with two sub-steps (grid 8e-4 s, automata 4e-4 s): 0.20% / 0.09% / 0.10%;
 * S, 2.5 m (69 cells per S wavelength), d = 2.5 m: 0.49% / 0.16% / 0.09%;
-  d = 1.25 m (half the pitch, ``PARMCA_TEST_FULL=1``): 0.48% / 0.13% / 0.07%.
+  d = 1.25 m (half the pitch, ``PARMCA_TEST_FULL=1``): 0.48% / 0.13% / 0.07%; with two
+  sub-steps 0.51% / 0.15% / 0.06%.
 
 Where the residual comes from: the grid's side of the edges. On the S case at 5 m it is
 1.53% behind the zone with d = 5 m and 1.47% with d = 2.5 m (the automata's own
@@ -93,10 +94,13 @@ def test_two_zones_are_invisible():
 
 
 @full_only
-def test_zone_is_invisible_s_half_pitch():
-    """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, one
-    common step of 2e-4 s for both runs): 16 000 automata, about 2 CPU minutes."""
-    err = scattered("inclusion-plane-s", ("mca.d=1.25",), 2e-4)
+@pytest.mark.parametrize("substeps, dt", [(1, 2e-4), (2, 4e-4)], ids=["common-step", "substeps"])
+def test_zone_is_invisible_s_half_pitch(substeps, dt):
+    """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, 16 000
+    automata): one common step of 2e-4 s for both runs, about 2 CPU minutes; or two
+    sub-steps, the grid and its reference at 4e-4 s: 0.51% / 0.15% / 0.06% (the common
+    step 0.48% / 0.13% / 0.07%), 11 CPU s."""
+    err = scattered("inclusion-plane-s", ("mca.d=1.25", f"mca.substeps={substeps}"), dt)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
