@@ -132,11 +132,13 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     return Model(case, MPI.COMM_SELF)
 
 
-@pytest.mark.parametrize("zone, d, mass, substeps", [
-    ("inside", 5.0, "lumped", 1), ("at-surface", 2.5, "lumped", 1), ("inside", 5.0, "corrected", 1),
-    ("two", 2.5, "lumped", 1), ("inside", 2.5, "lumped", 2), ("at-surface", 1.25, "lumped", 4),
-    ("two", 2.5, "lumped", 2), ("two-apart", 2.5, "lumped", 2)])
-def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps):
+@pytest.mark.parametrize("zone, d, mass, substeps, kinematics", [
+    ("inside", 5.0, "lumped", 1, "large"), ("at-surface", 2.5, "lumped", 1, "large"),
+    ("inside", 5.0, "corrected", 1, "large"), ("two", 2.5, "lumped", 1, "large"),
+    ("inside", 2.5, "lumped", 2, "large"), ("at-surface", 1.25, "lumped", 4, "large"),
+    ("two", 2.5, "lumped", 2, "large"), ("two-apart", 2.5, "lumped", 2, "large"),
+    ("two-apart", 2.5, "lumped", 2, "small")])
+def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
     of different materials one grid zone apart (one inside, one at the surface; the grid
@@ -147,9 +149,10 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps):
     step): the sub-stepped node ring of each zone meets the rest of the grid through its
     boundary ring, which takes every zone's impulse at that zone's own sub-step; two
     zones one grid zone apart share one sub-stepped rectangle, four apart each has its
-    own, with one boundary node column between them. Without the boundary's impulses at
-    the later sub-steps the change is some 1% of the scale."""
-    dp, scale, steps = momentum_change(_block(zone, d, mass, substeps=substeps))
+    own, with one boundary node column between them; also on the grid's small-strain
+    path (no node moves). Without the boundary's impulses at the later sub-steps the
+    change is some 1% of the scale."""
+    dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
