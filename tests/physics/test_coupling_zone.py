@@ -116,8 +116,8 @@ SIDE_ZONES = {"exit": "{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -45
               "deep": "{x_min = -50.0, x_max = 50.0, z_min = -1200.0, z_max = -450.0}"}
 
 
-def _sides(zone=None, depth=600.0):
-    over = (f"medium.depth={depth}",) + ((f"medium.zones=[{SIDE_ZONES[zone]}]",) if zone else ())
+def _sides(zone=None, depth=600.0, extra=()):
+    over = (f"medium.depth={depth}",) + ((f"medium.zones=[{SIDE_ZONES[zone]}]", *extra) if zone else ())
     names, trace = _traces("inclusion-plane-p-sides" + ("" if zone else "-grid"), over)[:2]
     return names, trace
 
@@ -130,7 +130,9 @@ def _norm_l2(names, a, b, ref):
     return out
 
 
-def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
+@pytest.mark.parametrize("extra", [(), pytest.param(("mca.d=2.5", "mca.substeps=2"), marks=full_only)],
+                         ids=["common-step", "substeps"])
+def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid(extra):
     """A plane P wave (``inclusion-plane-p-sides``: 10 Hz, 5 m, roller sides) leaves through
     the absorbing bottom (dashpots and a 100 m Cerjan strip, 20 grid zones), which a 100 m x
     150 m zone crosses. The reflection is each run minus the same column 600 m deeper,
@@ -146,11 +148,13 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
     their sites after each update (velocities alone: 11.7%; the automata's own sponge of the
     same width: 20%), and the side's outer layer of automata with the grid's half-node
     mass under its dashpots (with its whole mass 0.335% / 0.335%, the Lysmer dashpot at
-    the layer's centres reflecting at first order in d)."""
+    the layer's centres reflecting at first order in d). With automata of half the pitch
+    and two sub-steps (``PARMCA_TEST_FULL=1``): 0.183% / 0.174% (with the grid's whole
+    strip factor at every sub-step 0.59% / 0.76%)."""
     names, grid = _sides()
     deep = _sides(depth=1200.0)[1]
-    zone = _sides("exit")[1]
-    zone_deep = _sides("deep", depth=1200.0)[1]
+    zone = _sides("exit", extra=extra)[1]
+    zone_deep = _sides("deep", depth=1200.0, extra=extra)[1]
     r_grid = _norm_l2(names, grid, deep, deep)
     r_zone = _norm_l2(names, zone, zone_deep, deep)
     assert max(r_grid.values()) < 0.003, f"the grid's own reflection: {r_grid}"
@@ -158,16 +162,18 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
         assert r_zone[line] <= r_grid[line], f"reflected / incident, zone {r_zone}, grid {r_grid}"
 
 
-def test_plane_wave_enters_through_a_zone_on_its_side():
+@pytest.mark.parametrize("extra", [(), ("mca.d=2.5", "mca.substeps=2")], ids=["common-step", "substeps"])
+def test_plane_wave_enters_through_a_zone_on_its_side(extra):
     """The plane P wave of ``inclusion-plane-p-sides`` is pushed into the top, which a
     100 m x 150 m zone touches: the grid's side nodes outside it and the zone's automata
     (its three top rows, ``mca.surface_load = "extrapolated"``) carry the traction over
     their own stretches of the side. The scattered field against the same column all in
     grid, 150 m and 270 m below the zone (normalised L2, as the invisible-zone tests), is
     below 1%: measured 0.29% / 0.28%. (With the load on the top row's centres, half an
-    automaton below the side, 1.28% / 0.91%: first order in d, 0.65% at d = 2.5 m.)"""
+    automaton below the side, 1.28% / 0.91%: first order in d, 0.65% at d = 2.5 m.) With
+    automata of half the pitch and two sub-steps: 0.16% / 0.15%."""
     names, grid = _sides()
-    zone = _sides("entry")[1]
+    zone = _sides("entry", extra=extra)[1]
     err = _norm_l2(names, zone, grid, grid)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
@@ -183,7 +189,8 @@ ALONG = ("medium.x_min=-300.0", "medium.x_max=300.0", "medium.depth=400.0", "bou
          'count = 41}]', "time.duration=0.35")
 
 
-def test_wave_along_an_absorbing_side_meets_one_strip():
+@pytest.mark.parametrize("extra", [(), ("mca.d=2.5", "mca.substeps=2")], ids=["common-step", "substeps"])
+def test_wave_along_an_absorbing_side_meets_one_strip(extra):
     """The plane P wave runs along the absorbing bottom (its 100 m strip damping the
     wave's lower part as it goes), which a 100 m x 150 m zone crosses. The scattered field
     against the same block all in grid, on the 41 receivers of a vertical line 100 m past
@@ -191,10 +198,15 @@ def test_wave_along_an_absorbing_side_meets_one_strip():
     L2), is below 0.3%: measured 0.071% / 0.069%, less than the zone scatters with a free
     bottom (0.17%). With the automata's own sponge of the same width beside the grid's
     strip (a zone's automata taking the side's pure-automata absorber) it is 4.2% / 7.1%:
-    two absorbers of different strength side by side scatter the wave between them."""
+    two absorbers of different strength side by side scatter the wave between them.
+
+    With automata of half the pitch and two sub-steps (the grid at its own step, as its
+    reference): 0.130% / 0.097%, the automata's strip factor being that of one sub-step
+    (the grid's per step to the power 1/2, as the grid's sub-stepped nodes take it); with
+    the grid's whole factor at every sub-step, 2.0% / 1.9%."""
     names, grid = _traces("inclusion-plane-p-sides-grid", ALONG)[:2]
     zone = _traces("inclusion-plane-p-sides", ALONG + (
-        "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}]",))[1]
+        "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}]",) + extra)[1]
     err = {}
     for line in ("behind", "above"):
         sel = np.char.startswith(names, line)
