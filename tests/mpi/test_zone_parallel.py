@@ -10,7 +10,8 @@ automata on 2 x 2 blocks (each stretch of an edge traded between its two owners 
 parmca/coupling/zone.py); also when pairs break inside the zone (``impact-hybrid``), on
 automata blocks across their corner, and after a restart on another decomposition; and
 with automata of half the pitch taking two sub-steps per grid step (two zones: strips
-shared and split, 1 x 2 blocks), the sub-stepped runs in the jobs of the common step's.
+shared and split; 1 x 2 blocks with ``PARMCA_TEST_FULL=1``), the sub-stepped runs in the
+jobs of the common step's.
 """
 import json
 import shutil
@@ -21,7 +22,7 @@ import pytest
 
 from tests.conftest import read_finished_run, run_mpi
 from tests.mpi.test_restart import assert_same_output
-from tests.sizes import full_only
+from tests.sizes import FULL, full_only
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
         "--set", "output.snapshot_interval=0.1"]
@@ -153,11 +154,12 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     Also with automata of half the pitch and two sub-steps (:data:`SUBSTEPS`): the
     sub-stepped nodes of the middle two zones (2 grid zones apart) form one rectangle,
     which the shared strips cut at x = 0, those of the corner zones reach the sides; and
-    on 2 shared ranks also with the grid and the automata on 1 x 2 blocks, whose edge at
-    z = -500 m cuts the middle zones (every grid rank trades its halo, rows and columns,
-    at every sub-step). The sub-stepped run differs from the common step's."""
+    with ``PARMCA_TEST_FULL=1`` on 2 shared ranks also with the grid and the automata on
+    1 x 2 blocks, whose edge at z = -500 m cuts the middle zones (every grid rank trades
+    its halo, rows and columns, at every sub-step). The sub-stepped run differs from the
+    common step's."""
     variants = {"common": (), "substeps": SUBSTEPS}
-    if placement == "shared":
+    if placement == "shared" and FULL:
         variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
     got = run_many(2, tmp_path, placement, variants, TWO_ZONES)
     x = serial_two["common"]["mca/x"]

@@ -162,7 +162,8 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid(extra):
         assert r_zone[line] <= r_grid[line], f"reflected / incident, zone {r_zone}, grid {r_grid}"
 
 
-@pytest.mark.parametrize("extra", [(), ("mca.d=2.5", "mca.substeps=2")], ids=["common-step", "substeps"])
+@pytest.mark.parametrize("extra", [(), pytest.param(("mca.d=2.5", "mca.substeps=2"), marks=full_only)],
+                         ids=["common-step", "substeps"])
 def test_plane_wave_enters_through_a_zone_on_its_side(extra):
     """The plane P wave of ``inclusion-plane-p-sides`` is pushed into the top, which a
     100 m x 150 m zone touches: the grid's side nodes outside it and the zone's automata
@@ -171,7 +172,7 @@ def test_plane_wave_enters_through_a_zone_on_its_side(extra):
     grid, 150 m and 270 m below the zone (normalised L2, as the invisible-zone tests), is
     below 1%: measured 0.29% / 0.28%. (With the load on the top row's centres, half an
     automaton below the side, 1.28% / 0.91%: first order in d, 0.65% at d = 2.5 m.) With
-    automata of half the pitch and two sub-steps: 0.16% / 0.15%."""
+    automata of half the pitch and two sub-steps (``PARMCA_TEST_FULL=1``): 0.16% / 0.15%."""
     names, grid = _sides()
     zone = _sides("entry", extra=extra)[1]
     err = _norm_l2(names, zone, grid, grid)
