@@ -13,14 +13,13 @@ with automata of half the pitch taking two sub-steps per grid step (two zones: s
 shared and split; 1 x 2 blocks with ``PARMCA_TEST_FULL=1``), the sub-stepped runs in the
 jobs of the common step's.
 """
-import json
 import shutil
 
 import h5py
 import numpy as np
 import pytest
 
-from tests.conftest import read_finished_run, run_mpi
+from tests.conftest import read_finished_run, run_cli_jobs, run_mpi
 from tests.mpi.test_restart import assert_same_output
 from tests.sizes import FULL, full_only
 
@@ -45,11 +44,9 @@ BLOCKS_1X2 = ("--set", "layout.grid_blocks=[1,2]", "--set", "layout.mca_blocks=[
 
 def run_many(nranks, out, placement, variants, extra=()):
     """``{name: output}`` of the case with each of ``variants`` (``{name: extra
-    arguments}``), one after the other in one MPI job (tests/mpi/cli_runs.py)."""
-    argvs = [["run", *CASE, *extra, *more, "--set", f"layout.placement={placement}", "--out", str(out / key)]
-             for key, more in variants.items()]
-    (out / "runs.json").write_text(json.dumps(argvs))
-    run_mpi(nranks, ["tests/mpi/cli_runs.py", out / "runs.json"], timeout=300)
+    arguments}``), one after the other in one MPI job (:func:`tests.conftest.run_cli_jobs`)."""
+    run_cli_jobs(out, [(key, nranks, [*CASE, *extra, *more, "--set", f"layout.placement={placement}"], None)
+                       for key, more in variants.items()], timeout=300)
     return {key: read_finished_run(out / key / "parmca.h5") for key in variants}
 
 
