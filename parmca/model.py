@@ -123,7 +123,10 @@ class Model:
         self.regions = [RegionStep(name, s, self._claims(name)) for name, s in self.solvers.items()]
         self.couplings = build_couplings(self)
         self.edge_watch = self._edge_watch()
-        if self.substeps > 1 and "grid" in self.solvers:
+        if self.substeps > 1 and "grid" in self.solvers and self.case.medium.stacking == "zones":
+            # the zones' edges: the nodes of their contacts (parmca.coupling.zone)
+            self.solvers["grid"].subcycle_rectangles(self.couplings[0].substep_rects, self.substeps)
+        elif self.substeps > 1 and "grid" in self.solvers:
             edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
             for line in self.layout.matching_lines:
                 self.solvers["grid"].subcycle_edge(edge[line.grid_side], self.substeps)
@@ -256,12 +259,18 @@ class Model:
         strip = None
         b = c.boundaries.as_dict()
         if c.medium.stacking == "zones" and c.medium.regions[0] == "grid" and "absorbing" in b.values():
-            # the grid's Cerjan strip, continued into the zones at the common step (a zone
+            # the grid's Cerjan strip, continued into the zones (a zone
             # on an absorbing side, or within a strip's width of one; docs/zones.md)
             m, dx = c.medium, c.grid.dx
             width = int(round(c.boundaries.absorbing_width / dx))  # as the grid's (_build_grid)
             strip = lambda x, z: cerjan_factors(  # noqa: E731
                 x, z, b, m.x_min, m.x_max, -m.depth, 0.0, dx, width, DEFAULT_ABSORBING_STRENGTH)
+            if self.substeps > 1:
+                # the automata's step is a sub-step: the factor of one, the grid's per step
+                # to the power 1/m, as the grid's sub-stepped nodes and zones take it
+                # (GridSolver.subcycle_rectangles)
+                per_step, root = strip, 1.0 / self.substeps
+                strip = lambda x, z: per_step(x, z) ** root  # noqa: E731
         spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=z0, z1=z1,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),

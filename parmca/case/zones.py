@@ -165,10 +165,6 @@ def check_case_zones(case):
                                     f"layers of automata; {key} is {thick:g} m thick across that side, fewer than "
                                     f"3 automata of mca.d = {d:g} m: make it thicker or use "
                                     f"mca.surface_load = 'centre'")
-    if case.substeps() > 1:
-        raise CaseError(f"mca.substeps = {case.mca.substeps}: automata zones take one common step with the "
-                        f"grid (mca.substeps = 1, the default for zones); sub-steps around a zone's edges "
-                        f"are not built yet")
 
 
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
@@ -180,6 +176,9 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     ``mca.d`` (:meth:`parmca.case.schema.Case.check`), so they lie on the automata's cell
     boundaries too: the medium's packing is laid from ``medium.x_min`` and the surface.)"""
     m = case.medium
+    if case.substeps() > 1:
+        raise CaseError(f"mca.substeps = {case.mca.substeps}: grid zones inside automata take one common step "
+                        f"(mca.substeps = 1); sub-steps at a grid zone's edges are not built yet")
     gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
     w = case.boundaries.absorbing_width
     for side, kind in case.boundaries.as_dict().items():

@@ -1,5 +1,4 @@
-"""An automata zone inside the grid, and grid zones inside automata, give the same answer on
-any number of ranks.
+"""An automata zone inside the grid gives the same answer on any number of ranks.
 
 Reference: the 1-rank run of the same case (``inclusion-plane-p`` at 10 m). The zone's
 contacts are evaluated by the owner of their automaton, copied (never summed) between
@@ -9,11 +8,12 @@ with the strips of both regions cutting through the zone (2 and 3 ranks shared, 
 grid in 2 x 2 blocks) or one rank group per region (split), and with the zone's
 automata on 2 x 2 blocks (each stretch of an edge traded between its two owners only,
 parmca/coupling/zone.py); also when pairs break inside the zone (``impact-hybrid``), on
-automata blocks across their corner, and after a restart on another decomposition.
-Grid zones inside automata (``inclusion-grid-plane-p`` at 10 m) likewise, with the same
-contacts. The several-zone runs of both kinds go in one job per rank count
-(:func:`tests.conftest.run_cli_jobs`: 2 jobs where there were 3 for the automata zones
-alone).
+automata blocks across their corner, and after a restart on another decomposition; and
+with automata of half the pitch taking two sub-steps per grid step (two zones: strips
+shared and split; 1 x 2 blocks with ``PARMCA_TEST_FULL=1``), the sub-stepped runs in the
+jobs of the common step's. Grid zones inside automata likewise, with the same contacts
+(two of different materials, the first cut by the strips of both regions), their runs in
+the same jobs as the two automata zones'.
 """
 import shutil
 
@@ -29,10 +29,27 @@ CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set"
         "--set", "output.snapshot_interval=0.1"]
 
 
+#: automata of half the pitch with two sub-steps per grid step: the grid's nodes at the
+#: zones' edges take the sub-steps (parmca.coupling.zone, "Sub-steps")
+SUBSTEPS = ("--set", "mca.d=5", "--set", "mca.substeps=2")
+
+
 def run(nranks, out, placement, extra=()):
     run_mpi(nranks, ["-m", "parmca.cli", "run", *CASE, *extra, "--set", f"layout.placement={placement}",
                      "--out", out], timeout=300)
     return read_finished_run(out / "parmca.h5")
+
+
+#: the grid and the automata both on 1 x 2 blocks (cut in z)
+BLOCKS_1X2 = ("--set", "layout.grid_blocks=[1,2]", "--set", "layout.mca_blocks=[1,2]")
+
+
+def run_many(nranks, out, placement, variants, extra=()):
+    """``{name: output}`` of the case with each of ``variants`` (``{name: extra
+    arguments}``), one after the other in one MPI job (:func:`tests.conftest.run_cli_jobs`)."""
+    run_cli_jobs(out, [(key, nranks, [*CASE, *extra, *more, "--set", f"layout.placement={placement}"], None)
+                       for key, more in variants.items()], timeout=300)
+    return {key: read_finished_run(out / key / "parmca.h5") for key in variants}
 
 
 @pytest.fixture(scope="module")
@@ -119,90 +136,80 @@ TWO_ZONES = ["--set", "medium.zones=[{x_min = -400.0, x_max = -340.0, z_min = -1
              "z_max = -450.0, material = 'soft'}]"]
 
 
-#: grid zones inside automata (inclusion-grid-plane-p at 10 m): two, of different
-#: materials, the first cut at x = 0 by the strips of both regions on 2 shared ranks (the
-#: automata's over the medium, the grid's over the zones' bounding box x [-100, 100] m)
-GRID_ZONES = ["inclusion-grid-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.dt=1.6e-3",
-              "--set", "time.duration=0.3", "--set", "output.snapshot_interval=0.1",
+#: grid zones inside automata (the automata over the medium, the grid over the zones'
+#: bounding box x [-100, 100] m): two, of different materials, the first cut at x = 0 by
+#: the strips of both regions on 2 shared ranks; the grid's stable step (1.67e-3 s) is
+#: below the automata's. Its settings follow TWO_ZONES' (the later wins).
+GRID_ZONES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-3",
               "--set", "medium.zones=[{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
-              "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]",
-              "--set", "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
-              "--set", "inclusions=[{shape = 'rectangle', x_min = 40.0, x_max = 100.0, z_min = -550.0, "
-              "z_max = -450.0, material = 'soft'}]"]
-SHARED, SPLIT = ["--set", "layout.placement=shared"], ["--set", "layout.placement=split"]
-#: both regions on 1 x 2 blocks: the automata's cut at z = -500 m through both grid zones, the grid's too
-BLOCKS_1X2 = SHARED + ["--set", "layout.mca_blocks=[1,2]", "--set", "layout.grid_blocks=[1,2]"]
-
-
-def planned_runs():
-    """``(name, ranks, arguments, first)`` of :func:`tests.conftest.run_cli_jobs`: the
-    automata zones' and the grid zones' runs, one job per rank count. The 1-rank grid
-    zones' run writes a checkpoint at step 100 of 188, which a 2-rank run continues
-    (``PARMCA_TEST_FULL=1``)."""
-    runs = [("two-1", 1, CASE + TWO_ZONES + ["--set", "layout.placement=auto"], None),
-            ("grid-1", 1, GRID_ZONES + ["--set", "output.checkpoint_interval=100"], None),
-            ("two-shared", 2, CASE + TWO_ZONES + SHARED, None), ("two-split", 2, CASE + TWO_ZONES + SPLIT, None),
-            ("grid-shared", 2, GRID_ZONES + SHARED, None)]
-    if FULL:
-        runs += [("grid-split", 2, GRID_ZONES + SPLIT, None), ("grid-blocks-1x2", 2, GRID_ZONES + BLOCKS_1X2, None),
-                 ("grid-restart", 2, GRID_ZONES + SHARED, "grid-1")]
-    return runs
+              "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
 
 @pytest.fixture(scope="module")
-def zone_runs(tmp_path_factory):
-    """``zone_runs(name)``: the folder of that planned run (two jobs where there were five)."""
-    d = tmp_path_factory.mktemp("zone_runs")
-    run_cli_jobs(d, planned_runs(), timeout=600)
-    return lambda name: d / name
+def serial_two(tmp_path_factory):
+    return run_many(1, tmp_path_factory.mktemp("serial_two"), "auto",
+                    {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES}, TWO_ZONES)
 
 
-@pytest.mark.parametrize("placement", ["shared", "split"])
-def test_two_zones_rank_count_invariance(zone_runs, placement):
-    """Two zones of different materials, 1 rank against 2 (the strips cut the first zone;
-    or one rank per region), with two more in the bottom corners (on the plane wave's
-    side and in the absorbing strips of the left and right sides): traces and every
-    snapshot field bit for bit. The packing's sites between the zones hold no automaton
-    and are NaN in the automata's fields."""
-    serial_two = read_finished_run(zone_runs("two-1") / "parmca.h5")
-    got = read_finished_run(zone_runs(f"two-{placement}") / "parmca.h5")
-    x = serial_two["mca/x"]
-    # sites of 10 m over x [-400, 400], z [-1000, -400]: 80 columns of 60 rows (gid = 60 i + k)
-    held = np.isfinite(x[0])
-    assert held.sum() == 12 * 20 + 6 * 10 + 2 * 6 * 10
-    assert not held[6 * 60:30 * 60].any() and not held[42 * 60:44 * 60].any()  # x in [-340, -100], [20, 40]
-    assert np.abs(serial_two["receivers"]).max() > 0
-    for key, ref in serial_two.items():
-        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on 2 ranks ({placement})"
-
-
-@pytest.mark.parametrize("variant", ["shared", pytest.param("split", marks=full_only),
-                                     pytest.param("blocks-1x2", marks=full_only)])
-def test_grid_zones_rank_count_invariance(zone_runs, variant):
-    """Two grid zones inside automata, 1 rank against 2 shared ranks (the strips of both
-    regions cut the first zone): traces and every snapshot field bit for bit. The
-    automata's sites inside the zones are NaN, and so is the grid between the zones.
-    With ``PARMCA_TEST_FULL=1`` also one rank per region (split) and both regions on
-    1 x 2 blocks (cut at z = -500 m through both zones)."""
-    ref = read_finished_run(zone_runs("grid-1") / "parmca.h5")
-    got = read_finished_run(zone_runs(f"grid-{variant}") / "parmca.h5")
+def test_grid_zones_leave_their_sites_empty_and_the_grid_between_them_void(serial_two):
+    """The 1-rank run of the two grid zones: the automata's sites inside the zones are NaN
+    and those around them are not; the grid's nodes between the zones are NaN, those on
+    their edges are not."""
+    ref = serial_two["grid"]
     # sites of 10 m over x [-400, 400], z [-1000, 0]: 80 columns of 100 rows (gid = 100 i + k)
     held = np.isfinite(ref["mca/x"][0])
     assert (~held).sum() == 12 * 20 + 6 * 10
     assert not held[30 * 100 + 40:30 * 100 + 60].any() and held[30 * 100 + 39] and held[30 * 100 + 60]
     # grid nodes over x [-100, 100], z [-600, -400] (10 m): void between the zones, x (20, 40)
     assert np.isnan(ref["grid/vx"][:, 13, :]).all() and np.isfinite(ref["grid/vx"][:, 12, :]).all()
-    assert np.abs(ref["receivers"]).max() > 0
-    for key, value in ref.items():
-        assert np.array_equal(got[key], value, equal_nan=True), f"{key} differs on 2 ranks ({variant})"
+
+
+@pytest.mark.parametrize("placement", ["shared", "split"])
+def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
+    """Two zones of different materials, 1 rank against 2 (the strips cut the first zone;
+    or one rank per region), with two more in the bottom corners (on the plane wave's
+    side and in the absorbing strips of the left and right sides): traces and every
+    snapshot field bit for bit. The packing's sites between the zones hold no automaton
+    and are NaN in the automata's fields.
+
+    Also with automata of half the pitch and two sub-steps (:data:`SUBSTEPS`): the
+    sub-stepped nodes of the middle two zones (2 grid zones apart) form one rectangle,
+    which the shared strips cut at x = 0, those of the corner zones reach the sides; and
+    with ``PARMCA_TEST_FULL=1`` on 2 shared ranks also with the grid and the automata on
+    1 x 2 blocks, whose edge at z = -500 m cuts the middle zones (every grid rank trades
+    its halo, rows and columns, at every sub-step). The sub-stepped run differs from the
+    common step's.
+
+    Also two grid zones inside automata (:data:`GRID_ZONES`, one common step), the
+    first cut by the shared strips of both regions; with ``PARMCA_TEST_FULL=1`` also on
+    1 x 2 blocks of both regions (the cut at z = -500 m through both zones)."""
+    variants = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES}
+    if placement == "shared" and FULL:
+        variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
+        variants["grid-blocks"] = GRID_ZONES + BLOCKS_1X2
+    got = run_many(2, tmp_path, placement, variants, TWO_ZONES)
+    x = serial_two["common"]["mca/x"]
+    # sites of 10 m over x [-400, 400], z [-1000, -400]: 80 columns of 60 rows (gid = 60 i + k)
+    held = np.isfinite(x[0])
+    assert held.sum() == 12 * 20 + 6 * 10 + 2 * 6 * 10
+    assert not held[6 * 60:30 * 60].any() and not held[42 * 60:44 * 60].any()  # x in [-340, -100], [20, 40]
+    assert np.isfinite(serial_two["substeps"]["mca/x"][0]).sum() == 4 * (12 * 20 + 6 * 10 + 2 * 6 * 10)
+    assert not np.array_equal(serial_two["substeps"]["receivers"], serial_two["common"]["receivers"])
+    for kind in variants:
+        ref = serial_two[kind.split("-")[0]]
+        assert np.abs(ref["receivers"]).max() > 0
+        for key, value in ref.items():
+            assert np.array_equal(got[kind][key], value, equal_nan=True), \
+                f"{key} differs on 2 ranks ({placement}, {kind})"
 
 
 @full_only
-def test_grid_zones_restart_on_two_ranks(zone_runs):
+def test_grid_zones_restart_on_two_ranks(tmp_path):
     """The 1-rank run of the two grid zones, checkpointed at step 100 of 188 and
     restarted on 2 shared ranks, writes the 1-rank file (the energies to 1e-12)."""
-    assert_same_output(zone_runs("grid-1") / "parmca.h5", zone_runs("grid-restart") / "parmca.h5",
-                       energy_rtol=1e-12)
+    args = [*CASE, *TWO_ZONES, *GRID_ZONES, "--set", "output.checkpoint_interval=100"]
+    run_cli_jobs(tmp_path, [("a", 1, args, None), ("b", 2, args + ["--set", "layout.placement=shared"], "a")])
+    assert_same_output(tmp_path / "a" / "parmca.h5", tmp_path / "b" / "parmca.h5", energy_rtol=1e-12)
 
 
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the

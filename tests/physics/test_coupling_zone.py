@@ -1,10 +1,11 @@
 """An automata zone inside the grid (``medium.stacking = "zones"``, :mod:`parmca.coupling.zone`).
 
 References: the same medium all in grid (an invisible zone), Newton's third law
-(momentum), and the patch test (a uniform strain rate stays uniform across the zone's
-edges and corners). Zones on the sides of the medium (``inclusion-plane-p-sides``): the
-same medium all in grid, and the same column deeper, whose bottom sends nothing back
-within the run (the reflection of an absorbing side that a zone crosses).
+(momentum), the patch test (a uniform strain rate stays uniform across the zone's
+edges and corners), and with sub-steps energy conservation (no growth: stability).
+Zones on the sides of the medium (``inclusion-plane-p-sides``): the same medium all in
+grid, and the same column deeper, whose bottom sends nothing back within the run (the
+reflection of an absorbing side that a zone crosses).
 
 Invisible zone (built-in ``inclusion-plane-p``/``-s`` against ``inclusion-plane-p-grid``/
 ``-s-grid``): the same material inside and out, a plane wave rising from the bottom
@@ -16,8 +17,10 @@ version), behind / beside / before:
 
 * P, 5 m (60 cells per P wavelength), d = 5 m: 0.28% / 0.16% / 0.20%;
   d = 2.5 m (half the pitch, one common step): 0.14% / 0.08% / 0.12%;
+  the same with two sub-steps (grid 8e-4 s, automata 4e-4 s): 0.20% / 0.09% / 0.10%;
 * S, 2.5 m (69 cells per S wavelength), d = 2.5 m: 0.49% / 0.16% / 0.09%;
-  d = 1.25 m (half the pitch, ``PARMCA_TEST_FULL=1``): 0.48% / 0.13% / 0.07%.
+  d = 1.25 m (half the pitch, ``PARMCA_TEST_FULL=1``): 0.48% / 0.13% / 0.07%; with two
+  sub-steps 0.51% / 0.15% / 0.06%.
 
 Where the residual comes from: the grid's side of the edges. On the S case at 5 m it is
 1.53% behind the zone with d = 5 m and 1.47% with d = 2.5 m (the automata's own
@@ -34,7 +37,7 @@ from parmca.case import load_case
 from parmca.model import Model
 from parmca.run import simulate
 from parmca.stepper import Stepper
-from tests.physics.coupling_helpers import momentum_change
+from tests.physics.coupling_helpers import momentum, momentum_change, randomise_velocities
 from tests.sizes import full_only
 
 _runs: dict = {}
@@ -66,11 +69,14 @@ def scattered(name, overrides=(), dt=None):
 @pytest.mark.parametrize("name, overrides, dt", [
     ("inclusion-plane-p", (), 4e-4),
     ("inclusion-plane-p", ("mca.d=2.5",), 4e-4),
+    ("inclusion-plane-p", ("mca.d=2.5", "mca.substeps=2"), 8e-4),
     ("inclusion-plane-s", (), None),
-], ids=["P-equal-size", "P-half-pitch", "S-equal-size"])
+], ids=["P-equal-size", "P-half-pitch", "P-half-pitch-substeps", "S-equal-size"])
 def test_zone_is_invisible(name, overrides, dt):
-    """The P runs share one grid reference at the half-pitch run's step (4e-4 s, below
-    both stable steps); the S run and its reference take the automata's stable step."""
+    """The P runs with one common step share one grid reference at the half-pitch run's
+    step (4e-4 s, below both stable steps); the S run and its reference take the
+    automata's stable step. With two sub-steps the half-pitch automata take 4e-4 s and
+    the grid, its zones' edges apart, 8e-4 s (Courant 0.48), as does its reference."""
     err = scattered(name, overrides, dt)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
@@ -129,10 +135,13 @@ def test_grid_zone_is_invisible_s():
 
 
 @full_only
-def test_zone_is_invisible_s_half_pitch():
-    """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, one
-    common step of 2e-4 s for both runs): 16 000 automata, about 2 CPU minutes."""
-    err = scattered("inclusion-plane-s", ("mca.d=1.25",), 2e-4)
+@pytest.mark.parametrize("substeps, dt", [(1, 2e-4), (2, 4e-4)], ids=["common-step", "substeps"])
+def test_zone_is_invisible_s_half_pitch(substeps, dt):
+    """The S case with automata of half the grid pitch (1.25 m in a 2.5 m grid, 16 000
+    automata): one common step of 2e-4 s for both runs, about 2 CPU minutes; or two
+    sub-steps, the grid and its reference at 4e-4 s: 0.51% / 0.15% / 0.06% (the common
+    step 0.48% / 0.13% / 0.07%), 11 CPU s."""
+    err = scattered("inclusion-plane-s", ("mca.d=1.25", f"mca.substeps={substeps}"), dt)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
@@ -145,8 +154,8 @@ SIDE_ZONES = {"exit": "{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -45
               "deep": "{x_min = -50.0, x_max = 50.0, z_min = -1200.0, z_max = -450.0}"}
 
 
-def _sides(zone=None, depth=600.0):
-    over = (f"medium.depth={depth}",) + ((f"medium.zones=[{SIDE_ZONES[zone]}]",) if zone else ())
+def _sides(zone=None, depth=600.0, extra=()):
+    over = (f"medium.depth={depth}",) + ((f"medium.zones=[{SIDE_ZONES[zone]}]", *extra) if zone else ())
     names, trace = _traces("inclusion-plane-p-sides" + ("" if zone else "-grid"), over)[:2]
     return names, trace
 
@@ -159,7 +168,9 @@ def _norm_l2(names, a, b, ref):
     return out
 
 
-def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
+@pytest.mark.parametrize("extra", [(), pytest.param(("mca.d=2.5", "mca.substeps=2"), marks=full_only)],
+                         ids=["common-step", "substeps"])
+def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid(extra):
     """A plane P wave (``inclusion-plane-p-sides``: 10 Hz, 5 m, roller sides) leaves through
     the absorbing bottom (dashpots and a 100 m Cerjan strip, 20 grid zones), which a 100 m x
     150 m zone crosses. The reflection is each run minus the same column 600 m deeper,
@@ -175,11 +186,13 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
     their sites after each update (velocities alone: 11.7%; the automata's own sponge of the
     same width: 20%), and the side's outer layer of automata with the grid's half-node
     mass under its dashpots (with its whole mass 0.335% / 0.335%, the Lysmer dashpot at
-    the layer's centres reflecting at first order in d)."""
+    the layer's centres reflecting at first order in d). With automata of half the pitch
+    and two sub-steps (``PARMCA_TEST_FULL=1``): 0.183% / 0.174% (with the grid's whole
+    strip factor at every sub-step 0.59% / 0.76%)."""
     names, grid = _sides()
     deep = _sides(depth=1200.0)[1]
-    zone = _sides("exit")[1]
-    zone_deep = _sides("deep", depth=1200.0)[1]
+    zone = _sides("exit", extra=extra)[1]
+    zone_deep = _sides("deep", depth=1200.0, extra=extra)[1]
     r_grid = _norm_l2(names, grid, deep, deep)
     r_zone = _norm_l2(names, zone, zone_deep, deep)
     assert max(r_grid.values()) < 0.003, f"the grid's own reflection: {r_grid}"
@@ -187,16 +200,19 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid():
         assert r_zone[line] <= r_grid[line], f"reflected / incident, zone {r_zone}, grid {r_grid}"
 
 
-def test_plane_wave_enters_through_a_zone_on_its_side():
+@pytest.mark.parametrize("extra", [(), pytest.param(("mca.d=2.5", "mca.substeps=2"), marks=full_only)],
+                         ids=["common-step", "substeps"])
+def test_plane_wave_enters_through_a_zone_on_its_side(extra):
     """The plane P wave of ``inclusion-plane-p-sides`` is pushed into the top, which a
     100 m x 150 m zone touches: the grid's side nodes outside it and the zone's automata
     (its three top rows, ``mca.surface_load = "extrapolated"``) carry the traction over
     their own stretches of the side. The scattered field against the same column all in
     grid, 150 m and 270 m below the zone (normalised L2, as the invisible-zone tests), is
     below 1%: measured 0.29% / 0.28%. (With the load on the top row's centres, half an
-    automaton below the side, 1.28% / 0.91%: first order in d, 0.65% at d = 2.5 m.)"""
+    automaton below the side, 1.28% / 0.91%: first order in d, 0.65% at d = 2.5 m.) With
+    automata of half the pitch and two sub-steps (``PARMCA_TEST_FULL=1``): 0.16% / 0.15%."""
     names, grid = _sides()
-    zone = _sides("entry")[1]
+    zone = _sides("entry", extra=extra)[1]
     err = _norm_l2(names, zone, grid, grid)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
@@ -212,7 +228,8 @@ ALONG = ("medium.x_min=-300.0", "medium.x_max=300.0", "medium.depth=400.0", "bou
          'count = 41}]', "time.duration=0.35")
 
 
-def test_wave_along_an_absorbing_side_meets_one_strip():
+@pytest.mark.parametrize("extra", [(), ("mca.d=2.5", "mca.substeps=2")], ids=["common-step", "substeps"])
+def test_wave_along_an_absorbing_side_meets_one_strip(extra):
     """The plane P wave runs along the absorbing bottom (its 100 m strip damping the
     wave's lower part as it goes), which a 100 m x 150 m zone crosses. The scattered field
     against the same block all in grid, on the 41 receivers of a vertical line 100 m past
@@ -220,10 +237,15 @@ def test_wave_along_an_absorbing_side_meets_one_strip():
     L2), is below 0.3%: measured 0.071% / 0.069%, less than the zone scatters with a free
     bottom (0.17%). With the automata's own sponge of the same width beside the grid's
     strip (a zone's automata taking the side's pure-automata absorber) it is 4.2% / 7.1%:
-    two absorbers of different strength side by side scatter the wave between them."""
+    two absorbers of different strength side by side scatter the wave between them.
+
+    With automata of half the pitch and two sub-steps (the grid at its own step, as its
+    reference): 0.130% / 0.097%, the automata's strip factor being that of one sub-step
+    (the grid's per step to the power 1/2, as the grid's sub-stepped nodes take it); with
+    the grid's whole factor at every sub-step, 2.0% / 1.9%."""
     names, grid = _traces("inclusion-plane-p-sides-grid", ALONG)[:2]
     zone = _traces("inclusion-plane-p-sides", ALONG + (
-        "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}]",))[1]
+        "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}]",) + extra)[1]
     err = {}
     for line in ("behind", "above"):
         sel = np.char.startswith(names, line)
@@ -243,6 +265,13 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                  "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                  "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0, "
                  "material = 'soft'}]"),
+         # the same four grid zones apart: with sub-steps their node rings stay apart, and
+         # the node column halfway between them is the boundary of both
+         "two-apart": ("medium.zones=[{x_min = -50.0, x_max = -20.0, z_min = -150.0, z_max = -60.0}, "
+                       "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",
+                       "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                       "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, "
+                       "z_max = 0.0, material = 'soft'}]"),
          # grid zones inside automata: the automata-zone rectangle, and two of different
          # materials one grid zone apart (one grid over their bounding box, void between them)
          "grid-inside": ('medium.regions=["mca", "grid"]',
@@ -255,26 +284,81 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                       "material = 'soft'}]")}
 
 
-def _block(zone, d, mass="lumped", kinematics="large"):
+def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + (f"mca.d={d}", f"grid.mass={mass}",
-                                                                f"grid.kinematics={kinematics}"))
+                                                                f"grid.kinematics={kinematics}",
+                                                                f"mca.substeps={substeps}"))
     return Model(case, MPI.COMM_SELF)
 
 
-@pytest.mark.parametrize("zone, d, mass", [("inside", 5.0, "lumped"), ("at-surface", 2.5, "lumped"),
-                                           ("inside", 5.0, "corrected"), ("two", 2.5, "lumped"),
-                                           ("grid-inside", 5.0, "lumped"), ("grid-two", 2.5, "lumped")])
-def test_momentum_is_conserved_to_round_off(zone, d, mass):
+@pytest.mark.parametrize("zone, d, mass, substeps, kinematics", [
+    ("inside", 5.0, "lumped", 1, "large"), ("at-surface", 2.5, "lumped", 1, "large"),
+    ("inside", 5.0, "corrected", 1, "large"), ("two", 2.5, "lumped", 1, "large"),
+    ("inside", 2.5, "lumped", 2, "large"), ("at-surface", 1.25, "lumped", 4, "large"),
+    ("two", 2.5, "lumped", 2, "large"), ("two-apart", 2.5, "lumped", 2, "large"),
+    ("two-apart", 2.5, "lumped", 2, "small"), ("grid-inside", 5.0, "lumped", 1, "large"),
+    ("grid-two", 2.5, "lumped", 1, "large")])
+def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
     of different materials one grid zone apart (one inside, one at the surface; the grid
     column between them touches the contacts of both): the total momentum stays what it
-    was to round-off over 120+ steps. The same for a grid zone inside automata, and two
-    of different materials one grid zone apart (the automata column between them has
-    contacts on both sides; measured 7e-16 and 1.4e-16 of the scale)."""
-    dp, scale, steps = momentum_change(_block(zone, d, mass))
+    was to round-off over 120+ steps.
+
+    Also with sub-steps (automata of half or a quarter of the pitch, 2 or 4 per grid
+    step): the sub-stepped node ring of each zone meets the rest of the grid through its
+    boundary ring, which takes every zone's impulse at that zone's own sub-step; two
+    zones one grid zone apart share one sub-stepped rectangle, four apart each has its
+    own, with one boundary node column between them; also on the grid's small-strain
+    path (no node moves). Without the boundary's impulses at the later sub-steps the
+    change is some 1% of the scale.
+
+    The same for a grid zone inside automata, and two of different materials one grid
+    zone apart (the automata column between them has contacts on both sides; measured
+    7e-16 and 1.4e-16 of the scale; one common step)."""
+    dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
+
+
+def test_substeps_are_stable_and_keep_energy_and_momentum():
+    """Two zones four grid zones apart (one inside, one softer at the surface), automata of
+    half the pitch with two sub-steps, random velocities on every node and automaton, no
+    damping at all (hourglass viscosity 0), 3000 grid steps: the protocol of the straight
+    lines' test (tests/physics/test_coupling_conservation.py), since a multi-time-step
+    scheme can be weakly unstable where the coarse step resonates with fast modes.
+
+    Reference: energy and momentum conservation. The energy (grid kinetic + strain,
+    automata kinetic + rotational + stored, contacts) stays within 5% of its value after
+    100 steps: measured 1.0% (one zone inside: 1.1%; at the surface with 4 sub-steps:
+    0.9%; the common step 3.4%, the fluctuation of the energy measure for a field at the
+    highest frequencies). Over 24000 steps by hand the largest deviation per eighth stays
+    at 1.0-1.4% (the zone inside, 2 sub-steps; at the surface with 4 the same over 48000
+    steps), no growth. Momentum: 1.5e-16 of ``sum m |v|``."""
+    case = load_case("inclusion-plane-p", BLOCK + ZONES["two-apart"] + (
+        "mca.d=2.5", "mca.substeps=2", "grid.hourglass=0.0", "time.duration=3.0"))
+    model = Model(case, MPI.COMM_SELF)
+    assert model.substeps == 2
+    randomise_velocities(model)
+    model.track_energy(True)
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
+    st = Stepper(model, progress_interval=1e9)
+    g = model.solvers["grid"]
+    p0 = momentum(model)
+    scale = np.abs(g.node_mass).sum() * 1e-3
+    for _ in range(100):
+        st.advance()
+    terms = model.energy_terms()
+    assert all(np.isfinite(v) for v in terms.values()), terms  # the hole's void zones store nothing
+    e0 = sum(terms.values())
+    dev, dp = 0.0, 0.0
+    for n in range(3000):
+        st.advance()
+        if (n + 1) % 100 == 0:
+            dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
+            dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
+    assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
 
 @pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5)],
