@@ -829,6 +829,16 @@ class GridSolver:
         self._zf_stale = small
 
     # -- sub-steps at a matching line ---------------------------------------------------
+    def _check_substeps(self, substeps: int) -> None:
+        if self.corrected_mass:
+            # the corrected mass ties each node's acceleration to its neighbours', across
+            # the coarse/fine boundary, which the nodal partition cannot split
+            raise ValueError("sub-steps at a matching line need the lumped mass (GridSpec.mass = 'lumped')")
+        if substeps < 2:
+            raise ValueError(f"substeps must be >= 2, got {substeps}")
+        if self._fine is not None:
+            raise RuntimeError("sub-steps were already set up on this solver")
+
     def subcycle_edge(self, side: str, substeps: int) -> None:
         """Hand the grid's edge at a matching line to ``substeps`` sub-steps per step.
 
@@ -872,14 +882,7 @@ class GridSolver:
         """
         if side not in ("left", "right", "top", "bottom"):
             raise ValueError(f"side must be 'left', 'right', 'top' or 'bottom', got {side!r}")
-        if self.corrected_mass:
-            # the corrected mass ties each node's acceleration to its neighbours', across
-            # the coarse/fine boundary, which the nodal partition cannot split
-            raise ValueError("sub-steps at a matching line need the lumped mass (GridSpec.mass = 'lumped')")
-        if substeps < 2:
-            raise ValueError(f"substeps must be >= 2, got {substeps}")
-        if self._fine is not None:
-            raise RuntimeError("subcycle_edge was already called on this solver")
+        self._check_substeps(substeps)
         nz = self.nz
         cols, rows = (self._i0, self._i1), (0, nz + 1)       # fine nodes
         zcols, zrows = (0, 0), (0, nz)                        # fine zones
@@ -962,12 +965,7 @@ class GridSolver:
         substeps : int
             Sub-steps per step (>= 2).
         """
-        if self.corrected_mass:
-            raise ValueError("sub-steps at a matching line need the lumped mass (GridSpec.mass = 'lumped')")
-        if substeps < 2:
-            raise ValueError(f"substeps must be >= 2, got {substeps}")
-        if self._fine is not None:
-            raise RuntimeError("sub-steps were already set up on this solver")
+        self._check_substeps(substeps)
         nxg, nzg = self.spec.nx, self.spec.nz
         boxes = []
         for i0, i1, k0, k1 in rects:

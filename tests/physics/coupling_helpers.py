@@ -85,3 +85,25 @@ def momentum_change(model):
     while st.step < st.n_steps:
         st.advance()
     return momentum(model) - p0, np.abs(g.node_mass[~g.hole_nodes]).sum() * 1e-3, st.n_steps
+
+
+def energy_and_momentum_drift(model, stepper, steps: int = 3000, settle: int = 100):
+    """Advance ``stepper`` by ``settle`` steps, then by ``steps``, sampling every 100: the
+    largest relative deviation of the total energy (grid kinetic + strain, automata
+    kinetic + strain) from its value after ``settle`` steps, and the largest change of
+    the total momentum over the grid's ``sum m |v|`` scale of 1e-3 velocities."""
+    g = model.solvers["grid"]
+    p0 = momentum(model)
+    scale = np.abs(g.node_mass).sum() * 1e-3
+    for _ in range(settle):
+        stepper.advance()
+    terms = model.energy_terms()
+    assert all(np.isfinite(v) for v in terms.values()), terms
+    e0 = sum(terms.values())
+    dev, dp = 0.0, 0.0
+    for n in range(steps):
+        stepper.advance()
+        if (n + 1) % 100 == 0:
+            dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
+            dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    return dev, dp

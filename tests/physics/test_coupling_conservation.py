@@ -15,7 +15,7 @@ from mpi4py import MPI
 from parmca.case import load_case
 from parmca.model import Model
 from parmca.stepper import Stepper
-from tests.physics.coupling_helpers import momentum, momentum_change, randomise_velocities
+from tests.physics.coupling_helpers import energy_and_momentum_drift, momentum_change, randomise_velocities
 
 FREE_BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=100.0", "boundaries.left=free",
               "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
@@ -119,19 +119,7 @@ def test_substeps_are_stable_and_keep_energy_and_momentum(packing, ratio, line):
     """
     model = _random_block(packing, ratio, ("grid.hourglass=0.0",) + (HORIZONTAL if line == "horizontal" else ()))
     assert model.substeps == ratio
-    st = Stepper(model, progress_interval=1e9)
-    g = model.solvers["grid"]
-    p0 = momentum(model)
-    scale = np.abs(g.node_mass).sum() * 1e-3
-    for _ in range(100):
-        st.advance()
-    e0 = sum(model.energy_terms().values())
-    dev, dp = 0.0, 0.0
-    for n in range(3000):
-        st.advance()
-        if (n + 1) % 100 == 0:
-            dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
-            dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    dev, dp = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9))
     print(f"{packing}, {ratio} sub-steps, {line} line: energy within {dev:.2%}, momentum error {dp:.2e}")
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"

@@ -37,7 +37,7 @@ from parmca.case import load_case
 from parmca.model import Model
 from parmca.run import simulate
 from parmca.stepper import Stepper
-from tests.physics.coupling_helpers import momentum, momentum_change, randomise_velocities
+from tests.physics.coupling_helpers import energy_and_momentum_drift, momentum_change, randomise_velocities
 from tests.sizes import full_only
 
 _runs: dict = {}
@@ -342,21 +342,8 @@ def test_substeps_are_stable_and_keep_energy_and_momentum():
     randomise_velocities(model)
     model.track_energy(True)
     model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
-    st = Stepper(model, progress_interval=1e9)
-    g = model.solvers["grid"]
-    p0 = momentum(model)
-    scale = np.abs(g.node_mass).sum() * 1e-3
-    for _ in range(100):
-        st.advance()
-    terms = model.energy_terms()
-    assert all(np.isfinite(v) for v in terms.values()), terms  # the hole's void zones store nothing
-    e0 = sum(terms.values())
-    dev, dp = 0.0, 0.0
-    for n in range(3000):
-        st.advance()
-        if (n + 1) % 100 == 0:
-            dev = max(dev, abs(sum(model.energy_terms().values()) / e0 - 1.0))
-            dp = max(dp, float(np.abs(momentum(model) - p0).max()) / scale)
+    # finite energy terms checked inside: the hole's void zones store nothing
+    dev, dp = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9))
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
