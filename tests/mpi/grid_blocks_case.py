@@ -42,7 +42,7 @@ def solver_on(comm, spec, px, pz):
 def run(comm, out, spec, shape, before=None):
     s = solver_on(comm, spec, *(before or shape))
     dt = s.stable_dt(0.5)
-    nt = 300
+    nt = 200  # the P wave crosses the 48 x 30 grid some twice (0.5 zone per step)
     traces = np.zeros((nt, len(RECEIVERS), 2))
     for n in range(nt):
         if before and n == nt // 2:
