@@ -44,17 +44,26 @@ os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
 
 
 def _may_leave_idle_policy() -> bool:
+    """Whether a process here can go to ``SCHED_IDLE`` and back: tried in a child, since
+    root in a container may lack ``CAP_SYS_NICE``."""
     if not hasattr(os, "SCHED_IDLE"):
         return False
-    import resource
-    soft = resource.getrlimit(resource.RLIMIT_NICE)[0]
-    return os.geteuid() == 0 or soft == resource.RLIM_INFINITY or soft >= 20
+    probe = ("import os; os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0)); "
+             "os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))")
+    try:
+        return subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=60).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return False
 
 
 def normal_priority() -> None:
-    """``preexec_fn`` of the processes that start MPI ranks: the ordinary policy again."""
+    """``preexec_fn`` of the processes that start MPI ranks: the ordinary policy again
+    (where that fails the job keeps the worker's policy: only slower)."""
     if _IDLE_WORKER:
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        try:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        except OSError:
+            pass
 
 
 _IDLE_WORKER = False
