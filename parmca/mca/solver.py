@@ -206,17 +206,17 @@ class MCASolver:
         a["extra"] = np.zeros((n, 2))
         a["mass"] = rho * g.area
         a["inertia"] = g.inertia_factor * a["mass"] * spec.d ** 2
+        outer = (("left", col == 0), ("right", col == self.ncols - 1),
+                 ("top", row == 0), ("bottom", row == self.nrows - 1))
         if spec.strip is not None:
             # the grid's strip (MCASpec.strip): the outer layer of an absorbing side has
             # half its translational mass, a quarter at a corner, as the grid's edge nodes
-            for side, sel in (("left", col == 0), ("right", col == self.ncols - 1),
-                              ("top", row == 0), ("bottom", row == self.nrows - 1)):
+            for side, sel in outer:
                 if spec.boundary(side) == "absorbing":
                     a["mass"][sel] *= 0.5
         a["eta"] = damping_rates(spec, g, self.ncols, self.nrows, x, z, col, row, rho, vp, vs, a["mass"])
         grp = np.zeros(n, np.int8)
-        for side, sel in (("left", col == 0), ("right", col == self.ncols - 1),
-                          ("top", row == 0), ("bottom", row == self.nrows - 1)):
+        for side, sel in outer:
             if spec.boundary(side) == "fixed":
                 grp[sel] = 1
         a["group"] = grp
