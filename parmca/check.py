@@ -1,6 +1,7 @@
 """``parmca check``: validate a case and print the numbers a user should see before running."""
 from __future__ import annotations
 
+from .case.zones import shared_stretches
 from .case.velocity_model import describe as describe_model, medium_speeds
 from .geometry import region_extents
 from .layout import Layout
@@ -97,6 +98,9 @@ def check_report(case, comm, ranks=None) -> str:
             on = m.zone_sides(k)
             kinds = {side: f"on the {getattr(case.boundaries, side)} side" if on[side] else "matching line"
                      for side in ("left", "right", "bottom", "top")}
+            for side, shared in shared_stretches(m, k).items():
+                if shared:  # a stretch inside one body of automata: pairs, no grid
+                    kinds[side] += "".join(f", {length:g} m shared with zone {j}" for j, length in shared)
             edges = ", ".join(f"{side} {kind}" for side, kind in kinds.items())
             if m.regions[0] == "mca":
                 empty = int(round((zn.x_max - zn.x_min) / case.mca.d)) * int(round((zn.z_max - zn.z_min) / case.mca.d))

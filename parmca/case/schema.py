@@ -17,7 +17,7 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
-from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, zone_sides
+from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, in_union, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
 SIDES = ("left", "right", "bottom", "top")
@@ -148,12 +148,14 @@ class Medium:
             # the edges of a zone go to the grid, as a matching line does: an automata
             # zone holds its inside only, a grid zone its edges too
             tol = 1e-9 * max(1.0, abs(self.x_min), abs(self.x_max), self.depth)
-            inside = np.zeros(x.shape, dtype=bool)
-            for k, zn in enumerate(self.zones):
-                on_medium = [name for name, on in zone_sides(self, k).items() if on]
-                if self.regions[1] == "grid":
-                    on_medium = ["left", "right", "bottom", "top"]
-                inside |= zn.contains(x, z, tol, closed=on_medium)
+            if self.regions[1] == "grid":
+                inside = np.zeros(x.shape, dtype=bool)
+                for zn in self.zones:
+                    inside |= zn.contains(x, z, tol, closed=["left", "right", "bottom", "top"])
+            else:
+                # automata zones: the inside of their union (a stretch of edge two zones
+                # share lies inside one body of automata, the grid's nodes there are void)
+                inside = in_union(self, x, z, tol)
             return np.where(inside, 1, 0).astype(np.int64)  # regions[1] is the zones' kind
         coord = x if self.stacking == "x" else -z
         line = self.matching_lines[0] if self.stacking == "x" else -self.matching_lines[0]

@@ -75,6 +75,90 @@ def check_medium_zones(medium, where: str) -> None:
                 raise CaseError(f"{where}.zones[{j}] (x [{b.x_min:g}, {b.x_max:g}] m, z [{b.z_min:g}, "
                                 f"{b.z_max:g}] m) and {where}.zones[{k}] (x [{a.x_min:g}, {a.x_max:g}] m, "
                                 f"z [{a.z_min:g}, {a.z_max:g}] m) overlap; zones may not overlap")
+    if len(medium.zones) > 1:
+        for body in bodies(medium):
+            x0, x1 = min(medium.zones[k].x_min for k in body), max(medium.zones[k].x_max for k in body)
+            z0, z1 = min(medium.zones[k].z_min for k in body), max(medium.zones[k].z_max for k in body)
+            if len(body) > 1 and ((abs(x0 - medium.x_min) < tol and abs(x1 - medium.x_max) < tol)
+                                  or (abs(z1) < tol and abs(z0 + medium.depth) < tol)):
+                raise CaseError(f"{where}.zones{body} touch one another and together span the medium from side "
+                                f"to side; use stacking 'x' or 'z' with matching_lines for regions side by side "
+                                f"or stacked")
+
+
+def touching(a: Zone, b: Zone, tol: float = 0.0):
+    """How two rectangles that do not overlap touch: ``"edge"`` where they share a
+    stretch of an edge (of positive length), ``"corner"`` where they meet at one corner
+    point only, ``None`` where they lie apart."""
+    if zone_gap(a, b) > tol:
+        return None
+    along_x = min(a.x_max, b.x_max) - max(a.x_min, b.x_min)  # the overlap of their extents
+    along_z = min(a.z_max, b.z_max) - max(a.z_min, b.z_min)
+    return "edge" if max(along_x, along_z) > tol else "corner"
+
+
+def bodies(medium) -> list:
+    """The automata bodies of the zones: lists of zone indices (ascending, the lists by
+    their first zone) joined by shared stretches of edges (:func:`touching`); rectangles
+    that meet at a corner point only are two bodies."""
+    tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
+    zs = medium.zones
+    label = list(range(len(zs)))
+
+    def root(k):
+        while label[k] != k:
+            k = label[k]
+        return k
+
+    for k in range(len(zs)):
+        for j in range(k):
+            if touching(zs[k], zs[j], tol) == "edge":
+                a, b = root(k), root(j)
+                label[max(a, b)] = min(a, b)
+    out: dict = {}
+    for k in range(len(zs)):
+        out.setdefault(root(k), []).append(k)
+    return [out[r] for r in sorted(out)]
+
+
+def shared_stretches(medium, k: int) -> dict:
+    """``{side: [(j, length), ...]}``: the stretches of zone ``k``'s edges that it shares
+    with other zones ``j`` (:func:`touching` along an edge), by side of zone ``k``."""
+    tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
+    a = medium.zones[k]
+    out: dict = {"left": [], "right": [], "bottom": [], "top": []}
+    for j, b in enumerate(medium.zones):
+        if j == k or touching(a, b, tol) != "edge":
+            continue
+        along_x = min(a.x_max, b.x_max) - max(a.x_min, b.x_min)
+        along_z = min(a.z_max, b.z_max) - max(a.z_min, b.z_min)
+        if along_z > tol:
+            out["left" if abs(b.x_max - a.x_min) <= tol else "right"].append((j, along_z))
+        else:
+            out["bottom" if abs(b.z_max - a.z_min) <= tol else "top"].append((j, along_x))
+    return out
+
+
+def in_union(medium, x, z, tol: float = 0.0):
+    """Points (arrays) inside the union of the zones, farther than ``tol`` from its
+    outline: a point on a stretch of edge that two zones share lies inside (their
+    automata are one body there), one on the outline (a zone's matching edge, a
+    re-entrant corner, a corner point where two zones meet) does not. A point on a side
+    of the medium counts as inside where the union reaches that side beside it (the side
+    is no matching line).
+
+    The test: all four points ``(x +- tol, z +- tol)``, pulled back into the medium,
+    lie strictly inside one zone or another. For zones a grid zone apart it is
+    :meth:`Zone.contains` with the medium's sides closed."""
+    x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+    e = max(float(tol), 1e-12 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth))
+    out = np.ones(x.shape, dtype=bool)
+    for sx in (-e, e):
+        for sz in (-e, e):
+            px = np.clip(x + sx, medium.x_min + e / 2, medium.x_max - e / 2)
+            pz = np.clip(z + sz, -medium.depth + e / 2, -e / 2)
+            out &= in_zones(medium, px, pz)
+    return out
 
 
 def zone_gap(a: Zone, b: Zone) -> float:
@@ -151,11 +235,20 @@ def check_case_zones(case):
                             f"from both a lower and an upper grid line, and no choice of contacts keeps the "
                             f"patch test there (docs/zones.md, 'Why zones take square packing only')")
         for j, other in enumerate(m.zones[:k]):
-            if zone_gap(zn, other) < dx * (1 - 1e-9):
-                raise CaseError(f"medium.zones[{j}] and {key} lie {zone_gap(zn, other):g} m apart, closer than "
-                                f"one grid zone (grid.dx = {dx:g} m): every edge of a zone is a matching line "
-                                f"with material grid beyond it; leave at least one grid zone between two "
-                                f"zones, or make them one zone")
+            gap = zone_gap(zn, other)
+            if gap >= dx * (1 - 1e-9):
+                continue
+            how = touching(zn, other, 1e-9 * dx)
+            if how is not None and m.regions[0] == "mca":
+                where = "along an edge" if how == "edge" else "at a corner"
+                raise CaseError(f"medium.zones[{j}] and {key} touch ({where}): grid zones inside automata must lie at least one grid zone "
+                                f"(grid.dx = {dx:g} m) apart; touching grid zones (one grid body of several "
+                                f"rectangles) are not built yet")
+            if how is None:
+                raise CaseError(f"medium.zones[{j}] and {key} lie {gap:g} m apart, closer than one grid zone "
+                                f"(grid.dx = {dx:g} m): every edge of a zone is a matching line with material "
+                                f"grid beyond it; leave at least one grid zone between two zones, or let them "
+                                f"touch (one body of automata)")
         for j, src in enumerate(case.sources):
             if src.kind == "plane_wave" and m.zone_sides(k)[src.side] and case.mca.surface_load == "extrapolated":
                 thick = zn.x_max - zn.x_min if src.side in ("left", "right") else zn.z_max - zn.z_min

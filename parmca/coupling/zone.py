@@ -187,6 +187,17 @@ def edge_layers(case, ext):
         for side, on_medium in m.zone_sides(k).items():
             if not on_medium:
                 where, value = at[side]
+                if not grid_zones and len(m.zones) > 1:
+                    # a stretch this zone shares with another is inside one body: its
+                    # automata pair across it, no grid lies beyond them there
+                    g = layer[side]
+                    out_x = {"left": -1, "right": 1}.get(side, 0)
+                    out_z = {"bottom": -1, "top": 1}.get(side, 0)
+                    px = ext.x_min + (g // nrows + 0.5 + out_x) * d
+                    pz = z_top - (g % nrows + 0.5 - out_z) * d
+                    layer[side] = g[zone_of(m, px, pz) < 0]
+                    if not len(layer[side]):
+                        continue
                 label = (f"{side} edge of grid zone {k} ({where} = {value:g} m, grid inside it)" if grid_zones
                          else f"{side} edge of automata zone {k} ({where} = {value:g} m, grid beyond it)")
                 out.append((label, layer[side]))
@@ -273,11 +284,10 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
         partner_zone = zone_of(m, sx, sz)
         missing = partner_zone >= 0
     else:
-        # a missing pair: the partner site lies outside the automaton's own zone (and so,
-        # zones being a grid zone apart or more, in material grid)
-        bx0, bx1, bz0, bz1 = (np.array([getattr(zn, key) for zn in m.zones])[own][:, None]
-                              for key in ("x_min", "x_max", "z_min", "z_max"))
-        outside = ~((sx > bx0 - tol) & (sx < bx1 + tol) & (sz > bz0 - tol) & (sz < bz1 + tol))
+        # a missing pair: the partner site lies in no zone (an empty site of the packing,
+        # or beyond its box) but inside the medium, so in material grid; a partner site in
+        # another zone that touches this one along an edge holds an automaton, its pair
+        outside = zone_of(m, sx, sz) < 0
         in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
         missing = outside & in_medium
         partner_zone = np.broadcast_to(own[:, None], missing.shape)

@@ -96,6 +96,44 @@ def test_two_zones_are_invisible():
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+#: an L-shaped body in the footprint of inclusion-plane-p's zone: the upper half of the
+#: square and the lower left quarter, sharing 100 m of an edge (re-entrant corner at
+#: (0, -500) m); the same length of outline as the square (800 m)
+L_ZONE = ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -500.0, z_max = -400.0}, "
+          "{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -500.0}]",)
+#: inclusion-plane-p's square as its two halves, touching along their whole edge x = 0
+HALVES = ("medium.zones=[{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
+          "{x_min = 0.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",)
+
+
+def test_l_shaped_body_is_invisible():
+    """An L-shaped automata body of two touching rectangles (:data:`L_ZONE`), P at 5 m, the
+    same grid reference as the square zone: the automata pair across the shared
+    stretch, the grid's node at the re-entrant corner (convex for the grid) takes the
+    contacts of both edges. Measured 0.24% / 0.13% / 0.19% behind / beside / before, where
+    the square of the same outline length gives 0.28% / 0.16% / 0.20%
+    (test_zone_is_invisible[P-equal-size]). Bound 0.5% on every line, half the square's
+    1%: the L's outline is as long and as straight as the square's, so it should scatter
+    as little; a free face along the shared stretch (pairs missing there) or a wrong
+    contact at the re-entrant corner scatters far more (a free face inside the medium:
+    tens of per cent, docs/zones.md)."""
+    err = scattered("inclusion-plane-p", L_ZONE, 4e-4)
+    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+
+
+def test_two_halves_are_the_one_rectangle():
+    """The square zone of ``inclusion-plane-p`` given as its two halves touching along
+    their whole edge (:data:`HALVES`): the same automata (one packing over the same box),
+    the same pairs (those across the shared edge are found by the same search), the same
+    void grid and hole, the same contacts in the same order, so the receiver traces are
+    those of the one rectangle bit for bit (measured: equal). Reuses the square's run of
+    test_zone_is_invisible[P-equal-size] (one module, one worker)."""
+    one = _traces("inclusion-plane-p", ("time.dt=0.0004",))[1]
+    two = _traces("inclusion-plane-p", HALVES + ("time.dt=0.0004",))[1]
+    assert np.abs(one).max() > 0
+    assert np.array_equal(one, two), f"largest difference {np.abs(one - two).max():.3g} of {np.abs(one).max():.3g}"
+
+
 def test_grid_zone_is_invisible():
     """A grid zone inside automata (``inclusion-grid-plane-p``: the 200 m square of
     ``inclusion-plane-p`` given to a 5 m grid in a medium of 5 m automata, the same
@@ -272,6 +310,21 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                        "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                        "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, "
                        "z_max = 0.0, material = 'soft'}]"),
+         # one L-shaped body of two rectangles sharing 40 m of an edge (a re-entrant corner
+         # at (-10, -110) m); the same with the lower one of another material
+         "L": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -110.0, z_max = -60.0}, "
+               "{x_min = -50.0, x_max = -10.0, z_min = -150.0, z_max = -110.0}]",),
+         "L-two": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -110.0, z_max = -60.0}, "
+                   "{x_min = -50.0, x_max = -10.0, z_min = -150.0, z_max = -110.0}]",
+                   "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                   "inclusions=[{shape = 'rectangle', x_min = -50.0, x_max = -10.0, z_min = -150.0, "
+                   "z_max = -110.0, material = 'soft'}]"),
+         # two rectangles meeting at one corner point, (-5, -105) m: two bodies
+         "corner": ("medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -105.0}, "
+                    "{x_min = -5.0, x_max = 40.0, z_min = -105.0, z_max = -60.0}]",),
+         # "inside" as two halves touching along their whole edge x = -5 m
+         "halves": ("medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -60.0}, "
+                    "{x_min = -5.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]",),
          # grid zones inside automata: the automata-zone rectangle, and two of different
          # materials one grid zone apart (one grid over their bounding box, void between them)
          "grid-inside": ('medium.regions=["mca", "grid"]',
@@ -297,7 +350,8 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("inside", 2.5, "lumped", 2, "large"), ("at-surface", 1.25, "lumped", 4, "large"),
     ("two", 2.5, "lumped", 2, "large"), ("two-apart", 2.5, "lumped", 2, "large"),
     ("two-apart", 2.5, "lumped", 2, "small"), ("grid-inside", 5.0, "lumped", 1, "large"),
-    ("grid-two", 2.5, "lumped", 1, "large")])
+    ("grid-two", 2.5, "lumped", 1, "large"), ("L-two", 5.0, "lumped", 1, "large"),
+    ("L-two", 2.5, "lumped", 2, "large"), ("corner", 2.5, "lumped", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -315,10 +369,38 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
 
     The same for a grid zone inside automata, and two of different materials one grid
     zone apart (the automata column between them has contacts on both sides; measured
-    7e-16 and 1.4e-16 of the scale; one common step)."""
+    7e-16 and 1.4e-16 of the scale; one common step).
+
+    And for touching zones: an L-shaped body of two rectangles of different materials
+    (pairs across the shared stretch, the re-entrant corner's grid node taking contacts of
+    both edges), with one common step and with two sub-steps (the two zones' node
+    rectangles overlap and are merged), and two rectangles meeting at a corner point
+    (measured 2e-17, 4e-17 and 3e-17 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
+
+
+@pytest.mark.parametrize("d, substeps", [(5.0, 1), (2.5, 2)], ids=["common-step", "substeps"])
+def test_two_halves_keep_the_one_rectangles_state(d, substeps):
+    """The closed block's zone (``inside``) and the same rectangle as two halves touching
+    along their whole edge x = -5 m, random velocities (the same draws: the same nodes and
+    automata in the same order), 120+ steps, also with two sub-steps: every node's and
+    automaton's position and velocity, and the automata's spins, are the same bit for
+    bit (measured: equal). A pair missing across the shared edge, a contact left on it
+    or a node of it not in the hole changes them at once."""
+    out = []
+    for zone in ("inside", "halves"):
+        model = _block(zone, d, substeps=substeps)
+        momentum_change(model)
+        g, a = model.solvers["grid"], model.solvers["mca"]
+        o = g.owned_node_slice
+        out.append([np.array(g.node_position)[o], np.array(g.node_velocity)[o], a.position[:a.n_own].copy(),
+                    a.velocity[:a.n_own].copy(), a.omega[:a.n_own].copy()])
+    assert np.abs(out[0][3]).max() > 0
+    for name, one, two in zip(("node positions", "node velocities", "automata positions", "automata velocities",
+                               "automata spins"), *out):
+        assert np.array_equal(one, two), f"{name} differ: {np.abs(one - two).max():.3g}"
 
 
 def test_substeps_are_stable_and_keep_energy_and_momentum():
@@ -348,8 +430,10 @@ def test_substeps_are_stable_and_keep_energy_and_momentum():
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
 
-@pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5)],
-                         ids=["equal-size", "half-pitch", "grid-zone-equal-size", "grid-zone-half-pitch"])
+@pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5),
+                                     ("L", 5.0), ("L", 2.5), ("corner", 5.0)],
+                         ids=["equal-size", "half-pitch", "grid-zone-equal-size", "grid-zone-half-pitch",
+                              "L-equal-size", "L-half-pitch", "corner-point"])
 def test_patch_test_across_edges_and_corners(zone, d):
     """A uniform strain rate ``v = L x`` (symmetric L, no spin) given to every node and
     automaton stays uniform once the stresses have built up (three steps): no node and
@@ -368,7 +452,15 @@ def test_patch_test_across_edges_and_corners(zone, d):
     (a corner node collects the half segments of two edges' contacts) and concave for the
     automata (the automaton diagonal to a grid corner keeps its four pairs; its two
     neighbours have one contact each), parmca/coupling/zone.py. Measured 3e-8 / 9e-9
-    (grid nodes, at the corners among them) and 6e-8 / 7e-8 (automata) of the scale."""
+    (grid nodes, at the corners among them) and 6e-8 / 7e-8 (automata) of the scale.
+
+    Touching automata zones: an L-shaped body (``L``), whose re-entrant corner at
+    (-10, -110) m is that same corner geometry (convex for the grid, concave for the
+    automata) and whose shared stretch is pairs; measured 3e-8 / 9e-9 at the grid's
+    nodes, the largest at the re-entrant corner's node itself (d = 5 m), and 5e-8 / 6e-8
+    at the automata; swapping the weights of one contact beside that corner gives 1.3.
+    Two rectangles meeting at a corner point (``corner``: the node there collects the
+    half segments of four edges): 2e-8 (grid; 3e-10 at that node) and 5e-8 (automata)."""
     model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
     L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])

@@ -22,8 +22,15 @@ def error_of(overrides, case="inclusion-plane-p"):
     ((ZONE[:-1] + ", {x_min = 50.0, x_max = 200.0, z_min = -450.0, z_max = -300.0}]",),
      "medium.zones[0] (x [-100, 100] m, z [-600, -400] m) and medium.zones[1] (x [50, 200] m, z [-450, -300] m) "
      "overlap"),
-    ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -600.0, z_max = -400.0}]",),
-     "medium.zones[0] and medium.zones[1] lie 0 m apart, closer than one grid zone (grid.dx = 5 m)"),
+    # closer than a grid zone without touching: only within the grid lines' tolerance
+    ((ZONE[:-1] + ", {x_min = 100.00001, x_max = 200.0, z_min = -600.0, z_max = -400.0}]",),
+     "medium.zones[0] and medium.zones[1] lie 1e-05 m apart, closer than one grid zone (grid.dx = 5 m)"),
+    ((ZONE[:-1] + ", {x_min = 100.00001, x_max = 200.0, z_min = -399.99999, z_max = -300.0}]",),
+     "medium.zones[0] and medium.zones[1] lie 1e-05 m apart"),
+    # touching zones that together span the medium
+    (("medium.zones=[{x_min = -400.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
+      "{x_min = 0.0, x_max = 400.0, z_min = -500.0, z_max = -300.0}]",),
+     "medium.zones[0, 1] touch one another and together span the medium from side to side"),
     (("medium.matching_lines=[0.0]",), "leave matching_lines out"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.0}]",),
      "z_max = -397 m must lie on a grid line"),
@@ -56,6 +63,11 @@ def test_zone_errors_name_the_setting(overrides, words):
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.5}]", "mca.d=2.5"),
      "z_max = -397.5 m must lie on a grid line"),
     (("mca.substeps=2", "mca.d=2.5"), "mca.substeps = 2: grid zones inside automata take one common step"),
+    ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -500.0, z_max = -300.0}]",),
+     "medium.zones[0] and medium.zones[1] touch (along an edge): grid zones inside automata must lie at least "
+     "one grid zone"),
+    ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -400.0, z_max = -300.0}]",),
+     "medium.zones[0] and medium.zones[1] touch (at a corner)"),
 ])
 def test_grid_zone_errors_name_the_setting(overrides, words):
     """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
@@ -174,11 +186,14 @@ def test_two_zones_share_one_packing_empty_between_them():
 
 @pytest.mark.parametrize("second, words", [
     ("{x_min = -50.0, x_max = 100.0, z_min = -500.0, z_max = -300.0}", "overlap"),
-    ("{x_min = 0.0, x_max = 100.0, z_min = -400.0, z_max = -300.0}", "lie 0 m apart, closer than one grid zone"),
+    ("{x_min = 0.00002, x_max = 100.0, z_min = -400.0, z_max = -300.0}",
+     "medium.zones[0] and medium.zones[1] lie 2e-05 m apart, closer than one grid zone"),
 ])
 def test_two_zones_errors(second, words):
-    """Overlapping zones, and zones touching at a corner (on grid lines two zones are
-    either touching or a grid zone apart or more)."""
+    """Overlapping zones, and zones a sliver apart (on grid lines two zones are either
+    touching, which makes them one body or, at a corner point, two bodies meeting there,
+    or a grid zone apart or more; closer is possible only within the grid lines'
+    tolerance)."""
     over = ("grid.dx=10.0", "mca.d=5.0",
             f"medium.zones=[{{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}}, {second}]")
     assert words in error_of(over)
@@ -295,3 +310,55 @@ def test_grid_zone_model_holds_one_contact_per_missing_pair():
     pts = np.array([[0.0, -500.0], [100.0, -500.0], [-100.0, -600.0], [0.0, -400.0], [101.0, -500.0],
                     [0.0, -399.0]])
     assert list(m.region_at(pts[:, 0], pts[:, 1])) == [1, 1, 1, 1, 0, 0]
+
+
+#: an L-shaped body of two rectangles sharing 100 m of an edge (the re-entrant corner at
+#: (0, -500) m) and a third rectangle meeting the first at its corner point (100, -400) m
+TOUCHING = ("grid.dx=10.0", "mca.d=5.0",
+            "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -500.0, z_max = -400.0}, "
+            "{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -500.0}, "
+            "{x_min = 100.0, x_max = 160.0, z_min = -400.0, z_max = -340.0}]")
+
+
+def test_touching_zones_are_one_body_of_automata():
+    """Zones sharing a stretch of an edge are one body: their automata pair across it (4
+    lattice pairs, no contact), the grid's nodes strictly inside the union (those on the
+    shared stretch among them) are the hole, and only the union's outline has contacts
+    (160 of 5 m around the L, 48 around the third zone); the re-entrant corner's node and
+    the node where the third zone meets the first at a corner point are material. A
+    point on the shared stretch belongs to the automata, one on the outline to the grid.
+    The damage watch leaves the shared stretch out (the second zone's top edge entirely),
+    and ``parmca check`` names it."""
+    from parmca.case.zones import bodies
+    from parmca.mca.surface import lattice_pairs
+    case = load_case("inclusion-plane-p", TOUCHING)
+    assert bodies(case.medium) == [[0, 1], [2]]
+    model = Model(case, MPI.COMM_SELF)
+    a, g, zc = model.solvers["mca"], model.solvers["grid"], model.couplings[0]
+    assert a.n_own == 40 * 20 + 20 * 20 + 12 * 12
+    assert g.spec.void.sum() == 20 * 10 + 10 * 10 + 6 * 6
+    assert g.hole_nodes.sum() == 19 * 9 + 9 * 9 + 9 + 5 * 5  # the shared stretch's 9 inner nodes
+    xn, hole = np.asarray(g.node_position)[g.owned_node_slice], g.hole_nodes[g.owned_node_slice]
+    node = lambda x, z: bool(hole[(np.abs(xn[..., 0] - x) < 1e-6) & (np.abs(xn[..., 1] - z) < 1e-6)][0])  # noqa: E731
+    assert node(-50.0, -500.0) and not node(0.0, -500.0) and not node(100.0, -400.0) and not node(50.0, -500.0)
+    assert zc.nc == 160 + 48 and np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    pos = a.position[:a.n_own]
+    pairs = lattice_pairs("square", a.ncols, a.nrows, a.gid, a._site_present)
+    row = lambda z: np.abs(pos[:, 1] - z) < 1e-9  # noqa: E731
+    assert np.all(pairs[(row(-502.5) | row(-497.5)) & (pos[:, 0] > -97.0) & (pos[:, 0] < -3.0)] == 4)  # across it
+    assert np.all(pairs[row(-497.5) & (pos[:, 0] > 0.0) & (pos[:, 0] < 97.0)] == 3)  # the L's bottom edge
+    at = lambda x, z: int(np.flatnonzero((np.abs(pos[:, 0] - x) < 1e-9) & row(z))[0])  # noqa: E731
+    assert pairs[at(97.5, -402.5)] == 2 and pairs[at(102.5, -397.5)] == 2  # the corner point's automata
+    assert pairs[at(-2.5, -497.5)] == 4 and pairs[at(2.5, -497.5)] == 3 and pairs[at(-2.5, -502.5)] == 3
+    contacts = np.bincount(zc.gid, minlength=a.n_global)
+    assert contacts[a.gid[at(-2.5, -497.5)]] == 0 and contacts[a.gid[at(2.5, -497.5)]] == 1
+    assert contacts[a.gid[at(97.5, -402.5)]] == 2 and contacts[a.gid[at(102.5, -397.5)]] == 2
+    assert np.array_equal(case.medium.region_at([-50.0, -50.0, 0.0, 100.0, 50.0, -100.0],
+                                                [-500.0, -450.0, -500.0, -400.0, -500.0, -550.0]),
+                          [1, 1, 0, 0, 0, 0])
+    labels = model.edge_watch.labels
+    assert len(labels) == 4 + 3 + 4 and not any("top edge of automata zone 1" in t for t in labels)
+    bottom = labels.index("bottom edge of automata zone 0 (z = -500 m, grid beyond it)")
+    assert len(model.edge_watch._gids[bottom]) == 20  # x in (0, 100) m only
+    text = check_report(case, MPI.COMM_SELF)
+    assert "bottom matching line, 100 m shared with zone 1" in text and "1344 automata in 3 zones" in text
