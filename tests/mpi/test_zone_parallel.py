@@ -145,10 +145,24 @@ GRID_ZONES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-
               "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
 
+#: touching automata zones: an L-shaped body (x [-100, 100] m, z [-500, -400] m over
+#: x [-100, 40] m, z [-600, -500] m; re-entrant corner at (40, -500) m) and a third zone
+#: meeting its corner point (100, -400) m; the shared strips cut the grid at x = 0 (the
+#: shared stretch's nodes) and the automata's box x [-100, 160] m at x = 30 m (pairs across
+#: the shared stretch on both sides of the cut). Its settings follow TWO_ZONES'.
+TOUCHING = ("--set", "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -500.0, z_max = -400.0}, "
+            "{x_min = -100.0, x_max = 40.0, z_min = -600.0, z_max = -500.0}, "
+            "{x_min = 100.0, x_max = 160.0, z_min = -400.0, z_max = -340.0}]")
+
+#: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
+#: with sub-steps with ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
+VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "touching": TOUCHING,
+            **({"touchingsub": TOUCHING + SUBSTEPS} if FULL else {})}
+
+
 @pytest.fixture(scope="module")
 def serial_two(tmp_path_factory):
-    return run_many(1, tmp_path_factory.mktemp("serial_two"), "auto",
-                    {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES}, TWO_ZONES)
+    return run_many(1, tmp_path_factory.mktemp("serial_two"), "auto", VARIANTS, TWO_ZONES)
 
 
 def test_grid_zones_leave_their_sites_empty_and_the_grid_between_them_void(serial_two):
@@ -182,11 +196,18 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
 
     Also two grid zones inside automata (:data:`GRID_ZONES`, one common step), the
     first cut by the shared strips of both regions; with ``PARMCA_TEST_FULL=1`` also on
-    1 x 2 blocks of both regions (the cut at z = -500 m through both zones)."""
-    variants = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES}
+    1 x 2 blocks of both regions (the cut at z = -500 m through both zones).
+
+    Also touching automata zones (:data:`TOUCHING`: an L-shaped body, whose shared
+    stretch the strips of both regions cut, and a zone meeting it at a corner point),
+    with one common step; with ``PARMCA_TEST_FULL=1`` also with two sub-steps, and on 1 x 2
+    blocks of both regions (the grid cut at z = -500 m, along the shared stretch, the
+    automata at z = -470 m)."""
+    variants = dict(VARIANTS)
     if placement == "shared" and FULL:
         variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
         variants["grid-blocks"] = GRID_ZONES + BLOCKS_1X2
+        variants["touching-blocks"] = TOUCHING + BLOCKS_1X2
     got = run_many(2, tmp_path, placement, variants, TWO_ZONES)
     x = serial_two["common"]["mca/x"]
     # sites of 10 m over x [-400, 400], z [-1000, -400]: 80 columns of 60 rows (gid = 60 i + k)
@@ -195,6 +216,13 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     assert not held[6 * 60:30 * 60].any() and not held[42 * 60:44 * 60].any()  # x in [-340, -100], [20, 40]
     assert np.isfinite(serial_two["substeps"]["mca/x"][0]).sum() == 4 * (12 * 20 + 6 * 10 + 2 * 6 * 10)
     assert not np.array_equal(serial_two["substeps"]["receivers"], serial_two["common"]["receivers"])
+    # the touching zones: 20 x 10 + 14 x 10 + 6 x 6 automata, NaN at the box's empty sites
+    assert np.isfinite(serial_two["touching"]["mca/x"][0]).sum() == 20 * 10 + 14 * 10 + 6 * 6
+    if FULL:
+        assert np.isfinite(serial_two["touchingsub"]["mca/x"][0]).sum() == 4 * (20 * 10 + 14 * 10 + 6 * 6)
+    # the grid's nodes on the shared stretch (z = -500 m, x = -90 ... 30 m) are the hole
+    vx = serial_two["touching"]["grid/vx"]  # nodes x = -400 + 10 i, z = -1000 + 10 k
+    assert np.isnan(vx[:, 31:44, 50]).all() and np.isfinite(vx[:, 44, 50]).all()  # (40, -500): material
     for kind in variants:
         ref = serial_two[kind.split("-")[0]]
         assert np.abs(ref["receivers"]).max() > 0
