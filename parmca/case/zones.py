@@ -1,5 +1,10 @@
 """Automata zones inside the grid: the rectangles of ``medium.stacking = "zones"`` and
-what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`)."""
+what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`).
+
+Zones may not overlap. Automata zones may touch: rectangles that share a stretch of an
+edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
+at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
+error names the two). Grid zones inside automata lie a grid zone apart or more."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -241,9 +246,9 @@ def check_case_zones(case):
             how = touching(zn, other, 1e-9 * dx)
             if how is not None and m.regions[0] == "mca":
                 where = "along an edge" if how == "edge" else "at a corner"
-                raise CaseError(f"medium.zones[{j}] and {key} touch ({where}): grid zones inside automata must lie at least one grid zone "
-                                f"(grid.dx = {dx:g} m) apart; touching grid zones (one grid body of several "
-                                f"rectangles) are not built yet")
+                raise CaseError(f"medium.zones[{j}] and {key} touch ({where}): grid zones inside automata must "
+                                f"lie at least one grid zone (grid.dx = {dx:g} m) apart; touching grid zones "
+                                f"(one grid body of several rectangles) are not built yet")
             if how is None:
                 raise CaseError(f"medium.zones[{j}] and {key} lie {gap:g} m apart, closer than one grid zone "
                                 f"(grid.dx = {dx:g} m): every edge of a zone is a matching line with material "

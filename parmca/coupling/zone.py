@@ -13,12 +13,13 @@ and are written as NaN. Edges of the rectangle on a side of the medium are that 
 damping strip, :attr:`parmca.mca.MCASpec.strip`, and the grid's dashpots and plane-wave
 tractions leave the zone's stretch of the side to them); the others are matching lines.
 
-Several zones (any number of ``[[medium.zones]]``, at least one grid zone apart) share
-one packing over their bounding box whose sites outside the zones hold no automaton
-(:attr:`parmca.mca.MCASpec.present`; docs/zones.md says why one packing rather than a
-region per zone). Each zone is coupled as it would be alone: an automaton's missing
-pairs are the directions whose partner site lies outside its own zone, and since zones
-are a grid zone apart or more that site lies in material grid. One
+Several zones (any number of ``[[medium.zones]]``, at least one grid zone apart, or
+touching: "Touching zones" below) share one packing over their bounding box whose sites
+outside the zones hold no automaton (:attr:`parmca.mca.MCASpec.present`; docs/zones.md
+says why one packing rather than a region per zone). An automaton's missing pairs are
+the directions whose partner site lies in no zone (and inside the medium): that site
+lies in material grid. For zones a grid zone apart or more that is each zone coupled as
+it would be alone. One
 :class:`ZoneCoupling` holds the contacts of all zones, so the exchange below is one
 exchange of forces and one of velocities per step between each pair of partners,
 whatever the number of zones.
@@ -94,6 +95,53 @@ Corners are now convex for the grid and concave for the automata:
 
 So the patch test holds at edges and corners on both sides, and momentum is kept to
 round-off (tests/physics/test_coupling_zone.py).
+
+Touching zones
+--------------
+Automata zones inside the grid may touch (:func:`parmca.case.zones.check_case_zones`):
+an L-shaped or stepped region is written as rectangles that share stretches of their
+edges (:func:`parmca.case.zones.bodies`). All zones sit on the one packing, so across a
+shared stretch the automata of the two rectangles are lattice neighbours ``d`` apart:
+the solver's neighbour search pairs them as any two automata of one zone, the partner
+site of each holds an automaton, so no contact is made there (the rule above: a
+partner site in no zone), and the grid's zones on both sides are void, so its nodes on
+the stretch (strictly inside the union) have no mass and are the hole. The union's
+outline is the matching line; a point on the shared stretch belongs to the automata
+(:func:`parmca.case.zones.in_union`, :meth:`parmca.case.schema.Medium.region_at`).
+Nothing else is built for it: the contacts, their weights, the exchange, the sub-stepped
+node rectangles (those of touching zones overlap and are merged into their bounding box,
+:meth:`parmca.grid.GridSolver.subcycle_rectangles`) are those above.
+
+The union has *re-entrant corners*, concave for the automata and convex for the grid:
+exactly the corner of a grid zone inside automata (the section above), met from the
+same contacts. At the re-entrant corner the grid's node is the corner of one material
+zone (the other three are void); the automaton diagonal to it across the corner lies
+inside the union and keeps its four pairs (its partner sites lie in the two
+rectangles); its two neighbours along the outline have one contact each, into that
+material zone, with their contact points on its two edges ``d/2`` from the node. So
+
+* every automaton's lattice slots are filled (pairs inside the union, contacts across
+  the outline), ``sum_j q S n n / A = I`` holds for each, and a uniform strain gives
+  each the continuum's stress;
+* the corner node gets, from the faces beside both edges that end at it, the
+  midpoint-rule share of the traction the void zones would have given it (the bilinear
+  weights of a face's midpoint in the material zone, ``N_i`` linear along an edge), as
+  an edge node gets it from one edge: the patch test holds at the re-entrant corner
+  (measured 3e-8 of one contact's force there, the floor of position round-off;
+  swapping one contact's weights beside it gives 1.3);
+* every contact force acts once on its automaton and oppositely, with weights summing
+  to one, on the four nodes of a material grid zone, and the pairs across a shared
+  stretch are pairs (equal and opposite): total momentum is exact.
+
+Two rectangles that meet at a *corner point* only are two bodies, not one: the square
+lattice pairs the four nearest sites only (the neighbour search's ``d (1 + skin)`` stays
+below the diagonal ``sqrt(2) d``), so their corner automata do not pair, each has its
+two contacts into the two material grid zones on either side, and the grid node at the
+point touches those two material zones (diagonal to each other, as any node of the grid
+between its zones) and collects the half segments of four edges' contacts: the two
+zones' convex corners side by side, each exact as above (patch test and momentum as for
+a lone corner). It is supported; grid zones inside automata that touch are refused
+(not built).
 
 Packing
 -------

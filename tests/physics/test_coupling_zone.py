@@ -3,6 +3,11 @@
 References: the same medium all in grid (an invisible zone), Newton's third law
 (momentum), the patch test (a uniform strain rate stays uniform across the zone's
 edges and corners), and with sub-steps energy conservation (no growth: stability).
+Touching zones (one body of several rectangles): an invisible L-shaped body against
+the same grid reference, compared with the square's figure; the square as two halves
+touching along their whole edge, bit for bit the one rectangle (traces, and a closed
+block's whole state); momentum and the patch test at the re-entrant corner and at a
+corner point where two rectangles meet.
 Zones on the sides of the medium (``inclusion-plane-p-sides``): the same medium all in
 grid, and the same column deeper, whose bottom sends nothing back within the run (the
 reflection of an absorbing side that a zone crosses).
