@@ -257,12 +257,35 @@ def check_case_zones(case):
         for j, src in enumerate(case.sources):
             if src.kind == "plane_wave" and m.zone_sides(k)[src.side] and case.mca.surface_load == "extrapolated":
                 thick = zn.x_max - zn.x_min if src.side in ("left", "right") else zn.z_max - zn.z_min
-                if thick < 3 * d * (1 - 1e-9):
+                short = _short_of_three_layers(m, zn, src.side, d) if thick < 3 * d * (1 - 1e-9) else None
+                if short is not None:
                     raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, which {key} touches, and "
                                     f"mca.surface_load = 'extrapolated' puts its load on the zone's three outer "
                                     f"layers of automata; {key} is {thick:g} m thick across that side, fewer than "
-                                    f"3 automata of mca.d = {d:g} m: make it thicker or use "
-                                    f"mca.surface_load = 'centre'")
+                                    f"3 automata of mca.d = {d:g} m, and no zone it touches makes up the rest "
+                                    f"at {short}: make it thicker or use mca.surface_load = 'centre'")
+
+
+def _short_of_three_layers(medium, zn: Zone, side: str, d: float):
+    """Where the three outer layers of automata along ``side`` (a side of the medium that
+    zone ``zn`` lies on) are not all held across the zone's stretch of it, counting the
+    zones it touches (one body): ``"x = ... m"`` or ``"z = ... m"`` of the first line
+    across the side that misses one, or ``None``."""
+    if side in ("top", "bottom"):
+        along = zn.x_min + (np.arange(int(round((zn.x_max - zn.x_min) / d))) + 0.5) * d
+        level = (np.arange(3) + 0.5) * d
+        across = -medium.depth + level if side == "bottom" else -level
+        x, z = np.meshgrid(along, across, indexing="ij")
+    else:
+        along = zn.z_min + (np.arange(int(round((zn.z_max - zn.z_min) / d))) + 0.5) * d
+        level = (np.arange(3) + 0.5) * d
+        across = medium.x_min + level if side == "left" else medium.x_max - level
+        z, x = np.meshgrid(along, across, indexing="ij")
+    held = in_zones(medium, x, z).all(axis=1)
+    if held.all():
+        return None
+    first = along[np.flatnonzero(~held)[0]]
+    return f"{'x' if side in ('top', 'bottom') else 'z'} = {first:g} m"
 
 
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:

@@ -140,9 +140,9 @@ def plane_wave_weights(spec: MCASpec, geo, ncols, nrows, pw: PlaneWave):
     the shares :data:`SURFACE_LOAD_ROWS` of that length (the quadratic extrapolation of
     their centres to the side; the total is the layer's). With :attr:`MCASpec.present`
     (zones sharing a packing) only the lines across the side whose outer site holds an
-    automaton: the zones that touch the side (each at least three automata thick there,
-    :func:`parmca.case.zones.check_case_zones`), whose stretch of the side the grid then
-    leaves to them.
+    automaton: the zones that touch the side (their three outer layers held there,
+    counting the zones they touch, :func:`parmca.case.zones.check_case_zones`), whose
+    stretch of the side the grid then leaves to them.
     """
     g = geo
 

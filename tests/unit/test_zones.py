@@ -362,3 +362,30 @@ def test_touching_zones_are_one_body_of_automata():
     assert len(model.edge_watch._gids[bottom]) == 20  # x in (0, 100) m only
     text = check_report(case, MPI.COMM_SELF)
     assert "bottom matching line, 100 m shared with zone 1" in text and "1344 automata in 3 zones" in text
+
+
+@pytest.mark.parametrize("lower, words", [
+    ("{x_min = -50.0, x_max = 50.0, z_min = -150.0, z_max = -10.0}", None),
+    ("{x_min = -50.0, x_max = 0.0, z_min = -150.0, z_max = -10.0}",
+     "medium.zones[0] is 10 m thick across that side, fewer than 3 automata of mca.d = 5 m, and no zone it "
+     "touches makes up the rest at x = 2.5 m"),
+])
+def test_a_thin_zone_on_the_load_side_may_be_backed_by_one_it_touches(lower, words):
+    """``inclusion-plane-p-sides`` (the plane wave enters through the top, ``surface_load =
+    "extrapolated"``: its traction on the three outer layers of automata) with its top zone
+    as a 10 m strip (two automata) and the rest below it, touching it along its whole
+    edge: the three layers are held, the case is accepted and the load's automata and
+    lengths are the one zone's exactly; with the lower zone under half the strip only, the
+    third layer is missing beyond it, an error says where."""
+    top = "{x_min = -50.0, x_max = 50.0, z_min = -10.0, z_max = 0.0}"
+    bottom = "{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -450.0}"
+    over = (f"medium.zones=[{top}, {lower}, {bottom}]", "time.duration=0.01")
+    if words is not None:
+        assert words in error_of(over, case="inclusion-plane-p-sides")
+        return
+    one = Model(load_case("inclusion-plane-p-sides", ("time.duration=0.01",)), MPI.COMM_SELF).solvers["mca"]
+    split = Model(load_case("inclusion-plane-p-sides", over), MPI.COMM_SELF).solvers["mca"]
+    assert len(one._plane) == len(split._plane) == 1
+    for a, b in zip(one._plane[0], split._plane[0]):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    assert len(one._plane[0][0]) == 3 * 20
