@@ -6,8 +6,8 @@ edges and corners), and with sub-steps energy conservation (no growth: stability
 Touching zones (one body of several rectangles): an invisible L-shaped body against
 the same grid reference, compared with the square's figure; the square as two halves
 touching along their whole edge, bit for bit the one rectangle (traces, and a closed
-block's whole state); momentum and the patch test at the re-entrant corner and at a
-corner point where two rectangles meet.
+block's whole state, and with pairs breaking across the shared edges); momentum and the
+patch test at the re-entrant corner and at a corner point where two rectangles meet.
 Zones on the sides of the medium (``inclusion-plane-p-sides``): the same medium all in
 grid, and the same column deeper, whose bottom sends nothing back within the run (the
 reflection of an absorbing side that a zone crosses).
@@ -137,6 +137,45 @@ def test_two_halves_are_the_one_rectangle():
     two = _traces("inclusion-plane-p", HALVES + ("time.dt=0.0004",))[1]
     assert np.abs(one).max() > 0
     assert np.array_equal(one, two), f"largest difference {np.abs(one - two).max():.3g} of {np.abs(one).max():.3g}"
+
+
+#: impact-hybrid at 4 m (two cracks run from the load's edges at x = -50 and 50 m down
+#: and outwards, to x = -74 and 74 m at z = -30 m, from 0.03 s on) with its zone as touching
+#: rectangles whose shared edges the cracks cross: x = 56 m, z = -12 m, and both (three
+#: rectangles, meeting at (56, -12) m, a grid node inside the body)
+FRACTURE = ("grid.dx=4", "mca.d=4", "time.duration=0.07")
+FRACTURE_SPLITS = {
+    "columns": ("medium.zones=[{x_min = -100.0, x_max = 56.0, z_min = -80.0, z_max = 0.0}, "
+                "{x_min = 56.0, x_max = 100.0, z_min = -80.0, z_max = 0.0}]",),
+    "rows": ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -12.0, z_max = 0.0}, "
+             "{x_min = -100.0, x_max = 100.0, z_min = -80.0, z_max = -12.0}]",),
+    "three": ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -12.0, z_max = 0.0}, "
+              "{x_min = -100.0, x_max = 56.0, z_min = -80.0, z_max = -12.0}, "
+              "{x_min = 56.0, x_max = 100.0, z_min = -80.0, z_max = -12.0}]",)}
+
+
+def _fracture(overrides=()):
+    st = simulate(load_case("impact-hybrid", FRACTURE + tuple(overrides)), MPI.COMM_SELF)
+    a = st.model.solvers["mca"]
+    return st.trace.copy(), np.array(a.position[:a.n_own]), a.broken_pairs(), a
+
+
+def test_pairs_break_across_a_shared_stretch_as_inside_one_zone():
+    """Breakable automata (``impact-hybrid`` at 4 m, 0.07 s) in one zone and in the same
+    rectangle as touching rectangles (:data:`FRACTURE_SPLITS`) whose shared edges the
+    cracks cross: the pairs across a shared stretch are ordinary pairs, so the same 40
+    pairs break at the same steps (among them pairs across x = 56 m and across
+    z = -12 m), and the traces and the automata's positions are the one zone's bit for
+    bit (measured: equal)."""
+    trace, pos, broken, a = _fracture()
+    # the sites of the broken pairs' automata (gid = column * rows + row, rows from the top)
+    col, row = np.divmod(broken[:, :2], a.nrows)
+    x, z = -100.0 + (col + 0.5) * 4.0, -(row + 0.5) * 4.0
+    assert np.any((x[:, 0] < 56.0) != (x[:, 1] < 56.0)) and np.any((z[:, 0] < -12.0) != (z[:, 1] < -12.0))
+    for name, over in FRACTURE_SPLITS.items():
+        t2, p2, b2, _ = _fracture(over)
+        assert np.array_equal(b2, broken), f"{name}: other broken pairs"
+        assert np.array_equal(t2, trace) and np.array_equal(p2, pos), f"{name}: the traces or positions differ"
 
 
 def test_grid_zone_is_invisible():
