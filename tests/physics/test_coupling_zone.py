@@ -538,6 +538,11 @@ def test_patch_test_across_edges_and_corners(zone, d):
         assert len(dv_mca) > 0.5 * len(x_mca) and dv_grid.size == 2 * 19 * 19
     else:
         assert len(dv_mca) == len(x_mca) and dv_grid.size > 1000
+    if zone in ("L", "corner"):
+        # the re-entrant corner's node, or the corner point's, is material and checked
+        px, pz = (-10.0, -110.0) if zone == "L" else (-5.0, -105.0)
+        at = (np.abs(x[o][..., 0] - px) < 1e-6) & (np.abs(x[o][..., 1] - pz) < 1e-6)
+        assert at.sum() == 1 and sel[at].all()
     assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
 
