@@ -25,6 +25,19 @@ def parser(description: str, *, default_suffix: str, multi: bool = False) -> arg
     return p
 
 
+def snapshot_options(p: argparse.ArgumentParser, *, count_help: str) -> argparse.ArgumentParser:
+    """The options of the scripts that draw chosen snapshots (``--field``, ``--times``,
+    ``--count``, ``--clip``), with one meaning in all of them."""
+    from . import _data
+    p.add_argument("--field", choices=_data.FIELDS, default="v",
+                   help="v (velocity magnitude), vx, vz, or pressure (grid zones; automata: -mean_stress)")
+    p.add_argument("--times", default=None, help="comma-separated times (s); nearest snapshots are drawn")
+    p.add_argument("--count", type=int, default=4, help=count_help)
+    p.add_argument("--clip", type=float, default=99.9,
+                   help="percentile of |value| used as the end of the colour scale")
+    return p
+
+
 def output_path(args, suffix: str, ext: str | None = None) -> Path:
     """``--out`` if given, else ``DIR/STEM_SUFFIX.png`` (``.pdf`` with ``--pdf``) next to the input."""
     if getattr(args, "out", None):

@@ -204,13 +204,8 @@ def fit_automata(fig, run, panels):
 
 def build_parser():
     p = _cli.parser(__doc__.split("\n\n")[0], default_suffix="snapshots")
-    p.add_argument("--field", choices=_data.FIELDS, default="v",
-                   help="v (velocity magnitude), vx, vz, or pressure (grid zones; automata: -mean_stress)")
-    p.add_argument("--times", default=None, help="comma-separated times (s); nearest snapshots are drawn")
-    p.add_argument("--count", type=int, default=4, help="number of evenly spread snapshots when --times is absent")
+    _cli.snapshot_options(p, count_help="number of evenly spread snapshots when --times is absent")
     p.add_argument("--fronts", action="store_true", help="draw and label theoretical P, S, head and Rayleigh fronts")
-    p.add_argument("--clip", type=float, default=99.9,
-                   help="percentile of |value| used as the end of the colour scale")
     return p
 
 
