@@ -117,3 +117,44 @@ class PlaneWave:
         """Unit vector ``(dx, dz)`` of the traction for a positive magnitude."""
         axis, sign = self.traction_axis()
         return np.array([sign, 0.0] if axis == "x" else [0.0, sign])
+
+
+@dataclass(frozen=True)
+class Cavity:
+    """A circular hole in the automata whose wall carries a pressure ``magnitude *
+    stf(t)`` (Pa): a blast hole, a pressurised borehole (docs/cavities.md).
+
+    Parameters
+    ----------
+    x, z : float
+        Centre (m).
+    radius : float
+        Radius (m): the lattice sites whose centres lie closer than ``radius`` to the
+        centre hold no automaton.
+    magnitude : float
+        Pressure (Pa); positive pushes the wall away from the hole.  Each automaton of the
+        wall gets ``magnitude * stf(t) * L n`` summed over its faces towards the hole: ``L``
+        the face length of its cell (``d`` square, ``d / sqrt 3`` hexagonal) and ``n`` the
+        unit vector from the hole's site to it. The faces close around the hole, so the
+        net force is zero to round-off.
+    stf : callable
+        ``t -> factor`` (dimensionless).
+    """
+
+    x: float
+    z: float
+    radius: float
+    magnitude: float = 1.0
+    stf: Callable = None
+
+    def __post_init__(self):
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"Cavity.radius = {self.radius!r}: must be finite and > 0 (m)")
+        if not np.isfinite(self.magnitude):
+            raise ValueError(f"Cavity.magnitude = {self.magnitude!r}: must be finite (Pa)")
+        _check_stf("Cavity", self.stf)
+
+    def contains(self, x, z):
+        """Whether points (arrays) lie inside the hole (closer than ``radius`` to its centre)."""
+        x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
+        return (x - self.x) ** 2 + (z - self.z) ** 2 < self.radius ** 2

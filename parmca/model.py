@@ -18,7 +18,7 @@ from .grid import GridSolver, GridSpec
 from .grid.boundaries import cerjan_factors
 from .grid.spec import DEFAULT_ABSORBING_STRENGTH
 from .layout import Layout
-from .loads import Force, PlaneWave
+from .loads import Cavity, Force, PlaneWave
 from .mca import MCASolver, MCASpec
 from .mca.records import AUT_SLICES
 from .sources import StepSource, time_function
@@ -105,7 +105,7 @@ class Model:
         self.dt, self.n_steps = time_step(case)
         #: MCA sub-steps per step (1: one common step)
         self.substeps = substeps(case)
-        self.source_positions = np.array([(s.x, s.z) if s.kind == "force" else self._plane_wave_centre(s)
+        self.source_positions = np.array([(s.x, s.z) if s.kind != "plane_wave" else self._plane_wave_centre(s)
                                           for s in case.sources], dtype=float).reshape(-1, 2)
         self.regions = []
         self.solvers = {}
@@ -185,7 +185,11 @@ class Model:
         first, last = ("left", "right") if m.stacking == "x" else ("top", "bottom")
         mine = m.regions.index(name)
         for k, s in enumerate(self.case.sources):
-            if s.kind == "force":
+            if s.kind == "cavity":
+                # a hole in the automata, its wall all automata (Case._check_cavities)
+                if name == "mca":
+                    out.append(k)
+            elif s.kind == "force":
                 if int(m.region_at(s.x, s.z)) == mine:
                     out.append(k)
             elif m.stacking == "zones":
@@ -200,19 +204,24 @@ class Model:
     def _region_sources(self, name):
         """The solver loads of region ``name``: forces first, then plane waves (the order
         in which the solver reports them), remembering which case source each is."""
-        forces, waves, order_f, order_w = [], [], [], []
+        forces, waves, cavities, order_f, order_w, order_c = [], [], [], [], [], []
         for k in self._sources_for(name):
             s = self.case.sources[k]
             if s.kind == "force":
                 forces.append(Force(x=s.x, z=s.z, width=s.width, direction=tuple(s.direction),
                                     magnitude=s.magnitude, stf=time_function(s)))
                 order_f.append(k)
+            elif s.kind == "cavity":
+                cavities.append(Cavity(x=s.x, z=s.z, radius=s.radius, magnitude=s.magnitude, stf=time_function(s)))
+                order_c.append(k)
             else:
                 waves.append(PlaneWave(side=s.side, component=s.component, magnitude=s.magnitude,
                                        stf=time_function(s)))
                 order_w.append(k)
-        self._source_owner[name] = order_f + order_w
-        return forces, waves
+        self._source_owner[name] = order_f + order_w + order_c
+        if name == "grid":
+            return forces, waves
+        return forces, waves, cavities
 
     def _build_grid(self):
         c = self.case
@@ -256,6 +265,16 @@ class Model:
             present = lambda x, z: ~in_zones(c.medium, x, z)  # noqa: E731
         elif c.medium.stacking == "zones" and len(c.medium.zones) > 1:
             present = lambda x, z: in_zones(c.medium, x, z)  # noqa: E731
+        forces, waves, cavities = self._region_sources("mca")
+        if cavities:
+            # the cavities' sites hold no automaton (their walls carry the pressure)
+            held = present
+
+            def present(x, z):
+                out = np.ones(np.shape(x), dtype=bool) if held is None else np.asarray(held(x, z), dtype=bool)
+                for cav in cavities:
+                    out &= ~cav.contains(x, z)
+                return out
         strip = None
         b = c.boundaries.as_dict()
         if c.medium.stacking == "zones" and c.medium.regions[0] == "grid" and "absorbing" in b.values():
@@ -280,8 +299,7 @@ class Model:
                        surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"),
                        mass=c.mca.mass, mass_blend=c.mca.mass_blend or None, present=present,
                        surface_load=c.mca.surface_load)
-        forces, waves = self._region_sources("mca")
-        solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves)
+        solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves, cavities=cavities)
         for load in c.loads:
             solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),
                                            ramp=StepSource(load.rise_time) if load.rise_time > 0 else None)

@@ -48,6 +48,7 @@ class Source:
     frequency: float
     duration: float
     delay: float
+    radius: float = 0.0  #: a cavity's (m)
 
     @property
     def centre_time(self) -> float:
@@ -179,7 +180,8 @@ class RunData:
             d = {**SOURCE_DEFAULTS, **s}
             out.append(Source(d["kind"], float(d["x"]), float(d["z"]), tuple(float(v) for v in d["direction"]),
                               d["side"], d["component"], float(d["magnitude"]), d["time_function"],
-                              float(d["frequency"]), float(d["duration"]), float(d["delay"])))
+                              float(d["frequency"]), float(d["duration"]), float(d["delay"]),
+                              float(d.get("radius", 0.0))))
         return out
 
     @property

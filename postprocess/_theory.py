@@ -24,7 +24,8 @@ def front_curves(run, t: float, n: int = 181):
 
     Returns a list of ``(label, x, z)`` polylines (NaN where outside the medium):
     ``P`` and ``S`` circles around force sources (radius ``v (t - t_c)``, ``t_c``
-    the centre of the load pulse), the ``H`` head (conical, von Schmidt) wave of
+    the centre of the load pulse), a ``P`` circle around a cavity (its radius plus
+    ``vp (t - t_c)``), the ``H`` head (conical, von Schmidt) wave of
     a source on the free surface, and plane fronts of plane-wave sources; and
     ``R`` points on the surface for the Rayleigh wave of surface sources.
     """
@@ -62,6 +63,11 @@ def front_curves(run, t: float, n: int = 181):
             out.append((label, *clip(x, z)))
             continue
         phi = np.linspace(0.0, 2.0 * math.pi, n)
+        if src.kind == "cavity":
+            # the wall's pressure sends a cylindrical P wave out of the hole (no S wave)
+            r = src.radius + vp * tau
+            out.append(("P", *clip(src.x + r * np.cos(phi), src.z + r * np.sin(phi))))
+            continue
         for label, v in (("P", vp), ("S", vs)):
             r = v * tau
             out.append((label, *clip(src.x + r * np.cos(phi), src.z + r * np.sin(phi))))
@@ -101,6 +107,8 @@ def arrival_times(run, positions):
             return {"P": dist / vp + tc}
         return {"S": dist / vs + tc}
     r = np.hypot(x - src.x, z - src.z)
+    if src.kind == "cavity":
+        return {"P": (r - src.radius) / vp + tc}
     out = {"P": r / vp + tc, "S": r / vs + tc}
     if on_surface(src.z, run):
         surf = np.array([on_surface(zz, run) for zz in z], dtype=bool)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
+from .cavities import check_case_cavities
 from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
@@ -249,17 +250,21 @@ class Boundaries:
 class Source:
     """A load: a force over a width of a surface, or a plane wave over a whole side."""
 
-    kind: str = setting("force", doc="'force' (line load) or 'plane_wave' (traction over a whole side)",
-                        choices=("force", "plane_wave"))
-    x: float = setting(0.0, unit="m", doc="position of a force")
-    z: float = setting(0.0, unit="m", doc="position of a force (0: on the free surface)")
+    kind: str = setting("force", doc="'force' (line load), 'plane_wave' (traction over a whole side) or "
+                        "'cavity' (a circular hole in the automata whose wall carries a pressure: a blast "
+                        "hole; docs/cavities.md)", choices=("force", "plane_wave", "cavity"))
+    x: float = setting(0.0, unit="m", doc="position of a force, centre of a cavity")
+    z: float = setting(0.0, unit="m", doc="position of a force (0: on the free surface), centre of a cavity")
+    radius: float = setting(0.0, unit="m", doc="radius of a cavity: the automata whose centres lie inside "
+                            "are removed", ge=0.0)
     width: float = setting(0.0, unit="m", doc="width over which a force is spread (0: one node)", ge=0.0)
     direction: tuple[float, ...] = setting((0.0, -1.0), doc="unit vector (x, z) of the force")
     side: str = setting("left", doc="side a plane wave enters from", choices=SIDES)
     component: str = setting("normal", doc="plane wave: 'normal' (P, positive pushes into the medium) or "
                              "'tangential' (S, along +z on left/right sides, +x on top/bottom)",
                              choices=("normal", "tangential"))
-    magnitude: float = setting(1.0e6, unit="N/m", doc="peak force per unit thickness (plane wave: traction in Pa)")
+    magnitude: float = setting(1.0e6, unit="N/m", doc="peak force per unit thickness (plane wave: traction in "
+                               "Pa; cavity: pressure on its wall in Pa, positive pushes the wall out)")
     time_function: str = setting("ricker", doc="time history", choices=TIME_FUNCTIONS)
     frequency: float = setting(10.0, unit="Hz", doc="peak frequency (ricker, gaussian)", gt=0.0)
     duration: float = setting(0.1, unit="s", doc="pulse duration (sin2) or rise time (step)", gt=0.0)
@@ -268,6 +273,11 @@ class Source:
     def check(self, where: str) -> None:
         if len(self.direction) != 2:
             raise CaseError(f"{where}.direction must have 2 components (x, z), got {list(self.direction)}")
+        if self.kind == "cavity" and not self.radius > 0:
+            raise CaseError(f"{where}.radius = {self.radius:g} m: a cavity needs a radius > 0 (m)")
+        if self.kind != "cavity" and self.radius != 0:
+            raise CaseError(f"{where}.radius = {self.radius:g} m is for kind = 'cavity' only (kind = "
+                            f"{self.kind!r})")
         n = math.hypot(*self.direction)
         if not abs(n - 1.0) < 1e-6:
             raise CaseError(f"{where}.direction = {list(self.direction)} must be a unit vector (length {n:.4g})")
@@ -458,6 +468,7 @@ class Case:
         for k, s in enumerate(self.sources):
             if s.kind == "force":
                 self._check_inside(f"sources[{k}]", s.x, s.z)
+        check_case_cavities(self)
         for k, load in enumerate(self.loads):
             ends = {"left": m.regions[0], "right": m.regions[-1]} if m.stacking == "x" else \
                 {"top": m.regions[0], "bottom": m.regions[-1]}

@@ -1,5 +1,5 @@
-"""Loads and damping of the automata: line-load sources, plane waves, prescribed-velocity
-groups and the absorbing boundaries (sponge strip and Lysmer dashpots).
+"""Loads and damping of the automata: line-load sources, plane waves, pressurised cavities,
+prescribed-velocity groups and the absorbing boundaries (sponge strip and Lysmer dashpots).
 
 Sources and plane waves are tabulated once per run on global ids (the same on any
 number of ranks); :func:`local_loads` maps them to the owned automata after each
@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .packing import centre
-from ..loads import Force, PlaneWave
+from ..loads import Cavity, Force, PlaneWave
 from .spec import MCASpec
 from .surface import correctable_sides
 
@@ -174,9 +174,47 @@ def plane_wave_weights(spec: MCASpec, geo, ncols, nrows, pw: PlaneWave):
     return gids, L, pw.direction()
 
 
-def local_loads(lookup, n_own, sources, plane):
-    """The sources' and plane waves' tables restricted to the owned automata, with local
-    indices (``lookup``: gid -> local index or -1)."""
+def cavity_wall(spec: MCASpec, geo, ncols, nrows, cav: Cavity):
+    """Global ids of the automata on a cavity's wall and the vector ``sum L n`` (m) of each
+    (its pressure force per pascal).
+
+    The wall is made of the faces between a held lattice site outside the hole and a
+    linked lattice neighbour inside it (distance ``d``): each face has its cell's contact
+    length ``L`` (:attr:`PackingGeometry.contact`) and the unit normal ``n`` from the
+    hole's site to the automaton. Those faces are the boundary of the union of the hole's
+    cells, so ``sum L n`` over the wall is zero (to round-off): a uniform pressure puts no
+    net force on the medium, and momentum stays what the other loads make it. The
+    vectors stay those of the initial lattice (the wall's faces are not rotated with the
+    automata; the pressure of a blast acts while the wall's motion is small).
+    """
+    d = spec.d
+    reach = cav.radius + 2.0 * d
+    i0 = max(int(math.floor((cav.x - reach - spec.x0) / d)), 0)
+    i1 = min(int(math.ceil((cav.x + reach - spec.x0) / d)), ncols - 1)
+    k0 = max(int(math.floor((spec.z1 - (cav.z + reach)) / geo.row_spacing)), 0)
+    k1 = min(int(math.ceil((spec.z1 - (cav.z - reach)) / geo.row_spacing)), nrows - 1)
+    I, Kr = np.meshgrid(np.arange(i0, i1 + 1), np.arange(k0, k1 + 1), indexing="ij")
+    I, Kr = I.ravel(), Kr.ravel()
+    x, z = centre(spec.packing, d, spec.x0, spec.z1, I, Kr)
+    rr = np.hypot(x - cav.x, z - cav.z)
+    hole = cav.contains(x, z)
+    held = ~hole if spec.present is None else (~hole & np.asarray(spec.present(x, z), dtype=bool))
+    # the wall's candidates and the hole's outer sites: within one neighbour distance
+    wall = np.flatnonzero(held & (rr < cav.radius + 1.01 * d))
+    rim = np.flatnonzero(hole & (rr > cav.radius - 1.01 * d))
+    dx = x[wall][:, None] - x[rim][None, :]
+    dz = z[wall][:, None] - z[rim][None, :]
+    linked = np.abs(np.hypot(dx, dz) - d) < 1e-6 * d
+    vec = np.column_stack([(linked * dx).sum(axis=1), (linked * dz).sum(axis=1)]) * (geo.contact / d)
+    on = linked.any(axis=1)
+    gids = (I[wall] * nrows + Kr[wall])[on]
+    o = np.argsort(gids, kind="stable")
+    return gids[o].astype(np.int64), np.ascontiguousarray(vec[on][o])
+
+
+def local_loads(lookup, n_own, sources, plane, walls=()):
+    """The sources', plane waves' and cavity walls' tables restricted to the owned
+    automata, with local indices (``lookup``: gid -> local index or -1)."""
     src_local = []
     for gids, w in sources:
         li = lookup(gids)
@@ -187,16 +225,21 @@ def local_loads(lookup, n_own, sources, plane):
         li = lookup(gids)
         ok = (li >= 0) & (li < n_own)
         plane_local.append((li[ok], L[ok], direction))
-    return src_local, plane_local
+    wall_local = []
+    for gids, vec in walls:
+        li = lookup(gids)
+        ok = (li >= 0) & (li < n_own)
+        wall_local.append((li[ok], vec[ok]))
+    return src_local, plane_local, wall_local
 
 
-def source_terms(forces, src_local, plane_waves, plane_local, t):
+def source_terms(forces, src_local, plane_waves, plane_local, t, cavities=(), wall_local=()):
     """The source forces at ``t`` as (index, value) lists for
     :func:`.fused_kernels.advance_automata` and :meth:`MCASolver.compute_forces`.
 
     A stable sort by automaton keeps, for each automaton, the order of the sources
-    (Force sources, then plane waves), in which both add them. A few entries per source:
-    the Python loop is over sources, not automata.
+    (Force sources, then plane waves, then cavities), in which both add them. A few
+    entries per source: the Python loop is over sources, not automata.
     """
     idx, val = [], []
     for f, (li, w) in zip(forces, src_local):
@@ -209,6 +252,10 @@ def source_terms(forces, src_local, plane_waves, plane_local, t):
             amp = pw.magnitude * float(pw.stf(t))
             idx.append(li)
             val.append(np.column_stack([amp * direction[0] * L, amp * direction[1] * L]))
+    for cav, (li, vec) in zip(cavities, wall_local):
+        if li.size:
+            idx.append(li)
+            val.append(cav.magnitude * float(cav.stf(t)) * vec)
     if not idx:
         return np.zeros(0, np.int64), np.zeros((0, 2))
     idx = np.concatenate(idx).astype(np.int64)
@@ -217,13 +264,16 @@ def source_terms(forces, src_local, plane_waves, plane_local, t):
     return np.ascontiguousarray(idx[o]), np.ascontiguousarray(val[o])
 
 
-def applied_source_force(forces, sources, plane_waves, plane, t):
-    """Total force (N/m) applied at ``t`` by each Force, then each PlaneWave, (nsrc, 2)."""
+def applied_source_force(forces, sources, plane_waves, plane, t, cavities=(), walls=()):
+    """Total force (N/m) applied at ``t`` by each Force, then each PlaneWave, then each
+    Cavity (zero but for round-off), (nsrc, 2)."""
     out = []
     for f, (gids, w) in zip(forces, sources):
         out.append(f.magnitude * float(f.stf(t)) * np.asarray(f.direction, float) * w.sum())
     for pw, (gids, L, direction) in zip(plane_waves, plane):
         out.append(pw.magnitude * float(pw.stf(t)) * L.sum() * np.asarray(direction, float))
+    for cav, (gids, vec) in zip(cavities, walls):
+        out.append(cav.magnitude * float(cav.stf(t)) * vec.sum(axis=0))
     return np.array(out, dtype=float).reshape(-1, 2)
 
 

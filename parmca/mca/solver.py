@@ -96,8 +96,8 @@ from . import kernels as K
 from .formulas import pair_law
 from .ghosts import GhostPlan
 from .inertia import CorrectedMass
-from .loads import (applied_source_force, damping_rates, group_velocities, local_loads, plane_wave_weights,
-                    source_terms, source_weights, strip_factors)
+from .loads import (applied_source_force, cavity_wall, damping_rates, group_velocities, local_loads,
+                    plane_wave_weights, source_terms, source_weights, strip_factors)
 from .migration import aut_records, exchange_ghosts, ghost_sends, migrate, owned_box
 from .neighbours import dedupe_pairs, gid_lookup, keep_pairs, merge_pairs, new_pairs
 from .packing import centre, centres, geometry, interpolation_stencil
@@ -120,6 +120,9 @@ class MCASolver:
         columns times rows (rows counted from the bottom, ``strip.rows == spec.nrows``).
     forces : sequence of Force
     plane_waves : sequence of PlaneWave
+    cavities : sequence of Cavity
+        Pressurised holes: their sites must be empty in ``spec.present`` (the model
+        removes them), their walls carry the pressure (:func:`.loads.cavity_wall`).
 
     Attributes
     ----------
@@ -131,7 +134,7 @@ class MCASolver:
         Torque on each owned automaton (N m/m), like ``force``.
     """
 
-    def __init__(self, spec: MCASpec, strip, forces=(), plane_waves=()):
+    def __init__(self, spec: MCASpec, strip, forces=(), plane_waves=(), cavities=()):
         if not isinstance(spec, MCASpec):
             raise TypeError("spec must be an MCASpec")
         if strip.columns != spec.ncols:
@@ -235,6 +238,8 @@ class MCASolver:
         self._forces = tuple(forces)
         self._plane = [plane_wave_weights(spec, g, self.ncols, self.nrows, pw) for pw in plane_waves]
         self._plane_waves = tuple(plane_waves)
+        self._walls = [cavity_wall(spec, g, self.ncols, self.nrows, c) for c in cavities]
+        self._cavities = tuple(cavities)
         self._npairs = 0
         self._empty_pairs()
         self._rebuild(initial=True)
@@ -408,7 +413,8 @@ class MCASolver:
         self._sums = np.zeros((n_own, SUM_COLS))
         self._sums_valid = False
         self._uniform = bool(K.uniform_material(self.n_tot, self._mat))
-        self._src_local, self._plane_local = local_loads(self._lookup, n_own, self._sources, self._plane)
+        self._src_local, self._plane_local, self._wall_local = local_loads(self._lookup, n_own, self._sources,
+                                                                           self._plane, self._walls)
         self._sample_cache = None
         self._membrane_setup()
         self._strip_setup()
@@ -601,7 +607,8 @@ class MCASolver:
 
     def applied_source_force(self, t):
         """Total force (N/m) applied at time t by each Force, then each PlaneWave, (nsrc, 2)."""
-        return applied_source_force(self._forces, self._sources, self._plane_waves, self._plane, t)
+        return applied_source_force(self._forces, self._sources, self._plane_waves, self._plane, t,
+                                    self._cavities, self._walls)
 
     # ------------------------------------------------------------------ phases
     def stable_dt(self, courant=0.9):
@@ -817,7 +824,8 @@ class MCASolver:
 
     def _source_terms(self, t):
         """The source forces at ``t`` as sorted (index, value) lists (:func:`.loads.source_terms`)."""
-        return source_terms(self._forces, self._src_local, self._plane_waves, self._plane_local, t)
+        return source_terms(self._forces, self._src_local, self._plane_waves, self._plane_local, t,
+                            self._cavities, self._wall_local)
 
     # ------------------------------------------------------------------ diagnostics
     def energies(self):

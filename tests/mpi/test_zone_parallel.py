@@ -96,15 +96,24 @@ def test_zone_on_automata_blocks_is_bit_for_bit_one_rank(serial, tmp_path):
 
 FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
             "--set", "output.snapshot_interval=0.035"]
+#: a cavity whose wall carries the pressure (docs/cavities.md), cracking the zone
+#: around it at 4 m; the hole and its wall cut by the strips at x = 0
+BLAST = ["blast-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
+         "--set", "output.snapshot_interval=0.035"]
 
 
 def run_fracture(nranks, out, placement):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *FRACTURE, "--set", f"layout.placement={placement}",
-                     "--out", out], timeout=300)
-    with h5py.File(out / "parmca.h5", "r") as f:
-        assert f.attrs["finished"]
-        return {"receivers": f["receivers/velocity"][...], "broken": f["snapshots/mca/broken"][...],
-                "mca/x": f["snapshots/mca/x"][...], "grid/vz": f["snapshots/grid/vz"][...]}
+    """impact-hybrid and blast-hybrid at 4 m, one after the other in one MPI job."""
+    cases = {"impact": FRACTURE, "blast": BLAST}
+    run_cli_jobs(out, [(key, nranks, [*args, "--set", f"layout.placement={placement}"], None)
+                       for key, args in cases.items()], timeout=300)
+    got = {}
+    for key in cases:
+        with h5py.File(out / key / "parmca.h5", "r") as f:
+            assert f.attrs["finished"]
+            got[key] = {"receivers": f["receivers/velocity"][...], "broken": f["snapshots/mca/broken"][...],
+                        "mca/x": f["snapshots/mca/x"][...], "grid/vz": f["snapshots/grid/vz"][...]}
+    return got
 
 
 @pytest.fixture(scope="module")
@@ -114,12 +123,15 @@ def serial_fracture(tmp_path_factory):
 
 @pytest.mark.parametrize("nranks, placement", [(2, "shared"), pytest.param(3, "split", marks=full_only)])
 def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
-    """Pairs break inside the zone (impact-hybrid at 4 m): the broken pairs per automaton,
-    the automata's positions, the grid and the traces are the same bit for bit."""
+    """Pairs break inside the zone (impact-hybrid at 4 m; blast-hybrid at 4 m, a cavity
+    whose wall the strips cut): the broken pairs per automaton, the automata's
+    positions, the grid and the traces are the same bit for bit."""
     got = run_fracture(nranks, tmp_path, placement)
-    assert serial_fracture["broken"][-1].sum() > 0, "the load must break pairs"
-    for key, ref in serial_fracture.items():
-        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on {nranks} ranks ({placement})"
+    for case, serial in serial_fracture.items():
+        assert serial["broken"][-1].sum() > 0, f"{case}: the load must break pairs"
+        for key, ref in serial.items():
+            assert np.array_equal(got[case][key], ref, equal_nan=True), \
+                f"{case}: {key} differs on {nranks} ranks ({placement})"
 
 
 #: two zones (the second lower, of a softer material), the first cut by the strips of

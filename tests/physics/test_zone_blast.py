@@ -1,0 +1,81 @@
+"""A blast hole inside an automata zone: the hybrid gives the pure-automata answer.
+
+``blast-hybrid`` (a 10 MPa pressure pulse on the wall of a 16 m cavity 50 m deep in
+breakable rock, automata of 2 m in a 200 m x 140 m zone around it up to the surface, a
+small-strain grid of 4 m outside) against ``blast-mca`` (the same all in automata of
+2 m), both to 0.12 s with the hybrid's time step (the automata's own), so that the
+automata around the hole take the same steps in both runs; the seismograms on the
+surface 100-140 m from the epicentre, on the grid 0-40 m outside the zone. The cavity's
+own accuracy against the analytic solution: tests/physics/test_cavity.py.
+Measured (AMD EPYC VM, this version) in the docstrings of the tests.
+"""
+import numpy as np
+from mpi4py import MPI
+
+from parmca.case import load_case
+from parmca.reference import normalised_l2_misfit
+from parmca.run import simulate
+from parmca.timestep import time_step
+from tests.physics.test_zone_impact import lowpass
+
+WINDOW = ("time.duration=0.12", 'receiver_lines=[{name = "surface", x_start = 100.0, x_end = 140.0, '
+          'z_start = 0.0, z_end = 0.0, count = 3}]')
+ELASTIC = ("materials.rock.sigma_t=inf", "materials.rock.sigma_c=inf")
+_runs: dict = {}
+
+
+def run(name, extra=()):
+    key = (name, tuple(extra))
+    if key not in _runs:
+        dt, _ = time_step(load_case("blast-hybrid", WINDOW))
+        st = simulate(load_case(name, WINDOW + tuple(extra) + (f"time.dt={dt!r}",)), MPI.COMM_SELF)
+        m = st.model.solvers["mca"]
+        snap = m.snapshot()
+        _runs[key] = {"trace": st.trace.copy(), "broken": m.pair_counts()["broken"], "x": snap["x"],
+                      "z": snap["z"], "damage": snap["broken_pairs"], "dt": dt}
+    return _runs[key]
+
+
+def damage_map(r, bin_m=10.0):
+    """Broken pairs per 10 m x 10 m bin of the zone (each pair counted at both ends)."""
+    h, _, _ = np.histogram2d(r["x"], r["z"], bins=[np.arange(-100.0, 100.1, bin_m), np.arange(-140.0, 0.1, bin_m)],
+                             weights=r["damage"])
+    return h
+
+
+def test_blast_cracks_as_in_the_pure_automata():
+    """The same cracks: broken pairs within 10% of the pure automata's (measured 877
+    against 883), the damage map (broken pairs per 10 m bin) within 15% in L1 of the
+    total (measured 0.9%), and the damage inside the zone, off its edges (it reaches
+    61 m out and 107 m down; with a zone of 160 m x 100 m the radial cracks ran into its
+    bottom edge, rank 0 warned, and the map differed by 17%)."""
+    hyb, mca = run("blast-hybrid"), run("blast-mca")
+    assert mca["broken"] > 100, "the pressure must crack the rock"
+    assert abs(hyb["broken"] / mca["broken"] - 1.0) < 0.10, (hyb["broken"], mca["broken"])
+    a, b = damage_map(hyb), damage_map(mca)
+    assert np.abs(a - b).sum() / b.sum() < 0.15
+    hit = hyb["damage"] > 0
+    assert np.abs(hyb["x"][hit]).max() < 100.0 - 10.0 and hyb["z"][hit].min() > -140.0 + 10.0
+    # the pure automata crack nowhere beyond the zone either
+    assert np.abs(mca["x"][mca["damage"] > 0]).max() < 100.0 - 10.0
+
+
+def test_blast_far_field_matches_the_pure_automata():
+    """Surface seismograms 100-140 m from the epicentre, on the grid outside the zone.
+
+    Elastic (the same pressure, the rock unbreakable): within 3% of the pure automata's
+    (normalised L2; measured 1.2%, 1.3%, 1.3%). With fracture the breaking pairs
+    radiate at the lattice scale, where neither method is accurate (30-36% apart over
+    the whole band, as in tests/physics/test_zone_impact.py); in the band of the main
+    lobe (a raised-cosine low-pass from 50 to 100 Hz) within 5% (measured 3.3%, 1.8%,
+    1.5%)."""
+    for extra in (ELASTIC, ()):
+        hyb, mca = run("blast-hybrid", extra), run("blast-mca", extra)
+        for k in range(hyb["trace"].shape[0]):
+            if extra:
+                m = normalised_l2_misfit(hyb["trace"][k], mca["trace"][k])
+                assert m < 0.03, f"elastic, receiver {k}: {m:.4f}"
+            else:
+                m = normalised_l2_misfit(lowpass(hyb["trace"][k], hyb["dt"], 50.0),
+                                         lowpass(mca["trace"][k], mca["dt"], 50.0))
+                assert m < 0.05, f"fracture, receiver {k}: {m:.4f}"
