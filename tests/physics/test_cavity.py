@@ -169,3 +169,15 @@ def test_off_centre_cavity_keeps_momentum_zero():
 def test_case_errors_name_the_cavity(override, words):
     with pytest.raises(CaseError, match=words):
         load_case("cavity-mca", override)
+
+
+@pytest.mark.parametrize("override, words", [
+    (("sources.0.x=89",), "closer than 2 mca.d = 4 m to the grid"),
+    (("sources=[{kind = 'cavity', x = 0.0, z = -50.0, radius = 8.0}, {kind = 'cavity', x = 19.0, z = -50.0, "
+      "radius = 8.0}]",), r"and sources\[0\].*may not overlap"),
+])
+def test_case_errors_keep_a_cavity_off_the_zone_edges_and_the_others(override, words):
+    """In a zone (blast-hybrid: x in [-100, 100] m, 2 m automata): a wall within 2 d of
+    the zone's edge, or of another cavity, is refused."""
+    with pytest.raises(CaseError, match=words):
+        load_case("blast-hybrid", override)
