@@ -86,6 +86,17 @@ os.environ["NUMBA_CACHE_DIR"] = str(NUMBA_CACHE)
 MAX_RANKS = 6
 
 
+def child_env(extra=None) -> dict:
+    """The environment of a test's child process: this one's, with the checkout first on
+    ``PYTHONPATH``, so that ``python -m mpi4py SCRIPT`` (whose ``sys.path`` starts at the
+    script's folder, not the working directory) imports the ``parmca`` under test
+    whatever package the environment has installed."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env.update(extra or {})
+    return env
+
+
 def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=None) -> subprocess.CompletedProcess:
     """Run ``python -m mpi4py ARGS`` on ``nranks`` ranks and return the finished process.
 
@@ -93,9 +104,7 @@ def run_mpi(nranks: int, args, timeout: float = 300, check: bool = True, env=Non
     of hanging it, so a failing MPI test fails quickly.
     """
     cmd = ["mpirun", "--oversubscribe", "-n", str(nranks), sys.executable, "-m", "mpi4py", *map(str, args)]
-    full_env = dict(os.environ)
-    if env:
-        full_env.update(env)
+    full_env = child_env(env)
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=full_env, cwd=REPO,
                           preexec_fn=normal_priority)
     if check and proc.returncode != 0:

@@ -1,19 +1,17 @@
 """Bad input and failures on 2 ranks: one clear line from rank 0, non-zero exit, within seconds."""
-import os
 import subprocess
 import sys
 import time
 
 import pytest
 
-from tests.conftest import REPO, normal_priority
+from tests.conftest import REPO, child_env, normal_priority
 
 PARMCA = [sys.executable, "-c", "import sys; from parmca.cli import main; sys.exit(main())"]
 
 
 def mpirun(nranks, args, env=None, timeout=60):
-    e = dict(os.environ)
-    e.update(env or {})
+    e = child_env(env)
     t0 = time.perf_counter()
     proc = subprocess.run(["mpirun", "--oversubscribe", "-n", str(nranks), *PARMCA, *args], capture_output=True,
                           text=True, timeout=timeout, env=e, cwd=REPO, preexec_fn=normal_priority)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from parmca.output.checkpoint import EXIT_STOPPED
-from tests.conftest import REPO, normal_priority, run_cli_jobs, run_mpi
+from tests.conftest import REPO, child_env, normal_priority, run_cli_jobs, run_mpi
 
 #: lamb-hybrid with lumped masses (its file corrects both; the sub-step variant needs a lumped grid)
 HYBRID = ["lamb-hybrid", "--set", "grid.mass=lumped", "--set", "mca.mass=lumped",
@@ -114,7 +114,7 @@ def test_signal_writes_a_checkpoint_and_the_restart_finishes_the_run(tmp_path):
     cmd = ["mpirun", "--oversubscribe", "-n", "2", sys.executable, "-m", "mpi4py", "-m", "parmca.cli", "run",
            *case, "--out", str(out)]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=dict(os.environ), preexec_fn=normal_priority)
+                            env=child_env(), preexec_fn=normal_priority)
     for line in proc.stdout:
         if "INFO: step " in line:
             proc.send_signal(signal.SIGUSR1)
@@ -150,7 +150,7 @@ def test_stopped_console_script_on_two_ranks_exits_3_and_prints_the_restart_comm
     assert parmca.is_file(), f"no console script {parmca}: pip install -e ."
     case = ["lamb-grid", "--set", "time.duration=0.3", "--set", "grid.dx=10", "--set", "output.progress_interval=0.02"]
     out = tmp_path / "cut"
-    env = dict(os.environ, PATH=f"{parmca.parent}:{os.environ['PATH']}")
+    env = child_env({"PATH": f"{parmca.parent}:{os.environ['PATH']}"})
     proc = subprocess.Popen(["mpirun", "--oversubscribe", "-n", "2", "parmca", "run", *case, "--out", str(out)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
                             preexec_fn=normal_priority)

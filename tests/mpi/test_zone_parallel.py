@@ -100,11 +100,17 @@ FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", 
 #: around it at 4 m; the hole and its wall cut by the strips at x = 0
 BLAST = ["blast-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
          "--set", "output.snapshot_interval=0.035"]
+#: the blast in automata with a grid zone that its cracks run into (tests/physics/test_zone_blast.py)
+BLAST_GRID_ZONE = ["blast-mca", "--set", "medium.regions=['mca', 'grid']", "--set", "medium.stacking=zones",
+                   "--set", "medium.zones=[{x_min = 28.0, x_max = 92.0, z_min = -92.0, z_max = -28.0}]",
+                   "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
+                   "--set", "output.snapshot_interval=0.035"]
 
 
 def run_fracture(nranks, out, placement):
-    """impact-hybrid and blast-hybrid at 4 m, one after the other in one MPI job."""
-    cases = {"impact": FRACTURE, "blast": BLAST}
+    """impact-hybrid, blast-hybrid and the blast next to a grid zone at 4 m, one after
+    the other in one MPI job."""
+    cases = {"impact": FRACTURE, "blast": BLAST, "blast-grid-zone": BLAST_GRID_ZONE}
     run_cli_jobs(out, [(key, nranks, [*args, "--set", f"layout.placement={placement}"], None)
                        for key, args in cases.items()], timeout=300)
     got = {}
@@ -124,11 +130,12 @@ def serial_fracture(tmp_path_factory):
 @pytest.mark.parametrize("nranks, placement", [(2, "shared"), pytest.param(3, "split", marks=full_only)])
 def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
     """Pairs break inside the zone (impact-hybrid at 4 m; blast-hybrid at 4 m, a cavity
-    whose wall the strips cut): the broken pairs per automaton, the automata's
-    positions, the grid and the traces are the same bit for bit."""
+    whose wall the strips cut) and up to a grid zone inside the automata (the blast
+    next to one): the broken pairs per automaton, the automata's positions, the grid
+    and the traces are the same bit for bit."""
     got = run_fracture(nranks, tmp_path, placement)
     for case, serial in serial_fracture.items():
-        assert serial["broken"][-1].sum() > 0, f"{case}: the load must break pairs"
+        assert np.nansum(serial["broken"][-1]) > 0, f"{case}: the load must break pairs"
         for key, ref in serial.items():
             assert np.array_equal(got[case][key], ref, equal_nan=True), \
                 f"{case}: {key} differs on {nranks} ranks ({placement})"

@@ -79,3 +79,49 @@ def test_blast_far_field_matches_the_pure_automata():
                 m = normalised_l2_misfit(lowpass(hyb["trace"][k], hyb["dt"], 50.0),
                                          lowpass(mca["trace"][k], mca["dt"], 50.0))
                 assert m < 0.05, f"fracture, receiver {k}: {m:.4f}"
+
+
+#: a grid zone inside the automata of blast-mca, 30-90 m from the hole, that its radial
+#: cracks run into; the reference fills it with automata of the same material that
+#: cannot break
+GRID_ZONE = ("medium.regions=['mca', 'grid']", "medium.stacking=zones",
+             "medium.zones=[{x_min = 30.0, x_max = 90.0, z_min = -90.0, z_max = -30.0}]", "grid.dx=2.0")
+UNBREAKABLE = ("materials.hard={rho = 2500.0, vp = 3000.0, vs = 1732.0508}",
+               "inclusions=[{shape = 'rectangle', x_min = 30.0, x_max = 90.0, z_min = -90.0, z_max = -30.0, "
+               "material = 'hard'}]")
+
+
+def test_blast_cracks_up_to_a_grid_zone():
+    """Cracks that run into a grid zone inside the automata (to 0.06 s): they reach its
+    left, top and bottom edges (rank 0 warned once for each, with the edge), and the
+    rock cracks as around automata of the same material that
+    cannot break: broken pairs within 10% (measured 752 against 718) and the damage map
+    away from the zone (10 m bins, a 10 m band around the zone left out) within 15% in
+    L1 (measured 9.0%). Next to the zone the two differ by design: a pair between the
+    rock and an unbreakable automaton takes the rock's strength (the smaller of its
+    two) and may break, a contact with the grid never does. Without fracture the two
+    agree to 0.3% in the surface seismograms 100-140 m out (measured, not a test: the
+    grid zones' own verification is tests/physics/test_coupling_zone.py)."""
+    window = ("time.duration=0.06", 'receiver_lines=[{name = "surface", x_start = -140.0, x_end = -100.0, '
+              'z_start = 0.0, z_end = 0.0, count = 3}]')
+    dt, _ = time_step(load_case("blast-mca", window + GRID_ZONE))
+    runs = {}
+    for key, extra in (("grid", GRID_ZONE), ("automata", UNBREAKABLE)):
+        st = simulate(load_case("blast-mca", window + extra + (f"time.dt={dt!r}",)), MPI.COMM_SELF)
+        m = st.model.solvers["mca"]
+        snap = m.snapshot()
+        runs[key] = {"broken": m.pair_counts()["broken"], "x": snap["x"], "z": snap["z"],
+                     "damage": snap["broken_pairs"], "watch": st.model.edge_watch}
+    hyb, ref = runs["grid"], runs["automata"]
+    warned = [label for label, step in zip(hyb["watch"].labels, hyb["watch"].first_step) if step is not None]
+    assert sorted(w.split(" edge")[0].split()[-1] for w in warned) == ["bottom", "left", "top"], warned
+    assert abs(hyb["broken"] / ref["broken"] - 1.0) < 0.10, (hyb["broken"], ref["broken"])
+
+    def far_map(r):
+        ok = np.isfinite(r["x"]) & ~((r["x"] > 20) & (r["x"] < 100) & (r["z"] > -100) & (r["z"] < -20))
+        h, _, _ = np.histogram2d(r["x"][ok], r["z"][ok], bins=[np.arange(-120.0, 120.1, 10.0),
+                                                               np.arange(-160.0, 0.1, 10.0)], weights=r["damage"][ok])
+        return h
+
+    a, b = far_map(hyb), far_map(ref)
+    assert b.sum() > 100 and np.abs(a - b).sum() / b.sum() < 0.15
