@@ -17,7 +17,7 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
-from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, zone_sides
+from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, spanning_layout, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
 SIDES = ("left", "right", "bottom", "top")
@@ -83,6 +83,14 @@ class Medium:
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
                                       "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
                                       "apart")
+
+    def __post_init__(self):
+        # One description: a zone that spans the medium with one matching edge is the
+        # side-by-side or stacked layout, and the medium holds it in that form (the
+        # matching lines' engine; parmca.case.zones.spanning_layout, docs/zones.md)
+        layout = spanning_layout(self)
+        for name, value in (layout or {}).items():
+            object.__setattr__(self, name, value)
 
     def check(self, where: str) -> None:
         if not self.x_max > self.x_min:

@@ -58,16 +58,13 @@ def check_medium_zones(medium, where: str) -> None:
             raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                             f"{zn.z_max:g}] m leaves the medium x [{medium.x_min:g}, {medium.x_max:g}] m, "
                             f"z [{-medium.depth:g}, 0] m")
+        _check_spanning(medium, k, where)
         if medium.regions[0] == "mca" and any(zone_sides(medium, k).values()):
             on = [name for name, at in zone_sides(medium, k).items() if at]
             raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                             f"{zn.z_max:g}] m touches the medium's {' and '.join(on)} side(s); a grid zone "
                             f"inside automata must lie inside the medium (every edge a matching line): grid "
                             f"zones on the sides of the medium are not built yet")
-        if (abs(zn.x_min - medium.x_min) < tol and abs(zn.x_max - medium.x_max) < tol) or \
-                (abs(zn.z_max) < tol and abs(zn.z_min + medium.depth) < tol):
-            raise CaseError(f"{where}.zones[{k}] spans the medium from side to side; use stacking 'x' or "
-                            f"'z' with matching_lines for regions side by side or stacked")
     for k, a in enumerate(medium.zones):
         for j, b in enumerate(medium.zones[:k]):
             if a.x_min < b.x_max - tol and b.x_min < a.x_max - tol and a.z_min < b.z_max - tol \
@@ -75,6 +72,68 @@ def check_medium_zones(medium, where: str) -> None:
                 raise CaseError(f"{where}.zones[{j}] (x [{b.x_min:g}, {b.x_max:g}] m, z [{b.z_min:g}, "
                                 f"{b.z_max:g}] m) and {where}.zones[{k}] (x [{a.x_min:g}, {a.x_max:g}] m, "
                                 f"z [{a.z_min:g}, {a.z_max:g}] m) overlap; zones may not overlap")
+
+
+def _spans(medium, k: int) -> tuple[bool, bool]:
+    """Whether zone ``k`` spans the medium from its left to its right side (across) and
+    from the free surface to the bottom (down)."""
+    on = zone_sides(medium, k)
+    return on["left"] and on["right"], on["top"] and on["bottom"]
+
+
+def _check_spanning(medium, k: int, where: str) -> None:
+    """A zone that spans the medium, left by :func:`spanning_layout` (which turns one that
+    is the only zone and has one matching edge into the line layout): it covers the whole
+    medium, or it shares the medium with other zones."""
+    zn = medium.zones[k]
+    across, down = _spans(medium, k)
+    box = f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m"
+    if across and down:
+        raise CaseError(f"{box} covers the whole medium: a medium of one region kind is medium.regions = "
+                        f"['{medium.regions[1]}'] with no zones (and no stacking)")
+    on = zone_sides(medium, k)
+    if (across and on["top"] != on["bottom"]) or (down and on["left"] != on["right"]):
+        raise CaseError(f"{box} spans the medium with one matching edge, which is the layout of stacking "
+                        f"'{'z' if across else 'x'}' with one matching line (the side-by-side and stacked "
+                        f"cases); such a zone must be the only one in {where}.zones ({len(medium.zones)} "
+                        f"given): make the others part of it or give them another case")
+
+
+def spanning_layout(medium) -> dict | None:
+    """The line layout (``stacking``, ``regions``, ``matching_lines``, ``zones``) of a
+    medium whose one zone spans it with one matching edge, ``None`` for any other medium.
+
+    Such a zone is a region side by side with the background (it touches the top and the
+    bottom and one of the left and right sides: ``stacking = "x"``) or stacked on it (the
+    left and the right side and one of the top and bottom: ``stacking = "z"``), and its
+    matching edge is the matching line. :class:`parmca.case.schema.Medium` takes this
+    layout in its place, so the case runs through the straight lines'
+    engine (:mod:`parmca.coupling.line`, :mod:`parmca.coupling.horizontal`) and is the
+    same case as its line form (equal settings, the same results bit for bit, hexagonal
+    packing and the lines' sub-steps included). A zone that spans the medium with two
+    matching edges (a layer across it) stays a zone; one that covers it, or shares it
+    with other zones, is refused by :func:`check_medium_zones`.
+    """
+    if medium.stacking != "zones" or len(medium.zones) != 1 or medium.matching_lines \
+            or sorted(medium.regions) != ["grid", "mca"]:
+        return None
+    zn = medium.zones[0]
+    tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
+    if not (medium.x_max > medium.x_min and medium.depth > 0 and zn.x_max > zn.x_min and zn.z_max > zn.z_min
+            and zn.x_min >= medium.x_min - tol and zn.x_max <= medium.x_max + tol
+            and zn.z_min >= -medium.depth - tol and zn.z_max <= tol):
+        return None  # check_medium_zones names what is wrong
+    on = zone_sides(medium, 0)
+    background, kind = medium.regions
+    if on["left"] and on["right"] and on["top"] != on["bottom"]:
+        # stacked: regions from the top down, the line at the zone's lower or upper edge
+        regions, line = ((kind, background), zn.z_min) if on["top"] else ((background, kind), zn.z_max)
+        return {"stacking": "z", "regions": regions, "matching_lines": (float(line),), "zones": ()}
+    if on["top"] and on["bottom"] and on["left"] != on["right"]:
+        # side by side: regions from left to right
+        regions, line = ((kind, background), zn.x_max) if on["left"] else ((background, kind), zn.x_min)
+        return {"stacking": "x", "regions": regions, "matching_lines": (float(line),), "zones": ()}
+    return None
 
 
 def zone_gap(a: Zone, b: Zone) -> float:

@@ -29,7 +29,22 @@ def error_of(overrides, case="inclusion-plane-p"):
      "z_max = -397 m must lie on a grid line"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -650.0}]",), "must be greater"),
     (("medium.zones=[{x_min = -500.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",), "leaves the medium"),
-    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]",), "spans the medium"),
+    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}]",),
+     "medium.zones[0] = x [-400, 400] m, z [-1000, 0] m covers the whole medium: a medium of one region kind is "
+     "medium.regions = ['mca']"),
+    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -200.0, z_max = 0.0}, "
+      "{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",),
+     "medium.zones[0] = x [-400, 400] m, z [-200, 0] m spans the medium with one matching edge, which is the "
+     "layout of stacking 'z' with one matching line (the side-by-side and stacked cases); such a zone must be "
+     "the only one in medium.zones (2 given)"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}, "
+      "{x_min = 200.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}]",),
+     "medium.zones[1] = x [200, 400] m, z [-1000, 0] m spans the medium with one matching edge, which is the "
+     "layout of stacking 'x'"),
+    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -397.0}]",),
+     "z_max = -397 m must lie on a grid line"),
+    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]", "mca.packing=hex"),
+     "'square' only"),
     (("mca.packing=hex",), "'square' only"),
     (("mca.substeps=2", "mca.d=2.5", "grid.mass=corrected"), "grid.mass = 'corrected' cannot take sub-steps"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -990.0}]",
@@ -56,6 +71,8 @@ def test_zone_errors_name_the_setting(overrides, words):
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.5}]", "mca.d=2.5"),
      "z_max = -397.5 m must lie on a grid line"),
     (("mca.substeps=2", "mca.d=2.5"), "mca.substeps = 2: grid zones inside automata take one common step"),
+    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]",),
+     "touches the medium's left and right side(s); a grid zone inside automata must lie inside the medium"),
 ])
 def test_grid_zone_errors_name_the_setting(overrides, words):
     """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
@@ -295,3 +312,62 @@ def test_grid_zone_model_holds_one_contact_per_missing_pair():
     pts = np.array([[0.0, -500.0], [100.0, -500.0], [-100.0, -600.0], [0.0, -400.0], [101.0, -500.0],
                     [0.0, -399.0]])
     assert list(m.region_at(pts[:, 0], pts[:, 1])) == [1, 1, 1, 1, 0, 0]
+
+
+def _spanning_forms(case):
+    """A line case (``stacking = "x" | "z"``, two regions, one matching line) written as a
+    zone that spans the medium, both ways round: each region as the background and the
+    other as the zone, whose one matching edge is the line. Returns the overrides."""
+    m = case.medium
+    line = m.matching_lines[0]
+    boxes = {"x": ({"x_min": m.x_min, "x_max": line, "z_min": -m.depth, "z_max": 0.0},
+                   {"x_min": line, "x_max": m.x_max, "z_min": -m.depth, "z_max": 0.0}),
+             "z": ({"x_min": m.x_min, "x_max": m.x_max, "z_min": line, "z_max": 0.0},
+                   {"x_min": m.x_min, "x_max": m.x_max, "z_min": -m.depth, "z_max": line})}[m.stacking]
+    forms = []
+    for k, box in enumerate(boxes):  # region k as the zone, the other as the background
+        zone = ", ".join(f"{key} = {value!r}" for key, value in box.items())
+        forms.append(('medium.stacking="zones"', "medium.matching_lines=[]",
+                      f'medium.regions=["{m.regions[1 - k]}", "{m.regions[k]}"]', f"medium.zones=[{{{zone}}}]"))
+    return forms
+
+
+def _line_cases():
+    from parmca.case.load import builtin_names
+    return [n for n in builtin_names() if load_case(n).medium.stacking != "zones"
+            and len(load_case(n).medium.regions) == 2]
+
+
+@pytest.mark.parametrize("name", _line_cases())
+def test_every_line_case_is_a_zone_that_spans_the_medium(name):
+    """Every built-in case with a straight matching line, written as a zone that spans the
+    medium (either region as the zone), is the same case: the medium holds a spanning
+    zone in its line form (``parmca.case.zones.spanning_layout``), so the settings are
+    equal and the run, which reads nothing else, is the line case's bit for bit
+    (``test_a_spanning_zone_runs_the_line_case_bit_for_bit``). Hexagonal packing and
+    the lines' sub-steps (``mca.substeps = 0``: ``grid.dx / mca.d``) come with it."""
+    line = load_case(name)
+    for form in _spanning_forms(line):
+        zoned = load_case(name, form)
+        assert zoned == line, form
+        assert zoned.substeps() == line.substeps()
+
+
+def test_a_spanning_zone_runs_the_line_case_bit_for_bit():
+    """A horizontal line with automata of half the pitch (two sub-steps through the
+    line's sub-stepped grid edge), 20 x 40 grid zones, the plane P wave through the line
+    and past the receiver 30 m above it, and the same medium written as a grid zone
+    spanning the bottom of automata: the receivers' traces agree bit for bit
+    (the same engine, the same operations)."""
+    from parmca.run import simulate
+    small = ("medium.x_min=-100", "medium.x_max=100", "medium.depth=400", "medium.matching_lines=[-200.0]",
+             "grid.dx=10", "mca.d=5", "boundaries.absorbing_width=60", "time.duration=0.2",
+             'receivers=[{name = "below", x = 0.0, z = -230.0}, {name = "above", x = 0.0, z = -170.0}]')
+    zone = ('medium.stacking="zones"', "medium.matching_lines=[]", 'medium.regions=["mca", "grid"]',
+            "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -400.0, z_max = -200.0}]")
+    line = load_case("plane-p-grid-to-mca-horizontal", small)
+    assert line.substeps() == 2
+    runs = [simulate(load_case("plane-p-grid-to-mca-horizontal", small + extra), MPI.COMM_SELF)
+            for extra in ((), zone)]
+    assert np.abs(runs[0].trace[1]).max() > 0.5 * np.abs(runs[0].trace[0]).max() > 0.0  # the pulse crossed
+    assert np.array_equal(runs[0].trace, runs[1].trace) and np.array_equal(runs[0].trace_time, runs[1].trace_time)
