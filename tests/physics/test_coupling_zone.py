@@ -96,6 +96,32 @@ def test_two_zones_are_invisible():
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+#: zones that span the medium with two matching edges (layers across it), in the place of
+#: inclusion-plane-p's square: across it between its free left and right sides, and down
+#: it from the absorbing top to the bottom the plane wave enters through
+LAYERS = {"across": ("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]",),
+          "down": ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = 0.0}]",
+                   "mca.surface_load=extrapolated")}
+
+
+@pytest.mark.parametrize("layer", list(LAYERS))
+def test_a_layer_across_the_medium_is_invisible(layer):
+    """A zone that spans the medium with two matching edges (grid, automata, grid: no line
+    layout holds it, the zone engine does; a zone with one matching edge is the line
+    layout, tests/unit/test_zones.py), P at 5 m, against the same grid reference as the
+    square zone, common step 4e-4 s: the scattered field stays below 1%. Measured
+    behind / beside / before: across (200 m high, its ends on the free sides)
+    0.41% / 0.44% / 0.29% (with d = 2.5 m 0.27% / 0.61% / 0.16%: the "beside" line runs
+    inside the layer, where the automata's own dispersion is measured against the
+    grid's); down (200 m wide, through the top's absorbing strip, the plane wave's
+    traction on its bottom side with ``mca.surface_load = "extrapolated"``)
+    0.74% / 0.39% / 0.39% (0.79% / 0.80% / 0.93% with the load on the outer layer's
+    centres, the entry side's first-order error, docs/zones.md)."""
+    assert load_case("inclusion-plane-p", LAYERS[layer]).medium.stacking == "zones"
+    err = scattered("inclusion-plane-p", LAYERS[layer], 4e-4)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
 def test_grid_zone_is_invisible():
     """A grid zone inside automata (``inclusion-grid-plane-p``: the 200 m square of
     ``inclusion-plane-p`` given to a 5 m grid in a medium of 5 m automata, the same
