@@ -65,7 +65,17 @@ class Material:
 
 @dataclass(frozen=True)
 class Medium:
-    """Geometry of the medium and its regions (left to right, top to bottom, or zones)."""
+    """Geometry of the medium and its regions (left to right, top to bottom, or zones).
+
+    The side-by-side and stacked layouts (``stacking = "x" | "z"``, one matching line)
+    are zones that span the medium: one zone reaching from the top to the bottom and
+    touching the left or the right side, or from the left to the right side and touching
+    the top or the bottom, has one matching edge, and the medium holds it in its line
+    form (:func:`parmca.case.zones.spanning_layout`: ``stacking``, ``regions`` in the
+    stacking's order, ``matching_lines`` the zone's matching edge, no zones), so either
+    description is the same case. A zone that spans the medium with two matching edges
+    (a layer across it) stays a zone (docs/zones.md, "Zones that span the medium").
+    """
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
@@ -75,14 +85,16 @@ class Medium:
                             "matching_lines; 'z': regions from the top down, horizontal matching lines at "
                             "z = matching_lines (negative, decreasing); 'zones': regions[0] is the background "
                             "and regions[1] fills the rectangles [[medium.zones]], whose edges are the "
-                            "matching lines", choices=("x", "z", "zones"))
+                            "matching lines; one zone spanning the medium with one matching edge is read "
+                            "as the 'x' or 'z' layout (docs/zones.md)", choices=("x", "z", "zones"))
     matching_lines: tuple[float, ...] = setting((), unit="m",
                                                 doc="x (stacking 'x') or z (stacking 'z') of the matching line "
                                                     "between consecutive regions")
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
                                       "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
-                                      "apart")
+                                      "apart; a zone from side to side with one matching edge is the "
+                                      "matching line of stacking 'x' or 'z' and must be the only one")
 
     def __post_init__(self):
         # One description: a zone that spans the medium with one matching edge is the

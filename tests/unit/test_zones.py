@@ -5,6 +5,7 @@ import pytest
 from mpi4py import MPI
 
 from parmca.case import CaseError, load_case
+from parmca.case.load import case_toml
 from parmca.check import check_report
 from parmca.model import Model
 
@@ -350,6 +351,7 @@ def test_every_line_case_is_a_zone_that_spans_the_medium(name):
     for form in _spanning_forms(line):
         zoned = load_case(name, form)
         assert zoned == line, form
+        assert case_toml(zoned) == case_toml(line)  # what parmca show prints, and a checkpoint compares
         assert zoned.substeps() == line.substeps()
 
 
