@@ -145,10 +145,16 @@ GRID_ZONES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-
               "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
 
+#: a zone across the medium (two matching edges, no line form: docs/zones.md), from the
+#: absorbing left side to the absorbing right one, cut at x = 0 by the shared strips of
+#: both regions and by both sides' strips. Its setting follows TWO_ZONES' (the later wins).
+LAYER = ("--set", "medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]")
+
+
 @pytest.fixture(scope="module")
 def serial_two(tmp_path_factory):
     return run_many(1, tmp_path_factory.mktemp("serial_two"), "auto",
-                    {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES}, TWO_ZONES)
+                    {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER}, TWO_ZONES)
 
 
 def test_grid_zones_leave_their_sites_empty_and_the_grid_between_them_void(serial_two):
@@ -182,8 +188,13 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
 
     Also two grid zones inside automata (:data:`GRID_ZONES`, one common step), the
     first cut by the shared strips of both regions; with ``PARMCA_TEST_FULL=1`` also on
-    1 x 2 blocks of both regions (the cut at z = -500 m through both zones)."""
+    1 x 2 blocks of both regions (the cut at z = -500 m through both zones).
+
+    And on shared strips a layer across the medium (:data:`LAYER`, between the absorbing
+    sides; split by hand: bit for bit too)."""
     variants = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES}
+    if placement == "shared":
+        variants["layer"] = LAYER
     if placement == "shared" and FULL:
         variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
         variants["grid-blocks"] = GRID_ZONES + BLOCKS_1X2

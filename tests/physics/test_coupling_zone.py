@@ -104,7 +104,7 @@ LAYERS = {"across": ("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600
                    "mca.surface_load=extrapolated")}
 
 
-@pytest.mark.parametrize("layer", list(LAYERS))
+@pytest.mark.parametrize("layer", ["across", pytest.param("down", marks=full_only)])
 def test_a_layer_across_the_medium_is_invisible(layer):
     """A zone that spans the medium with two matching edges (grid, automata, grid: no line
     layout holds it, the zone engine does; a zone with one matching edge is the line
@@ -116,7 +116,9 @@ def test_a_layer_across_the_medium_is_invisible(layer):
     grid's); down (200 m wide, through the top's absorbing strip, the plane wave's
     traction on its bottom side with ``mca.surface_load = "extrapolated"``)
     0.74% / 0.39% / 0.39% (0.79% / 0.80% / 0.93% with the load on the outer layer's
-    centres, the entry side's first-order error, docs/zones.md)."""
+    centres, the entry side's first-order error, docs/zones.md). "down" (3 CPU s) runs
+    with ``PARMCA_TEST_FULL=1``: its entry and absorbing sides are those of the side
+    tests below."""
     assert load_case("inclusion-plane-p", LAYERS[layer]).medium.stacking == "zones"
     err = scattered("inclusion-plane-p", LAYERS[layer], 4e-4)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
