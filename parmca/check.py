@@ -91,6 +91,11 @@ def check_report(case, comm, ranks=None) -> str:
             extra = f", {lam / spacing:.1f} cells per S wavelength at {max(freqs):g} Hz"
         count = f"{n}" if what.startswith("automata ") else f"{r.columns} x {int(r.items_per_column)} = {n}"
         lines.append(f"{r.name:16s} {count} {what}, size {size:g} m{extra}")
+    if case.medium.spanning_zone is not None:
+        m, zn = case.medium, case.medium.spanning_zone
+        lines.append(f"zone 0           x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m spans the "
+                     f"medium with one matching edge: read as stacking '{m.stacking}', regions {list(m.regions)}, "
+                     f"matching_lines = {list(m.matching_lines)} (docs/zones.md)")
     if case.medium.stacking == "zones":
         m = case.medium
         for k, zn in enumerate(m.zones):

@@ -67,15 +67,9 @@ class Material:
 class Medium:
     """Geometry of the medium and its regions (left to right, top to bottom, or zones).
 
-    The side-by-side and stacked layouts (``stacking = "x" | "z"``, one matching line)
-    are zones that span the medium: one zone reaching from the top to the bottom and
-    touching the left or the right side, or from the left to the right side and touching
-    the top or the bottom, has one matching edge, and the medium holds it in its line
-    form (:func:`parmca.case.zones.spanning_layout`: ``stacking``, ``regions`` in the
-    stacking's order, ``matching_lines`` the zone's matching edge, no zones), so either
-    description is the same case. A zone that spans the medium with two matching edges
-    (a layer across it) stays a zone (docs/zones.md, "Zones that span the medium").
-    """
+    One zone spanning the medium with one matching edge is the side-by-side or stacked
+    layout, and the medium holds it in that line form (:func:`parmca.case.zones.spanning_layout`);
+    a layer across it (two matching edges) stays a zone (docs/zones.md)."""
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
@@ -101,8 +95,16 @@ class Medium:
         # side-by-side or stacked layout, and the medium holds it in that form (the
         # matching lines' engine; parmca.case.zones.spanning_layout, docs/zones.md)
         layout = spanning_layout(self)
+        if layout:
+            object.__setattr__(self, "_spanning_zone", self.zones[0])  # for parmca check; not a setting
         for name, value in (layout or {}).items():
             object.__setattr__(self, name, value)
+
+    @property
+    def spanning_zone(self) -> Zone | None:
+        """The zone this medium was given as when it holds that zone in its line form
+        (``None`` otherwise; equal media compare equal whichever way they were written)."""
+        return getattr(self, "_spanning_zone", None)
 
     def check(self, where: str) -> None:
         if not self.x_max > self.x_min:

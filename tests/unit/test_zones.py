@@ -352,7 +352,10 @@ def test_every_line_case_is_a_zone_that_spans_the_medium(name):
         zoned = load_case(name, form)
         assert zoned == line, form
         assert case_toml(zoned) == case_toml(line)  # what parmca show prints, and a checkpoint compares
+        assert zoned.medium.spanning_zone is not None and line.medium.spanning_zone is None
         assert zoned.substeps() == line.substeps()
+    report = check_report(load_case(name, _spanning_forms(line)[1]), None, ranks=1)
+    assert f"spans the medium with one matching edge: read as stacking '{line.medium.stacking}'" in report
 
 
 def test_a_spanning_zone_runs_the_line_case_bit_for_bit():
