@@ -1,5 +1,9 @@
 """Automata zones inside the grid: the rectangles of ``medium.stacking = "zones"`` and
-what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`)."""
+what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`).
+
+A zone that spans the medium with one matching edge is the side-by-side or stacked
+layout of the straight lines, and :func:`spanning_layout` gives the medium that form
+(docs/zones.md, "Zones that span the medium")."""
 from __future__ import annotations
 
 from dataclasses import dataclass
