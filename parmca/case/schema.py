@@ -18,7 +18,7 @@ import numpy as np
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
 from .cavities import check_case_cavities
-from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, zone_sides
+from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, spanning_layout, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
 SIDES = ("left", "right", "bottom", "top")
@@ -66,7 +66,11 @@ class Material:
 
 @dataclass(frozen=True)
 class Medium:
-    """Geometry of the medium and its regions (left to right, top to bottom, or zones)."""
+    """Geometry of the medium and its regions (left to right, top to bottom, or zones).
+
+    One zone spanning the medium with one matching edge is the side-by-side or stacked
+    layout, and the medium holds it in that line form (:func:`parmca.case.zones.spanning_layout`);
+    a layer across it (two matching edges) stays a zone (docs/zones.md)."""
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
@@ -76,14 +80,32 @@ class Medium:
                             "matching_lines; 'z': regions from the top down, horizontal matching lines at "
                             "z = matching_lines (negative, decreasing); 'zones': regions[0] is the background "
                             "and regions[1] fills the rectangles [[medium.zones]], whose edges are the "
-                            "matching lines", choices=("x", "z", "zones"))
+                            "matching lines; one zone spanning the medium with one matching edge is read "
+                            "as the 'x' or 'z' layout (docs/zones.md)", choices=("x", "z", "zones"))
     matching_lines: tuple[float, ...] = setting((), unit="m",
                                                 doc="x (stacking 'x') or z (stacking 'z') of the matching line "
                                                     "between consecutive regions")
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
                                       "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
-                                      "apart")
+                                      "apart; a zone from side to side with one matching edge is the "
+                                      "matching line of stacking 'x' or 'z' and must be the only one")
+
+    def __post_init__(self):
+        # One description: a zone that spans the medium with one matching edge is the
+        # side-by-side or stacked layout, and the medium holds it in that form (the
+        # matching lines' engine; parmca.case.zones.spanning_layout, docs/zones.md)
+        layout = spanning_layout(self)
+        if layout:
+            object.__setattr__(self, "_spanning_zone", self.zones[0])  # for parmca check; not a setting
+        for name, value in (layout or {}).items():
+            object.__setattr__(self, name, value)
+
+    @property
+    def spanning_zone(self) -> Zone | None:
+        """The zone this medium was given as when it holds that zone in its line form
+        (``None`` otherwise; equal media compare equal whichever way they were written)."""
+        return getattr(self, "_spanning_zone", None)
 
     def check(self, where: str) -> None:
         if not self.x_max > self.x_min:
