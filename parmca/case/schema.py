@@ -17,7 +17,9 @@ import numpy as np
 
 from ..stability import HEX_ROW, grid_courant_limit
 from .settings import CaseError, setting
-from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, in_union, zone_sides
+from .cavities import check_case_cavities
+from .zones import (Zone, bounding_box, check_case_zones, check_medium_zones, in_union, spanning_layout,
+                    zone_sides)
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
 SIDES = ("left", "right", "bottom", "top")
@@ -65,7 +67,11 @@ class Material:
 
 @dataclass(frozen=True)
 class Medium:
-    """Geometry of the medium and its regions (left to right, top to bottom, or zones)."""
+    """Geometry of the medium and its regions (left to right, top to bottom, or zones).
+
+    One zone spanning the medium with one matching edge is the side-by-side or stacked
+    layout, and the medium holds it in that line form (:func:`parmca.case.zones.spanning_layout`);
+    a layer across it (two matching edges) stays a zone (docs/zones.md)."""
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
@@ -75,14 +81,32 @@ class Medium:
                             "matching_lines; 'z': regions from the top down, horizontal matching lines at "
                             "z = matching_lines (negative, decreasing); 'zones': regions[0] is the background "
                             "and regions[1] fills the rectangles [[medium.zones]], whose edges are the "
-                            "matching lines", choices=("x", "z", "zones"))
+                            "matching lines; one zone spanning the medium with one matching edge is read "
+                            "as the 'x' or 'z' layout (docs/zones.md)", choices=("x", "z", "zones"))
     matching_lines: tuple[float, ...] = setting((), unit="m",
                                                 doc="x (stacking 'x') or z (stacking 'z') of the matching line "
                                                     "between consecutive regions")
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
                                       "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
-                                      "apart")
+                                      "apart; a zone from side to side with one matching edge is the "
+                                      "matching line of stacking 'x' or 'z' and must be the only one")
+
+    def __post_init__(self):
+        # One description: a zone that spans the medium with one matching edge is the
+        # side-by-side or stacked layout, and the medium holds it in that form (the
+        # matching lines' engine; parmca.case.zones.spanning_layout, docs/zones.md)
+        layout = spanning_layout(self)
+        if layout:
+            object.__setattr__(self, "_spanning_zone", self.zones[0])  # for parmca check; not a setting
+        for name, value in (layout or {}).items():
+            object.__setattr__(self, name, value)
+
+    @property
+    def spanning_zone(self) -> Zone | None:
+        """The zone this medium was given as when it holds that zone in its line form
+        (``None`` otherwise; equal media compare equal whichever way they were written)."""
+        return getattr(self, "_spanning_zone", None)
 
     def check(self, where: str) -> None:
         if not self.x_max > self.x_min:
@@ -251,17 +275,21 @@ class Boundaries:
 class Source:
     """A load: a force over a width of a surface, or a plane wave over a whole side."""
 
-    kind: str = setting("force", doc="'force' (line load) or 'plane_wave' (traction over a whole side)",
-                        choices=("force", "plane_wave"))
-    x: float = setting(0.0, unit="m", doc="position of a force")
-    z: float = setting(0.0, unit="m", doc="position of a force (0: on the free surface)")
+    kind: str = setting("force", doc="'force' (line load), 'plane_wave' (traction over a whole side) or "
+                        "'cavity' (a circular hole in the automata whose wall carries a pressure: a blast "
+                        "hole; docs/cavities.md)", choices=("force", "plane_wave", "cavity"))
+    x: float = setting(0.0, unit="m", doc="position of a force, centre of a cavity")
+    z: float = setting(0.0, unit="m", doc="position of a force (0: on the free surface), centre of a cavity")
+    radius: float = setting(0.0, unit="m", doc="radius of a cavity: the automata whose centres lie inside "
+                            "are removed", ge=0.0)
     width: float = setting(0.0, unit="m", doc="width over which a force is spread (0: one node)", ge=0.0)
     direction: tuple[float, ...] = setting((0.0, -1.0), doc="unit vector (x, z) of the force")
     side: str = setting("left", doc="side a plane wave enters from", choices=SIDES)
     component: str = setting("normal", doc="plane wave: 'normal' (P, positive pushes into the medium) or "
                              "'tangential' (S, along +z on left/right sides, +x on top/bottom)",
                              choices=("normal", "tangential"))
-    magnitude: float = setting(1.0e6, unit="N/m", doc="peak force per unit thickness (plane wave: traction in Pa)")
+    magnitude: float = setting(1.0e6, unit="N/m", doc="peak force per unit thickness (plane wave: traction in "
+                               "Pa; cavity: pressure on its wall in Pa, positive pushes the wall out)")
     time_function: str = setting("ricker", doc="time history", choices=TIME_FUNCTIONS)
     frequency: float = setting(10.0, unit="Hz", doc="peak frequency (ricker, gaussian)", gt=0.0)
     duration: float = setting(0.1, unit="s", doc="pulse duration (sin2) or rise time (step)", gt=0.0)
@@ -270,6 +298,11 @@ class Source:
     def check(self, where: str) -> None:
         if len(self.direction) != 2:
             raise CaseError(f"{where}.direction must have 2 components (x, z), got {list(self.direction)}")
+        if self.kind == "cavity" and not self.radius > 0:
+            raise CaseError(f"{where}.radius = {self.radius:g} m: a cavity needs a radius > 0 (m)")
+        if self.kind != "cavity" and self.radius != 0:
+            raise CaseError(f"{where}.radius = {self.radius:g} m is for kind = 'cavity' only (kind = "
+                            f"{self.kind!r})")
         n = math.hypot(*self.direction)
         if not abs(n - 1.0) < 1e-6:
             raise CaseError(f"{where}.direction = {list(self.direction)} must be a unit vector (length {n:.4g})")
@@ -460,6 +493,7 @@ class Case:
         for k, s in enumerate(self.sources):
             if s.kind == "force":
                 self._check_inside(f"sources[{k}]", s.x, s.z)
+        check_case_cavities(self)
         for k, load in enumerate(self.loads):
             ends = {"left": m.regions[0], "right": m.regions[-1]} if m.stacking == "x" else \
                 {"top": m.regions[0], "bottom": m.regions[-1]}

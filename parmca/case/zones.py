@@ -4,7 +4,11 @@ what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`).
 Zones may not overlap. Automata zones may touch: rectangles that share a stretch of an
 edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
-error names the two). Grid zones inside automata lie a grid zone apart or more."""
+error names the two). Grid zones inside automata lie a grid zone apart or more.
+
+A zone that spans the medium with one matching edge is the side-by-side or stacked
+layout of the straight lines, and :func:`spanning_layout` gives the medium that form
+(docs/zones.md, "Zones that span the medium")."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -63,16 +67,13 @@ def check_medium_zones(medium, where: str) -> None:
             raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                             f"{zn.z_max:g}] m leaves the medium x [{medium.x_min:g}, {medium.x_max:g}] m, "
                             f"z [{-medium.depth:g}, 0] m")
+        _check_spanning(medium, k, where)
         if medium.regions[0] == "mca" and any(zone_sides(medium, k).values()):
             on = [name for name, at in zone_sides(medium, k).items() if at]
             raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                             f"{zn.z_max:g}] m touches the medium's {' and '.join(on)} side(s); a grid zone "
                             f"inside automata must lie inside the medium (every edge a matching line): grid "
                             f"zones on the sides of the medium are not built yet")
-        if (abs(zn.x_min - medium.x_min) < tol and abs(zn.x_max - medium.x_max) < tol) or \
-                (abs(zn.z_max) < tol and abs(zn.z_min + medium.depth) < tol):
-            raise CaseError(f"{where}.zones[{k}] spans the medium from side to side; use stacking 'x' or "
-                            f"'z' with matching_lines for regions side by side or stacked")
     for k, a in enumerate(medium.zones):
         for j, b in enumerate(medium.zones[:k]):
             if a.x_min < b.x_max - tol and b.x_min < a.x_max - tol and a.z_min < b.z_max - tol \
@@ -87,8 +88,9 @@ def check_medium_zones(medium, where: str) -> None:
             if len(body) > 1 and ((abs(x0 - medium.x_min) < tol and abs(x1 - medium.x_max) < tol)
                                   or (abs(z1) < tol and abs(z0 + medium.depth) < tol)):
                 raise CaseError(f"{where}.zones{body} touch one another and together span the medium from side "
-                                f"to side; use stacking 'x' or 'z' with matching_lines for regions side by side "
-                                f"or stacked")
+                                f"to side: a body of several rectangles across the medium is not built (one "
+                                f"rectangle across it is: a layer with two matching edges, or the side-by-side "
+                                f"or stacked layout with one; docs/zones.md, 'Zones that span the medium')")
 
 
 def touching(a: Zone, b: Zone, tol: float = 0.0):
@@ -164,6 +166,68 @@ def in_union(medium, x, z, tol: float = 0.0):
             pz = np.clip(z + sz, -medium.depth + e / 2, -e / 2)
             out &= in_zones(medium, px, pz)
     return out
+
+
+def _spans(medium, k: int) -> tuple[bool, bool]:
+    """Whether zone ``k`` spans the medium from its left to its right side (across) and
+    from the free surface to the bottom (down)."""
+    on = zone_sides(medium, k)
+    return on["left"] and on["right"], on["top"] and on["bottom"]
+
+
+def _check_spanning(medium, k: int, where: str) -> None:
+    """A zone that spans the medium, left by :func:`spanning_layout` (which turns one that
+    is the only zone and has one matching edge into the line layout): it covers the whole
+    medium, or it shares the medium with other zones."""
+    zn = medium.zones[k]
+    across, down = _spans(medium, k)
+    box = f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m"
+    if across and down:
+        raise CaseError(f"{box} covers the whole medium: a medium of one region kind is medium.regions = "
+                        f"['{medium.regions[1]}'] with no zones (and no stacking)")
+    on = zone_sides(medium, k)
+    if (across and on["top"] != on["bottom"]) or (down and on["left"] != on["right"]):
+        raise CaseError(f"{box} spans the medium with one matching edge, which is the layout of stacking "
+                        f"'{'z' if across else 'x'}' with one matching line (the side-by-side and stacked "
+                        f"cases); such a zone must be the only one in {where}.zones ({len(medium.zones)} "
+                        f"given): make the others part of it or give them another case")
+
+
+def spanning_layout(medium) -> dict | None:
+    """The line layout (``stacking``, ``regions``, ``matching_lines``, ``zones``) of a
+    medium whose one zone spans it with one matching edge, ``None`` for any other medium.
+
+    Such a zone is a region side by side with the background (it touches the top and the
+    bottom and one of the left and right sides: ``stacking = "x"``) or stacked on it (the
+    left and the right side and one of the top and bottom: ``stacking = "z"``), and its
+    matching edge is the matching line. :class:`parmca.case.schema.Medium` takes this
+    layout in its place, so the case runs through the straight lines'
+    engine (:mod:`parmca.coupling.line`, :mod:`parmca.coupling.horizontal`) and is the
+    same case as its line form (equal settings, the same results bit for bit, hexagonal
+    packing and the lines' sub-steps included). A zone that spans the medium with two
+    matching edges (a layer across it) stays a zone; one that covers it, or shares it
+    with other zones, is refused by :func:`check_medium_zones`.
+    """
+    if medium.stacking != "zones" or len(medium.zones) != 1 or medium.matching_lines \
+            or sorted(medium.regions) != ["grid", "mca"]:
+        return None
+    zn = medium.zones[0]
+    tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
+    if not (medium.x_max > medium.x_min and medium.depth > 0 and zn.x_max > zn.x_min and zn.z_max > zn.z_min
+            and zn.x_min >= medium.x_min - tol and zn.x_max <= medium.x_max + tol
+            and zn.z_min >= -medium.depth - tol and zn.z_max <= tol):
+        return None  # check_medium_zones names what is wrong
+    on = zone_sides(medium, 0)
+    background, kind = medium.regions
+    if on["left"] and on["right"] and on["top"] != on["bottom"]:
+        # stacked: regions from the top down, the line at the zone's lower or upper edge
+        regions, line = ((kind, background), zn.z_min) if on["top"] else ((background, kind), zn.z_max)
+        return {"stacking": "z", "regions": regions, "matching_lines": (float(line),), "zones": ()}
+    if on["top"] and on["bottom"] and on["left"] != on["right"]:
+        # side by side: regions from left to right
+        regions, line = ((kind, background), zn.x_max) if on["left"] else ((background, kind), zn.x_min)
+        return {"stacking": "x", "regions": regions, "matching_lines": (float(line),), "zones": ()}
+    return None
 
 
 def zone_gap(a: Zone, b: Zone) -> float:

@@ -96,15 +96,30 @@ def test_zone_on_automata_blocks_is_bit_for_bit_one_rank(serial, tmp_path):
 
 FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
             "--set", "output.snapshot_interval=0.035"]
+#: a cavity whose wall carries the pressure (docs/cavities.md), cracking the zone
+#: around it at 4 m; the hole and its wall cut by the strips at x = 0
+BLAST = ["blast-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
+         "--set", "output.snapshot_interval=0.035"]
+#: the blast in automata with a grid zone that its cracks run into (tests/physics/test_zone_blast.py)
+BLAST_GRID_ZONE = ["blast-mca", "--set", "medium.regions=['mca', 'grid']", "--set", "medium.stacking=zones",
+                   "--set", "medium.zones=[{x_min = 28.0, x_max = 92.0, z_min = -92.0, z_max = -28.0}]",
+                   "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
+                   "--set", "output.snapshot_interval=0.035"]
 
 
 def run_fracture(nranks, out, placement):
-    run_mpi(nranks, ["-m", "parmca.cli", "run", *FRACTURE, "--set", f"layout.placement={placement}",
-                     "--out", out], timeout=300)
-    with h5py.File(out / "parmca.h5", "r") as f:
-        assert f.attrs["finished"]
-        return {"receivers": f["receivers/velocity"][...], "broken": f["snapshots/mca/broken"][...],
-                "mca/x": f["snapshots/mca/x"][...], "grid/vz": f["snapshots/grid/vz"][...]}
+    """impact-hybrid, blast-hybrid and the blast next to a grid zone at 4 m, one after
+    the other in one MPI job."""
+    cases = {"impact": FRACTURE, "blast": BLAST, "blast-grid-zone": BLAST_GRID_ZONE}
+    run_cli_jobs(out, [(key, nranks, [*args, "--set", f"layout.placement={placement}"], None)
+                       for key, args in cases.items()], timeout=300)
+    got = {}
+    for key in cases:
+        with h5py.File(out / key / "parmca.h5", "r") as f:
+            assert f.attrs["finished"]
+            got[key] = {"receivers": f["receivers/velocity"][...], "broken": f["snapshots/mca/broken"][...],
+                        "mca/x": f["snapshots/mca/x"][...], "grid/vz": f["snapshots/grid/vz"][...]}
+    return got
 
 
 @pytest.fixture(scope="module")
@@ -114,12 +129,16 @@ def serial_fracture(tmp_path_factory):
 
 @pytest.mark.parametrize("nranks, placement", [(2, "shared"), pytest.param(3, "split", marks=full_only)])
 def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
-    """Pairs break inside the zone (impact-hybrid at 4 m): the broken pairs per automaton,
-    the automata's positions, the grid and the traces are the same bit for bit."""
+    """Pairs break inside the zone (impact-hybrid at 4 m; blast-hybrid at 4 m, a cavity
+    whose wall the strips cut) and up to a grid zone inside the automata (the blast
+    next to one): the broken pairs per automaton, the automata's positions, the grid
+    and the traces are the same bit for bit."""
     got = run_fracture(nranks, tmp_path, placement)
-    assert serial_fracture["broken"][-1].sum() > 0, "the load must break pairs"
-    for key, ref in serial_fracture.items():
-        assert np.array_equal(got[key], ref, equal_nan=True), f"{key} differs on {nranks} ranks ({placement})"
+    for case, serial in serial_fracture.items():
+        assert np.nansum(serial["broken"][-1]) > 0, f"{case}: the load must break pairs"
+        for key, ref in serial.items():
+            assert np.array_equal(got[case][key], ref, equal_nan=True), \
+                f"{case}: {key} differs on {nranks} ranks ({placement})"
 
 
 #: two zones (the second lower, of a softer material), the first cut by the strips of
@@ -145,6 +164,11 @@ GRID_ZONES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-
               "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
 
+#: a zone across the medium (two matching edges, no line form: docs/zones.md), from the
+#: absorbing left side to the absorbing right one, cut at x = 0 by the shared strips of
+#: both regions and by both sides' strips. Its setting follows TWO_ZONES' (the later wins).
+LAYER = ("--set", "medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]")
+
 #: touching automata zones: an L-shaped body (x [-100, 100] m, z [-500, -400] m over
 #: x [-100, 40] m, z [-600, -500] m; re-entrant corner at (40, -500) m) and a third zone
 #: meeting its corner point (100, -400) m; the shared strips cut the grid at x = 0 (the
@@ -156,7 +180,7 @@ TOUCHING = ("--set", "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -500
 
 #: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
 #: with sub-steps with ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
-VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "touching": TOUCHING,
+VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER, "touching": TOUCHING,
             **({"touchingsub": TOUCHING + SUBSTEPS} if FULL else {})}
 
 
@@ -198,12 +222,17 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     first cut by the shared strips of both regions; with ``PARMCA_TEST_FULL=1`` also on
     1 x 2 blocks of both regions (the cut at z = -500 m through both zones).
 
+    And on shared strips a layer across the medium (:data:`LAYER`, between the absorbing
+    sides; split by hand: bit for bit too).
+
     Also touching automata zones (:data:`TOUCHING`: an L-shaped body, whose shared
     stretch the strips of both regions cut, and a zone meeting it at a corner point),
     with one common step; with ``PARMCA_TEST_FULL=1`` also with two sub-steps, and on 1 x 2
     blocks of both regions (the grid cut at z = -500 m, along the shared stretch, the
     automata at z = -470 m)."""
     variants = dict(VARIANTS)
+    if placement != "shared":
+        del variants["layer"]
     if placement == "shared" and FULL:
         variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
         variants["grid-blocks"] = GRID_ZONES + BLOCKS_1X2
