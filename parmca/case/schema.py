@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..stability import HEX_ROW, grid_courant_limit
+from ..stability import grid_courant_limit
 from .settings import CaseError, setting
 from .cavities import check_case_cavities
+from .lines import check_hex_rows_above_line
 from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, spanning_layout, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
 
@@ -456,18 +457,7 @@ class Case:
             self._check_cells("mca.d", self.mca.d, "mca",
                               width_only=m.stacking == "z" and self.mca.packing == "hex" and len(m.regions) > 1)
         if m.stacking == "z" and len(m.regions) > 1 and m.regions[0] == "mca" and self.mca.packing == "hex":
-            # rows are counted from the surface (centre d/2 below it, sqrt(3)/2 d apart); the
-            # row on the line must have its centre half a row above it, so that its six
-            # pairs' contact points across the line lie on the line
-            z0, z1 = m.region_depths("mca")
-            row = HEX_ROW * self.mca.d
-            n = (z1 - z0 - 0.5 * self.mca.d) / row + 0.5
-            if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 2:
-                fit = 0.5 * self.mca.d + (max(2, round(n)) - 0.5) * row
-                raise CaseError(f"medium.matching_lines: hexagonal automata above a horizontal matching line need "
-                                f"a layer height of d/2 + (n - 1/2) sqrt(3)/2 d for a whole number n of rows, so "
-                                f"that the lowest row lies half a row above the line; {z1 - z0:g} m gives "
-                                f"n = {n:.4g} (nearest: {fit:.6g} m, i.e. matching_lines = [{-fit:.6g}])")
+            check_hex_rows_above_line(self)
         if "grid" in m.regions and self.grid.kinematics == "small":
             self._check_small_strain()
         if "grid" in m.regions and self.grid.precision == "single":
