@@ -191,3 +191,14 @@ def test_small_strain_grid_is_refused_where_it_does_not_hold():
                    case="lamb-hybrid")
     assert "grid.kinematics = 'large'" in msg and "breakable" in msg
     assert "'large', 'small'" in error_of(["grid.kinematics=tiny"])
+
+
+def test_hexagonal_rows_above_a_horizontal_line_must_end_half_a_row_above_it():
+    """600 m of hexagonal automata of 5 m is 138.5 rows: the error gives the nearest height
+    that fits, and that height is accepted (the medium deepened to keep the grid's)."""
+    with pytest.raises(CaseError, match=r"n = 138.5 \(nearest: 597.892 m, i.e. matching_lines = \[-597.892\]\)"):
+        load_case("plane-p-grid-to-mca-horizontal", ("mca.packing=hex",))
+    fit = 2.5 + 137.5 * 3 ** 0.5 / 2 * 5.0
+    depth = load_case("plane-p-grid-to-mca-horizontal").medium.depth
+    load_case("plane-p-grid-to-mca-horizontal", ("mca.packing=hex", f"medium.matching_lines=[{-fit!r}]",
+                                                 f"medium.depth={depth - 600.0 + fit!r}"))
