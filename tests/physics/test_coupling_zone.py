@@ -111,7 +111,17 @@ HALVES = ("medium.zones=[{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -
           "{x_min = 0.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",)
 
 
-def test_l_shaped_body_is_invisible():
+#: the L of :data:`L_ZONE` in ``inclusion-plane-s``'s square (z [-500, -300] m)
+L_ZONE_S = ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -400.0, z_max = -300.0}, "
+            "{x_min = -100.0, x_max = 0.0, z_min = -500.0, z_max = -400.0}]",)
+
+
+@pytest.mark.parametrize("name, overrides, dt, bound", [
+    ("inclusion-plane-p", L_ZONE, 4e-4, 0.005),
+    pytest.param("inclusion-plane-p", L_ZONE + ("mca.d=2.5", "mca.substeps=2"), 8e-4, 0.005, marks=full_only),
+    pytest.param("inclusion-plane-s", L_ZONE_S, None, 0.01, marks=full_only),
+], ids=["P-equal-size", "P-half-pitch-substeps", "S-equal-size"])
+def test_l_shaped_body_is_invisible(name, overrides, dt, bound):
     """An L-shaped automata body of two touching rectangles (:data:`L_ZONE`), P at 5 m, the
     same grid reference as the square zone: the automata pair across the shared
     stretch, the grid's node at the re-entrant corner (convex for the grid) takes the
@@ -121,9 +131,14 @@ def test_l_shaped_body_is_invisible():
     1%: the L's outline is as long and as straight as the square's, so it should scatter
     as little; a free face along the shared stretch (pairs missing there) or a wrong
     contact at the re-entrant corner scatters far more (a free face inside the medium:
-    tens of per cent, docs/zones.md)."""
-    err = scattered("inclusion-plane-p", L_ZONE, 4e-4)
-    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+    tens of per cent, docs/zones.md).
+
+    With ``PARMCA_TEST_FULL=1`` also automata of half the pitch with two sub-steps (the
+    two zones' sub-stepped node rectangles merged; 0.18% / 0.090% / 0.11%, the square
+    0.20% / 0.094% / 0.10%), and S at 2.5 m (0.39% / 0.075% / 0.076%, the square
+    0.49% / 0.16% / 0.087%; bound 1%, the square's)."""
+    err = scattered(name, overrides, dt)
+    assert max(err.values()) < bound, f"scattered field / incident, per receiver line: {err}"
 
 
 def test_two_halves_are_the_one_rectangle():
