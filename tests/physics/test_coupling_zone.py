@@ -283,6 +283,32 @@ def _sides(zone=None, depth=600.0, extra=()):
     return names, trace
 
 
+#: the side zones as touching rectangles: the exit zone as halves touching at x = 0
+#: (a shared point on the absorbing bottom), the entry zone as a 10 m strip along the top
+#: (two automata: its three outer layers need the zone below it) over the rest, and as two
+#: parts touching at x = 10 m
+SIDE_SPLITS = {"exit": ("exit", "{x_min = -50.0, x_max = 0.0, z_min = -600.0, z_max = -450.0}, "
+                                "{x_min = 0.0, x_max = 50.0, z_min = -600.0, z_max = -450.0}"),
+               "entry-strip": ("entry", "{x_min = -50.0, x_max = 50.0, z_min = -10.0, z_max = 0.0}, "
+                                        "{x_min = -50.0, x_max = 50.0, z_min = -150.0, z_max = -10.0}"),
+               "entry-parts": ("entry", "{x_min = -50.0, x_max = 10.0, z_min = -150.0, z_max = 0.0}, "
+                                        "{x_min = 10.0, x_max = 50.0, z_min = -150.0, z_max = 0.0}")}
+
+
+@pytest.mark.parametrize("split", list(SIDE_SPLITS))
+def test_touching_zones_on_the_sides_are_the_one_zone(split):
+    """A zone on the absorbing side (its automata in the grid's Cerjan strip, the side's
+    dashpots and half masses) or on the side a plane wave enters through (the load on
+    its three outer layers, ``surface_load = "extrapolated"``) given as touching
+    rectangles (:data:`SIDE_SPLITS`): the traces are the one zone's bit for bit (measured:
+    equal). Reuses the one zone's runs of the two side tests below (0.3-0.4 CPU s each)."""
+    zone, zones = SIDE_SPLITS[split]
+    one = _sides(zone)[1]
+    two = _traces("inclusion-plane-p-sides", ("medium.depth=600.0", f"medium.zones=[{zones}]"))[1]
+    assert np.abs(one).max() > 0
+    assert np.array_equal(one, two), f"largest difference {np.abs(one - two).max():.3g} of {np.abs(one).max():.3g}"
+
+
 def _norm_l2(names, a, b, ref):
     out = {}
     for line in ("across", "near"):
