@@ -436,6 +436,9 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
          # "inside" as two halves touching along their whole edge x = -5 m
          "halves": ("medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -60.0}, "
                     "{x_min = -5.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]",),
+         # "at-surface" as its two halves, touching along x = -5 m up to the free surface
+         "at-surface-halves": ("medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -100.0, z_max = 0.0}, "
+                               "{x_min = -5.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]",),
          # grid zones inside automata: the automata-zone rectangle, and two of different
          # materials one grid zone apart (one grid over their bounding box, void between them)
          "grid-inside": ('medium.regions=["mca", "grid"]',
@@ -492,17 +495,21 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
 
-@pytest.mark.parametrize("d, substeps", [(5.0, 1), (2.5, 2)], ids=["common-step", "substeps"])
-def test_two_halves_keep_the_one_rectangles_state(d, substeps):
+@pytest.mark.parametrize("zone, d, substeps, mass", [("inside", 5.0, 1, "lumped"), ("inside", 2.5, 2, "lumped"),
+                                                     ("at-surface", 2.5, 1, "corrected")],
+                         ids=["common-step", "substeps", "at-surface-corrected-mass"])
+def test_two_halves_keep_the_one_rectangles_state(zone, d, substeps, mass):
     """The closed block's zone (``inside``) and the same rectangle as two halves touching
     along their whole edge x = -5 m, random velocities (the same draws: the same nodes and
-    automata in the same order), 120+ steps, also with two sub-steps: every node's and
+    automata in the same order), 120+ steps, also with two sub-steps, and for the zone at
+    the free surface with the grid's corrected mass (the shared edge reaching the
+    surface, its surface automata free-surface corrected as one row): every node's and
     automaton's position and velocity, and the automata's spins, are the same bit for
     bit (measured: equal). A pair missing across the shared edge, a contact left on it
     or a node of it not in the hole changes them at once."""
     out = []
-    for zone in ("inside", "halves"):
-        model = _block(zone, d, substeps=substeps)
+    for name in (zone, {"inside": "halves", "at-surface": "at-surface-halves"}[zone]):
+        model = _block(name, d, mass=mass, substeps=substeps)
         momentum_change(model)
         g, a = model.solvers["grid"], model.solvers["mca"]
         o = g.owned_node_slice
