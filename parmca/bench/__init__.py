@@ -4,7 +4,7 @@ BENCHMARKS.md, never to tests).
 ``parmca bench grid`` (:mod:`.grid`), ``parmca bench mca`` (:mod:`.mca`), ``parmca bench
 hybrid`` (:mod:`.hybrid`), ``parmca bench lamb`` (:mod:`.lamb`, misfit against the
 analytic Lamb solution and wall time per grid option), ``parmca bench zone``
-(:mod:`.zone`, an automata zone against the pure automata on the impact problem) and
+(:mod:`.zone`, an automata zone against the pure automata on the impact or blast problem) and
 ``parmca bench scaling`` (:mod:`.scaling`, messages, bytes and the time split of a case's
 step per rank).  They are part of the package,
 so they run from any installation; run them under ``mpirun -n 2`` for the parallel

@@ -1,7 +1,9 @@
-"""``parmca bench zone``: what an automata zone saves, on the impact problem.
+"""``parmca bench zone``: what an automata zone saves, on the impact or the blast problem.
 
 Runs ``impact-hybrid`` (automata of 2 m in a 200 m x 80 m zone around the load, a
-grid of 4 m outside) and ``impact-mca`` (the same all in automata of 2 m) with the
+grid of 4 m outside) and ``impact-mca`` (the same all in automata of 2 m), or with
+``--problem blast`` ``blast-hybrid`` and ``blast-mca`` (a pressurised cavity in a 200 m x
+140 m zone, docs/cavities.md), with the
 hybrid's time step (the automata's own), on the ranks it is started on, and prints for
 each the wall time of its time loop, the steps, the automata and grid zones it holds,
 the broken pairs at the end, and the hybrid's time as a fraction of the pure automata's.
@@ -44,15 +46,21 @@ def _one(name, comm, extra):
     return {"wall": wall, "steps": st.n_steps - 1, "automata": n_aut, "zones": n_zones, "broken": broken}
 
 
-def bench_zone(comm, quick: bool = False, repeat: int = 1) -> dict:
-    """Both runs, ``repeat`` times alternating; returns their figures (on every rank),
-    the wall time the median over the repeats, ``walls`` every repeat's."""
+PROBLEMS = ("impact", "blast")
+
+
+def bench_zone(comm, quick: bool = False, repeat: int = 1, problem: str = "impact") -> dict:
+    """Both runs of ``problem`` (:data:`PROBLEMS`), ``repeat`` times alternating; returns
+    their figures (on every rank), the wall time the median over the repeats, ``walls``
+    every repeat's."""
     from ..case import load_case
     from ..timestep import time_step
 
-    dt, _ = time_step(load_case("impact-hybrid"))
+    if problem not in PROBLEMS:
+        raise ValueError(f"problem = {problem!r}; allowed: {', '.join(PROBLEMS)}")
+    dt, _ = time_step(load_case(f"{problem}-hybrid"))
     extra = [f"time.dt={dt!r}"] + (["time.duration=0.03"] if quick else [])
-    names = ("impact-hybrid", "impact-mca")
+    names = (f"{problem}-hybrid", f"{problem}-mca")
     runs = {name: [] for name in names}
     for _ in range(max(1, repeat)):
         for name in names:
@@ -65,9 +73,9 @@ def bench_zone(comm, quick: bool = False, repeat: int = 1) -> dict:
 
 
 def report_zone(res, comm) -> str:
-    h, m = res["impact-hybrid"], res["impact-mca"]
+    (hname, h), (_, m) = list(res.items())
     n = len(h["walls"])
-    lines = [f"parmca bench zone: impact problem on {comm.Get_size()} rank(s), time loop only"
+    lines = [f"parmca bench zone: {hname.split('-')[0]} problem on {comm.Get_size()} rank(s), time loop only"
              + (f", median of {n} alternating runs" if n > 1 else "")]
     for name, r in res.items():
         lines.append(f"  {name:14s} {r['wall']:8.2f} s  {r['steps']:5d} steps  {r['automata']:7d} automata  "
@@ -83,9 +91,11 @@ def main(argv, comm) -> None:
     p = argparse.ArgumentParser(prog="parmca bench zone", description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="0.03 s of simulated time instead of 0.15 s")
     p.add_argument("--repeat", type=int, default=1, help="run both this many times, alternating; report medians")
+    p.add_argument("--problem", choices=PROBLEMS, default="impact",
+                   help="impact-hybrid against impact-mca, or blast-hybrid against blast-mca")
     args = p.parse_args(argv)
     if args.repeat < 1:
         p.error(f"--repeat {args.repeat}: give a whole number of runs, 1 or more")
-    res = bench_zone(comm, quick=args.quick, repeat=args.repeat)
+    res = bench_zone(comm, quick=args.quick, repeat=args.repeat, problem=args.problem)
     if comm.Get_rank() == 0:
         print(report_zone(res, comm))
