@@ -68,12 +68,6 @@ def check_medium_zones(medium, where: str) -> None:
                             f"{zn.z_max:g}] m leaves the medium x [{medium.x_min:g}, {medium.x_max:g}] m, "
                             f"z [{-medium.depth:g}, 0] m")
         _check_spanning(medium, k, where)
-        if medium.regions[0] == "mca" and any(zone_sides(medium, k).values()):
-            on = [name for name, at in zone_sides(medium, k).items() if at]
-            raise CaseError(f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
-                            f"{zn.z_max:g}] m touches the medium's {' and '.join(on)} side(s); a grid zone "
-                            f"inside automata must lie inside the medium (every edge a matching line): grid "
-                            f"zones on the sides of the medium are not built yet")
     for k, a in enumerate(medium.zones):
         for j, b in enumerate(medium.zones[:k]):
             if a.x_min < b.x_max - tol and b.x_min < a.x_max - tol and a.z_min < b.z_max - tol \
@@ -364,6 +358,19 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     if case.substeps() > 1:
         raise CaseError(f"mca.substeps = {case.mca.substeps}: grid zones inside automata take one common step "
                         f"(mca.substeps = 1); sub-steps at a grid zone's edges are not built yet")
+    on = m.zone_sides(k)
+    kinds = case.boundaries.as_dict()
+    for side in (s for s in ("left", "right", "bottom", "top") if on[s]):
+        if kinds[side] == "absorbing":
+            raise CaseError(f"{key} = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m touches "
+                            f"the medium's {side} side, and boundaries.{side} = 'absorbing': grid zones on an "
+                            f"absorbing side (the grid's strip and dashpots beside the automata's sponge) are "
+                            f"not built yet; make that side free, fixed or roller, or move the zone off it")
+        for j, src in enumerate(case.sources):
+            if src.kind == "plane_wave" and src.side == side:
+                raise CaseError(f"sources[{j}] is a plane wave on the {side} side, which {key} (a grid zone inside "
+                                f"automata) touches: a grid zone on the side a plane wave enters through is not "
+                                f"built yet; move the zone off that side")
     gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
     w = case.boundaries.absorbing_width
     for side, kind in case.boundaries.as_dict().items():

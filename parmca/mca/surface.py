@@ -298,6 +298,11 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     row_roller = ((row == 0) & ("top" in rol)) | ((row == nrows - 1) & ("bottom" in rol))
     corner = side_c & side_r
     mixed = corner & ((col_ok & coupled_r) | (row_ok & coupled_c)) & (packing == "square")
+    # the same inside a side: an automaton of a free (absorbing) row or column whose
+    # neighbour along it lies across a matching edge that meets the side (a grid zone on
+    # the side, or one of several automata zones whose edge is not the packing's), its
+    # slots towards the edge filled by contacts
+    mixed |= ~corner & on_ok & (packing == "square")
     cand = np.nonzero((~corner & (on_ok | on_roller))
                       | (corner & (col_roller | row_roller) & (on_ok | on_roller | on_coupled)) | mixed)[0]
     if cand.size == 0:

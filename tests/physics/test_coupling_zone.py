@@ -448,7 +448,25 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                       "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = -20.0}]",
                       "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                       "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = -20.0, "
-                      "material = 'soft'}]")}
+                      "material = 'soft'}]"),
+         # grid zones on the sides of the medium: at the free surface; one at the surface
+         # and a softer one on the right side (one grid over their bounding box, which
+         # touches the top and the right side); one in the bottom right corner of the medium
+         "grid-at-surface": ('medium.regions=["mca", "grid"]',
+                             "medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]"),
+         "grid-sides": ('medium.regions=["mca", "grid"]',
+                        "medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -60.0, z_max = 0.0}, "
+                        "{x_min = 0.0, x_max = 100.0, z_min = -150.0, z_max = -90.0}]",
+                        "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                        "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 100.0, z_min = -150.0, "
+                        "z_max = -90.0, material = 'soft'}]"),
+         "grid-corner": ('medium.regions=["mca", "grid"]',
+                         "medium.zones=[{x_min = 50.0, x_max = 100.0, z_min = -200.0, z_max = -150.0}]"),
+         # on the left side, free or roller (patch test)
+         "grid-left": ('medium.regions=["mca", "grid"]',
+                       "medium.zones=[{x_min = -100.0, x_max = -40.0, z_min = -150.0, z_max = -60.0}]"),
+         "grid-left-roller": ('medium.regions=["mca", "grid"]', "boundaries.left=roller",
+                              "medium.zones=[{x_min = -100.0, x_max = -40.0, z_min = -150.0, z_max = -60.0}]")}
 
 
 def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
@@ -465,7 +483,9 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("two", 2.5, "lumped", 2, "large"), ("two-apart", 2.5, "lumped", 2, "large"),
     ("two-apart", 2.5, "lumped", 2, "small"), ("grid-inside", 5.0, "lumped", 1, "large"),
     ("grid-two", 2.5, "lumped", 1, "large"), ("L-two", 5.0, "lumped", 1, "large"),
-    ("L-two", 2.5, "lumped", 2, "large"), ("corner", 2.5, "lumped", 1, "large")])
+    ("L-two", 2.5, "lumped", 2, "large"), ("corner", 2.5, "lumped", 1, "large"),
+    ("grid-at-surface", 5.0, "lumped", 1, "large"), ("grid-sides", 2.5, "lumped", 1, "large"),
+    ("grid-corner", 5.0, "corrected", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -489,7 +509,14 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     (pairs across the shared stretch, the re-entrant corner's grid node taking contacts of
     both edges), with one common step and with two sub-steps (the two zones' node
     rectangles overlap and are merged), and two rectangles meeting at a corner point
-    (measured 2e-17, 4e-17 and 3e-17 of the scale)."""
+    (measured 2e-17, 4e-17 and 3e-17 of the scale).
+
+    And for grid zones on the sides of the medium (free sides): one at the free surface,
+    one at the surface with a softer one on the right side (d = dx / 2), one in the
+    bottom right corner of the medium with the grid's corrected mass; the grid's nodes on
+    the medium's sides take its own free boundary, the automata beside a matching edge
+    that meets a side are free-surface corrected as their row: measured 8e-16, 3e-16 and
+    2e-15 of the scale."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -617,6 +644,75 @@ def test_patch_test_across_edges_and_corners(zone, d):
         px, pz = (-10.0, -110.0) if zone == "L" else (-5.0, -105.0)
         at = (np.abs(x[o][..., 0] - px) < 1e-6) & (np.abs(x[o][..., 1] - pz) < 1e-6)
         assert at.sum() == 1 and sel[at].all()
+    assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
+    assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
+
+
+#: grid zones on a side: the side it touches (included in the check) and the uniform
+#: strain rate the side leaves unloaded (``e``, ``kappa = lambda / (lambda + 2 G)``)
+SIDE_PATCH = {"grid-at-surface": "top", "grid-left": "left", "grid-left-roller": "left"}
+
+
+@pytest.mark.parametrize("zone, d", [("grid-at-surface", 5.0), ("grid-at-surface", 2.5), ("grid-left", 5.0),
+                                     ("grid-left-roller", 5.0)])
+def test_patch_test_where_a_grid_zone_meets_a_side(zone, d):
+    """The patch test of :func:`test_patch_test_across_edges_and_corners` for a grid zone
+    inside automata that touches a side of the medium, the side's own nodes and automata
+    included in the check: where a matching edge meets the side the grid's node is a
+    node of its free (roller) side and the end of the edge, and the automaton beside the
+    edge is one of the side's outer layer with its slot towards the edge a contact.
+
+    A free side is unloaded by the uniform states ``eps = e (t t - kappa nu nu)`` (``nu``
+    its normal, ``t`` its tangent, ``kappa = lambda / (lambda + 2 G)``), the states the
+    automata's free-surface correction is calibrated on (parmca/mca/surface.py); a roller
+    side (the grid's nodes on the side, the automata's centres half a cell in) by
+    ``v_x = 0``, ``v_z = e z``. Measured, in units of one contact's force: at the surface
+    1e-8 (grid) / 2e-8 (automata) at d = 5 m, 7e-9 / 4e-8 at 2.5 m; on the free left side
+    1e-8 / 1e-8; on the roller side 2e-9 / 9e-9. Left uncorrected, as before (an
+    automaton with a contact was never corrected unless in a corner of the packing), the
+    surface automaton beside the zone's edge gives 0.018, its neighbour 0.023 and the
+    grid's corner node 0.061 (d = 5 m): the test sees it."""
+    model = _block(zone, d, kinematics="small")
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    rho, vp, vs = 2500.0, 3000.0, 1732.0508
+    G = rho * vs ** 2
+    lam = rho * vp ** 2 - 2 * G
+    kap, e = lam / (lam + 2 * G), 2.0e-4
+    side = SIDE_PATCH[zone]
+    L = (np.diag([0.0, e]) if zone.endswith("roller") else np.diag([e, -kap * e]) if side == "top"
+         else np.diag([-kap * e, e]))
+    x = np.asarray(g.node_position).copy()
+    v = x @ L.T
+    v[g.hole_nodes] = 0.0
+    g.node_velocity[...] = v
+    a.velocity[:] = a.position @ L.T
+    a.omega[:] = 0.0
+    a.exchange_ghosts()
+    v0_grid, v0_mca, x_mca = np.array(g.node_velocity), np.array(a.velocity), np.array(a.position)
+    st = Stepper(model, progress_interval=1e9)
+    for _ in range(3):
+        st.advance()
+    dx, m = model.case.grid.dx, model.case.medium
+
+    def away(p):  # four grid zones from every side but the zone's
+        ok = np.ones(p.shape[:-1], bool)
+        for s, far in (("left", p[..., 0] > m.x_min + 4 * dx), ("right", p[..., 0] < m.x_max - 4 * dx),
+                       ("bottom", p[..., 1] > -m.depth + 4 * dx), ("top", p[..., 1] < -4 * dx)):
+            if s != side:
+                ok &= far
+        return ok
+    o = g.owned_node_slice
+    sel = away(x[o]) & ~g.hole_nodes[o]
+    dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o])[sel]
+    dv_mca = np.abs(np.asarray(a.velocity) - v0_mca)[away(x_mca)]
+    scale = rho * vp ** 2 * e * 3 * st.dt * d / (rho * d * d) * st.dt
+    zn = m.zones[0]
+    # the grid's node where the zone's edge meets the side, and the automaton beside it
+    px, pz = (zn.x_max, 0.0) if side == "top" else (m.x_min, zn.z_max)
+    at = (np.abs(x[o][..., 0] - px) < 1e-6) & (np.abs(x[o][..., 1] - pz) < 1e-6)
+    assert at.sum() == 1 and sel[at].all()
+    qx, qz = (px + d / 2, -d / 2) if side == "top" else (m.x_min + d / 2, pz + d / 2)
+    assert np.any((np.abs(x_mca[:, 0] - qx) < 1e-6) & (np.abs(x_mca[:, 1] - qz) < 1e-6) & away(x_mca))
     assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
 

@@ -68,9 +68,12 @@ def test_zone_errors_name_the_setting(overrides, words):
 @pytest.mark.parametrize("overrides, words", [
     (('medium.regions=["mca"]',), "needs medium.regions = ['grid', 'mca'] (automata zones inside a grid "
      "background) or ['mca', 'grid'] (grid zones inside automata)"),
-    (("medium.zones=[{x_min = -400.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",),
-     "touches the medium's left side(s); a grid zone inside automata must lie inside the medium"),
-    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -900.0, z_max = 0.0}]",), "touches the medium's top"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -900.0, z_max = 0.0}]",),
+     "medium.zones[0] = x [-100, 100] m, z [-900, 0] m touches the medium's top side, and boundaries.top = "
+     "'absorbing': grid zones on an absorbing side"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -900.0}]",
+      "boundaries.absorbing_width=0.0"),
+     "sources[0] is a plane wave on the bottom side, which medium.zones[0] (a grid zone inside automata) touches"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",),
      "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing sponge "
      "(boundaries.absorbing_width = 150 m)"),
@@ -84,8 +87,6 @@ def test_zone_errors_name_the_setting(overrides, words):
      "one grid zone"),
     ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -400.0, z_max = -300.0}]",),
      "medium.zones[0] and medium.zones[1] touch (at a corner)"),
-    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]",),
-     "touches the medium's left and right side(s); a grid zone inside automata must lie inside the medium"),
 ])
 def test_grid_zone_errors_name_the_setting(overrides, words):
     """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
