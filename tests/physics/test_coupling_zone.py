@@ -515,8 +515,8 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     one at the surface with a softer one on the right side (d = dx / 2), one in the
     bottom right corner of the medium with the grid's corrected mass; the grid's nodes on
     the medium's sides take its own free boundary, the automata beside a matching edge
-    that meets a side are free-surface corrected as their row: measured 8e-16, 3e-16 and
-    2e-15 of the scale."""
+    that meets a side are free-surface corrected as their row: measured 6e-16, 5e-17 and
+    3e-15 of the scale."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -789,6 +789,51 @@ def test_lamb_zone_difference_converges():
     fine = lamb_zone_and_grid(("grid.dx=2.5", "mca.d=2.5"))[2]
     for xr in (300.0, 400.0, 500.0):
         assert coarse[xr][2] / fine[xr][2] > 1.8, f"x = {xr}: {coarse[xr][2]:.4f} -> {fine[xr][2]:.4f}"
+
+
+def test_lamb_grid_zone_does_as_well_as_the_automata():
+    """Lamb's problem with the load inside a 300 m x 150 m grid zone at the free surface of
+    automata (``lamb-grid-zone``, the mirror of ``lamb-zone``: 5 m, both regions with
+    their corrected masses), on the window of :data:`LAMB_WINDOW`; the surface
+    receivers 200-500 m from the load lie on the automata, against the analytic solution
+    (``parmca/reference/lamb.py``) and against ``lamb-mca-square``, the same problem all
+    in automata at the same step. The zone's two vertical edges meet the free surface:
+    there the grid's corner node is a node of its free surface and the end of a matching
+    edge, the automaton beside it one of the surface row with a contact towards the zone.
+
+    * mirror symmetry about the load (vx odd, vz even) to 1e-6 of the peak (measured
+      1.5e-7 and below): both corners with the surface treated alike;
+    * misfit against the analytic solution at each receiver no larger than the pure
+      automata's: measured 5.0% / 4.7% / 5.0% / 5.6% at 200 / 300 / 400 / 500 m against
+      5.9% / 5.8% / 6.3% / 7.5%. The waves start in the grid, which is the more accurate
+      of the two near the load (``lamb-zone``'s automata zone adds 3.8% there); the
+      difference from the pure automata, 3.0-3.4%, is that near-field error, carried by
+      the automata outside. (The free-surface correction of the surface automaton beside
+      each edge changes these figures by less than 0.1%: the patch test,
+      :func:`test_patch_test_where_a_grid_zone_meets_a_side`, is what sees it.)
+
+    About 5.5 CPU s (both runs)."""
+    from parmca.reference import lamb_surface_velocity, normalised_l2_misfit
+    from parmca.timestep import time_step
+    case = load_case("lamb-grid-zone", LAMB_WINDOW)
+    dt, _ = time_step(case)
+    _, zone, t, force = _traces("lamb-grid-zone", LAMB_WINDOW)
+    mca = _traces("lamb-mca-square", LAMB_WINDOW + (f"time.dt={dt!r}",))[1]
+    x = case.receiver_points()[1][:, 0]
+    k = {float(v): i for i, v in enumerate(x)}
+    for xr in (300.0, 400.0, 500.0):
+        left, right = zone[k[-xr]], zone[k[xr]]
+        scale = np.abs(right).max()
+        assert np.abs(left[:, 0] + right[:, 0]).max() < 1e-6 * scale, f"vx not odd at {xr} m"
+        assert np.abs(left[:, 1] - right[:, 1]).max() < 1e-6 * scale, f"vz not even at {xr} m"
+    mat = case.materials["rock"]
+    far = np.flatnonzero(x >= 200.0)
+    assert np.all(case.medium.region_at(x[far], 0.0 * x[far]) == case.medium.regions.index("mca"))
+    vx, vz = lamb_surface_velocity(x[far], t, rho=mat.rho, vp=mat.vp, vs=mat.vs, force=1.0, stf=-force[0, :, 1])
+    for j, i in enumerate(far):
+        ref = np.stack([vx[j], vz[j]], axis=-1)
+        got, alone = normalised_l2_misfit(zone[i], ref), normalised_l2_misfit(mca[i], ref)
+        assert got <= alone and got < 0.06, f"x = {x[i]:g} m: grid zone {got:.4f}, all automata {alone:.4f}"
 
 
 # -- strongly different components: a soft automata inclusion in a stiff grid ---------------
