@@ -462,6 +462,14 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                         "z_max = -90.0, material = 'soft'}]"),
          "grid-corner": ('medium.regions=["mca", "grid"]',
                          "medium.zones=[{x_min = 50.0, x_max = 100.0, z_min = -200.0, z_max = -150.0}]"),
+         # a grid layer across the block (two matching edges, from the free left side to the
+         # free right one)
+         "grid-layer": ('medium.regions=["mca", "grid"]',
+                        "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -120.0, z_max = -80.0}]"),
+         # one in the bottom left corner of fixed left and bottom sides, one at the surface
+         "grid-fixed": ('medium.regions=["mca", "grid"]', "boundaries.left=fixed", "boundaries.bottom=fixed",
+                        "medium.zones=[{x_min = -100.0, x_max = -40.0, z_min = -200.0, z_max = -120.0}, "
+                        "{x_min = 0.0, x_max = 50.0, z_min = -60.0, z_max = 0.0}]"),
          # on the left side, free or roller (patch test)
          "grid-left": ('medium.regions=["mca", "grid"]',
                        "medium.zones=[{x_min = -100.0, x_max = -40.0, z_min = -150.0, z_max = -60.0}]"),
@@ -485,7 +493,7 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("grid-two", 2.5, "lumped", 1, "large"), ("L-two", 5.0, "lumped", 1, "large"),
     ("L-two", 2.5, "lumped", 2, "large"), ("corner", 2.5, "lumped", 1, "large"),
     ("grid-at-surface", 5.0, "lumped", 1, "large"), ("grid-sides", 2.5, "lumped", 1, "large"),
-    ("grid-corner", 5.0, "corrected", 1, "large")])
+    ("grid-corner", 5.0, "corrected", 1, "large"), ("grid-layer", 5.0, "lumped", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -516,7 +524,8 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     bottom right corner of the medium with the grid's corrected mass; the grid's nodes on
     the medium's sides take its own free boundary, the automata beside a matching edge
     that meets a side are free-surface corrected as their row: measured 6e-16, 5e-17 and
-    3e-15 of the scale."""
+    3e-15 of the scale; a grid layer across the block, from the free left side to the
+    free right one: 2e-15)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -573,6 +582,28 @@ def test_substeps_are_stable_and_keep_energy_and_momentum():
     dev, dp = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9))
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
+
+
+def test_grid_zones_on_fixed_sides_keep_the_energy():
+    """Grid zones inside automata on fixed sides (one in the corner of a fixed left and a
+    fixed bottom side, one at the free surface), random velocities on every node and
+    automaton, no damping (hourglass viscosity 0), 1000 steps after 100: a fixed side
+    does no work, so the energy (grid kinetic + strain, automata kinetic + rotational +
+    stored, contacts) stays what it was, within the fluctuation of the energy measure for
+    a field at the highest frequencies (:func:`test_substeps_are_stable_and_keep_energy_and_momentum`:
+    5%). Measured 1.8% over 3000 steps (free sides: 1.4%; the automata zone's common step
+    3.4%), no growth. The fixed sides take momentum (their reactions), so it is not
+    checked here; the patch test cannot be either (the grid holds its side's nodes, the
+    automata their outer layer's centres half a cell in: no uniform strain rate meets
+    both)."""
+    case = load_case("inclusion-plane-p", BLOCK + ZONES["grid-fixed"] + ("mca.d=5.0", "grid.hourglass=0.0",
+                                                                       "time.duration=3.0"))
+    model = Model(case, MPI.COMM_SELF)
+    randomise_velocities(model)
+    model.track_energy(True)
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
+    dev, _ = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), steps=1000)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
 
 
 @pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5),
