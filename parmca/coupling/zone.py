@@ -68,10 +68,11 @@ coupled. The edges are the same matching lines with the same contacts, seen from
 side: every lattice direction of an automaton whose partner site lies inside a grid zone
 is a missing pair, its contact point ``x + q n`` on the edge, its far end in the grid zone
 that holds the partner site (inside the rectangle, so material), bilinear in its four
-nodes, of which the two on the edge carry all the weight. Such zones lie inside the
-medium (every edge a matching line), away from the automata's absorbing sponge and
-load layers (:func:`parmca.case.zones.check_case_zones`). Points on the edges belong to
-the grid, as for an automata zone.
+nodes, of which the two on the edge carry all the weight. Such zones lie away from the
+automata's absorbing sponge and load layers, and off absorbing sides and a plane wave's
+side (:func:`parmca.case.zones.check_case_zones`); they may touch free, fixed and roller
+sides and the free surface ("Grid zones on the sides of the medium" below). Points on
+the edges belong to the grid, as for an automata zone.
 
 Corners are now convex for the grid and concave for the automata:
 
@@ -95,6 +96,53 @@ Corners are now convex for the grid and concave for the automata:
 
 So the patch test holds at edges and corners on both sides, and momentum is kept to
 round-off (tests/physics/test_coupling_zone.py).
+
+Grid zones on the sides of the medium
+-------------------------------------
+A grid zone may touch the free surface and free, fixed or roller sides, also two of
+them at a corner of the medium. Nothing new is built; each piece is a piece above:
+
+* a zone edge on a side of the medium is no matching line: the grid's region is the
+  zones' bounding box, and its sides that lie on the medium's take the medium's boundary
+  condition (:func:`parmca.geometry.region_boundaries`; its other sides are coupled and
+  free), so the grid's nodes on that stretch of the side are those of a grid alone there
+  (free: nothing; fixed: held; roller: the normal component held). The automata's packing
+  is the medium's, its sites inside the zone empty, so the automata keep the side's
+  condition where they lie on it and have none where the zone does;
+* a matching edge that meets the side ends at a grid node of the side: that node is a
+  node of the grid's side (its boundary condition applies to it) and the end of the
+  edge, whose contacts reach it with the bilinear weights of their contact points, as
+  they reach any end node of an edge; its material zone is the zone's corner zone;
+* the automaton beside the edge at the side is one of the side's outer layer whose slot
+  towards the edge is a contact. On a free side it has one free face, as the rest of its
+  row (column), and takes the row's free-surface correction, its contact adding its
+  volumetric strain with the same factor (parmca/mca/surface.py: the corner of a free
+  side and a matching line, here inside the side); on a roller side it takes the
+  roller's averaged-stress correction and its outer-layer constraint, as a roller
+  corner at a straight line does; on a fixed side it is held as the layer is.
+
+Why momentum stays exact: every contact force acts once on its automaton and, with
+weights summing to one, on the nodes of a material grid zone, corner and side nodes
+included; the side adds only its boundary condition, which on a free side is no force.
+(Fixed and roller sides take their reactions, as without a zone.) Why the patch test
+holds: a uniform state that the side leaves unloaded (on a free side ``eps = e (t t -
+kappa nu nu)``, ``kappa = lambda / (lambda + 2 G)``) loads the grid's side nodes with
+the interior's forces only, as in a grid alone; the end node of the edge gets its edge
+segment's midpoint-rule share from the automata faces beside it, as any end node; and
+the automaton beside the edge, corrected as its row, answers that state with the
+continuum's stress, its lattice slots all pairs, contacts or the one free face the
+correction is calibrated on. Measured in units of one contact's force: 1e-8 (grid) /
+2e-8 (automata) at the surface, 1e-8 on a free side, 9e-9 on a roller side; without the
+correction of that automaton 0.061 at the grid's corner node and 0.023 at the automata
+(tests/physics/test_coupling_zone.py). On a roller side the grid holds its side's nodes
+and the automata the centres of their outer layer, half a cell in, so the uniform states
+both allow have no normal velocity anywhere; on a fixed side none but rest (the energy
+is checked there instead: a fixed side does no work).
+
+Absorbing sides and the side a plane wave enters through stay refused for grid zones:
+the automata's absorbing sponge and the plane-wave load of their outer layers are the
+automata's, and the grid's strip, dashpots and side tractions on the zone's stretch
+would have to meet them along the side (docs/zones.md, "Not built yet").
 
 Touching zones
 --------------

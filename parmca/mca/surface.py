@@ -51,15 +51,20 @@ Slots that a matching-line coupling fills with its contacts
 (:meth:`MCASolver.register_interface_slots`) are present, not missing. An automaton
 with registered slots is left uncorrected (``alpha = 1``, ``C = I``), except a square
 automaton at the corner of a free side and a matching line (where a vertical line, or
-an automata zone's edge, meets the free surface): it has one free face, like the rest of
-its row, and is corrected as they are. Its contacts add their volumetric strain with
+an automata zone's edge, meets the free surface), or inside a free side beside a
+matching edge that meets it (a grid zone inside automata on that side, or one of
+several automata zones whose edge is not the packing's): it has one free face, like the
+rest of its row, and is corrected as they are. Its contacts add their volumetric strain with
 the same ``alpha`` (:meth:`parmca.coupling.contacts.ContactSet.on_mean_strain`), which
 keeps the conservative form (``theta = alpha sum_j (S/A) dr_j`` over all its present
 slots, pairs and contacts alike); their averaged stress is added with coefficient 1,
 which on the square packing is what ``C`` gives a contact normal to the line. Left
 uncorrected, that automaton's mean stress came out 20% high under a Rayleigh wave
 (tests/physics/test_zone_impact.py), enough to break its pairs before the continuum's
-strength is reached. Hexagonal corners stay uncorrected.
+strength is reached; beside a grid zone at the surface, the patch test's traction-free
+uniform strain accelerated it and the grid's node at the edge by 0.02-0.06 of one
+contact's force (1e-8 corrected; tests/physics/test_coupling_zone.py). Hexagonal
+corners stay uncorrected.
 
 Membrane force of the hexagonal rows (pairs along the surface)
 --------------------------------------------------------------
