@@ -240,6 +240,51 @@ def test_grid_zone_is_invisible():
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
 
 
+#: receiver lines over, beside and under a grid zone on the free left side of
+#: ``inclusion-grid-plane-p`` (x [-400, -200] m, z [-600, -400] m), 100 m past its corner
+GRID_LEFT_RECEIVERS = ('receiver_lines=[{name = "behind", x_start = -400.0, x_end = -100.0, z_start = -300.0, '
+                       'z_end = -300.0, count = 31}, {name = "beside", x_start = -150.0, x_end = -150.0, '
+                       'z_start = -650.0, z_end = -350.0, count = 31}, {name = "before", x_start = -400.0, '
+                       'x_end = -100.0, z_start = -700.0, z_end = -700.0, count = 31}]',)
+
+
+def _grid_zone_scattered(zone, overrides=(), reference_overrides=()):
+    names, got = _traces("inclusion-grid-plane-p", (f"medium.zones=[{zone}]",) + tuple(overrides))[:2]
+    ref = _traces("inclusion-grid-plane-p-mca", tuple(reference_overrides))[1]
+    assert np.abs(ref).max() > 0
+    return {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+            for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+
+
+def test_grid_zone_on_a_free_side_is_invisible():
+    """The grid zone of ``inclusion-grid-plane-p`` moved onto the free right side
+    (x [200, 400] m, z [-600, -400] m: its right edge is the side, its top and bottom
+    edges meet it), the plane P wave rising past it along the side, against the same
+    medium all in automata (the reference of :func:`test_grid_zone_is_invisible`, its
+    receivers: the "beside" line 50 m from the zone's left edge, the others reaching its
+    corners): measured 0.13% / 0.20% / 0.077% behind / beside / before, below the bound
+    of 0.5% of the zone inside the medium. A wrong condition on the grid's side nodes
+    (held instead of free) or a missing contact where an edge meets the side is a
+    reflection of order one. About 2.5 CPU s (the reference is shared)."""
+    err = _grid_zone_scattered("{x_min = 200.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}")
+    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+
+
+@full_only
+def test_grid_zone_on_a_free_side_converges():
+    """The same on the free left side with receiver lines over, beside and under the
+    zone (:data:`GRID_LEFT_RECEIVERS`; about 30 CPU s): 0.34% / 0.20% / 0.22% at 5 m and
+    0.087% / 0.050% / 0.055% with both pitches at 2.5 m (step 4e-4 s), second order as the
+    zone inside the medium (0.27% -> 0.070% behind)."""
+    zone = "{x_min = -400.0, x_max = -200.0, z_min = -600.0, z_max = -400.0}"
+    coarse = _grid_zone_scattered(zone, GRID_LEFT_RECEIVERS, GRID_LEFT_RECEIVERS)
+    fine_over = ("grid.dx=2.5", "mca.d=2.5", "time.dt=0.0004")
+    fine = _grid_zone_scattered(zone, GRID_LEFT_RECEIVERS + fine_over, GRID_LEFT_RECEIVERS + fine_over)
+    assert max(coarse.values()) < 0.007, f"5 m: {coarse}"
+    for line in coarse:
+        assert coarse[line] / fine[line] > 3.0, f"{line}: {coarse[line]:.4%} -> {fine[line]:.4%}"
+
+
 @full_only
 def test_grid_zone_is_invisible_s():
     """A plane S wave (``inclusion-plane-s`` at 2.5 m, its zone given to the grid inside
