@@ -358,9 +358,10 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     prescribed-velocity layer), which the grid would not follow. Free, fixed and roller
     sides and the free surface are the grid's own boundary conditions on the zone's
     stretch of the side (:mod:`parmca.coupling.zone`). (Its edges lie on grid lines, a
-    whole number of ``grid.dx`` from ``medium.x_min`` and from the surface, and ``grid.dx`` is a whole multiple of
-    ``mca.d`` (:meth:`parmca.case.schema.Case.check`), so they lie on the automata's cell
-    boundaries too: the medium's packing is laid from ``medium.x_min`` and the surface.)"""
+    whole number of ``grid.dx`` from ``medium.x_min`` and from the surface, and
+    ``grid.dx`` is a whole multiple of ``mca.d`` (:meth:`parmca.case.schema.Case.check`),
+    so they lie on the automata's cell boundaries too: the medium's packing is laid from
+    ``medium.x_min`` and the surface.)"""
     m = case.medium
     if case.substeps() > 1:
         raise CaseError(f"mca.substeps = {case.mca.substeps}: grid zones inside automata take one common step "
