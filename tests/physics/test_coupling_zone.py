@@ -10,7 +10,12 @@ block's whole state, and with pairs breaking across the shared edges); momentum 
 patch test at the re-entrant corner and at a corner point where two rectangles meet.
 Zones on the sides of the medium (``inclusion-plane-p-sides``): the same medium all in
 grid, and the same column deeper, whose bottom sends nothing back within the run (the
-reflection of an absorbing side that a zone crosses).
+reflection of an absorbing side that a zone crosses). Grid zones inside automata on the
+sides of the medium: momentum, the patch test where an edge meets a free or roller side
+(the free-surface correction of the automaton beside it), the energy with fixed sides,
+a plane P wave past a grid zone on a free side against the all-automata run, and
+Lamb's problem with the load in a grid zone at the surface (``lamb-grid-zone``) against
+the analytic solution and the pure automata.
 
 Invisible zone (built-in ``inclusion-plane-p``/``-s`` against ``inclusion-plane-p-grid``/
 ``-s-grid``): the same material inside and out, a plane wave rising from the bottom
