@@ -47,7 +47,7 @@ import numpy as np
 from scipy import fft as _fft
 from scipy.special import hankel2e
 
-from .lamb import _source_samples, _time_axis
+from .lamb import _complex_frequencies, _time_axis
 
 
 def cavity_velocity(r, t, *, rho, vp, vs, radius, pressure, stf, output="velocity", omega_imag=None,
@@ -97,24 +97,11 @@ def cavity_velocity(r, t, *, rho, vp, vs, radius, pressure, stf, output="velocit
     nt = t.size
     mu = rho * vs ** 2
     lam2mu = rho * vp ** 2
-    n_fft = _fft.next_fast_len(int(math.ceil(max(pad_factor, 1.5) * nt)), real=True)
-    t_fft = n_fft * dt
-    w_i = math.log(1e8) / t_fft if omega_imag is None else float(omega_imag)
-    samples = _source_samples(stf, nt, n_fft, dt)
-    t_ext = np.arange(n_fft) * dt
-    spectrum = _fft.rfft(samples * np.exp(-w_i * t_ext))
-    omega = 2.0 * math.pi * _fft.rfftfreq(n_fft, dt)
-    w_c = omega - 1j * w_i
-    factor = 1j * w_c if output == "velocity" else np.ones_like(w_c)
-    weighted = np.abs(spectrum * factor)
+    n_fft, w_i, omega, w_c, spec, n_w = _complex_frequencies(stf, nt, dt, output, omega_imag, f_max, pad_factor,
+                                                             tol)
     out = np.zeros((r.size, nt))
-    if pressure == 0 or weighted.max() == 0:
+    if pressure == 0 or n_w == 0:
         return out.reshape(r.shape + (nt,))
-    if f_max is None:
-        n_w = int(np.nonzero(weighted > tol * weighted.max())[0][-1]) + 2
-    else:
-        n_w = int(np.searchsorted(omega, 2.0 * math.pi * f_max, side="right"))
-    n_w = max(2, min(n_w, omega.size))
     k = w_c[:n_w] / vp
     ka = k * radius
     # H_n(z) = hankel2e(n, z) exp(-i z): the common factor exp(-i k (r - a)) is the
@@ -123,7 +110,7 @@ def cavity_velocity(r, t, *, rho, vp, vs, radius, pressure, stf, output="velocit
     amp = pressure / (k ** 2 * wall)
     kr = k[None, :] * r.ravel()[:, None]
     u = -amp[None, :] * k[None, :] * hankel2e(1, kr) * np.exp(-1j * k[None, :] * (r.ravel()[:, None] - radius))
-    spec = np.zeros((r.size, omega.size), dtype=complex)
-    spec[:, :n_w] = u * (spectrum * factor)[None, :n_w]
-    full = _fft.irfft(spec, n=n_fft, axis=1)[:, :nt] * np.exp(w_i * t)[None, :]
+    resp = np.zeros((r.size, omega.size), dtype=complex)
+    resp[:, :n_w] = u * spec[None, :n_w]
+    full = _fft.irfft(resp, n=n_fft, axis=1)[:, :nt] * np.exp(w_i * t)[None, :]
     return full.reshape(r.shape + (nt,))

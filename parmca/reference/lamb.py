@@ -364,6 +364,35 @@ def _source_samples(stf, nt, n_fft, dt):
     return samples * 0.5 * (1.0 + np.cos(np.pi * ramp))
 
 
+def _complex_frequencies(stf, nt, dt, output, omega_imag, f_max, pad_factor, tol):
+    """The source's spectrum on the complex frequencies ``omega - i omega_I``.
+
+    Returns ``(n_fft, omega_I, omega, w_c, spec, n_w)``: the padded FFT length, the
+    imaginary part, the real and complex frequencies, the damped load's spectrum times
+    ``i w_c`` for velocity (1 for displacement), and how many frequencies carry it
+    (``f_max``, or where it falls below ``tol`` of its peak; 0 for a zero load). The
+    time series is ``exp(omega_I t) irfft(H(w_c) spec)`` for a transfer function ``H``.
+    """
+    n_fft = _fft.next_fast_len(int(math.ceil(max(pad_factor, 1.5) * nt)), real=True)
+    t_fft = n_fft * dt
+    w_i = math.log(1e8) / t_fft if omega_imag is None else float(omega_imag)
+    samples = _source_samples(stf, nt, n_fft, dt)
+    t_ext = np.arange(n_fft) * dt
+    spectrum = _fft.rfft(samples * np.exp(-w_i * t_ext))
+    omega = 2.0 * math.pi * _fft.rfftfreq(n_fft, dt)
+    w_c = omega - 1j * w_i
+    factor = 1j * w_c if output == "velocity" else np.ones_like(w_c)
+    spec = spectrum * factor
+    weighted = np.abs(spec)
+    if weighted.max() == 0:
+        return n_fft, w_i, omega, w_c, spec, 0
+    if f_max is None:
+        n_w = int(np.nonzero(weighted > tol * weighted.max())[0][-1]) + 2
+    else:
+        n_w = int(np.searchsorted(omega, 2.0 * math.pi * f_max, side="right"))
+    return n_fft, w_i, omega, w_c, spec, max(2, min(n_w, omega.size))
+
+
 def _static_periodic(x, z, L, nu, mu):
     """Closed-form periodic sums of the static (Flamant) asymptotes, per unit F.
 
@@ -450,25 +479,12 @@ def _dwn(x, z, t, *, rho, vp, vs, force, stf, output, period_length, omega_imag,
     nu = (vp**2 - 2.0 * vs**2) / (2.0 * (vp**2 - vs**2))
     t_end = t[-1]
 
-    n_fft = _fft.next_fast_len(int(math.ceil(max(pad_factor, 1.5) * nt)), real=True)
-    t_fft = n_fft * dt
-    w_i = math.log(1e8) / t_fft if omega_imag is None else float(omega_imag)
-    samples = _source_samples(stf, nt, n_fft, dt)
-    t_ext = np.arange(n_fft) * dt
-    spectrum = _fft.rfft(samples * np.exp(-w_i * t_ext))
-    omega = 2.0 * math.pi * _fft.rfftfreq(n_fft, dt)
-    w_c = omega - 1j * w_i
-    factor = 1j * w_c if output == "velocity" else np.ones_like(w_c)
-    weighted = np.abs(spectrum * factor)
+    n_fft, w_i, omega, w_c, spec, n_w = _complex_frequencies(stf, nt, dt, output, omega_imag, f_max, pad_factor,
+                                                             tol)
     vx = np.zeros((xf.size, nt))
     vz = np.zeros((xf.size, nt))
-    if force == 0 or weighted.max() == 0:
+    if force == 0 or n_w == 0:
         return vx.reshape(shape + (nt,)), vz.reshape(shape + (nt,))
-    if f_max is None:
-        n_w = int(np.nonzero(weighted > tol * weighted.max())[0][-1]) + 2
-    else:
-        n_w = int(np.searchsorted(omega, 2.0 * math.pi * f_max, side="right"))
-    n_w = max(2, min(n_w, omega.size))
 
     L = 1.1 * (np.max(np.abs(xf)) + vp * t_end) if period_length is None else float(period_length)
     dk = 2.0 * math.pi / L
@@ -495,7 +511,6 @@ def _dwn(x, z, t, *, rho, vp, vs, force, stf, output, period_length, omega_imag,
             start = stop
 
     gain = force * np.exp(w_i * t[None, :])
-    spec = spectrum * factor
     vz = _fft.irfft(uz_w * spec[None, :], n_fft, axis=1)[:, :nt] * gain
     vx = _fft.irfft(ux_w * spec[None, :], n_fft, axis=1)[:, :nt] * gain
     return vx.reshape(shape + (nt,)), vz.reshape(shape + (nt,))

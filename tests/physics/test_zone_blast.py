@@ -10,37 +10,12 @@ own accuracy against the analytic solution: tests/physics/test_cavity.py.
 Measured (AMD EPYC VM, this version) in the docstrings of the tests.
 """
 import numpy as np
-from mpi4py import MPI
 
-from parmca.case import load_case
-from parmca.reference import normalised_l2_misfit
-from parmca.run import simulate
-from parmca.timestep import time_step
-from tests.physics.test_zone_impact import lowpass
+from tests.physics.zone_vs_automata import Runs, assert_far_field_matches, damage_map
 
-WINDOW = ("time.duration=0.12", 'receiver_lines=[{name = "surface", x_start = 100.0, x_end = 140.0, '
-          'z_start = 0.0, z_end = 0.0, count = 3}]')
-ELASTIC = ("materials.rock.sigma_t=inf", "materials.rock.sigma_c=inf")
-_runs: dict = {}
-
-
-def run(name, extra=()):
-    key = (name, tuple(extra))
-    if key not in _runs:
-        dt, _ = time_step(load_case("blast-hybrid", WINDOW))
-        st = simulate(load_case(name, WINDOW + tuple(extra) + (f"time.dt={dt!r}",)), MPI.COMM_SELF)
-        m = st.model.solvers["mca"]
-        snap = m.snapshot()
-        _runs[key] = {"trace": st.trace.copy(), "broken": m.pair_counts()["broken"], "x": snap["x"],
-                      "z": snap["z"], "damage": snap["broken_pairs"], "dt": dt}
-    return _runs[key]
-
-
-def damage_map(r, bin_m=10.0):
-    """Broken pairs per 10 m x 10 m bin of the zone (each pair counted at both ends)."""
-    h, _, _ = np.histogram2d(r["x"], r["z"], bins=[np.arange(-100.0, 100.1, bin_m), np.arange(-140.0, 0.1, bin_m)],
-                             weights=r["damage"])
-    return h
+run = Runs("blast-hybrid")
+#: 10 m bins over the zone
+BINS = (np.arange(-100.0, 100.1, 10.0), np.arange(-140.0, 0.1, 10.0))
 
 
 def test_blast_cracks_as_in_the_pure_automata():
@@ -52,7 +27,7 @@ def test_blast_cracks_as_in_the_pure_automata():
     hyb, mca = run("blast-hybrid"), run("blast-mca")
     assert mca["broken"] > 100, "the pressure must crack the rock"
     assert abs(hyb["broken"] / mca["broken"] - 1.0) < 0.10, (hyb["broken"], mca["broken"])
-    a, b = damage_map(hyb), damage_map(mca)
+    a, b = damage_map(hyb, *BINS), damage_map(mca, *BINS)
     assert np.abs(a - b).sum() / b.sum() < 0.15
     hit = hyb["damage"] > 0
     assert np.abs(hyb["x"][hit]).max() < 100.0 - 10.0 and hyb["z"][hit].min() > -140.0 + 10.0
@@ -69,16 +44,7 @@ def test_blast_far_field_matches_the_pure_automata():
     the whole band, as in tests/physics/test_zone_impact.py); in the band of the main
     lobe (a raised-cosine low-pass from 50 to 100 Hz) within 5% (measured 3.3%, 1.8%,
     1.5%)."""
-    for extra in (ELASTIC, ()):
-        hyb, mca = run("blast-hybrid", extra), run("blast-mca", extra)
-        for k in range(hyb["trace"].shape[0]):
-            if extra:
-                m = normalised_l2_misfit(hyb["trace"][k], mca["trace"][k])
-                assert m < 0.03, f"elastic, receiver {k}: {m:.4f}"
-            else:
-                m = normalised_l2_misfit(lowpass(hyb["trace"][k], hyb["dt"], 50.0),
-                                         lowpass(mca["trace"][k], mca["dt"], 50.0))
-                assert m < 0.05, f"fracture, receiver {k}: {m:.4f}"
+    assert_far_field_matches(run, "blast-hybrid", "blast-mca")
 
 
 #: a grid zone inside the automata of blast-mca, 30-90 m from the hole, that its radial
@@ -104,24 +70,12 @@ def test_blast_cracks_up_to_a_grid_zone():
     grid zones' own verification is tests/physics/test_coupling_zone.py)."""
     window = ("time.duration=0.06", 'receiver_lines=[{name = "surface", x_start = -140.0, x_end = -100.0, '
               'z_start = 0.0, z_end = 0.0, count = 3}]')
-    dt, _ = time_step(load_case("blast-mca", window + GRID_ZONE))
-    runs = {}
-    for key, extra in (("grid", GRID_ZONE), ("automata", UNBREAKABLE)):
-        st = simulate(load_case("blast-mca", window + extra + (f"time.dt={dt!r}",)), MPI.COMM_SELF)
-        m = st.model.solvers["mca"]
-        snap = m.snapshot()
-        runs[key] = {"broken": m.pair_counts()["broken"], "x": snap["x"], "z": snap["z"],
-                     "damage": snap["broken_pairs"], "watch": st.model.edge_watch}
-    hyb, ref = runs["grid"], runs["automata"]
+    runs = Runs("blast-mca", window, GRID_ZONE)
+    hyb, ref = runs("blast-mca", GRID_ZONE), runs("blast-mca", UNBREAKABLE)
     warned = [label for label, step in zip(hyb["watch"].labels, hyb["watch"].first_step) if step is not None]
     assert sorted(w.split(" edge")[0].split()[-1] for w in warned) == ["bottom", "left", "top"], warned
     assert abs(hyb["broken"] / ref["broken"] - 1.0) < 0.10, (hyb["broken"], ref["broken"])
-
-    def far_map(r):
-        ok = np.isfinite(r["x"]) & ~((r["x"] > 20) & (r["x"] < 100) & (r["z"] > -100) & (r["z"] < -20))
-        h, _, _ = np.histogram2d(r["x"][ok], r["z"][ok], bins=[np.arange(-120.0, 120.1, 10.0),
-                                                               np.arange(-160.0, 0.1, 10.0)], weights=r["damage"][ok])
-        return h
-
-    a, b = far_map(hyb), far_map(ref)
+    away = lambda x, z: ~((x > 20) & (x < 100) & (z > -100) & (z < -20))  # noqa: E731
+    bins = (np.arange(-120.0, 120.1, 10.0), np.arange(-160.0, 0.1, 10.0))
+    a, b = damage_map(hyb, *bins, keep=away), damage_map(ref, *bins, keep=away)
     assert b.sum() > 100 and np.abs(a - b).sum() / b.sum() < 0.15

@@ -9,48 +9,12 @@ digits quoted below.
 Measured (AMD EPYC VM, this version) in the docstrings of the tests.
 """
 import numpy as np
-import pytest
-from mpi4py import MPI
 
-from parmca.case import load_case
-from parmca.reference import normalised_l2_misfit
-from parmca.run import simulate
-from parmca.timestep import time_step
+from tests.physics.zone_vs_automata import Runs, assert_far_field_matches, damage_map
 
-#: the case files to 0.12 s, when the Rayleigh wave has passed 140 m, with receivers there
-WINDOW = ("time.duration=0.12", 'receiver_lines=[{name = "surface", x_start = 100.0, x_end = 140.0, '
-          'z_start = 0.0, z_end = 0.0, count = 3}]')
-ELASTIC = ("materials.rock.sigma_t=inf", "materials.rock.sigma_c=inf")
-_runs: dict = {}
-
-
-def run(name, extra=()):
-    key = (name, tuple(extra))
-    if key not in _runs:
-        dt, _ = time_step(load_case("impact-hybrid", WINDOW))
-        case = load_case(name, WINDOW + tuple(extra) + (f"time.dt={dt!r}",))
-        st = simulate(case, MPI.COMM_SELF)
-        m = st.model.solvers["mca"]
-        snap = m.snapshot()
-        _runs[key] = {"trace": st.trace.copy(), "broken": m.pair_counts()["broken"], "x": snap["x"],
-                      "z": snap["z"], "damage": snap["broken_pairs"], "dt": dt}
-    return _runs[key]
-
-
-def damage_map(r, bin_m=10.0):
-    """Broken pairs per 10 m x 10 m bin of the zone (each pair counted at both ends)."""
-    h, _, _ = np.histogram2d(r["x"], r["z"], bins=[np.arange(-100.0, 100.1, bin_m), np.arange(-80.0, 0.1, bin_m)],
-                             weights=r["damage"])
-    return h
-
-
-def lowpass(trace, dt, f_cut):
-    """Zero-phase low-pass with a raised-cosine roll-off from f_cut to 2 f_cut."""
-    n = trace.shape[0]
-    spec = np.fft.rfft(trace, n=2 * n, axis=0)
-    f = np.fft.rfftfreq(2 * n, dt)
-    w = np.where(f < f_cut, 1.0, np.where(f < 2 * f_cut, 0.5 * (1 + np.cos(np.pi * (f - f_cut) / f_cut)), 0.0))
-    return np.fft.irfft(spec * w[:, None], n=2 * n, axis=0)[:n]
+run = Runs("impact-hybrid")
+#: 10 m bins over the zone
+BINS = (np.arange(-100.0, 100.1, 10.0), np.arange(-80.0, 0.1, 10.0))
 
 
 def test_fracture_matches_the_pure_automata():
@@ -66,7 +30,7 @@ def test_fracture_matches_the_pure_automata():
     hyb, mca = run("impact-hybrid"), run("impact-mca")
     assert mca["broken"] > 100, "the load must break the rock"
     assert abs(hyb["broken"] / mca["broken"] - 1.0) < 0.10, (hyb["broken"], mca["broken"])
-    a, b = damage_map(hyb), damage_map(mca)
+    a, b = damage_map(hyb, *BINS), damage_map(mca, *BINS)
     assert np.abs(a - b).sum() / b.sum() < 0.15
     # the damage stays inside the zone, off its edges (the zone is large enough)
     assert np.abs(hyb["x"][hyb["damage"] > 0]).max() < 100.0 - 10.0
@@ -83,13 +47,4 @@ def test_far_field_matches_the_pure_automata():
     lattice scale, where neither method is accurate and the two differ by 19-39%; in
     the band of the main lobe (a raised-cosine low-pass from 50 to 100 Hz) they agree
     within 5% (measured 4.0% at 100 m, on the zone's edge, 2.5% and 1.7% beyond)."""
-    for extra in (ELASTIC, ()):
-        hyb, mca = run("impact-hybrid", extra), run("impact-mca", extra)
-        for k in range(hyb["trace"].shape[0]):
-            if extra:
-                m = normalised_l2_misfit(hyb["trace"][k], mca["trace"][k])
-                assert m < 0.03, f"elastic, receiver {k}: {m:.4f}"
-            else:
-                m = normalised_l2_misfit(lowpass(hyb["trace"][k], hyb["dt"], 50.0),
-                                         lowpass(mca["trace"][k], mca["dt"], 50.0))
-                assert m < 0.05, f"fracture, receiver {k}: {m:.4f}"
+    assert_far_field_matches(run, "impact-hybrid", "impact-mca")
