@@ -117,11 +117,12 @@ class RunFile:
         names.attrs["description"] = "receiver labels (UTF-8)"
         s = f.create_group("sources")
         nsrc = len(source_positions)
-        self.src_pos = hdf5.create(s, "position", (nsrc, 2), units="m", description="source (x, z)",
-                                   dims=("source", "component"))
+        self.src_pos = hdf5.create(s, "position", (nsrc, 2), units="m", description="source (x, z): a force's point, a cavity's centre, "
+                                   "the centre of a plane wave's side", dims=("source", "component"))
         self.src_force = hdf5.create(s, "force", (nsrc, n_samples, 2), units="N/m",
                                      description="total load (fx, fz) applied by each source, per unit thickness, "
-                                                 "on the receiver time axis", dims=("source", "time", "component"))
+                                                 "on the receiver time axis (a cavity's pressure: zero to round-off)",
+                                     dims=("source", "time", "component"))
         snap = f.create_group("snapshots")
         self.snap_time = hdf5.create(snap, "time", (n_snapshots,), units="s", description="snapshot times",
                                      dims=("snapshot",))
