@@ -275,21 +275,7 @@ class Model:
                 for cav in cavities:
                     out &= ~cav.contains(x, z)
                 return out
-        strip = None
-        b = c.boundaries.as_dict()
-        if c.medium.stacking == "zones" and c.medium.regions[0] == "grid" and "absorbing" in b.values():
-            # the grid's Cerjan strip, continued into the zones (a zone
-            # on an absorbing side, or within a strip's width of one; docs/zones.md)
-            m, dx = c.medium, c.grid.dx
-            width = int(round(c.boundaries.absorbing_width / dx))  # as the grid's (_build_grid)
-            strip = lambda x, z: cerjan_factors(  # noqa: E731
-                x, z, b, m.x_min, m.x_max, -m.depth, 0.0, dx, width, DEFAULT_ABSORBING_STRENGTH)
-            if self.substeps > 1:
-                # the automata's step is a sub-step: the factor of one, the grid's per step
-                # to the power 1/m, as the grid's sub-stepped nodes and zones take it
-                # (GridSolver.subcycle_rectangles)
-                per_step, root = strip, 1.0 / self.substeps
-                strip = lambda x, z: per_step(x, z) ** root  # noqa: E731
+        strip = self._mca_strip()
         spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=z0, z1=z1,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
@@ -304,6 +290,43 @@ class Model:
             solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),
                                            ramp=StepSource(load.rise_time) if load.rise_time > 0 else None)
         return solver
+
+    def _mca_strip(self):
+        """The automata's absorbing strip (:attr:`parmca.mca.MCASpec.strip`), or None (no
+        absorbing side, or ``boundaries.mca_absorbing = "sponge"``: the automata's sponge).
+
+        The grid's Cerjan strip (:func:`parmca.grid.boundaries.cerjan_factors`, strength
+        :data:`parmca.grid.spec.DEFAULT_ABSORBING_STRENGTH`, ``boundaries.absorbing_width``
+        in zones of the pitch): with a grid (zones, lines) the grid's own, of pitch
+        ``grid.dx`` and per grid step, so that the automata continue it across the matching
+        edges (docs/zones.md); with sub-steps, the factor of one the grid's to the power
+        ``1/m``, as the grid's sub-stepped nodes and zones take it. Pure automata (and
+        automata around grid zones) have no grid step: the strip of a grid of pitch
+        ``mca.d``, per automata step (whose step at ``d`` is 0.98-1.08 times the grid's
+        at ``dx = d``, so the strip damps per unit time as that grid's does;
+        docs/physics.md). Automata zones inside a grid always take it (the sponge beside
+        the grid's strip reflects 20%)."""
+        c = self.case
+        b = c.boundaries.as_dict()
+        m = c.medium
+        zones_in_grid = m.stacking == "zones" and m.regions[0] == "grid"
+        if zones_in_grid:
+            if "absorbing" not in b.values():
+                return None
+        elif "absorbing" not in region_boundaries(c, "mca").values() or c.boundaries.mca_absorbing == "sponge":
+            return None
+        pitch = c.grid.dx if "grid" in m.regions and not (m.stacking == "zones" and m.regions[0] == "mca") \
+            else c.mca.d
+        width = int(round(c.boundaries.absorbing_width / pitch))  # as the grid's (_build_grid)
+        strip = lambda x, z: cerjan_factors(  # noqa: E731
+            x, z, b, m.x_min, m.x_max, -m.depth, 0.0, pitch, width, DEFAULT_ABSORBING_STRENGTH)
+        if self.substeps > 1 and "grid" in m.regions:
+            # the automata's step is a sub-step: the factor of one, the grid's per step
+            # to the power 1/m, as the grid's sub-stepped nodes and zones take it
+            # (GridSolver.subcycle_rectangles)
+            per_step, root = strip, 1.0 / self.substeps
+            strip = lambda x, z: per_step(x, z) ** root  # noqa: E731
+        return strip
 
     def _check_solver_dt(self):
         worst = np.array([math.inf])

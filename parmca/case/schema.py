@@ -264,6 +264,13 @@ class Boundaries:
     bottom: str = setting("absorbing", choices=BOUNDARY_KINDS)
     top: str = setting("free", choices=BOUNDARY_KINDS)
     absorbing_width: float = setting(200.0, unit="m", doc="width of the damping strip at absorbing sides", ge=0.0)
+    mca_absorbing: str = setting("strip", doc="the automata's damping at absorbing sides: 'strip' (the grid's "
+                                 "Cerjan strip, velocities and stresses times its factor per step, the outer layer "
+                                 "with half its mass under the dashpots: the reflection of the grid's, "
+                                 "docs/physics.md) or 'sponge' (a velocity-proportional damping rising "
+                                 "quadratically to 3 vp ln(1000) / absorbing_width, the results before the strip: "
+                                 "5-20 times the reflection); automata zones inside a grid take the strip",
+                                 choices=("strip", "sponge"))
 
     def as_dict(self) -> dict:
         return {s: getattr(self, s) for s in SIDES}
