@@ -233,7 +233,7 @@ def check_case_zones(case):
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs
     beyond an automata zone's checks: no part of it where the automata alone are damped
-    or driven (their absorbing sponge, a prescribed-velocity layer), which the grid
+    or driven (their absorbing strip, a prescribed-velocity layer), which the grid
     would not follow. (Its edges lie on grid lines, a whole number of ``grid.dx`` from
     ``medium.x_min`` and from the surface, and ``grid.dx`` is a whole multiple of
     ``mca.d`` (:meth:`parmca.case.schema.Case.check`), so they lie on the automata's cell
@@ -247,8 +247,8 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     for side, kind in case.boundaries.as_dict().items():
         if kind == "absorbing" and gap[side] < w * (1 - 1e-9):
             raise CaseError(f"{key} lies {gap[side]:g} m from the absorbing {side} side, inside the automata's "
-                            f"absorbing sponge (boundaries.absorbing_width = {w:g} m), which does not damp a "
-                            f"grid zone: move the zone at least {w:g} m from that side or narrow the sponge")
+                            f"absorbing strip (boundaries.absorbing_width = {w:g} m), which does not damp a "
+                            f"grid zone: move the zone at least {w:g} m from that side or narrow the strip")
     for j, load in enumerate(case.loads):
         if gap[load.side] < load.thickness * (1 - 1e-9):
             raise CaseError(f"{key} lies {gap[load.side]:g} m from the {load.side} side, inside the layer of "

@@ -68,7 +68,7 @@ side: every lattice direction of an automaton whose partner site lies inside a g
 is a missing pair, its contact point ``x + q n`` on the edge, its far end in the grid zone
 that holds the partner site (inside the rectangle, so material), bilinear in its four
 nodes, of which the two on the edge carry all the weight. Such zones lie inside the
-medium (every edge a matching line), away from the automata's absorbing sponge and
+medium (every edge a matching line), away from the automata's absorbing strip and
 load layers (:func:`parmca.case.zones.check_case_zones`). Points on the edges belong to
 the grid, as for an automata zone.
 

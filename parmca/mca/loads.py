@@ -1,5 +1,6 @@
 """Loads and damping of the automata: line-load sources, plane waves, pressurised cavities,
-prescribed-velocity groups and the absorbing boundaries (sponge strip and Lysmer dashpots).
+prescribed-velocity groups and the absorbing boundaries (the sponge and Lysmer dashpots; the
+grid's strip, :attr:`MCASpec.strip`, is applied by the solver).
 
 Sources and plane waves are tabulated once per run on global ids (the same on any
 number of ranks); :func:`local_loads` maps them to the owned automata after each
@@ -27,8 +28,9 @@ def damping_rates(spec: MCASpec, geo, ncols, nrows, x, z, col, row, rho, vp, vs,
     ``exp(-eta_max W / (3 vp)) = R`` at normal incidence). Dashpots (Lysmer &
     Kuhlemeyer 1969): the outermost layer gets ``rho vp L / m`` normal and
     ``rho vs L / m`` tangential to the side (L = boundary length the automaton
-    represents). With ``spec.strip`` (an automata zone in a grid) there is no sponge: the
-    solver applies the strip's factors (:class:`MCASpec`).
+    represents). With ``spec.strip`` (the grid's strip, which the hybrid model gives the
+    automata of every case unless ``boundaries.mca_absorbing = "sponge"``) there is no
+    sponge: the solver applies the strip's factors (:class:`MCASpec`).
     """
     sp, g = spec, geo
     eta = np.zeros((x.size, 3))

@@ -82,14 +82,20 @@ class MCASpec:
         of symmetry through the centres of that layer, like the grid's roller on its
         boundary nodes (:meth:`MCASolver.advance_velocity`).
     absorbing_width : float
-        Width (m) of the damping strip along absorbing sides (0: dashpots only).
+        Width (m) of the sponge along absorbing sides (0: dashpots only); unused with
+        ``strip``.
     absorbing_reflection : float
-        Target round-trip amplitude reflection of the sponge (sets its strength).
+        Target round-trip amplitude reflection of the sponge (sets its strength). The
+        sponge reflects far more than that (24-67% of a plane P wave at 5 m, 50-200 m wide,
+        where the strip reflects 0.001-0.7%: tests/physics/test_mca_absorbing.py); it is
+        kept for ``boundaries.mca_absorbing = "sponge"`` and for solvers built by hand.
     strip : callable (x, z) -> factors, or None
         An absorbing strip given as a factor per step (``0 < f <= 1``, 1 outside it) at
         any point, in place of the sponge of ``absorbing_width``: the form of the grid's
-        Cerjan strip, so that an automata zone inside a grid continues the grid's strip
-        (:func:`parmca.grid.boundaries.cerjan_factors`, docs/zones.md). Every step
+        Cerjan strip (:func:`parmca.grid.boundaries.cerjan_factors`), which the hybrid model
+        gives the automata of every case (``boundaries.mca_absorbing = "strip"``, the
+        default: pure automata that of a grid of pitch ``d``, automata beside a grid the
+        grid's own, continued across the matching lines; docs/physics.md, docs/zones.md). Every step
         multiplies the velocity and spin of each automaton by the factor at its lattice
         site after their update, and each pair's stresses by the factor at the midpoint
         of its two sites and each automaton's mean stress by its own after theirs, as the

@@ -65,7 +65,7 @@ def test_zone_errors_name_the_setting(overrides, words):
      "touches the medium's left side(s); a grid zone inside automata must lie inside the medium"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -900.0, z_max = 0.0}]",), "touches the medium's top"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",),
-     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing sponge "
+     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing strip "
      "(boundaries.absorbing_width = 150 m)"),
     (("loads=[{side = 'bottom', thickness = 450.0, velocity = [0.0, 1.0]}]",),
      "medium.zones[0] lies 400 m from the bottom side, inside the layer of loads[0] (thickness 450 m)"),
