@@ -268,8 +268,9 @@ class Boundaries:
                                  "Cerjan strip, velocities and stresses times its factor per step, the outer layer "
                                  "with half its mass under the dashpots: the reflection of the grid's, "
                                  "docs/physics.md) or 'sponge' (a velocity-proportional damping rising "
-                                 "quadratically to 3 vp ln(1000) / absorbing_width, the results before the strip: "
-                                 "5-20 times the reflection); automata zones inside a grid take the strip",
+                                 "quadratically to 3 vp ln(1000) / absorbing_width, the automata's damping before the "
+                                 "strip: it reflects 25-67% of a plane P wave at 5 m where the strip reflects "
+                                 "0.001-0.7%); automata zones inside a grid always take the strip",
                                  choices=("strip", "sponge"))
 
     def as_dict(self) -> dict:

@@ -75,3 +75,38 @@ def test_automata_strip_reflects_as_the_grid(packing, factor):
     if packing == "square":
         sponge = reflection("mca", packing, "sponge")
         assert sponge > 10 * mca, f"sponge {sponge:.4%}, strip {mca:.4%}"
+
+
+#: plane-p-grid-to-mca-horizontal made small: automata z [-100, 0] over a grid, the
+#: absorbing top 50 m wide
+SMALL_LINE = ("medium.x_min=-20.0", "medium.x_max=20.0", "medium.depth=200.0", "medium.matching_lines=[-100.0]",
+              "boundaries.absorbing_width=50.0", "receivers=[]")
+
+
+@pytest.mark.parametrize("over, pitch, root", [
+    ((), 5.0, 1),
+    (("mca.d=2.5",), 5.0, 2),
+    (('medium.regions=["mca"]', "medium.matching_lines=[]", "mca.d=2.5"), 2.5, 1),
+], ids=["line", "line-substeps", "pure-automata"])
+def test_automata_take_the_grids_strip_factors(over, pitch, root):
+    """The factors at the automata: the grid's Cerjan profile ``exp(-(a (w - j))^2)``,
+    ``j`` pitches from the absorbing top, ``w = 50 m / pitch`` (the grid's pitch at a
+    line, to the power ``1/m`` at ``m`` sub-steps; ``mca.d`` in pure automata), none
+    below the strip; the top row with half its mass. ``"sponge"``: no strip, the whole
+    mass, the sponge's rates."""
+    from parmca.model import Model
+    case = load_case("plane-p-grid-to-mca-horizontal", SMALL_LINE + over)
+    a = Model(case, MPI.COMM_SELF).solvers["mca"]
+    z = a.position[:, 1]
+    i, f = a._strip_auts
+    assert np.all(z[i] > -50.0) and np.sum(z > -50.0) == i.size
+    j = -z[i] / pitch
+    w = 50.0 / pitch
+    assert np.allclose(f, np.exp(-(0.015 * (w - j)) ** 2) ** (1.0 / root), rtol=0, atol=1e-15)
+    top = z > -case.mca.d
+    rho, area = 2500.0, case.mca.d ** 2
+    assert np.allclose(a.mass[top], 0.5 * rho * area) and np.allclose(a.mass[~top], rho * area)
+    s = Model(load_case("plane-p-grid-to-mca-horizontal", SMALL_LINE + over + ("boundaries.mca_absorbing=sponge",)),
+              MPI.COMM_SELF).solvers["mca"]
+    assert s._strip_auts is None and np.allclose(s.mass, rho * area)
+    assert np.all(s._eta[s.position[:, 1] > -45.0, 1] > 0)
