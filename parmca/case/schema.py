@@ -270,7 +270,7 @@ class Boundaries:
                                  "docs/physics.md) or 'sponge' (a velocity-proportional damping rising "
                                  "quadratically to 3 vp ln(1000) / absorbing_width, the automata's damping before the "
                                  "strip: it reflects 25-67% of a plane P wave at 5 m where the strip reflects "
-                                 "0.001-0.7%); automata zones inside a grid always take the strip",
+                                 "0.001-0.7% (square), 0.8-2.2% (hex)); automata zones inside a grid always take the strip",
                                  choices=("strip", "sponge"))
 
     def as_dict(self) -> dict:

@@ -86,8 +86,9 @@ class MCASpec:
         ``strip``.
     absorbing_reflection : float
         Target round-trip amplitude reflection of the sponge (sets its strength). The
-        sponge reflects far more than that (24-67% of a plane P wave at 5 m, 50-200 m wide,
-        where the strip reflects 0.001-0.7%: tests/physics/test_mca_absorbing.py); it is
+        sponge reflects far more than that (25-67% of a plane P wave at 5 m, 50-200 m wide,
+        where the strip reflects 0.001-0.7% on square, 0.8-2.2% on hex packing:
+        docs/physics.md, tests/physics/test_mca_absorbing.py); it is
         kept for ``boundaries.mca_absorbing = "sponge"`` and for solvers built by hand.
     strip : callable (x, z) -> factors, or None
         An absorbing strip given as a factor per step (``0 < f <= 1``, 1 outside it) at
