@@ -48,31 +48,45 @@ def _trace(over):
     return _runs[key]
 
 
-def reflection(region, packing="square", absorbing="strip"):
-    """Normalised L2 of the run minus the 600 m deeper run, over both receivers."""
-    over = (*NARROW, f'medium.regions=["{region}"]', f"mca.packing={packing}", "mca.d=5.0",
-            f"boundaries.mca_absorbing={absorbing}")
-    a = _trace(over + ("medium.depth=600.0",))
-    b = _trace(over + ("medium.depth=1200.0",))
+#: the same column on its side: pushed into the free left side of a 20 m high strip
+#: between a roller top and bottom (4 rows), leaving through the absorbing right side
+#: (the hexagonal packing's columns), sampled 300 m and 420 m from the left
+SIDEWAYS = ("medium.x_min=0.0", "medium.depth=20.0", "boundaries.left=free", "boundaries.right=absorbing",
+            "boundaries.top=roller", "boundaries.bottom=roller", "sources.0.side=left", "receiver_lines=[]",
+            'receivers=[{name = "across", x = 300.0, z = -10.0}, {name = "near", x = 420.0, z = -10.0}]')
+LENGTH = {"bottom": ("medium.depth=600.0", "medium.depth=1200.0"),
+          "right": ("medium.x_max=600.0", "medium.x_max=1200.0")}
+
+
+def reflection(region, packing="square", absorbing="strip", side="bottom"):
+    """Normalised L2 of the run minus the 600 m longer run, over both receivers."""
+    over = (*(NARROW if side == "bottom" else SIDEWAYS), f'medium.regions=["{region}"]', f"mca.packing={packing}",
+            "mca.d=5.0", f"boundaries.mca_absorbing={absorbing}")
+    a = _trace(over + (LENGTH[side][0],))
+    b = _trace(over + (LENGTH[side][1],))
     return float(np.sqrt(np.sum((a - b) ** 2) / np.sum(b ** 2)))
 
 
+@pytest.mark.parametrize("side", ["bottom", "right"], ids=["rows", "columns"])
 @pytest.mark.parametrize("packing, factor", [("square", 1.25), ("hex", 2.0)])
-def test_automata_strip_reflects_as_the_grid(packing, factor):
+def test_automata_strip_reflects_as_the_grid(packing, factor, side):
     """The automata's strip reflects within ``factor`` of the grid's at the same width
-    (100 m: 20 grid zones, 20 automata). Measured in the narrow column: grid 0.200%,
-    square 0.195% (0.97 times), hex 0.337% (1.7 times); the old sponge 47% / 39%.
-    Square: the half-mass outer layer and the strip's form are the grid's, so 1.25 leaves
-    room for the automata's discreteness only (with the whole mass under the dashpots
-    0.68% in the wide column, 3.4 times). Hex: the task's bound of twice the grid's
-    (the hexagons' slow modes that the strip damps less: in the wide column 4-8 times).
-    The old sponge, for the record, must reflect more than 10 times the strip (it
-    reflects 240 times), so that this test tells them apart."""
-    grid = reflection("grid")
-    mca = reflection("mca", packing)
+    (100 m: 20 grid zones, 20 automata), through the bottom (the packing's rows) and
+    through the right side (its columns; the hexagonal columns' outer sites alternate
+    d/4 and 3d/4 from the side). Measured: grid 0.200% / 0.200%, square 0.195% / 0.195%
+    (0.97 times), hex 0.337% / 0.375% (1.7 / 1.9 times); the old sponge 47% / 39% (rows)
+    and 41% (hex columns). Square: the half-mass outer layer and the strip's form are the
+    grid's, so 1.25 leaves room for the automata's discreteness only (with the whole mass
+    under the dashpots 0.68% in the wide column, 3.4 times). Hex: the task's bound of
+    twice the grid's (the hexagons' slow modes, which the strip damps less: in the wide
+    column 4-8 times; with the whole mass 0.62% / 0.75%, 3.1 / 3.8 times). The old sponge
+    must reflect more than 10 times the strip (it reflects 240 times), so that this test
+    tells them apart."""
+    grid = reflection("grid", side=side)
+    mca = reflection("mca", packing, side=side)
     assert grid < 0.003, f"the grid's own reflection {grid:.4%}"
-    assert mca < factor * grid, f"{packing} automata {mca:.4%} against the grid's {grid:.4%}"
-    if packing == "square":
+    assert mca < factor * grid, f"{packing} automata {mca:.4%} against the grid's {grid:.4%} ({side})"
+    if packing == "square" and side == "bottom":
         sponge = reflection("mca", packing, "sponge")
         assert sponge > 10 * mca, f"sponge {sponge:.4%}, strip {mca:.4%}"
 
