@@ -264,13 +264,9 @@ class Boundaries:
     bottom: str = setting("absorbing", choices=BOUNDARY_KINDS)
     top: str = setting("free", choices=BOUNDARY_KINDS)
     absorbing_width: float = setting(200.0, unit="m", doc="width of the damping strip at absorbing sides", ge=0.0)
-    mca_absorbing: str = setting("strip", doc="the automata's damping at absorbing sides: 'strip' (the grid's "
-                                 "Cerjan strip, velocities and stresses times its factor per step, the outer layer "
-                                 "with half its mass under the dashpots: the reflection of the grid's, "
-                                 "docs/physics.md) or 'sponge' (a velocity-proportional damping rising "
-                                 "quadratically to 3 vp ln(1000) / absorbing_width, the automata's damping before the "
-                                 "strip: it reflects 25-67% of a plane P wave at 5 m where the strip reflects "
-                                 "0.001-0.7% (square), 0.8-2.2% (hex)); automata zones inside a grid always take the strip",
+    mca_absorbing: str = setting("strip", doc="the automata's damping at absorbing sides: 'strip' (the grid's Cerjan "
+                                 "strip, outer layer at half mass: reflects as the grid's; docs/physics.md) or "
+                                 "'sponge' (the former one: 25-67% of a plane P wave back); zones in a grid: 'strip'",
                                  choices=("strip", "sponge"))
 
     def as_dict(self) -> dict:
