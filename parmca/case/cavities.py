@@ -9,6 +9,14 @@ import numpy as np
 from .settings import CaseError
 
 
+def check_source_radius(src, where: str) -> None:
+    """A cavity has a radius, other sources none (:meth:`parmca.case.schema.Source.check`)."""
+    if src.kind == "cavity" and not src.radius > 0:
+        raise CaseError(f"{where}.radius = {src.radius:g} m: a cavity needs a radius > 0 (m)")
+    if src.kind != "cavity" and src.radius != 0:
+        raise CaseError(f"{where}.radius = {src.radius:g} m is for kind = 'cavity' only (kind = {src.kind!r})")
+
+
 def check_case_cavities(case) -> None:
     """Cavities (``kind = 'cavity'``) lie in the automata, two automata or more from
     any side, matching line, grid zone and other cavity, so that their walls are

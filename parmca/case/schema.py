@@ -17,7 +17,7 @@ import numpy as np
 
 from ..stability import grid_courant_limit
 from .settings import CaseError, setting
-from .cavities import check_case_cavities
+from .cavities import check_case_cavities, check_source_radius
 from .lines import check_hex_rows_above_line
 from .zones import Zone, bounding_box, check_case_zones, check_medium_zones, in_union, spanning_layout, zone_sides
 from .velocity_model import INTERPOLATIONS, check_model, medium_speeds
@@ -266,6 +266,10 @@ class Boundaries:
     bottom: str = setting("absorbing", choices=BOUNDARY_KINDS)
     top: str = setting("free", choices=BOUNDARY_KINDS)
     absorbing_width: float = setting(200.0, unit="m", doc="width of the damping strip at absorbing sides", ge=0.0)
+    mca_absorbing: str = setting("strip", doc="the automata's damping at absorbing sides: 'strip' (the grid's Cerjan "
+                                 "strip, outer layer at half mass: reflects as the grid's; docs/physics.md) or "
+                                 "'sponge' (the former one: 25-67% of a plane P wave back); zones in a grid: 'strip'",
+                                 choices=("strip", "sponge"))
 
     def as_dict(self) -> dict:
         return {s: getattr(self, s) for s in SIDES}
@@ -298,11 +302,7 @@ class Source:
     def check(self, where: str) -> None:
         if len(self.direction) != 2:
             raise CaseError(f"{where}.direction must have 2 components (x, z), got {list(self.direction)}")
-        if self.kind == "cavity" and not self.radius > 0:
-            raise CaseError(f"{where}.radius = {self.radius:g} m: a cavity needs a radius > 0 (m)")
-        if self.kind != "cavity" and self.radius != 0:
-            raise CaseError(f"{where}.radius = {self.radius:g} m is for kind = 'cavity' only (kind = "
-                            f"{self.kind!r})")
+        check_source_radius(self, where)
         n = math.hypot(*self.direction)
         if not abs(n - 1.0) < 1e-6:
             raise CaseError(f"{where}.direction = {list(self.direction)} must be a unit vector (length {n:.4g})")

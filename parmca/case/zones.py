@@ -352,9 +352,9 @@ def _short_of_three_layers(medium, zn: Zone, side: str, d: float):
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs
     beyond an automata zone's checks: no part of it on an absorbing side or the side a
-    plane wave enters through (not built: the automata's sponge and outer-layer load
+    plane wave enters through (not built: the automata's strip and outer-layer load
     would meet the grid's strip, dashpots and side tractions along that side), nor where
-    the automata alone are damped or driven (their absorbing sponge, a
+    the automata alone are damped or driven (their absorbing strip, a
     prescribed-velocity layer), which the grid would not follow. Free, fixed and roller
     sides and the free surface are the grid's own boundary conditions on the zone's
     stretch of the side (:mod:`parmca.coupling.zone`). (Its edges lie on grid lines, a
@@ -372,7 +372,7 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
         if kinds[side] == "absorbing":
             raise CaseError(f"{key} = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m touches "
                             f"the medium's {side} side, and boundaries.{side} = 'absorbing': grid zones on an "
-                            f"absorbing side (the grid's strip and dashpots beside the automata's sponge) are "
+                            f"absorbing side (the grid's strip and dashpots beside the automata's outer layer) are "
                             f"not built yet; make that side free, fixed or roller, or move the zone off it")
         for j, src in enumerate(case.sources):
             if src.kind == "plane_wave" and src.side == side:
@@ -384,8 +384,8 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     for side, kind in case.boundaries.as_dict().items():
         if kind == "absorbing" and gap[side] < w * (1 - 1e-9):
             raise CaseError(f"{key} lies {gap[side]:g} m from the absorbing {side} side, inside the automata's "
-                            f"absorbing sponge (boundaries.absorbing_width = {w:g} m), which does not damp a "
-                            f"grid zone: move the zone at least {w:g} m from that side or narrow the sponge")
+                            f"absorbing strip (boundaries.absorbing_width = {w:g} m), which does not damp a "
+                            f"grid zone: move the zone at least {w:g} m from that side or narrow the strip")
     for j, load in enumerate(case.loads):
         if gap[load.side] < load.thickness * (1 - 1e-9):
             raise CaseError(f"{key} lies {gap[load.side]:g} m from the {load.side} side, inside the layer of "

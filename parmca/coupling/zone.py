@@ -69,7 +69,7 @@ side: every lattice direction of an automaton whose partner site lies inside a g
 is a missing pair, its contact point ``x + q n`` on the edge, its far end in the grid zone
 that holds the partner site (inside the rectangle, so material), bilinear in its four
 nodes, of which the two on the edge carry all the weight. Such zones lie away from the
-automata's absorbing sponge and load layers, and off absorbing sides and a plane wave's
+automata's absorbing strip and load layers, and off absorbing sides and a plane wave's
 side (:func:`parmca.case.zones.check_case_zones`); they may touch free, fixed and roller
 sides and the free surface ("Grid zones on the sides of the medium" below). Points on
 the edges belong to the grid, as for an automata zone.
@@ -140,9 +140,9 @@ both allow have no normal velocity anywhere; on a fixed side none but rest (the 
 is checked there instead: a fixed side does no work).
 
 Absorbing sides and the side a plane wave enters through stay refused for grid zones:
-the automata's absorbing sponge and the plane-wave load of their outer layers are the
-automata's, and the grid's strip, dashpots and side tractions on the zone's stretch
-would have to meet them along the side (docs/zones.md, "Not built yet").
+the automata's absorbing strip with their outer layer's dashpots and half masses, and
+the plane-wave load of that layer, would have to meet the grid's strip, dashpots and
+side tractions on the zone's stretch of the side (docs/zones.md, "Not built yet").
 
 Touching zones
 --------------

@@ -75,7 +75,7 @@ def test_zone_errors_name_the_setting(overrides, words):
       "boundaries.absorbing_width=0.0"),
      "sources[0] is a plane wave on the bottom side, which medium.zones[0] (a grid zone inside automata) touches"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",),
-     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing sponge "
+     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing strip "
      "(boundaries.absorbing_width = 150 m)"),
     (("loads=[{side = 'bottom', thickness = 450.0, velocity = [0.0, 1.0]}]",),
      "medium.zones[0] lies 400 m from the bottom side, inside the layer of loads[0] (thickness 450 m)"),
