@@ -141,9 +141,14 @@ def uniform_material(n_tot, mat):
 
 @njit(**_FUSED)
 def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, q, two_q, psig, ptau, sums,
-                     uniform, pfirst):
+                     uniform, pfirst, pfac):
     """:func:`pair_stress` and the pair sums of :func:`pair_forces` in one walk (same
     results to the bit).
+
+    ``pfac`` (npairs,), or empty: each pair's factor of an absorbing strip
+    (:attr:`parmca.mca.MCASpec.strip`; 1 outside it), by which its new stresses are
+    multiplied before they are stored and summed: what multiplying the stored stresses
+    after the walk and summing them again gives, to the bit.
 
     The first pair of an automaton (``pfirst``, :func:`first_pairs`) stores
     ``0.0 + contribution`` (exactly what adding it to a zeroed row gives, -0.0 included)
@@ -163,6 +168,7 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
     if uniform and npairs > 0:
         k0, w0, _ = pair_law(mat[0, MAT_G], mat[0, MAT_G], q)
         ca0 = w0 * mat[0, MAT_D] * mat[0, MAT_K]
+    damp = pfac.shape[0] > 0
     for p in range(npairs):
         a = pa[p]
         b = pb[p]
@@ -177,6 +183,9 @@ def pair_stress_sums(n_own, npairs, pa, pb, pdr, pdl, pr, pstate, pn, mat, dth, 
         t = ptau[p] + k * pdl[p]
         if pstate[p] != LINKED:
             s, t = contact_response(s, t, pr[p] >= two_q, mat[a, MAT_FRICTION] + mat[b, MAT_FRICTION])
+        if damp:
+            s *= pfac[p]
+            t *= pfac[p]
         psig[p] = s
         ptau[p] = t
         nx = pn[p, 0]
@@ -233,7 +242,7 @@ def install_pair_sums(n_own, sums, S, q, qs_over_a, force, torque, st5):
 
 @njit(**_FUSED)
 def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, kin, extra, use_extra, mass,
-                     inertia, group, gvel, damp_idx, damp_eta, theta, xref):
+                     inertia, group, gvel, damp_idx, damp_eta, theta, xref, strip_idx, strip_f):
     """:func:`install_pair_sums`, the sources, :func:`advance_velocity` and
     :func:`advance_position` in one pass over the owned automata (same results to the bit).
 
@@ -272,6 +281,11 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
         streamed.
     theta : (n_own,) rotation angle
     xref : (n_own, 2) positions at the last neighbour search
+    strip_idx : (ns,) int64
+        The automata in an absorbing strip (:attr:`parmca.mca.MCASpec.strip`), sorted;
+        ``strip_f`` (ns,) their factors: v(n+1/2) and the spin times the factor after the
+        update (its kinetic energy the undamped one's), before the move, as the solver's
+        phases do it.
 
     Returns
     -------
@@ -285,8 +299,10 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
     dmax = 0.0
     ns = src_idx.shape[0]
     nd = damp_idx.shape[0]
+    nst = strip_idx.shape[0]
     cs = 0
     cd = 0
+    cf = 0
     qS = q * S
     for i in range(n_own):
         # install_pair_sums
@@ -334,6 +350,12 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
             vx, vz, w = leapfrog(vx0, vz0, w0, fx, fz, tq, mass[i], inertia[i], dt, hx, hz, hr)
         ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
         kr += 0.5 * inertia[i] * w0 * w
+        if cf < nst and strip_idx[cf] == i:
+            sf = strip_f[cf]
+            vx *= sf
+            vz *= sf
+            w *= sf
+            cf += 1
         kin[i, KIN_VX] = vx
         kin[i, KIN_VZ] = vz
         kin[i, KIN_OMEGA] = w

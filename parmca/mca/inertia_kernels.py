@@ -156,7 +156,7 @@ def install_accelerations(n_own, dt, sums, S, qs_over_a, st5, src_idx, src_val, 
 
 @njit(**_JIT)
 def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, src_idx, src_val, extra, use_extra,
-                      kin, mass, inertia, group, gvel, damp_idx, damp_eta, theta, xref):
+                      kin, mass, inertia, group, gvel, damp_idx, damp_eta, theta, xref, strip_idx, strip_f):
     """Pass B of the fused corrected step: the corrected force (:func:`corrected_forces`,
     over the linked neighbours ``lptr``/``lnb`` of :func:`linked_neighbours`), velocity and
     position of the owned automata; returns ``ke, kr, dmax`` as
@@ -167,14 +167,17 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
     computes it (the same operations in the same order, so the same values). With
     ``uniform`` (all of ``mt`` one number, :func:`uniform_masses`) the pair mass
     ``(m_i + m_j)/2`` is computed once (the same value for every pair) and the partners'
-    masses are not read."""
+    masses are not read. ``strip_idx``, ``strip_f``: the absorbing strip's automata and
+    factors, as :func:`.fused_kernels.advance_automata` takes them."""
     ke = 0.0
     kr = 0.0
     dmax = 0.0
     ns = src_idx.shape[0]
     nd = damp_idx.shape[0]
+    nst = strip_idx.shape[0]
     cs = 0
     cd = 0
+    cf = 0
     qS = q * S
     mu0 = 0.5 * (mt[0] + mt[0]) if uniform and mt.shape[0] > 0 else 0.0
     for i in range(n_own):
@@ -234,6 +237,12 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
             vx, vz, w = leapfrog(vx0, vz0, w0, fx + 0.0, fz + 0.0, tq, mass[i], inertia[i], dt, hx, hz, hr)
         ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
         kr += 0.5 * inertia[i] * w0 * w
+        if cf < nst and strip_idx[cf] == i:
+            sf = strip_f[cf]
+            vx *= sf
+            vz *= sf
+            w *= sf
+            cf += 1
         kin[i, KIN_VX] = vx
         kin[i, KIN_VZ] = vz
         kin[i, KIN_OMEGA] = w

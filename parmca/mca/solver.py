@@ -425,6 +425,9 @@ class MCASolver:
         site (:meth:`lattice_centres`: from global ids, so the same on every rank, for
         ghosts too, and after a restart)."""
         self._strip_pairs = self._strip_auts = None
+        #: every pair's factor for the elastic walk (empty: none in a strip)
+        self._strip_pfac = np.ones(0)
+        self._strip_none = (np.zeros(0, np.int64), np.ones(0))
         if self.spec.strip is None:
             return
         x, z = self.lattice_centres(self._gid)
@@ -437,6 +440,7 @@ class MCASolver:
         if p.size or i.size:
             # (otherwise nothing to damp on this rank: the fused pass and the pair sums stay)
             self._strip_pairs, self._strip_auts = (p, f[p]), (i, g[i])
+            self._strip_pfac = np.ascontiguousarray(f)
 
     def lattice_centres(self, gids):
         """The initial centres ``(x, z)`` of the lattice sites of ``gids``."""
@@ -726,9 +730,14 @@ class MCASolver:
         if not (self._plastic or self._fracture):
             # elastic: the pair responses and, in the same pass, the pair sums of the
             # next compute_forces (nothing changes the pair state in between)
+            # (a strip's pair factors applied in the walk, before the sums: its stress half
+            # then only scales the mean stresses, and the sums stay valid)
             K.pair_stress_sums(self.n_own, self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr,
                                self._pstate, self._pn, self._mat, self._dth, g.q, two_q, self._psig, self._ptau,
-                               self._sums, self._uniform, self._pfirst)
+                               self._sums, self._uniform, self._pfirst, self._strip_pfac)
+            if self._strip_auts is not None:
+                i, f = self._strip_auts
+                self._st5[i, ST_MEAN] *= f
             self._sums_valid = True
         else:
             K.pair_stress(self._npairs, self._pa, self._pb, self._pdr, self._pdl, self._pr, self._pstate, self._mat,
@@ -743,8 +752,8 @@ class MCASolver:
                                     self._pstate, self._pbroke, self._st5, self._mat, self._plastic, self._fracture)
             if nb:
                 self._record_breaks()
-        if self._strip_pairs is not None:
-            self._damp_stresses()
+            if self._strip_pairs is not None:
+                self._damp_stresses()
         self.steps += 1
         d2 = getattr(self, "_dmax2", 0.0)
         if self.comm.Get_size() > 1:
@@ -753,11 +762,11 @@ class MCASolver:
             self._rebuild()
 
     def _damp_stresses(self):
-        """The stress half of ``spec.strip``: the pair stresses and mean stresses at
-        t_{n+1} times their factors, after this step's increments, as the grid's Cerjan
-        strip multiplies its updated zone stresses (:mod:`parmca.grid.boundaries`). The
-        pair sums taken in the update are then stale: :meth:`compute_forces` walks the
-        pairs again (a strip costs that walk per step)."""
+        """The stress half of ``spec.strip`` on the plastic or breakable path: the pair
+        stresses and mean stresses at t_{n+1} times their factors, after this step's
+        increments, as the grid's Cerjan strip multiplies its updated zone stresses
+        (:mod:`parmca.grid.boundaries`); :meth:`compute_forces` sums the pairs from them.
+        (The elastic walk applies the pair factors itself, before its sums.)"""
         p, f = self._strip_pairs
         self._psig[p] *= f
         self._ptau[p] *= f
@@ -794,8 +803,9 @@ class MCASolver:
         the bit. ``force`` and ``torque`` are then not filled; the phase API
         (:meth:`compute_forces` ...) does fill them, for couplings that add to them.
         """
-        if not self._sums_valid or self._roller_idx.size or self._strip_auts is not None:
-            # (roller sides and a strip act on velocities between the phases: no fused pass)
+        strip = self._strip_auts is not None
+        if not self._sums_valid or self._roller_idx.size:
+            # (roller sides act on velocities between the phases: no fused pass)
             self.compute_forces(t)
             self.advance_velocity(dt)
             self.advance_position(dt)
@@ -812,7 +822,7 @@ class MCASolver:
         self._ke_c, self._kr_c, self._dmax2 = K.advance_automata(
             self.n_own, dt, self._sums, g.contact, g.q, g.q * g.contact / g.area, self._st5, src_idx, src_val,
             self._kin, self._extra, self._extra_used, self._mass, self._inertia, self._group, gv, self._damp_idx,
-            self._damp_eta, self._theta, self._xref)
+            self._damp_eta, self._theta, self._xref, *(self._strip_auts if strip else self._strip_none))
         self._sums_valid = False
         # as compute_forces does after the install (independent of the velocities)
         if self._sidx.size:

@@ -67,3 +67,43 @@ def test_fused_corrected_step_is_the_phases_with_masses_groups_and_broken_pairs(
         want.append(o[a._pstate[p] == LINKED])
         assert np.array_equal(lnb[lptr[i]:lptr[i + 1]], want[-1])
     assert sum(w.size for w in want) < a._ent.size  # some pairs are broken
+
+
+@pytest.mark.parametrize("mass", ["lumped", "corrected"])
+@pytest.mark.parametrize("packing", ["square", "hex"])
+def test_fused_step_in_an_absorbing_strip_is_the_phases(packing, mass):
+    """With an absorbing strip (:attr:`MCASpec.strip`, the grid's Cerjan factors) the
+    fused step damps the velocities in its pass and the elastic walk the pair stresses
+    before its sums: the results to the bit of the phases with the pair stresses
+    multiplied after an undamped walk and the forces summed afresh from them at every
+    step (what the solver did before the factors went into the kernels)."""
+    def strip(x, z):
+        return np.where(x < 6.0, 1.0 - 0.02 * (6.0 - x) / 6.0, 1.0)
+
+    def solver():
+        spec = MCASpec(packing=packing, d=1.0, x0=0.0, x1=24.0, z0=-12.0, z1=0.0, rho=2000.0, vp=1732.0508,
+                       vs=1000.0, boundaries={"left": "absorbing", "bottom": "fixed"}, absorbing_width=6.0,
+                       strip=strip, mass=mass)
+        src = Force(x=4.25, z=0.0, width=3.0, direction=(0.3, -1.0), magnitude=1e6,
+                    stf=RickerSource(f0=1000.0 / 8.0, t0=0.012))
+        return make_solver(spec, forces=(src,))
+
+    a, b = solver(), solver()
+    assert a._strip_auts is not None and a._strip_auts[0].size > 0
+    p, f = b._strip_pairs
+    dt = a.stable_dt(0.9)
+    for k in range(80):
+        a.step(dt, k * dt)
+        b._sums_valid = False
+        b.compute_forces(k * dt)
+        b.advance_velocity(dt)
+        b.advance_position(dt)
+        # the reference multiplies the stored pair stresses after an undamped walk
+        b._strip_pfac = np.ones(0)
+        b.update_internal(dt)
+        b._psig[p] *= f
+        b._ptau[p] *= f
+        assert a.energies() == b.energies()
+    assert np.abs(a.velocity).max() > 0
+    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._psig, b._psig), (a._ptau, b._ptau)):
+        assert np.array_equal(x[:a.n_own], y[:b.n_own])
