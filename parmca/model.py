@@ -64,27 +64,39 @@ class RegionStep:
         self.update_internal = solver.update_internal
         self._claims = claims
         # the receivers ask for the same points every step, and which of them this region
-        # claims does not change: the last answer is kept
-        self._claimed = (None, None)
+        # claims does not change: the last answer is kept (points, their indices, the
+        # claimed points as one array, which the solver's own cache then recognises)
+        self._claimed = (None, None, None)
         if name == "grid":
             #: the sub-step phases of the grid's edge at a matching line (same names)
             self.fine = RegionPhases(name, solver.fine_compute_forces, solver.fine_advance_velocity,
                                      solver.fine_advance_position, solver.fine_update_internal)
 
-    def sample_velocity(self, points):
-        """The solver's samples, restricted to the points this region claims (a point on
-        a matching line belongs to the grid)."""
+    def owned_samples(self, points):
+        """``(indices, values)``: the points of ``points`` (n, 2) this rank samples in this
+        region, ascending, and their velocities (k, 2) (not collective). Only the points
+        the region claims are asked for (a point on a matching line belongs to the grid);
+        which those are is worked out once per set of points."""
         points = np.asarray(points)
         key = (points.shape, points.tobytes())
         if self._claimed[0] != key:
-            self._claimed = (key, self._claims(points))
-        claimed = self._claimed[1]
+            idx = np.flatnonzero(self._claims(points))
+            self._claimed = (key, idx, np.ascontiguousarray(points[idx]))
+        _, idx, sub = self._claimed
+        if not len(idx):
+            return idx, np.zeros((0, 2))
+        v, o = self.solver.sample_velocity(sub)
+        return idx[o], v[o]
+
+    def sample_velocity(self, points):
+        """The solver's samples, restricted to the points this region claims: ``values``
+        (n, 2), NaN where this rank does not sample the point, and ``owned`` (n,)."""
+        points = np.asarray(points)
+        idx, v = self.owned_samples(points)
         values = np.full((len(points), 2), np.nan)
         owned = np.zeros(len(points), dtype=bool)
-        if claimed.any():
-            v, o = self.solver.sample_velocity(points[claimed])
-            values[claimed] = v
-            owned[claimed] = o
+        values[idx] = v
+        owned[idx] = True
         return values, owned
 
 
@@ -302,18 +314,24 @@ class Model:
                                f"(automata: times {self.substeps} sub-steps)")
 
     # -- per-step services ---------------------------------------------------------
+    def local_source_forces(self, t: float) -> np.ndarray:
+        """This rank's part of :meth:`applied_source_forces` (NOT collective): the loads
+        the first rank of each region's strip communicator reports, zeros elsewhere."""
+        local = np.zeros((len(self.case.sources), 2))
+        for name, solver in self.solvers.items():
+            if self.layout.strip(name).index == 0:
+                f = np.asarray(solver.applied_source_force(t)).reshape(-1, 2)
+                for j, k in enumerate(self._source_owner[name]):
+                    local[k] += f[j]  # a side load may act on both regions
+        return local
+
     def applied_source_forces(self, t: float) -> np.ndarray:
         """(nsrc, 2) load applied by every source at ``t``, valid on rank 0 (collective).
 
         Only the first rank of each region's strip communicator reports, so each load
         is counted once.
         """
-        local = np.zeros((len(self.case.sources), 2))
-        for name, solver in self.solvers.items():
-            f = np.asarray(solver.applied_source_force(t)).reshape(-1, 2)
-            if self.layout.strip(name).index == 0:
-                for j, k in enumerate(self._source_owner[name]):
-                    local[k] += f[j]  # a side load may act on both regions
+        local = self.local_source_forces(t)
         out = np.zeros_like(local)
         self.comm.Reduce(local, out, op=MPI.SUM, root=0)
         return out

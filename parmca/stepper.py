@@ -103,6 +103,9 @@ class Stepper:
         self._broken_local = np.zeros(ns, np.int64)
         self._reduced = 0
         self._flushed = 0
+        #: ``(step, sample)``: the reduced receiver sample taken at the end of the step
+        #: before ``step`` (rank 0; None elsewhere), that step's ``before`` (:meth:`advance`)
+        self._carry = None
         self.timers = {name: 0.0 for name in ("grid", "mca", "coupling", "output")}
         # with sub-steps: what takes the grid step, and what takes the sub-steps
         self._coarse_regions = [r for r in model.regions if r.name == "grid"]
@@ -116,6 +119,13 @@ class Stepper:
         both sides of ``t_n``. A region alone takes its fused ``step`` (bit-for-bit the
         same as its four phases); regions joined by matching lines take the phases in
         the order of the module docstring.
+
+        Each rank takes its part of both samples and of the sources' forces without a
+        message, and one reduction at the end of the step sums them on rank 0
+        (:meth:`_record`). When the step before was sampled and its sample ``after`` was
+        taken at its end (every step sampled, no sub-steps), that sample is this step's
+        ``before``: nothing changes the velocities between two steps, so it is the
+        same bits, and it is neither taken nor reduced again.
         """
         m, dt = self.model, self.dt
         t = self.step * dt
@@ -123,8 +133,14 @@ class Stepper:
         sampling = self.step % self.cadence.sample_every == 0
         # the automata's stored energy costs a pass and an exchange: only for snapshots
         m.track_energy((self.step + 1) % self.cadence.snapshot_every == 0)
+        before = None
         if sampling:
-            before = self.receiver.sample(m.regions)
+            carried, self._carry = self._carry, None
+            if carried is not None and carried[0] == self.step:
+                before = carried[1]  # rank 0's reduced sample (None elsewhere)
+                before_local = None
+            else:
+                before_local = self.receiver.local(m.regions)
             # the pairs broken by t_n (breaks happen at the end of a step)
             self._broken_local[self.step // self.cadence.sample_every] = m.broken_pair_count()
         if not m.couplings:
@@ -133,13 +149,15 @@ class Stepper:
                 r.solver.step(dt, t)
                 tm[r.name] += time.perf_counter() - c0
         elif m.substeps > 1:
-            after = self._subcycled_step(t, sampling)
+            after_local = self._subcycled_step(t, sampling)
         else:
             self._coupled_step(t)
         if sampling and not m.substeps > 1:
-            after = self.receiver.sample(m.regions)
+            after_local = self.receiver.local(m.regions)
         if sampling:
-            self._record(self.step // self.cadence.sample_every, t, before, after)
+            after = self._record(self.step // self.cadence.sample_every, t, before, before_local, after_local)
+            if self.cadence.sample_every == 1 and not m.substeps > 1:
+                self._carry = (self.step + 1, after)
         self.step += 1
 
     def _phase(self, method, *args, regions=None):
@@ -166,9 +184,10 @@ class Stepper:
     def _subcycled_step(self, t: float, sampling: bool):
         """One grid step with ``substeps`` automaton steps (see the module docstring).
 
-        Returns the receiver sample taken after the first sub-step (the half steps after
-        ``t`` are ``t + dt/2`` for the coarse grid and ``t + h/2`` for the automata and the
-        grid's edge), or None when not ``sampling``.
+        Returns this rank's part of the receiver sample taken after the first sub-step
+        (the half steps after ``t`` are ``t + dt/2`` for the coarse grid and ``t + h/2``
+        for the automata and the grid's edge; :meth:`parmca.receivers.Receiver.local`),
+        or None when not ``sampling``.
         """
         m, dt = self.model, self.dt
         ns = m.substeps
@@ -186,17 +205,29 @@ class Stepper:
             self._phase("advance_position", h, regions=fine)
             self._phase("update_internal", h, regions=fine)
             if k == 0 and sampling:
-                after = self.receiver.sample(m.regions)
+                after = self.receiver.local(m.regions)
         self._phase("update_internal", dt, regions=grid)
         return after
 
-    def _record(self, k: int, t: float, before, after) -> None:
-        """Receivers at whole steps: the mean of the half-step velocities around ``t``."""
-        forces = self.model.applied_source_forces(t)
-        if self.trace is not None:
-            self.trace[:, k] = 0.5 * (before + after)
-            self.trace_time[k] = t
-            self.source_force[:, k] = forces
+    def _record(self, k: int, t: float, before, before_local, after_local):
+        """Receivers at whole steps: the mean of the half-step velocities around ``t``.
+
+        One reduction (collective) sums this rank's part of the sample after the step,
+        of the sample before it unless ``before`` is given (rank 0's reduced sample), and
+        of the sources' forces at ``t``. Returns rank 0's reduced sample after the step
+        (None elsewhere)."""
+        m = self.model
+        parts = [after_local] if before_local is None else [before_local, after_local]
+        velocities, forces = self.receiver.reduce(parts, m.local_source_forces(t))
+        if velocities is None:
+            return None
+        after = velocities[-1]
+        if before_local is not None:
+            before = velocities[0]
+        self.trace[:, k] = 0.5 * (before + after)
+        self.trace_time[k] = t
+        self.source_force[:, k] = forces
+        return after
 
     # -- output --------------------------------------------------------------------
     def write_snapshot(self) -> None:

@@ -20,8 +20,8 @@ waiting
     slowest rank at the end of each step (a barrier the benchmark adds; a run has none,
     it waits at the next exchange instead);
 receivers
-    sampling the receivers and the reductions of their samples and of the sources'
-    totals to rank 0 (their waits included: a reduction waits for the slowest rank);
+    sampling the receivers, the sources' totals and the one reduction of both to
+    rank 0 per sampled step (its wait included: a reduction waits for the slowest rank);
 other
     the rest of the step (the stepper's own work).
 
@@ -56,7 +56,7 @@ def measure(comm, case_name: str = "lamb-hybrid", overrides=(), steps: int = 20,
     steps = min(steps, max(1, model.n_steps - warm))
     for _ in range(min(warm, model.n_steps - 1)):
         st.advance()
-    # the receivers' time, by wrapping the two calls of Stepper.advance that do it
+    # the receivers' time, by wrapping the calls of Stepper.advance that do it
     clock = {"receivers": 0.0}
 
     def timed(fn):
@@ -67,8 +67,9 @@ def measure(comm, case_name: str = "lamb-hybrid", overrides=(), steps: int = 20,
             finally:
                 clock["receivers"] += MPI.Wtime() - t
         return call
-    st.receiver.sample = timed(st.receiver.sample)
-    model.applied_source_forces = timed(model.applied_source_forces)
+    st.receiver.local = timed(st.receiver.local)
+    st.receiver.reduce = timed(st.receiver.reduce)
+    model.local_source_forces = timed(model.local_source_forces)
     for k in st.timers:
         st.timers[k] = 0.0
     clock["receivers"] = 0.0

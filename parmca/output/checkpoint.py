@@ -320,6 +320,8 @@ def restore(path, model, stepper, case_toml: str) -> None:
         stepper._flushed = int(f.attrs["flushed"])
         # write_checkpoint flushed first: the broken-pair counts are summed up to there
         stepper._reduced = stepper._flushed
+    # a sample carried over from a step of this stepper is not the restored state's
+    stepper._carry = None
     model.set_state(state)
     if stepper.trace is not None:
         stepper.trace[...] = traces["trace"]
