@@ -236,6 +236,7 @@ class MCASolver:
         self._plane = [plane_wave_weights(spec, g, self.ncols, self.nrows, pw) for pw in plane_waves]
         self._plane_waves = tuple(plane_waves)
         self._npairs = 0
+        self._d2_buf = np.zeros(1)  # the rebuild test's reduction (update_internal)
         self._empty_pairs()
         self._rebuild(initial=True)
 
@@ -741,7 +742,11 @@ class MCASolver:
         self.steps += 1
         d2 = getattr(self, "_dmax2", 0.0)
         if self.comm.Get_size() > 1:
-            d2 = self.comm.allreduce(d2, op=MPI.MAX)
+            # every step: a buffer, not a pickled float (no pickling both ways)
+            d2s = self._d2_buf
+            d2s[0] = d2
+            self.comm.Allreduce(MPI.IN_PLACE, d2s, op=MPI.MAX)
+            d2 = d2s[0]
         if d2 > self.rebuild_move ** 2:
             self._rebuild()
 
