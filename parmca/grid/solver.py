@@ -1247,12 +1247,20 @@ class GridSolver:
         key = (p.shape, p.tobytes())
         cached = getattr(self, "_sample_stencil", None)
         if cached is None or cached[0] != key:
-            cached = self._sample_stencil = (key, *self._sample_weights(p))
-        _, owned, i, k, w00, w10, w11, w01 = cached
+            owned, i, k, w00, w10, w11, w01 = self._sample_weights(p)
+            # the four corners' (vx, vz) as flat indices into the node state, which
+            # node_velocity views: v[i, k, c] = _P[i, 2 + c, k]; one gather per call
+            _, nq, nk = self._P.shape
+            corners = ((i, k), (i + 1, k), (i + 1, k + 1), (i, k + 1))
+            flat = np.array([[(ci * nq + 2 + c) * nk + ck for c in (0, 1)] for ci, ck in corners],
+                            dtype=np.int64).transpose(0, 2, 1)
+            cached = self._sample_stencil = (key, owned, flat, np.stack([w00, w10, w11, w01]))
+        _, owned, flat, w = cached
         out = np.full((len(p), 2), np.nan)
-        if len(i):
-            v = self.node_velocity
-            out[owned] = ((w00 * v[i, k] + w10 * v[i + 1, k]) + w11 * v[i + 1, k + 1]) + w01 * v[i, k + 1]
+        if flat.shape[1]:
+            # w00 v00, w10 v10, w11 v11, w01 v01, summed in the interpolation's order
+            prod = w * np.take(self._P.reshape(-1), flat)
+            out[owned] = ((prod[0] + prod[1]) + prod[2]) + prod[3]
         return out, owned
 
     def _sample_weights(self, p):
