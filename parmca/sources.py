@@ -58,6 +58,31 @@ class StepSource:
         return np.where(t < 0.0, 0.0, ramp)
 
 
+class LastValue:
+    """A time function ``stf`` that keeps its last value: ``stf(t)`` once per ``t`` when the
+    same scalar ``t`` is asked for several times in a row (the same object is returned,
+    so callers must not write into it; arrays of times are evaluated every time).
+
+    Parameters
+    ----------
+    stf : callable
+        ``t -> factor``.
+    """
+
+    def __init__(self, stf):
+        self.stf = stf.stf if isinstance(stf, LastValue) else stf  # never two layers
+        self._t = None
+        self._value = None
+
+    def __call__(self, t):
+        if np.ndim(t) != 0:
+            return self.stf(t)
+        if self._t is None or t != self._t:
+            self._value = self.stf(t)
+            self._t = t
+        return self._value
+
+
 def time_function(src):
     """The time function of a case ``Source`` (``parmca.case.schema.Source``)."""
     delay = src.delay if src.delay >= 0.0 else 1.2 / src.frequency

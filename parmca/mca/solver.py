@@ -87,10 +87,12 @@ identically by both ranks, so results are bit-for-bit independent of the decompo
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from mpi4py import MPI
 
+from ..sources import LastValue
 from ..stability import mca_dt
 from . import kernels as K
 from .formulas import pair_law
@@ -232,9 +234,11 @@ class MCASolver:
         self._max_vs = self._allmax(float(vs.max()) if n else 0.0)
         self._set_owned(a)
         self._sources = [source_weights(spec, g, self.ncols, self.nrows, f) for f in forces]
-        self._forces = tuple(forces)
+        # each load's time function keeps its last value: compute_forces and the
+        # receivers' record of the sources' forces ask for it at the same t
+        self._forces = tuple(replace(f, stf=LastValue(f.stf)) for f in forces)
         self._plane = [plane_wave_weights(spec, g, self.ncols, self.nrows, pw) for pw in plane_waves]
-        self._plane_waves = tuple(plane_waves)
+        self._plane_waves = tuple(replace(pw, stf=LastValue(pw.stf)) for pw in plane_waves)
         self._npairs = 0
         self._d2_buf = np.zeros(1)  # the rebuild test's reduction (update_internal)
         self._empty_pairs()
