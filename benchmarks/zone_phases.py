@@ -16,6 +16,13 @@ on a tree without :meth:`parmca.receivers.Receiver.local` the older ``sample`` a
 point-to-point messages sent per step, and the whole step, from the round whose slowest
 rank was fastest (on a machine shared with other work the fastest round is the one
 least disturbed). Every phase's figure includes the exchanges it makes.
+
+``cpu work`` is the rank's thread CPU time per step less the CPU time it spent in the
+halo and coupling ``Waitall``, the collectives of its solvers and the receivers'
+reduction (Open MPI spins while it waits, so that time is CPU time too): the rank's own
+work, which other processes on the cores stretch much less than the wall time (they
+take the core away, not the work); ``cpu waiting`` is what was left out. Each wait costs
+two thread-clock reads (about 1 us).
 """
 from __future__ import annotations
 
@@ -33,6 +40,29 @@ def _clocked(acc, key, fn):
         finally:
             acc[key] = acc.get(key, 0.0) + time.perf_counter() - t
     return call
+
+
+class _TimedComm:
+    """A communicator whose collectives count their thread CPU time into ``acc``."""
+
+    COLLECTIVES = ("Allreduce", "allreduce", "Reduce", "reduce", "Barrier", "Allgather", "allgather")
+
+    def __init__(self, comm, acc):
+        self._comm, self._acc = comm, acc
+
+    def __getattr__(self, name):
+        attr = getattr(self._comm, name)
+        if name not in self.COLLECTIVES:
+            return attr
+        acc = self._acc
+
+        def call(*args, **kwargs):
+            t = time.thread_time()
+            try:
+                return attr(*args, **kwargs)
+            finally:
+                acc["cpu waiting"] = acc.get("cpu waiting", 0.0) + time.thread_time() - t
+        return call
 
 
 def measure(comm, case_name="impact-hybrid", overrides=(), steps=100, repeat=4, warm=17):
@@ -55,6 +85,18 @@ def measure(comm, case_name="impact-hybrid", overrides=(), steps=100, repeat=4, 
         line.exchange_forces = _clocked(acc, "coupling forces", line.exchange_forces)
         line.exchange_velocities = _clocked(acc, "coupling velocities", line.exchange_velocities)
     st = Stepper(model, progress_interval=1e9)
+    for solver in model.solvers.values():
+        solver.comm = _TimedComm(solver.comm, acc)
+    st.receiver.comm = _TimedComm(st.receiver.comm, acc)
+    waitall = comm_meter.waitall
+
+    def timed_waitall(requests, kind="halo"):
+        t = time.thread_time()
+        try:
+            return waitall(requests, kind)
+        finally:
+            acc["cpu waiting"] = acc.get("cpu waiting", 0.0) + time.thread_time() - t
+    comm_meter.waitall = timed_waitall
     for owner, names in ((st.receiver, ("local", "reduce", "sample")),
                          (model, ("local_source_forces", "applied_source_forces"))):
         for name in names:
@@ -69,11 +111,12 @@ def measure(comm, case_name="impact-hybrid", overrides=(), steps=100, repeat=4, 
         comm_meter.reset()
         comm.Barrier()
         comm_meter.on = True
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         for _ in range(steps):
             st.advance()
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
         comm_meter.on = False
+        acc["cpu work"] = cpu - acc.get("cpu waiting", 0.0)
         slowest = comm.allreduce(wall, op=MPI.MAX)
         if best_wall is None or slowest < best_wall:
             best = dict(acc, **{"wait halo": comm_meter.wait["halo"], "wait coupling": comm_meter.wait["coupling"],
