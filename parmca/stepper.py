@@ -125,7 +125,8 @@ class Stepper:
         (:meth:`_record`). When the step before was sampled and its sample ``after`` was
         taken at its end (every step sampled, no sub-steps), that sample is this step's
         ``before``: nothing changes the velocities between two steps, so it is the
-        same bits, and it is neither taken nor reduced again.
+        same bits, and it is neither taken nor reduced again. Code that changes the
+        state between two calls (a restart does) calls :meth:`drop_carried_sample`.
         """
         m, dt = self.model, self.dt
         t = self.step * dt
@@ -159,6 +160,11 @@ class Stepper:
             if self.cadence.sample_every == 1 and not m.substeps > 1:
                 self._carry = (self.step + 1, after)
         self.step += 1
+
+    def drop_carried_sample(self) -> None:
+        """Take the next step's receiver sample ``before`` afresh (after the state was
+        set from outside the time loop, as :func:`parmca.output.checkpoint.restore` does)."""
+        self._carry = None
 
     def _phase(self, method, *args, regions=None):
         for r in self.model.regions if regions is None else regions:

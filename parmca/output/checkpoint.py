@@ -321,6 +321,7 @@ def restore(path, model, stepper, case_toml: str) -> None:
         # write_checkpoint flushed first: the broken-pair counts are summed up to there
         stepper._reduced = stepper._flushed
     # a sample carried over from a step of this stepper is not the restored state's
+    # (Stepper.drop_carried_sample, as an attribute: any stepper-like object takes it)
     stepper._carry = None
     model.set_state(state)
     if stepper.trace is not None:
