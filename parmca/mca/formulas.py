@@ -111,3 +111,14 @@ def leapfrog(vx0, vz0, w0, fx, fz, tq, m, inertia, dt, hx, hz, hr):
         return vx0 + dt * fx / m, vz0 + dt * fz / m, w0 + dt * tq / inertia
     return (((1.0 - hx) * vx0 + dt * fx / m) / (1.0 + hx), ((1.0 - hz) * vz0 + dt * fz / m) / (1.0 + hz),
             ((1.0 - hr) * w0 + dt * tq / inertia) / (1.0 + hr))
+
+
+@njit(**_JIT)
+def strip_damp(i, cf, strip_idx, strip_f, vx, vz, w):
+    """The absorbing strip's factor on automaton ``i``'s new velocity and spin, walking the
+    sorted ``strip_idx`` (cursor ``cf``) alongside the automata: returns ``(vx, vz, w, cf)``,
+    unchanged for an automaton outside the strip."""
+    if cf < strip_idx.shape[0] and strip_idx[cf] == i:
+        sf = strip_f[cf]
+        return vx * sf, vz * sf, w * sf, cf + 1
+    return vx, vz, w, cf

@@ -17,7 +17,7 @@ import math
 from numba import njit
 
 from .formulas import (contact_response, leapfrog, mean_stress_increment, out_of_plane, pair_force, pair_law,
-                       strain_increment, strain_share, stress_terms)
+                       strain_increment, strain_share, stress_terms, strip_damp)
 from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, MAT_D,
                       MAT_FRICTION, MAT_G, MAT_K, ST_MEAN, ST_XX, ST_XZ, ST_YY, ST_ZZ, SUM_FX, SUM_FZ, SUM_TAU,
                       SUM_XX, SUM_XZ, SUM_ZZ)
@@ -299,7 +299,6 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
     dmax = 0.0
     ns = src_idx.shape[0]
     nd = damp_idx.shape[0]
-    nst = strip_idx.shape[0]
     cs = 0
     cd = 0
     cf = 0
@@ -350,12 +349,7 @@ def advance_automata(n_own, dt, sums, S, q, qs_over_a, st5, src_idx, src_val, ki
             vx, vz, w = leapfrog(vx0, vz0, w0, fx, fz, tq, mass[i], inertia[i], dt, hx, hz, hr)
         ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
         kr += 0.5 * inertia[i] * w0 * w
-        if cf < nst and strip_idx[cf] == i:
-            sf = strip_f[cf]
-            vx *= sf
-            vz *= sf
-            w *= sf
-            cf += 1
+        vx, vz, w, cf = strip_damp(i, cf, strip_idx, strip_f, vx, vz, w)
         kin[i, KIN_VX] = vx
         kin[i, KIN_VZ] = vz
         kin[i, KIN_OMEGA] = w

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from .formulas import leapfrog, out_of_plane
+from .formulas import leapfrog, out_of_plane, strip_damp
 from .records import (ETA_OMEGA, ETA_X, ETA_Z, KIN_OMEGA, KIN_VX, KIN_VZ, KIN_X, KIN_Z, LINKED, ST_MEAN, ST_XX,
                       ST_XZ, ST_YY, ST_ZZ, SUM_FX, SUM_FZ, SUM_TAU, SUM_XX, SUM_XZ, SUM_ZZ)
 
@@ -174,7 +174,6 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
     dmax = 0.0
     ns = src_idx.shape[0]
     nd = damp_idx.shape[0]
-    nst = strip_idx.shape[0]
     cs = 0
     cd = 0
     cf = 0
@@ -237,12 +236,7 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
             vx, vz, w = leapfrog(vx0, vz0, w0, fx + 0.0, fz + 0.0, tq, mass[i], inertia[i], dt, hx, hz, hr)
         ke += 0.5 * mass[i] * (vx0 * vx + vz0 * vz)
         kr += 0.5 * inertia[i] * w0 * w
-        if cf < nst and strip_idx[cf] == i:
-            sf = strip_f[cf]
-            vx *= sf
-            vz *= sf
-            w *= sf
-            cf += 1
+        vx, vz, w, cf = strip_damp(i, cf, strip_idx, strip_f, vx, vz, w)
         kin[i, KIN_VX] = vx
         kin[i, KIN_VZ] = vz
         kin[i, KIN_OMEGA] = w

@@ -656,6 +656,25 @@ def test_grid_zones_on_fixed_sides_keep_the_energy():
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
 
 
+def _uniform_strain_rate_steps(model, L, steps=3):
+    """Give both regions the velocity field ``v = L x`` (the grid's hole at rest, no spins)
+    and take ``steps`` steps; returns the grid's initial node positions, the stepper, the
+    grid's and the automata's initial velocities and the automata's initial positions."""
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    x = np.asarray(g.node_position).copy()
+    v = x @ L.T
+    v[g.hole_nodes] = 0.0
+    g.node_velocity[...] = v
+    a.velocity[:] = a.position @ L.T
+    a.omega[:] = 0.0
+    a.exchange_ghosts()
+    v0_grid, v0_mca, x_mca = np.array(g.node_velocity), np.array(a.velocity), np.array(a.position)
+    st = Stepper(model, progress_interval=1e9)
+    for _ in range(steps):
+        st.advance()
+    return x, st, v0_grid, v0_mca, x_mca
+
+
 @pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5),
                                      ("L", 5.0), ("L", 2.5), ("corner", 5.0)],
                          ids=["equal-size", "half-pitch", "grid-zone-equal-size", "grid-zone-half-pitch",
@@ -690,19 +709,7 @@ def test_patch_test_across_edges_and_corners(zone, d):
     model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
     L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
-    x = np.asarray(g.node_position).copy()
-    v = x @ L.T
-    v[g.hole_nodes] = 0.0
-    g.node_velocity[...] = v
-    a.velocity[:] = a.position @ L.T
-    a.omega[:] = 0.0
-    a.exchange_ghosts()
-    v0_grid = np.array(g.node_velocity)
-    v0_mca = np.array(a.velocity)
-    x_mca = np.array(a.position)
-    st = Stepper(model, progress_interval=1e9)
-    for _ in range(3):
-        st.advance()
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, L)
     dx = model.case.grid.dx
     m = model.case.medium
     away = lambda p: ((p[..., 0] > m.x_min + 4 * dx) & (p[..., 0] < m.x_max - 4 * dx)  # noqa: E731
@@ -762,17 +769,7 @@ def test_patch_test_where_a_grid_zone_meets_a_side(zone, d):
     side = SIDE_PATCH[zone]
     L = (np.diag([0.0, e]) if zone.endswith("roller") else np.diag([e, -kap * e]) if side == "top"
          else np.diag([-kap * e, e]))
-    x = np.asarray(g.node_position).copy()
-    v = x @ L.T
-    v[g.hole_nodes] = 0.0
-    g.node_velocity[...] = v
-    a.velocity[:] = a.position @ L.T
-    a.omega[:] = 0.0
-    a.exchange_ghosts()
-    v0_grid, v0_mca, x_mca = np.array(g.node_velocity), np.array(a.velocity), np.array(a.position)
-    st = Stepper(model, progress_interval=1e9)
-    for _ in range(3):
-        st.advance()
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, L)
     dx, m = model.case.grid.dx, model.case.medium
 
     def away(p):  # four grid zones from every side but the zone's
@@ -804,6 +801,17 @@ def test_patch_test_where_a_grid_zone_meets_a_side(zone, d):
 LAMB_WINDOW = ("medium.x_min=-700.0", "medium.x_max=700.0", "medium.depth=450.0", "time.duration=0.5",
                'receiver_lines=[{name = "surface", x_start = -500.0, x_end = 500.0, z_start = 0.0, '
                'z_end = 0.0, count = 11}]')
+
+
+def assert_mirror_symmetric(x, traces, offsets=(300.0, 400.0, 500.0)):
+    """Traces at receivers ``x`` (on the surface) mirror-symmetric about x = 0: vx odd,
+    vz even, to 1e-6 of each offset's peak."""
+    k = {float(v): i for i, v in enumerate(x)}
+    for xr in offsets:
+        left, right = traces[k[-xr]], traces[k[xr]]
+        scale = np.abs(right).max()
+        assert np.abs(left[:, 0] + right[:, 0]).max() < 1e-6 * scale, f"vx not odd at {xr} m"
+        assert np.abs(left[:, 1] - right[:, 1]).max() < 1e-6 * scale, f"vz not even at {xr} m"
 
 
 def lamb_zone_and_grid(extra=()):
@@ -850,12 +858,7 @@ def test_lamb_zone_grid_side_adds_nothing():
     whole case), where the zone's misfit is 1.7-2.0% against the grid's 0.4-1.0%.
     """
     x, zone, rows = lamb_zone_and_grid()
-    k = {float(v): i for i, v in enumerate(x)}
-    for xr in (300.0, 400.0, 500.0):
-        left, right = zone[k[-xr]], zone[k[xr]]
-        scale = np.abs(right).max()
-        assert np.abs(left[:, 0] + right[:, 0]).max() < 1e-6 * scale, f"vx not odd at {xr} m"
-        assert np.abs(left[:, 1] - right[:, 1]).max() < 1e-6 * scale, f"vz not even at {xr} m"
+    assert_mirror_symmetric(x, zone)
     diff = [rows[xr][2] for xr in (300.0, 400.0, 500.0)]
     assert diff[1] <= 1.02 * diff[0] and diff[2] <= 1.02 * diff[1], f"difference from lamb-grid grows: {diff}"
     assert max(rows[xr][0] for xr in (300.0, 400.0, 500.0)) < 0.04, f"misfits (zone, grid, zone-grid): {rows}"
@@ -901,12 +904,7 @@ def test_lamb_grid_zone_does_as_well_as_the_automata():
     _, zone, t, force = _traces("lamb-grid-zone", LAMB_WINDOW)
     mca = _traces("lamb-mca-square", LAMB_WINDOW + (f"time.dt={dt!r}",))[1]
     x = case.receiver_points()[1][:, 0]
-    k = {float(v): i for i, v in enumerate(x)}
-    for xr in (300.0, 400.0, 500.0):
-        left, right = zone[k[-xr]], zone[k[xr]]
-        scale = np.abs(right).max()
-        assert np.abs(left[:, 0] + right[:, 0]).max() < 1e-6 * scale, f"vx not odd at {xr} m"
-        assert np.abs(left[:, 1] - right[:, 1]).max() < 1e-6 * scale, f"vz not even at {xr} m"
+    assert_mirror_symmetric(x, zone)
     mat = case.materials["rock"]
     far = np.flatnonzero(x >= 200.0)
     assert np.all(case.medium.region_at(x[far], 0.0 * x[far]) == case.medium.regions.index("mca"))
