@@ -39,7 +39,7 @@ def test_blast_far_field_matches_the_pure_automata():
     """Surface seismograms 100-140 m from the epicentre, on the grid outside the zone.
 
     Elastic (the same pressure, the rock unbreakable): within 3% of the pure automata's
-    (normalised L2; measured 1.2%, 1.3%, 1.3%). With fracture the breaking pairs
+    (normalised L2; measured 1.7%, 1.1%, 1.1%). With fracture the breaking pairs
     radiate at the lattice scale, where neither method is accurate (30-36% apart over
     the whole band, as in tests/physics/test_zone_impact.py); in the band of the main
     lobe (a raised-cosine low-pass from 50 to 100 Hz) within 5% (measured 3.3%, 1.8%,
