@@ -198,7 +198,7 @@ class Model:
         mine = m.regions.index(name)
         for k, s in enumerate(self.case.sources):
             if s.kind == "cavity":
-                # a hole in the automata, its wall all automata (Case._check_cavities)
+                # a hole in the automata, its wall all automata (parmca.case.cavities)
                 if name == "mca":
                     out.append(k)
             elif s.kind == "force":
@@ -214,8 +214,8 @@ class Model:
         return out
 
     def _region_sources(self, name):
-        """The solver loads of region ``name``: forces first, then plane waves (the order
-        in which the solver reports them), remembering which case source each is."""
+        """The solver loads of region ``name``: forces, plane waves and cavities (the
+        order in which the solver reports them), remembering which case source each is."""
         forces, waves, cavities, order_f, order_w, order_c = [], [], [], [], [], []
         for k in self._sources_for(name):
             s = self.case.sources[k]
@@ -231,8 +231,6 @@ class Model:
                                        stf=time_function(s)))
                 order_w.append(k)
         self._source_owner[name] = order_f + order_w + order_c
-        if name == "grid":
-            return forces, waves
         return forces, waves, cavities
 
     def _build_grid(self):
@@ -261,7 +259,7 @@ class Model:
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend,
                         kinematics=c.grid.kinematics, precision=c.grid.precision, void=void)
-        forces, waves = self._region_sources("grid")
+        forces, waves, _ = self._region_sources("grid")  # (cavities lie in the automata)
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 
     def _build_mca(self):

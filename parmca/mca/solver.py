@@ -136,6 +136,9 @@ class MCASolver:
         Torque on each owned automaton (N m/m), like ``force``.
     """
 
+    #: the fused kernels' strip arguments (automata, factors) on a rank without a strip
+    _strip_none = (np.zeros(0, np.int64), np.ones(0))
+
     def __init__(self, spec: MCASpec, strip, forces=(), plane_waves=(), cavities=()):
         if not isinstance(spec, MCASpec):
             raise TypeError("spec must be an MCASpec")
@@ -432,7 +435,6 @@ class MCASolver:
         self._strip_pairs = self._strip_auts = None
         #: every pair's factor for the elastic walk (empty: none in a strip)
         self._strip_pfac = np.ones(0)
-        self._strip_none = (np.zeros(0, np.int64), np.ones(0))
         if self.spec.strip is None:
             return
         x, z = self.lattice_centres(self._gid)
