@@ -258,7 +258,8 @@ class Model:
                         absorbing_width=int(round(c.boundaries.absorbing_width / dx)),
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend,
-                        kinematics=c.grid.kinematics, precision=c.grid.precision, void=void)
+                        kinematics=c.grid.kinematics, precision=c.grid.precision, void=void,
+                        strip_frame=self._grid_zone_strip())
         forces, waves, _ = self._region_sources("grid")  # (cavities lie in the automata)
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 
@@ -337,6 +338,26 @@ class Model:
             per_step, root = strip, 1.0 / self.substeps
             strip = lambda x, z: per_step(x, z) ** root  # noqa: E731
         return strip
+
+    def _grid_zone_strip(self):
+        """The automata's strip continued into grid zones inside them
+        (:attr:`parmca.grid.GridSpec.strip_frame`), or None (not grid zones, or no
+        absorbing side of the medium).
+
+        Grid zones inside automata take the automata's strip (:meth:`_mca_strip`: the
+        medium's Cerjan strip of pitch ``mca.d``, ``boundaries.absorbing_width`` in
+        automata, per common step) at their nodes and zone centres, so the strip damps
+        the two regions of a stretch of side, and the edges running into it, as one
+        profile (docs/zones.md, "Grid zones on an absorbing side"). The automata's
+        sponge (``boundaries.mca_absorbing = "sponge"``) has no grid form; such zones are
+        refused (:func:`parmca.case.zones.check_case_zones`)."""
+        c, m = self.case, self.case.medium
+        b = c.boundaries.as_dict()
+        if not (m.stacking == "zones" and m.regions[0] == "mca") or "absorbing" not in b.values():
+            return None
+        d = c.mca.d
+        return {"boundaries": b, "x_min": m.x_min, "x_max": m.x_max, "z_min": -m.depth, "z_max": 0.0,
+                "pitch": d, "width": int(round(c.boundaries.absorbing_width / d))}
 
     def _check_solver_dt(self):
         worst = np.array([math.inf])

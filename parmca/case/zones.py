@@ -367,13 +367,7 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
         raise CaseError(f"mca.substeps = {case.mca.substeps}: grid zones inside automata take one common step "
                         f"(mca.substeps = 1); sub-steps at a grid zone's edges are not built yet")
     on = m.zone_sides(k)
-    kinds = case.boundaries.as_dict()
     for side in (s for s in ("left", "right", "bottom", "top") if on[s]):
-        if kinds[side] == "absorbing":
-            raise CaseError(f"{key} = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m touches "
-                            f"the medium's {side} side, and boundaries.{side} = 'absorbing': grid zones on an "
-                            f"absorbing side (the grid's strip and dashpots beside the automata's outer layer) are "
-                            f"not built yet; make that side free, fixed or roller, or move the zone off it")
         for j, src in enumerate(case.sources):
             if src.kind == "plane_wave" and src.side == side:
                 raise CaseError(f"sources[{j}] is a plane wave on the {side} side, which {key} (a grid zone inside "
@@ -381,11 +375,17 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
                                 f"built yet; move the zone off that side")
     gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
     w = case.boundaries.absorbing_width
-    for side, kind in case.boundaries.as_dict().items():
-        if kind == "absorbing" and gap[side] < w * (1 - 1e-9):
-            raise CaseError(f"{key} lies {gap[side]:g} m from the absorbing {side} side, inside the automata's "
-                            f"absorbing strip (boundaries.absorbing_width = {w:g} m), which does not damp a "
-                            f"grid zone: move the zone at least {w:g} m from that side or narrow the strip")
+    if case.boundaries.mca_absorbing == "sponge":
+        # the automata's sponge (its own rate profile, implicit) has no grid form; the
+        # strip (the default) is the grid's Cerjan strip and reaches into the zone
+        for side, kind in case.boundaries.as_dict().items():
+            if kind == "absorbing" and gap[side] < w * (1 - 1e-9):
+                where = "touches" if gap[side] < 1e-9 * w else f"lies {gap[side]:g} m from"
+                raise CaseError(f"{key} {where} the absorbing {side} side, inside the automata's "
+                                f"sponge (boundaries.mca_absorbing = 'sponge', boundaries.absorbing_width = {w:g} m), "
+                                f"which does not damp a grid zone: use boundaries.mca_absorbing = 'strip' (the "
+                                f"grid's Cerjan strip, continued into the zone), or move the zone at least {w:g} m "
+                                f"from that side")
     for j, load in enumerate(case.loads):
         if gap[load.side] < load.thickness * (1 - 1e-9):
             raise CaseError(f"{key} lies {gap[load.side]:g} m from the {load.side} side, inside the layer of "

@@ -18,7 +18,9 @@ no per-node boundary arrays:
   zone, :attr:`GridSpec.void`: its stretch of the side is an automata zone's).
 
 :func:`cerjan_factors` gives the same strip to the automata of a zone that touches an
-absorbing side (docs/zones.md).
+absorbing side (docs/zones.md). The other way round, a grid zone inside automata
+(:attr:`GridSpec.strip_frame`) takes the automata's strip, the medium's as they have it,
+at its nodes and zone centres instead of a strip along its own sides.
 """
 from __future__ import annotations
 
@@ -62,6 +64,25 @@ def cerjan_factors(x, z, boundaries, x_min, x_max, z_min, z_max, dx, width, stre
     return f
 
 
+def _frame_factors(spec: GridSpec, x, z):
+    """The strip of ``spec.strip_frame`` (a larger medium's, :class:`GridSpec`) at the
+    columns ``x`` and the rows ``z`` (m): the factors of its left and right sides per
+    column and of its bottom and top per row, whose product is :func:`cerjan_factors`
+    at the point (the strips of the sides are a product, each of one coordinate)."""
+    f = spec.strip_frame
+    box = (f["x_min"], f["x_max"], f["z_min"], f["z_max"], f["pitch"], int(f["width"]), spec.absorbing_strength)
+    b = dict(f["boundaries"])
+    across = {s: k for s, k in b.items() if s in ("left", "right")}
+    down = {s: k for s, k in b.items() if s in ("bottom", "top")}
+    x = np.asarray(x, dtype=float)
+    z = np.asarray(z, dtype=float)
+    mid = 0.5 * (f["z_min"] + f["z_max"])
+    centre = 0.5 * (f["x_min"] + f["x_max"])
+    fc = cerjan_factors(x, np.full(x.shape, mid), across, *box)
+    fr = cerjan_factors(np.full(z.shape, centre), z, down, *box)
+    return np.ascontiguousarray(fc), np.ascontiguousarray(fr)
+
+
 def velocity_factors(spec: GridSpec, gcols: np.ndarray):
     """Column factors (len(gcols), 2) for global node columns ``gcols`` and row factors (nz+1, 2)."""
     b = spec.boundaries
@@ -69,14 +90,19 @@ def velocity_factors(spec: GridSpec, gcols: np.ndarray):
     col = np.ones((len(gcols), 2))
     row = np.ones((nz + 1, 2))
     gc = np.clip(gcols, 0, nx)
-    if b["left"] == "absorbing":
+    if spec.strip_frame is not None:
+        fc, fr = _frame_factors(spec, spec.x0 + gc * spec.dx, spec.z0 + np.arange(nz + 1) * spec.dx)
+        col *= fc[:, None]
+        row *= fr[:, None]
+    elif b["left"] == "absorbing":
         col *= cerjan_profile(nx + 1, w, a)[gc][:, None]
-    if b["right"] == "absorbing":
-        col *= cerjan_profile(nx + 1, w, a)[nx - gc][:, None]
-    if b["bottom"] == "absorbing":
-        row *= cerjan_profile(nz + 1, w, a)[:, None]
-    if b["top"] == "absorbing":
-        row *= cerjan_profile(nz + 1, w, a)[::-1][:, None]
+    if spec.strip_frame is None:
+        if b["right"] == "absorbing":
+            col *= cerjan_profile(nx + 1, w, a)[nx - gc][:, None]
+        if b["bottom"] == "absorbing":
+            row *= cerjan_profile(nz + 1, w, a)[:, None]
+        if b["top"] == "absorbing":
+            row *= cerjan_profile(nz + 1, w, a)[::-1][:, None]
     # walls multiply by exactly 0 or 1, so the product is the strip factor or 0
     wall_col, wall_row = wall_masks(spec, gcols)
     return np.ascontiguousarray(col * wall_col), np.ascontiguousarray(row * wall_row)
@@ -169,6 +195,8 @@ def stress_factors(spec: GridSpec, gzones: np.ndarray):
     col = np.ones(len(gzones))
     row = np.ones(nz)
     gz = np.clip(gzones, 0, nx - 1)
+    if spec.strip_frame is not None:
+        return _frame_factors(spec, spec.x0 + (gz + 0.5) * spec.dx, spec.z0 + (np.arange(nz) + 0.5) * spec.dx)
     if b["left"] == "absorbing":
         col = col * prof(gz)
     if b["right"] == "absorbing":

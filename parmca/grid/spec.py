@@ -146,6 +146,17 @@ class GridSpec:
         inside a hole (all four zones around them void) keep a zero velocity; the
         nodes on its edge carry the mass of the zones outside and take the forces of a
         coupling. ``None`` (the default): every zone is material.
+    strip_frame : dict or None
+        The Cerjan strip of a larger medium this grid lies in (a grid zone inside
+        automata on or near an absorbing side, :mod:`parmca.coupling.zone`): keys
+        ``boundaries`` (the medium's side -> kind), ``x_min``, ``x_max``, ``z_min``,
+        ``z_max`` (its extent, m), ``pitch`` (m) and ``width`` (pitches). The strip
+        factors of the nodes and the zones are then
+        :func:`parmca.grid.boundaries.cerjan_factors` of that medium at their positions
+        (node, zone centre), with ``absorbing_strength``, in place of the strip along
+        the grid's own absorbing sides, and ``absorbing_width`` is unused; the dashpots
+        stay on the grid's own absorbing sides. ``None`` (the default): the strip of
+        the grid's own sides.
     precision : {"double", "single"}
         Storage of the wave state, the node velocities and the zone stresses (the
         arrays the step streams through memory).  ``"double"`` (the default): float64.
@@ -182,6 +193,7 @@ class GridSpec:
     kinematics: str = "large"
     precision: str = "double"
     void: object = None
+    strip_frame: object = None
 
     def __post_init__(self):
         for name in ("nx", "nz"):
@@ -235,9 +247,11 @@ class GridSpec:
         if int(w) != w or w < 0:
             raise ValueError(f"GridSpec.absorbing_width = {w!r}: must be an integer >= 0 (zones)")
         object.__setattr__(self, "absorbing_width", int(w))
+        if self.strip_frame is not None:
+            self._check_strip_frame()
         for n_zones, pair in ((self.nx, ("left", "right")), (self.nz, ("bottom", "top"))):
             n_abs = sum(bnd[p] == "absorbing" for p in pair)
-            if n_abs and n_abs * self.absorbing_width > n_zones:
+            if self.strip_frame is None and n_abs and n_abs * self.absorbing_width > n_zones:
                 raise ValueError(f"GridSpec.absorbing_width = {w}: the damping strips on {' and '.join(pair)} "
                                  f"would overlap or exceed the grid ({self.nx} x {self.nz} zones)")
         if not (np.isfinite(self.absorbing_strength) and self.absorbing_strength >= 0):
@@ -266,6 +280,27 @@ class GridSpec:
             raise ValueError(f"GridSpec.precision = 'single' needs kinematics = 'small' (got "
                              f"{self.kinematics!r}): the Lagrangian update moves the node coordinates, which "
                              f"float32 cannot resolve to the size of a wave's displacement")
+
+    def _check_strip_frame(self):
+        f = self.strip_frame
+        keys = ("boundaries", "x_min", "x_max", "z_min", "z_max", "pitch", "width")
+        if not isinstance(f, dict) or sorted(f) != sorted(keys):
+            raise ValueError(f"GridSpec.strip_frame: expected a dict with the keys {', '.join(keys)}, got {f!r}")
+        for side, kind in dict(f["boundaries"]).items():
+            if side not in SIDES or kind not in BOUNDARY_KINDS:
+                raise ValueError(f"GridSpec.strip_frame['boundaries']: {side!r} -> {kind!r} is not a side and a "
+                                 f"boundary kind ({', '.join(SIDES)}; {', '.join(BOUNDARY_KINDS)})")
+        if not (f["x_max"] > f["x_min"] and f["z_max"] > f["z_min"]):
+            raise ValueError(f"GridSpec.strip_frame: the medium's extent x [{f['x_min']}, {f['x_max']}], "
+                             f"z [{f['z_min']}, {f['z_max']}] is empty")
+        eps = 1e-9 * max(1.0, abs(f["x_min"]), abs(f["x_max"]), abs(f["z_min"]), abs(f["z_max"]))
+        if (self.x0 < f["x_min"] - eps or self.x1 > f["x_max"] + eps or self.z0 < f["z_min"] - eps
+                or self.z1 > f["z_max"] + eps):
+            raise ValueError(f"GridSpec.strip_frame: the grid x [{self.x0}, {self.x1}], z [{self.z0}, {self.z1}] "
+                             f"leaves the medium x [{f['x_min']}, {f['x_max']}], z [{f['z_min']}, {f['z_max']}]")
+        if not (np.isfinite(f["pitch"]) and f["pitch"] > 0) or int(f["width"]) != f["width"] or f["width"] < 0:
+            raise ValueError(f"GridSpec.strip_frame: pitch = {f['pitch']!r} must be > 0 (m) and width = "
+                             f"{f['width']!r} an integer >= 0 (pitches)")
 
     @property
     def dtype(self):

@@ -68,15 +68,16 @@ def test_zone_errors_name_the_setting(overrides, words):
 @pytest.mark.parametrize("overrides, words", [
     (('medium.regions=["mca"]',), "needs medium.regions = ['grid', 'mca'] (automata zones inside a grid "
      "background) or ['mca', 'grid'] (grid zones inside automata)"),
-    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -900.0, z_max = 0.0}]",),
-     "medium.zones[0] = x [-100, 100] m, z [-900, 0] m touches the medium's top side, and boundaries.top = "
-     "'absorbing': grid zones on an absorbing side"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -900.0, z_max = 0.0}]", "boundaries.mca_absorbing=sponge"),
+     "medium.zones[0] touches the absorbing top side, inside the automata's sponge "
+     "(boundaries.mca_absorbing = 'sponge', boundaries.absorbing_width = 150 m), which does not damp a grid zone: "
+     "use boundaries.mca_absorbing = 'strip'"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -900.0}]",
       "boundaries.absorbing_width=0.0"),
      "sources[0] is a plane wave on the bottom side, which medium.zones[0] (a grid zone inside automata) touches"),
-    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",),
-     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's absorbing strip "
-     "(boundaries.absorbing_width = 150 m)"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",
+      "boundaries.mca_absorbing=sponge"),
+     "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's sponge"),
     (("loads=[{side = 'bottom', thickness = 450.0, velocity = [0.0, 1.0]}]",),
      "medium.zones[0] lies 400 m from the bottom side, inside the layer of loads[0] (thickness 450 m)"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.5}]", "mca.d=2.5"),
@@ -283,6 +284,52 @@ def test_zones_on_the_sides_share_the_load_and_the_dashpots_with_the_grid():
     assert i.size == 20 * 20 and np.all(z[i] < -500.0)
     j = (z[i] + 600.0) / 10.0  # grid zones from the bottom
     assert np.allclose(f, np.exp(-(0.015 * (10.0 - j)) ** 2), rtol=0, atol=1e-15)
+
+
+#: inclusion-plane-p-sides turned round (automata of 5 m around grid zones of 10 m): one
+#: grid zone across the absorbing bottom, one inside its 100 m strip 20 m above it
+GRID_SIDES = ("medium.regions=['mca', 'grid']", "grid.dx=10.0", "time.dt=8e-4",
+              "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -600.0, z_max = -450.0}, "
+              "{x_min = 100.0, x_max = 150.0, z_min = -580.0, z_max = -520.0}]")
+
+
+def test_grid_zones_on_an_absorbing_side_take_the_automata_strip():
+    """Grid zones inside automata on and near an absorbing side (:data:`GRID_SIDES`): the
+    grid's velocity factors at its nodes and its stress factors at its zone centres are
+    the automata's strip there (:meth:`parmca.model.Model._mca_strip`: pitch ``mca.d``,
+    20 automata of 5 m wide; not the grid's own strip of 10 grid zones along its bottom,
+    which differs by up to 0.04 per step), also in the zone that does not touch the side;
+    its Lysmer dashpots act over the bottom zone's 100 m of the side only (rho vp per
+    metre), the automata's bottom layer (half mass) over the other 300 m."""
+    model = Model(load_case("inclusion-plane-p-sides", GRID_SIDES), MPI.COMM_SELF)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    strip = model._mca_strip()
+    sp = g.spec
+    real = (g._gnodes >= 0) & (g._gnodes <= sp.nx)  # the node columns, no ghosts
+    x = sp.x0 + g._gnodes[real] * sp.dx
+    z = sp.z0 + np.arange(sp.nz + 1) * sp.dx
+    X, Z = np.meshgrid(x, z, indexing="ij")
+    got = g._colfac[real][:, None, :] * g._rowfac.T[None, :, :]
+    for c in (0, 1):
+        assert np.allclose(got[:, :, c], strip(X, Z), rtol=0, atol=1e-15)
+    xc = sp.x0 + (np.arange(sp.nx) + 0.5) * sp.dx
+    zc = sp.z0 + (np.arange(sp.nz) + 0.5) * sp.dx
+    Xc, Zc = np.meshgrid(xc, zc, indexing="ij")
+    assert g._zcolfac.shape == (sp.nx + 2,)  # zone columns -1 ... nx (ghosts at both ends)
+    assert np.allclose(g._zcolfac[1:-1, None] * g._zrowfac[None, :], strip(Xc, Zc), rtol=0, atol=1e-15)
+    # the grid's own strip (10 zones of 10 m) would differ: the frame is what damps it
+    own = np.exp(-(0.015 * (10.0 - (Z[0] + 600.0) / 10.0)) ** 2) * ((Z[0] + 600.0) / 10.0 < 10)
+    own[(Z[0] + 600.0) / 10.0 >= 10] = 1.0
+    assert np.abs(got[0, :, 1] - own).max() > 0.03
+    # the zone off the side, its nodes 20 to 80 m above it, is damped too: 50 m up, 10
+    # automata of the 20 from the side
+    i, k = np.argmin(np.abs(x - 125.0)), np.argmin(np.abs(z + 550.0))
+    assert abs(got[i, k, 0] - np.exp(-(0.015 * 10.0) ** 2)) < 1e-15
+    rho, vp = 2500.0, 3000.0
+    assert np.isclose(g._dbot[:, 1].sum(), rho * vp * 100.0, rtol=1e-12) and g._dbot[:, 1].min() >= 0.0
+    zs = a.position[:, 1]
+    bottom = np.abs(zs + 597.5) < 1e-6
+    assert bottom.sum() == 60 and np.allclose(a.mass[bottom], 0.5 * rho * 25.0, rtol=1e-14)
 
 
 def test_strip_errors_name_the_setting():
