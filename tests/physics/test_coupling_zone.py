@@ -452,6 +452,100 @@ def test_wave_along_an_absorbing_side_meets_one_strip(extra):
     assert max(err.values()) < 0.003, f"scattered field / incident, per receiver line: {err}"
 
 
+# -- grid zones inside automata on an absorbing side: the mirror of the three tests above
+#: the column of inclusion-plane-p-sides in automata (the entry zone left out), at the
+#: grid zone's step (the grid's stable step at 5 m is 8.3e-4 s, the automata's 9.0e-4 s)
+GRID_IN_MCA = ("medium.regions=['mca', 'grid']", "time.dt=0.0008")
+MCA_ALONE = ("medium.regions=['mca']", "medium.stacking=x", "medium.zones=[]", "time.dt=0.0008")
+
+
+def _grid_sides(zone=None, depth=600.0, extra=()):
+    over = (f"medium.depth={depth}",) + (GRID_IN_MCA + (f"medium.zones=[{SIDE_ZONES[zone]}]",) if zone
+                                         else MCA_ALONE) + tuple(extra)
+    return _traces("inclusion-plane-p-sides", over)[:2]
+
+
+@pytest.mark.parametrize("extra", [(), pytest.param(("mca.d=2.5", "time.dt=0.0004"), marks=full_only)],
+                         ids=["equal-pitch", "half-pitch"])
+def test_grid_zone_across_an_absorbing_side_reflects_as_the_automata(extra):
+    """The mirror of :func:`test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid`:
+    the column in automata of 5 m, its absorbing bottom (the automata's strip, the grid's
+    Cerjan strip of 20 automata, and the outer layer's dashpots and half masses) crossed
+    by the 100 m x 150 m zone given to a grid of 5 m, which takes the automata's strip at
+    its nodes and zone centres and the side's dashpots on its stretch
+    (:attr:`parmca.grid.GridSpec.strip_frame`). The reflection, each run minus the same
+    column 600 m deeper (the zone reaching its bottom), normalised L2 over the receivers
+    150 m and 30 m above the zone against the deeper automata run: measured 0.154% /
+    0.145% with the grid zone against the automata's 0.147% / 0.136%, asserted within
+    1.25 times the automata's (the grid's discretisation in the strip adds 5-6%). Without
+    the strip in the grid zone it is 2.4% / 2.8%, without its dashpots 3.3% / 3.9%. About
+    5 CPU s.
+
+    With automata of half the grid's pitch (``PARMCA_TEST_FULL=1``, 4e-4 s, about 28 CPU
+    s) the automata's strip (40 automata of 2.5 m) reflects 1e-6 and the grid zone
+    0.013% / 0.016%, asserted below 0.05%; with the grid's own strip along its bottom (10
+    grid zones of 5 m, another profile beside the automata's) it was 1.39% / 1.42%."""
+    names, mca = _grid_sides(extra=extra)
+    mca_deep = _grid_sides(depth=1200.0, extra=extra)[1]
+    zone = _grid_sides("exit", extra=extra)[1]
+    zone_deep = _grid_sides("deep", depth=1200.0, extra=extra)[1]
+    r_mca = _norm_l2(names, mca, mca_deep, mca_deep)
+    r_zone = _norm_l2(names, zone, zone_deep, mca_deep)
+    assert max(r_mca.values()) < 0.003, f"the automata's own reflection: {r_mca}"
+    for line in r_mca:
+        bound = 1.25 * r_mca[line] if not extra else 5e-4
+        assert r_zone[line] <= bound, f"reflected / incident, grid zone {r_zone}, automata {r_mca}"
+
+
+def _energy_and_traces(over):
+    """The traces of a run and its total energy (J/m) every snapshot interval."""
+    case = load_case("inclusion-plane-p-sides", over)
+    model = Model(case, MPI.COMM_SELF)
+    st = Stepper(model, progress_interval=1e9)
+    energy = []
+    st.write_snapshot = lambda: energy.append((st.step * st.dt, sum(model.energy_terms().values())))
+    st.run()
+    return np.array(case.receiver_points()[0]), st.trace.copy(), np.array(energy)
+
+
+#: a grid zone across the absorbing bottom of the ALONG block (its vertical edges run
+#: into the strip) and one inside the strip 10 m above it, in automata
+GRID_ALONG = ALONG + ("time.dt=0.0008", "output.snapshot_interval=0.008")
+GRID_ALONG_ZONES = ("medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}, "
+                    "{x_min = -200.0, x_max = -150.0, z_min = -390.0, z_max = -330.0}]",)
+
+
+def test_wave_along_an_absorbing_side_past_grid_zones_in_its_strip():
+    """The plane P wave of :data:`ALONG` runs along the absorbing bottom of automata past two
+    grid zones: one across the side (its vertical edges run into the strip, their contacts
+    and nodes damped by the one profile) and one inside the strip 10 m above the side.
+    Against the same block all in automata, on the receivers of
+    :func:`test_wave_along_an_absorbing_side_meets_one_strip`: measured 0.072% / 0.077%
+    (the across zone alone 0.069% / 0.068%; the automata zone inside the grid 0.071% /
+    0.069%), asserted below 0.3%; with the grid zones undamped 4.1% / 5.4%.
+
+    The strip and the dashpots only take energy: once the source has stopped (the
+    Ricker's 1.2 / f after its peak, 0.24 s) the total energy of both runs falls at every
+    snapshot (8 ms), by 2.9% of its peak or more each time; and from the peak on the zone
+    run's is within 0.5% of the all-automata run's (measured 0.22%; undamped grid zones
+    1.4%). About 1 CPU s."""
+    names, ref, e_ref = _energy_and_traces(GRID_ALONG + MCA_ALONE[:3])
+    _, got, e_got = _energy_and_traces(GRID_ALONG + GRID_IN_MCA[:1] + GRID_ALONG_ZONES)
+    err = {}
+    for line in ("behind", "above"):
+        sel = np.char.startswith(names, line)
+        err[line] = float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    assert max(err.values()) < 0.003, f"scattered field / incident, per receiver line: {err}"
+    assert np.array_equal(e_got[:, 0], e_ref[:, 0])
+    late = e_got[:, 0] >= 0.25 - 1e-9
+    assert late.sum() >= 10
+    for e in (e_got, e_ref):
+        assert np.all(np.diff(e[late, 1]) < 0), f"energy after the source: {e[late, 1]}"
+    peak = np.argmax(e_ref[:, 1])
+    rel = np.abs(e_got[peak:, 1] / e_ref[peak:, 1] - 1.0)
+    assert rel.max() < 0.005, f"energy, grid zones against all automata: {rel.max():.2e}"
+
+
 # -- a closed block with a zone: momentum and the patch test ---------------------------
 BLOCK = ("medium.x_min=-100.0", "medium.x_max=100.0", "medium.depth=200.0", "boundaries.left=free",
          "boundaries.right=free", "boundaries.bottom=free", "boundaries.top=free", "sources=[]",
