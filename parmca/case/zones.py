@@ -5,9 +5,10 @@ Zones may not overlap. Automata zones may touch: rectangles that share a stretch
 edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
 error names the two). Grid zones inside automata lie a grid zone apart or more; they may
-touch the free surface and free, fixed or roller sides, not absorbing ones nor the side
-a plane wave enters through (:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid
-zones on the sides of the medium").
+touch the free surface and free, fixed, roller or absorbing sides and lie in the
+automata's absorbing strip, not touch the side a plane wave enters through nor lie in
+the automata's sponge (:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on
+the sides of the medium", "Grid zones on an absorbing side").
 
 A zone that spans the medium with one matching edge is the side-by-side or stacked
 layout of the straight lines, and :func:`spanning_layout` gives the medium that form
@@ -351,13 +352,14 @@ def _short_of_three_layers(medium, zn: Zone, side: str, d: float):
 
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs
-    beyond an automata zone's checks: no part of it on an absorbing side or the side a
-    plane wave enters through (not built: the automata's strip and outer-layer load
-    would meet the grid's strip, dashpots and side tractions along that side), nor where
-    the automata alone are damped or driven (their absorbing strip, a
-    prescribed-velocity layer), which the grid would not follow. Free, fixed and roller
-    sides and the free surface are the grid's own boundary conditions on the zone's
-    stretch of the side (:mod:`parmca.coupling.zone`). (Its edges lie on grid lines, a
+    beyond an automata zone's checks: no part of it on the side a plane wave enters
+    through (not built: the automata's outer-layer load would meet the grid's side
+    tractions along that side), nor where the automata alone are damped or driven (their
+    sponge, ``boundaries.mca_absorbing = "sponge"``, and a prescribed-velocity layer),
+    which the grid would not follow. Free, fixed, roller and absorbing sides and the free
+    surface are the grid's own boundary conditions on the zone's stretch of the side, and
+    in the automata's strip (the default ``mca_absorbing``) the grid takes the automata's
+    strip factors (:mod:`parmca.coupling.zone`, "Grid zones on an absorbing side"). (Its edges lie on grid lines, a
     whole number of ``grid.dx`` from ``medium.x_min`` and from the surface, and
     ``grid.dx`` is a whole multiple of ``mca.d`` (:meth:`parmca.case.schema.Case.check`),
     so they lie on the automata's cell boundaries too: the medium's packing is laid from

@@ -69,10 +69,11 @@ side: every lattice direction of an automaton whose partner site lies inside a g
 is a missing pair, its contact point ``x + q n`` on the edge, its far end in the grid zone
 that holds the partner site (inside the rectangle, so material), bilinear in its four
 nodes, of which the two on the edge carry all the weight. Such zones lie away from the
-automata's absorbing strip and load layers, and off absorbing sides and a plane wave's
-side (:func:`parmca.case.zones.check_case_zones`); they may touch free, fixed and roller
-sides and the free surface ("Grid zones on the sides of the medium" below). Points on
-the edges belong to the grid, as for an automata zone.
+automata's load layers (and their sponge, ``boundaries.mca_absorbing = "sponge"``) and
+off a plane wave's side (:func:`parmca.case.zones.check_case_zones`); they may touch
+free, fixed, roller and absorbing sides and the free surface and lie in the automata's
+absorbing strip ("Grid zones on the sides of the medium" and "Grid zones on an absorbing
+side" below). Points on the edges belong to the grid, as for an automata zone.
 
 Corners are now convex for the grid and concave for the automata:
 
@@ -139,10 +140,37 @@ and the automata the centres of their outer layer, half a cell in, so the unifor
 both allow have no normal velocity anywhere; on a fixed side none but rest (the energy
 is checked there instead: a fixed side does no work).
 
-Absorbing sides and the side a plane wave enters through stay refused for grid zones:
-the automata's absorbing strip with their outer layer's dashpots and half masses, and
-the plane-wave load of that layer, would have to meet the grid's strip, dashpots and
-side tractions on the zone's stretch of the side (docs/zones.md, "Not built yet").
+The side a plane wave enters through stays refused for grid zones: the plane-wave load
+of the automata's outer layer would have to share the side with the grid's side
+tractions on the zone's stretch of it (docs/zones.md, "Not built yet").
+
+Grid zones on an absorbing side
+-------------------------------
+A grid zone may touch an absorbing side and lie in the automata's absorbing strip
+(``boundaries.mca_absorbing = "strip"``; the sponge is refused). The automata damp with
+the medium's Cerjan strip at their pitch ``mca.d`` and per common step
+(:meth:`parmca.model.Model._mca_strip`); the grid zone takes that same strip
+(:attr:`parmca.grid.GridSpec.strip_frame`, :meth:`parmca.model.Model._grid_zone_strip`):
+its node velocities times the strip's factor at each node, its zone stresses times the
+factor at each zone's centre, in place of a strip along its own sides (which at
+``grid.dx = m d`` is another profile: two absorbers side by side, which scatter). Its
+nodes on the side take the grid's Lysmer dashpots over its material segments, the
+automata's outer layer keeps its dashpots and half masses on the rest of the side, and
+the node where an edge meets the side has the half segment of its material zone.
+
+At the edges that run into the strip each unknown is damped by the one profile at its
+own place, on both sides of the edge: the automata's velocities at their sites, their
+pairs' stresses at the pairs' midpoints, the contacts' stresses at their contact points
+(:meth:`.contacts.ContactSet._damp`), the grid's nodes at the nodes and its zones
+at their centres: the grid's own rule carried across the edge, as an automata zone in
+the grid's strip has it. A contact's damped stress is the force on both of its ends, so
+the strip takes the contact's stored energy and leaves no force on one side that the
+other does not feel: every contact force still acts once on its automaton and
+oppositely on the grid. Measured (docs/zones.md, "Grid zones on an absorbing side"): a
+grid zone across the absorbing bottom of a column of automata reflects 0.154% / 0.145%
+of a plane P wave where the automata alone reflect 0.147% / 0.136% (undamped: 2.4% /
+2.8%), and a wave running along the side past grid zones across it and in its strip
+scatters 0.072% / 0.077% (undamped: 4.1% / 5.4%).
 
 Touching zones
 --------------

@@ -15,7 +15,10 @@ sides of the medium: momentum, the patch test where an edge meets a free or roll
 (the free-surface correction of the automaton beside it), the energy with fixed sides,
 a plane P wave past a grid zone on a free side against the all-automata run, and
 Lamb's problem with the load in a grid zone at the surface (``lamb-grid-zone``) against
-the analytic solution and the pure automata.
+the analytic solution and the pure automata. Grid zones inside automata on an absorbing
+side: the reflection of that side against the all-automata column's (both against the
+column 600 m deeper), a wave running along it past grid zones in its strip against the
+all-automata block, and the energy once the source has stopped (it only falls).
 
 Invisible zone (built-in ``inclusion-plane-p``/``-s`` against ``inclusion-plane-p-grid``/
 ``-s-grid``): the same material inside and out, a plane wave rising from the bottom
