@@ -5,10 +5,10 @@ Zones may not overlap. Automata zones may touch: rectangles that share a stretch
 edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
 error names the two). Grid zones inside automata lie a grid zone apart or more; they may
-touch the free surface and free, fixed, roller or absorbing sides and lie in the
-automata's absorbing strip, not touch the side a plane wave enters through nor lie in
-the automata's sponge (:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on
-the sides of the medium", "Grid zones on an absorbing side").
+touch the free surface, free, fixed, roller or absorbing sides and the side a plane
+wave enters through, and lie in the automata's absorbing strip, not in their sponge
+(:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on the sides of the
+medium", "Grid zones on an absorbing side").
 
 A zone that spans the medium with one matching edge is the side-by-side or stacked
 layout of the straight lines, and :func:`spanning_layout` gives the medium that form
@@ -317,7 +317,8 @@ def check_case_zones(case):
                                 f"grid beyond it; leave at least one grid zone between two zones, or let them "
                                 f"touch (one body of automata)")
         for j, src in enumerate(case.sources):
-            if src.kind == "plane_wave" and m.zone_sides(k)[src.side] and case.mca.surface_load == "extrapolated":
+            if src.kind == "plane_wave" and m.zone_sides(k)[src.side] and case.mca.surface_load == "extrapolated" \
+                    and m.regions[0] == "grid":
                 thick = zn.x_max - zn.x_min if src.side in ("left", "right") else zn.z_max - zn.z_min
                 short = _short_of_three_layers(m, zn, src.side, d) if thick < 3 * d * (1 - 1e-9) else None
                 if short is not None:
@@ -352,14 +353,17 @@ def _short_of_three_layers(medium, zn: Zone, side: str, d: float):
 
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs
-    beyond an automata zone's checks: no part of it on the side a plane wave enters
-    through (not built: the automata's outer-layer load would meet the grid's side
-    tractions along that side), nor where the automata alone are damped or driven (their
-    sponge, ``boundaries.mca_absorbing = "sponge"``, and a prescribed-velocity layer),
-    which the grid would not follow. Free, fixed, roller and absorbing sides and the free
-    surface are the grid's own boundary conditions on the zone's stretch of the side, and
-    in the automata's strip (the default ``mca_absorbing``) the grid takes the automata's
-    strip factors (:mod:`parmca.coupling.zone`, "Grid zones on an absorbing side"). (Its edges lie on grid lines, a
+    beyond an automata zone's checks: one common step; no part of it where the automata
+    alone are damped or driven (their sponge, ``boundaries.mca_absorbing = "sponge"``,
+    and a prescribed-velocity layer), which the grid would not follow; and with
+    ``mca.surface_load = "extrapolated"`` none within the three outer layers of automata
+    along a plane wave's side unless it touches that side (the automata's load there
+    needs all three). Free, fixed, roller and absorbing sides and the free surface are the
+    grid's own boundary conditions on the zone's stretch of the side; in the automata's
+    strip (the default ``mca_absorbing``) the grid takes the automata's strip factors
+    (:mod:`parmca.coupling.zone`, "Grid zones on an absorbing side"); on a plane wave's
+    side the grid's side nodes take the traction over its stretch, the automata over
+    theirs (:mod:`parmca.coupling.zone`, "Grid zones on the sides of the medium"). (Its edges lie on grid lines, a
     whole number of ``grid.dx`` from ``medium.x_min`` and from the surface, and
     ``grid.dx`` is a whole multiple of ``mca.d`` (:meth:`parmca.case.schema.Case.check`),
     so they lie on the automata's cell boundaries too: the medium's packing is laid from
@@ -368,14 +372,17 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     if case.substeps() > 1:
         raise CaseError(f"mca.substeps = {case.mca.substeps}: grid zones inside automata take one common step "
                         f"(mca.substeps = 1); sub-steps at a grid zone's edges are not built yet")
-    on = m.zone_sides(k)
-    for side in (s for s in ("left", "right", "bottom", "top") if on[s]):
-        for j, src in enumerate(case.sources):
-            if src.kind == "plane_wave" and src.side == side:
-                raise CaseError(f"sources[{j}] is a plane wave on the {side} side, which {key} (a grid zone inside "
-                                f"automata) touches: a grid zone on the side a plane wave enters through is not "
-                                f"built yet; move the zone off that side")
     gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
+    d = case.mca.d
+    for j, src in enumerate(case.sources):
+        # a zone on the side takes the traction on its nodes there; the automata's
+        # extrapolated load needs their three outer layers wherever they take it
+        g = gap.get(src.side, 0.0) if src.kind == "plane_wave" else 0.0
+        if case.mca.surface_load == "extrapolated" and 1e-9 * d < g < 3 * d * (1 - 1e-9):
+            raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, and {key} (a grid zone inside "
+                            f"automata) lies {g:g} m from it, within the three outer layers of automata that "
+                            f"mca.surface_load = 'extrapolated' loads (mca.d = {d:g} m): let the zone touch that "
+                            f"side, move it at least {3 * d:g} m from it, or use mca.surface_load = 'centre'")
     w = case.boundaries.absorbing_width
     if case.boundaries.mca_absorbing == "sponge":
         # the automata's sponge (its own rate profile, implicit) has no grid form; the

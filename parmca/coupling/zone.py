@@ -69,11 +69,11 @@ side: every lattice direction of an automaton whose partner site lies inside a g
 is a missing pair, its contact point ``x + q n`` on the edge, its far end in the grid zone
 that holds the partner site (inside the rectangle, so material), bilinear in its four
 nodes, of which the two on the edge carry all the weight. Such zones lie away from the
-automata's load layers (and their sponge, ``boundaries.mca_absorbing = "sponge"``) and
-off a plane wave's side (:func:`parmca.case.zones.check_case_zones`); they may touch
-free, fixed, roller and absorbing sides and the free surface and lie in the automata's
-absorbing strip ("Grid zones on the sides of the medium" and "Grid zones on an absorbing
-side" below). Points on the edges belong to the grid, as for an automata zone.
+automata's load layers (and their sponge, ``boundaries.mca_absorbing = "sponge"``)
+(:func:`parmca.case.zones.check_case_zones`); they may touch free, fixed, roller and
+absorbing sides, the side a plane wave enters through and the free surface, and lie in
+the automata's absorbing strip ("Grid zones on the sides of the medium" and "Grid zones
+on an absorbing side" below). Points on the edges belong to the grid, as for an automata zone.
 
 Corners are now convex for the grid and concave for the automata:
 
@@ -140,9 +140,14 @@ and the automata the centres of their outer layer, half a cell in, so the unifor
 both allow have no normal velocity anywhere; on a fixed side none but rest (the energy
 is checked there instead: a fixed side does no work).
 
-The side a plane wave enters through stays refused for grid zones: the plane-wave load
-of the automata's outer layer would have to share the side with the grid's side
-tractions on the zone's stretch of it (docs/zones.md, "Not built yet").
+On the side a plane wave enters through the grid's side nodes carry the traction over
+the material segments of the side (the zone's stretch; none over the void between grid
+zones), the automata's outer layer (or three, ``mca.surface_load = "extrapolated"``)
+over the lines across the side whose outer site holds an automaton
+(:func:`parmca.mca.loads.plane_wave_weights`), as for an automata zone there, the other
+way round: the side carries it once. With the extrapolated load a grid zone that does
+not touch the side lies three automata or more from it, so that the load's layers are
+all automata.
 
 Grid zones on an absorbing side
 -------------------------------

@@ -179,16 +179,18 @@ TOUCHING = ("--set", "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -500
             "{x_min = 100.0, x_max = 160.0, z_min = -400.0, z_max = -340.0}]")
 
 #: grid zones on the sides of the medium: one at the free surface (the top made free),
-#: one on the left side (made roller) and one on the absorbing right side, inside its
-#: 150 m strip (the grid takes the automata's strip there and its dashpots on the side),
-#: the grid over their bounding box x [-400, 400] m, z [-550, 0] m, void between them; on
-#: 2 shared ranks the strips of both regions cut the surface zone at x = 0. Its settings
-#: follow TWO_ZONES' (the later wins).
+#: one on the left side (made roller), one on the absorbing right side, inside its 150 m
+#: strip (the grid takes the automata's strip there and its dashpots on the side), and
+#: one on the bottom the plane wave enters through (the grid's side nodes load its
+#: stretch), the grid over their bounding box x [-400, 400] m, z [-1000, 0] m, void
+#: between them; on 2 shared ranks the strips of both regions cut the surface and the
+#: bottom zones at x = 0. Its settings follow TWO_ZONES' (the later wins).
 GRID_SIDES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-3", "--set", "boundaries.top=free",
               "--set", "boundaries.left=roller",
               "--set", "medium.zones=[{x_min = -300.0, x_max = 20.0, z_min = -100.0, z_max = 0.0}, "
               "{x_min = -400.0, x_max = -340.0, z_min = -550.0, z_max = -450.0}, "
-              "{x_min = 300.0, x_max = 400.0, z_min = -550.0, z_max = -450.0}]")
+              "{x_min = 300.0, x_max = 400.0, z_min = -550.0, z_max = -450.0}, "
+              "{x_min = -50.0, x_max = 50.0, z_min = -1000.0, z_max = -900.0}]")
 
 #: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
 #: with sub-steps with ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
@@ -237,8 +239,8 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
 
     And on shared strips a layer across the medium (:data:`LAYER`, between the absorbing
     sides; split by hand: bit for bit too), and grid zones on the sides of the medium
-    (:data:`GRID_SIDES`: at the free surface, cut by the strips, on a roller side and on
-    the absorbing side, in its strip).
+    (:data:`GRID_SIDES`: at the free surface and on the plane wave's side, each cut by the
+    strips, on a roller side and on the absorbing side, in its strip).
 
     Also touching automata zones (:data:`TOUCHING`: an L-shaped body, whose shared
     stretch the strips of both regions cut, and a zone meeting it at a corner point),

@@ -500,6 +500,23 @@ def test_grid_zone_across_an_absorbing_side_reflects_as_the_automata(extra):
         assert r_zone[line] <= bound, f"reflected / incident, grid zone {r_zone}, automata {r_mca}"
 
 
+def test_plane_wave_enters_through_a_grid_zone_on_its_side():
+    """The mirror of :func:`test_plane_wave_enters_through_a_zone_on_its_side`: the plane P
+    wave pushed into the top of the column in automata, which the 100 m x 150 m zone given
+    to a grid touches; the grid's side nodes carry the traction over its stretch, the
+    automata's three top rows (``surface_load = "extrapolated"``) over the rest. Against
+    the same column all in automata (the reference of the test above), 150 m and 270 m
+    below the zone: below 1%, measured 0.284% / 0.279% (the automata zone in the grid:
+    0.29% / 0.28%); with the automata's load on their top row's centres, half an automaton
+    below the side, 1.27% / 0.90% (the automata zone's 1.28% / 0.91%). With a second grid
+    zone on the top, in its corner with the roller right side (x [100, 200] m, 100 m
+    deep), 0.36% / 0.34%. About 1 CPU s."""
+    names, mca = _grid_sides()
+    zone = _grid_sides("entry")[1]
+    err = _norm_l2(names, zone, mca, mca)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
 def _energy_and_traces(over):
     """The traces of a run and its total energy (J/m) every snapshot interval."""
     case = load_case("inclusion-plane-p-sides", over)

@@ -72,9 +72,10 @@ def test_zone_errors_name_the_setting(overrides, words):
      "medium.zones[0] touches the absorbing top side, inside the automata's sponge "
      "(boundaries.mca_absorbing = 'sponge', boundaries.absorbing_width = 150 m), which does not damp a grid zone: "
      "use boundaries.mca_absorbing = 'strip'"),
-    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -900.0}]",
-      "boundaries.absorbing_width=0.0"),
-     "sources[0] is a plane wave on the bottom side, which medium.zones[0] (a grid zone inside automata) touches"),
+    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -990.0, z_max = -900.0}]",
+      "mca.surface_load=extrapolated"),
+     "sources[0] is a plane wave on the bottom side, and medium.zones[0] (a grid zone inside automata) lies 10 m "
+     "from it, within the three outer layers of automata that mca.surface_load = 'extrapolated' loads (mca.d = 5 m)"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -100.0}]",
       "boundaries.mca_absorbing=sponge"),
      "medium.zones[0] lies 100 m from the absorbing top side, inside the automata's sponge"),
@@ -330,6 +331,28 @@ def test_grid_zones_on_an_absorbing_side_take_the_automata_strip():
     zs = a.position[:, 1]
     bottom = np.abs(zs + 597.5) < 1e-6
     assert bottom.sum() == 60 and np.allclose(a.mass[bottom], 0.5 * rho * 25.0, rtol=1e-14)
+
+
+def test_grid_zones_on_the_entry_side_share_the_load_with_the_automata():
+    """The plane wave pushed into the top of :data:`GRID_SIDES`' column with two grid zones
+    on the top (90 m of it) and one 20 m below it (past the automata's three loaded rows):
+    the grid's side nodes carry the traction over the two zones' 90 m (a node at a zone's
+    corner half a segment, none over the void between the zones), the automata's three top
+    rows over the other 310 m (shares 15/8, -5/4, 3/8), so the whole side carries it once."""
+    zones = ("medium.zones=[{x_min = -100.0, x_max = -50.0, z_min = -30.0, z_max = 0.0}, "
+             "{x_min = 20.0, x_max = 60.0, z_min = -50.0, z_max = 0.0}, "
+             "{x_min = 100.0, x_max = 150.0, z_min = -60.0, z_max = -20.0}]")
+    model = Model(load_case("inclusion-plane-p-sides", GRID_SIDES[:3] + (zones,)), MPI.COMM_SELF)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    t = 0.12  # the Ricker's peak
+    fg = np.asarray(g.applied_source_force(t)).reshape(-1, 2)[0]
+    fa = np.asarray(a.applied_source_force(t)).reshape(-1, 2)[0]
+    assert fg[0] == 0.0 and fa[0] == 0.0
+    assert np.isclose(fg[1], -1.0e6 * 90.0, rtol=1e-12) and np.isclose(fa[1], -1.0e6 * 310.0, rtol=1e-12)
+    loaded = a.position[a._plane_local[0][0]]
+    assert sorted(set(np.round(loaded[:, 1], 6))) == [-12.5, -7.5, -2.5]
+    x = loaded[:, 0]
+    assert not np.any(((x > -100) & (x < -50)) | ((x > 20) & (x < 60))) and np.any((x > 100) & (x < 150))
 
 
 def test_strip_errors_name_the_setting():
