@@ -342,7 +342,7 @@ class Model:
     def _grid_zone_strip(self):
         """The automata's strip continued into grid zones inside them
         (:attr:`parmca.grid.GridSpec.strip_frame`), or None (not grid zones, or no
-        absorbing side of the medium).
+        absorbing side of the medium, or the automata's sponge).
 
         Grid zones inside automata take the automata's strip (:meth:`_mca_strip`: the
         medium's Cerjan strip of pitch ``mca.d``, ``boundaries.absorbing_width`` in
@@ -353,7 +353,8 @@ class Model:
         refused (:func:`parmca.case.zones.check_case_zones`)."""
         c, m = self.case, self.case.medium
         b = c.boundaries.as_dict()
-        if not (m.stacking == "zones" and m.regions[0] == "mca") or "absorbing" not in b.values():
+        if not (m.stacking == "zones" and m.regions[0] == "mca") or "absorbing" not in b.values() \
+                or c.boundaries.mca_absorbing == "sponge":
             return None
         d = c.mca.d
         return {"boundaries": b, "x_min": m.x_min, "x_max": m.x_max, "z_min": -m.depth, "z_max": 0.0,

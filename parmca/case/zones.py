@@ -377,7 +377,7 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     for j, src in enumerate(case.sources):
         # a zone on the side takes the traction on its nodes there; the automata's
         # extrapolated load needs their three outer layers wherever they take it
-        g = gap.get(src.side, 0.0) if src.kind == "plane_wave" else 0.0
+        g = gap[src.side] if src.kind == "plane_wave" else 0.0
         if case.mca.surface_load == "extrapolated" and 1e-9 * d < g < 3 * d * (1 - 1e-9):
             raise CaseError(f"sources[{j}] is a plane wave on the {src.side} side, and {key} (a grid zone inside "
                             f"automata) lies {g:g} m from it, within the three outer layers of automata that "

@@ -91,12 +91,13 @@ def velocity_factors(spec: GridSpec, gcols: np.ndarray):
     row = np.ones((nz + 1, 2))
     gc = np.clip(gcols, 0, nx)
     if spec.strip_frame is not None:
+        # a grid zone inside automata: the medium's strip at the nodes' positions
         fc, fr = _frame_factors(spec, spec.x0 + gc * spec.dx, spec.z0 + np.arange(nz + 1) * spec.dx)
         col *= fc[:, None]
         row *= fr[:, None]
-    elif b["left"] == "absorbing":
-        col *= cerjan_profile(nx + 1, w, a)[gc][:, None]
-    if spec.strip_frame is None:
+    else:
+        if b["left"] == "absorbing":
+            col *= cerjan_profile(nx + 1, w, a)[gc][:, None]
         if b["right"] == "absorbing":
             col *= cerjan_profile(nx + 1, w, a)[nx - gc][:, None]
         if b["bottom"] == "absorbing":

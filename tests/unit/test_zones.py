@@ -355,6 +355,24 @@ def test_grid_zones_on_the_entry_side_share_the_load_with_the_automata():
     assert not np.any(((x > -100) & (x < -50)) | ((x > 20) & (x < 60))) and np.any((x > 100) & (x < 150))
 
 
+def test_strip_frame_errors_name_the_setting():
+    """``GridSpec.strip_frame`` (set by the model for grid zones inside automata): its
+    keys, kinds, extent, pitch and width are checked, and the grid must lie inside it."""
+    from parmca.grid import GridSpec
+    good = {"boundaries": {"bottom": "absorbing"}, "x_min": -10.0, "x_max": 10.0, "z_min": -10.0, "z_max": 0.0,
+            "pitch": 1.0, "width": 4}
+    GridSpec(nx=4, nz=4, dx=1.0, x0=-2.0, z0=-10.0, strip_frame=good)
+    for bad, words in ((dict(good, pitch=None) | {"extra": 1}, "expected a dict with the keys"),
+                       (dict(good, boundaries={"bottom": "sponge"}), "'bottom' -> 'sponge' is not a side"),
+                       (dict(good, x_max=-10.0), "is empty"),
+                       (dict(good, x_min=0.0), "the grid x [-2.0, 2.0], z [-10.0, -6.0] leaves the medium"),
+                       (dict(good, pitch=0.0), "pitch = 0.0 must be > 0 (m)"),
+                       (dict(good, width=2.5), "width = 2.5 an integer >= 0")):
+        with pytest.raises(ValueError, match="GridSpec.strip_frame") as exc:
+            GridSpec(nx=4, nz=4, dx=1.0, x0=-2.0, z0=-10.0, strip_frame=bad)
+        assert words in str(exc.value)
+
+
 def test_strip_errors_name_the_setting():
     """The automata's strip (``MCASpec.strip``, set by the model for zones) must be a
     callable giving one factor in (0, 1] per point."""
