@@ -306,16 +306,11 @@ def check_case_zones(case):
             if gap >= dx * (1 - 1e-9):
                 continue
             how = touching(zn, other, 1e-9 * dx)
-            if how is not None and m.regions[0] == "mca":
-                where = "along an edge" if how == "edge" else "at a corner"
-                raise CaseError(f"medium.zones[{j}] and {key} touch ({where}): grid zones inside automata must "
-                                f"lie at least one grid zone (grid.dx = {dx:g} m) apart; touching grid zones "
-                                f"(one grid body of several rectangles) are not built yet")
             if how is None:
                 raise CaseError(f"medium.zones[{j}] and {key} lie {gap:g} m apart, closer than one grid zone "
                                 f"(grid.dx = {dx:g} m): every edge of a zone is a matching line with material "
                                 f"grid beyond it; leave at least one grid zone between two zones, or let them "
-                                f"touch (one body of automata)")
+                                f"touch (one body of {'grid' if m.regions[0] == 'mca' else 'automata'})")
         for j, src in enumerate(case.sources):
             if src.kind == "plane_wave" and m.zone_sides(k)[src.side] and case.mca.surface_load == "extrapolated" \
                     and m.regions[0] == "grid":

@@ -317,12 +317,14 @@ def edge_layers(case, ext):
         for side, on_medium in m.zone_sides(k).items():
             if not on_medium:
                 where, value = at[side]
-                if not grid_zones and len(m.zones) > 1:
+                if len(m.zones) > 1:
                     # a stretch this zone shares with another is inside one body: its
-                    # automata pair across it, no grid lies beyond them there
+                    # automata pair across it, no grid lies beyond them there (automata
+                    # zones); the layer beyond it lies in the other grid zone and holds no
+                    # automaton (grid zones)
                     g = layer[side]
-                    out_x = {"left": -1, "right": 1}.get(side, 0)
-                    out_z = {"bottom": -1, "top": 1}.get(side, 0)
+                    out_x = {"left": -1, "right": 1}.get(side, 0) if not grid_zones else 0
+                    out_z = {"bottom": -1, "top": 1}.get(side, 0) if not grid_zones else 0
                     px = ext.x_min + (g // nrows + 0.5 + out_x) * d
                     pz = z_top - (g % nrows + 0.5 - out_z) * d
                     layer[side] = g[zone_of(m, px, pz) < 0]

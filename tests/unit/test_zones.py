@@ -84,11 +84,15 @@ def test_zone_errors_name_the_setting(overrides, words):
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.5}]", "mca.d=2.5"),
      "z_max = -397.5 m must lie on a grid line"),
     (("mca.substeps=2", "mca.d=2.5"), "mca.substeps = 2: grid zones inside automata take one common step"),
-    ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -500.0, z_max = -300.0}]",),
-     "medium.zones[0] and medium.zones[1] touch (along an edge): grid zones inside automata must lie at least "
-     "one grid zone"),
-    ((ZONE[:-1] + ", {x_min = 100.0, x_max = 200.0, z_min = -400.0, z_max = -300.0}]",),
-     "medium.zones[0] and medium.zones[1] touch (at a corner)"),
+    # touching grid zones are one grid body; closer without touching is an error
+    ((ZONE[:-1] + ", {x_min = 100.00001, x_max = 200.0, z_min = -500.0, z_max = -300.0}]",),
+     "medium.zones[0] and medium.zones[1] lie 1e-05 m apart, closer than one grid zone (grid.dx = 5 m): every "
+     "edge of a zone is a matching line with material grid beyond it; leave at least one grid zone between two "
+     "zones, or let them touch (one body of grid)"),
+    (("medium.zones=[{x_min = -400.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
+      "{x_min = 0.0, x_max = 400.0, z_min = -500.0, z_max = -300.0}]",),
+     "medium.zones[0, 1] touch one another and together span the medium from side to side: a body of several "
+     "rectangles across the medium is not built"),
 ])
 def test_grid_zone_errors_name_the_setting(overrides, words):
     """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
@@ -425,6 +429,52 @@ TOUCHING = ("grid.dx=10.0", "mca.d=5.0",
             "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -500.0, z_max = -400.0}, "
             "{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -500.0}, "
             "{x_min = 100.0, x_max = 160.0, z_min = -400.0, z_max = -340.0}]")
+
+
+def test_touching_grid_zones_are_one_body_of_grid():
+    """Grid zones inside automata that share a stretch of an edge are one grid body (the
+    mirror of :func:`test_touching_zones_are_one_body_of_automata`, the same rectangles):
+    one grid over their bounding box, material in the union (the nodes on the shared
+    stretch, the re-entrant corner's and the corner point's among them), void and hole
+    in the rest of the box; no automaton inside the union; contacts on the union's
+    outline only (the same 160 + 48 as the automata body's), each on the two nodes of
+    its edge. The automaton in the notch (at the grid's re-entrant corner) has two
+    contacts, the two at the corner point two each. A point on the shared stretch
+    belongs to the grid, one in the notch to the automata. The damage watch leaves the
+    shared stretch out (the second zone's top edge entirely), and ``parmca check``
+    names it."""
+    from parmca.mca.surface import lattice_pairs
+    case = load_case("inclusion-plane-p", TOUCHING + ('medium.regions=["mca", "grid"]',))
+    model = Model(case, MPI.COMM_SELF)
+    a, g, zc = model.solvers["mca"], model.solvers["grid"], model.couplings[0]
+    assert a.n_own == 160 * 200 - (40 * 20 + 20 * 20 + 12 * 12)
+    assert (g.spec.nx, g.spec.nz) == (26, 26) and (~g.spec.void).sum() == 20 * 10 + 10 * 10 + 6 * 6
+    # material nodes: the bar's 21 x 11, the leg's 11 x 10 below the shared row, the third
+    # zone's 7 x 7 but the corner point
+    assert g.hole_nodes.sum() == 27 * 27 - (21 * 11 + 11 * 10 + 7 * 7 - 1)
+    xn, hole = np.asarray(g.node_position)[g.owned_node_slice], g.hole_nodes[g.owned_node_slice]
+    node = lambda x, z: bool(hole[(np.abs(xn[..., 0] - x) < 1e-6) & (np.abs(xn[..., 1] - z) < 1e-6)][0])  # noqa: E731
+    assert not any(node(x, z) for x, z in ((-50.0, -500.0), (0.0, -500.0), (100.0, -400.0), (50.0, -500.0)))
+    assert node(50.0, -550.0) and node(130.0, -450.0)
+    assert zc.nc == 160 + 48 and np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    assert np.allclose(np.sort(zc.weights, axis=1)[:, :2], 0.0, atol=1e-14)  # two nodes: the edge's
+    pos = a.position[:a.n_own]
+    at = lambda x, z: int(np.flatnonzero((np.abs(pos[:, 0] - x) < 1e-9) & (np.abs(pos[:, 1] - z) < 1e-9))[0])  # noqa: E731
+    pairs = lattice_pairs("square", a.ncols, a.nrows, a.gid, a._site_present)
+    contacts = np.bincount(zc.gid, minlength=a.n_global)
+    for x, z, p, c in ((2.5, -502.5, 2, 2), (97.5, -397.5, 2, 2), (102.5, -402.5, 2, 2), (-2.5, -602.5, 3, 1),
+                       (-102.5, -397.5, 4, 0), (50.0 + 2.5, -602.5, 4, 0)):
+        assert (pairs[at(x, z)], contacts[a.gid[at(x, z)]]) == (p, c), (x, z)
+    assert np.array_equal(case.medium.region_at([-50.0, 0.0, 50.0, 50.0, 100.0, -50.0],
+                                                [-500.0, -500.0, -500.0, -550.0, -400.0, -450.0]),
+                          [1, 1, 1, 0, 1, 1])
+    labels = model.edge_watch.labels
+    assert len(labels) == 4 + 3 + 4 and not any("top edge of grid zone 1" in t for t in labels)
+    bottom = labels.index("bottom edge of grid zone 0 (z = -500 m, grid inside it)")
+    assert len(model.edge_watch._gids[bottom]) == 20  # x in (0, 100) m only
+    assert np.isin(np.concatenate(model.edge_watch._gids), a.gid).all()
+    text = check_report(case, MPI.COMM_SELF)
+    assert "bottom matching line, 100 m shared with zone 1" in text and "30656 automata" in text
 
 
 def test_touching_zones_are_one_body_of_automata():
