@@ -248,6 +248,53 @@ def test_grid_zone_is_invisible():
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
 
 
+def _grid_scattered(overrides=()):
+    """Normalised L2 of ``inclusion-grid-plane-p`` (with ``overrides``) minus the same
+    medium all in automata, per receiver line."""
+    names, got = _traces("inclusion-grid-plane-p", tuple(overrides))[:2]
+    ref = _traces("inclusion-grid-plane-p-mca")[1]
+    assert np.abs(ref).max() > 0
+    return {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+            for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+
+
+def test_l_shaped_grid_body_is_invisible():
+    """An L-shaped grid body of two touching grid zones inside automata (:data:`L_ZONE`
+    given to the grid: the upper half of ``inclusion-grid-plane-p``'s square and its lower
+    left quarter, 100 m of edge shared, the re-entrant corner of the grid at (0, -500) m),
+    P at 5 m, against the same medium all in automata: one grid over the body's bounding
+    box, void in its notch; the grid's node at the re-entrant corner touches automata on
+    two sides, the automaton in the notch has contacts on two sides. Measured
+    0.23% / 0.12% / 0.19% behind / beside / before, where the square of the same outline
+    length gives 0.27% / 0.16% / 0.20% (:func:`test_grid_zone_is_invisible`). Bound 0.5%
+    on every line, the square's: the L's outline is as long and as straight as the
+    square's, so it should scatter as little; a free face along the shared stretch or a
+    wrong contact at the re-entrant corner scatters far more (one contact's weights
+    moved off its edge there breaks the patch test by 0.4 of one contact's force,
+    :func:`test_patch_test_across_edges_and_corners`). About 3 CPU s (the reference is
+    shared)."""
+    err = _grid_scattered(L_ZONE)
+    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+
+
+#: inclusion-grid-plane-p at 10 m (both regions; the grid's stable step 1.67e-3 s)
+GRID_10M = ("grid.dx=10.0", "mca.d=10.0", "time.dt=1.6e-3")
+
+
+def test_two_touching_grid_halves_are_the_one_grid_zone():
+    """``inclusion-grid-plane-p``'s square grid zone as its two halves touching along their
+    whole edge x = 0 (:data:`HALVES`), at 10 m: one grid over the same box with no void
+    zone, the nodes on the shared edge interior nodes of it, the same empty automata
+    sites and the same contacts in the same order, so the receiver traces are those of
+    the one rectangle bit for bit (measured: equal; at 5 m too, by hand). A node of the
+    shared edge left out of the grid, or a contact made on it, changes them at once.
+    About 1 CPU s."""
+    one = _traces("inclusion-grid-plane-p", GRID_10M)[1]
+    two = _traces("inclusion-grid-plane-p", HALVES + GRID_10M)[1]
+    assert np.abs(one).max() > 0
+    assert np.array_equal(one, two), f"largest difference {np.abs(one - two).max():.3g} of {np.abs(one).max():.3g}"
+
+
 #: receiver lines over, beside and under a grid zone on the free left side of
 #: ``inclusion-grid-plane-p`` (x [-400, -200] m, z [-600, -400] m), 100 m past its corner
 GRID_LEFT_RECEIVERS = ('receiver_lines=[{name = "behind", x_start = -400.0, x_end = -100.0, z_start = -300.0, '
@@ -613,6 +660,25 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                       "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                       "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = -20.0, "
                       "material = 'soft'}]"),
+         # touching grid zones inside automata, one grid body: the L of "L" (re-entrant
+         # corner of the grid at (-10, -110) m); the same with the lower one of another
+         # material; two grid rectangles meeting at a corner point (-5, -105) m; and
+         # "grid-inside" as two halves touching along x = -5 m
+         "grid-L": ('medium.regions=["mca", "grid"]',
+                    "medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -110.0, z_max = -60.0}, "
+                    "{x_min = -50.0, x_max = -10.0, z_min = -150.0, z_max = -110.0}]"),
+         "grid-L-two": ('medium.regions=["mca", "grid"]',
+                        "medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -110.0, z_max = -60.0}, "
+                        "{x_min = -50.0, x_max = -10.0, z_min = -150.0, z_max = -110.0}]",
+                        "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
+                        "inclusions=[{shape = 'rectangle', x_min = -50.0, x_max = -10.0, z_min = -150.0, "
+                        "z_max = -110.0, material = 'soft'}]"),
+         "grid-corner-point": ('medium.regions=["mca", "grid"]',
+                         "medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -105.0}, "
+                         "{x_min = -5.0, x_max = 40.0, z_min = -105.0, z_max = -60.0}]"),
+         "grid-halves": ('medium.regions=["mca", "grid"]',
+                         "medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -60.0}, "
+                         "{x_min = -5.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]"),
          # grid zones on the sides of the medium: at the free surface; one at the surface
          # and a softer one on the right side (one grid over their bounding box, which
          # touches the top and the right side); one in the bottom right corner of the medium
@@ -657,7 +723,8 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("grid-two", 2.5, "lumped", 1, "large"), ("L-two", 5.0, "lumped", 1, "large"),
     ("L-two", 2.5, "lumped", 2, "large"), ("corner", 2.5, "lumped", 1, "large"),
     ("grid-at-surface", 5.0, "lumped", 1, "large"), ("grid-sides", 2.5, "lumped", 1, "large"),
-    ("grid-corner", 5.0, "corrected", 1, "large"), ("grid-layer", 5.0, "lumped", 1, "large")])
+    ("grid-corner", 5.0, "corrected", 1, "large"), ("grid-layer", 5.0, "lumped", 1, "large"),
+    ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -689,15 +756,22 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     the medium's sides take its own free boundary, the automata beside a matching edge
     that meets a side are free-surface corrected as their row: measured 6e-16, 5e-17 and
     3e-15 of the scale; a grid layer across the block, from the free left side to the
-    free right one: 2e-15)."""
+    free right one: 2e-15).
+
+    And for touching grid zones inside automata, one grid body: an L of two grid zones of
+    different materials (the grid's node at its re-entrant corner touching automata on
+    two sides, the automaton in the notch with contacts on two sides; the shared
+    stretch's nodes interior nodes of the one grid), and two grid zones meeting at a
+    corner point, d = dx / 2 (measured 8e-16 and 2e-16 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
 
 @pytest.mark.parametrize("zone, d, substeps, mass", [("inside", 5.0, 1, "lumped"), ("inside", 2.5, 2, "lumped"),
-                                                     ("at-surface", 2.5, 1, "corrected")],
-                         ids=["common-step", "substeps", "at-surface-corrected-mass"])
+                                                     ("at-surface", 2.5, 1, "corrected"),
+                                                     ("grid-inside", 2.5, 1, "lumped")],
+                         ids=["common-step", "substeps", "at-surface-corrected-mass", "grid-zone"])
 def test_two_halves_keep_the_one_rectangles_state(zone, d, substeps, mass):
     """The closed block's zone (``inside``) and the same rectangle as two halves touching
     along their whole edge x = -5 m, random velocities (the same draws: the same nodes and
@@ -706,9 +780,13 @@ def test_two_halves_keep_the_one_rectangles_state(zone, d, substeps, mass):
     surface, its surface automata free-surface corrected as one row): every node's and
     automaton's position and velocity, and the automata's spins, are the same bit for
     bit (measured: equal). A pair missing across the shared edge, a contact left on it
-    or a node of it not in the hole changes them at once."""
+    or a node of it not in the hole changes them at once.
+
+    Also a grid zone inside automata (``grid-inside``) as two touching grid halves, one
+    grid body (d = dx / 2): the nodes on the shared edge are interior nodes of the one
+    grid, no contact is made there."""
     out = []
-    for name in (zone, {"inside": "halves", "at-surface": "at-surface-halves"}[zone]):
+    for name in (zone, {"inside": "halves", "at-surface": "at-surface-halves", "grid-inside": "grid-halves"}[zone]):
         model = _block(name, d, mass=mass, substeps=substeps)
         momentum_change(model)
         g, a = model.solvers["grid"], model.solvers["mca"]
@@ -790,9 +868,11 @@ def _uniform_strain_rate_steps(model, L, steps=3):
 
 
 @pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0), ("grid-inside", 2.5),
-                                     ("L", 5.0), ("L", 2.5), ("corner", 5.0)],
+                                     ("L", 5.0), ("L", 2.5), ("corner", 5.0), ("grid-L", 5.0), ("grid-L", 2.5),
+                                     ("grid-corner-point", 5.0)],
                          ids=["equal-size", "half-pitch", "grid-zone-equal-size", "grid-zone-half-pitch",
-                              "L-equal-size", "L-half-pitch", "corner-point"])
+                              "L-equal-size", "L-half-pitch", "corner-point", "grid-L-equal-size",
+                              "grid-L-half-pitch", "grid-corner-point"])
 def test_patch_test_across_edges_and_corners(zone, d):
     """A uniform strain rate ``v = L x`` (symmetric L, no spin) given to every node and
     automaton stays uniform once the stresses have built up (three steps): no node and
@@ -819,7 +899,19 @@ def test_patch_test_across_edges_and_corners(zone, d):
     nodes, the largest at the re-entrant corner's node itself (d = 5 m), and 5e-8 / 6e-8
     at the automata; swapping the weights of one contact beside that corner gives 1.3.
     Two rectangles meeting at a corner point (``corner``: the node there collects the
-    half segments of four edges): 2e-8 (grid; 3e-10 at that node) and 5e-8 (automata)."""
+    half segments of four edges): 2e-8 (grid; 3e-10 at that node) and 5e-8 (automata).
+
+    Touching grid zones inside automata, one grid body (``grid-L``, the L's rectangles
+    given to the grid): its re-entrant corner at (-10, -110) m is concave for the grid
+    (the node there touches three material zones and automata on two sides, and gets the
+    contacts of both edges' faces) and convex for the automata (the automaton in the
+    notch has contacts on two sides, its other two slots pairs); the nodes on the shared
+    stretch are interior nodes. Measured 3e-8 / 1e-8 at the grid's nodes (6e-9 / 2e-9 at
+    the re-entrant node) and 6e-8 / 7e-8 at the automata; with the weights of one of the
+    notch automaton's contacts moved to the far side of its grid zone 0.37 (grid) and 0.51
+    (automata). Two grid zones meeting at a corner point (``grid-corner-point``: the node
+    there between two material zones diagonal to each other, the two automata beside it
+    with two contacts each): 3e-8 (grid; 5e-10 at that node) and 6e-8 (automata)."""
     model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
     L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
@@ -837,13 +929,16 @@ def test_patch_test_across_edges_and_corners(zone, d):
     scale = stress * d / (rho * d * d) * st.dt
     if zone.startswith("grid"):
         # the automata fill the block: those four grid zones or more from its free sides
-        # (the zone's edges and corners among them); every node of the zone's 19 x 19
-        assert len(dv_mca) > 0.5 * len(x_mca) and dv_grid.size == 2 * 19 * 19
+        # (the zone's edges and corners among them); every material node of the grid: the
+        # zone's 19 x 19, the L's bar 19 x 11 and leg 9 x 8 below the shared row, the two
+        # corner-point zones' 10 x 10 each but the point
+        nodes = {"grid-inside": 19 * 19, "grid-L": 19 * 11 + 9 * 8, "grid-corner-point": 2 * 10 * 10 - 1}[zone]
+        assert len(dv_mca) > 0.5 * len(x_mca) and dv_grid.size == 2 * nodes
     else:
         assert len(dv_mca) == len(x_mca) and dv_grid.size > 1000
-    if zone in ("L", "corner"):
+    if zone in ("L", "corner", "grid-L", "grid-corner-point"):
         # the re-entrant corner's node, or the corner point's, is material and checked
-        px, pz = (-10.0, -110.0) if zone == "L" else (-5.0, -105.0)
+        px, pz = (-10.0, -110.0) if zone.endswith("L") else (-5.0, -105.0)
         at = (np.abs(x[o][..., 0] - px) < 1e-6) & (np.abs(x[o][..., 1] - pz) < 1e-6)
         assert at.sum() == 1 and sel[at].all()
     assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
