@@ -192,10 +192,17 @@ GRID_SIDES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-
               "{x_min = 300.0, x_max = 400.0, z_min = -550.0, z_max = -450.0}, "
               "{x_min = -50.0, x_max = 50.0, z_min = -1000.0, z_max = -900.0}]")
 
+#: touching grid zones inside automata, one grid body: the rectangles of TOUCHING given to
+#: a grid (over their bounding box x [-100, 160] m, z [-600, -340] m, void in the notch
+#: x [40, 100] m, z [-600, -500] m and beyond the corner point); the shared strips cut the
+#: automata at x = 0 and the grid at x = 30 m, both across the shared stretch z = -500 m.
+#: Its settings follow TWO_ZONES' (the later wins)
+GRID_TOUCHING = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-3") + TOUCHING[:2]
+
 #: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
 #: with sub-steps with ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
 VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER, "touching": TOUCHING,
-            "gridsides": GRID_SIDES,
+            "gridsides": GRID_SIDES, "gridtouching": GRID_TOUCHING,
             **({"touchingsub": TOUCHING + SUBSTEPS} if FULL else {})}
 
 
@@ -246,10 +253,14 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     stretch the strips of both regions cut, and a zone meeting it at a corner point),
     with one common step; with ``PARMCA_TEST_FULL=1`` also with two sub-steps, and on 1 x 2
     blocks of both regions (the grid cut at z = -500 m, along the shared stretch, the
-    automata at z = -470 m)."""
+    automata at z = -470 m).
+
+    And touching grid zones inside automata (:data:`GRID_TOUCHING`: the same L-shaped
+    body and corner-point zone as one grid body), on shared strips: the automata's strips
+    cut the shared stretch at x = 0, the grid's at x = 30 m."""
     variants = dict(VARIANTS)
     if placement != "shared":
-        del variants["layer"], variants["gridsides"]
+        del variants["layer"], variants["gridsides"], variants["gridtouching"]
     if placement == "shared" and FULL:
         variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
         variants["grid-blocks"] = GRID_ZONES + BLOCKS_1X2
@@ -269,6 +280,11 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     # the grid's nodes on the shared stretch (z = -500 m, x = -90 ... 30 m) are the hole
     vx = serial_two["touching"]["grid/vx"]  # nodes x = -400 + 10 i, z = -1000 + 10 k
     assert np.isnan(vx[:, 31:44, 50]).all() and np.isfinite(vx[:, 44, 50]).all()  # (40, -500): material
+    # touching grid zones: the shared stretch's nodes (z = -500 m, x = -100 ... 40 m) are
+    # material, the notch's (x in (40, 100) m, z in [-600, -500) m) void
+    vx = serial_two["gridtouching"]["grid/vx"]  # nodes x = -100 + 10 i, z = -600 + 10 k
+    assert np.isfinite(vx[:, 0:15, 10]).all() and np.isfinite(vx[:, 14, 0:11]).all()
+    assert np.isnan(vx[:, 15:20, 0:10]).all() and np.isfinite(vx[:, 15:20, 10]).all()
     for kind in variants:
         ref = serial_two[kind.split("-")[0]]
         assert np.abs(ref["receivers"]).max() > 0
