@@ -4,11 +4,12 @@ what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`).
 Zones may not overlap. Automata zones may touch: rectangles that share a stretch of an
 edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
-error names the two). Grid zones inside automata lie a grid zone apart or more; they may
-touch the free surface, free, fixed, roller or absorbing sides and the side a plane
-wave enters through, and lie in the automata's absorbing strip, not in their sponge
-(:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on the sides of the
-medium", "Grid zones on an absorbing side").
+error names the two). Grid zones inside automata likewise: touching ones are one grid
+body (:mod:`parmca.coupling.zone`, "Touching grid zones"), others lie a grid zone apart
+or more; they may touch the free surface, free, fixed, roller or absorbing sides and
+the side a plane wave enters through, and lie in the automata's absorbing strip, not in
+their sponge (:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on the
+sides of the medium", "Grid zones on an absorbing side").
 
 A zone that spans the medium with one matching edge is the side-by-side or stacked
 layout of the straight lines, and :func:`spanning_layout` gives the medium that form
@@ -103,9 +104,11 @@ def touching(a: Zone, b: Zone, tol: float = 0.0):
 
 
 def bodies(medium) -> list:
-    """The automata bodies of the zones: lists of zone indices (ascending, the lists by
-    their first zone) joined by shared stretches of edges (:func:`touching`); rectangles
-    that meet at a corner point only are two bodies."""
+    """The bodies of the zones (of automata, or of grid for grid zones inside automata):
+    lists of zone indices (ascending, the lists by their first zone) joined by shared
+    stretches of edges (:func:`touching`); rectangles that meet at a corner point only are
+    two bodies here (two grid zones meeting there share the grid's node at the point,
+    :mod:`parmca.coupling.zone`, "Touching grid zones")."""
     tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
     zs = medium.zones
     label = list(range(len(zs)))

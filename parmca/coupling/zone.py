@@ -14,7 +14,7 @@ damping strip, :attr:`parmca.mca.MCASpec.strip`, and the grid's dashpots and pla
 tractions leave the zone's stretch of the side to them); the others are matching lines.
 
 Several zones (any number of ``[[medium.zones]]``, at least one grid zone apart, or
-touching: "Touching zones" below) share one packing over their bounding box whose sites
+touching: "Touching zones" and "Touching grid zones" below) share one packing over their bounding box whose sites
 outside the zones hold no automaton (:attr:`parmca.mca.MCASpec.present`; docs/zones.md
 says why one packing rather than a region per zone). An automaton's missing pairs are
 the directions whose partner site lies in no zone (and inside the medium): that site
@@ -221,8 +221,60 @@ two contacts into the two material grid zones on either side, and the grid node 
 point touches those two material zones (diagonal to each other, as any node of the grid
 between its zones) and collects the half segments of four edges' contacts: the two
 zones' convex corners side by side, each exact as above (patch test and momentum as for
-a lone corner). It is supported; grid zones inside automata that touch are refused
-(not built).
+a lone corner). It is supported.
+
+Touching grid zones
+-------------------
+Grid zones inside automata may touch too: rectangles that share a stretch of an edge, or
+meet at a corner point, are one grid body. The grid is one block over the zones'
+bounding box (as for grid zones apart), material in the union and void in the rest of
+the box (:attr:`parmca.grid.GridSpec.void`: its nodes with no material zone are the
+hole, NaN in the output). Across a shared stretch the grid zones of the two rectangles
+are neighbours of one grid: the nodes on the stretch are interior nodes of it, with the
+mass of the zones on both sides and their forces, and no automaton lies there (the sites
+of both rectangles are empty), so no contact is made there. The union's outline is the
+matching line, with the contacts of every edge above (a partner site inside a grid zone,
+of whichever rectangle). A point on the shared stretch belongs to the grid
+(:meth:`parmca.case.schema.Medium.region_at`), and the damage watch leaves the stretch out
+(:func:`edge_layers`). Nothing else is built: the contacts, their weights, the exchange
+are those of grid zones apart.
+
+The union has *re-entrant corners*, now concave for the grid and convex for the
+automata: exactly the corner of an automata zone inside the grid (the section
+"Corners" above), met from the same contacts, the other way round:
+
+* the grid's node at the re-entrant corner touches three material zones and one void
+  one (the notch), and automata on two sides: it is the end node of the two edges of
+  the notch, and gets from the faces of the automata beside each edge the bilinear
+  (midpoint-rule) share of the traction that the material of the void zone would have
+  given it, ``-int sigma n N_i ds`` over the two half segments that end at it; the three
+  material zones give it the rest, as for any interior node;
+* the automaton in the notch, diagonal to the corner, has contacts on two sides (its
+  partner sites across both edges lie in the two rectangles, or in one), its other two
+  slots pairs, as an automaton at an automata zone's corner: all its lattice slots are
+  filled, ``sum_j q S n n / A = I`` holds and a uniform strain gives it the continuum's
+  stress. The automata beside it along the edges have one contact each.
+
+Two grid zones meeting at a corner point only: the grid's node there lies between two
+material zones diagonal to each other (the other two void), as any node of the grid
+lies between its zones, and collects the half segments of four edges' contacts; each of
+the two automata beside the point (in the two void quadrants) has two contacts, one into
+each rectangle. Both are the corner above twice, side by side.
+
+Why momentum stays exact: every contact force acts once on its automaton and, with
+weights summing to one, oppositely on the four nodes of the material grid zone holding
+its partner site, the re-entrant and corner-point nodes included (their weights collect
+two or four edges' contacts), and the grid's own forces across a shared stretch are the
+one grid's internal forces (each zone's nodal forces sum to zero). Why the patch test
+holds: the grid is one bilinear grid over the union, exact for a uniform stress inside
+it, shared stretch included; along the outline each face's contact restores the
+midpoint-rule share of the edge integral, corners of either kind included; and every
+automaton's slots are filled. Measured (tests/physics/test_coupling_zone.py, an L of two
+grid zones in automata, d = dx and dx / 2): momentum 8e-16 of the scale (two materials),
+the uniform strain rate 3e-8 / 1e-8 of one contact's force at the grid's nodes (6e-9 /
+2e-9 at the re-entrant node) and 6e-8 / 7e-8 at the automata; a plane P wave past the L
+scatters 0.23% / 0.12% / 0.19% (the square: 0.27% / 0.16% / 0.20%), and the square as two
+touching halves is the one rectangle bit for bit.
 
 Packing
 -------

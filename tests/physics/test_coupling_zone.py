@@ -8,6 +8,8 @@ the same grid reference, compared with the square's figure; the square as two ha
 touching along their whole edge, bit for bit the one rectangle (traces, and a closed
 block's whole state, and with pairs breaking across the shared edges); momentum and the
 patch test at the re-entrant corner and at a corner point where two rectangles meet.
+Touching grid zones inside automata (one grid body): the same, the L-shaped grid body
+against the same medium all in automata, the grid square as two halves.
 Zones on the sides of the medium (``inclusion-plane-p-sides``): the same medium all in
 grid, and the same column deeper, whose bottom sends nothing back within the run (the
 reflection of an absorbing side that a zone crosses). Grid zones inside automata on the
