@@ -678,6 +678,11 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
          "grid-corner-point": ('medium.regions=["mca", "grid"]',
                          "medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -105.0}, "
                          "{x_min = -5.0, x_max = 40.0, z_min = -105.0, z_max = -60.0}]"),
+         # an L of grid zones at the free surface, its notch open to it (re-entrant corner
+         # at (-10, -50) m; the first zone's right edge meets the surface at (-10, 0) m)
+         "grid-L-at-surface": ('medium.regions=["mca", "grid"]',
+                               "medium.zones=[{x_min = -50.0, x_max = -10.0, z_min = -90.0, z_max = 0.0}, "
+                               "{x_min = -10.0, x_max = 40.0, z_min = -90.0, z_max = -50.0}]"),
          "grid-halves": ('medium.regions=["mca", "grid"]',
                          "medium.zones=[{x_min = -50.0, x_max = -5.0, z_min = -150.0, z_max = -60.0}, "
                          "{x_min = -5.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]"),
@@ -726,7 +731,8 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("L-two", 2.5, "lumped", 2, "large"), ("corner", 2.5, "lumped", 1, "large"),
     ("grid-at-surface", 5.0, "lumped", 1, "large"), ("grid-sides", 2.5, "lumped", 1, "large"),
     ("grid-corner", 5.0, "corrected", 1, "large"), ("grid-layer", 5.0, "lumped", 1, "large"),
-    ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large")])
+    ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large"),
+    ("grid-L-at-surface", 2.5, "lumped", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -764,7 +770,8 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     different materials (the grid's node at its re-entrant corner touching automata on
     two sides, the automaton in the notch with contacts on two sides; the shared
     stretch's nodes interior nodes of the one grid), and two grid zones meeting at a
-    corner point, d = dx / 2 (measured 8e-16 and 2e-16 of the scale)."""
+    corner point, d = dx / 2, and an L at the free surface, its notch open to it
+    (measured 8e-16, 2e-16 and 6e-16 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -949,11 +956,11 @@ def test_patch_test_across_edges_and_corners(zone, d):
 
 #: grid zones on a side: the side it touches (included in the check) and the uniform
 #: strain rate the side leaves unloaded (``e``, ``kappa = lambda / (lambda + 2 G)``)
-SIDE_PATCH = {"grid-at-surface": "top", "grid-left": "left", "grid-left-roller": "left"}
+SIDE_PATCH = {"grid-at-surface": "top", "grid-left": "left", "grid-left-roller": "left", "grid-L-at-surface": "top"}
 
 
 @pytest.mark.parametrize("zone, d", [("grid-at-surface", 5.0), ("grid-at-surface", 2.5), ("grid-left", 5.0),
-                                     ("grid-left-roller", 5.0)])
+                                     ("grid-left-roller", 5.0), ("grid-L-at-surface", 5.0)])
 def test_patch_test_where_a_grid_zone_meets_a_side(zone, d):
     """The patch test of :func:`test_patch_test_across_edges_and_corners` for a grid zone
     inside automata that touches a side of the medium, the side's own nodes and automata
@@ -970,7 +977,12 @@ def test_patch_test_where_a_grid_zone_meets_a_side(zone, d):
     1e-8 / 1e-8; on the roller side 2e-9 / 9e-9. Left uncorrected, as before (an
     automaton with a contact was never corrected unless in a corner of the packing), the
     surface automaton beside the zone's edge gives 0.018, its neighbour 0.023 and the
-    grid's corner node 0.061 (d = 5 m): the test sees it."""
+    grid's corner node 0.061 (d = 5 m): the test sees it.
+
+    Also an L-shaped grid body at the surface (``grid-L-at-surface``: two touching grid
+    zones, the notch open to the surface, its re-entrant corner inside the medium, the
+    first zone's right edge meeting the surface): 2e-9 (grid; 2e-10 at the node where
+    the edge meets the surface) and 9e-9 (automata); at d = 2.5 m by hand 5e-9 / 7e-8."""
     model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
     rho, vp, vs = 2500.0, 3000.0, 1732.0508
