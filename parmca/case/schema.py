@@ -89,8 +89,9 @@ class Medium:
     material: str = setting("rock", doc="material of the whole medium (inclusions may override)")
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
                                       "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
-                                      "apart or touching (one body); a zone from side to side with one matching edge is the "
-                                      "matching line of stacking 'x' or 'z' and must be the only one")
+                                      "apart or touching (one body); a zone from side to side with one "
+                                      "matching edge is the matching line of stacking 'x' or 'z' and must be "
+                                      "the only one")
 
     def __post_init__(self):
         # One description: a zone that spans the medium with one matching edge is the

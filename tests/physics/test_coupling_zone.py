@@ -956,7 +956,8 @@ def test_patch_test_across_edges_and_corners(zone, d):
 
 #: grid zones on a side: the side it touches (included in the check) and the uniform
 #: strain rate the side leaves unloaded (``e``, ``kappa = lambda / (lambda + 2 G)``)
-SIDE_PATCH = {"grid-at-surface": "top", "grid-left": "left", "grid-left-roller": "left", "grid-L-at-surface": "top"}
+SIDE_PATCH = {"grid-at-surface": "top", "grid-left": "left", "grid-left-roller": "left",
+              "grid-L-at-surface": "top"}
 
 
 @pytest.mark.parametrize("zone, d", [("grid-at-surface", 5.0), ("grid-at-surface", 2.5), ("grid-left", 5.0),

@@ -459,7 +459,8 @@ def test_touching_grid_zones_are_one_body_of_grid():
     assert zc.nc == 160 + 48 and np.allclose(zc.weights.sum(axis=1), 1.0, rtol=0, atol=1e-14)
     assert np.allclose(np.sort(zc.weights, axis=1)[:, :2], 0.0, atol=1e-14)  # two nodes: the edge's
     pos = a.position[:a.n_own]
-    at = lambda x, z: int(np.flatnonzero((np.abs(pos[:, 0] - x) < 1e-9) & (np.abs(pos[:, 1] - z) < 1e-9))[0])  # noqa: E731
+    at = lambda x, z: int(np.flatnonzero((np.abs(pos[:, 0] - x) < 1e-9)  # noqa: E731
+                                         & (np.abs(pos[:, 1] - z) < 1e-9))[0])
     pairs = lattice_pairs("square", a.ncols, a.nrows, a.gid, a._site_present)
     contacts = np.bincount(zc.gid, minlength=a.n_global)
     for x, z, p, c in ((2.5, -502.5, 2, 2), (97.5, -397.5, 2, 2), (102.5, -402.5, 2, 2), (-2.5, -602.5, 3, 1),
