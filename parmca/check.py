@@ -104,7 +104,7 @@ def check_report(case, comm, ranks=None) -> str:
             kinds = {side: f"on the {getattr(case.boundaries, side)} side" if on[side] else "matching line"
                      for side in ("left", "right", "bottom", "top")}
             for side, shared in shared_stretches(m, k).items():
-                if shared:  # a stretch inside one body of automata: pairs, no grid
+                if shared:  # a stretch inside one body: of automata (pairs, no grid) or of grid (no automata)
                     kinds[side] += "".join(f", {length:g} m shared with zone {j}" for j, length in shared)
             edges = ", ".join(f"{side} {kind}" for side, kind in kinds.items())
             if m.regions[0] == "mca":
