@@ -71,7 +71,8 @@ class Medium:
 
     One zone spanning the medium with one matching edge is the side-by-side or stacked
     layout, and the medium holds it in that line form (:func:`parmca.case.zones.spanning_layout`);
-    a layer across it (two matching edges) stays a zone (docs/zones.md)."""
+    a layer across it (two matching edges), and a spanning zone beside other zones, stay
+    zones (docs/zones.md)."""
 
     x_min: float = setting(-1000.0, unit="m", doc="left edge")
     x_max: float = setting(1000.0, unit="m", doc="right edge")
@@ -90,8 +91,8 @@ class Medium:
     zones: tuple[Zone, ...] = setting((), doc="stacking 'zones': the rectangles of regions[1] "
                                       "(x_min, x_max, z_min, z_max), any number, at least one grid zone "
                                       "apart or touching (one body); a zone from side to side with one "
-                                      "matching edge is the matching line of stacking 'x' or 'z' and must be "
-                                      "the only one")
+                                      "matching edge is, when it is the only one, the matching line of "
+                                      "stacking 'x' or 'z'")
 
     def __post_init__(self):
         # One description: a zone that spans the medium with one matching edge is the

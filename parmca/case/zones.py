@@ -11,9 +11,16 @@ the side a plane wave enters through, and lie in the automata's absorbing strip,
 their sponge (:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on the
 sides of the medium", "Grid zones on an absorbing side").
 
-A zone that spans the medium with one matching edge is the side-by-side or stacked
-layout of the straight lines, and :func:`spanning_layout` gives the medium that form
-(docs/zones.md, "Zones that span the medium")."""
+A zone that spans the medium with one matching edge is, when it is the only zone, the
+side-by-side or stacked layout of the straight lines, and :func:`spanning_layout` gives
+the medium that form (docs/zones.md, "Zones that span the medium"). Beside other zones
+(a near-surface layer of automata across the medium and a deeper zone under it) it stays
+a zone and runs through the zone engine, its matching edge and the other zones' edges
+all matching lines: the line form holds one line. Where a spanning zone's matching edge
+meets a side of the medium the engine does what it does at any zone's edge there (the
+zone's automata take the side's condition, free, fixed, roller or absorbing with the
+grid's strip, or a plane wave's load; the grid's nodes on the edge take the grid's own
+condition of the side; :mod:`parmca.coupling.zone`, "Zones on the sides of the medium")."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -178,20 +185,16 @@ def _spans(medium, k: int) -> tuple[bool, bool]:
 
 def _check_spanning(medium, k: int, where: str) -> None:
     """A zone that spans the medium, left by :func:`spanning_layout` (which turns one that
-    is the only zone and has one matching edge into the line layout): it covers the whole
-    medium, or it shares the medium with other zones."""
+    is the only zone and has one matching edge into the line layout) and refused here
+    where it covers the whole medium (a medium of one region kind). A layer across the
+    medium (two matching edges) and a zone with one matching edge beside other zones stay
+    zones: the zone engine takes their edges as any zone's."""
     zn = medium.zones[k]
     across, down = _spans(medium, k)
     box = f"{where}.zones[{k}] = x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, {zn.z_max:g}] m"
     if across and down:
         raise CaseError(f"{box} covers the whole medium: a medium of one region kind is medium.regions = "
                         f"['{medium.regions[1]}'] with no zones (and no stacking)")
-    on = zone_sides(medium, k)
-    if (across and on["top"] != on["bottom"]) or (down and on["left"] != on["right"]):
-        raise CaseError(f"{box} spans the medium with one matching edge, which is the layout of stacking "
-                        f"'{'z' if across else 'x'}' with one matching line (the side-by-side and stacked "
-                        f"cases); such a zone must be the only one in {where}.zones ({len(medium.zones)} "
-                        f"given): make the others part of it or give them another case")
 
 
 def spanning_layout(medium) -> dict | None:
@@ -206,8 +209,10 @@ def spanning_layout(medium) -> dict | None:
     engine (:mod:`parmca.coupling.line`, :mod:`parmca.coupling.horizontal`) and is the
     same case as its line form (equal settings, the same results bit for bit, hexagonal
     packing and the lines' sub-steps included). A zone that spans the medium with two
-    matching edges (a layer across it) stays a zone; one that covers it, or shares it
-    with other zones, is refused by :func:`check_medium_zones`.
+    matching edges (a layer across it), and one with one matching edge beside other
+    zones, stay zones (the zone engine; on one such zone alone it gives the line engine's
+    results to round-off, but where the matching edge lies in an absorbing side's strip,
+    docs/zones.md); one that covers it is refused by :func:`check_medium_zones`.
     """
     if medium.stacking != "zones" or len(medium.zones) != 1 or medium.matching_lines \
             or sorted(medium.regions) != ["grid", "mca"]:

@@ -199,10 +199,20 @@ GRID_SIDES = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-
 #: Its settings follow TWO_ZONES' (the later wins)
 GRID_TOUCHING = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-3") + TOUCHING[:2]
 
+#: a near-surface layer of automata across the medium (one matching edge, z = -100 m, from
+#: the absorbing left side to the absorbing right one, in both their strips; the top made
+#: free) beside the two middle zones of TWO_ZONES: the zone engine, not the line form;
+#: the shared strips cut the layer and the first zone below it at x = 0. Its settings
+#: follow TWO_ZONES' (the later wins)
+SURFACE_LAYER = ("--set", "boundaries.top=free",
+                 "--set", "medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -100.0, z_max = 0.0}, "
+                 "{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
+                 "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
+
 #: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
 #: with sub-steps with ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
 VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER, "touching": TOUCHING,
-            "gridsides": GRID_SIDES, "gridtouching": GRID_TOUCHING,
+            "gridsides": GRID_SIDES, "gridtouching": GRID_TOUCHING, "surfacelayer": SURFACE_LAYER,
             **({"touchingsub": TOUCHING + SUBSTEPS} if FULL else {})}
 
 
@@ -257,10 +267,14 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
 
     And touching grid zones inside automata (:data:`GRID_TOUCHING`: the same L-shaped
     body and corner-point zone as one grid body), on shared strips: the automata's strips
-    cut the shared stretch at x = 0, the grid's at x = 30 m."""
+    cut the shared stretch at x = 0, the grid's at x = 30 m.
+
+    And a near-surface layer across the medium with one matching edge beside two zones
+    (:data:`SURFACE_LAYER`: the zone engine), on shared strips cutting the layer and the
+    zone under it at x = 0: its 80 x 10 automata are held."""
     variants = dict(VARIANTS)
     if placement != "shared":
-        del variants["layer"], variants["gridsides"], variants["gridtouching"]
+        del variants["layer"], variants["gridsides"], variants["gridtouching"], variants["surfacelayer"]
     if placement == "shared" and FULL:
         variants["substeps-blocks"] = SUBSTEPS + BLOCKS_1X2
         variants["grid-blocks"] = GRID_ZONES + BLOCKS_1X2
@@ -277,6 +291,8 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     assert np.isfinite(serial_two["touching"]["mca/x"][0]).sum() == 20 * 10 + 14 * 10 + 6 * 6
     if FULL:
         assert np.isfinite(serial_two["touchingsub"]["mca/x"][0]).sum() == 4 * (20 * 10 + 14 * 10 + 6 * 6)
+    # the surface layer and the two zones below it: 80 x 10 + 12 x 20 + 6 x 10 automata
+    assert np.isfinite(serial_two["surfacelayer"]["mca/x"][0]).sum() == 80 * 10 + 12 * 20 + 6 * 10
     # the grid's nodes on the shared stretch (z = -500 m, x = -90 ... 30 m) are the hole
     vx = serial_two["touching"]["grid/vx"]  # nodes x = -400 + 10 i, z = -1000 + 10 k
     assert np.isnan(vx[:, 31:44, 50]).all() and np.isfinite(vx[:, 44, 50]).all()  # (40, -500): material

@@ -229,6 +229,73 @@ def test_a_layer_across_the_medium_is_invisible(layer):
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
+#: a near-surface layer of automata across inclusion-plane-p's medium (one matching edge,
+#: z = -200 m, its ends on the free left and right sides; along the absorbing top, its
+#: 150 m strip inside the layer), and the medium's square zone
+SURFACE_LAYER = "{x_min = -400.0, x_max = 400.0, z_min = -200.0, z_max = 0.0}"
+SQUARE = "{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}"
+
+
+def _as_zone(case, regions):
+    """``case``, whose medium holds its one spanning zone in the line form
+    (:func:`parmca.case.zones.spanning_layout`), with that zone put back as a zone of the
+    background ``regions[0]``: the same case through the zone engine (a test's device; no
+    case file asks for it)."""
+    m = case.medium
+    assert m.spanning_zone is not None
+    for name, value in dict(stacking="zones", regions=tuple(regions), matching_lines=(),
+                            zones=(m.spanning_zone,)).items():
+        object.__setattr__(m, name, value)
+    return case
+
+
+def _zone_engine_traces(name, overrides, regions):
+    key = (name, tuple(overrides), "zone engine")
+    if key not in _runs:
+        case = _as_zone(load_case(name, overrides), regions)
+        _runs[key] = (None, simulate(case, MPI.COMM_SELF).trace.copy())
+    return _runs[key]
+
+
+def test_a_surface_layer_beside_a_zone_is_the_two_scatterers():
+    """A layer of automata across the medium with one matching edge (:data:`SURFACE_LAYER`)
+    beside another zone (:data:`SQUARE`, 200 m below it) runs through the zone engine,
+    both zones' edges matching lines. P at 5 m, common step 4e-4 s, against the same
+    grid reference as the square: measured behind / beside / before 0.33% / 0.19% /
+    0.20%, where the square alone scatters 0.28% / 0.16% / 0.20% and the layer alone (its
+    line form) 0.21% / 0.09% / 0.0002% (the "behind" and "beside" lines see the layer's
+    edge twice, the wave back from the absorbing top). The medium is linear and the two
+    scatterers 200 m apart, so the two-zone run's scattered field is the sum of the two
+    one-zone runs' up to the product of their errors (a wave scattered by one and again
+    by the other, some 1e-5 of the incident): measured 1.1e-5 / 3.0e-6 / 6e-8 of the
+    all-grid trace's L2. The bound, 1e-4, is about a tenth of the smaller single-zone
+    figure on the "behind" and "beside" lines (the layer's 8.6e-4 beside), so a layer or
+    square that the two-zone run lost or built otherwise fails it, where the 0.5% bound
+    on the scattered field itself (1.5 times the largest figure) would not see a lost
+    layer.
+
+    And the layer alone through the zone engine (the refusal of a spanning zone beside
+    others lifted, one zone put back as a zone: :func:`_as_zone`) against its line form:
+    the same traces to round-off (measured 1.5e-15 of the peak; the contacts' bilinear
+    weights, docs/zones.md)."""
+    common = ("time.dt=0.0004",)
+    names, grid = _traces("inclusion-plane-p-grid", common)[:2]
+    both = _traces("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}, {SQUARE}]",) + common)[1]
+    square = _traces("inclusion-plane-p", common)[1]
+    layer = _traces("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}]",) + common)[1]
+    assert load_case("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}, {SQUARE}]",)).medium.stacking == "zones"
+    assert load_case("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}]",)).medium.stacking == "z"
+    for line in ("behind", "beside", "before"):
+        sel = np.char.startswith(names, line)
+        norm = np.sqrt(np.sum(grid[sel] ** 2))
+        err = np.sqrt(np.sum((both[sel] - grid[sel]) ** 2)) / norm
+        rest = np.sqrt(np.sum((both[sel] - square[sel] - layer[sel] + grid[sel]) ** 2)) / norm
+        assert err < 0.005, f"{line}: scattered field / incident {err:.3g}"
+        assert rest < 1e-4, f"{line}: two-zone scattered field minus the one-zone ones {rest:.3g} of the incident"
+    zone = _zone_engine_traces("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}]",) + common, ("grid", "mca"))[1]
+    assert np.abs(zone - layer).max() < 1e-13 * np.abs(layer).max()
+
+
 def test_grid_zone_is_invisible():
     """A grid zone inside automata (``inclusion-grid-plane-p``: the 200 m square of
     ``inclusion-plane-p`` given to a 5 m grid in a medium of 5 m automata, the same
@@ -697,6 +764,13 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
                         "materials.soft={rho = 2000.0, vp = 2000.0, vs = 1000.0}",
                         "inclusions=[{shape = 'rectangle', x_min = 0.0, x_max = 100.0, z_min = -150.0, "
                         "z_max = -90.0, material = 'soft'}]"),
+         # a near-surface layer across the block (one matching edge, z = -30 m, from the
+         # free left side to the free right one) and a zone under it: the zone engine
+         "surface-layer": ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -30.0, z_max = 0.0}, "
+                           "{x_min = -50.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]",),
+         "grid-surface-layer": ('medium.regions=["mca", "grid"]',
+                                "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -30.0, z_max = 0.0}, "
+                                "{x_min = -50.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]"),
          "grid-corner": ('medium.regions=["mca", "grid"]',
                          "medium.zones=[{x_min = 50.0, x_max = 100.0, z_min = -200.0, z_max = -150.0}]"),
          # a grid layer across the block (two matching edges, from the free left side to the
@@ -732,7 +806,8 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("grid-at-surface", 5.0, "lumped", 1, "large"), ("grid-sides", 2.5, "lumped", 1, "large"),
     ("grid-corner", 5.0, "corrected", 1, "large"), ("grid-layer", 5.0, "lumped", 1, "large"),
     ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large"),
-    ("grid-L-at-surface", 2.5, "lumped", 1, "large")])
+    ("grid-L-at-surface", 2.5, "lumped", 1, "large"), ("surface-layer", 5.0, "lumped", 1, "large"),
+    ("grid-surface-layer", 5.0, "lumped", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -771,7 +846,12 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     two sides, the automaton in the notch with contacts on two sides; the shared
     stretch's nodes interior nodes of the one grid), and two grid zones meeting at a
     corner point, d = dx / 2, and an L at the free surface, its notch open to it
-    (measured 8e-16, 2e-16 and 6e-16 of the scale)."""
+    (measured 8e-16, 2e-16 and 6e-16 of the scale).
+
+    And for a zone that spans the block with one matching edge beside another zone (a
+    near-surface layer from the free left side to the free right one, its matching edge
+    meeting both, and a zone under it: the zone engine), of automata in the grid and of
+    grid in automata (measured 3e-17 and 5e-17 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"

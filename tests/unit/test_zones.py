@@ -40,15 +40,6 @@ def error_of(overrides, case="inclusion-plane-p"):
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}]",),
      "medium.zones[0] = x [-400, 400] m, z [-1000, 0] m covers the whole medium: a medium of one region kind is "
      "medium.regions = ['mca']"),
-    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -200.0, z_max = 0.0}, "
-      "{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]",),
-     "medium.zones[0] = x [-400, 400] m, z [-200, 0] m spans the medium with one matching edge, which is the "
-     "layout of stacking 'z' with one matching line (the side-by-side and stacked cases); such a zone must be "
-     "the only one in medium.zones (2 given)"),
-    (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}, "
-      "{x_min = 200.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}]",),
-     "medium.zones[1] = x [200, 400] m, z [-1000, 0] m spans the medium with one matching edge, which is the "
-     "layout of stacking 'x'"),
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -397.0}]",),
      "z_max = -397 m must lie on a grid line"),
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]", "mca.packing=hex"),
@@ -97,6 +88,27 @@ def test_zone_errors_name_the_setting(overrides, words):
 def test_grid_zone_errors_name_the_setting(overrides, words):
     """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
     assert words in error_of(overrides, case="inclusion-grid-plane-p")
+
+
+#: a zone inside inclusion-plane-p's medium, and zones that span it with one matching edge
+SQUARE = "{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}"
+SPANNING = {"stacked": "{x_min = -400.0, x_max = 400.0, z_min = -200.0, z_max = 0.0}",  # at the surface
+            "side-by-side": "{x_min = 200.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}"}  # on the right
+
+
+@pytest.mark.parametrize("layout", ["stacked", "side-by-side"])
+@pytest.mark.parametrize("case", ["inclusion-plane-p", "inclusion-grid-plane-p"])
+def test_a_spanning_zone_beside_other_zones_stays_a_zone(layout, case):
+    """A zone with one matching edge that spans the medium is the line layout when it is
+    the only zone; beside other zones (before or after it) it stays a zone (the zone
+    engine, its matching edge and the others' edges all matching lines), for automata
+    zones in a grid and grid zones in automata."""
+    alone = load_case(case, (f"medium.zones=[{SPANNING[layout]}]",)).medium
+    assert alone.stacking == {"stacked": "z", "side-by-side": "x"}[layout] and alone.spanning_zone is not None
+    for zones in ((SPANNING[layout], SQUARE), (SQUARE, SPANNING[layout])):
+        m = load_case(case, (f"medium.zones=[{', '.join(zones)}]",)).medium
+        assert m.stacking == "zones" and m.spanning_zone is None and m.matching_lines == ()
+        assert len(m.zones) == 2 and m.regions == load_case(case).medium.regions
 
 
 def test_points_on_a_matching_edge_go_to_the_grid_and_on_the_surface_to_the_zone():
