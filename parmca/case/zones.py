@@ -87,16 +87,12 @@ def check_medium_zones(medium, where: str) -> None:
                 raise CaseError(f"{where}.zones[{j}] (x [{b.x_min:g}, {b.x_max:g}] m, z [{b.z_min:g}, "
                                 f"{b.z_max:g}] m) and {where}.zones[{k}] (x [{a.x_min:g}, {a.x_max:g}] m, "
                                 f"z [{a.z_min:g}, {a.z_max:g}] m) overlap; zones may not overlap")
-    if len(medium.zones) > 1:
-        for body in bodies(medium):
-            x0, x1 = min(medium.zones[k].x_min for k in body), max(medium.zones[k].x_max for k in body)
-            z0, z1 = min(medium.zones[k].z_min for k in body), max(medium.zones[k].z_max for k in body)
-            if len(body) > 1 and ((abs(x0 - medium.x_min) < tol and abs(x1 - medium.x_max) < tol)
-                                  or (abs(z1) < tol and abs(z0 + medium.depth) < tol)):
-                raise CaseError(f"{where}.zones{body} touch one another and together span the medium from side "
-                                f"to side: a body of several rectangles across the medium is not built (one "
-                                f"rectangle across it is: a layer with two matching edges, or the side-by-side "
-                                f"or stacked layout with one; docs/zones.md, 'Zones that span the medium')")
+    # rectangles that do not overlap cover the medium where their areas add up to its own
+    area = sum((zn.x_max - zn.x_min) * (zn.z_max - zn.z_min) for zn in medium.zones)
+    if len(medium.zones) > 1 and area >= (medium.x_max - medium.x_min) * medium.depth * (1 - 1e-9):
+        raise CaseError(f"{where}.zones{list(range(len(medium.zones)))} together cover the whole medium: a medium "
+                        f"of one region kind is medium.regions = ['{medium.regions[1]}'] with no zones (and no "
+                        f"stacking)")
 
 
 def touching(a: Zone, b: Zone, tol: float = 0.0):

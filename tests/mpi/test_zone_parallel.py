@@ -201,11 +201,13 @@ GRID_TOUCHING = ("--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.
 
 #: a near-surface layer of automata across the medium (one matching edge, z = -100 m, from
 #: the absorbing left side to the absorbing right one, in both their strips; the top made
-#: free) beside the two middle zones of TWO_ZONES: the zone engine, not the line form;
-#: the shared strips cut the layer and the first zone below it at x = 0. Its settings
-#: follow TWO_ZONES' (the later wins)
+#: free) with a zone hanging from it (x [200, 300] m, z [-200, -100] m: one body across
+#: the medium), beside the two middle zones of TWO_ZONES: the zone engine, not the line
+#: form; the shared strips cut the layer and the first zone below it at x = 0. Its
+#: settings follow TWO_ZONES' (the later wins)
 SURFACE_LAYER = ("--set", "boundaries.top=free",
                  "--set", "medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -100.0, z_max = 0.0}, "
+                 "{x_min = 200.0, x_max = 300.0, z_min = -200.0, z_max = -100.0}, "
                  "{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
                  "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
@@ -269,9 +271,9 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     body and corner-point zone as one grid body), on shared strips: the automata's strips
     cut the shared stretch at x = 0, the grid's at x = 30 m.
 
-    And a near-surface layer across the medium with one matching edge beside two zones
-    (:data:`SURFACE_LAYER`: the zone engine), on shared strips cutting the layer and the
-    zone under it at x = 0: its 80 x 10 automata are held."""
+    And a near-surface layer across the medium with one matching edge, a zone hanging
+    from it, beside two zones (:data:`SURFACE_LAYER`: the zone engine), on shared strips
+    cutting the layer and the zone under it at x = 0."""
     variants = dict(VARIANTS)
     if placement != "shared":
         del variants["layer"], variants["gridsides"], variants["gridtouching"], variants["surfacelayer"]
@@ -291,8 +293,9 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     assert np.isfinite(serial_two["touching"]["mca/x"][0]).sum() == 20 * 10 + 14 * 10 + 6 * 6
     if FULL:
         assert np.isfinite(serial_two["touchingsub"]["mca/x"][0]).sum() == 4 * (20 * 10 + 14 * 10 + 6 * 6)
-    # the surface layer and the two zones below it: 80 x 10 + 12 x 20 + 6 x 10 automata
-    assert np.isfinite(serial_two["surfacelayer"]["mca/x"][0]).sum() == 80 * 10 + 12 * 20 + 6 * 10
+    # the surface layer, the zone hanging from it and the two zones below: 80 x 10 +
+    # 10 x 10 + 12 x 20 + 6 x 10 automata
+    assert np.isfinite(serial_two["surfacelayer"]["mca/x"][0]).sum() == 80 * 10 + 10 * 10 + 12 * 20 + 6 * 10
     # the grid's nodes on the shared stretch (z = -500 m, x = -90 ... 30 m) are the hole
     vx = serial_two["touching"]["grid/vx"]  # nodes x = -400 + 10 i, z = -1000 + 10 k
     assert np.isnan(vx[:, 31:44, 50]).all() and np.isfinite(vx[:, 44, 50]).all()  # (40, -500): material

@@ -274,8 +274,8 @@ def test_a_surface_layer_beside_a_zone_is_the_two_scatterers():
     on the scattered field itself (1.5 times the largest figure) would not see a lost
     layer.
 
-    And the layer alone through the zone engine (the refusal of a spanning zone beside
-    others lifted, one zone put back as a zone: :func:`_as_zone`) against its line form:
+    And the layer alone through the zone engine (its line form's medium given back its
+    one zone: :func:`_as_zone`) against its line form:
     the same traces to round-off (measured 1.5e-15 of the peak; the contacts' bilinear
     weights, docs/zones.md)."""
     common = ("time.dt=0.0004",)
@@ -294,6 +294,56 @@ def test_a_surface_layer_beside_a_zone_is_the_two_scatterers():
         assert rest < 1e-4, f"{line}: two-zone scattered field minus the one-zone ones {rest:.3g} of the incident"
     zone = _zone_engine_traces("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}]",) + common, ("grid", "mca"))[1]
     assert np.abs(zone - layer).max() < 1e-13 * np.abs(layer).max()
+
+
+#: a zone hanging from :data:`SURFACE_LAYER`, touching it along x [-100, 100] m at
+#: z = -200 m and reaching down over the square: one T-shaped body across the medium
+HANGING = "{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -200.0}"
+#: :data:`SURFACE_LAYER` as its two halves, touching along x = 0: a body across the medium
+LAYER_HALVES = ("{x_min = -400.0, x_max = 0.0, z_min = -200.0, z_max = 0.0}, "
+                "{x_min = 0.0, x_max = 400.0, z_min = -200.0, z_max = 0.0}")
+
+
+def test_a_body_across_the_medium_is_invisible():
+    """A T-shaped body of automata across the medium (:data:`SURFACE_LAYER` and
+    :data:`HANGING` under it: its outline meets the free left and right sides, two
+    re-entrant corners at (-100, -200) m and (100, -200) m, the "behind" line running
+    inside the hanging zone), P at 5 m, common step 4e-4 s, against the same grid
+    reference: measured behind / beside / before 0.41% / 0.14% / 0.17% (the layer and
+    the square apart: 0.33% / 0.19% / 0.20%); the bound 1%, as for every zone of this
+    medium (a body that lost its shared stretch, a missing pair each, fails it)."""
+    err = scattered("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}, {HANGING}]",), 4e-4)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
+@full_only
+def test_the_surface_layer_as_two_halves_is_its_line_form():
+    """:data:`SURFACE_LAYER` as two touching halves (one body across the medium, the zone
+    engine) against the one rectangle's line form: the same traces to round-off (measured
+    1.5e-15 of the peak, as the one rectangle through the zone engine: the halves are
+    that rectangle bit for bit, :func:`test_two_halves_keep_the_one_rectangles_state`).
+    1.6 CPU s, with ``PARMCA_TEST_FULL=1``."""
+    common = ("time.dt=0.0004",)
+    layer = _traces("inclusion-plane-p", (f"medium.zones=[{SURFACE_LAYER}]",) + common)[1]
+    halves = _traces("inclusion-plane-p", (f"medium.zones=[{LAYER_HALVES}]",) + common)[1]
+    assert np.abs(halves - layer).max() < 1e-13 * np.abs(layer).max()
+
+
+#: a zone down the right side (one matching edge, x = 200 m, meeting the absorbing top and
+#: the bottom the plane wave enters through, which loads its stretch) beside the square
+SIDE_ZONE = "{x_min = 200.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}"
+
+
+@full_only
+def test_a_spanning_zone_on_the_plane_waves_side_beside_a_zone_is_invisible():
+    """:data:`SIDE_ZONE` and :data:`SQUARE` (the zone engine), ``mca.surface_load =
+    "extrapolated"``, against the same grid reference: measured behind / beside / before
+    0.45% / 0.44% / 0.27% (with the load on the outer layer's centres 0.48% / 0.89% /
+    0.97%, the entry side's first-order error, docs/zones.md); bound 1%. 2.2 CPU s, with
+    ``PARMCA_TEST_FULL=1`` (the entry side's load on a zone is the side tests' below)."""
+    err = scattered("inclusion-plane-p", (f"medium.zones=[{SIDE_ZONE}, {SQUARE}]", "mca.surface_load=extrapolated"),
+                    4e-4)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
 def test_grid_zone_is_invisible():
@@ -771,6 +821,13 @@ ZONES = {"inside": ("medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -150.0,
          "grid-surface-layer": ('medium.regions=["mca", "grid"]',
                                 "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -30.0, z_max = 0.0}, "
                                 "{x_min = -50.0, x_max = 40.0, z_min = -150.0, z_max = -60.0}]"),
+         # the layer of "surface-layer" with a zone hanging from it (touching it along
+         # x [-50, 40] m at z = -30 m): one T-shaped body across the block
+         "surface-body": ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -30.0, z_max = 0.0}, "
+                          "{x_min = -50.0, x_max = 40.0, z_min = -90.0, z_max = -30.0}]",),
+         "grid-surface-body": ('medium.regions=["mca", "grid"]',
+                               "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -30.0, z_max = 0.0}, "
+                               "{x_min = -50.0, x_max = 40.0, z_min = -90.0, z_max = -30.0}]"),
          "grid-corner": ('medium.regions=["mca", "grid"]',
                          "medium.zones=[{x_min = 50.0, x_max = 100.0, z_min = -200.0, z_max = -150.0}]"),
          # a grid layer across the block (two matching edges, from the free left side to the
@@ -807,7 +864,8 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("grid-corner", 5.0, "corrected", 1, "large"), ("grid-layer", 5.0, "lumped", 1, "large"),
     ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large"),
     ("grid-L-at-surface", 2.5, "lumped", 1, "large"), ("surface-layer", 5.0, "lumped", 1, "large"),
-    ("grid-surface-layer", 5.0, "lumped", 1, "large")])
+    ("grid-surface-layer", 5.0, "lumped", 1, "large"), ("surface-body", 2.5, "lumped", 1, "large"),
+    ("grid-surface-body", 2.5, "lumped", 1, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -851,7 +909,9 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     And for a zone that spans the block with one matching edge beside another zone (a
     near-surface layer from the free left side to the free right one, its matching edge
     meeting both, and a zone under it: the zone engine), of automata in the grid and of
-    grid in automata (measured 3e-17 and 5e-17 of the scale)."""
+    grid in automata (measured 3e-17 and 5e-17 of the scale); and the layer with a zone
+    hanging from it, one T-shaped body across the block (d = dx / 2, automata and grid:
+    measured 3e-17 and 2e-16 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"

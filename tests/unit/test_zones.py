@@ -6,6 +6,7 @@ from mpi4py import MPI
 
 from parmca.case import CaseError, load_case
 from parmca.case.load import case_toml
+from parmca.case.zones import bodies
 from parmca.check import check_report
 from parmca.model import Model
 
@@ -28,10 +29,15 @@ def error_of(overrides, case="inclusion-plane-p"):
      "medium.zones[0] and medium.zones[1] lie 1e-05 m apart, closer than one grid zone (grid.dx = 5 m)"),
     ((ZONE[:-1] + ", {x_min = 100.00001, x_max = 200.0, z_min = -399.99999, z_max = -300.0}]",),
      "medium.zones[0] and medium.zones[1] lie 1e-05 m apart"),
-    # touching zones that together span the medium
-    (("medium.zones=[{x_min = -400.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
-      "{x_min = 0.0, x_max = 400.0, z_min = -500.0, z_max = -300.0}]",),
-     "medium.zones[0, 1] touch one another and together span the medium from side to side"),
+    # touching zones that together cover the medium
+    (("medium.zones=[{x_min = -400.0, x_max = 0.0, z_min = -1000.0, z_max = 0.0}, "
+      "{x_min = 0.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}]",),
+     "medium.zones[0, 1] together cover the whole medium: a medium of one region kind is medium.regions = "
+     "['mca'] with no zones"),
+    (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -1000.0, z_max = -300.0}, "
+      "{x_min = -400.0, x_max = 0.0, z_min = -300.0, z_max = 0.0}, "
+      "{x_min = 0.0, x_max = 400.0, z_min = -300.0, z_max = 0.0}]",),
+     "medium.zones[0, 1, 2] together cover the whole medium"),
     (("medium.matching_lines=[0.0]",), "leave matching_lines out"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.0}]",),
      "z_max = -397 m must lie on a grid line"),
@@ -80,10 +86,10 @@ def test_zone_errors_name_the_setting(overrides, words):
      "medium.zones[0] and medium.zones[1] lie 1e-05 m apart, closer than one grid zone (grid.dx = 5 m): every "
      "edge of a zone is a matching line with material grid beyond it; leave at least one grid zone between two "
      "zones, or let them touch (one body of grid)"),
-    (("medium.zones=[{x_min = -400.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
-      "{x_min = 0.0, x_max = 400.0, z_min = -500.0, z_max = -300.0}]",),
-     "medium.zones[0, 1] touch one another and together span the medium from side to side: a body of several "
-     "rectangles across the medium is not built"),
+    (("medium.zones=[{x_min = -400.0, x_max = 0.0, z_min = -1000.0, z_max = 0.0}, "
+      "{x_min = 0.0, x_max = 400.0, z_min = -1000.0, z_max = 0.0}]",),
+     "medium.zones[0, 1] together cover the whole medium: a medium of one region kind is medium.regions = "
+     "['grid'] with no zones"),
 ])
 def test_grid_zone_errors_name_the_setting(overrides, words):
     """Grid zones inside automata (``inclusion-grid-plane-p``): where they may not lie."""
@@ -109,6 +115,23 @@ def test_a_spanning_zone_beside_other_zones_stays_a_zone(layout, case):
         m = load_case(case, (f"medium.zones=[{', '.join(zones)}]",)).medium
         assert m.stacking == "zones" and m.spanning_zone is None and m.matching_lines == ()
         assert len(m.zones) == 2 and m.regions == load_case(case).medium.regions
+
+
+@pytest.mark.parametrize("zones", [
+    # two rectangles across the medium, touching along z = -500 m, stepped
+    "[{x_min = -400.0, x_max = 0.0, z_min = -600.0, z_max = -400.0}, "
+    "{x_min = 0.0, x_max = 400.0, z_min = -500.0, z_max = -300.0}]",
+    # a surface layer (one matching edge) and a zone hanging from it
+    f"[{SPANNING['stacked']}, {{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -200.0}}]",
+    # the surface layer as its two halves (a body of the one zone's line form)
+    "[{x_min = -400.0, x_max = 0.0, z_min = -200.0, z_max = 0.0}, "
+    "{x_min = 0.0, x_max = 400.0, z_min = -200.0, z_max = 0.0}]"], ids=["stepped", "hanging", "halves"])
+@pytest.mark.parametrize("case", ["inclusion-plane-p", "inclusion-grid-plane-p"])
+def test_a_body_that_spans_the_medium_is_zones(zones, case):
+    """Touching rectangles that together span the medium are one body of zones, run by
+    the zone engine (a body's outline meeting the sides as one rectangle's does)."""
+    m = load_case(case, (f"medium.zones={zones}",)).medium
+    assert m.stacking == "zones" and m.spanning_zone is None and bodies(m) == [[0, 1]]
 
 
 def test_points_on_a_matching_edge_go_to_the_grid_and_on_the_surface_to_the_zone():
