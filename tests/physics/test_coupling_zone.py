@@ -997,6 +997,25 @@ def test_grid_zones_on_fixed_sides_keep_the_energy():
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
 
 
+@pytest.mark.parametrize("zone", ["surface-layer", "grid-surface-body"])
+def test_spanning_zones_between_fixed_sides_keep_the_energy(zone):
+    """A zone with one matching edge across the block beside another zone
+    (``surface-layer``), and a grid body across it (``grid-surface-body``, a grid layer
+    with a grid zone hanging from it, in automata), their matching edges meeting a fixed
+    left and a fixed right side: random velocities, no damping, 1000 steps after 100, the
+    energy within the 5% of :func:`test_grid_zones_on_fixed_sides_keep_the_energy`
+    (measured 2.4% and 1.2%; with free sides 2.6% and 1.5%): the fixed sides do no work
+    where a matching edge meets them."""
+    case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + ("boundaries.left=fixed", "boundaries.right=fixed",
+                                                               "mca.d=5.0", "grid.hourglass=0.0", "time.duration=3.0"))
+    model = Model(case, MPI.COMM_SELF)
+    randomise_velocities(model)
+    model.track_energy(True)
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
+    dev, _ = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), steps=1000)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
+
+
 def _uniform_strain_rate_steps(model, L, steps=3):
     """Give both regions the velocity field ``v = L x`` (the grid's hole at rest, no spins)
     and take ``steps`` steps; returns the grid's initial node positions, the stepper, the
