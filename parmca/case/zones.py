@@ -4,7 +4,8 @@ what a case needs of them (the coupling itself is :mod:`parmca.coupling.zone`).
 Zones may not overlap. Automata zones may touch: rectangles that share a stretch of an
 edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
-error names the two). Grid zones inside automata likewise: touching ones are one grid
+error names the two). A body may span the medium from side to side; zones that together
+cover the medium are refused (a medium of one region kind). Grid zones inside automata likewise: touching ones are one grid
 body (:mod:`parmca.coupling.zone`, "Touching grid zones"), others lie a grid zone apart
 or more; they may touch the free surface, free, fixed, roller or absorbing sides and
 the side a plane wave enters through, and lie in the automata's absorbing strip, not in

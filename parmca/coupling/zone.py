@@ -24,6 +24,18 @@ it would be alone. One
 exchange of forces and one of velocities per step between each pair of partners,
 whatever the number of zones.
 
+Zones may span the medium: a layer across it (two matching edges), a zone with one
+matching edge beside other zones (one such zone alone is the line layout and runs
+through :mod:`parmca.coupling.line` or :mod:`parmca.coupling.horizontal`,
+:func:`parmca.case.zones.spanning_layout`), and a body of touching rectangles from side
+to side. Nothing here depends on it: where a matching edge ends on a side of the medium
+its last contacts and grid node are those of any edge that meets a side (the automata
+beside it take the side's condition, free with the free-surface correction, fixed,
+roller, or absorbing with the grid's strip and the side's dashpots; the grid's nodes on
+the side its own condition; a plane wave's side loads each region over its stretch),
+and the grid beyond the edge may be cut in two (a layer across the medium), each part
+coupled through its own edge (docs/zones.md, "Zones that span the medium").
+
 Interface treatment
 -------------------
 The treatment of the straight lines (:mod:`.line`, :mod:`.horizontal`) applied to every
