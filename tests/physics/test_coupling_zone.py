@@ -865,7 +865,7 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large"),
     ("grid-L-at-surface", 2.5, "lumped", 1, "large"), ("surface-layer", 5.0, "lumped", 1, "large"),
     ("grid-surface-layer", 5.0, "lumped", 1, "large"), ("surface-body", 2.5, "lumped", 1, "large"),
-    ("grid-surface-body", 2.5, "lumped", 1, "large")])
+    ("grid-surface-body", 2.5, "lumped", 1, "large"), ("surface-body", 2.5, "lumped", 2, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -911,7 +911,8 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     meeting both, and a zone under it: the zone engine), of automata in the grid and of
     grid in automata (measured 3e-17 and 5e-17 of the scale); and the layer with a zone
     hanging from it, one T-shaped body across the block (d = dx / 2, automata and grid:
-    measured 3e-17 and 2e-16 of the scale)."""
+    measured 3e-17 and 2e-16 of the scale; the automata with two sub-steps, their
+    sub-stepped node rectangles merged into one across the block: 5e-17)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
