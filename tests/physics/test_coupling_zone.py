@@ -1187,6 +1187,45 @@ LAMB_WINDOW = ("medium.x_min=-700.0", "medium.x_max=700.0", "medium.depth=450.0"
                'z_end = 0.0, count = 11}]')
 
 
+@pytest.mark.parametrize("zone, d", [("surface-layer", 5.0), ("surface-layer", 2.5), ("grid-surface-body", 5.0)])
+def test_patch_test_where_a_spanning_edge_meets_a_side(zone, d):
+    """The patch test of :func:`test_patch_test_where_a_grid_zone_meets_a_side` on the
+    free left side where the matching edge z = -30 m of a layer across the block meets it
+    (``surface-layer``: automata in the grid, beside a zone under it;
+    ``grid-surface-body``: a grid layer in automata with a grid zone hanging from it, one
+    body across the block), under the state the left side leaves unloaded, the left
+    side's nodes and automata included, the top's four grid zones not (the free surface
+    is loaded by that state): the grid's node at (-100, -30) m is a node of the free side
+    and the end of the edge, the automaton beside it one of the side's outer layer with
+    a contact towards the edge. Measured, in units of one contact's force: 3e-9 (grid;
+    1e-9 at that node) / 9e-9 (automata) at d = 5 m, 1e-8 / 7e-8 at 2.5 m; the grid body
+    4e-9 / 1e-8 (the T body of automata and the grid layer alone by hand: 3e-9 / 9e-9,
+    3e-9 / 1e-8). With ``mca.surface_correction = false`` the grid's nodes give 0.069:
+    the test sees it."""
+    model = _block(zone, d, kinematics="small")
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    rho, vp, vs = 2500.0, 3000.0, 1732.0508
+    G = rho * vs ** 2
+    lam = rho * vp ** 2 - 2 * G
+    kap, e = lam / (lam + 2 * G), 2.0e-4
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, np.diag([-kap * e, e]))
+    dx, m = model.case.grid.dx, model.case.medium
+
+    def away(p):  # four grid zones from every side but the left one
+        return (p[..., 0] < m.x_max - 4 * dx) & (p[..., 1] > -m.depth + 4 * dx) & (p[..., 1] < -4 * dx)
+    o = g.owned_node_slice
+    sel = away(x[o]) & ~g.hole_nodes[o]
+    dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o])[sel]
+    dv_mca = np.abs(np.asarray(a.velocity) - v0_mca)[away(x_mca)]
+    scale = rho * vp ** 2 * e * 3 * st.dt * d / (rho * d * d) * st.dt
+    at = (np.abs(x[o][..., 0] - m.x_min) < 1e-6) & (np.abs(x[o][..., 1] + 30.0) < 1e-6)
+    assert at.sum() == 1 and sel[at].all()
+    qz = -30.0 + (d / 2 if zone == "surface-layer" else -d / 2)  # in the layer, or under the grid layer
+    assert np.any((np.abs(x_mca[:, 0] - m.x_min - d / 2) < 1e-6) & (np.abs(x_mca[:, 1] - qz) < 1e-6) & away(x_mca))
+    assert dv_grid.max() < 1e-6 * scale, f"grid nodes accelerate: {dv_grid.max():.3g} (scale {scale:.3g})"
+    assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
+
+
 def assert_mirror_symmetric(x, traces, offsets=(300.0, 400.0, 500.0)):
     """Traces at receivers ``x`` (on the surface) mirror-symmetric about x = 0: vx odd,
     vz even, to 1e-6 of each offset's peak."""
