@@ -5,12 +5,13 @@ Zones may not overlap. Automata zones may touch: rectangles that share a stretch
 edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles that meet
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
 error names the two). A body may span the medium from side to side; zones that together
-cover the medium are refused (a medium of one region kind). Grid zones inside automata likewise: touching ones are one grid
-body (:mod:`parmca.coupling.zone`, "Touching grid zones"), others lie a grid zone apart
-or more; they may touch the free surface, free, fixed, roller or absorbing sides and
-the side a plane wave enters through, and lie in the automata's absorbing strip, not in
-their sponge (:func:`_check_grid_zone`; parmca/coupling/zone.py, "Grid zones on the
-sides of the medium", "Grid zones on an absorbing side").
+cover the medium are refused (a medium of one region kind). Grid zones inside automata
+likewise: touching ones are one grid body (:mod:`parmca.coupling.zone`, "Touching grid
+zones"), others lie a grid zone apart or more; they may touch the free surface, free,
+fixed, roller or absorbing sides and the side a plane wave enters through, and lie in
+the automata's absorbing strip, not in their sponge (:func:`_check_grid_zone`;
+parmca/coupling/zone.py, "Grid zones on the sides of the medium", "Grid zones on an
+absorbing side").
 
 A zone that spans the medium with one matching edge is, when it is the only zone, the
 side-by-side or stacked layout of the straight lines, and :func:`spanning_layout` gives
@@ -21,7 +22,8 @@ all matching lines: the line form holds one line. Where a spanning zone's matchi
 meets a side of the medium the engine does what it does at any zone's edge there (the
 zone's automata take the side's condition, free, fixed, roller or absorbing with the
 grid's strip, or a plane wave's load; the grid's nodes on the edge take the grid's own
-condition of the side; :mod:`parmca.coupling.zone`, "Zones on the sides of the medium")."""
+condition of the side; docs/zones.md, "Where a spanning edge meets a side of the
+medium", and :mod:`parmca.coupling.zone`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
