@@ -273,7 +273,7 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
 
     And a near-surface layer across the medium with one matching edge, a zone hanging
     from it, beside two zones (:data:`SURFACE_LAYER`: the zone engine), on shared strips
-    cutting the layer and the zone under it at x = 0."""
+    cutting the layer and the zone under it at x = 0 (split by hand: bit for bit too)."""
     variants = dict(VARIANTS)
     if placement != "shared":
         del variants["layer"], variants["gridsides"], variants["gridtouching"], variants["surfacelayer"]
