@@ -6,11 +6,11 @@ edge are one body of automata (:func:`bodies`, :func:`in_union`), rectangles tha
 at a corner point two bodies; otherwise two zones lie at least one grid zone apart (an
 error names the two). A body may span the medium from side to side; zones that together
 cover the medium are refused (a medium of one region kind). Grid zones inside automata
-likewise: touching ones are one grid body (:mod:`parmca.coupling.zone`, "Touching grid
+likewise: touching ones are one grid body (docs/zone-edges.md, "Touching grid
 zones"), others lie a grid zone apart or more; they may touch the free surface, free,
 fixed, roller or absorbing sides and the side a plane wave enters through, and lie in
 the automata's absorbing strip, not in their sponge (:func:`_check_grid_zone`;
-parmca/coupling/zone.py, "Grid zones on the sides of the medium", "Grid zones on an
+docs/zone-edges.md, "Grid zones on the sides of the medium", "Grid zones on an
 absorbing side").
 
 A zone that spans the medium with one matching edge is, when it is the only zone, the
@@ -114,7 +114,7 @@ def bodies(medium) -> list:
     lists of zone indices (ascending, the lists by their first zone) joined by shared
     stretches of edges (:func:`touching`); rectangles that meet at a corner point only are
     two bodies here (two grid zones meeting there share the grid's node at the point,
-    :mod:`parmca.coupling.zone`, "Touching grid zones")."""
+    docs/zone-edges.md, "Touching grid zones")."""
     tol = 1e-9 * max(1.0, abs(medium.x_min), abs(medium.x_max), medium.depth)
     zs = medium.zones
     label = list(range(len(zs)))
@@ -363,9 +363,9 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     needs all three). Free, fixed, roller and absorbing sides and the free surface are the
     grid's own boundary conditions on the zone's stretch of the side; in the automata's
     strip (the default ``mca_absorbing``) the grid takes the automata's strip factors
-    (:mod:`parmca.coupling.zone`, "Grid zones on an absorbing side"); on a plane wave's
+    (docs/zone-edges.md, "Grid zones on an absorbing side"); on a plane wave's
     side the grid's side nodes take the traction over its stretch, the automata over
-    theirs (:mod:`parmca.coupling.zone`, "Grid zones on the sides of the medium"). (Its edges lie on grid lines, a
+    theirs (docs/zone-edges.md, "Grid zones on the sides of the medium"). (Its edges lie on grid lines, a
     whole number of ``grid.dx`` from ``medium.x_min`` and from the surface, and
     ``grid.dx`` is a whole multiple of ``mca.d`` (:meth:`parmca.case.schema.Case.check`),
     so they lie on the automata's cell boundaries too: the medium's packing is laid from

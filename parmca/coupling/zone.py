@@ -14,7 +14,7 @@ damping strip, :attr:`parmca.mca.MCASpec.strip`, and the grid's dashpots and pla
 tractions leave the zone's stretch of the side to them); the others are matching lines.
 
 Several zones (any number of ``[[medium.zones]]``, at least one grid zone apart, or
-touching: "Touching zones" and "Touching grid zones" below) share one packing over their bounding box whose sites
+touching: "Touching zones" and "Touching grid zones" in docs/zone-edges.md) share one packing over their bounding box whose sites
 outside the zones hold no automaton (:attr:`parmca.mca.MCASpec.present`; docs/zones.md
 says why one packing rather than a region per zone). An automaton's missing pairs are
 the directions whose partner site lies in no zone (and inside the medium): that site
@@ -85,7 +85,7 @@ automata's load layers (and their sponge, ``boundaries.mca_absorbing = "sponge"`
 (:func:`parmca.case.zones.check_case_zones`); they may touch free, fixed, roller and
 absorbing sides, the side a plane wave enters through and the free surface, and lie in
 the automata's absorbing strip ("Grid zones on the sides of the medium" and "Grid zones
-on an absorbing side" below). Points on the edges belong to the grid, as for an automata zone.
+on an absorbing side" in docs/zone-edges.md). Points on the edges belong to the grid, as for an automata zone.
 
 Corners are now convex for the grid and concave for the automata:
 
@@ -110,183 +110,17 @@ Corners are now convex for the grid and concave for the automata:
 So the patch test holds at edges and corners on both sides, and momentum is kept to
 round-off (tests/physics/test_coupling_zone.py).
 
-Grid zones on the sides of the medium
--------------------------------------
-A grid zone may touch the free surface and free, fixed or roller sides, also two of
-them at a corner of the medium. Nothing new is built; each piece is a piece above:
-
-* a zone edge on a side of the medium is no matching line: the grid's region is the
-  zones' bounding box, and its sides that lie on the medium's take the medium's boundary
-  condition (:func:`parmca.geometry.region_boundaries`; its other sides are coupled and
-  free), so the grid's nodes on that stretch of the side are those of a grid alone there
-  (free: nothing; fixed: held; roller: the normal component held). The automata's packing
-  is the medium's, its sites inside the zone empty, so the automata keep the side's
-  condition where they lie on it and have none where the zone does;
-* a matching edge that meets the side ends at a grid node of the side: that node is a
-  node of the grid's side (its boundary condition applies to it) and the end of the
-  edge, whose contacts reach it with the bilinear weights of their contact points, as
-  they reach any end node of an edge; its material zone is the zone's corner zone;
-* the automaton beside the edge at the side is one of the side's outer layer whose slot
-  towards the edge is a contact. On a free side it has one free face, as the rest of its
-  row (column), and takes the row's free-surface correction, its contact adding its
-  volumetric strain with the same factor (parmca/mca/surface.py: the corner of a free
-  side and a matching line, here inside the side); on a roller side it takes the
-  roller's averaged-stress correction and its outer-layer constraint, as a roller
-  corner at a straight line does; on a fixed side it is held as the layer is.
-
-Why momentum stays exact: every contact force acts once on its automaton and, with
-weights summing to one, on the nodes of a material grid zone, corner and side nodes
-included; the side adds only its boundary condition, which on a free side is no force.
-(Fixed and roller sides take their reactions, as without a zone.) Why the patch test
-holds: a uniform state that the side leaves unloaded (on a free side ``eps = e (t t -
-kappa nu nu)``, ``kappa = lambda / (lambda + 2 G)``) loads the grid's side nodes with
-the interior's forces only, as in a grid alone; the end node of the edge gets its edge
-segment's midpoint-rule share from the automata faces beside it, as any end node; and
-the automaton beside the edge, corrected as its row, answers that state with the
-continuum's stress, its lattice slots all pairs, contacts or the one free face the
-correction is calibrated on. Measured in units of one contact's force: 1e-8 (grid) /
-2e-8 (automata) at the surface, 1e-8 on a free side, 9e-9 on a roller side; without the
-correction of that automaton 0.061 at the grid's corner node and 0.023 at the automata
-(tests/physics/test_coupling_zone.py). On a roller side the grid holds its side's nodes
-and the automata the centres of their outer layer, half a cell in, so the uniform states
-both allow have no normal velocity anywhere; on a fixed side none but rest (the energy
-is checked there instead: a fixed side does no work).
-
-On the side a plane wave enters through the grid's side nodes carry the traction over
-the material segments of the side (the zone's stretch; none over the void between grid
-zones), the automata's outer layer (or three, ``mca.surface_load = "extrapolated"``)
-over the lines across the side whose outer site holds an automaton
-(:func:`parmca.mca.loads.plane_wave_weights`), as for an automata zone there, the other
-way round: the side carries it once. With the extrapolated load a grid zone that does
-not touch the side lies three automata or more from it, so that the load's layers are
-all automata.
-
-Grid zones on an absorbing side
--------------------------------
-A grid zone may touch an absorbing side and lie in the automata's absorbing strip
-(``boundaries.mca_absorbing = "strip"``; the sponge is refused). The automata damp with
-the medium's Cerjan strip at their pitch ``mca.d`` and per common step
-(:meth:`parmca.model.Model._mca_strip`); the grid zone takes that same strip
-(:attr:`parmca.grid.GridSpec.strip_frame`, :meth:`parmca.model.Model._grid_zone_strip`):
-its node velocities times the strip's factor at each node, its zone stresses times the
-factor at each zone's centre, in place of a strip along its own sides (which at
-``grid.dx = m d`` is another profile: two absorbers side by side, which scatter). Its
-nodes on the side take the grid's Lysmer dashpots over its material segments, the
-automata's outer layer keeps its dashpots and half masses on the rest of the side, and
-the node where an edge meets the side has the half segment of its material zone.
-
-At the edges that run into the strip each unknown is damped by the one profile at its
-own place, on both sides of the edge: the automata's velocities at their sites, their
-pairs' stresses at the pairs' midpoints, the contacts' stresses at their contact points
-(:meth:`.contacts.ContactSet._damp`), the grid's nodes at the nodes and its zones
-at their centres: the grid's own rule carried across the edge, as an automata zone in
-the grid's strip has it. A contact's damped stress is the force on both of its ends, so
-the strip takes the contact's stored energy and leaves no force on one side that the
-other does not feel: every contact force still acts once on its automaton and
-oppositely on the grid. Measured (docs/zones.md, "Grid zones on an absorbing side"): a
-grid zone across the absorbing bottom of a column of automata reflects 0.154% / 0.145%
-of a plane P wave where the automata alone reflect 0.147% / 0.136% (undamped: 2.4% /
-2.8%), and a wave running along the side past grid zones across it and in its strip
-scatters 0.072% / 0.077% (undamped: 4.1% / 5.4%).
-
-Touching zones
---------------
-Automata zones inside the grid may touch (:func:`parmca.case.zones.check_case_zones`):
-an L-shaped or stepped region is written as rectangles that share stretches of their
-edges (:func:`parmca.case.zones.bodies`). All zones sit on the one packing, so across a
-shared stretch the automata of the two rectangles are lattice neighbours ``d`` apart:
-the solver's neighbour search pairs them as any two automata of one zone, the partner
-site of each holds an automaton, so no contact is made there (the rule above: a
-partner site in no zone), and the grid's zones on both sides are void, so its nodes on
-the stretch (strictly inside the union) have no mass and are the hole. The union's
-outline is the matching line; a point on the shared stretch belongs to the automata
-(:func:`parmca.case.zones.in_union`, :meth:`parmca.case.schema.Medium.region_at`).
-Nothing else is built for it: the contacts, their weights, the exchange, the sub-stepped
-node rectangles (those of touching zones overlap and are merged into their bounding box,
-:meth:`parmca.grid.GridSolver.subcycle_rectangles`) are those above.
-
-The union has *re-entrant corners*, concave for the automata and convex for the grid:
-exactly the corner of a grid zone inside automata (the section above), met from the
-same contacts. At the re-entrant corner the grid's node is the corner of one material
-zone (the other three are void); the automaton diagonal to it across the corner lies
-inside the union and keeps its four pairs (its partner sites lie in the two
-rectangles); its two neighbours along the outline have one contact each, into that
-material zone, with their contact points on its two edges ``d/2`` from the node. So
-
-* every automaton's lattice slots are filled (pairs inside the union, contacts across
-  the outline), ``sum_j q S n n / A = I`` holds for each, and a uniform strain gives
-  each the continuum's stress;
-* the corner node gets, from the faces beside both edges that end at it, the
-  midpoint-rule share of the traction the void zones would have given it (the bilinear
-  weights of a face's midpoint in the material zone, ``N_i`` linear along an edge), as
-  an edge node gets it from one edge: the patch test holds at the re-entrant corner
-  (measured 3e-8 of one contact's force there, the floor of position round-off;
-  swapping one contact's weights beside it gives 1.3);
-* every contact force acts once on its automaton and oppositely, with weights summing
-  to one, on the four nodes of a material grid zone, and the pairs across a shared
-  stretch are pairs (equal and opposite): total momentum is exact.
-
-Two rectangles that meet at a *corner point* only are two bodies, not one: the square
-lattice pairs the four nearest sites only (the neighbour search's ``d (1 + skin)`` stays
-below the diagonal ``sqrt(2) d``), so their corner automata do not pair, each has its
-two contacts into the two material grid zones on either side, and the grid node at the
-point touches those two material zones (diagonal to each other, as any node of the grid
-between its zones) and collects the half segments of four edges' contacts: the two
-zones' convex corners side by side, each exact as above (patch test and momentum as for
-a lone corner). It is supported.
-
-Touching grid zones
--------------------
-Grid zones inside automata may touch too: rectangles that share a stretch of an edge, or
-meet at a corner point, are one grid body. The grid is one block over the zones'
-bounding box (as for grid zones apart), material in the union and void in the rest of
-the box (:attr:`parmca.grid.GridSpec.void`: its nodes with no material zone are the
-hole, NaN in the output). Across a shared stretch the grid zones of the two rectangles
-are neighbours of one grid: the nodes on the stretch are interior nodes of it, with the
-mass of the zones on both sides and their forces, and no automaton lies there (the sites
-of both rectangles are empty), so no contact is made there. The union's outline is the
-matching line, with the contacts of every edge above (a partner site inside a grid zone,
-of whichever rectangle). A point on the shared stretch belongs to the grid
-(:meth:`parmca.case.schema.Medium.region_at`), and the damage watch leaves the stretch out
-(:func:`edge_layers`). Nothing else is built: the contacts, their weights, the exchange
-are those of grid zones apart.
-
-The union has *re-entrant corners*, now concave for the grid and convex for the
-automata: exactly the corner of an automata zone inside the grid (the section
-"Corners" above), met from the same contacts, the other way round:
-
-* the grid's node at the re-entrant corner touches three material zones and one void
-  one (the notch), and automata on two sides: it is the end node of the two edges of
-  the notch, and gets from the faces of the automata beside each edge the bilinear
-  (midpoint-rule) share of the traction that the material of the void zone would have
-  given it, ``-int sigma n N_i ds`` over the two half segments that end at it; the three
-  material zones give it the rest, as for any interior node;
-* the automaton in the notch, diagonal to the corner, has contacts on two sides (its
-  partner sites across both edges lie in the two rectangles, or in one), its other two
-  slots pairs, as an automaton at an automata zone's corner: all its lattice slots are
-  filled, ``sum_j q S n n / A = I`` holds and a uniform strain gives it the continuum's
-  stress. The automata beside it along the edges have one contact each.
-
-Two grid zones meeting at a corner point only: the grid's node there lies between two
-material zones diagonal to each other (the other two void), as any node of the grid
-lies between its zones, and collects the half segments of four edges' contacts; each of
-the two automata beside the point (in the two void quadrants) has two contacts, one into
-each rectangle. Both are the corner above twice, side by side.
-
-Why momentum stays exact: every contact force acts once on its automaton and, with
-weights summing to one, oppositely on the four nodes of the material grid zone holding
-its partner site, the re-entrant and corner-point nodes included (their weights collect
-two or four edges' contacts), and the grid's own forces across a shared stretch are the
-one grid's internal forces (each zone's nodal forces sum to zero). Why the patch test
-holds: the grid is one bilinear grid over the union, exact for a uniform stress inside
-it, shared stretch included; along the outline each face's contact restores the
-midpoint-rule share of the edge integral, corners of either kind included; and every
-automaton's slots are filled. Measured (tests/physics/test_coupling_zone.py, an L of two
-grid zones in automata, d = dx and dx / 2): momentum 8e-16 of the scale (two materials),
-the uniform strain rate 3e-8 / 1e-8 of one contact's force at the grid's nodes (6e-9 /
-2e-9 at the re-entrant node) and 6e-8 / 7e-8 at the automata; a plane P wave past the L
-scatters 0.23% / 0.12% / 0.19% (the square: 0.27% / 0.16% / 0.20%), and the square as two
-touching halves is the one rectangle bit for bit.
+Sides of the medium and touching zones
+--------------------------------------
+What the coupling does for grid zones on the free surface and on free, fixed, roller and
+absorbing sides (the grid zone takes the automata's strip, ``GridSpec.strip_frame``, and
+the side's dashpots on its own stretch), and for touching zones of either kind (one
+body: pairs, or one grid, across the shared stretch; contacts only on the union's
+outline; the re-entrant corners are the convex ones seen from the other region, and the
+same two arguments, every lattice slot filled and every contact force once on each
+side with weights summing to one, keep the patch test and momentum there) is written
+out section by section in docs/zone-edges.md ("Grid zones on the sides of the medium",
+"Grid zones on an absorbing side", "Touching zones", "Touching grid zones").
 
 Packing
 -------
