@@ -15,13 +15,12 @@ from .check import block_settings
 from .coupling import build_couplings
 from .geometry import coupled_sides, material_field, mca_bounds, region_boundaries, region_extents
 from .grid import GridSolver, GridSpec
-from .grid.boundaries import cerjan_factors
-from .grid.spec import DEFAULT_ABSORBING_STRENGTH
 from .layout import Layout
 from .loads import Cavity, Force, PlaneWave
 from .mca import MCASolver, MCASpec
 from .mca.records import AUT_SLICES
 from .sources import StepSource, time_function
+from .strips import grid_zone_strip, line_grid_strip, mca_strip
 from .timestep import substeps, time_step
 
 
@@ -259,7 +258,7 @@ class Model:
                         viscosity_quadratic=c.grid.viscosity_quadratic, viscosity_linear=c.grid.viscosity_linear,
                         hourglass=c.grid.hourglass, mass=c.grid.mass, mass_blend=c.grid.mass_blend,
                         kinematics=c.grid.kinematics, precision=c.grid.precision, void=void,
-                        strip_frame=self._grid_zone_strip())
+                        strip_frame=grid_zone_strip(c) or line_grid_strip(c, ext))
         forces, waves, _ = self._region_sources("grid")  # (cavities lie in the automata)
         return GridSolver(spec, self.layout.strip("grid"), forces=forces, plane_waves=waves)
 
@@ -286,7 +285,7 @@ class Model:
                 for cav in cavities:
                     out &= ~cav.contains(x, z)
                 return out
-        strip = self._mca_strip()
+        strip = mca_strip(c, self.substeps)
         spec = MCASpec(packing=c.mca.packing, d=c.mca.d, x0=ext.x_min, x1=ext.x_max, z0=z0, z1=z1,
                        rho=material("rho"), vp=material("vp"), vs=material("vs"),
                        yield_stress=material("yield_stress"), sigma_c=material("sigma_c"),
@@ -301,64 +300,6 @@ class Model:
             solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),
                                            ramp=StepSource(load.rise_time) if load.rise_time > 0 else None)
         return solver
-
-    def _mca_strip(self):
-        """The automata's absorbing strip (:attr:`parmca.mca.MCASpec.strip`), or None (no
-        absorbing side, or ``boundaries.mca_absorbing = "sponge"``: the automata's sponge).
-
-        The grid's Cerjan strip (:func:`parmca.grid.boundaries.cerjan_factors`, strength
-        :data:`parmca.grid.spec.DEFAULT_ABSORBING_STRENGTH`, ``boundaries.absorbing_width``
-        in zones of the pitch): with a grid (zones, lines) the grid's own, of pitch
-        ``grid.dx`` and per grid step, so that the automata continue it across the matching
-        edges (docs/zones.md); with sub-steps, the factor of one the grid's to the power
-        ``1/m``, as the grid's sub-stepped nodes and zones take it. Pure automata (and
-        automata around grid zones) have no grid step: the strip of a grid of pitch
-        ``mca.d``, per automata step (whose step at ``d`` is 0.98-1.08 times the grid's
-        at ``dx = d``, so the strip damps per unit time as that grid's does;
-        docs/physics.md). Automata zones inside a grid always take it (the sponge beside
-        the grid's strip reflects 20%)."""
-        c = self.case
-        b = c.boundaries.as_dict()
-        m = c.medium
-        zones_in_grid = m.stacking == "zones" and m.regions[0] == "grid"
-        if zones_in_grid:
-            if "absorbing" not in b.values():
-                return None
-        elif "absorbing" not in region_boundaries(c, "mca").values() or c.boundaries.mca_absorbing == "sponge":
-            return None
-        pitch = c.grid.dx if "grid" in m.regions and not (m.stacking == "zones" and m.regions[0] == "mca") \
-            else c.mca.d
-        width = int(round(c.boundaries.absorbing_width / pitch))  # as the grid's (_build_grid)
-        strip = lambda x, z: cerjan_factors(  # noqa: E731
-            x, z, b, m.x_min, m.x_max, -m.depth, 0.0, pitch, width, DEFAULT_ABSORBING_STRENGTH)
-        if self.substeps > 1 and "grid" in m.regions:
-            # the automata's step is a sub-step: the factor of one, the grid's per step
-            # to the power 1/m, as the grid's sub-stepped nodes and zones take it
-            # (GridSolver.subcycle_rectangles)
-            per_step, root = strip, 1.0 / self.substeps
-            strip = lambda x, z: per_step(x, z) ** root  # noqa: E731
-        return strip
-
-    def _grid_zone_strip(self):
-        """The automata's strip continued into grid zones inside them
-        (:attr:`parmca.grid.GridSpec.strip_frame`), or None (not grid zones, or no
-        absorbing side of the medium, or the automata's sponge).
-
-        Grid zones inside automata take the automata's strip (:meth:`_mca_strip`: the
-        medium's Cerjan strip of pitch ``mca.d``, ``boundaries.absorbing_width`` in
-        automata, per common step) at their nodes and zone centres, so the strip damps
-        the two regions of a stretch of side, and the edges running into it, as one
-        profile (docs/zones.md, "Grid zones on an absorbing side"). The automata's
-        sponge (``boundaries.mca_absorbing = "sponge"``) has no grid form; such zones are
-        refused (:func:`parmca.case.zones.check_case_zones`)."""
-        c, m = self.case, self.case.medium
-        b = c.boundaries.as_dict()
-        if not (m.stacking == "zones" and m.regions[0] == "mca") or "absorbing" not in b.values() \
-                or c.boundaries.mca_absorbing == "sponge":
-            return None
-        d = c.mca.d
-        return {"boundaries": b, "x_min": m.x_min, "x_max": m.x_max, "z_min": -m.depth, "z_max": 0.0,
-                "pitch": d, "width": int(round(c.boundaries.absorbing_width / d))}
 
     def _check_solver_dt(self):
         worst = np.array([math.inf])

@@ -148,7 +148,9 @@ class GridSpec:
         coupling. ``None`` (the default): every zone is material.
     strip_frame : dict or None
         The Cerjan strip of a larger medium this grid lies in (a grid zone inside
-        automata on or near an absorbing side, :mod:`parmca.coupling.zone`): keys
+        automata on or near an absorbing side, :mod:`parmca.coupling.zone`; the grid of
+        a line layout whose line lies in an absorbing side's strip,
+        :func:`parmca.strips.line_grid_strip`): keys
         ``boundaries`` (the medium's side -> kind), ``x_min``, ``x_max``, ``z_min``,
         ``z_max`` (its extent, m), ``pitch`` (m) and ``width`` (pitches). The strip
         factors of the nodes and the zones are then

@@ -296,6 +296,26 @@ def test_a_surface_layer_beside_a_zone_is_the_two_scatterers():
     assert np.abs(zone - layer).max() < 1e-13 * np.abs(layer).max()
 
 
+def test_a_matching_line_inside_an_absorbing_strip_keeps_the_whole_strip():
+    """A surface layer of automata 50 m thick under the absorbing top's 150 m strip: its
+    matching line lies inside the strip. The line form's grid ends at the line (a
+    coupled side), so a strip along its own sides would stop there and the medium's
+    strip would be cut to the automata's 50 m; it takes the medium's strip instead
+    (:func:`parmca.strips.line_grid_strip`), as the grid of the zone form does. The two
+    forms then give the same traces to round-off (measured 1.0e-15 of the peak at 5 m;
+    3e-3 before the fix, where the line form scattered 0.060% off the strip's cut).
+    Run at 10 m (grid and automata), to keep it cheap: 7e-16 with the medium's strip,
+    2.9e-4 of the peak with the strip cut (once the wave is back from the top, after
+    0.3 s), so the bound, 1e-13, sees any cut of the strip."""
+    over = ("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -50.0, z_max = 0.0}]", "grid.dx=10.0",
+            "mca.d=10.0")
+    case = load_case("inclusion-plane-p", over)
+    assert case.medium.stacking == "z"
+    line = simulate(case, MPI.COMM_SELF).trace.copy()
+    zone = simulate(_as_zone(load_case("inclusion-plane-p", over), ("grid", "mca")), MPI.COMM_SELF).trace
+    assert np.abs(zone - line).max() < 1e-13 * np.abs(zone).max()
+
+
 #: a zone hanging from :data:`SURFACE_LAYER`, touching it along x [-100, 100] m at
 #: z = -200 m and reaching down over the square: one T-shaped body across the medium
 HANGING = "{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -200.0}"

@@ -9,6 +9,7 @@ from parmca.case.load import case_toml
 from parmca.case.zones import bodies
 from parmca.check import check_report
 from parmca.model import Model
+from parmca.strips import mca_strip
 
 ZONE = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -400.0}]"
 
@@ -336,14 +337,14 @@ GRID_SIDES = ("medium.regions=['mca', 'grid']", "grid.dx=10.0", "time.dt=8e-4",
 def test_grid_zones_on_an_absorbing_side_take_the_automata_strip():
     """Grid zones inside automata on and near an absorbing side (:data:`GRID_SIDES`): the
     grid's velocity factors at its nodes and its stress factors at its zone centres are
-    the automata's strip there (:meth:`parmca.model.Model._mca_strip`: pitch ``mca.d``,
+    the automata's strip there (:func:`parmca.strips.mca_strip`: pitch ``mca.d``,
     20 automata of 5 m wide; not the grid's own strip of 10 grid zones along its bottom,
     which differs by up to 0.04 per step), also in the zone that does not touch the side;
     its Lysmer dashpots act over the bottom zone's 100 m of the side only (rho vp per
     metre), the automata's bottom layer (half mass) over the other 300 m."""
     model = Model(load_case("inclusion-plane-p-sides", GRID_SIDES), MPI.COMM_SELF)
     g, a = model.solvers["grid"], model.solvers["mca"]
-    strip = model._mca_strip()
+    strip = mca_strip(model.case, model.substeps)
     sp = g.spec
     real = (g._gnodes >= 0) & (g._gnodes <= sp.nx)  # the node columns, no ghosts
     x = sp.x0 + g._gnodes[real] * sp.dx
