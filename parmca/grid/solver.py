@@ -63,6 +63,7 @@ from ..halo import BlockExchange, StripExchange
 from ..layout import Layout, RegionExtent
 from ..loads import Force, PlaneWave
 from . import kernels as K
+from . import subcycle_kernels as SK
 from .boundaries import dashpots, stress_factors, velocity_factors, wall_masks
 from .sources import force_weights, plane_wave_nodes
 from .spec import GridSpec
@@ -106,6 +107,24 @@ def material_columns(zidx, table, limit=MATERIAL_COLUMNS):
         mcols[e] = table[cols[c]].T
         zcol[inverse == c] = e
     return mcols, zcol
+
+
+def _mask_rects(mask, c0, r0):
+    """Rectangles ``((c0, c1), (r0, r1))`` that cover the True entries of ``mask``
+    (columns, rows) exactly, its entry ``[0, 0]`` at column ``c0`` and row ``r0``: the runs
+    of each column, the same runs of neighbouring columns joined (a ring: four)."""
+    out, prev, start = [], None, 0
+    for i in range(mask.shape[0] + 1):
+        runs = None
+        if i < mask.shape[0]:
+            m = np.concatenate(([False], mask[i], [False]))
+            edges = np.flatnonzero(m[1:] != m[:-1])
+            runs = tuple(zip(edges[0::2].tolist(), edges[1::2].tolist()))
+        if runs != prev:
+            if prev:
+                out += [((c0 + start, c0 + i), (r0 + a, r0 + b)) for a, b in prev]
+            prev, start = runs, i
+    return out
 
 
 class GridSolver:
@@ -491,7 +510,7 @@ class GridSolver:
             # later sub-steps' impulses follow in fine_advance_velocity
             fb = self._boundary_side_forces()
             if f["rects"]:
-                self.node_force[f["bi"], f["bk"]] -= (1.0 - 1.0 / f["substeps"]) * fb
+                SK.subtract_boundary(self.node_force, f["bi"], f["bk"], 1.0 - 1.0 / f["substeps"], fb)
             else:
                 self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
             self._fine_k = 0
@@ -567,10 +586,10 @@ class GridSolver:
         if f is not None and f["rects"] and not self.small_strain:
             # the fine nodes and the boundary move at the sub-steps: keep their positions
             kept = self._keep_fine(self._P[:, 0:2], "nodes")
-            xb = self._P[f["bi"], 0:2, f["bk"]]
+            SK.gather_boundary(self._P, f["bi"], f["bk"], 0, f["bkeep"])
             self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
             self._restore_fine(self._P[:, 0:2], "nodes", kept)
-            self._P[f["bi"], 0:2, f["bk"]] = xb
+            SK.scatter_boundary(self._P, f["bi"], f["bk"], 0, f["bkeep"], 1)
             return
         self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
 
@@ -596,8 +615,9 @@ class GridSolver:
         if f is not None and f["rects"]:
             # rectangles inside the grid: the coarse pass runs over all zones, and the fine
             # ones, already at t_{n+1}, are put back
-            last = self._P[f["bi"], 2:4, f["bk"]]
-            self._P[f["bi"], 2:4, f["bk"]] = f["bvsum"] / f["substeps"]
+            last = f["bkeep"]
+            SK.gather_boundary(self._P, f["bi"], f["bk"], 2, last)
+            SK.scatter_boundary(self._P, f["bi"], f["bk"], 2, f["bvsum"], f["substeps"])
             kept = self._keep_fine(self._Z, "zones")
         elif f is not None:
             vb = self._boundary_velocity()
@@ -612,7 +632,7 @@ class GridSolver:
             self._edge_zones(dt)
         if kept is not None:
             self._restore_fine(self._Z, "zones", kept)
-            self._P[f["bi"], 2:4, f["bk"]] = last
+            SK.scatter_boundary(self._P, f["bi"], f["bk"], 2, last, 1)
             f["bvsum"][...] = 0.0
         elif f is not None:
             vb[...] = last
@@ -1019,23 +1039,42 @@ class GridSolver:
             ok = (i >= 0) & (i < nxg) & (k >= 0) & (k < nzg)
             return (ok & fine_zones[np.clip(i, 0, nxg - 1), np.clip(k, 0, nzg - 1)])[:, None]
 
-        bmask = (fine_zone(gi - 1, gk - 1), fine_zone(gi, gk - 1), fine_zone(gi - 1, gk), fine_zone(gi, gk))
+        # which of each boundary node's zones (SW, SE, NW, NE) are fine, and their local indices
+        bmask = np.ascontiguousarray(np.stack([fine_zone(gi - 1, gk - 1)[:, 0], fine_zone(gi, gk - 1)[:, 0],
+                                               fine_zone(gi - 1, gk)[:, 0], fine_zone(gi, gk)[:, 0]]),
+                                     dtype=np.uint8)
         nzc = self._Z.shape[0]
-        bzones = (np.clip(bi - 1, 0, nzc - 1), np.clip(bi, 0, nzc - 1), np.clip(bk - 1, 0, self.nz - 1),
-                  np.clip(bk, 0, self.nz - 1))
+        bzones = tuple(np.ascontiguousarray(a, dtype=np.int64) for a in (
+            np.clip(bi - 1, 0, nzc - 1), np.clip(bi, 0, nzc - 1), np.clip(bk - 1, 0, self.nz - 1),
+            np.clip(bk, 0, self.nz - 1)))
         # the factors of the boundary's (coarse) velocity update, per node (nb, 2)
         kind = self._colkind[bi][:, None]
         dash = np.where(kind == 1, self._dleft[:, bk].T, np.where(kind == 2, self._dright[:, bk].T,
                                                                     self._dzero[:, bk].T))
         dash = dash + np.where((bk == 0)[:, None], self._dbot[bi], 0.0) \
             + np.where((bk == self.nz)[:, None], self._dtop[bi], 0.0)
+        # the rectangles' part that can move: a hole's inner nodes (every zone of theirs
+        # void) and its zones whose four nodes are such nodes stay at rest with zero
+        # stress whichever step moves them (their forces are exactly zero), so the fine
+        # phases, and the kept state around the coarse ones, leave them to the coarse
+        # phases; on a zone's rectangle that is a ring of the edge nodes' width, a fifth
+        # of the rectangle (BENCHMARKS.md, "Sub-steps at an automata zone")
+        hole = self.hole_nodes.copy()  # owned nodes only: a ghost counts as one that moves
+        r = self.owned_node_row_slice
+        hole[:, :r.start] = hole[:, r.stop:] = False
+        node_rects = [r for c, rr in node_rects for r in _mask_rects(~hole[slice(*c), slice(*rr)], c[0], rr[0])]
+        still = hole[:-1, :-1] & hole[1:, :-1] & hole[:-1, 1:] & hole[1:, 1:]  # zone (j, k): nodes j, j+1, k, k+1
+        zone_rects = [r for c, rr in zone_rects for r in _mask_rects(~still[slice(*c), slice(*rr)], c[0], rr[0])]
         root = 1.0 / substeps
+        nb = len(bi)
         self._fine = dict(rects=True, band=False, rowx=None, substeps=substeps, node_rects=node_rects,
                           zone_rects=zone_rects, boxes=[tuple(b) for b in boxes], bi=bi, bk=bk, bzones=bzones,
                           bmask=bmask,
-                          bdash=np.ascontiguousarray(dash), bfac=self._colfac[bi] * self._rowfac[:, bk].T,
-                          bmass=self.node_mass[bi, bk][:, None], bforce=np.zeros((len(bi), 2)),
-                          bvsum=np.zeros((len(bi), 2)),
+                          bdash=np.ascontiguousarray(dash),
+                          bfac=np.ascontiguousarray(np.broadcast_to(self._colfac[bi] * self._rowfac[:, bk].T,
+                                                                    (nb, 2))),
+                          bmass=np.ascontiguousarray(self.node_mass[bi, bk][:, None]), bforce=np.zeros((nb, 2)),
+                          bvsum=np.zeros((nb, 2)), bkeep=np.zeros((nb, 2), dtype=self._P.dtype),
                           colfac=np.ascontiguousarray(self._colfac ** root),
                           rowfac=np.ascontiguousarray(self._rowfac ** root),
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
@@ -1090,13 +1129,7 @@ class GridSolver:
         self._refresh_corner_forces()
         if f["rects"]:
             # each boundary node's fine zones (SW, SE, NW, NE), each term as node_forces adds it
-            Z, (jw, je, ks, kn), (sw, se, nw, ne) = self._Z, f["bzones"], f["bmask"]
-            zero = np.zeros((len(jw), 2))
-            f_sw = np.where(sw, Z[jw, 8:10, ks].astype(np.float64) - Z[jw, 4:6, ks].astype(np.float64), zero)
-            f_se = np.where(se, -(Z[je, 6:8, ks].astype(np.float64) + Z[je, 8:10, ks].astype(np.float64)), zero)
-            f_nw = np.where(nw, Z[jw, 6:8, kn].astype(np.float64), zero)
-            f_ne = np.where(ne, Z[je, 4:6, kn].astype(np.float64), zero)
-            f["bforce"][...] = (f_sw + f_se) + (f_nw + f_ne)
+            SK.side_forces_rects(self._Z, *f["bzones"], f["bmask"], f["bforce"])
             return f["bforce"]
         K.side_forces(self._Z, *f["bcols"], *f["brows"], self.nz, f["zside"], f["bforce"])
         return f["bforce"]
@@ -1130,9 +1163,8 @@ class GridSolver:
             # of its (coarse) velocity update
             dt = h * f["substeps"]
             if f["rects"]:
-                vb = self._P[f["bi"], 2:4, f["bk"]]
-                vb += (h * f["bforce"] / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
-                self._P[f["bi"], 2:4, f["bk"]] = vb
+                SK.boundary_kick(self._P, f["bi"], f["bk"], h, 0.5 * dt, f["bforce"], f["bmass"], f["bdash"],
+                                 f["bfac"])
                 return
             vb = self._boundary_velocity()
             vb += (h * f["bforce"].transpose(0, 2, 1) / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
@@ -1147,11 +1179,10 @@ class GridSolver:
             # the nodes and enter the boundary's mean (the same bits as the owner's)
             f["rowx"].exchange((f["rowview"],), 1)
         if f["rects"]:
-            f["bvsum"] += self._P[f["bi"], 2:4, f["bk"]]
             for cols, rows in f["node_rects"]:
                 self._position_rows(h, *cols, *rows)
-            if not self.small_strain:
-                self._P[f["bi"], 0:2, f["bk"]] += h * self._P[f["bi"], 2:4, f["bk"]]
+            # h in the state's precision: numpy multiplied a float32 state by h in float32
+            SK.boundary_drift(self._P, f["bi"], f["bk"], self._P.dtype.type(h), f["bvsum"], not self.small_strain)
             return
         f["bvsum"] += self._boundary_velocity()
         self._position_rows(h, *f["pcols"], *f["prows"])

@@ -1,0 +1,99 @@
+"""Do sub-steps at an automata zone pay?  (issue 12)
+
+Run::
+
+    python benchmarks/zone_substeps.py [--steps 300] [--repeat 3] [--profile]
+    mpirun -n 2 python benchmarks/zone_substeps.py [...]
+
+``inclusion-plane-p`` with automata of half the pitch (``mca.d = 2.5``) is run two ways,
+alternating, ``--repeat`` times: with two sub-steps per grid step (``mca.substeps = 2``,
+``time.dt = 8e-4``: the grid's nodes around the zone's edges sub-stepped with the
+automata, :meth:`parmca.grid.GridSolver.subcycle_rectangles`) and with the whole grid at
+the small step (``mca.substeps = 1``, ``time.dt = 4e-4``), the settings of
+tests/physics/test_coupling_zone.py.  After 20 warm-up steps each run times ``--steps``
+grid steps of the sub-stepped run and twice as many of the small-step run (the same
+simulated time), and prints, per 8e-4 s of simulated time (one sub-stepped grid step),
+the wall time of the whole step and the stepper's timers (grid, mca, coupling; the
+slowest rank's), the median over the repeats.  ``--profile`` runs cProfile on rank 0
+over one round of each and prints its top entries by own time.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+CASE = "inclusion-plane-p"
+RUNS = {"substeps": ("mca.d=2.5", "mca.substeps=2", "time.dt=8e-4"),
+        "small-dt": ("mca.d=2.5", "mca.substeps=1", "time.dt=4e-4")}
+#: grid steps per 8e-4 s of simulated time
+PER = {"substeps": 1, "small-dt": 2}
+
+
+def _run(comm, name, steps, profile=False, warm=20):
+    from parmca.case import load_case
+    from parmca.model import Model
+    from parmca.stepper import Stepper
+
+    model = Model(load_case(CASE, list(RUNS[name])), comm)
+    st = Stepper(model, progress_interval=1e9)
+    n = steps * PER[name]
+    for _ in range(warm):
+        st.advance()
+    for k in st.timers:
+        st.timers[k] = 0.0
+    prof = cProfile.Profile() if profile and comm.Get_rank() == 0 else None
+    comm.Barrier()
+    t0 = time.perf_counter()
+    if prof is not None:
+        prof.enable()
+    for _ in range(n):
+        st.advance()
+    if prof is not None:
+        prof.disable()
+    wall = time.perf_counter() - t0
+    out = {"step": wall, **{k: v for k, v in st.timers.items() if k != "output"}}
+    out = {k: comm.allreduce(v, op=MPI.MAX) * 1e3 / steps for k, v in out.items()}
+    text = None
+    if prof is not None:
+        s = io.StringIO()
+        pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(25)
+        text = s.getvalue()
+    return out, text
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--profile", action="store_true")
+    a = ap.parse_args()
+    comm = MPI.COMM_WORLD
+    res = {name: [] for name in RUNS}
+    for _ in range(a.repeat):
+        for name in RUNS:
+            r, text = _run(comm, name, a.steps, a.profile)
+            res[name].append(r)
+            if text is not None:
+                print(f"--- cProfile, {name}, {a.steps * PER[name]} steps, rank 0 ---\n{text}")
+        a.profile = False
+    if comm.Get_rank() != 0:
+        return
+    print(f"{CASE} mca.d=2.5 on {comm.Get_size()} rank(s): ms per 8e-4 s of simulated time "
+          f"(median of {a.repeat} alternating runs of {a.steps} sub-stepped grid steps; each run)")
+    keys = ("step", "grid", "mca", "coupling")
+    for name, rs in res.items():
+        print(f"  {name:9s}" + "".join(f"  {k} {np.median([r[k] for r in rs]):7.3f}" for k in keys)
+              + "   (" + ", ".join(f"{r['step']:.3f}" for r in rs) + ")")
+    for k in ("step", "grid"):
+        ratio = [s[k] / d[k] for s, d in zip(res["substeps"], res["small-dt"])]
+        print(f"  sub-stepped / small-dt, {k}: {np.median(ratio):.3f} (" + ", ".join(f"{x:.3f}" for x in ratio) + ")")
+
+
+if __name__ == "__main__":
+    main()
