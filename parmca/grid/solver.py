@@ -550,17 +550,22 @@ class GridSolver:
         goes in as views that start at its first row (the full column keeps the
         contiguous arrays the loops vectorise on), with the bottom and top dashpots only
         where the band holds the edge row."""
+        head, tail = self._velocity_args(i0, i1, k0, k1, colfac, rowfac)
+        K.advance_velocity(*head, dt, *tail)
+
+    def _velocity_args(self, i0, i1, k0, k1, colfac, rowfac):
+        """The arguments of :meth:`_velocity_rows`' kernel before and after ``dt``."""
         nk = self.nz + 1
         if (k0, k1) == (0, nk):
-            K.advance_velocity(self._P, self.node_force, self.node_mass, self._invm, i0, i1, self.nz, dt, colfac,
-                               rowfac, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
-                               self.small_strain)
-            return
+            return ((self._P, self.node_force, self.node_mass, self._invm, i0, i1, self.nz),
+                    (colfac, rowfac, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
+                     self.small_strain))
         none = self._dzero_edge
-        K.advance_velocity(self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1],
-                           self._invm[:, k0:k1], i0, i1, k1 - k0 - 1, dt, colfac, rowfac[:, k0:k1], self._colkind,
-                           self._dleft[:, k0:k1], self._dright[:, k0:k1], self._dzero[:, k0:k1],
-                           self._dbot if k0 == 0 else none, self._dtop if k1 == nk else none, self.small_strain)
+        return ((self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1], self._invm[:, k0:k1], i0,
+                 i1, k1 - k0 - 1),
+                (colfac, rowfac[:, k0:k1], self._colkind, self._dleft[:, k0:k1], self._dright[:, k0:k1],
+                 self._dzero[:, k0:k1], self._dbot if k0 == 0 else none, self._dtop if k1 == nk else none,
+                 self.small_strain))
 
     def _corrected_update(self, dt, i0, i1, move):
         if i1 > i0:
@@ -669,15 +674,18 @@ class GridSolver:
         """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first);
         ``forces``: store the corner forces on the small-strain path (the phases need
         them, the fused step does not)."""
+        head, tail = self._zone_args(j0, j1, k0, k1, zcolfac, zrowfac, forces)
+        K.zone_pass(*head, dt, *tail)
+
+    def _zone_args(self, j0, j1, k0, k1, zcolfac, zrowfac, forces=True):
+        """The arguments of :meth:`_zone_rows`' kernel before and after ``dt``."""
+        tail = (self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, zcolfac)
         if (k0, k1) == (0, self.nz):
-            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcols, self._zcol, j0, j1, self.nz,
-                        dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
-                        zcolfac, zrowfac, self._zplastic, forces)
-            return
-        K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
-                    self._mcols[:, :, k0:k1], self._zcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1,
-                    self._kappa4, self._ih2, self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic,
-                    forces)
+            return ((self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcols, self._zcol, j0, j1, self.nz),
+                    tail + (zrowfac, self._zplastic, forces))
+        return ((self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
+                 self._mcols[:, :, k0:k1], self._zcol, j0, j1, k1 - k0),
+                tail + (zrowfac[k0:k1], self._zplastic, forces))
 
     def _edge_zones(self, dt, forces=True):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -1079,6 +1087,10 @@ class GridSolver:
                           rowfac=np.ascontiguousarray(self._rowfac ** root),
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
                           zrowfac=np.ascontiguousarray(self._zrowfac ** root))
+        # the fine phases' kernel arguments per rectangle, built once (views of the state)
+        self._fine.update(
+            vargs=[self._velocity_args(*c, *r, self._fine["colfac"], self._fine["rowfac"]) for c, r in node_rects],
+            zargs=[self._zone_args(*c, *r, self._fine["zcolfac"], self._fine["zrowfac"]) for c, r in zone_rects])
         self._fine_k = 0
 
     def _keep_fine(self, a, which):
@@ -1156,8 +1168,12 @@ class GridSolver:
         f = self._fine
         if f is None:
             return
-        for cols, rows in f["node_rects"]:
-            self._velocity_rows(h, *cols, *rows, f["colfac"], f["rowfac"])
+        if f["rects"]:
+            for head, tail in f["vargs"]:
+                K.advance_velocity(*head, h, *tail)
+        else:
+            for cols, rows in f["node_rects"]:
+                self._velocity_rows(h, *cols, *rows, f["colfac"], f["rowfac"])
         if self._fine_k > 0:
             # the fine zones' impulse on the boundary at this sub-step, with the factors
             # of its (coarse) velocity update
@@ -1196,8 +1212,8 @@ class GridSolver:
         if f["rects"]:
             # the fine nodes of the neighbours have moved: every grid rank trades its edges
             self._halo.exchange((self._P,), 1)
-            for cols, rows in f["zone_rects"]:
-                self._zone_rows(h, *cols, *rows, f["zcolfac"], f["zrowfac"])
+            for head, tail in f["zargs"]:
+                K.zone_pass(*head, h, *tail)
             self._fine_k += 1
             return
         if f["band"]:

@@ -134,7 +134,9 @@ def test_substeps_take_the_contacts_nodes_and_a_boundary_ring(zones, boxes):
     zones' contacts take them: per zone its edge nodes and the node ring outside, merged
     into one rectangle where two zones' fine zones would meet; the boundary is the ring
     of nodes beyond (each of its nodes touches a fine zone), every contact's nodes are
-    fine, and the nodes strictly inside the zone stay in the hole."""
+    fine, and the nodes strictly inside the zone stay in the hole. The fine phases run
+    on each rectangle less its holes' inner nodes and the void zones between them (at
+    rest whichever step moves them), on each node and zone once."""
     case = load_case("inclusion-plane-p", ("grid.dx=10.0", "mca.d=5.0", "mca.substeps=2") + zones)
     model = Model(case, MPI.COMM_SELF)
     g, zc = model.solvers["grid"], model.couplings[0]
@@ -149,6 +151,18 @@ def test_substeps_take_the_contacts_nodes_and_a_boundary_ring(zones, boxes):
     ring &= ~fine
     assert sorted(zip(f["bi"] - 1, f["bk"])) == sorted(zip(*np.nonzero(ring)))
     assert fine[zc.node_keys // 101, zc.node_keys % 101].all()
+    # local column = global + 1 on one rank, for nodes and zones alike
+    hole = g.hole_nodes[1:82]
+    assert (fine & hole).sum() == hole.sum() > 0
+    fine_zones = np.zeros((80, 100), bool)
+    for i0, i1, k0, k1 in boxes:
+        fine_zones[i0 - 1:i1, k0 - 1:k1] = True
+    still = hole[:-1, :-1] & hole[1:, :-1] & hole[:-1, 1:] & hole[1:, 1:]
+    for rects, want in ((f["node_rects"], fine & ~hole), (f["zone_rects"], fine_zones & ~still)):
+        cover = np.zeros(want.shape, int)
+        for (c0, c1), (r0, r1) in rects:
+            cover[c0 - 1:c1 - 1, r0:r1] += 1
+        assert np.array_equal(cover, want.astype(int))
 
 
 def test_surface_zone_has_no_contacts_on_the_free_surface():
