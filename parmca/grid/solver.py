@@ -540,10 +540,12 @@ class GridSolver:
             self._ahalo.exchange((self._acc,), 1)
             self._corrected_update(dt, self._i0, self._i1, False)
             return
-        kept = self._keep_fine(self._P, "nodes") if self._fine is not None and self._fine["rects"] else None
+        # the kernel writes the velocities only: the fine nodes' are kept
+        v = self._P[:, 2:4]
+        kept = self._keep_fine(v, "nodes") if self._fine is not None and self._fine["rects"] else None
         self._velocity_rows(dt, self._ci0, self._ci1, self._ck0, self._ck1, self._colfac, self._rowfac)
         if kept is not None:
-            self._restore_fine(self._P, "nodes", kept)
+            self._restore_fine(v, "nodes", kept)
 
     def _velocity_rows(self, dt, i0, i1, k0, k1, colfac, rowfac):
         """:func:`.kernels.advance_velocity` on node rows ``k0 <= k < k1``: a band of rows
@@ -983,7 +985,12 @@ class GridSolver:
         every grid rank trades its halo at every sub-step (collective over the grid's
         ranks, whether or not a rank holds a fine node), so that a rectangle may cross the
         strips and blocks of any layout; the fine work of a node or zone is the same on any
-        number of ranks.
+        number of ranks.  A hole's inner nodes (all their zones void) and the void zones
+        between them are at rest whichever step moves them (every force on them is exactly
+        zero), so the fine phases and the kept state leave them to the coarse phases: on a
+        zone's rectangle the fine work is a ring two nodes (three zones) wide, as four
+        rectangles whose kernel arguments are built here once; the boundary's bookkeeping
+        is in :mod:`.subcycle_kernels`.
 
         Parameters
         ----------
