@@ -103,7 +103,9 @@ def measure(comm, blocks=30, chunk=10, cpu=False, profile=False):
             out[b, r] = run.block(chunk * PER[run.name])
             if prof is not None:
                 prof.disable()
-    out = comm.allreduce(out, op=MPI.MAX) * 1e3 / chunk
+    slowest = np.empty_like(out)
+    comm.Allreduce(out, slowest, op=MPI.MAX)
+    out = slowest * 1e3 / chunk
     text = None
     if prof is not None:
         s = io.StringIO()
