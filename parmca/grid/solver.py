@@ -63,6 +63,7 @@ from ..halo import BlockExchange, StripExchange
 from ..layout import Layout, RegionExtent
 from ..loads import Force, PlaneWave
 from . import kernels as K
+from . import subcycle_kernels as SK
 from .boundaries import dashpots, stress_factors, velocity_factors, wall_masks
 from .sources import force_weights, plane_wave_nodes
 from .spec import GridSpec
@@ -106,6 +107,24 @@ def material_columns(zidx, table, limit=MATERIAL_COLUMNS):
         mcols[e] = table[cols[c]].T
         zcol[inverse == c] = e
     return mcols, zcol
+
+
+def _mask_rects(mask, c0, r0):
+    """Rectangles ``((c0, c1), (r0, r1))`` that cover the True entries of ``mask``
+    (columns, rows) exactly, its entry ``[0, 0]`` at column ``c0`` and row ``r0``: the runs
+    of each column, the same runs of neighbouring columns joined (a ring: four)."""
+    out, prev, start = [], None, 0
+    for i in range(mask.shape[0] + 1):
+        runs = None
+        if i < mask.shape[0]:
+            m = np.concatenate(([False], mask[i], [False]))
+            edges = np.flatnonzero(m[1:] != m[:-1])
+            runs = tuple(zip(edges[0::2].tolist(), edges[1::2].tolist()))
+        if runs != prev:
+            if prev:
+                out += [((c0 + start, c0 + i), (r0 + a, r0 + b)) for a, b in prev]
+            prev, start = runs, i
+    return out
 
 
 class GridSolver:
@@ -491,7 +510,7 @@ class GridSolver:
             # later sub-steps' impulses follow in fine_advance_velocity
             fb = self._boundary_side_forces()
             if f["rects"]:
-                self.node_force[f["bi"], f["bk"]] -= (1.0 - 1.0 / f["substeps"]) * fb
+                SK.subtract_boundary(self.node_force, f["bi"], f["bk"], 1.0 - 1.0 / f["substeps"], fb)
             else:
                 self.node_force[slice(*f["bcols"]), slice(*f["brows"])] -= (1.0 - 1.0 / f["substeps"]) * fb
             self._fine_k = 0
@@ -521,27 +540,34 @@ class GridSolver:
             self._ahalo.exchange((self._acc,), 1)
             self._corrected_update(dt, self._i0, self._i1, False)
             return
-        kept = self._keep_fine(self._P, "nodes") if self._fine is not None and self._fine["rects"] else None
+        # the kernel writes the velocities only: the fine nodes' are kept
+        v = self._P[:, 2:4]
+        kept = self._keep_fine(v, "nodes") if self._fine is not None and self._fine["rects"] else None
         self._velocity_rows(dt, self._ci0, self._ci1, self._ck0, self._ck1, self._colfac, self._rowfac)
         if kept is not None:
-            self._restore_fine(self._P, "nodes", kept)
+            self._restore_fine(v, "nodes", kept)
 
     def _velocity_rows(self, dt, i0, i1, k0, k1, colfac, rowfac):
         """:func:`.kernels.advance_velocity` on node rows ``k0 <= k < k1``: a band of rows
         goes in as views that start at its first row (the full column keeps the
         contiguous arrays the loops vectorise on), with the bottom and top dashpots only
         where the band holds the edge row."""
+        head, tail = self._velocity_args(i0, i1, k0, k1, colfac, rowfac)
+        K.advance_velocity(*head, dt, *tail)
+
+    def _velocity_args(self, i0, i1, k0, k1, colfac, rowfac):
+        """The arguments of :meth:`_velocity_rows`' kernel before and after ``dt``."""
         nk = self.nz + 1
         if (k0, k1) == (0, nk):
-            K.advance_velocity(self._P, self.node_force, self.node_mass, self._invm, i0, i1, self.nz, dt, colfac,
-                               rowfac, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
-                               self.small_strain)
-            return
+            return ((self._P, self.node_force, self.node_mass, self._invm, i0, i1, self.nz),
+                    (colfac, rowfac, self._colkind, self._dleft, self._dright, self._dzero, self._dbot, self._dtop,
+                     self.small_strain))
         none = self._dzero_edge
-        K.advance_velocity(self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1],
-                           self._invm[:, k0:k1], i0, i1, k1 - k0 - 1, dt, colfac, rowfac[:, k0:k1], self._colkind,
-                           self._dleft[:, k0:k1], self._dright[:, k0:k1], self._dzero[:, k0:k1],
-                           self._dbot if k0 == 0 else none, self._dtop if k1 == nk else none, self.small_strain)
+        return ((self._P[:, :, k0:k1], self.node_force[:, k0:k1], self.node_mass[:, k0:k1], self._invm[:, k0:k1], i0,
+                 i1, k1 - k0 - 1),
+                (colfac, rowfac[:, k0:k1], self._colkind, self._dleft[:, k0:k1], self._dright[:, k0:k1],
+                 self._dzero[:, k0:k1], self._dbot if k0 == 0 else none, self._dtop if k1 == nk else none,
+                 self.small_strain))
 
     def _corrected_update(self, dt, i0, i1, move):
         if i1 > i0:
@@ -567,10 +593,10 @@ class GridSolver:
         if f is not None and f["rects"] and not self.small_strain:
             # the fine nodes and the boundary move at the sub-steps: keep their positions
             kept = self._keep_fine(self._P[:, 0:2], "nodes")
-            xb = self._P[f["bi"], 0:2, f["bk"]]
+            SK.gather_boundary(self._P, f["bi"], f["bk"], 0, f["bkeep"])
             self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
             self._restore_fine(self._P[:, 0:2], "nodes", kept)
-            self._P[f["bi"], 0:2, f["bk"]] = xb
+            SK.scatter_boundary(self._P, f["bi"], f["bk"], 0, f["bkeep"], 1)
             return
         self._position_rows(dt, self._pi0, self._pi1, self._pk0, self._pk1)
 
@@ -596,8 +622,9 @@ class GridSolver:
         if f is not None and f["rects"]:
             # rectangles inside the grid: the coarse pass runs over all zones, and the fine
             # ones, already at t_{n+1}, are put back
-            last = self._P[f["bi"], 2:4, f["bk"]]
-            self._P[f["bi"], 2:4, f["bk"]] = f["bvsum"] / f["substeps"]
+            last = f["bkeep"]
+            SK.gather_boundary(self._P, f["bi"], f["bk"], 2, last)
+            SK.scatter_boundary(self._P, f["bi"], f["bk"], 2, f["bvsum"], f["substeps"])
             kept = self._keep_fine(self._Z, "zones")
         elif f is not None:
             vb = self._boundary_velocity()
@@ -612,7 +639,7 @@ class GridSolver:
             self._edge_zones(dt)
         if kept is not None:
             self._restore_fine(self._Z, "zones", kept)
-            self._P[f["bi"], 2:4, f["bk"]] = last
+            SK.scatter_boundary(self._P, f["bi"], f["bk"], 2, last, 1)
             f["bvsum"][...] = 0.0
         elif f is not None:
             vb[...] = last
@@ -649,15 +676,18 @@ class GridSolver:
         """:func:`.kernels.zone_pass` on zone rows ``k0 <= k < k1`` (views from the first);
         ``forces``: store the corner forces on the small-strain path (the phases need
         them, the fused step does not)."""
+        head, tail = self._zone_args(j0, j1, k0, k1, zcolfac, zrowfac, forces)
+        K.zone_pass(*head, dt, *tail)
+
+    def _zone_args(self, j0, j1, k0, k1, zcolfac, zrowfac, forces=True):
+        """The arguments of :meth:`_zone_rows`' kernel before and after ``dt``."""
+        tail = (self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain, zcolfac)
         if (k0, k1) == (0, self.nz):
-            K.zone_pass(self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcols, self._zcol, j0, j1, self.nz,
-                        dt, self._v0, self._c0sq, self._c1, self._kappa4, self._ih2, self._hh, self.small_strain,
-                        zcolfac, zrowfac, self._zplastic, forces)
-            return
-        K.zone_pass(self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
-                    self._mcols[:, :, k0:k1], self._zcol, j0, j1, k1 - k0, dt, self._v0, self._c0sq, self._c1,
-                    self._kappa4, self._ih2, self._hh, self.small_strain, zcolfac, zrowfac[k0:k1], self._zplastic,
-                    forces)
+            return ((self._P, self._Z, self._zidx, self._mtab, self._stab, self._mcols, self._zcol, j0, j1, self.nz),
+                    tail + (zrowfac, self._zplastic, forces))
+        return ((self._P[:, :, k0:k1 + 1], self._Z[:, :, k0:k1], self._zidx[:, k0:k1], self._mtab, self._stab,
+                 self._mcols[:, :, k0:k1], self._zcol, j0, j1, k1 - k0),
+                tail + (zrowfac[k0:k1], self._zplastic, forces))
 
     def _edge_zones(self, dt, forces=True):
         """The zone columns next to a neighbour's strip (they need the ghost node columns)."""
@@ -955,7 +985,12 @@ class GridSolver:
         every grid rank trades its halo at every sub-step (collective over the grid's
         ranks, whether or not a rank holds a fine node), so that a rectangle may cross the
         strips and blocks of any layout; the fine work of a node or zone is the same on any
-        number of ranks.
+        number of ranks.  A hole's inner nodes (all their zones void) and the void zones
+        between them are at rest whichever step moves them (every force on them is exactly
+        zero), so the fine phases and the kept state leave them to the coarse phases: on a
+        zone's rectangle the fine work is a ring two nodes (three zones) wide, as four
+        rectangles whose kernel arguments are built here once; the boundary's bookkeeping
+        is in :mod:`.subcycle_kernels`.
 
         Parameters
         ----------
@@ -1019,27 +1054,50 @@ class GridSolver:
             ok = (i >= 0) & (i < nxg) & (k >= 0) & (k < nzg)
             return (ok & fine_zones[np.clip(i, 0, nxg - 1), np.clip(k, 0, nzg - 1)])[:, None]
 
-        bmask = (fine_zone(gi - 1, gk - 1), fine_zone(gi, gk - 1), fine_zone(gi - 1, gk), fine_zone(gi, gk))
+        # which of each boundary node's zones (SW, SE, NW, NE) are fine, and their local indices
+        bmask = np.ascontiguousarray(np.stack([fine_zone(gi - 1, gk - 1)[:, 0], fine_zone(gi, gk - 1)[:, 0],
+                                               fine_zone(gi - 1, gk)[:, 0], fine_zone(gi, gk)[:, 0]]),
+                                     dtype=np.uint8)
         nzc = self._Z.shape[0]
-        bzones = (np.clip(bi - 1, 0, nzc - 1), np.clip(bi, 0, nzc - 1), np.clip(bk - 1, 0, self.nz - 1),
-                  np.clip(bk, 0, self.nz - 1))
+        bzones = tuple(np.ascontiguousarray(a, dtype=np.int64) for a in (
+            np.clip(bi - 1, 0, nzc - 1), np.clip(bi, 0, nzc - 1), np.clip(bk - 1, 0, self.nz - 1),
+            np.clip(bk, 0, self.nz - 1)))
         # the factors of the boundary's (coarse) velocity update, per node (nb, 2)
         kind = self._colkind[bi][:, None]
         dash = np.where(kind == 1, self._dleft[:, bk].T, np.where(kind == 2, self._dright[:, bk].T,
                                                                     self._dzero[:, bk].T))
         dash = dash + np.where((bk == 0)[:, None], self._dbot[bi], 0.0) \
             + np.where((bk == self.nz)[:, None], self._dtop[bi], 0.0)
+        # the rectangles' part that can move: a hole's inner nodes (every zone of theirs
+        # void) and its zones whose four nodes are such nodes stay at rest with zero
+        # stress whichever step moves them (their forces are exactly zero), so the fine
+        # phases, and the kept state around the coarse ones, leave them to the coarse
+        # phases; on a zone's rectangle that is a ring of the edge nodes' width, a fifth
+        # of the rectangle (BENCHMARKS.md, "Sub-steps at an automata zone")
+        hole = self.hole_nodes.copy()  # owned nodes only: a ghost counts as one that moves
+        r = self.owned_node_row_slice
+        hole[:, :r.start] = hole[:, r.stop:] = False
+        node_rects = [r for c, rr in node_rects for r in _mask_rects(~hole[slice(*c), slice(*rr)], c[0], rr[0])]
+        still = hole[:-1, :-1] & hole[1:, :-1] & hole[:-1, 1:] & hole[1:, 1:]  # zone (j, k): nodes j, j+1, k, k+1
+        zone_rects = [r for c, rr in zone_rects for r in _mask_rects(~still[slice(*c), slice(*rr)], c[0], rr[0])]
         root = 1.0 / substeps
+        nb = len(bi)
         self._fine = dict(rects=True, band=False, rowx=None, substeps=substeps, node_rects=node_rects,
                           zone_rects=zone_rects, boxes=[tuple(b) for b in boxes], bi=bi, bk=bk, bzones=bzones,
                           bmask=bmask,
-                          bdash=np.ascontiguousarray(dash), bfac=self._colfac[bi] * self._rowfac[:, bk].T,
-                          bmass=self.node_mass[bi, bk][:, None], bforce=np.zeros((len(bi), 2)),
-                          bvsum=np.zeros((len(bi), 2)),
+                          bdash=np.ascontiguousarray(dash),
+                          bfac=np.ascontiguousarray(np.broadcast_to(self._colfac[bi] * self._rowfac[:, bk].T,
+                                                                    (nb, 2))),
+                          bmass=np.ascontiguousarray(self.node_mass[bi, bk][:, None]), bforce=np.zeros((nb, 2)),
+                          bvsum=np.zeros((nb, 2)), bkeep=np.zeros((nb, 2), dtype=self._P.dtype),
                           colfac=np.ascontiguousarray(self._colfac ** root),
                           rowfac=np.ascontiguousarray(self._rowfac ** root),
                           zcolfac=np.ascontiguousarray(self._zcolfac ** root),
                           zrowfac=np.ascontiguousarray(self._zrowfac ** root))
+        # the fine phases' kernel arguments per rectangle, built once (views of the state)
+        self._fine.update(
+            vargs=[self._velocity_args(*c, *r, self._fine["colfac"], self._fine["rowfac"]) for c, r in node_rects],
+            zargs=[self._zone_args(*c, *r, self._fine["zcolfac"], self._fine["zrowfac"]) for c, r in zone_rects])
         self._fine_k = 0
 
     def _keep_fine(self, a, which):
@@ -1090,13 +1148,7 @@ class GridSolver:
         self._refresh_corner_forces()
         if f["rects"]:
             # each boundary node's fine zones (SW, SE, NW, NE), each term as node_forces adds it
-            Z, (jw, je, ks, kn), (sw, se, nw, ne) = self._Z, f["bzones"], f["bmask"]
-            zero = np.zeros((len(jw), 2))
-            f_sw = np.where(sw, Z[jw, 8:10, ks].astype(np.float64) - Z[jw, 4:6, ks].astype(np.float64), zero)
-            f_se = np.where(se, -(Z[je, 6:8, ks].astype(np.float64) + Z[je, 8:10, ks].astype(np.float64)), zero)
-            f_nw = np.where(nw, Z[jw, 6:8, kn].astype(np.float64), zero)
-            f_ne = np.where(ne, Z[je, 4:6, kn].astype(np.float64), zero)
-            f["bforce"][...] = (f_sw + f_se) + (f_nw + f_ne)
+            SK.side_forces_rects(self._Z, *f["bzones"], f["bmask"], f["bforce"])
             return f["bforce"]
         K.side_forces(self._Z, *f["bcols"], *f["brows"], self.nz, f["zside"], f["bforce"])
         return f["bforce"]
@@ -1123,16 +1175,19 @@ class GridSolver:
         f = self._fine
         if f is None:
             return
-        for cols, rows in f["node_rects"]:
-            self._velocity_rows(h, *cols, *rows, f["colfac"], f["rowfac"])
+        if f["rects"]:
+            for head, tail in f["vargs"]:
+                K.advance_velocity(*head, h, *tail)
+        else:
+            for cols, rows in f["node_rects"]:
+                self._velocity_rows(h, *cols, *rows, f["colfac"], f["rowfac"])
         if self._fine_k > 0:
             # the fine zones' impulse on the boundary at this sub-step, with the factors
             # of its (coarse) velocity update
             dt = h * f["substeps"]
             if f["rects"]:
-                vb = self._P[f["bi"], 2:4, f["bk"]]
-                vb += (h * f["bforce"] / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
-                self._P[f["bi"], 2:4, f["bk"]] = vb
+                SK.boundary_kick(self._P, f["bi"], f["bk"], h, 0.5 * dt, f["bforce"], f["bmass"], f["bdash"],
+                                 f["bfac"])
                 return
             vb = self._boundary_velocity()
             vb += (h * f["bforce"].transpose(0, 2, 1) / (f["bmass"] + 0.5 * dt * f["bdash"])) * f["bfac"]
@@ -1147,11 +1202,10 @@ class GridSolver:
             # the nodes and enter the boundary's mean (the same bits as the owner's)
             f["rowx"].exchange((f["rowview"],), 1)
         if f["rects"]:
-            f["bvsum"] += self._P[f["bi"], 2:4, f["bk"]]
             for cols, rows in f["node_rects"]:
                 self._position_rows(h, *cols, *rows)
-            if not self.small_strain:
-                self._P[f["bi"], 0:2, f["bk"]] += h * self._P[f["bi"], 2:4, f["bk"]]
+            # h in the state's precision: numpy multiplied a float32 state by h in float32
+            SK.boundary_drift(self._P, f["bi"], f["bk"], self._P.dtype.type(h), f["bvsum"], not self.small_strain)
             return
         f["bvsum"] += self._boundary_velocity()
         self._position_rows(h, *f["pcols"], *f["prows"])
@@ -1165,8 +1219,8 @@ class GridSolver:
         if f["rects"]:
             # the fine nodes of the neighbours have moved: every grid rank trades its edges
             self._halo.exchange((self._P,), 1)
-            for cols, rows in f["zone_rects"]:
-                self._zone_rows(h, *cols, *rows, f["zcolfac"], f["zrowfac"])
+            for head, tail in f["zargs"]:
+                K.zone_pass(*head, h, *tail)
             self._fine_k += 1
             return
         if f["band"]:
