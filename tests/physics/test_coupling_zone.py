@@ -556,6 +556,18 @@ def _norm_l2(names, a, b, ref):
     return out
 
 
+def _reflections(runs, extra):
+    """The reflection off the absorbing bottom per receiver line, of the medium without a
+    zone and of the one with the zone across the side (``runs``: :func:`_sides` or
+    :func:`_grid_sides`): each run minus the same medium 600 m deeper (no reflection in
+    the window), over the deeper medium's incident wave without a zone."""
+    names, ref = runs(extra=extra)[:2]
+    ref_deep = runs(depth=1200.0, extra=extra)[1]
+    zone = runs("exit", extra=extra)[1]
+    zone_deep = runs("deep", depth=1200.0, extra=extra)[1]
+    return _norm_l2(names, ref, ref_deep, ref_deep), _norm_l2(names, zone, zone_deep, ref_deep)
+
+
 @pytest.mark.parametrize("extra", [(), pytest.param(("mca.d=2.5", "mca.substeps=2"), marks=full_only)],
                          ids=["common-step", "substeps"])
 def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid(extra):
@@ -577,12 +589,7 @@ def test_zone_across_an_absorbing_side_reflects_no_more_than_the_grid(extra):
     the layer's centres reflecting at first order in d). With automata of half the pitch
     and two sub-steps (``PARMCA_TEST_FULL=1``): 0.183% / 0.174% (with the grid's whole
     strip factor at every sub-step 0.59% / 0.76%)."""
-    names, grid = _sides()
-    deep = _sides(depth=1200.0)[1]
-    zone = _sides("exit", extra=extra)[1]
-    zone_deep = _sides("deep", depth=1200.0, extra=extra)[1]
-    r_grid = _norm_l2(names, grid, deep, deep)
-    r_zone = _norm_l2(names, zone, zone_deep, deep)
+    r_grid, r_zone = _reflections(_sides, extra)
     assert max(r_grid.values()) < 0.003, f"the grid's own reflection: {r_grid}"
     for line in r_grid:
         assert r_zone[line] <= r_grid[line], f"reflected / incident, zone {r_zone}, grid {r_grid}"
@@ -674,12 +681,7 @@ def test_grid_zone_across_an_absorbing_side_reflects_as_the_automata(extra):
     s) the automata's strip (40 automata of 2.5 m) reflects 1e-6 and the grid zone
     0.013% / 0.016%, asserted below 0.05%; with the grid's own strip along its bottom (10
     grid zones of 5 m, another profile beside the automata's) it was 1.39% / 1.42%."""
-    names, mca = _grid_sides(extra=extra)
-    mca_deep = _grid_sides(depth=1200.0, extra=extra)[1]
-    zone = _grid_sides("exit", extra=extra)[1]
-    zone_deep = _grid_sides("deep", depth=1200.0, extra=extra)[1]
-    r_mca = _norm_l2(names, mca, mca_deep, mca_deep)
-    r_zone = _norm_l2(names, zone, zone_deep, mca_deep)
+    r_mca, r_zone = _reflections(_grid_sides, extra)
     assert max(r_mca.values()) < 0.003, f"the automata's own reflection: {r_mca}"
     for line in r_mca:
         bound = 1.25 * r_mca[line] if not extra else 5e-4
@@ -996,6 +998,16 @@ def test_substeps_are_stable_and_keep_energy_and_momentum():
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
 
+def _assert_energy_kept(case):
+    """Random velocities, no damping: the energy over 1000 steps (after 100) within 5%."""
+    model = Model(case, MPI.COMM_SELF)
+    randomise_velocities(model)
+    model.track_energy(True)
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
+    dev, _ = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), steps=1000)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
+
+
 def test_grid_zones_on_fixed_sides_keep_the_energy():
     """Grid zones inside automata on fixed sides (one in the corner of a fixed left and a
     fixed bottom side, one at the free surface), random velocities on every node and
@@ -1010,12 +1022,7 @@ def test_grid_zones_on_fixed_sides_keep_the_energy():
     both)."""
     case = load_case("inclusion-plane-p", BLOCK + ZONES["grid-fixed"] + ("mca.d=5.0", "grid.hourglass=0.0",
                                                                        "time.duration=3.0"))
-    model = Model(case, MPI.COMM_SELF)
-    randomise_velocities(model)
-    model.track_energy(True)
-    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
-    dev, _ = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), steps=1000)
-    assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
+    _assert_energy_kept(case)
 
 
 @pytest.mark.parametrize("zone", ["surface-layer", "grid-surface-body"])
@@ -1029,12 +1036,15 @@ def test_spanning_zones_between_fixed_sides_keep_the_energy(zone):
     where a matching edge meets them."""
     case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + ("boundaries.left=fixed", "boundaries.right=fixed",
                                                                "mca.d=5.0", "grid.hourglass=0.0", "time.duration=3.0"))
-    model = Model(case, MPI.COMM_SELF)
-    randomise_velocities(model)
-    model.track_energy(True)
-    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
-    dev, _ = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), steps=1000)
-    assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
+    _assert_energy_kept(case)
+
+
+def _block_material(rho=2500.0, vp=3000.0, vs=1732.0508):
+    """``(rho, vp, kappa)`` of the block's material, ``kappa = lambda / (lambda + 2 G)``
+    the strain across a free side that leaves it unloaded under a strain along it."""
+    G = rho * vs ** 2
+    lam = rho * vp ** 2 - 2 * G
+    return rho, vp, lam / (lam + 2 * G)
 
 
 def _uniform_strain_rate_steps(model, L, steps=3):
@@ -1166,10 +1176,7 @@ def test_patch_test_where_a_grid_zone_meets_a_side(zone, d):
     the edge meets the surface) and 9e-9 (automata); at d = 2.5 m by hand 5e-9 / 7e-8."""
     model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
-    rho, vp, vs = 2500.0, 3000.0, 1732.0508
-    G = rho * vs ** 2
-    lam = rho * vp ** 2 - 2 * G
-    kap, e = lam / (lam + 2 * G), 2.0e-4
+    (rho, vp, kap), e = _block_material(), 2.0e-4
     side = SIDE_PATCH[zone]
     L = (np.diag([0.0, e]) if zone.endswith("roller") else np.diag([e, -kap * e]) if side == "top"
          else np.diag([-kap * e, e]))
@@ -1224,10 +1231,7 @@ def test_patch_test_where_a_spanning_edge_meets_a_side(zone, d):
     the test sees it."""
     model = _block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
-    rho, vp, vs = 2500.0, 3000.0, 1732.0508
-    G = rho * vs ** 2
-    lam = rho * vp ** 2 - 2 * G
-    kap, e = lam / (lam + 2 * G), 2.0e-4
+    (rho, vp, kap), e = _block_material(), 2.0e-4
     x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, np.diag([-kap * e, e]))
     dx, m = model.case.grid.dx, model.case.medium
 
