@@ -136,7 +136,8 @@ class Model:
         self.edge_watch = self._edge_watch()
         if self.substeps > 1 and "grid" in self.solvers and self.case.medium.stacking == "zones":
             # the zones' edges: the nodes of their contacts (parmca.coupling.zone)
-            self.solvers["grid"].subcycle_rectangles(self.couplings[0].substep_rects, self.substeps)
+            zc = self.couplings[0]
+            self.solvers["grid"].subcycle_rectangles(zc.substep_rects, self.substeps, inner=zc.substep_inner)
         elif self.substeps > 1 and "grid" in self.solvers:
             edge = {"left": "right", "right": "left", "below": "top", "above": "bottom"}
             for line in self.layout.matching_lines:

@@ -371,9 +371,6 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     so they lie on the automata's cell boundaries too: the medium's packing is laid from
     ``medium.x_min`` and the surface.)"""
     m = case.medium
-    if case.substeps() > 1:
-        raise CaseError(f"mca.substeps = {case.mca.substeps}: grid zones inside automata take one common step "
-                        f"(mca.substeps = 1); sub-steps at a grid zone's edges are not built yet")
     gap = {"left": zn.x_min - m.x_min, "right": m.x_max - zn.x_max, "bottom": zn.z_min + m.depth, "top": -zn.z_max}
     d = case.mca.d
     for j, src in enumerate(case.sources):

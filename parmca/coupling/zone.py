@@ -348,14 +348,41 @@ def substep_rectangles(case, grid_ext) -> list:
     from the bottom), one per zone: its edge nodes and the node ring just outside, which
     hold every contact's four nodes (:meth:`parmca.grid.GridSolver.subcycle_rectangles`
     adds the zones touching them and the boundary ring beyond). The nodes strictly
-    inside the rectangle lie in the hole and stay at rest."""
+    inside the rectangle lie in the hole and stay at rest.
+
+    Grid zones inside automata (``medium.regions = ["mca", "grid"]``): the zone's own
+    nodes, of which :func:`substep_inner` leaves the inside to the whole step, so that
+    the fine nodes are the edge nodes and the ring just inside, again every contact's
+    four nodes."""
     dx = case.grid.dx
     nx, nz = grid_ext.columns, int(grid_ext.items_per_column)
+    grid_zones = case.medium.regions[0] == "mca"
     out = []
     for zn in case.medium.zones:
         i0, i1 = (int(round((x - grid_ext.x_min) / dx)) for x in (zn.x_min, zn.x_max))
         k0, k1 = (int(round((z - grid_ext.z_min) / dx)) for z in (zn.z_min, zn.z_max))
-        out.append((max(i0 - 1, 0), min(i1 + 2, nx + 1), max(k0 - 1, 0), min(k1 + 2, nz + 1)))
+        if grid_zones:
+            out.append((i0, i1 + 1, k0, k1 + 1))
+        else:
+            out.append((max(i0 - 1, 0), min(i1 + 2, nx + 1), max(k0 - 1, 0), min(k1 + 2, nz + 1)))
+    return out
+
+
+def substep_inner(case, grid_ext):
+    """For grid zones inside automata, the nodes of each zone that take the whole step
+    (one rectangle ``(i0, i1, k0, k1)`` per zone, as :func:`substep_rectangles`, or
+    ``None`` where the zone is too small to have any): all but the two node rings along
+    its edges (the edge nodes, which the contacts move, and the ring next to them inside,
+    the other two nodes of each contact's cell). ``None`` for automata zones (their
+    rectangles' insides lie in the hole). Edges on the medium's sides are ringed too
+    (their nodes sub-stepped need not be: time, nothing else)."""
+    if case.medium.regions[0] != "mca":
+        return None
+    out = []
+    for i0, i1, k0, k1 in substep_rectangles(case, grid_ext):
+        # rings two nodes wide on each side: nodes i0, i0 + 1 and i1 - 2, i1 - 1 (i1 exclusive)
+        a, b, c, e = i0 + 2, i1 - 2, k0 + 2, k1 - 2
+        out.append((a, b, c, e) if b > a and e > c else None)
     return out
 
 
@@ -387,9 +414,15 @@ class ZoneCoupling(NumberedContacts, ContactSet):
         self.node_keys = zc.node_keys
         #: the grid nodes that take the sub-steps (:func:`substep_rectangles`)
         self.substep_rects = substep_rectangles(case, grid_ext)
+        #: the nodes of those that take the whole step (grid zones; :func:`substep_inner`)
+        self.substep_inner = substep_inner(case, grid_ext)
         inside = np.zeros(len(zc.node_keys), bool)
-        for i0, i1, k0, k1 in self.substep_rects:
+        for j, (i0, i1, k0, k1) in enumerate(self.substep_rects):
             inside |= ((zc.node_column >= i0) & (zc.node_column < i1) & (zc.node_row >= k0) & (zc.node_row < k1))
+            box = self.substep_inner[j] if self.substep_inner is not None else None
+            if box is not None:
+                a, b, c, e = box
+                inside &= ~((zc.node_column >= a) & (zc.node_column < b) & (zc.node_row >= c) & (zc.node_row < e))
         if not inside.all():
             raise RuntimeError("internal: a contact of the zone uses a grid node outside the sub-stepped rectangles")
 

@@ -965,7 +965,7 @@ class GridSolver:
         self._fine["colx"] = StripExchange(self.comm, self.strip.left, self.strip.right) if self.blocks else self._halo
         self._fine_k = 0
 
-    def subcycle_rectangles(self, rects, substeps: int) -> None:
+    def subcycle_rectangles(self, rects, substeps: int, inner=None) -> None:
         """Hand rectangles of grid nodes to ``substeps`` sub-steps per step: what
         :meth:`subcycle_edge` does at a matching line, around the edges of automata zones
         (:mod:`parmca.coupling.zone`).
@@ -999,8 +999,18 @@ class GridSolver:
             bottom) to sub-step.
         substeps : int
             Sub-steps per step (>= 2).
+        inner : sequence of (i0, i1, k0, k1) or None
+            Node rectangles left out of the fine nodes (one per rectangle of ``rects``,
+            inside it, or ``None`` for none): the rings around grid zones inside automata
+            (:func:`parmca.coupling.zone.substep_rectangles`). The fine nodes are then
+            ``rects`` less ``inner``, the fine zones every zone touching one and the
+            boundary every other node of a fine zone (the ring inside too); no rectangles
+            are merged (a node of fine zones that is no fine node is a boundary node,
+            whatever rectangle it lies in).
         """
         self._check_substeps(substeps)
+        if inner is not None:
+            return self._subcycle_masked(rects, inner, substeps)
         nxg, nzg = self.spec.nx, self.spec.nz
         boxes = []
         for i0, i1, k0, k1 in rects:
@@ -1040,6 +1050,43 @@ class GridSolver:
             c, e = max(zk0, roff), min(zk1, roff + self.nz)
             if b > a and e > c:  # the zones this rank updates (its ghost zones included)
                 zone_rects.append(((a - coff, b - coff), (c - roff, e - roff)))
+        self._subcycle_setup(substeps, boxes, fine_nodes, fine_zones, node_rects, zone_rects)
+
+    def _subcycle_masked(self, rects, inner, substeps: int) -> None:
+        """:meth:`subcycle_rectangles` with ``inner`` given: the fine nodes as a mask
+        (``rects`` less ``inner``), this rank's node and zone rectangles cut from it."""
+        nxg, nzg = self.spec.nx, self.spec.nz
+        if len(inner) != len(rects):
+            raise ValueError(f"inner has {len(inner)} rectangles, rects {len(rects)}")
+        fine_nodes = np.zeros((nxg + 1, nzg + 1), bool)
+        boxes = []
+        for (i0, i1, k0, k1), box in zip(rects, inner):
+            i0, i1, k0, k1 = max(int(i0), 0), min(int(i1), nxg + 1), max(int(k0), 0), min(int(k1), nzg + 1)
+            if i1 <= i0 or k1 <= k0:
+                raise ValueError(f"empty node rectangle {(i0, i1, k0, k1)}")
+            boxes.append((i0, i1, k0, k1))
+            fine_nodes[i0:i1, k0:k1] = True
+        for box in inner:
+            if box is not None:
+                a, b, c, e = (int(v) for v in box)
+                fine_nodes[max(a, 0):max(b, 0), max(c, 0):max(e, 0)] = False
+        # a zone is fine where one of its four nodes is
+        fine_zones = fine_nodes[:-1, :-1] | fine_nodes[1:, :-1] | fine_nodes[:-1, 1:] | fine_nodes[1:, 1:]
+        coff, roff = self.strip.start - 1, self._g0  # global = local + offset
+        (lo, hi), (rlo, rhi) = self.owned_node_columns, self.owned_node_rows
+        node_rects = _mask_rects(fine_nodes[lo:hi, rlo:rhi], lo - coff, rlo - roff) if hi > lo and rhi > rlo \
+            else []
+        a, b = max(0, self._j0 + coff), min(nxg, self._j1 + coff)
+        c, e = max(0, roff), min(nzg, roff + self.nz)
+        zone_rects = _mask_rects(fine_zones[a:b, c:e], a - coff, c - roff) if b > a and e > c else []
+        self._subcycle_setup(substeps, sorted(boxes), fine_nodes, fine_zones, node_rects, zone_rects)
+
+    def _subcycle_setup(self, substeps, boxes, fine_nodes, fine_zones, node_rects, zone_rects) -> None:
+        """The rest of :meth:`subcycle_rectangles`: the boundary and the fine phases'
+        tables, from the global fine node and zone masks and this rank's rectangles."""
+        nxg, nzg = self.spec.nx, self.spec.nz
+        coff, roff = self.strip.start - 1, self._g0  # global = local + offset
+        (lo, hi), (rlo, rhi) = self.owned_node_columns, self.owned_node_rows
         touch = np.zeros_like(fine_nodes)
         for di in (0, 1):
             for dk in (0, 1):

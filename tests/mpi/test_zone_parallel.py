@@ -212,10 +212,11 @@ SURFACE_LAYER = ("--set", "boundaries.top=free",
                  "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
 #: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
-#: with sub-steps with ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
+#: with sub-steps, and the grid zones with sub-steps (their edge rings), with
+#: ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
 VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER, "touching": TOUCHING,
             "gridsides": GRID_SIDES, "gridtouching": GRID_TOUCHING, "surfacelayer": SURFACE_LAYER,
-            **({"touchingsub": TOUCHING + SUBSTEPS} if FULL else {})}
+            **({"touchingsub": TOUCHING + SUBSTEPS, "gridsub": GRID_ZONES + SUBSTEPS} if FULL else {})}
 
 
 @pytest.fixture(scope="module")
@@ -267,6 +268,11 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     blocks of both regions (the grid cut at z = -500 m, along the shared stretch, the
     automata at z = -470 m).
 
+    With ``PARMCA_TEST_FULL=1`` also the two grid zones with automata of half the pitch
+    and two sub-steps (``gridsub``: the node rings along the zones' edges sub-stepped, the
+    first zone's cut by the shared strips; by hand on 1, 2 shared and 2 split ranks: bit
+    for bit).
+
     And touching grid zones inside automata (:data:`GRID_TOUCHING`: the same L-shaped
     body and corner-point zone as one grid body), on shared strips: the automata's strips
     cut the shared stretch at x = 0, the grid's at x = 30 m.
@@ -293,6 +299,7 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     assert np.isfinite(serial_two["touching"]["mca/x"][0]).sum() == 20 * 10 + 14 * 10 + 6 * 6
     if FULL:
         assert np.isfinite(serial_two["touchingsub"]["mca/x"][0]).sum() == 4 * (20 * 10 + 14 * 10 + 6 * 6)
+        assert not np.array_equal(serial_two["gridsub"]["receivers"], serial_two["grid"]["receivers"])
     # the surface layer, the zone hanging from it and the two zones below: 80 x 10 +
     # 10 x 10 + 12 x 20 + 6 x 10 automata
     assert np.isfinite(serial_two["surfacelayer"]["mca/x"][0]).sum() == 80 * 10 + 10 * 10 + 12 * 20 + 6 * 10

@@ -416,6 +416,29 @@ def test_l_shaped_grid_body_is_invisible():
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
 
 
+def test_grid_zone_with_substeps_is_invisible():
+    """``inclusion-grid-plane-p`` with a 10 m grid in its 5 m automata (``mca.d = grid.dx / 2``)
+    and two sub-steps: the grid at 1.6e-3 s (the node rings along the zone's edges at the
+    automata's 8e-4 s, the rest of the zone at the whole step) against the same medium all
+    in 5 m automata at 8e-4 s (the reference of :func:`test_grid_zone_is_invisible`, shared),
+    linearly interpolated in time to the zone run's samples (the two steps differ by 0.2%,
+    the durations being fitted; the interpolation's own error is below 0.05%: 0.19% at twice
+    the spacing). Measured 0.32% / 0.28% / 0.37% behind / beside / before; one common step
+    at the same pitches (8e-4 s) gives 0.57% / 0.31% / 0.47%, the 5 m grid 0.27% / 0.16% /
+    0.20%. Bound 0.75%, twice the largest line's, so the sub-steps scatter no more than
+    the common step at the same pitches. About 1.3 CPU s beyond the shared reference."""
+    names, got, t, _ = _traces("inclusion-grid-plane-p", ("grid.dx=10.0", "mca.substeps=2", "time.dt=0.0016"))
+    _, ref, rt, _ = _traces("inclusion-grid-plane-p-mca")
+    assert np.abs(ref).max() > 0 and t[-1] <= rt[-1] * (1 + 1e-12)
+    # (receivers, samples, components): the reference at the zone run's sample times
+    ref = np.stack([[np.interp(t, rt, r[:, c]) for c in range(r.shape[1])] for r in ref]).transpose(0, 2, 1)
+    err = {}
+    for line in ("behind", "beside", "before"):
+        sel = np.char.startswith(names, line)
+        err[line] = float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    assert max(err.values()) < 0.0075, f"scattered field / incident, per receiver line: {err}"
+
+
 #: inclusion-grid-plane-p at 10 m (both regions; the grid's stable step 1.67e-3 s)
 GRID_10M = ("grid.dx=10.0", "mca.d=10.0", "time.dt=1.6e-3")
 
@@ -887,7 +910,8 @@ def _block(zone, d, mass="lumped", kinematics="large", substeps=1):
     ("grid-L-two", 5.0, "lumped", 1, "large"), ("grid-corner-point", 2.5, "lumped", 1, "large"),
     ("grid-L-at-surface", 2.5, "lumped", 1, "large"), ("surface-layer", 5.0, "lumped", 1, "large"),
     ("grid-surface-layer", 5.0, "lumped", 1, "large"), ("surface-body", 2.5, "lumped", 1, "large"),
-    ("grid-surface-body", 2.5, "lumped", 1, "large"), ("surface-body", 2.5, "lumped", 2, "large")])
+    ("grid-surface-body", 2.5, "lumped", 1, "large"), ("surface-body", 2.5, "lumped", 2, "large"),
+    ("grid-inside", 2.5, "lumped", 2, "large"), ("grid-two", 2.5, "lumped", 2, "large")])
 def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics):
     """Random velocities on every material node and automaton of a closed block (free
     sides) with a zone inside it or at its surface, corners included, or with two zones
@@ -934,7 +958,12 @@ def test_momentum_is_conserved_to_round_off(zone, d, mass, substeps, kinematics)
     grid in automata (measured 3e-17 and 5e-17 of the scale); and the layer with a zone
     hanging from it, one T-shaped body across the block (d = dx / 2, automata and grid:
     measured 3e-17 and 2e-16 of the scale; the automata with two sub-steps, their
-    sub-stepped node rectangles merged into one across the block: 5e-17)."""
+    sub-stepped node rectangles merged into one across the block: 5e-17).
+
+    And grid zones inside automata with two sub-steps (d = dx / 2), one zone and two one
+    grid zone apart: each zone's two node rings along its edges take the sub-steps, the
+    ring inside them is their boundary, the rest of the zone takes the whole step
+    (measured 2.7e-16 and 4.7e-16 of the scale)."""
     dp, scale, steps = momentum_change(_block(zone, d, mass, kinematics, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -969,6 +998,25 @@ def test_two_halves_keep_the_one_rectangles_state(zone, d, substeps, mass):
     for name, one, two in zip(("node positions", "node velocities", "automata positions", "automata velocities",
                                "automata spins"), *out):
         assert np.array_equal(one, two), f"{name} differ: {np.abs(one - two).max():.3g}"
+
+
+def test_grid_zone_substeps_are_stable_and_keep_energy_and_momentum():
+    """:func:`test_substeps_are_stable_and_keep_energy_and_momentum` for grid zones inside
+    automata: two grid zones of different materials one grid zone apart (``grid-two``),
+    automata of half the pitch with two sub-steps, random velocities, no hourglass
+    viscosity, 3000 grid steps (about 4.5 CPU s). The energy stays within 5% of its value
+    after 100 steps: measured 0.28% (one zone, ``grid-inside``: 0.38%); over 12000 steps by
+    hand 0.32%, no growth. Momentum: 1.7e-15 of ``sum m |v|``."""
+    case = load_case("inclusion-plane-p", BLOCK + ZONES["grid-two"] + (
+        "mca.d=2.5", "mca.substeps=2", "grid.hourglass=0.0", "time.duration=3.0"))
+    model = Model(case, MPI.COMM_SELF)
+    assert model.substeps == 2 and model.solvers["grid"].substeps == 2
+    randomise_velocities(model)
+    model.track_energy(True)
+    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
+    dev, dp = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9))
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
+    assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
 
 def test_substeps_are_stable_and_keep_energy_and_momentum():

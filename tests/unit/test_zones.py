@@ -81,7 +81,7 @@ def test_zone_errors_name_the_setting(overrides, words):
      "medium.zones[0] lies 400 m from the bottom side, inside the layer of loads[0] (thickness 450 m)"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -397.5}]", "mca.d=2.5"),
      "z_max = -397.5 m must lie on a grid line"),
-    (("mca.substeps=2", "mca.d=2.5"), "mca.substeps = 2: grid zones inside automata take one common step"),
+    (("mca.substeps=2", "mca.d=2.5", "grid.mass=corrected"), "grid.mass = 'corrected' cannot take sub-steps"),
     # touching grid zones are one grid body; closer without touching is an error
     ((ZONE[:-1] + ", {x_min = 100.00001, x_max = 200.0, z_min = -500.0, z_max = -300.0}]",),
      "medium.zones[0] and medium.zones[1] lie 1e-05 m apart, closer than one grid zone (grid.dx = 5 m): every "
