@@ -355,7 +355,7 @@ def _short_of_three_layers(medium, zn: Zone, side: str, d: float):
 
 def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
     """What a grid zone inside automata (``medium.regions = ["mca", "grid"]``) needs
-    beyond an automata zone's checks: one common step; no part of it where the automata
+    beyond an automata zone's checks: no part of it where the automata
     alone are damped or driven (their sponge, ``boundaries.mca_absorbing = "sponge"``,
     and a prescribed-velocity layer), which the grid would not follow; and with
     ``mca.surface_load = "extrapolated"`` none within the three outer layers of automata

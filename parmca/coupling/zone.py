@@ -170,6 +170,10 @@ touching them (:meth:`parmca.grid.GridSolver.subcycle_rectangles`, the nodal par
 :meth:`~parmca.grid.GridSolver.subcycle_edge` on a rectangle instead of a band; its
 boundary, the next ring out, takes every zone's impulse at that zone's own sub-step, so
 total momentum stays exact). Both ends of every contact then move with the same sub-step.
+For grid zones inside automata the fine nodes are each zone's two node rings along its
+edges (:func:`substep_rectangles` less :func:`substep_inner`), the boundary the ring
+inside them, and the rest of the zone takes the whole step (docs/zones.md, "Sub-steps:
+automata smaller than the pitch").
 """
 from __future__ import annotations
 
