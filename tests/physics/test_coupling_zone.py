@@ -426,7 +426,9 @@ def test_grid_zone_with_substeps_is_invisible():
     the spacing). Measured 0.32% / 0.28% / 0.37% behind / beside / before; one common step
     at the same pitches (8e-4 s) gives 0.57% / 0.31% / 0.47%, the 5 m grid 0.27% / 0.16% /
     0.20%. Bound 0.75%, twice the largest line's, so the sub-steps scatter no more than
-    the common step at the same pitches. About 1.3 CPU s beyond the shared reference."""
+    the common step at the same pitches; with the grid's rings left at the whole step (the
+    automata sub-stepped alone) 82% / 61% / 74%. About 1.3 CPU s beyond the shared
+    reference."""
     names, got, t, _ = _traces("inclusion-grid-plane-p", ("grid.dx=10.0", "mca.substeps=2", "time.dt=0.0016"))
     _, ref, rt, _ = _traces("inclusion-grid-plane-p-mca")
     assert np.abs(ref).max() > 0 and t[-1] <= rt[-1] * (1 + 1e-12)
@@ -1006,7 +1008,8 @@ def test_grid_zone_substeps_are_stable_and_keep_energy_and_momentum():
     automata of half the pitch with two sub-steps, random velocities, no hourglass
     viscosity, 3000 grid steps (about 4.5 CPU s). The energy stays within 5% of its value
     after 100 steps: measured 0.28% (one zone, ``grid-inside``: 0.38%); over 12000 steps by
-    hand 0.32%, no growth. Momentum: 1.7e-15 of ``sum m |v|``."""
+    hand 0.32%, no growth (with the grid's rings left at the whole step the energy grows
+    97-fold). Momentum: 1.7e-15 of ``sum m |v|``."""
     case = load_case("inclusion-plane-p", BLOCK + ZONES["grid-two"] + (
         "mca.d=2.5", "mca.substeps=2", "grid.hourglass=0.0", "time.duration=3.0"))
     model = Model(case, MPI.COMM_SELF)
