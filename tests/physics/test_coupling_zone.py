@@ -1012,12 +1012,7 @@ def test_grid_zone_substeps_are_stable_and_keep_energy_and_momentum():
     97-fold). Momentum: 1.7e-15 of ``sum m |v|``."""
     case = load_case("inclusion-plane-p", BLOCK + ZONES["grid-two"] + (
         "mca.d=2.5", "mca.substeps=2", "grid.hourglass=0.0", "time.duration=3.0"))
-    model = Model(case, MPI.COMM_SELF)
-    assert model.substeps == 2 and model.solvers["grid"].substeps == 2
-    randomise_velocities(model)
-    model.track_energy(True)
-    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
-    dev, dp = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9))
+    dev, dp = _energy_drift(case, substeps=2, grid_substeps=2)
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
@@ -1038,24 +1033,28 @@ def test_substeps_are_stable_and_keep_energy_and_momentum():
     steps), no growth. Momentum: 1.5e-16 of ``sum m |v|``."""
     case = load_case("inclusion-plane-p", BLOCK + ZONES["two-apart"] + (
         "mca.d=2.5", "mca.substeps=2", "grid.hourglass=0.0", "time.duration=3.0"))
-    model = Model(case, MPI.COMM_SELF)
-    assert model.substeps == 2
-    randomise_velocities(model)
-    model.track_energy(True)
-    model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
     # finite energy terms checked inside: the hole's void zones store nothing
-    dev, dp = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9))
+    dev, dp = _energy_drift(case, substeps=2)
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
 
 
-def _assert_energy_kept(case):
-    """Random velocities, no damping: the energy over 1000 steps (after 100) within 5%."""
+def _energy_drift(case, substeps=None, grid_substeps=None, **kw):
+    """Random velocities on every node and automaton of ``case``, then the largest energy
+    deviation and the momentum change of :func:`energy_and_momentum_drift` (its ``kw``),
+    the model's (and the grid's) sub-steps checked first where given."""
     model = Model(case, MPI.COMM_SELF)
+    assert substeps is None or model.substeps == substeps
+    assert grid_substeps is None or model.solvers["grid"].substeps == grid_substeps
     randomise_velocities(model)
     model.track_energy(True)
     model.track_energy = lambda on: None  # the stepper would evaluate it at snapshots only
-    dev, _ = energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), steps=1000)
+    return energy_and_momentum_drift(model, Stepper(model, progress_interval=1e9), **kw)
+
+
+def _assert_energy_kept(case):
+    """Random velocities, no damping: the energy over 1000 steps (after 100) within 5%."""
+    dev, _ = _energy_drift(case, steps=1000)
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 1000 steps"
 
 
