@@ -91,7 +91,7 @@ def velocity_factors(spec: GridSpec, gcols: np.ndarray):
     row = np.ones((nz + 1, 2))
     gc = np.clip(gcols, 0, nx)
     if spec.strip_frame is not None:
-        # a grid zone inside automata: the medium's strip at the nodes' positions
+        # a grid zone inside automata, or the grid of a line in a strip: the medium's strip at the nodes' positions
         fc, fr = _frame_factors(spec, spec.x0 + gc * spec.dx, spec.z0 + np.arange(nz + 1) * spec.dx)
         col *= fc[:, None]
         row *= fr[:, None]

@@ -1012,12 +1012,7 @@ class GridSolver:
         if inner is not None:
             return self._subcycle_masked(rects, inner, substeps)
         nxg, nzg = self.spec.nx, self.spec.nz
-        boxes = []
-        for i0, i1, k0, k1 in rects:
-            i0, i1, k0, k1 = max(int(i0), 0), min(int(i1), nxg + 1), max(int(k0), 0), min(int(k1), nzg + 1)
-            if i1 <= i0 or k1 <= k0:
-                raise ValueError(f"empty node rectangle {(i0, i1, k0, k1)}")
-            boxes.append([i0, i1, k0, k1])
+        boxes = [list(b) for b in self._node_boxes(rects)]
         # merge the rectangles whose fine zones ([i0 - 1, i1) x [k0 - 1, k1)) meet: each
         # zone is then sub-stepped once, and no boundary node is another's fine node
         merged = True
@@ -1052,6 +1047,17 @@ class GridSolver:
                 zone_rects.append(((a - coff, b - coff), (c - roff, e - roff)))
         self._subcycle_setup(substeps, boxes, fine_nodes, fine_zones, node_rects, zone_rects)
 
+    def _node_boxes(self, rects):
+        """``rects`` (global node rectangles) clipped to the grid's nodes; an empty one is an error."""
+        nxg, nzg = self.spec.nx, self.spec.nz
+        boxes = []
+        for i0, i1, k0, k1 in rects:
+            i0, i1, k0, k1 = max(int(i0), 0), min(int(i1), nxg + 1), max(int(k0), 0), min(int(k1), nzg + 1)
+            if i1 <= i0 or k1 <= k0:
+                raise ValueError(f"empty node rectangle {(i0, i1, k0, k1)}")
+            boxes.append((i0, i1, k0, k1))
+        return boxes
+
     def _subcycle_masked(self, rects, inner, substeps: int) -> None:
         """:meth:`subcycle_rectangles` with ``inner`` given: the fine nodes as a mask
         (``rects`` less ``inner``), this rank's node and zone rectangles cut from it."""
@@ -1059,12 +1065,8 @@ class GridSolver:
         if len(inner) != len(rects):
             raise ValueError(f"inner has {len(inner)} rectangles, rects {len(rects)}")
         fine_nodes = np.zeros((nxg + 1, nzg + 1), bool)
-        boxes = []
-        for (i0, i1, k0, k1), box in zip(rects, inner):
-            i0, i1, k0, k1 = max(int(i0), 0), min(int(i1), nxg + 1), max(int(k0), 0), min(int(k1), nzg + 1)
-            if i1 <= i0 or k1 <= k0:
-                raise ValueError(f"empty node rectangle {(i0, i1, k0, k1)}")
-            boxes.append((i0, i1, k0, k1))
+        boxes = self._node_boxes(rects)
+        for i0, i1, k0, k1 in boxes:
             fine_nodes[i0:i1, k0:k1] = True
         for box in inner:
             if box is not None:
