@@ -295,7 +295,7 @@ class Model:
                        strip=strip,
                        surface_correction=c.mca.surface_correction, coupled_sides=coupled_sides(c, "mca"),
                        mass=c.mca.mass, mass_blend=c.mca.mass_blend or None, present=present,
-                       surface_load=c.mca.surface_load)
+                       surface_load=c.mca.surface_load, surface_blend=c.mca.surface_blend)
         solver = MCASolver(spec, self.layout.strip("mca"), forces=forces, plane_waves=waves, cavities=cavities)
         for load in c.loads:
             solver.set_prescribed_velocity(_layer(c.medium, load), tuple(load.velocity),

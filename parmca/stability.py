@@ -16,9 +16,10 @@ Automata
     ``dt = courant * 2 / omega_max`` with ``omega_max^2 = DT_SAFETY max(C_r vs^2, C_t
     vp^2) / d^2`` (:data:`DT_RULE` per packing; derivation at
     :meth:`parmca.mca.MCASolver.stable_dt`, check: tests/physics/test_mca_energy.py).
-    The corrected mass of blend ``alpha`` (``mca.mass = "corrected"``) raises the
-    translational bound by ``1 + 4 alpha / 3`` and adds a shear bound
-    (:data:`DT_RULE_SHEAR`; derivation in docs/mca-dispersion.md).
+    The corrected mass of blend ``alpha`` (``mca.mass = "corrected"``; by default each
+    automaton's :func:`rayleigh_blend`, the largest counts) raises the translational bound
+    by ``1 + 4 alpha / 3`` and adds a shear bound (:data:`DT_RULE_SHEAR`; derivation in
+    docs/mca-dispersion.md); a surface blend multiplies it by :func:`surface_blend_factor`.
 Hexagonal packing
     Rows lie :func:`hex_row_spacing` ``= sqrt(3)/2 d`` apart.
 """
@@ -39,9 +40,27 @@ DT_SAFETY = 1.1
 #: ``omega^2 d^2 / vs^2`` (16 square, at the zone corner; 11.9 hex), see
 #: docs/mca-dispersion.md
 DT_RULE_SHEAR = {"square": 16.0, "hex": 12.0}
-#: the automata's default mass blends: the Rayleigh-wave blends of docs/mca-dispersion.md
-#: at Poisson's ratios 0.25-0.3 (square 0.373-0.352, hexagonal 0.552-0.520)
+#: the packings' mass blends where no speeds are given (the analysis' default): about the
+#: Rayleigh blends at Poisson's ratios 0.25-0.3 (square 0.373-0.352, hexagonal 0.552-0.520);
+#: the solvers take each automaton's :func:`rayleigh_blend`
 DEFAULT_MASS_BLEND = {"square": 0.36, "hex": 0.535}
+#: Poisson's ratios of :data:`RAYLEIGH_BLEND`'s nodes
+RAYLEIGH_BLEND_NU = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45)
+#: the blend that removes the Rayleigh wave's ``(k d)^2`` phase error (leapfrog at
+#: courant 0.8 included: the zero of the phase error at 40 automata per wavelength,
+#: docs/mca-dispersion.md, section 3) at the Poisson's ratios :data:`RAYLEIGH_BLEND_NU`
+RAYLEIGH_BLEND = {"square": (0.4026, 0.4084, 0.4081, 0.4019, 0.3901, 0.3732, 0.3521, 0.3267, 0.2974, 0.2780),
+                  "hex": (0.6403, 0.6334, 0.6206, 0.6024, 0.5792, 0.5517, 0.5204, 0.4858, 0.4485, 0.4136)}
+#: the surface blends ``alpha_s`` (``mca.surface_blend``) that suit Lamb's problem at 23
+#: automata per S wavelength, Poisson's ratios 0.25-0.3 (docs/mca-dispersion.md, section 6b)
+SURFACE_MASS_BLEND = {"square": 2.0, "hex": 0.5}
+#: the largest surface blend the schema and :class:`parmca.mca.MCASpec` accept
+SURFACE_BLEND_MAX = 4.0
+#: ``(a1, s1, s2)`` of the surface blend's factor on ``omega_max^2`` (:func:`mca_dt`):
+#: ``1 + s1 min(alpha_s, a1) + s2 max(alpha_s - a1, 0)``, a bound on the Bloch slab's
+#: fastest mode (the top row's along-row motion at ``k d = pi``) over Poisson's ratios
+#: 0.1-0.45 and mass blends 0.15-1 (tests/physics/test_mca_dispersion_mass.py)
+SURFACE_BLEND_RULE = {"square": (1.0, 0.031, 0.25), "hex": (2.0, 0.0, 0.15)}
 
 
 def hex_row_spacing(d: float) -> float:
@@ -67,15 +86,51 @@ def grid_courant_limit(blend: float, hourglass: float) -> float:
     return limit
 
 
-def mca_mass_blend(packing: str, mass: str, mass_blend=None) -> float:
-    """The automata's mass blend ``alpha`` in effect: 0 for ``mass = "lumped"``, else
-    ``mass_blend`` or, when it is None, the packing's :data:`DEFAULT_MASS_BLEND`."""
+def poisson_ratio(vp, vs):
+    """Poisson's ratio of P and S speeds (scalars or arrays)."""
+    r2 = (np.asarray(vp, float) / np.asarray(vs, float)) ** 2
+    return (r2 - 2.0) / (2.0 * (r2 - 1.0))
+
+
+def rayleigh_blend(packing: str, nu):
+    """The packing's Rayleigh blend (:data:`RAYLEIGH_BLEND`, interpolated linearly) at
+    Poisson's ratio ``nu`` (scalar or array; outside 0-0.45 the end values)."""
+    return np.interp(nu, RAYLEIGH_BLEND_NU, RAYLEIGH_BLEND[packing])
+
+
+def automata_blends(packing: str, mass: str, mass_blend, vp, vs) -> np.ndarray:
+    """The mass blend ``alpha`` of automata of speeds ``vp``, ``vs`` (arrays): 0 for
+    ``mass = "lumped"``, else ``mass_blend`` or, when it is None, each automaton's
+    :func:`rayleigh_blend` of its Poisson's ratio."""
+    shape = np.broadcast(np.asarray(vp), np.asarray(vs)).shape
+    if mass != "corrected":
+        return np.zeros(shape)
+    if mass_blend is not None:
+        return np.full(shape, float(mass_blend))
+    return np.asarray(rayleigh_blend(packing, poisson_ratio(vp, vs)), float).reshape(shape)
+
+
+def mca_mass_blend(packing: str, mass: str, mass_blend=None, vp=None, vs=None) -> float:
+    """The automata's largest mass blend ``alpha`` (:func:`automata_blends`) over the
+    speeds ``vp``, ``vs`` (scalars or arrays); without speeds and ``mass_blend`` None,
+    the packing's :data:`DEFAULT_MASS_BLEND` (its blend at Poisson's ratios 0.25-0.3)."""
     if mass != "corrected":
         return 0.0
-    return float(DEFAULT_MASS_BLEND[packing] if mass_blend is None else mass_blend)
+    if mass_blend is None and vp is None:
+        return float(DEFAULT_MASS_BLEND[packing])
+    return float(np.max(automata_blends(packing, mass, mass_blend, vp, vs)))
 
 
-def mca_dt(packing: str, d: float, vp, vs, courant: float, blend: float = 0.0) -> float:
+def surface_blend_factor(packing: str, surface_blend: float) -> float:
+    """Factor (>= 1) of the surface blend ``alpha_s`` on the automata's ``omega_max^2``
+    (:data:`SURFACE_BLEND_RULE`): the in-row pairs of the top row couple more inertia
+    along the row, which raises the top row's fastest mode above the bulk's."""
+    a1, s1, s2 = SURFACE_BLEND_RULE[packing]
+    return 1.0 + s1 * min(surface_blend, a1) + s2 * max(surface_blend - a1, 0.0)
+
+
+def mca_dt(packing: str, d: float, vp, vs, courant: float, blend: float = 0.0,
+           surface_blend: float = 0.0) -> float:
     """Stable step ``courant * 2 / omega_max`` of automata of size ``d`` (m) for speeds
     ``vp``, ``vs`` (m/s, scalars or arrays: the fastest counts).
 
@@ -83,7 +138,8 @@ def mca_dt(packing: str, d: float, vp, vs, courant: float, blend: float = 0.0) -
     translational maximum grows by at most ``1 + 4 alpha/3`` (the largest symbol of the
     mass Laplacian): ``omega_max^2 = DT_SAFETY max(C_r vs^2, (1 + 4 alpha/3) max(C_t vp^2,
     C_s vs^2)) / d^2``; the rotational mode is unchanged (rotations keep their lumped
-    inertia). ``blend = 0``: the lumped rule.
+    inertia). ``blend = 0``: the lumped rule. A surface blend ``alpha_s > 0``
+    (``mca.surface_blend``) multiplies ``omega_max^2`` by :func:`surface_blend_factor`.
 
     Raises
     ------
@@ -100,4 +156,6 @@ def mca_dt(packing: str, d: float, vp, vs, courant: float, blend: float = 0.0) -
         w2 = DT_SAFETY * np.maximum(cr * vs ** 2, tr) / d ** 2
     else:
         w2 = DT_SAFETY * np.maximum(cr * vs ** 2, ct * vp ** 2) / d ** 2
+    if surface_blend:
+        w2 = w2 * surface_blend_factor(packing, surface_blend)
     return float(courant * 2.0 / np.sqrt(np.max(w2)))

@@ -27,14 +27,17 @@ def region_dts(case) -> dict:
     if "grid" in case.medium.regions:
         out["grid"] = case.grid.courant * case.grid.dx / vp.max()
     if "mca" in case.medium.regions:
-        out["mca"] = mca_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant, mca_blend(case))
+        out["mca"] = mca_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant, mca_blend(case),
+                           case.mca.surface_blend)
     return out
 
 
 def mca_blend(case) -> float:
-    """The automata's mass blend in effect (0: lumped; ``mca.mass_blend = 0``: the
-    packing's default, :data:`parmca.stability.DEFAULT_MASS_BLEND`)."""
-    return mca_mass_blend(case.mca.packing, case.mca.mass, case.mca.mass_blend or None)
+    """The automata's largest mass blend (0: lumped; ``mca.mass_blend = 0``: the packing's
+    Rayleigh blend of each material's Poisson's ratio, :func:`parmca.stability.rayleigh_blend`,
+    over every material and model sample of the medium, as the step takes the fastest)."""
+    vp, vs = medium_speeds(case)
+    return mca_mass_blend(case.mca.packing, case.mca.mass, case.mca.mass_blend or None, vp, vs)
 
 
 def substeps(case) -> int:

@@ -219,8 +219,9 @@ class MCASettings:
     mass: str = setting("lumped", doc="translational inertia of the automata: 'lumped' (m = rho A) or 'corrected' "
                         "(dispersion-corrected inverse mass over the linked pairs, Rayleigh phase error of 4th order "
                         "in d at the packing's blend; docs/mca-dispersion.md)", choices=("lumped", "corrected"))
-    mass_blend: float = setting(0.0, doc="blend alpha of mass = 'corrected' (dimensionless); 0: the packing's "
-                                "Rayleigh blend (square 0.36, hex 0.535)", ge=0.0, le=1.0)
+    mass_blend: float = setting(0.0, doc="blend alpha of mass = 'corrected' (dimensionless); 0: each automaton's "
+                                "Rayleigh blend of the packing at its Poisson's ratio (square 0.373 / 0.352, hex "
+                                "0.552 / 0.520 at 0.25 / 0.3; docs/mca-dispersion.md, section 3)", ge=0.0, le=1.0)
     surface_load: str = setting("centre", doc="line loads on the top row of the automata: 'centre' (on the top "
                                 "automata's centres, half a row spacing below the surface) or 'extrapolated' (on the "
                                 "three top rows, extrapolated to the surface and spread along the rows: the Rayleigh "
@@ -229,6 +230,16 @@ class MCASettings:
                                 "layers of its side with the same shares (an automata zone on the side: 0.3 % "
                                 "scattered field instead of 1.3 %; docs/zones.md)",
                                 choices=("centre", "extrapolated"))
+    surface_blend: float = setting(0.0, doc="with mass = 'corrected': blend added along the row to the mass "
+                                   "Laplacian of the in-row pairs of a free top's top row (0: none; square 2, hex 0.5: "
+                                   "Lamb's problem within 5 % at 23 automata per S wavelength, the step 11 % shorter "
+                                   "on the square packing; docs/mca-dispersion.md, section 6b)", ge=0.0, le=4.0)
+
+    def check(self, where: str) -> None:
+        if self.surface_blend and self.mass != "corrected":
+            raise CaseError(f"{where}.surface_blend = {self.surface_blend:g} needs {where}.mass = 'corrected' (it "
+                            f"adds to the corrected mass's blend); {where}.mass = {self.mass!r}: set "
+                            f"{where}.mass = 'corrected' or {where}.surface_blend = 0")
 
 
 @dataclass(frozen=True)

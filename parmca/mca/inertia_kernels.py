@@ -2,9 +2,11 @@
 and named columns: :mod:`.kernels`, :mod:`.records`).
 
 ``a0 = F/m`` of every automaton, then ``F_i + coef sum_linked mu_ij (a0_i - a0_j)``,
-``coef = alpha / c_L``, ``mu_ij = (m_i + m_j)/2``, summed over each automaton's CSR
+``coef = 1 / c_L``, ``mu_ij = (mt_i + mt_j)/2`` with the blend-weighted masses ``mt = alpha m``
+(:mod:`.inertia`), summed over each automaton's CSR
 entries (sorted by the neighbour's gid), so that the sum is the same on any number of
-ranks. That walk over the linked pairs is written out in both kernels that need it: a
+ranks. That walk over the linked pairs is written out in each kernel that needs it
+(:func:`corrected_forces`, :func:`linked_neighbours`, :func:`surface_row_terms`): a
 helper taking the arrays would be inlined but keep an atomic reference-count update of
 each array per call (:mod:`.formulas`, BENCHMARKS.md). The fused pair of kernels
 (:func:`install_accelerations`, :func:`corrected_advance`) does, per automaton, the
@@ -64,10 +66,38 @@ def corrected_forces(n_own, ptr, ent, pa, pb, pstate, mt, a0, coef, force, extra
 
 
 @njit(**_JIT)
-def kinetic_correction(npairs, n_own, pa, pb, pstate, mt, vprev, kin, coef):
-    """``-1/2 alpha v(n-1/2) L v(n+1/2)`` over the linked pairs whose a-end is owned
-    (each pair counted once over the ranks), ``coef = alpha / c_L``; ``vprev`` (n_tot, 2)."""
+def surface_row_terms(sidx, top, ptr, ent, pa, pb, pstate, mt, a0, coef_s, out):
+    """``out[k] = coef_s sum (m_i + m_j)/2 (a0_i,x - a0_j,x)`` of automaton ``i = sidx[k]``
+    of the top row over its linked pairs to automata ``j`` of the top row (``top`` (n_tot,)
+    flags): the surface blend along the row (:mod:`.inertia`). A top-row automaton has
+    two such partners, so the sum does not depend on their order (the same on any
+    number of ranks)."""
+    for k in range(sidx.shape[0]):
+        i = sidx[k]
+        c = 0.0
+        for e in range(ptr[i], ptr[i + 1]):
+            ce = ent[e]
+            if ce >= 0:
+                p = ce
+                o = pb[p]
+            else:
+                p = -ce - 1
+                o = pa[p]
+            if pstate[p] != LINKED or not top[o]:
+                continue
+            c += 0.5 * (mt[i] + mt[o]) * (a0[i, 0] - a0[o, 0])
+        out[k] = coef_s * c
+
+
+@njit(**_JIT)
+def kinetic_correction(npairs, n_own, pa, pb, pstate, mt, vprev, kin, coef, top, mts, coef_s):
+    """``-1/2 v(n-1/2) (L_alpha + alpha_s L_s) v(n+1/2)`` over the linked pairs whose a-end
+    is owned (each pair counted once over the ranks): ``L_alpha`` with the pair masses
+    ``mt`` (blend-weighted, :mod:`.inertia`) and ``coef = 1 / c_L``, ``L_s`` with the plain
+    masses ``mts`` and ``coef_s = alpha_s / c_L`` on the x-components of the pairs between
+    top-row automata (``top``); ``vprev`` (n_tot, 2)."""
     e = 0.0
+    es = 0.0
     for p in range(npairs):
         a = pa[p]
         if a >= n_own or pstate[p] != LINKED:
@@ -76,7 +106,9 @@ def kinetic_correction(npairs, n_own, pa, pb, pstate, mt, vprev, kin, coef):
         mu = 0.5 * (mt[a] + mt[b])
         e += mu * ((vprev[a, 0] - vprev[b, 0]) * (kin[a, KIN_VX] - kin[b, KIN_VX])
                    + (vprev[a, 1] - vprev[b, 1]) * (kin[a, KIN_VZ] - kin[b, KIN_VZ]))
-    return -0.5 * coef * e
+        if coef_s != 0.0 and top[a] and top[b]:
+            es += 0.5 * (mts[a] + mts[b]) * (vprev[a, 0] - vprev[b, 0]) * (kin[a, KIN_VX] - kin[b, KIN_VX])
+    return -0.5 * coef * e - 0.5 * coef_s * es
 
 
 @njit(**_JIT)
@@ -155,8 +187,8 @@ def install_accelerations(n_own, dt, sums, S, qs_over_a, st5, src_idx, src_val, 
 
 
 @njit(**_JIT)
-def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, src_idx, src_val, extra, use_extra,
-                      kin, mass, inertia, group, gvel, damp_idx, damp_eta, theta, xref, strip_idx, strip_f):
+def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sidx, sterm, sums, S, q, src_idx, src_val, extra,
+                      use_extra, kin, mass, inertia, group, gvel, damp_idx, damp_eta, theta, xref, strip_idx, strip_f):
     """Pass B of the fused corrected step: the corrected force (:func:`corrected_forces`,
     over the linked neighbours ``lptr``/``lnb`` of :func:`linked_neighbours`), velocity and
     position of the owned automata; returns ``ke, kr, dmax`` as
@@ -168,7 +200,9 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
     ``uniform`` (all of ``mt`` one number, :func:`uniform_masses`) the pair mass
     ``(m_i + m_j)/2`` is computed once (the same value for every pair) and the partners'
     masses are not read. ``strip_idx``, ``strip_f``: the absorbing strip's automata and
-    factors, as :func:`.fused_kernels.advance_automata` takes them."""
+    factors, as :func:`.fused_kernels.advance_automata` takes them. ``sidx``, ``sterm``: the top-row
+    automata (sorted) and their surface-blend x-forces (:func:`surface_row_terms`), added
+    after the pair sum as the phase path adds them."""
     ke = 0.0
     kr = 0.0
     dmax = 0.0
@@ -177,6 +211,8 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
     cs = 0
     cd = 0
     cf = 0
+    nsp = sidx.shape[0]
+    cp = 0
     qS = q * S
     mu0 = 0.5 * (mt[0] + mt[0]) if uniform and mt.shape[0] > 0 else 0.0
     for i in range(n_own):
@@ -211,6 +247,9 @@ def corrected_advance(n_own, dt, lptr, lnb, mt, uniform, a0, coef, sums, S, q, s
             fz += 0.0
         fx = fx + coef * cx
         fz = fz + coef * cz
+        while cp < nsp and sidx[cp] == i:
+            fx = fx + sterm[cp]
+            cp += 1
         tq = qS * sums[i, SUM_TAU]
         damped = cd < nd and damp_idx[cd] == i
         k = cd

@@ -93,11 +93,11 @@ import numpy as np
 from mpi4py import MPI
 
 from ..sources import LastValue
-from ..stability import mca_dt
+from ..stability import automata_blends, mca_dt
 from . import kernels as K
 from .formulas import pair_law
 from .ghosts import GhostPlan
-from .inertia import CorrectedMass
+from .inertia import CorrectedMass, needs_correction
 from .loads import (applied_source_force, cavity_wall, damping_rates, group_velocities, local_loads,
                     plane_wave_weights, source_terms, source_weights, strip_factors)
 from .migration import aut_records, exchange_ghosts, ghost_sends, migrate, owned_box
@@ -180,7 +180,7 @@ class MCASolver:
         self._interface_slots = set()
         self._groups = [None, ((0.0, 0.0), None)]  # group 1 = held (fixed)
         #: the dispersion-corrected mass (:mod:`.inertia`), None for the lumped one
-        self._cmass = CorrectedMass(spec.blend, spec.packing) if spec.blend else None
+        self._cmass = CorrectedMass(spec) if needs_correction(spec) else None
 
         gid, x, z, col, row = centres(spec.packing, spec.d, spec.x0, spec.x1, spec.z0, spec.z1,
                                       strip.start, strip.stop)
@@ -640,7 +640,8 @@ class MCASolver:
             m = self._mat[:self.n_own]
             vp = np.sqrt((m[:, MAT_K] + 4.0 / 3.0 * m[:, MAT_G]) / m[:, MAT_RHO])
             vs = np.sqrt(m[:, MAT_G] / m[:, MAT_RHO])
-            dt = mca_dt(self.spec.packing, self.d, vp, vs, courant, self.spec.blend)
+            alpha = automata_blends(self.spec.packing, self.spec.mass, self.spec.mass_blend, vp, vs)
+            dt = mca_dt(self.spec.packing, self.d, vp, vs, courant, float(alpha.max()), self.spec.surface_blend)
         else:
             dt = math.inf
         return self.comm.allreduce(dt, op=MPI.MIN) if self.comm.Get_size() > 1 else dt

@@ -12,7 +12,7 @@ from typing import Callable, Union
 
 import numpy as np
 
-from ..stability import mca_mass_blend
+from ..stability import SURFACE_BLEND_MAX, mca_mass_blend
 from .packing import PACKINGS, n_columns, n_rows
 
 Material = Union[float, Callable]
@@ -129,9 +129,11 @@ class MCASpec:
         which removes the Rayleigh wave's (k d)^2 phase error at the packing's blend
         (docs/mca-dispersion.md); momentum stays exact, broken pairs couple no inertia.
     mass_blend : float or None
-        The blend ``alpha`` of ``mass = "corrected"`` (``0 <= alpha <= 1``); None: the
-        packing's Rayleigh blend (:data:`parmca.stability.DEFAULT_MASS_BLEND`, square
-        0.36, hex 0.535). Ignored with ``mass = "lumped"``.
+        The blend ``alpha`` of ``mass = "corrected"`` (``0 <= alpha <= 1``); None: each
+        automaton's Rayleigh blend of the packing at its Poisson's ratio
+        (:func:`parmca.stability.rayleigh_blend`: square 0.373, hex 0.552 at 0.25; 0.352,
+        0.520 at 0.3), the blend that makes the Rayleigh wave's phase error fourth order
+        in its material. Ignored with ``mass = "lumped"``.
     present : callable (x, z) -> bool array, or None
         Which sites of the packing hold an automaton, from their initial centres (None:
         all). Several automata zones inside a grid share one packing over their bounding
@@ -148,6 +150,15 @@ class MCASpec:
         force is the load. It takes out the first-order load term and the top row's
         own second-order error of the Rayleigh wave's vertical response
         (docs/mca-dispersion.md, section 6). Loads below the top row are unchanged.
+    surface_blend : float
+        With ``mass = "corrected"``: ``alpha_s`` added, along the row only, to the mass
+        Laplacian's blend of the in-row pairs of the top row of a free top (not on a
+        matching line), :mod:`parmca.mca.inertia`. 0 (the default): none. The values
+        :data:`parmca.stability.SURFACE_MASS_BLEND` (square 2, hex 0.5) take out most of
+        the top row's horizontal-amplitude error and the Rayleigh wave's upper-band phase
+        error at 23 automata per S wavelength (docs/mca-dispersion.md, section 6b); the
+        step shrinks where the top row's fastest mode needs it
+        (:func:`parmca.stability.mca_dt`).
     """
 
     packing: str = "hex"
@@ -174,6 +185,7 @@ class MCASpec:
     mass_blend: float | None = None
     present: object = None
     surface_load: str = MCASettings.surface_load
+    surface_blend: float = MCASettings.surface_blend
 
     def __post_init__(self):
         if self.packing not in PACKINGS:
@@ -215,6 +227,13 @@ class MCASpec:
             raise ValueError(f"MCASpec.surface_load = {self.surface_load!r}; allowed: 'centre', 'extrapolated'")
         if self.mass not in MASS_KINDS:
             raise ValueError(f"MCASpec.mass = {self.mass!r}; allowed: {', '.join(repr(k) for k in MASS_KINDS)}")
+        if not (isinstance(self.surface_blend, (int, float)) and math.isfinite(self.surface_blend)
+                and 0 <= self.surface_blend <= SURFACE_BLEND_MAX):
+            raise ValueError(f"MCASpec.surface_blend = {self.surface_blend!r}; allowed: a number in "
+                             f"[0, {SURFACE_BLEND_MAX:g}]")
+        if self.surface_blend and self.mass != "corrected":
+            raise ValueError(f"MCASpec.surface_blend = {self.surface_blend!r} needs mass = 'corrected' "
+                             f"(it adds to the corrected mass's blend); mass = {self.mass!r}")
         if self.mass_blend is not None and not (isinstance(self.mass_blend, (int, float))
                                                 and math.isfinite(self.mass_blend) and 0 <= self.mass_blend <= 1):
             raise ValueError(f"MCASpec.mass_blend = {self.mass_blend!r}; allowed: None (the packing's Rayleigh "
@@ -269,8 +288,13 @@ class MCASpec:
 
     @property
     def blend(self) -> float:
-        """The mass blend in effect: 0 for ``"lumped"``, else ``mass_blend`` or the
-        packing's default."""
-        return mca_mass_blend(self.packing, self.mass, self.mass_blend)
+        """The mass blend in effect: 0 for ``"lumped"``, else ``mass_blend`` or, with
+        ``vp`` and ``vs`` numbers, the packing's Rayleigh blend at their Poisson's ratio
+        (:func:`parmca.stability.rayleigh_blend`); with material fields the solver takes
+        each automaton's (:meth:`parmca.mca.MCASolver.blends`) and this is the packing's
+        :data:`parmca.stability.DEFAULT_MASS_BLEND`."""
+        uniform = all(isinstance(v, (int, float)) for v in (self.vp, self.vs))
+        return mca_mass_blend(self.packing, self.mass, self.mass_blend,
+                              *((self.vp, self.vs) if uniform else (None, None)))
 
 

@@ -2,7 +2,8 @@
 
 usage: python -m mpi4py tests/mpi/mca_parallel_case.py CASE OUT.npz
 CASE: wave-hex | wave-square | fracture-hex | fracture-square | restart-hex, each with an
-optional suffix "-corrected" (MCASpec.mass = "corrected")
+optional suffix "-corrected" (MCASpec.mass = "corrected") or "-surface" (the corrected mass
+with the packing's surface blend, MCASpec.surface_blend)
 
 or ``... CASE,CASE,... OUT_DIR``: the cases one after the other in the same job, each into
 ``OUT_DIR/CASE.npz`` (a job's start costs some 2 CPU seconds per rank, as much as a
@@ -14,20 +15,22 @@ import numpy as np
 from mpi4py import MPI
 
 from parmca.mca.examples import elastic_wave_case, gather_sorted, notched_plate_case, run
+from parmca.stability import SURFACE_MASS_BLEND
 
 
 def main(case, out):
     comm = MPI.COMM_WORLD
     kind, packing, *rest = case.split("-")
-    mass = "corrected" if rest == ["corrected"] else "lumped"
+    mass = "corrected" if rest in (["corrected"], ["surface"]) else "lumped"
+    kw = {"mass": mass, "surface_blend": SURFACE_MASS_BLEND[packing] if rest == ["surface"] else 0.0}
     if kind == "wave":
-        s = elastic_wave_case(comm, packing=packing, mass=mass)
+        s = elastic_wave_case(comm, packing=packing, **kw)
         run(s, 300)
     elif kind == "restart":
-        s = elastic_wave_case(comm, packing=packing, mass=mass)
+        s = elastic_wave_case(comm, packing=packing, **kw)
         run(s, 150)
         st = s.get_state()
-        s2 = elastic_wave_case(comm, packing=packing, mass=mass)
+        s2 = elastic_wave_case(comm, packing=packing, **kw)
         s2.set_state(st)
         dt = s.stable_dt(0.9)
         t = 150 * dt
@@ -35,7 +38,7 @@ def main(case, out):
             s2.step(dt, t + k * dt)
         s = s2
     else:
-        s = notched_plate_case(comm, packing=packing, mass=mass)
+        s = notched_plate_case(comm, packing=packing, **kw)
         run(s, 1200)
     initial_cols = (s.strip.start, s.strip.stop)
     col0 = np.floor(s.initial_position[:, 0] / s.d).astype(int)

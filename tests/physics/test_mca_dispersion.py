@@ -117,6 +117,21 @@ def test_rayleigh_blend_gives_fourth_order(blocks, packing, nu, lo, hi):
     assert abs(e[1]) < 0.05 * abs(e0[1])
 
 
+@pytest.mark.parametrize("packing,nu", [("square", 0.15), ("hex", 0.35)])
+def test_rayleigh_blend_table_is_the_analysis(packing, nu):
+    """:data:`parmca.stability.RAYLEIGH_BLEND` (the solvers' default blend) holds the zero
+    of the Rayleigh phase error at 40 per wavelength (courant 0.8), as the test above
+    finds it, at two nodes of the table off the nu 0.25-0.3 of the others; and between
+    nodes the interpolation is within 0.003 of it (nu 0.325)."""
+    from parmca.stability import rayleigh_blend
+    for n in (nu, 0.325):
+        vp = VS * math.sqrt((2 - 2 * n) / (1 - 2 * n))
+        cb = Dp.coupling_blocks(packing, vp, VS, courant=0.8)
+        alpha = brentq(lambda a: Dp.rayleigh_phase_error(cb, 40, a), 0.0, 1.5, xtol=1e-5)
+        print(f"{packing} nu {n}: Rayleigh blend {alpha:.4f}, table {float(rayleigh_blend(packing, n)):.4f}")
+        assert abs(float(rayleigh_blend(packing, n)) - alpha) < (1e-4 if n == nu else 3e-3)
+
+
 def test_square_normal_blend_removes_both_body_wave_errors_at_quarter_poisson(blocks):
     cb = blocks("square", 0.25)
     for angle in (0, 30, 45):

@@ -32,7 +32,41 @@ def test_bad_mass_settings_are_refused():
     with pytest.raises(ValueError, match=r"MCASpec.mass_blend = 1.5.*\[0, 1\]"):
         MCASpec(mass="corrected", mass_blend=1.5)
     assert MCASpec(mass="lumped", mass_blend=0.5).blend == 0.0
-    assert MCASpec(packing="square", mass="corrected").blend == DEFAULT_MASS_BLEND["square"]
+    # the default: the packing's Rayleigh blend at the material's Poisson's ratio
+    assert MCASpec(packing="square", mass="corrected").blend == pytest.approx(0.3732, abs=1e-4)  # nu 0.25
+    assert MCASpec(packing="hex", mass="corrected", vp=1870.83, vs=1000.0).blend == pytest.approx(0.5204, abs=1e-4)
+    assert MCASpec(packing="square", mass="corrected", vp=lambda x, z: 0 * x + 3000.0).blend == \
+        DEFAULT_MASS_BLEND["square"]
+
+
+def test_each_material_takes_its_own_rayleigh_blend():
+    """Two materials (nu 0.25 above z = -8, 0.35 below): each automaton's blend is its
+    material's (:func:`parmca.stability.rayleigh_blend`), the pair terms use the mean of
+    ``alpha m`` of the two ends (symmetric: momentum stays exact), and the step takes the
+    larger blend."""
+    from parmca.mca.inertia import automaton_blends
+    from parmca.stability import mca_dt, poisson_ratio, rayleigh_blend
+    vp2 = VS * math.sqrt((2 - 2 * 0.35) / (1 - 2 * 0.35))
+    spec = MCASpec(packing="hex", d=1.0, x0=0, x1=16, z0=-16, z1=0, rho=RHO, vs=VS, mass="corrected",
+                   vp=lambda x, z: np.where(z > -8.0, VP, vp2))
+    s = make_solver(spec)
+    z = s.position[:, 1]
+    alpha = automaton_blends(spec, s._mat[:s.n_own])
+    assert poisson_ratio(VP, VS) == pytest.approx(0.25)
+    assert np.allclose(alpha[z > -8.0], rayleigh_blend("hex", 0.25)) and np.allclose(alpha[z < -8.0],
+                                                                                      rayleigh_blend("hex", 0.35))
+    assert rayleigh_blend("hex", 0.25) > rayleigh_blend("hex", 0.35) + 0.05
+    vp_all = np.where(z > -8.0, VP, vp2)
+    assert s.stable_dt(0.9) == pytest.approx(mca_dt("hex", 1.0, vp_all, np.full(z.size, VS), 0.9,
+                                                    rayleigh_blend("hex", 0.25)), rel=1e-12)
+    rng = np.random.default_rng(3)
+    s.velocity[:] = rng.normal(0, 1e-3, (s.n_own, 2))
+    p0 = s.momentum().copy()
+    dt = s.stable_dt(0.9)
+    for n in range(200):
+        s.step(dt, n * dt)
+    pscale = np.abs(s.mass[:, None] * s.velocity).sum()
+    assert np.abs(s.momentum() - p0).max() < 1e-12 * pscale
 
 
 def measured_phase_error(packing, mode, angle_deg, blend, ppw=20, courant=0.9, periods=2.0, radius=8.0):

@@ -10,11 +10,9 @@ shows the Rayleigh wave's vertical response within 1 % of the continuum's up to 
 automata per Rayleigh wavelength with it. Here: the weights the solver uses are those of
 the analysis, they carry the whole load (the momentum put in is the load's), the default
 is today's load, and bad values are refused. The Lamb misfit (pure automata, 23 automata
-per S wavelength, hexagonal, nu 0.3: 0.041 against 0.082 with the centre load) is a
+per S wavelength, hexagonal, nu 0.3: 0.043 against 0.082 with the centre load) is a
 full-size run (``PARMCA_TEST_FULL=1``, 40 CPU s).
 """
-import math
-
 import numpy as np
 import pytest
 
@@ -85,31 +83,10 @@ def test_bad_surface_load_is_refused():
 def test_extrapolated_load_lamb_misfit_hex():
     """Pure-automata Lamb at 23 automata per S wavelength (docs/mca-dispersion.md section 6
     set-up: d = 1, corrected mass, receivers 3, 5, 7, 10 S wavelengths out on the top
-    row against ``lamb_velocity(x, -d/2)``), hexagonal, nu = 0.3: misfit 0.041 with the
-    extrapolated load (0.082 with the centre load); bound 0.05, issue 16's target."""
-    from parmca.mca.testing import make_solver
-    from parmca.reference.lamb import lamb_velocity
-    from parmca.reference.waves import normalised_l2_misfit, ricker
-    nu, VS, RHO = 0.3, 1000.0, 2000.0
-    VP = VS * math.sqrt((2 - 2 * nu) / (1 - 2 * nu))
-    F0 = VS / 23.0
-    T0 = 1.2 / F0
-    rec = np.array([3.0, 5.0, 7.0, 10.0]) * VS / F0
-    spec = MCASpec(packing="hex", d=1.0, x0=-300.25, x1=299.75, z0=-260.0, z1=0.0, rho=RHO, vp=VP, vs=VS,
-                   boundaries={"left": "absorbing", "right": "absorbing", "bottom": "absorbing"},
-                   absorbing_width=30.0, surface_correction=True, mass="corrected", surface_load="extrapolated")
-    stf = lambda t: ricker(t, F0, T0)  # noqa: E731
-    s = make_solver(spec, forces=(Force(x=0.0, z=0.0, direction=(0.0, -1.0), magnitude=1e6, stf=stf),))
-    s.track_energy = False
-    dt = s.stable_dt(0.8)
-    n = int((T0 + rec.max() / (0.9 * VS) + 1.5 / F0) / dt)
-    pts = np.column_stack([rec, np.full(rec.size, s.position[:, 1].max())])
-    vel = np.empty((rec.size, 2, n))
-    for i in range(n):
-        s.step(dt, i * dt)
-        vel[:, :, i] = s.sample_velocity(pts)[0]
-    t = np.arange(n) * dt
-    rx, rz = lamb_velocity(rec, -0.5, t, rho=RHO, vp=VP, vs=VS, force=1e6, stf=lambda tt: stf(tt + 0.5 * dt))
-    misfit = normalised_l2_misfit(vel, np.stack([rx, rz], 1))
-    print(f"hex nu 0.3 extrapolated load: misfit {misfit:.4f}")
+    row against ``lamb_velocity(x, -d/2)``), hexagonal, nu = 0.3: misfit 0.043 with the
+    extrapolated load and the blend of nu 0.3 (0.041 with the former blend 0.535; 0.082
+    with the centre load); bound 0.05, issue 16's target."""
+    from parmca.mca.examples import lamb_half_space_misfit
+    misfit, each = lamb_half_space_misfit("hex", 0.3)
+    print(f"hex nu 0.3 extrapolated load: misfit {misfit:.4f}, per receiver {np.round(each, 4)}")
     assert misfit < 0.05
