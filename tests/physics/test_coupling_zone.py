@@ -1399,7 +1399,9 @@ def test_lamb_grid_zone_does_as_well_as_the_automata():
     case = load_case("lamb-grid-zone", LAMB_WINDOW)
     dt, _ = time_step(case)
     _, zone, t, force = _traces("lamb-grid-zone", LAMB_WINDOW)
-    mca = _traces("lamb-mca-square", LAMB_WINDOW + (f"time.dt={dt!r}",))[1]
+    # (the automata as lamb-grid-zone has them: without lamb-mca-square's surface blend,
+    # whose step is shorter than the grid zone's)
+    mca = _traces("lamb-mca-square", LAMB_WINDOW + (f"time.dt={dt!r}", "mca.surface_blend=0"))[1]
     x = case.receiver_points()[1][:, 0]
     assert_mirror_symmetric(x, zone)
     mat = case.materials["rock"]
