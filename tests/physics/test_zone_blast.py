@@ -58,12 +58,15 @@ UNBREAKABLE = ("materials.hard={rho = 2500.0, vp = 3000.0, vs = 1732.0508}",
 
 
 def test_blast_cracks_up_to_a_grid_zone():
-    """Cracks that run into a grid zone inside the automata (to 0.06 s): they reach its
-    left, top and bottom edges (rank 0 warned once for each, with the edge), and the
-    rock cracks as around automata of the same material that
-    cannot break: broken pairs within 10% (measured 752 against 718) and the damage map
-    away from the zone (10 m bins, a 10 m band around the zone left out) within 15% in
-    L1 (measured 9.0%). Next to the zone the two differ by design: a pair between the
+    """Cracks that run into a grid zone inside the automata (to 0.06 s): rank 0 warned once
+    for each edge the damage reached, with the edge, and for no other (the edges whose
+    row of automata next to them holds a broken pair at the end: left and top, measured;
+    with the former blend 0.36 of the corrected mass, before each automaton took the
+    Rayleigh blend of its Poisson's ratio, the radial crack also reached the bottom
+    edge), and the rock cracks as around automata of the same material that cannot
+    break: broken pairs within 10% (measured 735 against 733) and the damage map away
+    from the zone (10 m bins, a 10 m band around the zone left out) within 15% in L1
+    (measured 9.4%). Next to the zone the two differ by design: a pair between the
     rock and an unbreakable automaton takes the rock's strength (the smaller of its
     two) and may break, a contact with the grid never does. Without fracture the two
     agree to 0.3% in the surface seismograms 100-140 m out (measured, not a test: the
@@ -73,7 +76,14 @@ def test_blast_cracks_up_to_a_grid_zone():
     runs = Runs("blast-mca", window, GRID_ZONE)
     hyb, ref = runs("blast-mca", GRID_ZONE), runs("blast-mca", UNBREAKABLE)
     warned = [label for label, step in zip(hyb["watch"].labels, hyb["watch"].first_step) if step is not None]
-    assert sorted(w.split(" edge")[0].split()[-1] for w in warned) == ["bottom", "left", "top"], warned
+    x, z, hit = hyb["x"], hyb["z"], hyb["damage"] > 0
+    d = 2.0  # blast-mca's mca.d; the zone is 30-90 m x -90..-30 m
+    inside_x, inside_z = (x > 30) & (x < 90), (z > -90) & (z < -30)
+    rows = {"left": (x > 30 - d) & (x < 30) & inside_z, "right": (x > 90) & (x < 90 + d) & inside_z,
+            "top": (z > -30) & (z < -30 + d) & inside_x, "bottom": (z > -90 - d) & (z < -90) & inside_x}
+    reached = sorted(edge for edge, row in rows.items() if hit[row].any())
+    assert len(reached) >= 2, reached  # the cracks do run into the zone
+    assert sorted(w.split(" edge")[0].split()[-1] for w in warned) == reached, (warned, reached)
     assert abs(hyb["broken"] / ref["broken"] - 1.0) < 0.10, (hyb["broken"], ref["broken"])
     away = lambda x, z: ~((x > 20) & (x < 100) & (z > -100) & (z < -20))  # noqa: E731
     bins = (np.arange(-120.0, 120.1, 10.0), np.arange(-160.0, 0.1, 10.0))
