@@ -122,3 +122,18 @@ def stiffness_matrix(spec: MCASpec, h=1e-7):
         Kmat[:, k] = -np.column_stack([s.force, s.torque]).ravel() / h
     M = np.column_stack([s0.mass, s0.mass, s0.inertia]).ravel()
     return Kmat, M, s0
+
+
+def step_by_phases(solver: MCASolver, dt, t):
+    """One step through the phase API (what couplings use), against which
+    :meth:`MCASolver.step`'s fused passes are checked bit for bit."""
+    solver.compute_forces(t)
+    solver.advance_velocity(dt)
+    solver.advance_position(dt)
+    solver.update_internal(dt)
+
+
+def assert_same_state(a: MCASolver, b: MCASolver):
+    """Positions, velocities, stresses and rotations of the owned automata equal to the bit."""
+    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
+        assert np.array_equal(x[:a.n_own], y[:b.n_own])

@@ -20,7 +20,7 @@ from parmca.mca.kernels import BROKEN
 from parmca.loads import Force
 from parmca.mca.testing import make_solver
 from parmca.sources import RickerSource
-from tests.mca_oracles import impose_displacement, stiffness_matrix
+from tests.mca_oracles import assert_same_state, impose_displacement, step_by_phases, stiffness_matrix
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)
@@ -257,14 +257,10 @@ def test_fused_corrected_step_is_the_phases():
     dt = a.stable_dt(0.9)
     for k in range(300):
         a.step(dt, k * dt)
-        b.compute_forces(k * dt)
-        b.advance_velocity(dt)
-        b.advance_position(dt)
-        b.update_internal(dt)
+        step_by_phases(b, dt, k * dt)
         assert a.energies() == b.energies()
     assert np.abs(a.velocity).max() > 0
-    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
-        assert np.array_equal(x[:a.n_own], y[:b.n_own])
+    assert_same_state(a, b)
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])

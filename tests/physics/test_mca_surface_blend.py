@@ -23,7 +23,7 @@ from parmca.mca.testing import make_solver
 from parmca.sources import RickerSource
 from parmca.stability import SURFACE_MASS_BLEND, mca_dt, surface_blend_factor
 from tests.sizes import full_only
-from tests.mca_oracles import stiffness_matrix
+from tests.mca_oracles import assert_same_state, step_by_phases, stiffness_matrix
 
 RHO, VS = 2000.0, 1000.0
 VP = VS * math.sqrt(3.0)
@@ -145,13 +145,9 @@ def test_fused_step_with_the_surface_blend_is_the_phases():
     for k in range(300):
         a.step(dt, k * dt)
         c.step(dt, k * dt)
-        b.compute_forces(k * dt)
-        b.advance_velocity(dt)
-        b.advance_position(dt)
-        b.update_internal(dt)
+        step_by_phases(b, dt, k * dt)
         assert a.energies() == b.energies()
-    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
-        assert np.array_equal(x[:a.n_own], y[:b.n_own])
+    assert_same_state(a, b)
     top = a._cmass._sidx
     assert top.size == 40
     assert not np.array_equal(a.velocity[top], c.velocity[top])

@@ -12,6 +12,7 @@ from parmca.mca import MCASpec
 from parmca.mca.kernels import BROKEN, LINKED
 from parmca.mca.testing import make_solver
 from parmca.sources import RickerSource
+from tests.mca_oracles import assert_same_state, step_by_phases
 
 
 def _layered(kind):
@@ -49,14 +50,10 @@ def test_fused_corrected_step_is_the_phases_with_masses_groups_and_broken_pairs(
                 s._pstate[:s._npairs][(x[pa] < 12.0) != (x[pb] < 12.0)] = BROKEN
                 s._sums_valid = False
         a.step(dt, k * dt)
-        b.compute_forces(k * dt)
-        b.advance_velocity(dt)
-        b.advance_position(dt)
-        b.update_internal(dt)
+        step_by_phases(b, dt, k * dt)
         assert a.energies() == b.energies()
     assert np.abs(a.velocity).max() > 0
-    for x, y in ((a._kin, b._kin), (a._st5, b._st5), (a._theta, b._theta)):
-        assert np.array_equal(x[:a.n_own], y[:b.n_own])
+    assert_same_state(a, b)
     # the fused step's list holds exactly the linked pairs' neighbours, in CSR order
     lptr, lnb = a._cmass._links(a)
     want = []
