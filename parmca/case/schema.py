@@ -233,7 +233,8 @@ class MCASettings:
     surface_blend: float = setting(0.0, doc="with mass = 'corrected': blend added along the row to the mass "
                                    "Laplacian of the in-row pairs of a free top's top row (0: none; square 2, hex 0.5: "
                                    "Lamb's problem within 5 % at 23 automata per S wavelength; no help at 50 and more; "
-                                   "the square's step 12 % shorter; docs/mca-dispersion.md, section 6b)", ge=0.0, le=4.0)
+                                   "the square's step 12 % shorter; docs/mca-dispersion.md, section 6b)",
+                                   ge=0.0, le=4.0)
 
     def check(self, where: str) -> None:
         if self.surface_blend and self.mass != "corrected":

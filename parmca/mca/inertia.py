@@ -221,6 +221,7 @@ class CorrectedMass:
         self._keep_vprev(s)
         self._surface_terms(s, a0, mplain)
         s._ke_c, s._kr_c, s._dmax2 = IK.corrected_advance(
-            s.n_own, dt, lptr, lnb, mt, uniform, a0, self.coef, self._sidx, self._sterm, s._sums, g.contact, g.q, src_idx, src_val, s._extra,
+            s.n_own, dt, lptr, lnb, mt, uniform, a0, self.coef, self._sidx, self._sterm, s._sums, g.contact, g.q,
+            src_idx, src_val, s._extra,
             s._extra_used, s._kin, s._mass, s._inertia, s._group, gv, s._damp_idx, s._damp_eta, s._theta, s._xref,
             *(s._strip_auts if s._strip_auts is not None else s._strip_none))

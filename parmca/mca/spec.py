@@ -154,10 +154,10 @@ class MCASpec:
         With ``mass = "corrected"``: ``alpha_s`` added, along the row only, to the mass
         Laplacian's blend of the in-row pairs of the top row of a free top (not on a
         matching line), :mod:`parmca.mca.inertia`. 0 (the default): none. The values
-        :data:`parmca.stability.SURFACE_MASS_BLEND` (square 2, hex 0.5) take out most of
-        the top row's horizontal-amplitude error and the Rayleigh wave's upper-band phase
-        error at 23 automata per S wavelength (docs/mca-dispersion.md, section 6b); the
-        step shrinks where the top row's fastest mode needs it
+        :data:`parmca.stability.SURFACE_MASS_BLEND` (square 2, hex 0.5) put the Rayleigh
+        wave's upper band on time at about 23 automata per S wavelength (and lower the
+        square's top-row vx error by a fifth; no help at 46 and more: docs/mca-dispersion.md,
+        section 6b); the step shrinks where the top row's fastest mode needs it
         (:func:`parmca.stability.mca_dt`).
     """
 
@@ -291,8 +291,8 @@ class MCASpec:
         """The mass blend in effect: 0 for ``"lumped"``, else ``mass_blend`` or, with
         ``vp`` and ``vs`` numbers, the packing's Rayleigh blend at their Poisson's ratio
         (:func:`parmca.stability.rayleigh_blend`); with material fields the solver takes
-        each automaton's (:meth:`parmca.mca.MCASolver.blends`) and this is the packing's
-        :data:`parmca.stability.DEFAULT_MASS_BLEND`."""
+        each automaton's (:func:`parmca.mca.inertia.automaton_blends`) and this is the
+        packing's :data:`parmca.stability.DEFAULT_MASS_BLEND`."""
         uniform = all(isinstance(v, (int, float)) for v in (self.vp, self.vs))
         return mca_mass_blend(self.packing, self.mass, self.mass_blend,
                               *((self.vp, self.vs) if uniform else (None, None)))
