@@ -5,7 +5,7 @@ from .case.zones import shared_stretches
 from .case.velocity_model import describe as describe_model, medium_speeds
 from .geometry import region_extents
 from .layout import Layout
-from .stability import HEX_ROW
+from .stability import HEX_ROW, automata_blends, surface_blend_factor
 from .timestep import region_dts, substeps, time_step
 from .sources import dominant_frequency
 
@@ -30,6 +30,24 @@ def layout_for(case, ranks: int) -> Layout:
                   nested=case.medium.stacking == "zones")
 
 
+def mca_inertia(case) -> str:
+    """The automata's inertia in words: lumped, or the corrected mass's blends over the
+    medium's materials (each automaton's Rayleigh blend of its Poisson's ratio unless
+    ``mca.mass_blend`` is set) and the surface blend with its step factor."""
+    m = case.mca
+    if m.mass != "corrected":
+        return "lumped (m = rho A)"
+    vp, vs = medium_speeds(case)
+    a = automata_blends(m.packing, m.mass, m.mass_blend or None, vp, vs)
+    what = f"blend {m.mass_blend:g}" if m.mass_blend else "each automaton's Rayleigh blend of its Poisson's ratio"
+    span = f"{a.min():.3f}" if a.min() == a.max() else f"{a.min():.3f}-{a.max():.3f}"
+    text = f"corrected ({what}: {span} over the medium's materials"
+    if m.surface_blend:
+        f = surface_blend_factor(m.packing, m.surface_blend) ** -0.5
+        text += f"; surface blend {m.surface_blend:g} on a free top's top row, step x{f:.3f}"
+    return text + ")"
+
+
 def check_report(case, comm, ranks=None) -> str:
     """The text printed by ``parmca check`` (raises CaseError/LayoutError when invalid)."""
     ranks = ranks or comm.Get_size()
@@ -48,6 +66,8 @@ def check_report(case, comm, ranks=None) -> str:
         prec = ("float32 storage of velocities and stresses, float64 arithmetic" if g.precision == "single"
                 else "float64")
         lines.append(f"grid precision   {g.precision} ({prec})")
+    if "mca" in case.medium.regions:
+        lines.append(f"mca inertia      {mca_inertia(case)}")
     ns = substeps(case)
     limits = ", ".join(f"{name} {v:.4g} s" for name, v in region_dts(case).items())
     lines.append(f"stable steps     {limits} (Courant factors included)")

@@ -197,3 +197,19 @@ def test_lamb_within_five_percent_with_the_surface_blend(packing, nu):
     total, each = lamb_misfit(packing, nu, SURFACE_MASS_BLEND[packing])
     print(f"{packing} nu {nu}, surface blend: misfit {total:.4f}, per receiver {np.round(each, 4)}")
     assert max(each) < 0.05
+
+
+def test_check_names_the_inertia_and_refuses_a_surface_blend_without_the_corrected_mass():
+    """``parmca check`` says which blends the automata take and the surface blend's step
+    factor; a surface blend with the lumped mass is a case error naming both keys."""
+    from mpi4py import MPI
+
+    from parmca.case import CaseError, load_case
+    from parmca.check import check_report
+    text = check_report(load_case("lamb-mca-square"), MPI.COMM_SELF)
+    assert ("mca inertia      corrected (each automaton's Rayleigh blend of its Poisson's ratio: 0.373 over the "
+            "medium's materials; surface blend 2 on a free top's top row, step x0.884)") in text
+    assert "mca inertia      lumped" in check_report(load_case("lamb-mca-square", ["mca.mass=lumped",
+                                                                              "mca.surface_blend=0"]), MPI.COMM_SELF)
+    with pytest.raises(CaseError, match=r"mca.surface_blend = 2 needs mca.mass = 'corrected'"):
+        load_case("lamb-mca-square", ["mca.mass=lumped"])
