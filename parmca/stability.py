@@ -59,7 +59,8 @@ SURFACE_BLEND_MAX = 4.0
 #: ``(a1, s1, s2)`` of the surface blend's factor on ``omega_max^2`` (:func:`mca_dt`):
 #: ``1 + s1 min(alpha_s, a1) + s2 max(alpha_s - a1, 0)``, a bound on the Bloch slab's
 #: fastest mode (the top row's along-row motion at ``k d = pi``) over Poisson's ratios
-#: 0.1-0.45 and mass blends 0.15-1 (tests/physics/test_mca_dispersion_mass.py)
+#: 0.1-0.45 and mass blends 0.15-1 (docs/mca-dispersion.md, section 4; checked against the
+#: eigenvalues of ``W K`` in tests/physics/test_mca_surface_blend.py)
 SURFACE_BLEND_RULE = {"square": (1.0, 0.031, 0.25), "hex": (2.0, 0.0, 0.15)}
 
 

@@ -27,16 +27,17 @@ def region_dts(case) -> dict:
     if "grid" in case.medium.regions:
         out["grid"] = case.grid.courant * case.grid.dx / vp.max()
     if "mca" in case.medium.regions:
-        out["mca"] = mca_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant, mca_blend(case),
+        out["mca"] = mca_dt(case.mca.packing, case.mca.d, vp, vs, case.mca.courant, mca_blend(case, (vp, vs)),
                            case.mca.surface_blend)
     return out
 
 
-def mca_blend(case) -> float:
+def mca_blend(case, speeds=None) -> float:
     """The automata's largest mass blend (0: lumped; ``mca.mass_blend = 0``: the packing's
     Rayleigh blend of each material's Poisson's ratio, :func:`parmca.stability.rayleigh_blend`,
-    over every material and model sample of the medium, as the step takes the fastest)."""
-    vp, vs = medium_speeds(case)
+    over every material and model sample of the medium, as the step takes the fastest;
+    ``speeds``: their ``(vp, vs)`` when the caller has them)."""
+    vp, vs = medium_speeds(case) if speeds is None else speeds
     return mca_mass_blend(case.mca.packing, case.mca.mass, case.mca.mass_blend or None, vp, vs)
 
 
