@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from .case.zones import shared_stretches
 from .case.velocity_model import describe as describe_model, medium_speeds
-from .geometry import region_extents
+from .geometry import mca_bounds, region_extents
 from .layout import Layout
 from .stability import HEX_ROW, automata_blends, surface_blend_factor
 from .timestep import region_dts, substeps, time_step
@@ -46,6 +46,20 @@ def mca_inertia(case) -> str:
         f = surface_blend_factor(m.packing, m.surface_blend) ** -0.5
         text += f"; surface blend {m.surface_blend:g} on a free top's top row, step x{f:.3f}"
     return text + ")"
+
+
+def _sites_in(case, zn) -> int:
+    """The packing's sites inside zone ``zn`` (its columns times the rows whose centre
+    lies inside it; hexagonal rows as :func:`parmca.geometry.mca_bounds` lays them)."""
+    import numpy as np
+
+    from .mca.packing import geometry
+
+    d = case.mca.d
+    z0, z1 = mca_bounds(case)
+    rows = z1 - 0.5 * d - np.arange(max(0, int((z1 - z0) / geometry(case.mca.packing, d).row_spacing) + 1)) \
+        * geometry(case.mca.packing, d).row_spacing
+    return int(round((zn.x_max - zn.x_min) / d)) * int(np.count_nonzero((rows > zn.z_min) & (rows < zn.z_max)))
 
 
 def check_report(case, comm, ranks=None) -> str:
@@ -91,16 +105,12 @@ def check_report(case, comm, ranks=None) -> str:
             n = r.columns * int(r.items_per_column)
             if case.medium.stacking == "zones" and case.medium.regions[0] == "mca":
                 # the medium's packing, its sites inside the grid zones empty
-                d = case.mca.d
-                n -= sum(int(round((zn.x_max - zn.x_min) / d)) * int(round((zn.z_max - zn.z_min) / d))
-                         for zn in case.medium.zones)
+                n -= sum(_sites_in(case, zn) for zn in case.medium.zones)
                 what = (f"automata (a packing of {r.columns} x {int(r.items_per_column)} sites, empty in the "
                         f"grid zones)")
             elif case.medium.stacking == "zones" and len(case.medium.zones) > 1:
                 # one packing over the zones' bounding box, automata only inside the zones
-                d = case.mca.d
-                n = sum(int(round((zn.x_max - zn.x_min) / d)) * int(round((zn.z_max - zn.z_min) / d))
-                        for zn in case.medium.zones)
+                n = sum(_sites_in(case, zn) for zn in case.medium.zones)
                 what = (f"automata in {len(case.medium.zones)} zones (one packing of {r.columns} x "
                         f"{int(r.items_per_column)} sites over their bounding box)")
             mem += n * BYTES_PER_AUTOMATON

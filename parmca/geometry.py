@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .case.velocity_model import velocity_model
+from .case.zone_rows import top_row
 from .case.zones import box_sides
 from .layout import RegionExtent
 from .mca.migration import ghost_depth
@@ -29,12 +30,27 @@ def mca_bounds(case) -> tuple[float, float]:
     (:meth:`parmca.case.schema.Case.check`)."""
     z0, z1 = case.medium.region_depths("mca")
     m = case.medium
+    if m.stacking == "zones" and m.regions[0] == "grid" and case.mca.packing == "hex":
+        return hex_zone_bounds(case, z0, z1)
     if m.stacking == "z" and len(m.regions) > 1 and case.mca.packing == "hex":
         shift = 0.5 * case.mca.d * (1.0 - HEX_ROW)
         if m.regions[-1] == "mca":
             z1 += shift
         else:
             z0 -= shift
+    return z0, z1
+
+
+def hex_zone_bounds(case, z0: float, z1: float) -> tuple[float, float]:
+    """:func:`mca_bounds` for hexagonal automata zones: the packing's top raised or
+    lowered to put its rows where :mod:`parmca.case.zone_rows` places them, its bottom
+    lowered so that the row half a row above the lowest matching edge (give or take its
+    misfit) is kept and the one below it not (a row keeps ``d/2`` of its own below it
+    otherwise); a zone on the medium's bottom keeps the packing's own rule there."""
+    d = case.mca.d
+    z1 = top_row(case.medium, d, z1) + 0.5 * d
+    if z0 > -case.medium.depth + 1e-9 * max(1.0, case.medium.depth):
+        z0 -= 0.5 * d * (1.0 - HEX_ROW) + 0.5 * HEX_ROW * d * (1 - 1e-9)
     return z0, z1
 
 

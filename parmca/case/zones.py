@@ -292,6 +292,10 @@ def check_case_zones(case):
     """What the zone coupling (:mod:`parmca.coupling.zone`) needs of a zone."""
     m = case.medium
     dx, d = case.grid.dx, case.mca.d
+    if case.mca.packing == "hex":
+        from .zone_rows import check_hex_rows
+
+        check_hex_rows(case)
     for k, zn in enumerate(m.zones):
         key = f"medium.zones[{k}]"
         for name, value, origin in (("x_min", zn.x_min, m.x_min), ("x_max", zn.x_max, m.x_min),
@@ -303,11 +307,6 @@ def check_case_zones(case):
                                 f" nearest: {origin + round(n) * dx:g} m")
         if m.regions[0] == "mca":
             _check_grid_zone(case, k, zn, key)
-        if case.mca.packing != "square":
-            raise CaseError(f"{key}: automata zones are built for mca.packing = 'square' only, not "
-                            f"{case.mca.packing!r}; hexagonal rows (sqrt(3)/2 d apart) cannot lie half a row "
-                            f"from both a lower and an upper grid line, and no choice of contacts keeps the "
-                            f"patch test there (docs/zones.md, 'Why zones take square packing only')")
         for j, other in enumerate(m.zones[:k]):
             gap = zone_gap(zn, other)
             if gap >= dx * (1 - 1e-9):

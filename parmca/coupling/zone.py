@@ -124,14 +124,20 @@ out section by section in docs/zone-edges.md ("Grid zones on the sides of the me
 
 Packing
 -------
-Square only (:func:`parmca.case.zones.check_case_zones` refuses ``mca.packing = "hex"``).
+Square, or hexagonal with the zones' rows placed by :mod:`parmca.case.zone_rows`.
 Hexagonal rows, ``sqrt(3)/2 d`` apart, can lie half a row from a top and a bottom edge on
 grid lines only if the zone's height is a whole number of rows, which a rational height
-over ``d`` never is; at the other edge the contact points ``q n`` miss the edge, and
-neither contacts of another length (the automaton's moment balance fails under a uniform
-shear) nor reactions moved onto the edge (the power exchanged differs on the two sides)
-restore the patch test. docs/zones.md ("Why zones take square packing only") has the
-argument and what the zone's code as it is gives with hexagonal rows.
+over ``d`` never is exactly; the rows share one phase (centred in a zone inside the
+medium, from the surface where automata reach it) and each horizontal matching edge must
+find its row within ``0.025 grid.dx`` of half a row. The contacts are those above, of
+length ``d/2``: their points lie that misfit off the edge, the weights (summing to one)
+extrapolate a little, so momentum stays exact and the automata's side of the patch test
+holds, while the grid's nodes on the top and bottom edges are off by less than the
+misfit over the pitch; on the side edges the rows alternate a quarter cell over and
+short of the edge (as at the straight vertical line, :mod:`.line`) and the nodes there
+and at the corners get the pattern of the rows' contact points against the pitch (0.27
+of one contact's force at ``d = dx``, 0.018 at ``dx / 2``). docs/zones.md ("Hexagonal
+packing in zones") has the argument, the fit rule and the measurements.
 
 Parallel layout
 ---------------
@@ -192,49 +198,71 @@ _TAG_FORCE = 501
 _TAG_VELOCITY = 502
 
 
+def _missing_pairs(case, mca_ext):
+    """The held automata of the packing and their missing pairs (see the module
+    docstring): ``(gid, x, z, own, col, row, sx, sz, missing, partner_zone)``, the
+    automata's global ids, centres, zone (-1: none), packing column and row (from the
+    top), their lattice partner sites ``(n, slots)`` and which of them are missing pairs
+    with the zone that holds the edge."""
+    m = case.medium
+    d = case.mca.d
+    zb, zt = mca_bounds(case)
+    gid, xa, za, col, krow = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
+    # automata zones: the packing spans the zones' bounding box, the automata are its
+    # sites inside a zone; grid zones: the packing is the medium's, the automata its
+    # sites outside every zone
+    grid_zones = m.regions[0] == "mca"
+    own = zone_of(m, xa, za)
+    held = own < 0 if grid_zones else own >= 0
+    gid, xa, za, own, col, krow = gid[held], xa[held], za[held], own[held], col[held], krow[held]
+    dirs = lattice_directions(case.mca.packing)
+    tol = 1e-9 * max(1.0, d)
+    sx = xa[:, None] + d * dirs[None, :, 0]
+    sz = za[:, None] + d * dirs[None, :, 1]
+    if grid_zones:
+        # a missing pair: the partner site lies inside a grid zone (an empty site)
+        partner_zone = zone_of(m, sx, sz)
+        missing = partner_zone >= 0
+    else:
+        # a missing pair: the partner site lies in no zone (an empty site of the packing,
+        # or beyond its box) but inside the medium, so in material grid; a partner site in
+        # another zone that touches this one along an edge holds an automaton, its pair
+        outside = zone_of(m, sx, sz) < 0
+        in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
+        missing = outside & in_medium
+        partner_zone = np.broadcast_to(own[:, None], missing.shape)
+    return gid, xa, za, own, col, krow, sx, sz, missing, partner_zone
+
+
 def edge_layers(case, ext):
     """``(label, gids)`` of the automata layer next to every matching edge of every zone
     (the edges on the medium's sides are no matching lines), for the damage watch
-    (:class:`parmca.mca.damage.EdgeDamageWatch`). ``ext``: the automata's region extent
-    (the zones' bounding box); square packing, rows counted from its top."""
+    (:class:`parmca.mca.damage.EdgeDamageWatch`): the automata with a contact across that
+    edge (a missing pair whose partner site lies beyond it; a stretch shared with a
+    touching zone has none, its automata pair across it). ``ext``: the automata's region
+    extent (the zones' bounding box, or the medium around grid zones)."""
     m = case.medium
-    d = case.mca.d
-    nrows = int(ext.items_per_column)
-    _, _, _, z_top = bounding_box(m)
     grid_zones = m.regions[0] == "mca"
-    if grid_zones:
-        z_top = 0.0  # the automata's packing is the medium's, rows from the surface
+    gid, xa, za, _, _, _, sx, sz, missing, partner_zone = _missing_pairs(case, ext)
     out = []
     for k, zn in enumerate(m.zones):
-        c0, c1 = int(round((zn.x_min - ext.x_min) / d)), int(round((zn.x_max - ext.x_min) / d))
-        r0, r1 = int(round((z_top - zn.z_max) / d)), int(round((z_top - zn.z_min) / d))
-        cols, rows = np.arange(c0, c1, dtype=np.int64), np.arange(r0, r1, dtype=np.int64)
-        if grid_zones:  # the layer outside each edge of a grid zone
-            layer = {"left": (c0 - 1) * nrows + rows, "right": c1 * nrows + rows, "top": cols * nrows + r0 - 1,
-                     "bottom": cols * nrows + r1}
-        else:
-            layer = {"left": c0 * nrows + rows, "right": (c1 - 1) * nrows + rows, "top": cols * nrows + r0,
-                     "bottom": cols * nrows + r1 - 1}
+        mine = missing & (partner_zone == k)
+        if grid_zones:  # the automaton lies beyond the edge, its partner site inside the zone
+            beyond = {"left": xa[:, None] < zn.x_min, "right": xa[:, None] > zn.x_max,
+                      "bottom": za[:, None] < zn.z_min, "top": za[:, None] > zn.z_max}
+        else:  # the partner site lies beyond the edge
+            beyond = {"left": sx < zn.x_min, "right": sx > zn.x_max, "bottom": sz < zn.z_min, "top": sz > zn.z_max}
         at = {"left": ("x", zn.x_min), "right": ("x", zn.x_max), "top": ("z", zn.z_max), "bottom": ("z", zn.z_min)}
         for side, on_medium in m.zone_sides(k).items():
-            if not on_medium:
-                where, value = at[side]
-                if len(m.zones) > 1:
-                    # a stretch this zone shares with another is inside one body: its
-                    # automata pair across it, no grid lies beyond them there (automata
-                    # zones); the layer beyond it lies in the other grid zone and holds no
-                    # automaton (grid zones)
-                    g = layer[side]
-                    out_x = {"left": -1, "right": 1}.get(side, 0) if not grid_zones else 0
-                    out_z = {"bottom": -1, "top": 1}.get(side, 0) if not grid_zones else 0
-                    px = ext.x_min + (g // nrows + 0.5 + out_x) * d
-                    pz = z_top - (g % nrows + 0.5 - out_z) * d
-                    layer[side] = g[zone_of(m, px, pz) < 0]
-                    if not len(layer[side]):
-                        continue
-                label = (f"{side} edge of grid zone {k} ({where} = {value:g} m, grid inside it)" if grid_zones
-                         else f"{side} edge of automata zone {k} ({where} = {value:g} m, grid beyond it)")
-                out.append((label, layer[side]))
+            if on_medium:
+                continue
+            layer = np.unique(gid[(mine & beyond[side]).any(axis=1)]).astype(np.int64)
+            if not len(layer):
+                continue
+            where, value = at[side]
+            label = (f"{side} edge of grid zone {k} ({where} = {value:g} m, grid inside it)" if grid_zones
+                     else f"{side} edge of automata zone {k} ({where} = {value:g} m, grid beyond it)")
+            out.append((label, layer))
     return out
 
 
@@ -299,32 +327,9 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
     x0, z0 = grid_ext.x_min, grid_ext.z_min
     d = case.mca.d
     geo = geometry(case.mca.packing, d)
-    zb, zt = mca_bounds(case)
-    gid, xa, za, col, krow = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
     nrows = int(round(mca_ext.items_per_column))
-    # automata zones: the packing spans the zones' bounding box, the automata are its
-    # sites inside a zone; grid zones: the packing is the medium's, the automata its
-    # sites outside every zone
-    grid_zones = m.regions[0] == "mca"
-    own = zone_of(m, xa, za)
-    held = own < 0 if grid_zones else own >= 0
-    gid, xa, za, own, col, krow = gid[held], xa[held], za[held], own[held], col[held], krow[held]
+    gid, xa, za, own, col, krow, sx, sz, missing, partner_zone = _missing_pairs(case, mca_ext)
     dirs = lattice_directions(case.mca.packing)
-    tol = 1e-9 * max(1.0, d)
-    sx = xa[:, None] + d * dirs[None, :, 0]
-    sz = za[:, None] + d * dirs[None, :, 1]
-    if grid_zones:
-        # a missing pair: the partner site lies inside a grid zone (an empty site)
-        partner_zone = zone_of(m, sx, sz)
-        missing = partner_zone >= 0
-    else:
-        # a missing pair: the partner site lies in no zone (an empty site of the packing,
-        # or beyond its box) but inside the medium, so in material grid; a partner site in
-        # another zone that touches this one along an edge holds an automaton, its pair
-        outside = zone_of(m, sx, sz) < 0
-        in_medium = (sx > m.x_min - tol) & (sx < m.x_max + tol) & (sz > -m.depth - tol) & (sz < tol)
-        missing = outside & in_medium
-        partner_zone = np.broadcast_to(own[:, None], missing.shape)
     a, j = np.nonzero(missing)  # row-major: by automaton (gid order), then direction
     n_all = np.ascontiguousarray(dirs[j])
     px = xa[a] + geo.q * n_all[:, 0]

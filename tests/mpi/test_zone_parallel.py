@@ -96,6 +96,9 @@ def test_zone_on_automata_blocks_is_bit_for_bit_one_rank(serial, tmp_path):
 
 FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
             "--set", "output.snapshot_interval=0.035"]
+#: impact-hybrid with hexagonal automata (at 4 m its zone's bottom, z = -80 m, lies half
+#: a row below a row laid from the surface to 0.016 m: parmca/case/zone_rows.py)
+FRACTURE_HEX = FRACTURE + ["--set", "mca.packing=hex"]
 #: a cavity whose wall carries the pressure (docs/cavities.md), cracking the zone
 #: around it at 4 m; the hole and its wall cut by the strips at x = 0
 BLAST = ["blast-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
@@ -110,7 +113,7 @@ BLAST_GRID_ZONE = ["blast-mca", "--set", "medium.regions=['mca', 'grid']", "--se
 def run_fracture(nranks, out, placement):
     """impact-hybrid, blast-hybrid and the blast next to a grid zone at 4 m, one after
     the other in one MPI job."""
-    cases = {"impact": FRACTURE, "blast": BLAST, "blast-grid-zone": BLAST_GRID_ZONE}
+    cases = {"impact": FRACTURE, "blast": BLAST, "blast-grid-zone": BLAST_GRID_ZONE, "impact-hex": FRACTURE_HEX}
     run_cli_jobs(out, [(key, nranks, [*args, "--set", f"layout.placement={placement}"], None)
                        for key, args in cases.items()], timeout=300)
     got = {}
@@ -129,9 +132,9 @@ def serial_fracture(tmp_path_factory):
 
 @pytest.mark.parametrize("nranks, placement", [(2, "shared"), pytest.param(3, "split", marks=full_only)])
 def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
-    """Pairs break inside the zone (impact-hybrid at 4 m; blast-hybrid at 4 m, a cavity
-    whose wall the strips cut) and up to a grid zone inside the automata (the blast
-    next to one): the broken pairs per automaton, the automata's positions, the grid
+    """Pairs break inside the zone (impact-hybrid at 4 m, square and hexagonal;
+    blast-hybrid at 4 m, a cavity whose wall the strips cut) and up to a grid zone
+    inside the automata (the blast next to one): the broken pairs per automaton, the automata's positions, the grid
     and the traces are the same bit for bit."""
     got = run_fracture(nranks, tmp_path, placement)
     for case, serial in serial_fracture.items():
@@ -211,11 +214,28 @@ SURFACE_LAYER = ("--set", "boundaries.top=free",
                  "{x_min = -100.0, x_max = 20.0, z_min = -600.0, z_max = -400.0}, "
                  "{x_min = 40.0, x_max = 100.0, z_min = -550.0, z_max = -450.0}]")
 
+#: hexagonal automata (parmca/case/zone_rows.py): two zones inside the medium, 130 m
+#: high (15 rows of 10 m but for 0.1 m) and 130 m apart, their rows centred by one
+#: phase, the first cut by the shared strips at x = 0, and the two bottom-corner zones
+#: of TWO_ZONES made 90 m high (their tops where that phase puts a row half a row
+#: below them), on the plane wave's side; and two grid zones inside hexagonal automata,
+#: their edges where the rows from the surface fit them. Their settings follow
+#: TWO_ZONES' (the later wins)
+HEX = ("--set", "mca.packing=hex",
+       "--set", "medium.zones=[{x_min = -400.0, x_max = -340.0, z_min = -1000.0, z_max = -910.0}, "
+       "{x_min = -100.0, x_max = 20.0, z_min = -650.0, z_max = -520.0}, "
+       "{x_min = 40.0, x_max = 100.0, z_min = -520.0, z_max = -390.0}, "
+       "{x_min = 340.0, x_max = 400.0, z_min = -1000.0, z_max = -910.0}]")
+GRID_HEX = ("--set", "mca.packing=hex", "--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-3",
+            "--set", "medium.zones=[{x_min = -100.0, x_max = 20.0, z_min = -780.0, z_max = -650.0}, "
+            "{x_min = 40.0, x_max = 100.0, z_min = -330.0, z_max = -200.0}]")
+
 #: the variants of the two-zone jobs, each run on 1 and on 2 ranks (the touching zones
 #: with sub-steps, and the grid zones with sub-steps (their edge rings), with
 #: ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
 VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER, "touching": TOUCHING,
             "gridsides": GRID_SIDES, "gridtouching": GRID_TOUCHING, "surfacelayer": SURFACE_LAYER,
+            "hex": HEX, "gridhex": GRID_HEX,
             **({"touchingsub": TOUCHING + SUBSTEPS, "gridsub": GRID_ZONES + SUBSTEPS} if FULL else {})}
 
 
@@ -279,7 +299,11 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
 
     And a near-surface layer across the medium with one matching edge, a zone hanging
     from it, beside two zones (:data:`SURFACE_LAYER`: the zone engine), on shared strips
-    cutting the layer and the zone under it at x = 0 (split by hand: bit for bit too)."""
+    cutting the layer and the zone under it at x = 0 (split by hand: bit for bit too).
+
+    And hexagonal automata (:data:`HEX`: four zones, their rows centred by one phase, two
+    on the plane wave's side; :data:`GRID_HEX`: two grid zones inside hexagonal
+    automata), shared and split."""
     variants = dict(VARIANTS)
     if placement != "shared":
         del variants["layer"], variants["gridsides"], variants["gridtouching"], variants["surfacelayer"]

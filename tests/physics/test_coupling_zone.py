@@ -1311,17 +1311,19 @@ def assert_mirror_symmetric(x, traces, offsets=(300.0, 400.0, 500.0)):
         assert np.abs(left[:, 1] - right[:, 1]).max() < 1e-6 * scale, f"vz not even at {xr} m"
 
 
-def lamb_zone_and_grid(extra=()):
+def lamb_zone_and_grid(extra=(), reference_drop=()):
     """Misfits at the grid's surface receivers 200 m and more from the load: (zone run vs
     analytic, lamb-grid vs analytic, zone run vs lamb-grid) by receiver x, and the zone
-    run's traces."""
+    run's traces. ``lamb-grid`` takes ``extra`` but the automata's settings and the keys
+    starting with ``reference_drop``."""
     from parmca.reference import lamb_surface_velocity, normalised_l2_misfit
     from parmca.timestep import time_step
     over = LAMB_WINDOW + tuple(extra)
     case = load_case("lamb-zone", over)
     dt, _ = time_step(case)
     _, zone, t, force = _traces("lamb-zone", over)
-    grid = _traces("lamb-grid", tuple(e for e in over if not e.startswith("mca.")) + (f"time.dt={dt!r}",))[1]
+    drop = ("mca.",) + tuple(reference_drop)
+    grid = _traces("lamb-grid", tuple(e for e in over if not e.startswith(drop)) + (f"time.dt={dt!r}",))[1]
     x = case.receiver_points()[1][:, 0]
     far = np.abs(x) >= 200.0
     mat = case.materials["rock"]

@@ -50,8 +50,9 @@ def error_of(overrides, case="inclusion-plane-p"):
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -397.0}]",),
      "z_max = -397 m must lie on a grid line"),
     (("medium.zones=[{x_min = -400.0, x_max = 400.0, z_min = -600.0, z_max = -400.0}]", "mca.packing=hex"),
-     "'square' only"),
-    (("mca.packing=hex",), "'square' only"),
+     "the row next to its top edge (z = -400 m) must lie half a row"),
+    (("mca.packing=hex",), "heights that hold a whole number to within 0.05 grid.dx: 195 m (45.03 rows), "
+                           "225 m (51.96 rows)"),
     (("mca.substeps=2", "mca.d=2.5", "grid.mass=corrected"), "grid.mass = 'corrected' cannot take sub-steps"),
     (("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -1000.0, z_max = -990.0}]",
       "mca.surface_load=extrapolated"),

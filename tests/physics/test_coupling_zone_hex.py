@@ -1,0 +1,176 @@
+"""Hexagonal automata in zones (``mca.packing = "hex"``, :mod:`parmca.case.zone_rows`,
+docs/zones.md "Hexagonal packing in zones").
+
+Hexagonal rows lie ``sqrt(3)/2 d`` apart, so a zone's top and bottom edges, both on grid
+lines, cannot both lie exactly half a row from the rows next to them; the rows are laid
+with one phase (centred in a zone inside the medium, from the surface where automata
+reach it) and every horizontal matching edge must find its row within ``0.025 grid.dx``
+of half a row (the misfit ``e``). The side edges meet rows that alternate a quarter
+cell over and short of them, as at the straight vertical line.
+
+References: the same medium all in grid (an invisible zone), Newton's third law
+(momentum), the patch test (what a uniform strain rate leaves unbalanced, and how it
+falls with ``d / dx``), and Lamb's analytic solution on the grid outside a surface zone.
+
+Invisible zone: ``inclusion-plane-p`` / ``-s`` with hexagonal automata, the zone's
+height one that holds a whole number of rows (P: z [-600, -405] m, 45 rows of 5 m but
+for 0.14 m, or 90 of 2.5 m; S at 2.5 m: z [-510, -300] m, 97 rows but for 0.03 m),
+against the same medium all in grid at the same step. Measured (AMD EPYC VM), behind /
+beside / before:
+
+* P, 5 m, d = 5 m: 0.56% / 0.34% / 0.24% (square zone of 200 m: 0.28% / 0.16% / 0.20%);
+* P, 5 m, d = 2.5 m: 0.15% / 0.10% / 0.19% (square: 0.14% / 0.08% / 0.12%); with two
+  sub-steps (grid 8e-4 s, automata 4e-4 s) 0.22% / 0.09% / 0.12% (square: 0.20% / 0.09% /
+  0.10%);
+* S, 2.5 m, d = 2.5 m, 4e-4 s: 0.23% / 0.20% / 0.08% (square: 0.49% / 0.16% / 0.09%).
+
+The 200 m zone (46.19 rows, refused now) left a 0.8 m layer missing and reflected
+0.94% (P, d = 5 m) and 1.16% (d = 2.5 m) back ("before"), whatever ``d``: the reflection
+goes with the misfit's layer, which the fit rule bounds.
+"""
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from parmca.case import load_case
+from parmca.case.zone_rows import HEX_EDGE_FIT, misfits
+from parmca.model import Model
+from tests.physics.coupling_helpers import momentum_change
+from tests.physics.test_coupling_zone import BLOCK, _uniform_strain_rate_steps, scattered
+
+HEX = "mca.packing=hex"
+P_ZONE = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -405.0}]"
+S_ZONE = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -510.0, z_max = -300.0}]"
+
+
+@pytest.mark.parametrize("name, overrides, dt", [
+    ("inclusion-plane-p", (HEX, P_ZONE), 4e-4),
+    ("inclusion-plane-p", (HEX, P_ZONE, "mca.d=2.5"), 4e-4),
+    ("inclusion-plane-p", (HEX, P_ZONE, "mca.d=2.5", "mca.substeps=2"), 8e-4),
+    ("inclusion-plane-s", (HEX, S_ZONE), 4e-4),
+], ids=["P-equal-size", "P-half-pitch", "P-half-pitch-substeps", "S-equal-size"])
+def test_hex_zone_is_invisible(name, overrides, dt):
+    """Below 1% on every receiver line (module docstring); the P runs share the square
+    zone tests' grid references at 4e-4 s and 8e-4 s, the S run takes 4e-4 s (below the hexagonal
+    automata's 4.10e-4 s and the grid's 4.17e-4 s)."""
+    err = scattered(name, overrides, dt)
+    assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
+
+
+#: hexagonal zones in the closed block of tests/physics/test_coupling_zone.py (200 m x
+#: 200 m, 5 m grid, free sides), each height one that fits the rows for its ``d``:
+#: inside (65 m: 15 rows of 5 m but for 0.05 m, 30 of 2.5 m), at the surface (its bottom
+#: where the rows from the surface put one half a row above it), one of each (the surface
+#: fixes the rows, the inner zone's edges at heights that fit them), and grid zones inside
+#: hexagonal automata (the medium's rows, from the surface)
+HEX_ZONES = {"inside": "{x_min = -50.0, x_max = 40.0, z_min = -125.0, z_max = -60.0}",
+             "at-surface": "{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}",
+             "two": "{x_min = -50.0, x_max = -5.0, z_min = -165.0, z_max = -100.0}, "
+                    "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}",
+             "grid-inside": "{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = -35.0}",
+             "grid-inside-half": "{x_min = -50.0, x_max = 40.0, z_min = -115.0, z_max = -50.0}"}
+
+
+def _hex_block(zone, d, kinematics="large", substeps=1):
+    grid = ('medium.regions=["mca", "grid"]',) if zone.startswith("grid") else ()
+    case = load_case("inclusion-plane-p", BLOCK + grid + (HEX, f"medium.zones=[{HEX_ZONES[zone]}]", f"mca.d={d}",
+                                                          f"grid.kinematics={kinematics}", f"mca.substeps={substeps}"))
+    return Model(case, MPI.COMM_SELF)
+
+
+@pytest.mark.parametrize("zone, d, substeps", [("inside", 5.0, 1), ("at-surface", 5.0, 1), ("two", 5.0, 1),
+                                               ("inside", 2.5, 2), ("grid-inside", 5.0, 1)])
+def test_hex_zone_keeps_momentum(zone, d, substeps):
+    """Random velocities on a closed block with hexagonal zones, 120+ steps: the total
+    momentum stays what it was to round-off (measured 1e-17 of the scale for the zone
+    inside; 6e-16 for the grid zone). Every contact force acts once on its automaton and
+    oppositely on four grid nodes with weights summing to one, whatever the contact
+    point's misfit from the edge (the weights then extrapolate a little), the side
+    edges' quarter-cell rows and the corners included; also with two sub-steps."""
+    dp, scale, steps = momentum_change(_hex_block(zone, d, substeps=substeps))
+    assert steps >= 120
+    assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
+
+
+def _edge_classes(model, x):
+    """Masks over the grid's owned nodes ``x`` (flattened): on a horizontal edge of the
+    zone at least two grid zones from its corners, and on a side edge or at a corner."""
+    zn = model.case.medium.zones[0]
+    dx = model.case.grid.dx
+    tol = 1e-6
+    on_x = (np.abs(x[:, 0] - zn.x_min) < tol) | (np.abs(x[:, 0] - zn.x_max) < tol)
+    on_z = (np.abs(x[:, 1] - zn.z_min) < tol) | (np.abs(x[:, 1] - zn.z_max) < tol)
+    in_x = (x[:, 0] > zn.x_min - tol) & (x[:, 0] < zn.x_max + tol)
+    in_z = (x[:, 1] > zn.z_min - tol) & (x[:, 1] < zn.z_max + tol)
+    mid = on_z & (x[:, 0] > zn.x_min + 2 * dx + tol) & (x[:, 0] < zn.x_max - 2 * dx - tol)
+    return mid, (on_x & in_z) | (on_z & in_x & ~mid)
+
+
+def _hex_patch(zone, d):
+    """The largest velocity change, in units of one contact's (:func:`tests.physics.
+    test_coupling_zone.test_patch_test_across_edges_and_corners`), after the first step
+    of stress: of the automata, of the horizontal edges' nodes away from the corners, of
+    the side edges' and corners' nodes; and the largest misfit over ``grid.dx``."""
+    model = _hex_block(zone, d, kinematics="small")
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, L, steps=2)
+    o = g.owned_node_slice
+    xs = x[o].reshape(-1, 2)
+    dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o]).reshape(-1, 2).max(axis=1)
+    dv_mca = np.abs(np.asarray(a.velocity) - v0_mca).max(axis=1)
+    m, dx = model.case.medium, model.case.grid.dx
+    away = (x_mca[:, 0] > m.x_min + 4 * dx) & (x_mca[:, 0] < m.x_max - 4 * dx) & (x_mca[:, 1] > -m.depth + 4 * dx) \
+        & (x_mca[:, 1] < -4 * dx)
+    scale = 2500.0 * 3000.0 ** 2 * np.abs(L).max() * 3 * st.dt * d / (2500.0 * d * d) * st.dt
+    mid, sides = _edge_classes(model, xs)
+    e = max(abs(f[3]) for f in misfits(m, d))
+    return dv_mca[away].max() / scale, dv_grid[mid].max() / scale, dv_grid[sides].max() / scale, e / dx
+
+
+@pytest.mark.parametrize("zone, half", [("inside", "inside"), ("grid-inside", "grid-inside-half")],
+                         ids=["automata-zone", "grid-zone"])
+def test_hex_patch_test(zone, half):
+    """A uniform strain rate given to every node and automaton (small-strain grid), after
+    the first step of stress (two steps), in units of one contact's force:
+
+    * the automata do not accelerate (round-off, 2e-8 and 4e-8 measured; bound 1e-6):
+      every lattice slot is a pair or a contact of length ``d/2`` whose far end moves with
+      the grid's (linear) field, so ``sum q S n n / A = I`` holds as in the interior;
+    * the nodes of the top and bottom edges, two grid zones or more from the corners,
+      are off by less than the misfit over the pitch, ``max |e| / dx`` (the reaction of a
+      contact point ``e`` off the edge reaches the next node row with weight ``e / dx``):
+      measured 7.5e-4 (automata zone, ``e/dx`` 0.0048) and 0.0022 (grid zone, 0.014) at
+      d = dx, 3.7e-4 and 0.0013 at d = dx / 2;
+    * the side edges' nodes and the corners' are off by the pattern of the hexagonal rows'
+      contact points (rows ``sqrt(3)/2 d`` apart, their slanted contacts half a row
+      between them) against the grid's pitch, which no fit of the rows removes: 0.27
+      (automata zone) and 0.28 (grid zone) at d = dx; with automata of half the pitch each
+      node averages over twice the contacts and the error falls to 0.018 and 0.025 (by 15
+      and 11): bound 0.5 at d = dx, and a fall by 8 or more. The straight vertical line
+      of hexagonal rows has the same grid side (:mod:`parmca.coupling.line`).
+    """
+    coarse = _hex_patch(zone, 5.0)
+    fine = _hex_patch(half, 2.5)
+    for got, d in ((coarse, 5.0), (fine, 2.5)):
+        mca, mid, sides, e_dx = got
+        assert e_dx <= HEX_EDGE_FIT * (1 + 1e-9)
+        assert mca < 1e-6, f"d = {d}: automata accelerate: {mca:.3g}"
+        assert mid < e_dx, f"d = {d}: horizontal edges {mid:.3g}, misfit / dx {e_dx:.3g}"
+    assert coarse[2] < 0.5, f"side edges and corners at d = dx: {coarse[2]:.3g}"
+    assert coarse[2] > 8 * fine[2], f"side edges and corners: {coarse[2]:.3g} at d = dx, {fine[2]:.3g} at dx / 2"
+
+
+def test_hex_lamb_zone_grid_side():
+    """Lamb's problem with the load inside a 300 m x 165 m hexagonal surface zone
+    (``lamb-zone`` on its window, 5 m; the zone's bottom where the rows from the surface
+    put one half a row above it): on the grid 300-500 m from the load the misfit
+    against the analytic solution is below 4%, as for the square zone (3.0-3.2%):
+    measured 3.3%, 2.7%, 2.5% (the pure grid 1.4-1.8%). The hexagonal zone is not
+    mirror-symmetric about the load (its rows alternate a quarter cell), so no symmetry
+    is asserted."""
+    from tests.physics.test_coupling_zone import lamb_zone_and_grid
+
+    zone = "medium.zones=[{x_min = -150.0, x_max = 150.0, z_min = -165.0, z_max = 0.0}]"
+    _, _, rows = lamb_zone_and_grid((HEX, zone), reference_drop=("medium.zones",))
+    assert max(rows[xr][0] for xr in (300.0, 400.0, 500.0)) < 0.04, f"misfits (zone, grid, zone-grid): {rows}"

@@ -1,0 +1,107 @@
+"""Where hexagonal rows lie in zones (:mod:`parmca.case.zone_rows`): the phase rule, the
+fit check and its suggestions, and the packing the model lays from them."""
+import math
+import re
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from parmca.case import CaseError, load_case
+from parmca.case.zone_rows import HEX_EDGE_FIT, misfits, row_phase
+from parmca.check import check_report
+from parmca.model import Model
+
+HEX = "mca.packing=hex"
+
+
+def _zones(*boxes):
+    return "medium.zones=[" + ", ".join(f"{{x_min = {a}, x_max = {b}, z_min = {c}, z_max = {e}}}"
+                                        for a, b, c, e in boxes) + "]"
+
+
+def test_one_zone_has_its_rows_centred():
+    """A zone inside the medium: the misfits of its top and bottom edges are equal and
+    opposite, half of what its height misses a whole number of rows by."""
+    case = load_case("inclusion-plane-p", (HEX, _zones((-100.0, 100.0, -600.0, -405.0))))
+    s = math.sqrt(3.0) / 2 * 5.0
+    (_, top, _, e_top), (_, bottom, _, e_bottom) = misfits(case.medium, 5.0)
+    assert (top, bottom) == ("top", "bottom")
+    assert e_top == pytest.approx(-e_bottom, abs=1e-12)
+    assert abs(e_top) == pytest.approx(0.5 * abs(195.0 - 45 * s), abs=1e-12)
+
+
+def test_the_phase_is_the_least_largest_misfit():
+    """Three zones inside the medium (edges 65 m, 15.01 rows of 5 m, apart: a phase fits
+    them all to within the tolerance): no phase on a fine scan over one row does better than the
+    chosen one."""
+    case = load_case("inclusion-plane-p", (HEX, _zones((-300.0, -200.0, -650.0, -585.0),
+                                                       (-100.0, 20.0, -520.0, -455.0),
+                                                       (100.0, 200.0, -715.0, -650.0))))
+    d = 5.0
+    s = math.sqrt(3.0) / 2 * d
+    best = max(abs(m[3]) for m in misfits(case.medium, d))
+    targets = [z - s / 2 if side == "top" else z + s / 2 for _, side, z, _ in misfits(case.medium, d)]
+    for p in np.linspace(0.0, s, 2001):
+        worst = max(abs((p - t + s / 2) % s - s / 2) for t in targets)
+        assert worst >= best - 1e-12
+    assert best <= HEX_EDGE_FIT * case.grid.dx
+
+
+@pytest.mark.parametrize("over", [(_zones((-100.0, 100.0, -100.0, 0.0)),),
+                                  ('medium.regions=["mca", "grid"]', _zones((-100.0, 100.0, -100.0, -35.0)))],
+                         ids=["automata-at-surface", "grid-zone"])
+def test_the_surface_fixes_the_phase(over):
+    """Automata at the free surface (a zone on it, or the automata around grid zones):
+    the top row lies ``d/2`` below the surface, as in a medium all of automata."""
+    case = load_case("inclusion-plane-p", (HEX,) + over)
+    assert row_phase(case.medium, case.mca.d) == -0.5 * case.mca.d
+
+
+@pytest.mark.parametrize("regions, box, edge", [
+    ((), (-100.0, 100.0, -600.0, -400.0), "top"),
+    ((), (-100.0, 100.0, -150.0, 0.0), "bottom"),
+    (('medium.regions=["mca", "grid"]',), (-100.0, 100.0, -600.0, -400.0), "top")],
+    ids=["zone-inside", "zone-at-surface", "grid-zone"])
+def test_a_misfit_names_the_edge_and_what_fits(regions, box, edge):
+    """A horizontal edge whose row misses half a row by more than the tolerance: the error
+    names the zone, the edge, the misfit and the heights (a zone inside the medium: its
+    rows centred) or the edge positions (rows fixed by the surface) that fit; with
+    either suggestion taken that edge fits."""
+    with pytest.raises(CaseError) as err:
+        load_case("inclusion-plane-p", (HEX, _zones(box)) + regions)
+    msg = str(err.value)
+    assert f"medium.zones[0]: with mca.packing = 'hex' the row next to its {edge} edge" in msg and "m off" in msg
+    x0, x1, z0, z1 = box
+    if "heights that hold a whole number" in msg:
+        values = [float(v) for v in re.findall(r"(\d+(?:\.\d+)?) m \(\d+\.\d+ rows\)", msg)]
+        boxes = [(x0, x1, z1 - h, z1) for h in values]
+    else:
+        values = [float(v) for v in re.findall(r"(-?\d+(?:\.\d+)?) m", msg.split("edge heights that fit: ")[1])]
+        boxes = [(x0, x1, v, z1) if edge == "bottom" else (x0, x1, z0, v) for v in values]
+    assert len(boxes) == 2
+    for b in boxes:
+        try:
+            load_case("inclusion-plane-p", (HEX, _zones(b)) + regions)
+        except CaseError as e:  # the other edge may still miss: not this one
+            assert f"its {edge} edge" not in str(e), (b, str(e))
+
+
+def test_the_packing_puts_the_rows_where_the_rule_says():
+    """The model's automata of a hexagonal zone: its top row half a row below the top
+    edge and its bottom row half a row above the bottom edge, each give or take its
+    misfit; 45 rows in the 195 m zone; and ``parmca check`` counts the automata it holds
+    (two zones: one packing over their bounding box)."""
+    over = (HEX, "grid.dx=5.0", _zones((-100.0, 100.0, -600.0, -405.0)))
+    case = load_case("inclusion-plane-p", over)
+    a = Model(case, MPI.COMM_SELF).solvers["mca"]
+    z = np.unique(np.round(a.position[:a.n_own, 1], 9))
+    s = math.sqrt(3.0) / 2 * 5.0
+    (_, _, _, e_top), (_, _, _, e_bottom) = misfits(case.medium, 5.0)
+    assert len(z) == 45
+    assert z.max() == pytest.approx(-405.0 - s / 2 + e_top, abs=1e-9)
+    assert z.min() == pytest.approx(-600.0 + s / 2 + e_bottom, abs=1e-9)
+    two = load_case("inclusion-plane-p", (HEX, _zones((-100.0, 20.0, -650.0, -520.0), (40.0, 100.0, -520.0, -390.0))))
+    n = Model(two, MPI.COMM_SELF).solvers["mca"].n_own
+    assert n == 24 * 30 + 12 * 30  # 120 m and 60 m wide, 130 m high: 30 rows of 4.33 m but for 0.1 m
+    assert f"{n} automata in 2 zones" in check_report(two, None, ranks=1)
