@@ -47,7 +47,7 @@ def spread_reactions(nc, cforce, weights, nodes, reaction):
     for c in range(nc):
         fx = cforce[c, 0]
         fz = cforce[c, 1]
-        for j in range(4):
+        for j in range(nodes.shape[1]):
             n = nodes[c, j]
             if n >= 0:
                 reaction[n, 0] -= weights[c, j] * fx
@@ -65,7 +65,7 @@ def contact_strain(nc, li, cn, cq, s_over_a, alpha, weights, nodes, vnode, kin, 
         a = li[c]
         vx = 0.0
         vz = 0.0
-        for j in range(4):
+        for j in range(nodes.shape[1]):
             vx += weights[c, j] * vnode[nodes[c, j], 0]
             vz += weights[c, j] * vnode[nodes[c, j], 1]
         dvx = vx - kin[a, KIN_VX]

@@ -133,11 +133,22 @@ find its row within ``0.025 grid.dx`` of half a row. The contacts are those abov
 length ``d/2``: their points lie that misfit off the edge, the weights (summing to one)
 extrapolate a little, so momentum stays exact and the automata's side of the patch test
 holds, while the grid's nodes on the top and bottom edges are off by less than the
-misfit over the pitch; on the side edges the rows alternate a quarter cell over and
-short of the edge (as at the straight vertical line, :mod:`.line`) and the nodes there
-and at the corners get the pattern of the rows' contact points against the pitch (0.27
-of one contact's force at ``d = dx``, 0.018 at ``dx / 2``). docs/zones.md ("Hexagonal
-packing in zones") has the argument, the fit rule and the measurements.
+misfit over the pitch. On the side edges the rows alternate a quarter cell over and
+short of the edge (as at the straight vertical line, :mod:`.line`), and their contact
+points (one per row and the slanted ones half a row between) repeat every two rows, a
+pattern no node spacing matches: with the weights taken at the points the nodes there
+get 0.27 of one contact's force under a uniform stress (``d = dx``). So a side contact's
+weights are the bilinear weights averaged over ``z`` across a window of two rows
+(``sqrt(3) d``) centred on its point (:func:`_hex_side_windows`): the average of a
+linear field over a centred window is its value at the point (the automata's side
+stays exact), the weights still sum to one and carry the motion and the reaction alike
+(momentum and the power exchanged as before), and the rows' loads, each spread evenly
+over two rows, add up to an even traction, so the side edges' nodes away from the
+corners pass the patch test. Near a corner the windows shrink symmetrically to stay
+inside the zone's height, and the nodes within two grid zones of a corner are off by
+0.07 (automata zone) to 0.2 (grid zone) of one contact's force at ``d = dx``, 0.007 to
+0.04 at ``dx / 2``. docs/zones.md ("Hexagonal packing in zones") has the argument, the
+fit rule and the measurements.
 
 Parallel layout
 ---------------
@@ -344,11 +355,71 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
                                           axis=1))
     keys = np.stack([ci * (nz + 1) + ck, (ci + 1) * (nz + 1) + ck, ci * (nz + 1) + ck + 1,
                      (ci + 1) * (nz + 1) + ck + 1], axis=1)
+    if case.mca.packing == "hex":
+        # the contacts across a side edge: the automaton and its partner site on either
+        # side of a vertical edge of the zone, the site within the zone's height
+        # (for grid zones the automaton beside the edge, not beyond a corner)
+        zs = np.array([[zn.x_min, zn.x_max, zn.z_min, zn.z_max] for zn in m.zones])[partner_zone[a, j]]
+        grid_zones = m.regions[0] == "mca"
+        ax, az = (xa[a], za[a]) if grid_zones else (sx[a, j], sz[a, j])
+        side = ((ax < zs[:, 0]) | (ax > zs[:, 1])) & (sz[a, j] >= zs[:, 2]) & (sz[a, j] <= zs[:, 3]) \
+            & (az >= zs[:, 2]) & (az <= zs[:, 3])
+        w_all, keys = _hex_side_windows(case, side, pz, zs[:, 2], zs[:, 3], ci, xi, w_all, keys, z0, dx, nz)
     node_keys = np.unique(keys)
     return ZoneContacts(gid=gid[a].astype(np.int64), x=xa[a], z=za[a], n=n_all, weights=w_all,
                         nodes=np.searchsorted(node_keys, keys).astype(np.int64), zone=partner_zone[a, j],
                         column=col[a].astype(np.int64), row=(nrows - 1 - krow[a]).astype(np.int64),
                         node_keys=node_keys, nz=nz)
+
+
+def _hat_integral(t):
+    """``int_{-inf}^t max(0, 1 - |u|) du``: the integral of a node's linear shape
+    function (in units of the pitch) up to ``t`` pitches from the node."""
+    t = np.clip(t, -1.0, 1.0)
+    return np.where(t <= 0.0, 0.5 * (t + 1.0) ** 2, 1.0 - 0.5 * (1.0 - t) ** 2)
+
+
+def _hex_side_windows(case, side, pz, zone_lo, zone_hi, ci, xi, weights, keys, z0, dx, nz):
+    """The weights of the hexagonal rows' contacts across the zones' side edges (module
+    docstring, "Packing"): the bilinear weights averaged over ``z`` in a window of two
+    rows (``sqrt(3) d``) centred on the contact point, shrunk symmetrically to stay inside
+    the zone's height. ``side``: which contacts; ``pz``: their points' heights;
+    ``zone_lo``, ``zone_hi``: their zones' bottom and top; ``ci``, ``xi``: the column of
+    their grid zone and the point's place in it. Returns the weights and node keys of
+    every contact, widened to the windows' rows (zero weights on repeated keys where a
+    contact has fewer nodes)."""
+    d = case.mca.d
+    s = 0.5 * np.sqrt(3.0) * d
+    nrow = int(np.ceil(2.0 * s / dx)) + 2  # node rows a window of 2 s can touch
+    width = 2 * nrow
+    nc = len(pz)
+    out_w = np.zeros((nc, max(4, width)))
+    out_k = np.repeat(keys[:, :1], out_w.shape[1], axis=1)
+    out_w[:, :4] = weights
+    out_k[:, :4] = keys
+    c = np.flatnonzero(side)
+    if not len(c):
+        return out_w, out_k
+    h = np.minimum(s, np.minimum(pz[c] - zone_lo[c], zone_hi[c] - pz[c]))
+    if np.any(h <= 1e-9 * d):
+        raise RuntimeError("internal: a side contact of a hexagonal zone lies on the zone's top or bottom")
+    lo, hi = pz[c] - h, pz[c] + h
+    k0 = np.floor((lo - z0) / dx + 1e-12).astype(np.int64)
+    rows = k0[:, None] + np.arange(nrow)[None, :]
+    zr = z0 + rows * dx
+    wz = dx * (_hat_integral((hi[:, None] - zr) / dx) - _hat_integral((lo[:, None] - zr) / dx)) / (2 * h[:, None])
+    outside = (rows < 0) | (rows > nz)
+    if np.any(wz[outside] > 0):
+        raise RuntimeError("internal: a side contact's window of a hexagonal zone leaves the grid")
+    # rows the window misses carry no weight: give them the window's first row, so that
+    # a contact names no node beyond the ones it moves
+    rows = np.where(wz > 0, rows, np.take_along_axis(rows, np.argmax(wz > 0, axis=1)[:, None], axis=1))
+    wx = np.stack([1.0 - xi[c], xi[c]], axis=1)
+    out_w[c] = 0.0
+    out_w[c, :width] = (wx[:, :, None] * wz[:, None, :]).reshape(len(c), width)
+    out_k[c, :width] = ((ci[c][:, None] + np.arange(2)[None, :])[:, :, None] * (nz + 1)
+                        + rows[:, None, :]).reshape(len(c), width)
+    return np.ascontiguousarray(out_w), np.ascontiguousarray(out_k)
 
 
 def substep_rectangles(case, grid_ext) -> list:

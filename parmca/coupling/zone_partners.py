@@ -63,8 +63,8 @@ class ZonePartners:
         if (self.contact_owner < 0).any() or (self.node_owner < 0).any():
             raise RuntimeError("internal: a contact of the zone or one of its grid nodes has no owner")
         nc = len(contacts.gid)
-        owner = np.repeat(self.contact_owner, 4)
-        cnum = np.repeat(np.arange(nc, dtype=np.int64), 4)
+        owner = np.repeat(self.contact_owner, contacts.nodes.shape[1])
+        cnum = np.repeat(np.arange(nc, dtype=np.int64), contacts.nodes.shape[1])
         node = contacts.nodes.ravel()
         g = self.node_owner[node]
         size = max(1, self.size)

@@ -6,23 +6,29 @@ lines, cannot both lie exactly half a row from the rows next to them; the rows a
 with one phase (centred in a zone inside the medium, from the surface where automata
 reach it) and every horizontal matching edge must find its row within ``0.025 grid.dx``
 of half a row (the misfit ``e``). The side edges meet rows that alternate a quarter
-cell over and short of them, as at the straight vertical line.
+cell over and short of them, as at the straight vertical line; their contacts' weights
+are averaged over two rows (parmca/coupling/zone.py, "Packing").
 
 References: the same medium all in grid (an invisible zone), Newton's third law
-(momentum), the patch test (what a uniform strain rate leaves unbalanced, and how it
-falls with ``d / dx``), and Lamb's analytic solution on the grid outside a surface zone.
+(momentum), the patch test (exact on the automata and the edges away from the corners,
+the top and bottom edges to their misfit; the corners' error and how it falls with
+``d / dx``), and Lamb's analytic solution on the grid outside a surface zone.
 
 Invisible zone: ``inclusion-plane-p`` / ``-s`` with hexagonal automata, the zone's
 height one that holds a whole number of rows (P: z [-600, -405] m, 45 rows of 5 m but
 for 0.14 m, or 90 of 2.5 m; S at 2.5 m: z [-510, -300] m, 97 rows but for 0.03 m),
 against the same medium all in grid at the same step. Measured (AMD EPYC VM), behind /
-beside / before:
+beside / before (in brackets with the side contacts' weights at their points, as before
+the two-row window):
 
-* P, 5 m, d = 5 m: 0.56% / 0.34% / 0.24% (square zone of 200 m: 0.28% / 0.16% / 0.20%);
-* P, 5 m, d = 2.5 m: 0.15% / 0.10% / 0.19% (square: 0.14% / 0.08% / 0.12%); with two
-  sub-steps (grid 8e-4 s, automata 4e-4 s) 0.22% / 0.09% / 0.12% (square: 0.20% / 0.09% /
-  0.10%);
-* S, 2.5 m, d = 2.5 m, 4e-4 s: 0.23% / 0.20% / 0.08% (square: 0.49% / 0.16% / 0.09%).
+* P, 5 m, d = 5 m: 0.13% / 0.15% / 0.25% (0.56% / 0.34% / 0.24%; square zone of 200 m:
+  0.28% / 0.16% / 0.20%);
+* P, 5 m, d = 2.5 m: 0.16% / 0.11% / 0.19% (0.15% / 0.10% / 0.19%; square: 0.14% / 0.08% /
+  0.12%); with two sub-steps (grid 8e-4 s, automata 4e-4 s) 0.23% / 0.10% / 0.12%
+  (square: 0.20% / 0.09% / 0.10%);
+* S, 2.5 m, d = 2.5 m, 4e-4 s: 0.41% / 0.20% / 0.08% (0.23% / 0.20% / 0.08%; square:
+  0.49% / 0.16% / 0.09%): the window's smoothing over two rows is second order, and the
+  S case's remainder is the top and bottom edges' (the square zone's).
 
 The 200 m zone (46.19 rows, refused now) left a 0.8 m layer missing and reflected
 0.94% (P, d = 5 m) and 1.16% (d = 2.5 m) back ("before"), whatever ``d``: the reflection
@@ -82,11 +88,11 @@ def _hex_block(zone, d, kinematics="large", substeps=1):
                                                ("inside", 2.5, 2), ("grid-inside", 5.0, 1)])
 def test_hex_zone_keeps_momentum(zone, d, substeps):
     """Random velocities on a closed block with hexagonal zones, 120+ steps: the total
-    momentum stays what it was to round-off (measured 1e-17 of the scale for the zone
-    inside; 6e-16 for the grid zone). Every contact force acts once on its automaton and
-    oppositely on four grid nodes with weights summing to one, whatever the contact
+    momentum stays what it was to round-off (measured 7e-17 of the scale for the zone
+    inside; 1e-15 for the grid zone). Every contact force acts once on its automaton and
+    oppositely on its grid nodes with weights summing to one, whatever the contact
     point's misfit from the edge (the weights then extrapolate a little), the side
-    edges' quarter-cell rows and the corners included; also with two sub-steps."""
+    edges' two-row windows and the corners included; also with two sub-steps."""
     dp, scale, steps = momentum_change(_hex_block(zone, d, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -94,7 +100,8 @@ def test_hex_zone_keeps_momentum(zone, d, substeps):
 
 def _edge_classes(model, x):
     """Masks over the grid's owned nodes ``x`` (flattened): on a horizontal edge of the
-    zone at least two grid zones from its corners, and on a side edge or at a corner."""
+    zone at least two grid zones from its corners, on a side edge likewise, and within
+    two grid zones of a corner (the corners included)."""
     zn = model.case.medium.zones[0]
     dx = model.case.grid.dx
     tol = 1e-6
@@ -102,15 +109,18 @@ def _edge_classes(model, x):
     on_z = (np.abs(x[:, 1] - zn.z_min) < tol) | (np.abs(x[:, 1] - zn.z_max) < tol)
     in_x = (x[:, 0] > zn.x_min - tol) & (x[:, 0] < zn.x_max + tol)
     in_z = (x[:, 1] > zn.z_min - tol) & (x[:, 1] < zn.z_max + tol)
-    mid = on_z & (x[:, 0] > zn.x_min + 2 * dx + tol) & (x[:, 0] < zn.x_max - 2 * dx - tol)
-    return mid, (on_x & in_z) | (on_z & in_x & ~mid)
+    mid_x = (x[:, 0] > zn.x_min + 2 * dx + tol) & (x[:, 0] < zn.x_max - 2 * dx - tol)
+    mid_z = (x[:, 1] > zn.z_min + 2 * dx + tol) & (x[:, 1] < zn.z_max - 2 * dx - tol)
+    top_bottom, sides = on_z & mid_x, on_x & mid_z
+    return top_bottom, sides, ((on_x & in_z) | (on_z & in_x)) & ~top_bottom & ~sides
 
 
 def _hex_patch(zone, d):
     """The largest velocity change, in units of one contact's (:func:`tests.physics.
     test_coupling_zone.test_patch_test_across_edges_and_corners`), after the first step
-    of stress: of the automata, of the horizontal edges' nodes away from the corners, of
-    the side edges' and corners' nodes; and the largest misfit over ``grid.dx``."""
+    of stress: of the automata, of the nodes of the top and bottom edges and of the side
+    edges two grid zones or more from the corners, of the nodes within two grid zones of
+    a corner; and the largest misfit over ``grid.dx``."""
     model = _hex_block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
     L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
@@ -123,42 +133,45 @@ def _hex_patch(zone, d):
     away = (x_mca[:, 0] > m.x_min + 4 * dx) & (x_mca[:, 0] < m.x_max - 4 * dx) & (x_mca[:, 1] > -m.depth + 4 * dx) \
         & (x_mca[:, 1] < -4 * dx)
     scale = 2500.0 * 3000.0 ** 2 * np.abs(L).max() * 3 * st.dt * d / (2500.0 * d * d) * st.dt
-    mid, sides = _edge_classes(model, xs)
+    top_bottom, sides, corners = _edge_classes(model, xs)
     e = max(abs(f[3]) for f in misfits(m, d))
-    return dv_mca[away].max() / scale, dv_grid[mid].max() / scale, dv_grid[sides].max() / scale, e / dx
+    return (dv_mca[away].max() / scale, dv_grid[top_bottom].max() / scale, dv_grid[sides].max() / scale,
+            dv_grid[corners].max() / scale, e / dx)
 
 
 @pytest.mark.parametrize("zone, half", [("inside", "inside"), ("grid-inside", "grid-inside-half")],
                          ids=["automata-zone", "grid-zone"])
 def test_hex_patch_test(zone, half):
     """A uniform strain rate given to every node and automaton (small-strain grid), after
-    the first step of stress (two steps), in units of one contact's force:
+    the first step of stress (two steps), in units of one contact's force, for an
+    automata zone and a grid zone at d = dx and dx / 2:
 
     * the automata do not accelerate (round-off, 2e-8 and 4e-8 measured; bound 1e-6):
       every lattice slot is a pair or a contact of length ``d/2`` whose far end moves with
       the grid's (linear) field, so ``sum q S n n / A = I`` holds as in the interior;
-    * the nodes of the top and bottom edges, two grid zones or more from the corners,
-      are off by less than the misfit over the pitch, ``max |e| / dx`` (the reaction of a
+    * the nodes of the top and bottom edges two grid zones or more from the corners are
+      off by less than the misfit over the pitch, ``max |e| / dx`` (the reaction of a
       contact point ``e`` off the edge reaches the next node row with weight ``e / dx``):
       measured 7.5e-4 (automata zone, ``e/dx`` 0.0048) and 0.0022 (grid zone, 0.014) at
       d = dx, 3.7e-4 and 0.0013 at d = dx / 2;
-    * the side edges' nodes and the corners' are off by the pattern of the hexagonal rows'
-      contact points (rows ``sqrt(3)/2 d`` apart, their slanted contacts half a row
-      between them) against the grid's pitch, which no fit of the rows removes: 0.27
-      (automata zone) and 0.28 (grid zone) at d = dx; with automata of half the pitch each
-      node averages over twice the contacts and the error falls to 0.018 and 0.025 (by 15
-      and 11): bound 0.5 at d = dx, and a fall by 8 or more. The straight vertical line
-      of hexagonal rows has the same grid side (:mod:`parmca.coupling.line`).
+    * the side edges' nodes two grid zones or more from the corners do not accelerate
+      (bound 1e-6, measured round-off): the side contacts' weights are averaged over two
+      rows (parmca/coupling/zone.py, "Packing"), over which the rows' pattern of contact
+      points repeats. With the bilinear weights at the points they were off by 0.27;
+    * within two grid zones of a corner, where the windows shrink to stay inside the
+      zone's height: 0.074 (automata zone) and 0.21 (grid zone) at d = dx, 0.0068 and
+      0.036 at d = dx / 2: bound 0.25, and a fall by 4 or more when d halves.
     """
     coarse = _hex_patch(zone, 5.0)
     fine = _hex_patch(half, 2.5)
     for got, d in ((coarse, 5.0), (fine, 2.5)):
-        mca, mid, sides, e_dx = got
+        mca, top_bottom, sides, _, e_dx = got
         assert e_dx <= HEX_EDGE_FIT * (1 + 1e-9)
         assert mca < 1e-6, f"d = {d}: automata accelerate: {mca:.3g}"
-        assert mid < e_dx, f"d = {d}: horizontal edges {mid:.3g}, misfit / dx {e_dx:.3g}"
-    assert coarse[2] < 0.5, f"side edges and corners at d = dx: {coarse[2]:.3g}"
-    assert coarse[2] > 8 * fine[2], f"side edges and corners: {coarse[2]:.3g} at d = dx, {fine[2]:.3g} at dx / 2"
+        assert top_bottom < e_dx, f"d = {d}: top and bottom edges {top_bottom:.3g}, misfit / dx {e_dx:.3g}"
+        assert sides < 1e-6, f"d = {d}: side edges {sides:.3g}"
+    assert coarse[3] < 0.25, f"near the corners at d = dx: {coarse[3]:.3g}"
+    assert coarse[3] > 4 * fine[3], f"near the corners: {coarse[3]:.3g} at d = dx, {fine[3]:.3g} at dx / 2"
 
 
 def test_hex_lamb_zone_grid_side():
@@ -166,7 +179,7 @@ def test_hex_lamb_zone_grid_side():
     (``lamb-zone`` on its window, 5 m; the zone's bottom where the rows from the surface
     put one half a row above it): on the grid 300-500 m from the load the misfit
     against the analytic solution is below 4%, as for the square zone (3.0-3.2%):
-    measured 3.3%, 2.7%, 2.5% (the pure grid 1.4-1.8%). The hexagonal zone is not
+    measured 2.8%, 2.6%, 2.3% (the pure grid 1.4-1.8%). The hexagonal zone is not
     mirror-symmetric about the load (its rows alternate a quarter cell), so no symmetry
     is asserted."""
     from tests.physics.test_coupling_zone import lamb_zone_and_grid
