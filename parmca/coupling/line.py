@@ -4,16 +4,20 @@ Interface treatment
 -------------------
 The grid ends at the line x = x_m and the automata begin there, so no material is
 counted twice (for square packing the cells tile the half-plane exactly; hexagonal
-rows alternate a quarter cell over and short of the line, the same on average).
+rows alternate a quarter cell over and short of the line, the same on average, and
+their contacts' weights are averaged over two rows, below).
 Every automaton of the column next to the line loses, compared with the interior, the
 pairs whose partner sites lie across the line. Each such missing pair is replaced by a
 *contact*: the automaton's own half of the pair (stiffness ``2G/q``, contact length S,
 normal n towards the missing site, contact point at ``q n`` from the centre), whose
 other end moves with the grid: the contact-point velocity is the bilinear interpolation
 (extrapolation by a quarter cell for hexagonal rows) of the velocities of the two node
-columns next to the line. The contact's force acts on the automaton and, opposite, on
-those grid nodes through the transposed weights, which conserves momentum exactly and
-exchanges the same power on both sides.
+columns next to the line; for hexagonal rows averaged in ``z`` over a window of two rows
+centred on the point (:mod:`.row_window`: the rows' contact points repeat every two rows,
+which no node spacing matches, and spread over that window their loads add up to the
+continuum's traction on every node). The contact's force acts on the automaton and,
+opposite, on those grid nodes through the transposed weights, which conserves momentum
+exactly and exchanges the same power on both sides.
 
 Because each contact restores exactly the term the missing pair contributed to
 ``sum_j q S n n / A = I`` and its response is ``k dr + D K dtheta``, a uniform strain
@@ -71,6 +75,7 @@ from ..halo import comm_meter
 from ..mca.packing import centres, geometry
 from . import kernels as K
 from .contacts import ContactSet, NumberedContacts, lattice_directions, pairwise_exchange
+from .row_window import row_windows
 
 _TAG_FORCE = 301
 _TAG_VELOCITY = 302
@@ -145,6 +150,10 @@ class MatchingLineCoupling(NumberedContacts, ContactSet):
         # per contact: the global node row and the column (0 inner, 1 on the line) of its 4 nodes
         n_row = np.stack([kz, kz, kz + 1, kz + 1], axis=1).astype(np.int64)
         n_col = np.tile(np.array([0, 1, 0, 1], dtype=np.int64), (len(rows), 1))
+        if case.mca.packing == "hex" and len(rows):
+            # the rows' contact points repeat every two rows: weights averaged over a
+            # window of two rows (:mod:`.row_window`), inside the line's height
+            w_all, n_row, n_col = row_windows(d, cz, np.full(len(cz), z0), np.zeros(len(cz)), xi, z0, dx, self.nz)
 
         #: the automata ranks of the line, from the bottom up, with their automaton rows
         self.mca_ranks = tuple(int(r) for r in line.mca_ranks) or (int(line.mca_rank),)

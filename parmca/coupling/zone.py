@@ -134,12 +134,13 @@ length ``d/2``: their points lie that misfit off the edge, the weights (summing 
 extrapolate a little, so momentum stays exact and the automata's side of the patch test
 holds, while the grid's nodes on the top and bottom edges are off by less than the
 misfit over the pitch. On the side edges the rows alternate a quarter cell over and
-short of the edge (as at the straight vertical line, :mod:`.line`), and their contact
+short of the edge (as at the straight vertical line, :mod:`.line`, which takes the same
+windows), and their contact
 points (one per row and the slanted ones half a row between) repeat every two rows, a
 pattern no node spacing matches: with the weights taken at the points the nodes there
 get 0.27 of one contact's force under a uniform stress (``d = dx``). So a side contact's
 weights are the bilinear weights averaged over ``z`` across a window of two rows
-(``sqrt(3) d``) centred on its point (:func:`_hex_side_windows`): the average of a
+(``sqrt(3) d``) centred on its point (:mod:`.row_window`): the average of a
 linear field over a centred window is its value at the point (the automata's side
 stays exact), the weights still sum to one and carry the motion and the reaction alike
 (momentum and the power exchanged as before), and the rows' loads, each spread evenly
@@ -203,6 +204,7 @@ from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
 from .contacts import ContactSet, NumberedContacts, lattice_directions, pairwise_exchange
+from .row_window import row_windows
 from .zone_partners import ZonePartners
 
 _TAG_FORCE = 501
@@ -372,53 +374,25 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
                         node_keys=node_keys, nz=nz)
 
 
-def _hat_integral(t):
-    """``int_{-inf}^t max(0, 1 - |u|) du``: the integral of a node's linear shape
-    function (in units of the pitch) up to ``t`` pitches from the node."""
-    t = np.clip(t, -1.0, 1.0)
-    return np.where(t <= 0.0, 0.5 * (t + 1.0) ** 2, 1.0 - 0.5 * (1.0 - t) ** 2)
-
-
 def _hex_side_windows(case, side, pz, zone_lo, zone_hi, ci, xi, weights, keys, z0, dx, nz):
-    """The weights of the hexagonal rows' contacts across the zones' side edges (module
-    docstring, "Packing"): the bilinear weights averaged over ``z`` in a window of two
-    rows (``sqrt(3) d``) centred on the contact point, shrunk symmetrically to stay inside
-    the zone's height. ``side``: which contacts; ``pz``: their points' heights;
-    ``zone_lo``, ``zone_hi``: their zones' bottom and top; ``ci``, ``xi``: the column of
-    their grid zone and the point's place in it. Returns the weights and node keys of
-    every contact, widened to the windows' rows (zero weights on repeated keys where a
-    contact has fewer nodes)."""
-    d = case.mca.d
-    s = 0.5 * np.sqrt(3.0) * d
-    nrow = int(np.ceil(2.0 * s / dx)) + 2  # node rows a window of 2 s can touch
-    width = 2 * nrow
-    nc = len(pz)
-    out_w = np.zeros((nc, max(4, width)))
-    out_k = np.repeat(keys[:, :1], out_w.shape[1], axis=1)
-    out_w[:, :4] = weights
-    out_k[:, :4] = keys
+    """The weights and node keys of every contact, those across a side edge of a
+    hexagonal zone (``side``) taking the two-row windows of :mod:`.row_window` in the
+    node columns ``ci``, ``ci + 1`` of their grid zone, inside their zone's height
+    (``zone_lo``, ``zone_hi``); the others keep their four bilinear weights, padded with
+    zero weights on a repeated key."""
     c = np.flatnonzero(side)
     if not len(c):
-        return out_w, out_k
-    h = np.minimum(s, np.minimum(pz[c] - zone_lo[c], zone_hi[c] - pz[c]))
-    if np.any(h <= 1e-9 * d):
-        raise RuntimeError("internal: a side contact of a hexagonal zone lies on the zone's top or bottom")
-    lo, hi = pz[c] - h, pz[c] + h
-    k0 = np.floor((lo - z0) / dx + 1e-12).astype(np.int64)
-    rows = k0[:, None] + np.arange(nrow)[None, :]
-    zr = z0 + rows * dx
-    wz = dx * (_hat_integral((hi[:, None] - zr) / dx) - _hat_integral((lo[:, None] - zr) / dx)) / (2 * h[:, None])
-    outside = (rows < 0) | (rows > nz)
-    if np.any(wz[outside] > 0):
-        raise RuntimeError("internal: a side contact's window of a hexagonal zone leaves the grid")
-    # rows the window misses carry no weight: give them the window's first row, so that
-    # a contact names no node beyond the ones it moves
-    rows = np.where(wz > 0, rows, np.take_along_axis(rows, np.argmax(wz > 0, axis=1)[:, None], axis=1))
-    wx = np.stack([1.0 - xi[c], xi[c]], axis=1)
+        return weights, keys
+    w, rows, cols = row_windows(case.mca.d, pz[c], zone_lo[c], zone_hi[c], xi[c], z0, dx, nz)
+    width = max(4, w.shape[1])
+    out_w = np.zeros((len(pz), width))
+    out_k = np.repeat(keys[:, :1], width, axis=1)
+    out_w[:, :4] = weights
+    out_k[:, :4] = keys
     out_w[c] = 0.0
-    out_w[c, :width] = (wx[:, :, None] * wz[:, None, :]).reshape(len(c), width)
-    out_k[c, :width] = ((ci[c][:, None] + np.arange(2)[None, :])[:, :, None] * (nz + 1)
-                        + rows[:, None, :]).reshape(len(c), width)
+    out_k[c] = (ci[c][:, None] + cols[:, :1]) * (nz + 1) + rows[:, :1]
+    out_w[c, :w.shape[1]] = w
+    out_k[c, :w.shape[1]] = (ci[c][:, None] + cols) * (nz + 1) + rows
     return np.ascontiguousarray(out_w), np.ascontiguousarray(out_k)
 
 

@@ -187,3 +187,36 @@ def test_hex_lamb_zone_grid_side():
     zone = "medium.zones=[{x_min = -150.0, x_max = 150.0, z_min = -165.0, z_max = 0.0}]"
     _, _, rows = lamb_zone_and_grid((HEX, zone), reference_drop=("medium.zones",))
     assert max(rows[xr][0] for xr in (300.0, 400.0, 500.0)) < 0.04, f"misfits (zone, grid, zone-grid): {rows}"
+
+
+@pytest.mark.parametrize("d", [5.0, 2.5], ids=["equal-size", "half-pitch"])
+def test_hex_vertical_line_patch_test(d):
+    """The straight vertical line of hexagonal rows (``plane-p-grid-to-mca`` as a closed
+    200 m x 100 m block, free sides, the line at x = 0) takes the same two-row windows
+    as the zones' side edges (parmca/coupling/row_window.py): after the first step of a
+    uniform strain rate the automata and the line's nodes four grid zones or more from
+    the free top and bottom do not accelerate (bound 1e-6 of one contact's force;
+    measured round-off). With the weights at the contact points the line's nodes were
+    off by 0.084 (d = dx) and 0.0058 (d = dx / 2), measured now 9e-9 and 2e-9. One
+    common step (with the line's default two sub-steps at dx / 2 the nodes next to the
+    line, a step ahead of the rest within a grid step, are off by 2.5e-4 after two steps,
+    with or without the windows)."""
+    from tests.physics.test_coupling_conservation import FREE_BLOCK
+
+    case = load_case("plane-p-grid-to-mca", FREE_BLOCK + (HEX, f"mca.d={d}", "grid.kinematics=small",
+                                                          "mca.substeps=1"))
+    model = Model(case, MPI.COMM_SELF)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, L, steps=2)
+    dx, m = case.grid.dx, case.medium
+    o = g.owned_node_slice
+    xs = x[o].reshape(-1, 2)
+    dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o]).reshape(-1, 2).max(axis=1)
+    line = (np.abs(xs[:, 0] - m.matching_lines[0]) < 1e-6) & (xs[:, 1] > -m.depth + 4 * dx) & (xs[:, 1] < -4 * dx)
+    away = (x_mca[:, 0] < m.x_max - 4 * dx) & (x_mca[:, 1] > -m.depth + 4 * dx) & (x_mca[:, 1] < -4 * dx)
+    dv_mca = np.abs(np.asarray(a.velocity) - v0_mca).max(axis=1)[away]
+    scale = 2500.0 * 3000.0 ** 2 * np.abs(L).max() * 3 * st.dt * d / (2500.0 * d * d) * st.dt
+    assert line.sum() >= 11 and len(dv_mca) > 0
+    assert dv_grid[line].max() < 1e-6 * scale, f"the line's nodes accelerate: {dv_grid[line].max() / scale:.3g}"
+    assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max() / scale:.3g}"
