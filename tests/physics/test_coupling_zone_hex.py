@@ -220,3 +220,21 @@ def test_hex_vertical_line_patch_test(d):
     assert line.sum() >= 11 and len(dv_mca) > 0
     assert dv_grid[line].max() < 1e-6 * scale, f"the line's nodes accelerate: {dv_grid[line].max() / scale:.3g}"
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max() / scale:.3g}"
+
+
+def test_hex_grid_zone_is_invisible():
+    """A grid zone inside hexagonal automata (``inclusion-grid-plane-p``, P at 5 m, the
+    zone z [-585, -390] m where the rows from the surface fit both its edges: the top
+    0.046 m, the bottom 0.098 m off) against the same medium all in hexagonal automata,
+    both at 8e-4 s (below both stable steps): below 0.5%, measured 0.12% / 0.12% / 0.24%
+    behind / beside / before (the square grid zone of 200 m: 0.27% / 0.16% / 0.20%)."""
+    from tests.physics.test_coupling_zone import _traces
+
+    common = (HEX, "time.dt=0.0008")
+    zone = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -585.0, z_max = -390.0}]"
+    names, got = _traces("inclusion-grid-plane-p", common + (zone,))[:2]
+    ref = _traces("inclusion-grid-plane-p-mca", common)[1]
+    assert np.abs(ref).max() > 0
+    err = {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+           for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
