@@ -74,6 +74,10 @@ HEX_ZONES = {"inside": "{x_min = -50.0, x_max = 40.0, z_min = -125.0, z_max = -6
              "two": "{x_min = -50.0, x_max = -5.0, z_min = -165.0, z_max = -100.0}, "
                     "{x_min = 0.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}",
              "grid-inside": "{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = -35.0}",
+             # an L of two touching rectangles, each 65 m high (15 rows of 5 m but for 0.05 m;
+             # one phase fits the edges at -60, -125 and -190 m)
+             "L": "{x_min = -50.0, x_max = 40.0, z_min = -125.0, z_max = -60.0}, "
+                  "{x_min = -50.0, x_max = -10.0, z_min = -190.0, z_max = -125.0}",
              "grid-inside-half": "{x_min = -50.0, x_max = 40.0, z_min = -115.0, z_max = -50.0}"}
 
 
@@ -85,14 +89,15 @@ def _hex_block(zone, d, kinematics="large", substeps=1):
 
 
 @pytest.mark.parametrize("zone, d, substeps", [("inside", 5.0, 1), ("at-surface", 5.0, 1), ("two", 5.0, 1),
-                                               ("inside", 2.5, 2), ("grid-inside", 5.0, 1)])
+                                               ("inside", 2.5, 2), ("grid-inside", 5.0, 1), ("L", 5.0, 1)])
 def test_hex_zone_keeps_momentum(zone, d, substeps):
     """Random velocities on a closed block with hexagonal zones, 120+ steps: the total
     momentum stays what it was to round-off (measured 7e-17 of the scale for the zone
     inside; 1e-15 for the grid zone). Every contact force acts once on its automaton and
     oppositely on its grid nodes with weights summing to one, whatever the contact
     point's misfit from the edge (the weights then extrapolate a little), the side
-    edges' two-row windows and the corners included; also with two sub-steps."""
+    edges' two-row windows and the corners included; also with two sub-steps, and for an
+    L-shaped body of two touching rectangles (pairs across the shared stretch)."""
     dp, scale, steps = momentum_change(_hex_block(zone, d, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -237,4 +242,28 @@ def test_hex_grid_zone_is_invisible():
     assert np.abs(ref).max() > 0
     err = {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
            for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+    assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+
+
+#: the 195 m zone of :data:`P_ZONE` as two halves touching along x = 0, and an L-shaped
+#: body of two touching rectangles (edges at -455, -520 and -585 m, 65 m apart: 15.01 rows
+#: each, one phase fits them all to 0.07 m)
+P_HALVES = ("medium.zones=[{x_min = -100.0, x_max = 0.0, z_min = -600.0, z_max = -405.0}, "
+            "{x_min = 0.0, x_max = 100.0, z_min = -600.0, z_max = -405.0}]")
+P_L = ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -520.0, z_max = -455.0}, "
+       "{x_min = -100.0, x_max = 40.0, z_min = -585.0, z_max = -520.0}]")
+
+
+def test_touching_hex_zones():
+    """Touching hexagonal zones are one body: the 195 m zone as two halves touching along
+    their whole edge gives the one zone's traces bit for bit (the rows' phase, the pairs
+    across the shared stretch and the contacts on the outline are the same), and an
+    L-shaped body scatters a plane P wave (5 m) less than 0.5% on every line (measured
+    0.085% / 0.15% / 0.23%; the square L 0.24% / 0.13% / 0.19%)."""
+    from tests.physics.test_coupling_zone import _traces
+
+    one = _traces("inclusion-plane-p", (HEX, P_ZONE, "time.dt=0.0004"))[1]
+    halves = _traces("inclusion-plane-p", (HEX, P_HALVES, "time.dt=0.0004"))[1]
+    assert np.abs(one).max() > 0 and np.array_equal(one, halves)
+    err = scattered("inclusion-plane-p", (HEX, P_L), 4e-4)
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
