@@ -138,13 +138,21 @@ def check_report(case, comm, ranks=None) -> str:
                     kinds[side] += "".join(f", {length:g} m shared with zone {j}" for j, length in shared)
             edges = ", ".join(f"{side} {kind}" for side, kind in kinds.items())
             if m.regions[0] == "mca":
-                empty = int(round((zn.x_max - zn.x_min) / case.mca.d)) * int(round((zn.z_max - zn.z_min) / case.mca.d))
+                empty = _sites_in(case, zn)
                 lines.append(f"zone {k}           grid in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                              f"{zn.z_max:g}] m ({empty} automaton sites empty); edges: {edges}")
                 continue
             void = int(round((zn.x_max - zn.x_min) / case.grid.dx)) * int(round((zn.z_max - zn.z_min) / case.grid.dx))
             lines.append(f"zone {k}           automata in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                          f"{zn.z_max:g}] m ({void} grid zones void); edges: {edges}")
+        if case.mca.packing == "hex":
+            from .case.zone_rows import HEX_EDGE_FIT, misfits, row_phase
+
+            fits = ", ".join(f"zone {k} {side} {e:+.3g} m" for k, side, _, e in misfits(m, case.mca.d))
+            lines.append(f"hex rows         one phase (a row at z = {row_phase(m, case.mca.d):.4g} m, rows "
+                         f"{HEX_ROW * case.mca.d:.4g} m apart); the rows next to the horizontal matching edges lie "
+                         f"off half a row by: {fits or 'none'} (limit {HEX_EDGE_FIT * case.grid.dx:.3g} m, "
+                         f"docs/zones.md)")
         # the pairs of ranks that share a stretch of a zone edge (parmca/coupling/zone.py)
         from .coupling.zone import ZonePartners, zone_contacts
 

@@ -91,7 +91,7 @@ def test_the_packing_puts_the_rows_where_the_rule_says():
     """The model's automata of a hexagonal zone: its top row half a row below the top
     edge and its bottom row half a row above the bottom edge, each give or take its
     misfit; 45 rows in the 195 m zone; and ``parmca check`` counts the automata it holds
-    (two zones: one packing over their bounding box)."""
+    (two zones: one packing over their bounding box) and prints each edge's misfit."""
     over = (HEX, "grid.dx=5.0", _zones((-100.0, 100.0, -600.0, -405.0)))
     case = load_case("inclusion-plane-p", over)
     a = Model(case, MPI.COMM_SELF).solvers["mca"]
@@ -104,4 +104,10 @@ def test_the_packing_puts_the_rows_where_the_rule_says():
     two = load_case("inclusion-plane-p", (HEX, _zones((-100.0, 20.0, -650.0, -520.0), (40.0, 100.0, -520.0, -390.0))))
     n = Model(two, MPI.COMM_SELF).solvers["mca"].n_own
     assert n == 24 * 30 + 12 * 30  # 120 m and 60 m wide, 130 m high: 30 rows of 4.33 m but for 0.1 m
-    assert f"{n} automata in 2 zones" in check_report(two, None, ranks=1)
+    report = check_report(two, None, ranks=1)
+    assert f"{n} automata in 2 zones" in report
+    # and it says where the rows lie and how far each edge's row is off
+    line = next(ln for ln in report.splitlines() if ln.startswith("hex rows"))
+    for k, side, _, e in misfits(two.medium, 5.0):
+        assert f"zone {k} {side} {e:+.3g} m" in line
+    assert "limit 0.125 m" in line
