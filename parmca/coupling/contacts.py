@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import material_field
+from ..geometry import coupled_sides, material_field, region_boundaries
 from ..halo import comm_meter
 from ..mca.records import MAT_D, ST_MEAN
 from . import kernels as K
@@ -46,6 +46,25 @@ def pairwise_exchange(comm, outgoing, incoming, tag) -> None:
     comm_meter.waitall(reqs, "coupling")
 
 
+def membrane_contacts(case, n, row_from_top, nrows: int) -> np.ndarray:
+    """Which contacts lie along a corrected surface row of hexagonal automata: in the top
+    (bottom) row of a free or absorbing side that is no matching line, normal along the
+    row (towards a grid across a vertical edge). A row's pairs there are stiffer by the
+    membrane factor (:func:`parmca.mca.surface.membrane_pairs`: they carry the in-plane
+    force of the row's missing slots); the contact is half such a pair and takes the
+    same factor, or the row's end automaton, pulled by a stiffer pair on one side than
+    on the other, strains more than its row (its mean stress 15% high under a Rayleigh
+    wave at a surface zone's corner, docs/zones.md). None on the square packing."""
+    from ..mca.surface import correctable_sides, row_side_s2
+
+    row_from_top = np.asarray(row_from_top)
+    if row_side_s2(case.mca.packing) == 0.0 or nrows < 2:
+        return np.zeros(row_from_top.shape, bool)
+    ok = correctable_sides(region_boundaries(case, "mca"), coupled_sides(case, "mca"))
+    rows = [r for r, side in ((0, "top"), (nrows - 1, "bottom")) if side in ok]
+    return np.isin(row_from_top, rows) & (np.abs(np.asarray(n)[:, 1]) < 1e-9)
+
+
 class ContactSet:
     """The contacts of a matching line held by this rank: their springs, their share of
     the interfacial automata's strain and stress, and their stored energy.
@@ -55,14 +74,28 @@ class ContactSet:
     ``_vnode``), :attr:`mca` (the MCA solver or None) and call :meth:`_init_contacts`.
     """
 
-    def _init_contacts(self, case, geo, x, z) -> None:
-        """Spring constants and state of the contacts of automata centred at (x, z)."""
+    def _init_contacts(self, case, geo, x, z, row_from_top=None, nrows=0) -> None:
+        """Spring constants and state of the contacts of automata centred at (x, z);
+        ``row_from_top``: their automata's packing rows (of ``nrows``), which pick the
+        contacts along a corrected surface row (:func:`membrane_contacts`)."""
         nc = len(x)
         self.nc = nc
-        G = material_field(case, "rho")(x, z) * material_field(case, "vs")(x, z) ** 2
+        vs = material_field(case, "vs")(x, z)
+        G = material_field(case, "rho")(x, z) * vs ** 2
         self.S = np.full(nc, geo.contact)
         self.q = np.full(nc, geo.q)
         self.k = 2.0 * G / geo.q
+        #: the normal spring: ``k``, stiffer by the surface row's membrane factor along a
+        #: corrected hexagonal surface row (parmca/mca/surface.py)
+        self.kn = self.k.copy()
+        if row_from_top is not None and nc:
+            along = membrane_contacts(case, self.n, row_from_top, nrows)
+            if along.any():
+                from ..mca.surface import row_side_s2
+
+                vp = material_field(case, "vp")(x, z)
+                kappa = (vp ** 2 - 2.0 * vs ** 2) / vp ** 2
+                self.kn[along] *= 1.0 + 0.5 * row_side_s2(case.mca.packing) * (1.0 + kappa[along])
         self.qs_over_a = self.q * self.S / geo.area
         self.s_over_a = self.S / geo.area
         self.sig = np.zeros(nc)
@@ -92,7 +125,7 @@ class ContactSet:
         dth, st5, mat = solver.strain_increment, solver.stress_state, solver.materials
         K.contact_strain(self.nc, li, self.n, self.q, self.s_over_a, solver.surface_alpha, self.weights, self.nodes,
                          self._vnode, solver.kinematics, mat, dt, self.dr, self.dl, dth, st5)
-        K.contact_stress(self.nc, li, self.k, mat, dth, self.dr, self.dl, self.sig, self.tau)
+        K.contact_stress(self.nc, li, self.kn, self.k, mat, dth, self.dr, self.dl, self.sig, self.tau)
         if solver.spec.strip is not None:
             self._damp(solver)
 
@@ -121,8 +154,8 @@ class ContactSet:
     def stored_energy(self) -> float:
         """Elastic energy of this rank's contacts' springs (J/m; 0 off the MCA side).
 
-        ``S (p^2 + tau^2) / (2k)`` with ``p = sigma - D sigma_mean`` the spring part of the
-        normal response, as for the pairs in :func:`parmca.mca.kernels.elastic_energy`
+        ``S (p^2 / kn + tau^2 / k) / 2`` with ``p = sigma - D sigma_mean`` the spring part of
+        the normal response, as for the pairs in :func:`parmca.mca.kernels.elastic_energy`
         (the mean-stress part, to which the contacts contribute through the volumetric
         strain, is counted there with the automaton).
         """
@@ -131,7 +164,7 @@ class ContactSet:
         li = self._local_indices()
         mat, st5 = self.mca.materials, self.mca.stress_state
         p = self.sig - mat[li, MAT_D] * st5[li, ST_MEAN]
-        return float(np.sum(self.S * (p ** 2 + self.tau ** 2) / (2.0 * self.k)))
+        return float(np.sum(self.S * (p ** 2 / self.kn + self.tau ** 2 / self.k) / 2.0))
 
 
 class NumberedContacts:

@@ -80,14 +80,15 @@ def contact_strain(nc, li, cn, cq, s_over_a, alpha, weights, nodes, vnode, kin, 
 
 
 @njit(cache=True)
-def contact_stress(nc, li, ck, mat, dth, dr, dl, sig, tau):
-    """Many-body response of the contacts: ``d sigma = k dr + D K d theta``, ``d tau = k dl``.
+def contact_stress(nc, li, ckn, ck, mat, dth, dr, dl, sig, tau):
+    """Many-body response of the contacts: ``d sigma = kn dr + D K d theta``, ``d tau = k dl``.
 
-    ``k = 2 G / q`` is the stiffness of the automaton's half of a pair; the whole
-    mean-stress term is the automaton's (the grid side has its own stress). Under a
-    uniform strain this gives the traction of Hooke's law on the matching line.
+    ``k = 2 G / q`` is the stiffness of the automaton's half of a pair (``kn``: the same,
+    or stiffer by a hexagonal surface row's membrane factor); the whole mean-stress term
+    is the automaton's (the grid side has its own stress). Under a uniform strain this
+    gives the traction of Hooke's law on the matching line.
     """
     for c in range(nc):
         a = li[c]
-        sig[c] += ck[c] * dr[c] + mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
+        sig[c] += ckn[c] * dr[c] + mat[a, MAT_D] * mat[a, MAT_K] * dth[a]
         tau[c] += ck[c] * dl[c]

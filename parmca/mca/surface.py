@@ -64,7 +64,11 @@ uncorrected, that automaton's mean stress came out 20% high under a Rayleigh wav
 strength is reached; beside a grid zone at the surface, the patch test's traction-free
 uniform strain accelerated it and the grid's node at the edge by 0.02-0.06 of one
 contact's force (1e-8 corrected; tests/physics/test_coupling_zone.py). Hexagonal
-corners stay uncorrected.
+corners keep ``alpha`` and ``C`` uncorrected, but their in-row contact to the grid takes
+the row's membrane factor (below; :func:`parmca.coupling.contacts.membrane_contacts`):
+without it the row's end automaton, pulled by a stiffer pair on one side than on the
+other, came out 12-15% high in mean stress under a Rayleigh wave at a hexagonal surface
+zone's corners, with it 3-6% (tests/physics/test_coupling_zone_hex.py).
 
 Membrane force of the hexagonal rows (pairs along the surface)
 --------------------------------------------------------------

@@ -267,3 +267,49 @@ def test_touching_hex_zones():
     assert np.abs(one).max() > 0 and np.array_equal(one, halves)
     err = scattered("inclusion-plane-p", (HEX, P_L), 4e-4)
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
+
+
+def _surface_row_mean_stress(name, extra, dt):
+    """Peak |mean stress| over 0.1 s of the top-row automata within 4 m of x = +-100 m
+    (the corners of ``impact-hybrid``'s zone) and of those 4-12 m inside it, under the
+    elastic impact (tests/physics/zone_vs_automata.py)."""
+    from parmca.stepper import Stepper
+    from tests.physics.zone_vs_automata import ELASTIC, WINDOW
+
+    case = load_case(name, WINDOW + ELASTIC + tuple(extra) + (f"time.dt={dt!r}", "time.duration=0.1"))
+    model = Model(case, MPI.COMM_SELF)
+    st = Stepper(model, progress_interval=1e9)
+    m = model.solvers["mca"]
+    snap = m.snapshot()
+    x, z = snap["x"], snap["z"]
+    top = np.isfinite(z) & (z > np.nanmax(z) - 1e-6)
+    corner = np.flatnonzero(top & (np.abs(x) > 96.0) & (np.abs(x) < 100.0))
+    near = np.flatnonzero(top & (np.abs(x) > 88.0) & (np.abs(x) <= 96.0))
+    peak_c, peak_n = np.zeros(len(corner)), np.zeros(len(near))
+    while st.step < st.n_steps:
+        st.advance()
+        p = np.abs(m.snapshot()["mean_stress"])
+        peak_c, peak_n = np.maximum(peak_c, p[corner]), np.maximum(peak_n, p[near])
+    return x[corner], peak_c, x[near], peak_n
+
+
+def test_hex_surface_zone_corner_takes_its_rows_stress():
+    """The top-row automata at the corners of a hexagonal surface zone (``impact-hybrid``'s
+    zone, its bottom at -92 m to fit the rows; elastic rock, 0.1 s, the Rayleigh wave
+    crossing the corners) against the same automata all in automata: peak mean stress
+    of the two top-row automata nearest each corner within 8% (measured 3.3-5.7%; the
+    square zone's corrected corners 3%), and of those 4-12 m inside within 4% (measured
+    3.1% at the first, 1.1% or less beyond). The row's pairs are stiffer by the membrane
+    factor; the corner automaton's in-row contact to the grid takes it too
+    (parmca/coupling/contacts.py ``membrane_contacts``): without it the automata at the
+    edges came out 12% and 15% high, which under fracture breaks their pairs early."""
+    from parmca.timestep import time_step
+    from tests.physics.zone_vs_automata import WINDOW
+
+    zone = (HEX, "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -92.0, z_max = 0.0}]")
+    dt, _ = time_step(load_case("impact-hybrid", WINDOW + zone))
+    xc, hyb_c, xn, hyb_n = _surface_row_mean_stress("impact-hybrid", zone, dt)
+    xc2, mca_c, xn2, mca_n = _surface_row_mean_stress("impact-mca", (HEX,), dt)
+    assert len(xc) == 4 and np.array_equal(xc, xc2) and np.array_equal(xn, xn2)
+    assert np.abs(hyb_c / mca_c - 1).max() < 0.08, f"corners: {hyb_c / mca_c} at x = {xc}"
+    assert np.abs(hyb_n / mca_n - 1).max() < 0.04, f"inside: {hyb_n / mca_n} at x = {xn}"
