@@ -100,12 +100,11 @@ def misfits(medium, d: float) -> list:
 
 
 def top_row(medium, d: float, z_top: float) -> float:
-    """The highest row below ``z_top`` farther than ``d/2`` from it less half a row (so
-    that the row next to an edge at ``z_top``, half a row below it give or take its
-    misfit, counts, and no row above it)."""
+    """The highest row below ``z_top``: the row next to an edge at ``z_top`` lies half a
+    row below it give or take its misfit (the top row ``d/2`` below the surface), the
+    next one up above ``z_top``."""
     s, p = _row(d), row_phase(medium, d)
-    limit = z_top - 0.5 * s + 0.5 * s * (1 - 1e-9)
-    return p + s * math.floor((limit - p) / s)
+    return p + s * math.floor((z_top - 1e-9 * s - p) / s)
 
 
 def check_hex_rows(case) -> None:
@@ -134,7 +133,9 @@ def check_hex_rows(case) -> None:
                     if -m.depth < n * dx < 0.0 and abs(_wrap(p - (n * dx + off), s)) <= tol]
             near = sorted(fits, key=lambda v: (abs(v - ez), v))[:2]
             if near:
-                hint = "; edge heights that fit: " + ", ".join(f"{v:g} m" for v in sorted(near))
+                hint = ("; edge heights that fit: " if fixed_by_surface(m) else
+                        "; edge heights that fit the rows as the other edges place them: ")
+                hint += ", ".join(f"{v:g} m" for v in sorted(near))
         raise CaseError(f"medium.zones[{k}]: with mca.packing = 'hex' the row next to its {side} edge (z = {ez:g} m) "
                         f"must lie half a row (sqrt(3)/4 d = {0.5 * s:.4g} m) from it to within "
                         f"{HEX_EDGE_FIT:g} grid.dx = {tol:.3g} m, and it lies {e:+.3g} m off ({why}; "
