@@ -352,6 +352,15 @@ def test_grid_zones_restart_on_two_ranks(tmp_path):
     assert_same_output(tmp_path / "a" / "parmca.h5", tmp_path / "b" / "parmca.h5", energy_rtol=1e-12)
 
 
+def test_hex_zones_restart_on_two_ranks(tmp_path):
+    """The 1-rank run of the four hexagonal zones (:data:`HEX`), checkpointed at step 100
+    and restarted on 2 shared ranks, writes the 1-rank file (the energies to 1e-12): the
+    contacts' two-row windows and the rows' phase come from the case alone."""
+    args = [*CASE, *TWO_ZONES, *HEX, "--set", "output.checkpoint_interval=100"]
+    run_cli_jobs(tmp_path, [("a", 1, args, None), ("b", 2, args + ["--set", "layout.placement=shared"], "a")])
+    assert_same_output(tmp_path / "a" / "parmca.h5", tmp_path / "b" / "parmca.h5", energy_rtol=1e-12)
+
+
 #: impact-hybrid at 4 m for 0.12 s: pairs break from 0.03 s on, down to 38 m under the
 #: load (the 50 x 20 automata of 4 m over x [-100, 100] m, z [-80, 0] m)
 FRACTURE_LONG = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.12",

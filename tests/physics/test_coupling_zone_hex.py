@@ -89,7 +89,8 @@ def _hex_block(zone, d, kinematics="large", substeps=1):
 
 
 @pytest.mark.parametrize("zone, d, substeps", [("inside", 5.0, 1), ("at-surface", 5.0, 1), ("two", 5.0, 1),
-                                               ("inside", 2.5, 2), ("grid-inside", 5.0, 1), ("L", 5.0, 1)])
+                                               ("inside", 2.5, 2), ("grid-inside", 5.0, 1), ("L", 5.0, 1),
+                                               ("grid-inside-half", 2.5, 2)])
 def test_hex_zone_keeps_momentum(zone, d, substeps):
     """Random velocities on a closed block with hexagonal zones, 120+ steps: the total
     momentum stays what it was to round-off (measured 7e-17 of the scale for the zone
