@@ -199,7 +199,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..case.zones import bounding_box, zone_of
+from ..case.zones import zone_of
 from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
