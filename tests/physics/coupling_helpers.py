@@ -46,6 +46,14 @@ def hybrid_and_reference(name: str, overrides=(), region: str | None = None, ref
     return hyb, ref
 
 
+def line_misfits(names, got, ref, lines=("behind", "beside", "before")) -> dict:
+    """Normalised L2 of ``got - ref`` over each receiver line (both components, the whole
+    trace): the receivers whose names start with the line's name."""
+    names = np.asarray(names)
+    return {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+            for line in lines for sel in [np.char.startswith(names, line)]}
+
+
 def window(t, centre, half_width):
     return np.abs(t - centre) < half_width
 

@@ -52,7 +52,8 @@ from parmca.case import load_case
 from parmca.model import Model
 from parmca.run import simulate
 from parmca.stepper import Stepper
-from tests.physics.coupling_helpers import energy_and_momentum_drift, momentum_change, randomise_velocities
+from tests.physics.coupling_helpers import (energy_and_momentum_drift, line_misfits, momentum_change,
+                                           randomise_velocities)
 from tests.sizes import full_only
 
 _runs: dict = {}
@@ -73,12 +74,7 @@ def scattered(name, overrides=(), dt=None):
     common = (f"time.dt={dt!r}",) if dt else ()
     names, zone = _traces(name, tuple(overrides) + common)[:2]
     grid = _traces(f"{name}-grid", common)[1]
-    out = {}
-    for line in ("behind", "beside", "before"):
-        sel = np.char.startswith(names, line)
-        a, b = zone[sel], grid[sel]
-        out[line] = float(np.sqrt(np.sum((a - b) ** 2) / np.sum(b ** 2)))
-    return out
+    return line_misfits(names, zone, grid)
 
 
 @pytest.mark.parametrize("name, overrides, dt", [
@@ -379,10 +375,7 @@ def test_grid_zone_is_invisible():
     patch test (below) by order one."""
     names, zone = _traces("inclusion-grid-plane-p")[:2]
     ref = _traces("inclusion-grid-plane-p-mca")[1]
-    err = {}
-    for line in ("behind", "beside", "before"):
-        sel = np.char.startswith(names, line)
-        err[line] = float(np.sqrt(np.sum((zone[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    err = line_misfits(names, zone, ref)
     assert np.abs(ref).max() > 0
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
 
@@ -393,8 +386,7 @@ def _grid_scattered(overrides=()):
     names, got = _traces("inclusion-grid-plane-p", tuple(overrides))[:2]
     ref = _traces("inclusion-grid-plane-p-mca")[1]
     assert np.abs(ref).max() > 0
-    return {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
-            for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+    return line_misfits(names, got, ref)
 
 
 def test_l_shaped_grid_body_is_invisible():
@@ -434,10 +426,7 @@ def test_grid_zone_with_substeps_is_invisible():
     assert np.abs(ref).max() > 0 and t[-1] <= rt[-1] * (1 + 1e-12)
     # (receivers, samples, components): the reference at the zone run's sample times
     ref = np.stack([[np.interp(t, rt, r[:, c]) for c in range(r.shape[1])] for r in ref]).transpose(0, 2, 1)
-    err = {}
-    for line in ("behind", "beside", "before"):
-        sel = np.char.startswith(names, line)
-        err[line] = float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    err = line_misfits(names, got, ref)
     assert max(err.values()) < 0.0075, f"scattered field / incident, per receiver line: {err}"
 
 
@@ -471,8 +460,7 @@ def _grid_zone_scattered(zone, overrides=(), reference_overrides=()):
     names, got = _traces("inclusion-grid-plane-p", (f"medium.zones=[{zone}]",) + tuple(overrides))[:2]
     ref = _traces("inclusion-grid-plane-p-mca", tuple(reference_overrides))[1]
     assert np.abs(ref).max() > 0
-    return {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
-            for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+    return line_misfits(names, got, ref)
 
 
 def test_grid_zone_on_a_free_side_is_invisible():
@@ -514,10 +502,7 @@ def test_grid_zone_is_invisible_s():
     names, zone = _traces("inclusion-plane-s", over)[:2]
     ref = _traces("inclusion-plane-s", ("time.dt=0.0004", "medium.regions=['mca']", "medium.stacking=x",
                                         "medium.zones=[]"))[1]
-    err = {}
-    for line in ("behind", "beside", "before"):
-        sel = np.char.startswith(names, line)
-        err[line] = float(np.sqrt(np.sum((zone[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    err = line_misfits(names, zone, ref)
     assert max(err.values()) < 0.01, f"scattered field / incident, per receiver line: {err}"
 
 
@@ -666,10 +651,7 @@ def test_wave_along_an_absorbing_side_meets_one_strip(extra):
     names, grid = _traces("inclusion-plane-p-sides-grid", ALONG)[:2]
     zone = _traces("inclusion-plane-p-sides", ALONG + (
         "medium.zones=[{x_min = -50.0, x_max = 50.0, z_min = -400.0, z_max = -250.0}]",) + extra)[1]
-    err = {}
-    for line in ("behind", "above"):
-        sel = np.char.startswith(names, line)
-        err[line] = float(np.sqrt(np.sum((zone[sel] - grid[sel]) ** 2) / np.sum(grid[sel] ** 2)))
+    err = line_misfits(names, zone, grid, ("behind", "above"))
     assert max(err.values()) < 0.003, f"scattered field / incident, per receiver line: {err}"
 
 
@@ -764,10 +746,7 @@ def test_wave_along_an_absorbing_side_past_grid_zones_in_its_strip():
     1.4%). About 1 CPU s."""
     names, ref, e_ref = _energy_and_traces(GRID_ALONG + MCA_ALONE[:3])
     _, got, e_got = _energy_and_traces(GRID_ALONG + GRID_IN_MCA[:1] + GRID_ALONG_ZONES)
-    err = {}
-    for line in ("behind", "above"):
-        sel = np.char.startswith(names, line)
-        err[line] = float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
+    err = line_misfits(names, got, ref, ("behind", "above"))
     assert max(err.values()) < 0.003, f"scattered field / incident, per receiver line: {err}"
     assert np.array_equal(e_got[:, 0], e_ref[:, 0])
     late = e_got[:, 0] >= 0.25 - 1e-9
@@ -1423,11 +1402,7 @@ def soft_difference(dx):
     over = (f"grid.dx={dx}", f"mca.d={dx}")
     names, zone = _traces("inclusion-plane-p-soft", over)[:2]
     grid = _traces("inclusion-plane-p-soft-grid", over[:1])[1]
-    out = {}
-    for line in ("behind", "beside", "before"):
-        sel = np.char.startswith(names, line)
-        out[line] = float(np.sqrt(np.sum((zone[sel] - grid[sel]) ** 2) / np.sum(grid[sel] ** 2)))
-    return out
+    return line_misfits(names, zone, grid)
 
 
 @pytest.mark.parametrize("coarse, fine", [(10.0, 5.0), pytest.param(5.0, 2.5, marks=full_only)],

@@ -41,8 +41,8 @@ from mpi4py import MPI
 from parmca.case import load_case
 from parmca.case.zone_rows import HEX_EDGE_FIT, misfits
 from parmca.model import Model
-from tests.physics.coupling_helpers import momentum_change
-from tests.physics.test_coupling_zone import BLOCK, _uniform_strain_rate_steps, scattered
+from tests.physics.coupling_helpers import line_misfits, momentum_change
+from tests.physics.test_coupling_zone import BLOCK, _traces, _uniform_strain_rate_steps, scattered
 
 HEX = "mca.packing=hex"
 P_ZONE = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -405.0}]"
@@ -104,6 +104,17 @@ def test_hex_zone_keeps_momentum(zone, d, substeps):
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
 
 
+#: the uniform strain rate of the patch tests (tests/physics/test_coupling_zone.py)
+STRAIN_RATE = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
+
+
+def _contact_scale(dt, d):
+    """The velocity change one unbalanced contact gives an automaton of size ``d`` in a
+    step once the stress of three steps has built up (rho 2500, vp 3000)."""
+    stress = 2500.0 * 3000.0 ** 2 * np.abs(STRAIN_RATE).max() * 3 * dt
+    return stress * d / (2500.0 * d * d) * dt
+
+
 def _edge_classes(model, x):
     """Masks over the grid's owned nodes ``x`` (flattened): on a horizontal edge of the
     zone at least two grid zones from its corners, on a side edge likewise, and within
@@ -129,8 +140,7 @@ def _hex_patch(zone, d):
     a corner; and the largest misfit over ``grid.dx``."""
     model = _hex_block(zone, d, kinematics="small")
     g, a = model.solvers["grid"], model.solvers["mca"]
-    L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
-    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, L, steps=2)
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, STRAIN_RATE, steps=2)
     o = g.owned_node_slice
     xs = x[o].reshape(-1, 2)
     dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o]).reshape(-1, 2).max(axis=1)
@@ -138,7 +148,7 @@ def _hex_patch(zone, d):
     m, dx = model.case.medium, model.case.grid.dx
     away = (x_mca[:, 0] > m.x_min + 4 * dx) & (x_mca[:, 0] < m.x_max - 4 * dx) & (x_mca[:, 1] > -m.depth + 4 * dx) \
         & (x_mca[:, 1] < -4 * dx)
-    scale = 2500.0 * 3000.0 ** 2 * np.abs(L).max() * 3 * st.dt * d / (2500.0 * d * d) * st.dt
+    scale = _contact_scale(st.dt, d)
     top_bottom, sides, corners = _edge_classes(model, xs)
     e = max(abs(f[3]) for f in misfits(m, d))
     return (dv_mca[away].max() / scale, dv_grid[top_bottom].max() / scale, dv_grid[sides].max() / scale,
@@ -213,8 +223,7 @@ def test_hex_vertical_line_patch_test(d):
                                                           "mca.substeps=1"))
     model = Model(case, MPI.COMM_SELF)
     g, a = model.solvers["grid"], model.solvers["mca"]
-    L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
-    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, L, steps=2)
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, STRAIN_RATE, steps=2)
     dx, m = case.grid.dx, case.medium
     o = g.owned_node_slice
     xs = x[o].reshape(-1, 2)
@@ -222,7 +231,7 @@ def test_hex_vertical_line_patch_test(d):
     line = (np.abs(xs[:, 0] - m.matching_lines[0]) < 1e-6) & (xs[:, 1] > -m.depth + 4 * dx) & (xs[:, 1] < -4 * dx)
     away = (x_mca[:, 0] < m.x_max - 4 * dx) & (x_mca[:, 1] > -m.depth + 4 * dx) & (x_mca[:, 1] < -4 * dx)
     dv_mca = np.abs(np.asarray(a.velocity) - v0_mca).max(axis=1)[away]
-    scale = 2500.0 * 3000.0 ** 2 * np.abs(L).max() * 3 * st.dt * d / (2500.0 * d * d) * st.dt
+    scale = _contact_scale(st.dt, d)
     assert line.sum() >= 11 and len(dv_mca) > 0
     assert dv_grid[line].max() < 1e-6 * scale, f"the line's nodes accelerate: {dv_grid[line].max() / scale:.3g}"
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max() / scale:.3g}"
@@ -234,15 +243,12 @@ def test_hex_grid_zone_is_invisible():
     0.046 m, the bottom 0.098 m off) against the same medium all in hexagonal automata,
     both at 8e-4 s (below both stable steps): below 0.5%, measured 0.12% / 0.12% / 0.24%
     behind / beside / before (the square grid zone of 200 m: 0.27% / 0.16% / 0.20%)."""
-    from tests.physics.test_coupling_zone import _traces
-
     common = (HEX, "time.dt=0.0008")
     zone = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -585.0, z_max = -390.0}]"
     names, got = _traces("inclusion-grid-plane-p", common + (zone,))[:2]
     ref = _traces("inclusion-grid-plane-p-mca", common)[1]
     assert np.abs(ref).max() > 0
-    err = {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
-           for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+    err = line_misfits(names, got, ref)
     assert max(err.values()) < 0.005, f"scattered field / incident, per receiver line: {err}"
 
 
@@ -261,8 +267,6 @@ def test_touching_hex_zones():
     across the shared stretch and the contacts on the outline are the same), and an
     L-shaped body scatters a plane P wave (5 m) less than 0.5% on every line (measured
     0.085% / 0.15% / 0.23%; the square L 0.24% / 0.13% / 0.19%)."""
-    from tests.physics.test_coupling_zone import _traces
-
     one = _traces("inclusion-plane-p", (HEX, P_ZONE, "time.dt=0.0004"))[1]
     halves = _traces("inclusion-plane-p", (HEX, P_HALVES, "time.dt=0.0004"))[1]
     assert np.abs(one).max() > 0 and np.array_equal(one, halves)

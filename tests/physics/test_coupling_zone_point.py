@@ -29,6 +29,7 @@ against the column all in automata: 0.098% / 0.23%.
 import numpy as np
 import pytest
 
+from tests.physics.coupling_helpers import line_misfits
 from tests.physics.test_coupling_zone import _traces
 
 SOURCE = ("sources=[{kind = 'force', x = -250.0, z = -750.0, direction = [0.7071067811865476, 0.7071067811865476], "
@@ -40,8 +41,7 @@ def _scattered(name, reference, extra=(), reference_extra=()):
     names, got = _traces(name, SOURCE + tuple(extra))[:2]
     ref = _traces(reference, SOURCE + tuple(reference_extra))[1]
     assert np.abs(ref).max() > 0
-    return {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
-            for line in ("behind", "beside", "before") for sel in [np.char.startswith(names, line)]}
+    return line_misfits(names, got, ref)
 
 
 @pytest.mark.parametrize("name, reference, extra, reference_extra", [
@@ -93,6 +93,5 @@ def test_zone_on_a_side_is_invisible_to_a_point_source(zone, direction, grid_zon
         names, got = _traces("inclusion-plane-p-sides", source + (f"medium.zones=[{zone}]",))[:2]
         ref = _traces("inclusion-plane-p-sides-grid", source)[1]
     assert np.abs(ref).max() > 0
-    err = {line: float(np.sqrt(np.sum((got[sel] - ref[sel]) ** 2) / np.sum(ref[sel] ** 2)))
-           for line in ("across", "near") for sel in [np.char.startswith(names, line)]}
+    err = line_misfits(names, got, ref, ("across", "near"))
     assert max(err.values()) < 0.005, f"scattered field / direct field, per receiver line: {err}"
