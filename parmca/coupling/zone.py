@@ -146,9 +146,11 @@ stays exact), the weights still sum to one and carry the motion and the reaction
 (momentum and the power exchanged as before), and the rows' loads, each spread evenly
 over two rows, add up to an even traction, so the side edges' nodes away from the
 corners pass the patch test. Near a corner the windows shrink symmetrically to stay
-inside the zone's height, and the nodes within two grid zones of a corner are off by
-0.07 (automata zone) to 0.2 (grid zone) of one contact's force at ``d = dx``, 0.007 to
-0.04 at ``dx / 2``. docs/zones.md ("Hexagonal packing in zones") has the argument, the
+inside the zone's height, which alone left the nodes within two grid zones of a corner
+off by 0.07 (automata zone) to 0.2 (grid zone) of one contact's force at ``d = dx``; the
+weights of the contacts there are then fitted to the patch test's loads
+(:mod:`.corner_fit`: the corners inside the medium off by less than the rows' misfit
+over the pitch). docs/zones.md ("Hexagonal packing in zones") has the argument, the
 fit rule and the measurements.
 
 Parallel layout
@@ -204,6 +206,7 @@ from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
 from .contacts import ContactSet, NumberedContacts, lattice_directions, pairwise_exchange
+from .corner_fit import fit_corner_weights
 from .row_window import row_windows
 from .zone_partners import ZonePartners
 
@@ -367,6 +370,9 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
         side = ((ax < zs[:, 0]) | (ax > zs[:, 1])) & (sz[a, j] >= zs[:, 2]) & (sz[a, j] <= zs[:, 3]) \
             & (az >= zs[:, 2]) & (az <= zs[:, 3])
         w_all, keys = _hex_side_windows(case, side, pz, zs[:, 2], zs[:, 3], ci, xi, w_all, keys, z0, dx, nz)
+        w_all, keys = fit_corner_weights(case, grid_ext, w_all, keys, n_all, geo.contact,
+                                         substep_rectangles(case, grid_ext), substep_inner(case, grid_ext),
+                                         np.unique(za[a]), 0.5 * np.sqrt(3.0) * d)
     node_keys = np.unique(keys)
     return ZoneContacts(gid=gid[a].astype(np.int64), x=xa[a], z=za[a], n=n_all, weights=w_all,
                         nodes=np.searchsorted(node_keys, keys).astype(np.int64), zone=partner_zone[a, j],

@@ -164,30 +164,29 @@ def test_hex_patch_test(zone, half):
 
     * the automata do not accelerate (round-off, 2e-8 and 4e-8 measured; bound 1e-6):
       every lattice slot is a pair or a contact of length ``d/2`` whose far end moves with
-      the grid's (linear) field, so ``sum q S n n / A = I`` holds as in the interior;
-    * the nodes of the top and bottom edges two grid zones or more from the corners are
-      off by less than the misfit over the pitch, ``max |e| / dx`` (the reaction of a
-      contact point ``e`` off the edge reaches the next node row with weight ``e / dx``):
-      measured 7.5e-4 (automata zone, ``e/dx`` 0.0048) and 0.0022 (grid zone, 0.014) at
-      d = dx, 3.7e-4 and 0.0013 at d = dx / 2;
-    * the side edges' nodes two grid zones or more from the corners do not accelerate
-      (bound 1e-6, measured round-off): the side contacts' weights are averaged over two
-      rows (parmca/coupling/zone.py, "Packing"), over which the rows' pattern of contact
-      points repeats. With the bilinear weights at the points they were off by 0.27;
-    * within two grid zones of a corner, where the windows shrink to stay inside the
-      zone's height: 0.074 (automata zone) and 0.21 (grid zone) at d = dx, 0.0068 and
-      0.036 at d = dx / 2: bound 0.25, and a fall by 4 or more when d halves.
+      the grid's (linear) field, so ``sum q S n n / A = I`` holds as in the interior; the
+      corners' fitted weights keep that linear exactness (parmca/coupling/corner_fit.py);
+    * every edge node, the corners' included, is off by less than the rows' misfit over
+      the pitch, ``max |e| / dx`` (a contact point ``e`` off the edge puts ``e / dx`` of
+      its reaction on the next node row; ``e / dx`` 0.0048 for the automata zone, 0.014
+      and 0.017 for the grid zone). Measured (top and bottom edges two grid zones or
+      more from the corners / side edges likewise / within two grid zones of a corner):
+      automata zone 0.0028 / 0.0037 / 0.0018 at d = dx, 6.4e-4 / 3.9e-4 / 8.7e-4 at dx /
+      2; grid zone 0.0046 / 0.0031 / 0.012 and 0.0016 / 6.6e-4 / 0.0092. The side edges
+      away from the corners' fits are exact (their two-row windows, parmca/coupling/
+      row_window.py; :func:`test_hex_vertical_line_patch_test`); the nodes within the fits'
+      reach share the misfit's error, which no weights that reproduce a linear field can
+      remove.
+    * Before the corners' weights were fitted (the windows shrinking at the corners), the
+      nodes within two grid zones of a corner were off by 0.074 (automata zone) and 0.21
+      (grid zone) at d = dx, 0.0068 and 0.036 at dx / 2: ten times the bound.
     """
-    coarse = _hex_patch(zone, 5.0)
-    fine = _hex_patch(half, 2.5)
-    for got, d in ((coarse, 5.0), (fine, 2.5)):
-        mca, top_bottom, sides, _, e_dx = got
+    for got, d in ((_hex_patch(zone, 5.0), 5.0), (_hex_patch(half, 2.5), 2.5)):
+        mca, top_bottom, sides, corners, e_dx = got
         assert e_dx <= HEX_EDGE_FIT * (1 + 1e-9)
         assert mca < 1e-6, f"d = {d}: automata accelerate: {mca:.3g}"
-        assert top_bottom < e_dx, f"d = {d}: top and bottom edges {top_bottom:.3g}, misfit / dx {e_dx:.3g}"
-        assert sides < 1e-6, f"d = {d}: side edges {sides:.3g}"
-    assert coarse[3] < 0.25, f"near the corners at d = dx: {coarse[3]:.3g}"
-    assert coarse[3] > 4 * fine[3], f"near the corners: {coarse[3]:.3g} at d = dx, {fine[3]:.3g} at dx / 2"
+        for where, err in (("top and bottom edges", top_bottom), ("side edges", sides), ("corners", corners)):
+            assert err < e_dx, f"d = {d}: {where} {err:.3g}, misfit / dx {e_dx:.3g}"
 
 
 def test_hex_lamb_zone_grid_side():
