@@ -148,8 +148,32 @@ class ContactSet:
         """The contacts' forces on this rank's automata (kept in ``_cforce`` for the grid)."""
         if self.nc:
             m = self.mca
+            cfix, ccinv = self._surface_maps()
             K.contact_forces(self.nc, self._local_indices(), self.n, self.S, self.q, self.qs_over_a, self.sig,
-                             self.tau, m.force, m.torque, m.stress_state, self._cforce)
+                             self.tau, m.force, m.torque, m.stress_state, self._cforce, cfix, ccinv)
+
+    def _surface_maps(self):
+        """Which contacts' automata take the free-surface correction's ``C`` for their
+        averaged stress (hexagonal packing: a row's end automaton at a free side and the
+        matching line, parmca/mca/surface.py), and their ``C``: the contacts' share must go
+        through it as the pairs' does. On the square packing ``C`` leaves a contact
+        normal to the line as it is, and nothing is mapped (the bits as before)."""
+        m = self.mca
+        li = self._local_indices()
+        key = (m.n_searches, id(m._cinv), len(m._sidx))
+        if getattr(self, "_smap_key", None) != key:
+            cfix = np.zeros(self.nc, np.int8)
+            ccinv = np.zeros((self.nc, 3))
+            ccinv[:, :2] = 1.0
+            if m.spec.packing == "hex" and len(m._sidx):
+                row = np.full(int(max(li.max(initial=-1), m._sidx.max()) + 1), -1, np.int64)
+                row[m._sidx] = np.arange(len(m._sidx))
+                r = row[li]
+                cfix[r >= 0] = 1
+                ccinv[r >= 0] = m._cinv[r[r >= 0]]
+            self._smap = (cfix, ccinv)
+            self._smap_key = key
+        return self._smap
 
     def stored_energy(self) -> float:
         """Elastic energy of this rank's contacts' springs (J/m; 0 off the MCA side).

@@ -35,9 +35,10 @@ The weights are used both ways (they carry the grid's motion to the contact and 
 force back), so momentum and the power exchanged still hold; some come out negative (to
 -0.4 at a re-entrant corner), which costs no stability: the coupling's stiffness on the
 grid is ``W^T k W``, positive semi-definite whatever the signs. Corners on the medium's
-boundary (a zone at the free surface or a side) keep their windows: the free surface's
-missing rows leave a ``z`` load that only weights of order ten would move, and no
-uniform stress is a solution there anyway. Corner points of touching zones along a
+boundary (a zone at the free surface or a side) keep their windows: there the rows'
+extent falls short of the surface and leaves the grid's node a net force that no
+weights can move (docs/zones.md, "Hexagonal packing in zones"), and only the uniform
+states the side leaves unloaded are solutions. Corner points of touching zones along a
 horizontal stretch of their outline are no corners (two halves of a zone give the one
 zone's weights). Every rank computes the same fit from the
 case alone. docs/zones.md, "Hexagonal packing in zones", gives the patch test before

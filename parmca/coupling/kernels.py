@@ -8,12 +8,15 @@ from ..mca.records import KIN_OMEGA, KIN_VX, KIN_VZ, MAT_D, MAT_K, ST_MEAN, ST_X
 
 
 @njit(cache=True)
-def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, cforce):
+def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, cforce, cfix, ccinv):
     """Forces of the matching-line contacts on their automata.
 
     Contact c acts on automaton ``li[c]`` like one half of an MCA pair of normal
     ``cn[c]`` (automaton -> contact point): force ``S (sigma n + tau t)`` (also stored in
-    ``cforce[c]``), torque ``q S tau``, and its share of the averaged stress.
+    ``cforce[c]``), torque ``q S tau``, and its share of the averaged stress: as a bulk
+    pair's, or, where ``cfix[c]`` (a hexagonal automaton with the free-surface
+    correction), ``sym(t (x) n C)`` with ``C = ccinv[c]`` (xx, zz, xz), as the
+    automaton's pairs (:func:`parmca.mca.pair_kernels.surface_stress`).
     """
     for c in range(nc):
         a = li[c]
@@ -28,10 +31,18 @@ def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, 
         force[a, 1] += fz
         torque[a] += cq[c] * cS[c] * t
         w = qs_over_a[c]
-        cxx, czz, cxz = stress_terms(s, t, nx, nz)
-        st5[a, ST_XX] += w * cxx
-        st5[a, ST_ZZ] += w * czz
-        st5[a, ST_XZ] += w * cxz
+        if cfix[c]:
+            kxx = ccinv[c, 0]
+            kzz = ccinv[c, 1]
+            kxz = ccinv[c, 2]
+            st5[a, ST_XX] += w * (px * nx * kxx + px * nz * kxz)
+            st5[a, ST_ZZ] += w * (pz * nx * kxz + pz * nz * kzz)
+            st5[a, ST_XZ] += 0.5 * w * (px * nx * kxz + px * nz * kzz + pz * nx * kxx + pz * nz * kxz)
+        else:
+            cxx, czz, cxz = stress_terms(s, t, nx, nz)
+            st5[a, ST_XX] += w * cxx
+            st5[a, ST_ZZ] += w * czz
+            st5[a, ST_XZ] += w * cxz
         st5[a, ST_YY] = out_of_plane(st5[a, ST_MEAN], st5[a, ST_XX], st5[a, ST_ZZ])
         cforce[c, 0] = fx
         cforce[c, 1] = fz

@@ -49,26 +49,32 @@ uniform state both packings' top rows then report the continuum stress exactly.
 
 Slots that a matching-line coupling fills with its contacts
 (:meth:`MCASolver.register_interface_slots`) are present, not missing. An automaton
-with registered slots is left uncorrected (``alpha = 1``, ``C = I``), except a square
+with registered slots is left uncorrected (``alpha = 1``, ``C = I``), except an
 automaton at the corner of a free side and a matching line (where a vertical line, or
 an automata zone's edge, meets the free surface), or inside a free side beside a
 matching edge that meets it (a grid zone inside automata on that side, or one of
 several automata zones whose edge is not the packing's): it has one free face, like the
-rest of its row, and is corrected as they are. Its contacts add their volumetric strain with
-the same ``alpha`` (:meth:`parmca.coupling.contacts.ContactSet.on_mean_strain`), which
-keeps the conservative form (``theta = alpha sum_j (S/A) dr_j`` over all its present
-slots, pairs and contacts alike); their averaged stress is added with coefficient 1,
-which on the square packing is what ``C`` gives a contact normal to the line. Left
-uncorrected, that automaton's mean stress came out 20% high under a Rayleigh wave
-(tests/physics/test_zone_impact.py), enough to break its pairs before the continuum's
-strength is reached; beside a grid zone at the surface, the patch test's traction-free
-uniform strain accelerated it and the grid's node at the edge by 0.02-0.06 of one
-contact's force (1e-8 corrected; tests/physics/test_coupling_zone.py). Hexagonal
-corners keep ``alpha`` and ``C`` uncorrected, but their in-row contact to the grid takes
-the row's membrane factor (below; :func:`parmca.coupling.contacts.membrane_contacts`):
+rest of its row, and is corrected as they are, on either packing. Its contacts add their
+volumetric strain with the same ``alpha``
+(:meth:`parmca.coupling.contacts.ContactSet.on_mean_strain`), which keeps the
+conservative form (``theta = alpha sum_j (S/A) dr_j`` over all its present slots, pairs
+and contacts alike); their averaged stress goes through the same ``C`` as its pairs' on
+the hexagonal packing (a row's end automaton may have a slanted contact, which ``C``
+changes), and is added with coefficient 1 on the square, which is what ``C`` gives a
+contact normal to the line. Left uncorrected, that automaton's mean stress came out 20%
+high under a Rayleigh wave (square; tests/physics/test_zone_impact.py), enough to break
+its pairs before the continuum's strength is reached; beside a grid zone at the surface,
+the patch test's traction-free uniform strain accelerated it and the grid's node at the
+edge by 0.02-0.06 of one contact's force (1e-8 corrected; tests/physics/
+test_coupling_zone.py). A hexagonal row's end automaton, uncorrected, was exact under
+that strain only at Poisson's ratio 1/4 (where the row's ``alpha`` is 1): it
+accelerated by 0.012 and 0.050 of one contact's force at 0.33 and 0.44, its averaged
+stress 0.035 and 0.27 of ``sigma_xx`` off; corrected, both are round-off at every ratio
+(tests/physics/test_coupling_zone_hex.py). Its in-row contact to the grid also takes the
+row's membrane factor (below; :func:`parmca.coupling.contacts.membrane_contacts`):
 without it the row's end automaton, pulled by a stiffer pair on one side than on the
 other, came out 12-15% high in mean stress under a Rayleigh wave at a hexagonal surface
-zone's corners, with it 3-6% (tests/physics/test_coupling_zone_hex.py).
+zone's corners, with it 3-6%.
 
 Membrane force of the hexagonal rows (pairs along the surface)
 --------------------------------------------------------------
@@ -300,18 +306,18 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     # corners (on a column side and a row side) have two free faces: no uniform
     # traction-free state to calibrate on, left uncorrected; but a corner with a roller
     # side is its other side's automaton mirrored (see below), and is corrected like it,
-    # and a square corner whose other side is a matching line has one free face, as any
+    # and a corner whose other side is a matching line has one free face, as any
     # automaton of its row (column): corrected, its contacts adding their strain with the
     # same alpha (see the docstring)
     col_roller = ((col == 0) & ("left" in rol)) | ((col == ncols - 1) & ("right" in rol))
     row_roller = ((row == 0) & ("top" in rol)) | ((row == nrows - 1) & ("bottom" in rol))
     corner = side_c & side_r
-    mixed = corner & ((col_ok & coupled_r) | (row_ok & coupled_c)) & (packing == "square")
+    mixed = corner & ((col_ok & coupled_r) | (row_ok & coupled_c))
     # the same inside a side: an automaton of a free (absorbing) row or column whose
     # neighbour along it lies across a matching edge that meets the side (a grid zone on
     # the side, or one of several automata zones whose edge is not the packing's), its
     # slots towards the edge filled by contacts
-    mixed |= ~corner & on_ok & (packing == "square")
+    mixed |= ~corner & on_ok
     cand = np.nonzero((~corner & (on_ok | on_roller))
                       | (corner & (col_roller | row_roller) & (on_ok | on_roller | on_coupled)) | mixed)[0]
     if cand.size == 0:
@@ -347,7 +353,7 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     # an automaton with a registered slot is left uncorrected (module docstring), but on
     # a roller side its averaged stress takes C (alpha stays 1): the coupling adds its
     # contacts' share after C, which is exact for the uniform states a roller allows; and
-    # a square corner of a free side and a matching line is corrected as its row (column)
+    # a corner of a free side and a matching line is corrected as its row (column)
     sel = missing.any(axis=1) & (~reg | on_roller[cand] | mixed[cand])
     code = (missing[sel] * (1 << np.arange(ns))).sum(axis=1) + (mirror[sel] * (1 << np.arange(ns, 2 * ns))).sum(
         axis=1)

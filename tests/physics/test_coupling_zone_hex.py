@@ -40,9 +40,11 @@ from mpi4py import MPI
 
 from parmca.case import load_case
 from parmca.case.zone_rows import HEX_EDGE_FIT, misfits
+from parmca.mca.records import ST_XX, ST_XZ, ST_ZZ
 from parmca.model import Model
 from tests.physics.coupling_helpers import line_misfits, momentum_change
-from tests.physics.test_coupling_zone import BLOCK, _traces, _uniform_strain_rate_steps, scattered
+from tests.physics.test_coupling_zone import (BLOCK, _block_material, _traces, _uniform_strain_rate_steps,
+                                              scattered)
 
 HEX = "mca.packing=hex"
 P_ZONE = "medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -600.0, z_max = -405.0}]"
@@ -317,3 +319,58 @@ def test_hex_surface_zone_corner_takes_its_rows_stress():
     assert len(xc) == 4 and np.array_equal(xc, xc2) and np.array_equal(xn, xn2)
     assert np.abs(hyb_c / mca_c - 1).max() < 0.08, f"corners: {hyb_c / mca_c} at x = {xc}"
     assert np.abs(hyb_n / mca_n - 1).max() < 0.04, f"inside: {hyb_n / mca_n} at x = {xn}"
+
+
+@pytest.mark.parametrize("grid_zone", [False, True], ids=["automata-zone", "grid-zone"])
+@pytest.mark.parametrize("vs", [1732.0508, 1500.0, 1000.0], ids=["nu-0.25", "nu-0.33", "nu-0.44"])
+def test_hex_surface_corner_under_a_traction_free_strain(grid_zone, vs):
+    """A hexagonal zone at the free surface (90 m x 100 m in the closed block, its bottom
+    half a row from the rows fixed by the surface), or a grid zone there inside hexagonal
+    automata, under the uniform strain rate that leaves the surface unloaded (``e (x x -
+    kappa z z)``, parmca/mca/surface.py), after the first step of stress, for Poisson's
+    ratios 0.25, 0.33 and 0.44 (vp 3000 m/s): where the zone's side edge meets the
+    surface, the surface row's end automaton has a contact towards the grid beside it
+    and is corrected as its row is (``alpha`` for the volumetric strain, ``C`` for the
+    averaged stress, its contacts' share of the stress mapped by ``C`` too).
+
+    * No automaton accelerates (bound 1e-6 of one contact's force; measured 1e-8), and
+      every automaton's averaged stress is the continuum's ``sigma_xx`` (bound 1e-6 of
+      it; measured 6e-8 to 2e-7). Left uncorrected (as before) the end automaton
+      accelerated by 0.012 and 0.050 of one contact's force at nu 0.33 and 0.44 and
+      reported a stress off by 0.035 and 0.27 of ``sigma_xx`` (exact at nu = 1/4, where
+      the row's ``alpha`` is 1); corrected but with its slanted contact's stress unmapped
+      it was off by 0.072 at every nu.
+    * The grid's node where the edge meets the surface is not exact: 0.124, 0.104 and
+      0.055 of one contact's force (bound 0.15). Under this state the contacts near the
+      surface carry ``sigma_xx`` over the rows' height, ``sqrt(3)/2 d`` per row, and the
+      top row lies ``d/2`` below the surface: the strip between, ``d (1/2 - sqrt(3)/4)``
+      (0.33 m at d = 5 m), carries nothing, and the node misses its force, 0.116 of a
+      contact's (parmca/coupling/corner_fit.py: no weights can move a net force). The
+      hexagonal automata's surface lies that much below the grid's.
+    """
+    zone = "medium.zones=[{x_min = -50.0, x_max = 40.0, z_min = -100.0, z_max = 0.0}]"
+    grid = ('medium.regions=["mca", "grid"]',) if grid_zone else ()
+    case = load_case("inclusion-plane-p", BLOCK + grid + (HEX, zone, "mca.d=5.0", "grid.kinematics=small",
+                                                          f"materials.rock.vs={vs}"))
+    model = Model(case, MPI.COMM_SELF)
+    g, a = model.solvers["grid"], model.solvers["mca"]
+    rho, vp, kap = _block_material(vs=vs)
+    e = 2.0e-4
+    x, st, v0_grid, v0_mca, x_mca = _uniform_strain_rate_steps(model, np.diag([e, -kap * e]), steps=2)
+    dx, m = case.grid.dx, case.medium
+
+    def away(p):  # four grid zones from every side but the surface
+        return (p[..., 0] > m.x_min + 4 * dx) & (p[..., 0] < m.x_max - 4 * dx) & (p[..., 1] > -m.depth + 4 * dx)
+    o = g.owned_node_slice
+    sel = away(x[o]) & ~g.hole_nodes[o]
+    dv_grid = np.abs(np.asarray(g.node_velocity)[o] - v0_grid[o]).max(axis=-1)[sel]
+    am = away(x_mca)
+    dv_mca = np.abs(np.asarray(a.velocity) - v0_mca).max(axis=1)[am]
+    scale = _contact_scale(st.dt, 5.0)
+    stress = np.asarray(a.stress_state)[:, [ST_XX, ST_ZZ, ST_XZ]][am]
+    sxx = np.median(stress[:, 0])
+    assert abs(sxx) > 0 and np.any(np.abs(x_mca[am][:, 1] + 2.5) < 1e-6)  # the surface row is checked
+    err = np.abs(stress - np.array([sxx, 0.0, 0.0])).max() / abs(sxx)
+    assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max() / scale:.3g}"
+    assert err < 1e-6, f"an automaton's averaged stress is off by {err:.3g} of sigma_xx"
+    assert dv_grid.max() < 0.15 * scale, f"grid nodes: {dv_grid.max() / scale:.3g}"
