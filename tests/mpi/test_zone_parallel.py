@@ -23,7 +23,7 @@ import pytest
 
 from tests.conftest import read_finished_run, run_cli_jobs, run_mpi
 from tests.mpi.test_restart import assert_same_output
-from tests.sizes import FULL, full_only
+from tests.sizes import FULL
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
         "--set", "output.snapshot_interval=0.1"]
@@ -71,13 +71,13 @@ def test_hole_is_written_as_nan(serial):
 
 
 @pytest.mark.parametrize("nranks, placement, extra", [
-    pytest.param(2, "shared", (), marks=full_only, id="2-shared"), pytest.param(2, "split", (), id="2-split"),
-    pytest.param(3, "shared", (), marks=full_only, id="3-shared"),
-    pytest.param(4, "shared", ("--set", "layout.grid_blocks=[2,2]"), marks=full_only, id="4-blocks-2x2")])
+    pytest.param(2, "shared", (), id="2-shared"), pytest.param(2, "split", (), id="2-split"),
+    pytest.param(3, "shared", (), id="3-shared"),
+    pytest.param(4, "shared", ("--set", "layout.grid_blocks=[2,2]"), id="4-blocks-2x2")])
 def test_zone_rank_count_invariance(serial, nranks, placement, extra, tmp_path):
-    """2 shared ranks (the strips of both regions cutting the zone at x = 0; in CI that
-    cut is checked by test_two_zones_rank_count_invariance[shared], whose first zone the
-    same strips cut), 3 ranks, and the grid in 2 x 2 blocks, with ``PARMCA_TEST_FULL=1``."""
+    """2 shared ranks (the strips of both regions cutting the zone at x = 0), 2 split, 3
+    shared ranks, and the grid in 2 x 2 blocks (4 ranks, oversubscribed on 2 cores: 2-3 s
+    each)."""
     got = run(nranks, tmp_path, placement, extra)
     assert np.abs(serial["receivers"]).max() > 0
     for key, ref in serial.items():
@@ -130,7 +130,7 @@ def serial_fracture(tmp_path_factory):
     return run_fracture(1, tmp_path_factory.mktemp("serial_fracture"), "auto")
 
 
-@pytest.mark.parametrize("nranks, placement", [(2, "shared"), pytest.param(3, "split", marks=full_only)])
+@pytest.mark.parametrize("nranks, placement", [(2, "shared"), (3, "split")])
 def test_zone_fracture_rank_count_invariance(serial_fracture, nranks, placement, tmp_path):
     """Pairs break inside the zone (impact-hybrid at 4 m, square and hexagonal;
     blast-hybrid at 4 m, a cavity whose wall the strips cut) and up to a grid zone
@@ -343,7 +343,6 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
                 f"{key} differs on 2 ranks ({placement}, {kind})"
 
 
-@full_only
 def test_grid_zones_restart_on_two_ranks(tmp_path):
     """The 1-rank run of the two grid zones, checkpointed at step 100 of 188 and
     restarted on 2 shared ranks, writes the 1-rank file (the energies to 1e-12)."""
@@ -379,7 +378,6 @@ def run_long(nranks, out, *extra):
     return out / "parmca.h5"
 
 
-@full_only
 def test_zone_fracture_on_automata_blocks_and_restart_across_decompositions(tmp_path):
     """Pairs break inside the zone on 2 x 3 automata blocks (and 3 x 2 grid blocks, 6
     ranks): the crack under the load crosses the block corner at (0, -24 m), broken pairs
