@@ -158,7 +158,22 @@ def check_report(case, comm, ranks=None) -> str:
 
         grid_ext = next(r for r in lay.regions if r.name == "grid")
         mca_ext = next(r for r in lay.regions if r.name == "mca")
-        lines.extend(ZonePartners(zone_contacts(case, grid_ext, mca_ext), lay).describe())
+        zc = zone_contacts(case, grid_ext, mca_ext)
+        if case.mca.packing == "hex" and len(zc.gid):
+            from .coupling.corner_fit import inner_corners, load_misfit
+
+            # the patch test's loads away from the medium's sides (no uniform stress is a
+            # solution at a free side)
+            nx = grid_ext.x_min + zc.node_column * case.grid.dx
+            nz = grid_ext.z_min + zc.node_row * case.grid.dx
+            rim = 2.0 * case.grid.dx
+            inner = (nx > m.x_min + rim) & (nx < m.x_max - rim) & (nz > -m.depth + rim) & (nz < -rim)
+            miss = load_misfit(case, grid_ext, zc)[inner]
+            lines.append(f"hex corners      {len(inner_corners(case, grid_ext))} inside the medium, their contacts' "
+                         f"weights fitted to the patch test; a uniform stress's loads on the edges' nodes (two grid "
+                         f"zones or more from the medium's sides) off by at most "
+                         f"{miss.max(initial=0.0):.2g} of one contact's force (parmca/coupling/corner_fit.py)")
+        lines.extend(ZonePartners(zc, lay).describe())
     if freqs and vs_min / max(freqs) / min(case.grid.dx, case.mca.d) < 10:
         lines.append("warning          fewer than 10 cells per S wavelength: expect visible dispersion")
     nrec = len(case.receiver_points()[0])

@@ -139,6 +139,20 @@ def edge_moments(case, grid_ext, i, k, rows_z=None, h=0.0):
     return out
 
 
+def load_misfit(case, grid_ext, zc) -> np.ndarray:
+    """``|sum_c w_cj S n_c - m_j| / S``, the miss of (1) in units of one contact's force,
+    at every node of the zones' contacts (``zc``: :class:`parmca.coupling.zone.ZoneContacts`
+    of hexagonal automata)."""
+    from ..mca.packing import geometry
+
+    d = case.mca.d
+    S = geometry(case.mca.packing, d).contact
+    loads = np.zeros((len(zc.node_keys), 2))
+    np.add.at(loads, zc.nodes.ravel(), (S * zc.weights[:, :, None] * zc.n[:, None, :]).reshape(-1, 2))
+    m = edge_moments(case, grid_ext, zc.node_column, zc.node_row, np.unique(zc.z), 0.5 * np.sqrt(3.0) * d)
+    return np.abs(loads - m).max(axis=1) / S
+
+
 def allowed_nodes(case, grid_ext, rects, inner) -> np.ndarray:
     """Where a contact may put weight: the sub-stepped rectangles' nodes (``rects``, less
     ``inner``, :func:`parmca.coupling.zone.substep_rectangles`) that touch material grid;

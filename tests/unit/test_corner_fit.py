@@ -28,15 +28,6 @@ def _node_xz(grid_ext, zc, dx):
     return grid_ext.x_min + keys // nk * dx, grid_ext.z_min + keys % nk * dx
 
 
-def _loads_misfit(case, grid_ext, zc, d):
-    """``|sum_c w_cj S n_c - m_j| / S`` at every node the contacts use."""
-    S = geometry("hex", d).contact
-    loads = np.zeros((len(zc.node_keys), 2))
-    np.add.at(loads, zc.nodes.ravel(), (S * zc.weights[:, :, None] * zc.n[:, None, :]).reshape(-1, 2))
-    m = corner_fit.edge_moments(case, grid_ext, zc.node_column, zc.node_row, np.unique(zc.z), 0.5 * np.sqrt(3) * d)
-    return np.abs(loads - m).max(axis=1) / S
-
-
 @pytest.mark.parametrize("zone_name, d", [("inside", 5.0), ("grid-inside", 5.0), ("L", 5.0), ("inside", 2.5)])
 def test_fitted_weights_keep_momentum_and_linear_exactness(zone_name, d):
     """Every contact's weights sum to one (each force once on the grid) and carry a
@@ -59,11 +50,11 @@ def test_fit_restores_the_edge_loads_at_the_corners(zone_name, monkeypatch):
     top and bottom edges to where the automata end, so their misfit is no error); with it
     every node is within 0.03 of ``S`` (measured 0.011-0.024, at the fits' outer nodes)."""
     case, grid_ext, plain = _contacts(zone_name, 5.0, fit=False, monkeypatch=monkeypatch)
-    before = _loads_misfit(case, grid_ext, plain, 5.0)
+    before = corner_fit.load_misfit(case, grid_ext, plain)
     assert before.max() > 0.15 and np.median(before) < 1e-12
     monkeypatch.undo()
     case, grid_ext, fitted = _contacts(zone_name, 5.0)
-    after = _loads_misfit(case, grid_ext, fitted, 5.0)
+    after = corner_fit.load_misfit(case, grid_ext, fitted)
     assert after.max() < 0.03, f"largest misfit of the loads {after.max():.3g} of S"
 
 

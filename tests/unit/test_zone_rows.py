@@ -111,3 +111,7 @@ def test_the_packing_puts_the_rows_where_the_rule_says():
     for k, side, _, e in misfits(two.medium, 5.0):
         assert f"zone {k} {side} {e:+.3g} m" in line
     assert "limit 0.125 m" in line
+    # and how well the corners' fitted weights pass the patch test (two zones: eight corners)
+    corners = next(ln for ln in report.splitlines() if ln.startswith("hex corners"))
+    assert corners.startswith("hex corners      8 inside the medium")
+    assert float(corners.split("off by at most ")[1].split()[0]) < 0.03
