@@ -76,8 +76,8 @@ def edge_moments(case, grid_ext, i, k, rows_z=None, h=0.0):
 
     The boundary is the grid's coupled segments (automata on one side, material grid
     on the other), the horizontal ones moved to where the automata end, half a row (``h /
-    2``) from the row next to them (``rows_z``: the rows' heights): the contact points of a top or
-    bottom edge lie there, the misfit ``e`` off the grid line
+    2``) from the row next to them (``rows_z``: the rows' heights): the contact points of
+    a top or bottom edge lie there, the misfit ``e`` off the grid line
     (:mod:`parmca.case.zone_rows`), and no weights that reproduce a linear field can
     put their load on the line itself. Moving a segment by ``e`` adds (or removes) the
     strip between the line and ``line + e``, whose boundary integral is added (its

@@ -19,8 +19,9 @@ weights carry the grid's motion to the contact (the transposed weights): the ave
 a linear field over a centred window is its value at the point, so a uniform strain
 still reaches the automata exactly; the weights sum to one (momentum) and are used both
 ways (the power exchanged). Near the ends of the edge the window shrinks symmetrically
-to stay inside it (a zone's corners then refit the weights, :mod:`.corner_fit`). The price is a smoothing of the contacts' motion over two rows, a
-second-order term ``(k h)^2 / 6`` (docs/zones.md, "Hexagonal packing in zones").
+to stay inside it (a zone's corners then refit the weights, :mod:`.corner_fit`). The
+price is a smoothing of the contacts' motion over two rows, a second-order term
+``(k h)^2 / 6`` (docs/zones.md, "Hexagonal packing in zones").
 """
 from __future__ import annotations
 
