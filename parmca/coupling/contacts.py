@@ -160,17 +160,18 @@ class ContactSet:
         normal to the line as it is, and nothing is mapped (the bits as before)."""
         m = self.mca
         li = self._local_indices()
-        key = (m.n_searches, id(m._cinv), len(m._sidx))
+        sidx, cinv = m.surface_stress_map
+        key = (m.n_searches, id(cinv), len(sidx))
         if getattr(self, "_smap_key", None) != key:
             cfix = np.zeros(self.nc, np.int8)
             ccinv = np.zeros((self.nc, 3))
             ccinv[:, :2] = 1.0
-            if m.spec.packing == "hex" and len(m._sidx):
-                row = np.full(int(max(li.max(initial=-1), m._sidx.max()) + 1), -1, np.int64)
-                row[m._sidx] = np.arange(len(m._sidx))
+            if m.spec.packing == "hex" and len(sidx):
+                row = np.full(int(max(li.max(initial=-1), sidx.max()) + 1), -1, np.int64)
+                row[sidx] = np.arange(len(sidx))
                 r = row[li]
                 cfix[r >= 0] = 1
-                ccinv[r >= 0] = m._cinv[r[r >= 0]]
+                ccinv[r >= 0] = cinv[r[r >= 0]]
             self._smap = (cfix, ccinv)
             self._smap_key = key
         return self._smap

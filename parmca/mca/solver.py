@@ -584,6 +584,14 @@ class MCASolver:
         bulk; :mod:`.surface`): a coupling scales its contacts' strain share by it."""
         return self._alpha
 
+    @property
+    def surface_stress_map(self):
+        """``(sidx, cinv)``: the owned automata whose averaged stress the free-surface
+        correction maps (local indices) and their ``C`` (xx, zz, xz; :mod:`.surface`): a
+        coupling maps its contacts' stress share of those automata by it. Both arrays are
+        replaced (not changed in place) when the correction is set up again."""
+        return self._sidx, self._cinv
+
     def local_index(self, gids):
         """Local (owned) index of each gid, -1 where not owned by this rank."""
         li = self._lookup(np.asarray(gids, np.int64))
