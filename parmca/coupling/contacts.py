@@ -7,7 +7,7 @@ normal n towards the missing site, contact point at ``q n`` from the centre), wh
 other end moves with the grid (the contact-point velocity interpolated from grid
 nodes). It reads and adds to the MCA solver through its coupling interface
 (:attr:`parmca.mca.MCASolver.kinematics`, ``materials``, ``stress_state``,
-``strain_increment``, ``force``, ``torque``).
+``strain_increment``, ``force``, ``torque``, ``surface_alpha``, ``surface_stress_map``).
 """
 from __future__ import annotations
 
