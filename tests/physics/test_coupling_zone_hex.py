@@ -410,3 +410,23 @@ def test_hex_surface_grid_zone_converges_to_the_automata():
     assert len(coarse) == 4
     for c, f in zip(coarse, fine):
         assert f < 0.02 and c / f > 3.0, f"grid zone against all automata: {c:.4f} at 5 m, {f:.4f} at 2.5 m"
+
+
+@pytest.mark.parametrize("zone", ["L", "grid-inside"])
+def test_hex_fitted_corners_are_stable_and_keep_energy(zone):
+    """The corners' fitted weights reach -0.24 and ``sum_j w^2`` 1.45 (the L's re-entrant
+    corner at d = dx; 1.16 for the grid zone), where a contact's bilinear weights give at
+    most 1: random velocities on every node and automaton of the closed block, no
+    hourglass viscosity, 3000 steps (the protocol of tests/physics/test_coupling_zone.py's
+    energy tests). The energy stays within 5% of its value after 100 steps: measured 2.3-2.8%
+    (L) and 2.6-2.7% (grid zone), 2.3% and 1.9% with the windows alone, the fluctuation of
+    the energy measure at the highest frequencies; by hand over 12000 steps 3.0% and 2.4%,
+    no growth. Momentum: round-off."""
+    from tests.physics.test_coupling_zone import _energy_drift
+
+    grid = ('medium.regions=["mca", "grid"]',) if zone.startswith("grid") else ()
+    case = load_case("inclusion-plane-p", BLOCK + grid + (HEX, f"medium.zones=[{HEX_ZONES[zone]}]", "mca.d=5.0",
+                                                          "grid.hourglass=0.0", "time.duration=3.0"))
+    dev, dp = _energy_drift(case)
+    assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
+    assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
