@@ -160,8 +160,8 @@ class ContactSet:
         normal to the line as it is, and nothing is mapped (the bits as before)."""
         m = self.mca
         li = self._local_indices()
-        sidx, cinv = m.surface_stress_map
-        key = (m.n_searches, id(cinv), len(sidx))
+        version, sidx, cinv = m.surface_stress_map
+        key = (m.n_searches, version)
         if getattr(self, "_smap_key", None) != key:
             cfix = np.zeros(self.nc, np.int8)
             ccinv = np.zeros((self.nc, 3))

@@ -367,6 +367,7 @@ class MCASolver:
             self._alpha = np.ones(n)
             self._sidx = np.zeros(0, np.int64)
             self._cinv = np.zeros((0, 3))
+        self._surface_version = getattr(self, "_surface_version", 0) + 1
 
     def register_interface_slots(self, gids, directions):
         """Declare lattice slots filled by a coupling's contacts (not free surface).
@@ -586,11 +587,12 @@ class MCASolver:
 
     @property
     def surface_stress_map(self):
-        """``(sidx, cinv)``: the owned automata whose averaged stress the free-surface
-        correction maps (local indices) and their ``C`` (xx, zz, xz; :mod:`.surface`): a
-        coupling maps its contacts' stress share of those automata by it. Both arrays are
-        replaced (not changed in place) when the correction is set up again."""
-        return self._sidx, self._cinv
+        """``(version, sidx, cinv)``: the owned automata whose averaged stress the
+        free-surface correction maps (local indices) and their ``C`` (xx, zz, xz;
+        :mod:`.surface`), a coupling mapping its contacts' stress share of those automata
+        by it; ``version`` counts the correction's set-ups (a new neighbour search, slots
+        registered), so a coupling knows when to look again."""
+        return self._surface_version, self._sidx, self._cinv
 
     def local_index(self, gids):
         """Local (owned) index of each gid, -1 where not owned by this rank."""
