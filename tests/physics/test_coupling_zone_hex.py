@@ -376,20 +376,27 @@ def test_hex_surface_corner_under_a_traction_free_strain(grid_zone, vs):
     assert dv_grid.max() < 0.15 * scale, f"grid nodes: {dv_grid.max() / scale:.3g}"
 
 
+#: :data:`tests.physics.test_coupling_zone.LAMB_WINDOW` cut to what the receivers 200-400 m
+#: from the load need (1200 m x 350 m with the 150 m strips, 0.42 s)
+SURFACE_GRID_ZONE_WINDOW = ("medium.x_min=-600.0", "medium.x_max=600.0", "medium.depth=350.0", "time.duration=0.42",
+                            'receiver_lines=[{name = "surface", x_start = -400.0, x_end = 400.0, z_start = 0.0, '
+                            'z_end = 0.0, count = 9}]')
+
+
 def _grid_zone_and_automata(extra, z_min):
-    """Surface traces of ``lamb-grid-zone`` on :data:`tests.physics.test_coupling_zone.
-    LAMB_WINDOW` with hexagonal automata and a 300 m grid zone down to ``z_min``, and of
-    the same problem all in hexagonal automata at the same step (receivers 200-500 m from
-    the load, on the automata)."""
+    """Surface traces of ``lamb-grid-zone`` on :data:`SURFACE_GRID_ZONE_WINDOW` with
+    hexagonal automata and a 300 m grid zone down to ``z_min``, and of the same problem
+    all in hexagonal automata at the same step (receivers 200-400 m from the load, on
+    the automata)."""
     from parmca.timestep import time_step
-    from tests.physics.test_coupling_zone import LAMB_WINDOW
 
     zone = f"medium.zones=[{{x_min = -150.0, x_max = 150.0, z_min = {z_min}, z_max = 0.0}}]"
-    over = LAMB_WINDOW + tuple(extra) + (HEX, zone)
+    over = SURFACE_GRID_ZONE_WINDOW + tuple(extra) + (HEX, zone)
     case = load_case("lamb-grid-zone", over)
     dt, _ = time_step(case)
     got = _traces("lamb-grid-zone", over)[1]
-    alone = _traces("lamb-mca-square", LAMB_WINDOW + tuple(extra) + (HEX, f"time.dt={dt!r}", "mca.surface_blend=0"))[1]
+    alone = _traces("lamb-mca-square", SURFACE_GRID_ZONE_WINDOW + tuple(extra) + (HEX, f"time.dt={dt!r}",
+                                                                                 "mca.surface_blend=0"))[1]
     far = np.flatnonzero(case.receiver_points()[1][:, 0] >= 200.0)
     return got[far], alone[far]
 
@@ -398,16 +405,17 @@ def test_hex_surface_grid_zone_converges_to_the_automata():
     """Lamb's load in a grid zone at the surface of hexagonal automata (300 m wide, its
     bottom half a row above a row laid from the surface: 165 m at 5 m, 162.5 m at 2.5 m),
     against the same problem all in hexagonal automata: their difference on the automata
-    200-500 m from the load (normalised L2 per receiver) falls at second order, 4.8-5.2% at
-    5 m to 1.2-1.3% at 2.5 m (ratio 3.9-4.0; asserted above 3, and below 2% at 2.5 m). It
+    200-400 m from the load (normalised L2 per receiver) falls at second order, 4.8-5.0% at
+    5 m to 1.2-1.3% at 2.5 m (ratio 3.8-4.0; asserted above 3, and below 2% at 2.5 m; on
+    the full window of ``LAMB_WINDOW`` the same to 0.01%, and 5.2% / 1.3% at 500 m). It
     is the Rayleigh wave's passage from the grid into hexagonal rows, which leaves it 3.6%
     too strong at 5 m and 1.1% at 2.5 m (docs/zones.md, "Hexagonal packing in zones"; the
-    straight vertical line does the same), and the grid's better near field. About 45 CPU s."""
+    straight vertical line does the same), and the grid's better near field. About 27 CPU s."""
     from parmca.reference import normalised_l2_misfit
 
     coarse = [normalised_l2_misfit(a, b) for a, b in zip(*_grid_zone_and_automata((), -165.0))]
     fine = [normalised_l2_misfit(a, b) for a, b in zip(*_grid_zone_and_automata(("grid.dx=2.5", "mca.d=2.5"), -162.5))]
-    assert len(coarse) == 4
+    assert len(coarse) == 3
     for c, f in zip(coarse, fine):
         assert f < 0.02 and c / f > 3.0, f"grid zone against all automata: {c:.4f} at 5 m, {f:.4f} at 2.5 m"
 
