@@ -23,7 +23,7 @@ import pytest
 
 from tests.conftest import read_finished_run, run_cli_jobs, run_mpi
 from tests.mpi.test_restart import assert_same_output
-from tests.sizes import FULL
+from tests.sizes import FULL, full_only
 
 CASE = ["inclusion-plane-p", "--set", "grid.dx=10", "--set", "mca.d=10", "--set", "time.duration=0.3",
         "--set", "output.snapshot_interval=0.1"]
@@ -378,8 +378,10 @@ def run_long(nranks, out, *extra):
     return out / "parmca.h5"
 
 
+@full_only
 def test_zone_fracture_on_automata_blocks_and_restart_across_decompositions(tmp_path):
-    """Pairs break inside the zone on 2 x 3 automata blocks (and 3 x 2 grid blocks, 6
+    """With ``PARMCA_TEST_FULL=1`` (33 CPU s; 4 ranks on blocks and 3 on strips are in CI
+    above): pairs break inside the zone on 2 x 3 automata blocks (and 3 x 2 grid blocks, 6
     ranks): the crack under the load crosses the block corner at (0, -24 m), broken pairs
     in all four blocks around it; the output file is that of one rank (the energies, sums
     over ranks, to 1e-12). Its checkpoint (step 120 of 180) restarts on 2 shared strips
