@@ -58,14 +58,12 @@ LEAST_CHANGE = 1e-8
 
 def cell_kinds(case, grid_ext, i, k):
     """The kind of grid zones ``(i, k)`` (any integers, also beyond the grid): -1 outside
-    the medium, 0 material grid, 1 automata."""
+    the medium, 0 material grid, 1 automata (the region at the zone's centre,
+    :meth:`parmca.case.schema.Medium.region_at`)."""
     m, dx = case.medium, case.grid.dx
     x = grid_ext.x_min + (np.asarray(i) + 0.5) * dx
     z = grid_ext.z_min + (np.asarray(k) + 0.5) * dx
-    in_zone = np.zeros(np.shape(x), bool)
-    for zn in m.zones:
-        in_zone |= (x > zn.x_min) & (x < zn.x_max) & (z > zn.z_min) & (z < zn.z_max)
-    automata = in_zone if m.regions[0] == "grid" else ~in_zone
+    automata = m.region_at(x, z) == m.regions.index("mca")
     inside = (x > m.x_min) & (x < m.x_max) & (z > -m.depth) & (z < 0.0)
     return np.where(inside, automata.astype(np.int64), -1)
 
