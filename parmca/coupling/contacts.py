@@ -91,11 +91,11 @@ class ContactSet:
         if row_from_top is not None and nc:
             along = membrane_contacts(case, self.n, row_from_top, nrows)
             if along.any():
-                from ..mca.surface import row_side_s2
+                from ..mca.surface import membrane_factor_of
 
                 vp = material_field(case, "vp")(x, z)
-                kappa = (vp ** 2 - 2.0 * vs ** 2) / vp ** 2
-                self.kn[along] *= 1.0 + 0.5 * row_side_s2(case.mca.packing) * (1.0 + kappa[along])
+                kappa = ((vp ** 2 - 2.0 * vs ** 2) / vp ** 2)[along]
+                self.kn[along] *= membrane_factor_of(case.mca.packing, kappa, kappa)
         self.qs_over_a = self.q * self.S / geo.area
         self.s_over_a = self.S / geo.area
         self.sig = np.zeros(nc)

@@ -246,8 +246,14 @@ def row_side_s2(packing: str) -> float:
 def membrane_factor(packing: str, mat_a, mat_b):
     """Spring factor ``f`` of linked pairs along a surface row (module docstring) for
     pairs between material rows ``mat_a`` and ``mat_b``: the mean of the two ends' factors."""
+    return membrane_factor_of(packing, kappa(mat_a), kappa(mat_b))
+
+
+def membrane_factor_of(packing: str, kappa_a, kappa_b):
+    """:func:`membrane_factor` from the two ends' ``kappa = lambda / (lambda + 2G)``
+    (a matching line's contact is half a pair whose ends share one material)."""
     s2 = row_side_s2(packing)
-    return 1.0 + 0.25 * s2 * ((1.0 + kappa(mat_a)) + (1.0 + kappa(mat_b)))
+    return 1.0 + 0.25 * s2 * ((1.0 + kappa_a) + (1.0 + kappa_b))
 
 
 def membrane_pairs(packing, nrows, ga, gb, linked, sides=None, coupled=()):
