@@ -74,10 +74,13 @@ class ContactSet:
     ``_vnode``), :attr:`mca` (the MCA solver or None) and call :meth:`_init_contacts`.
     """
 
-    def _init_contacts(self, case, geo, x, z, row_from_top=None, nrows=0) -> None:
+    def _init_contacts(self, case, geo, x, z, row_from_top=None, nrows=0, membrane=False) -> None:
         """Spring constants and state of the contacts of automata centred at (x, z);
         ``row_from_top``: their automata's packing rows (of ``nrows``), which pick the
-        contacts along a corrected surface row (:func:`membrane_contacts`)."""
+        contacts along a corrected surface row (:func:`membrane_contacts`), stiffer by the
+        membrane factor if ``membrane`` (the automata's pairs there are:
+        :attr:`parmca.mca.MCASolver.membrane_springs`; a rank without the automata never
+        uses its contacts' springs)."""
         nc = len(x)
         self.nc = nc
         vs = material_field(case, "vs")(x, z)
@@ -88,7 +91,7 @@ class ContactSet:
         #: the normal spring: ``k``, stiffer by the surface row's membrane factor along a
         #: corrected hexagonal surface row (parmca/mca/surface.py)
         self.kn = self.k.copy()
-        if row_from_top is not None and nc:
+        if membrane and row_from_top is not None and nc:
             along = membrane_contacts(case, self.n, row_from_top, nrows)
             if along.any():
                 from ..mca.surface import membrane_factor_of

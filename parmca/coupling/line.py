@@ -174,9 +174,10 @@ class MatchingLineCoupling(NumberedContacts, ContactSet):
         self.gid = gid_all[mine]
         self.n = np.ascontiguousarray(n_all[mine])
         self.weights = np.ascontiguousarray(w_all[mine])
-        self._init_contacts(case, geo, r_x[mine], r_z[mine], row_from_top=nrows - 1 - r_row[mine], nrows=nrows)
         self.grid = model.solvers.get("grid") if self.is_grid else None
         self.mca = model.solvers.get("mca") if self.is_mca else None
+        self._init_contacts(case, geo, r_x[mine], r_z[mine], row_from_top=nrows - 1 - r_row[mine], nrows=nrows,
+                            membrane=self.mca is not None and self.mca.membrane_springs)
         nz1 = self.nz + 1
         if self.pairwise:
             self._init_pairwise(c_owner, n_row, n_col, w_all)

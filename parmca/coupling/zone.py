@@ -515,7 +515,8 @@ class ZoneCoupling(NumberedContacts, ContactSet):
         self.nodes = np.ascontiguousarray(np.searchsorted(need, zc.nodes[mine]).astype(np.int64))
         self._vnode = np.zeros((len(need), 2))
         nrows = int(round(mca_ext.items_per_column))
-        self._init_contacts(case, geo, zc.x[mine], zc.z[mine], row_from_top=nrows - 1 - zc.row[mine], nrows=nrows)
+        self._init_contacts(case, geo, zc.x[mine], zc.z[mine], row_from_top=nrows - 1 - zc.row[mine], nrows=nrows,
+                            membrane=self.mca is not None and self.mca.membrane_springs)
         # (rank, positions, buffer) lists of pairwise_exchange
         self._f_out = [(g, np.searchsorted(mine, c), np.zeros((len(c), 2)))
                        for (r, g), c in sorted(plan.forces.items()) if r == rank]

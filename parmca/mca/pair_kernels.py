@@ -157,7 +157,7 @@ def _sigma_int(sxx, szz, sxz, syy):
 
 
 @njit(cache=True)
-def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, plastic, fracture):
+def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, pmf, q, plastic, fracture):
     """Automaton-level von Mises plasticity and Drucker-Prager pair fracture.
 
     Plasticity: ``f_i = min(1, Y_i / sigma_int_i)`` from the trial averaged stress; the
@@ -168,6 +168,12 @@ def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, p
     when ``0.5 (a+1) sigma_int + 1.5 (a-1) sigma_mean >= sigma_c``, ``a = sigma_c/sigma_t``
     (tension positive; sigma_c, sigma_t the smaller of the two automata's). Returns the
     number of pairs broken in this call and flags them in ``pbroke``.
+
+    ``pmf`` (per pair) is 1 but along a corrected hexagonal surface row, where a pair's
+    spring is ``f`` times stiffer and carries, besides its own stress, the in-plane force
+    of the row's missing slots (parmca/mca/surface.py): the criterion reads the pair's
+    own, ``sigma`` with its spring part ``p = sigma - w_a D_a sigma_mean_a - w_b D_b
+    sigma_mean_b`` taken ``pmf = 1 / f`` times (``q`` the automata's radius).
     """
     nb = 0
     for p in range(npairs):
@@ -201,7 +207,12 @@ def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, p
             txz = 0.5 * (st5[a, ST_XZ] + st5[b, ST_XZ])
             tyy = 0.5 * (st5[a, ST_YY] + st5[b, ST_YY])
             ttt = txx * nz * nz + tzz * nx * nx - 2.0 * txz * nx * nz
-            sint, sm = _sigma_int(psig[p], ttt, ptau[p], tyy)
+            snn = psig[p]
+            if pmf[p] != 1.0:
+                _, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], q)
+                sp = snn - wa * mat[a, MAT_D] * st5[a, ST_MEAN] - wb * mat[b, MAT_D] * st5[b, ST_MEAN]
+                snn -= (1.0 - pmf[p]) * sp
+            sint, sm = _sigma_int(snn, ttt, ptau[p], tyy)
             eq = 0.5 * (ac + 1.0) * sint + 1.5 * (ac - 1.0) * sm
             if eq >= sc:
                 pstate[p] = BROKEN

@@ -457,13 +457,14 @@ class MCASolver:
                       gids % self.nrows)
 
     def _membrane_setup(self):
-        """Pairs along a corrected surface row and their spring factors (see :mod:`.surface`);
-        linked pairs of an elastic region, which stay linked."""
+        """Pairs along a corrected surface row and their spring factors (see :mod:`.surface`):
+        the linked ones (a pair that breaks leaves the list, :meth:`_record_breaks`)."""
         self._memb = np.zeros(0, np.int64)
         self._memb_f = np.zeros(0)
-        if not self.spec.surface_correction or self._npairs == 0 or self._plastic or self._fracture:
-            # an elastic correction: with strength criteria the pairs keep the plain
-            # springs, whose stress the criteria compare with the material's strength
+        # the pairs' own share of their spring force, which the strength criteria read
+        # (plastic_fracture): 1, and 1/f along a corrected surface row
+        self._pmf = np.ones(self._psig.shape[0])
+        if not self.membrane_springs or self._npairs == 0:
             return
         n = self._npairs
         mask = membrane_pairs(self.spec.packing, self.nrows, self._gid[self._pa[:n]],
@@ -472,6 +473,16 @@ class MCASolver:
         self._memb = np.nonzero(mask)[0]
         self._memb_f = membrane_factor(self.spec.packing, self._mat[self._pa[self._memb]],
                                        self._mat[self._pb[self._memb]])
+        self._pmf[self._memb] = 1.0 / self._memb_f
+
+    @property
+    def membrane_springs(self) -> bool:
+        """Whether the linked pairs along a corrected surface row are stiffened by the
+        membrane factor (:mod:`.surface`): with ``spec.surface_correction``, elastic or
+        not. The strength criteria then read the pair's own stress, its spring force over
+        ``f`` (the rest is the missing slots' in-plane force, which the pair carries for
+        them), and a pair that breaks takes the plain contact law."""
+        return bool(self.spec.surface_correction)
 
     def _membrane_energy(self):
         """Correction of :func:`.kernels.elastic_energy` for the stiffer surface-row springs:
@@ -767,7 +778,8 @@ class MCASolver:
                                  g.q * g.contact / g.area, self._st5, self._cinv)
             self._plan.exchange(self._st5)
             nb = K.plastic_fracture(self._npairs, self._pa, self._pb, self._pn, self._psig, self._ptau,
-                                    self._pstate, self._pbroke, self._st5, self._mat, self._plastic, self._fracture)
+                                    self._pstate, self._pbroke, self._st5, self._mat, self._pmf, g.q, self._plastic,
+                                    self._fracture)
             if nb:
                 self._record_breaks()
             if self._strip_pairs is not None:
@@ -807,6 +819,10 @@ class MCASolver:
 
     def _record_breaks(self):
         p = np.nonzero(self._pbroke)[0]
+        if self._memb.size:
+            # a broken surface-row pair takes the plain contact law (membrane_springs)
+            keep = self._pstate[self._memb] == LINKED
+            self._memb, self._memb_f = self._memb[keep], self._memb_f[keep]
         a, b = self._pa[p], self._pb[p]
         np.add.at(self._damage, a[a < self.n_own], 1.0)
         np.add.at(self._damage, b[b < self.n_own], 1.0)

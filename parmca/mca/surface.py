@@ -111,6 +111,19 @@ The vertical sides of the hexagonal packing have no pairs along the side (their
 in-column neighbours are at +-60 deg), so they keep the volumetric and stress terms
 only.
 
+The stiffer springs stay where the automata can yield or break (plasticity, fracture),
+and the strength criteria read a surface pair's own stress: its spring part over ``f``
+(:func:`parmca.mca.pair_kernels.plastic_fracture`), since the rest is the missing
+slots' force, carried for them; the averaged stress (``C`` above) is the continuum's
+already. A pair that breaks leaves the list and takes the plain contact law. Before,
+breakable or plastic automata kept plain springs there while ``C`` still divided by the
+stiffened rows' share: under the traction-free uniform tension the top row reported
+``sigma_xx`` 5/6 of the continuum's and ``sigma_yy`` 5/3 of it (nu = 1/4) and its pairs
+broke at 0.99 of the strength (tests/physics/test_mca_surface.py), and under
+``impact-mca``'s Rayleigh wave the surface's peak Drucker-Prager value came out 16% above
+the grid's (1.21 against 1.04 of the strength 40-80 m from the load; 1.09 now, the
+square packing 1.07).
+
 Sides
 -----
 Only free and absorbing sides are corrected (both are traction-free in a uniform

@@ -97,8 +97,10 @@ def test_zone_on_automata_blocks_is_bit_for_bit_one_rank(serial, tmp_path):
 FRACTURE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",
             "--set", "output.snapshot_interval=0.035"]
 #: impact-hybrid with hexagonal automata (at 4 m its zone's bottom, z = -80 m, lies half
-#: a row below a row laid from the surface to 0.016 m: parmca/case/zone_rows.py)
-FRACTURE_HEX = FRACTURE + ["--set", "mca.packing=hex"]
+#: a row below a row laid from the surface to 0.016 m: parmca/case/zone_rows.py), run to
+#: 0.09 s: its first pairs break at 0.037 s (119 broken by 0.09 s)
+FRACTURE_HEX = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.09",
+                "--set", "output.snapshot_interval=0.045", "--set", "mca.packing=hex"]
 #: a cavity whose wall carries the pressure (docs/cavities.md), cracking the zone
 #: around it at 4 m; the hole and its wall cut by the strips at x = 0
 BLAST = ["blast-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.07",

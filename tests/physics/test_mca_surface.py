@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from parmca.mca import MCASpec
+from parmca.mca.records import LINKED
 from parmca.mca.surface import neighbour_site
 from parmca.mca.testing import make_solver
 from tests.mca_oracles import hooke_plane_strain, impose_displacement, stiffness_matrix
@@ -52,6 +53,56 @@ def test_traction_free_state_top_row_stress(packing, nu):
     assert np.allclose(s.mean_stress[top], mean, rtol=1e-6, atol=0)
     # the state is an equilibrium of the top row: no net force
     assert np.abs(s.force[top]).max() < 1e-6 * np.abs(ref).max()
+
+
+def criterion(sig, ratio):
+    """The Drucker-Prager value ``0.5 (a+1) sigma_int + 1.5 (a-1) sigma_mean`` of the
+    continuum stress (xx, zz, xz, yy), ``a = sigma_c / sigma_t`` (parmca/mca/pair_kernels.py)."""
+    sxx, szz, sxz, syy = sig
+    m = (sxx + szz + syy) / 3.0
+    sint = np.sqrt(1.5 * ((sxx - m) ** 2 + (szz - m) ** 2 + (syy - m) ** 2 + 2.0 * sxz ** 2))
+    return 0.5 * (ratio + 1.0) * sint + 1.5 * (ratio - 1.0) * m
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
+def test_surface_rows_break_at_the_continuum_strength(packing, nu):
+    """Breakable automata under the traction-free uniform tension break their pairs
+    where the continuum's stress reaches the strength: none at 0.99 of that strain, all
+    at 1.01, the surface rows as the bulk.
+
+    The criterion reads each pair's stress (its normal and shear) and the averaged
+    stress of its two automata. Along a hexagonal surface row the pairs carry, besides
+    their own stress, the in-plane force of the row's missing slots (a spring stiffer
+    by the membrane factor, parmca/mca/surface.py), and the criterion must read their
+    own share only. Before, with strength criteria the rows kept plain springs while the
+    averaged stress still divided by the stiffened rows' share: the top row reported
+    ``sigma_xx`` 5/6 of the continuum's and ``sigma_yy`` 5/3 of it at nu = 1/4, its
+    pairs broke at 0.99 of the strength, and under impact-mca's Rayleigh wave the
+    surface's peak criterion came out 16% above the grid's (docs/zones.md)."""
+    G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
+    lam = K - 2 * G / 3
+    ratio = 10.0
+    sigma_c = 5.0e4
+    unit = np.diag([1.0, -lam / (lam + 2 * G)])
+    e_crit = sigma_c / criterion(hooke_plane_strain((unit[0, 0], unit[1, 1], 0.0), G, K), ratio)
+    for factor, broken in ((0.99, False), (1.01, True)):
+        spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-10, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
+                       surface_correction=True, sigma_c=sigma_c, sigma_t=sigma_c / ratio)
+        s = make_solver(spec)
+        impose_displacement(s, s.position.copy() @ (factor * e_crit * unit).T)
+        n = s._npairs
+        col = s._gid[:s.n_tot] // s.nrows
+        row = s._gid[:s.n_tot] % s.nrows
+        ca, cb, ra, rb = col[s._pa[:n]], col[s._pb[:n]], row[s._pa[:n]], row[s._pb[:n]]
+        # away from the vertical sides, which this tension loads
+        inner = (np.minimum(ca, cb) >= 2) & (np.maximum(ca, cb) <= s.ncols - 3)
+        top = inner & (ra == 0) & (rb == 0)
+        assert top.sum() >= 6 and (inner & ~top).sum() > 100
+        got = s._pstate[:n][inner] != LINKED
+        assert (got == broken).all(), (f"{packing} nu={nu} at {factor} of the strength: "
+                                       f"{got.sum()} of {inner.sum()} pairs broken, "
+                                       f"{(s._pstate[:n][top] != LINKED).sum()} of {top.sum()} along the top row")
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])
@@ -96,9 +147,13 @@ def test_patch_with_correction(packing):
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])
-def test_energy_conserved_with_correction(packing):
+@pytest.mark.parametrize("breakable", [False, True])
+def test_energy_conserved_with_correction(packing, breakable):
+    """Also on the strength criteria's path (breakable, strong enough not to break),
+    whose hexagonal surface rows keep the stiffer membrane springs."""
+    strength = dict(sigma_c=1e30, sigma_t=1e29) if breakable else {}
     spec = MCASpec(packing=packing, d=1.0, x0=0, x1=16, z0=-16, z1=0, rho=RHO, vp=1.8 * VS, vs=VS,
-                   surface_correction=True)
+                   surface_correction=True, **strength)
     s = make_solver(spec)
     rng = np.random.default_rng(1)
     s.velocity[:] = rng.normal(0, 1e-3, (s.n_own, 2))
