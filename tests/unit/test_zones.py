@@ -217,6 +217,28 @@ def test_surface_zone_has_no_contacts_on_the_free_surface():
     assert not np.any(zc.n[:, 1] > 0.5)
 
 
+@pytest.mark.parametrize("correction", [True, False], ids=["corrected", "plain"])
+@pytest.mark.parametrize("breakable", [True, False], ids=["breakable", "elastic"])
+def test_hex_surface_contacts_take_the_rows_membrane_factor(correction, breakable):
+    """The in-row contacts of a hexagonal surface zone's top corner automata are half a
+    surface-row pair: stiffer by the row's membrane factor exactly where the row's pairs
+    are (``mca.surface_correction``, breakable or not; parmca/mca/surface.py), plain
+    otherwise (they used to take it with the correction off, and with breakable automata,
+    whose rows then had plain springs)."""
+    extra = ("grid.dx=4", "mca.d=4", "mca.packing=hex", f"mca.surface_correction={str(correction).lower()}")
+    if not breakable:
+        extra += ("materials.rock.sigma_t=inf", "materials.rock.sigma_c=inf")
+    model = Model(load_case("impact-hybrid", extra), MPI.COMM_SELF)
+    zc, a = model.couplings[0], model.solvers["mca"]
+    along = zc.kn != zc.k
+    assert along.sum() == (2 if correction else 0)  # one at each top corner
+    assert (a._memb.size > 0) == correction
+    if correction:
+        assert np.unique(a._memb_f).size == 1  # one material
+        assert np.allclose(zc.kn[along] / zc.k[along], a._memb_f[0], rtol=1e-14)
+        assert np.all(np.abs(zc.n[along, 1]) < 1e-9)
+
+
 def test_check_describes_the_zone():
     text = check_report(load_case("lamb-zone"), MPI.COMM_SELF, ranks=2)
     line = next(t for t in text.splitlines() if t.startswith("zone 0"))
