@@ -122,7 +122,12 @@ stiffened rows' share: under the traction-free uniform tension the top row repor
 broke at 0.99 of the strength (tests/physics/test_mca_surface.py), and under
 ``impact-mca``'s Rayleigh wave the surface's peak Drucker-Prager value came out 16% above
 the grid's (1.21 against 1.04 of the strength 40-80 m from the load; 1.09 now, the
-square packing 1.07).
+square packing 1.07). The hexagonal packing's vertical free sides are not exact (their
+``alpha`` is capped, :data:`ALPHA_MAX`): under the tension that leaves them unloaded,
+``sigma_zz``, the side column's pairs break between 1.01 and 1.1 of the continuum's
+strength at nu = 0.1 and 0.25, between 0.99 and 1.2 at 0.4 (the bulk and the square
+packing's sides at 0.99-1.01; scratch runs of the block of tests/physics/
+test_mca_surface.py turned on its side).
 
 Sides
 -----
