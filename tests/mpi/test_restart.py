@@ -35,6 +35,9 @@ HORIZONTAL = ["plane-p-grid-to-mca-horizontal", "--set", "medium.x_min=-100", "-
 #: an automata zone in the grid whose pairs break (from 0.03 s), checkpointed at step 120 of 180
 ZONE = ["impact-hybrid", "--set", "grid.dx=4", "--set", "mca.d=4", "--set", "time.duration=0.12",
         "--set", "output.snapshot_interval=0.04"]
+#: the same with hexagonal automata (pairs break from 0.037 s, step 57 of 184), whose
+#: breaking surface-row pairs leave the stiffer membrane springs (parmca/mca/surface.py)
+ZONE_HEX = ZONE + ["--set", "mca.packing=hex"]
 
 
 def contents(path):
@@ -66,11 +69,13 @@ def assert_same_output(a, b, energy_rtol=0.0):
 
 
 #: the cases whose 2-rank run is checkpointed and continued, by name
-CASES = {"hybrid": HYBRID, "fracture": FRACTURE, "substeps": SUBSTEPS, "horizontal": HORIZONTAL, "zone": ZONE}
+CASES = {"hybrid": HYBRID, "fracture": FRACTURE, "substeps": SUBSTEPS, "horizontal": HORIZONTAL, "zone": ZONE,
+         "zone-hex": ZONE_HEX}
 #: continued on 2 ranks from the last periodic checkpoint
 PERIODIC = ["hybrid", "fracture", "substeps"]
 #: continued on another number of ranks from the same checkpoint
-OTHER_RANKS = [("hybrid", 1), ("hybrid", 3), ("fracture", 1), ("fracture", 4), ("horizontal", 3), ("zone", 1)]
+OTHER_RANKS = [("hybrid", 1), ("hybrid", 3), ("fracture", 1), ("fracture", 4), ("horizontal", 3), ("zone", 1),
+               ("zone-hex", 1)]
 
 
 @pytest.fixture(scope="module")
