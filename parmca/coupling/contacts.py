@@ -132,6 +132,17 @@ class ContactSet:
         if solver.spec.strip is not None:
             self._damp(solver)
 
+    def on_stress(self, solver) -> None:
+        """Called by the MCA solver after the averaged stress of the new pair state, before
+        its strength criteria read it (plasticity, fracture): the contacts' share of
+        their automata's averaged stress, as :meth:`_apply_contact_forces` adds it after
+        the next :meth:`parmca.mca.MCASolver.compute_forces`, which rewrites the pairs'."""
+        if not self.nc:
+            return
+        cfix, ccinv = self._surface_maps()
+        K.contact_stress_share(self.nc, self._local_indices(), self.n, self.qs_over_a, self.sig, self.tau,
+                               solver.stress_state, cfix, ccinv)
+
     def _damp(self, solver) -> None:
         """An absorbing strip in the automata (:attr:`parmca.mca.MCASpec.strip`, a zone
         on an absorbing side): the contacts' updated stresses times the strip's factor at

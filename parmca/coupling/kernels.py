@@ -30,22 +30,37 @@ def contact_forces(nc, li, cn, cS, cq, qs_over_a, sig, tau, force, torque, st5, 
         force[a, 0] += fx
         force[a, 1] += fz
         torque[a] += cq[c] * cS[c] * t
-        w = qs_over_a[c]
-        if cfix[c]:
-            kxx = ccinv[c, 0]
-            kzz = ccinv[c, 1]
-            kxz = ccinv[c, 2]
-            st5[a, ST_XX] += w * (px * nx * kxx + px * nz * kxz)
-            st5[a, ST_ZZ] += w * (pz * nx * kxz + pz * nz * kzz)
-            st5[a, ST_XZ] += 0.5 * w * (px * nx * kxz + px * nz * kzz + pz * nx * kxx + pz * nz * kxz)
-        else:
-            cxx, czz, cxz = stress_terms(s, t, nx, nz)
-            st5[a, ST_XX] += w * cxx
-            st5[a, ST_ZZ] += w * czz
-            st5[a, ST_XZ] += w * cxz
-        st5[a, ST_YY] = out_of_plane(st5[a, ST_MEAN], st5[a, ST_XX], st5[a, ST_ZZ])
+        _stress_share(st5, a, qs_over_a[c], s, t, px, pz, nx, nz, cfix[c], ccinv[c, 0], ccinv[c, 1], ccinv[c, 2])
         cforce[c, 0] = fx
         cforce[c, 1] = fz
+
+
+@njit(cache=True, inline="always")
+def _stress_share(st5, a, w, s, t, px, pz, nx, nz, fix, kxx, kzz, kxz):
+    """Contact's share ``w = q S / A`` of automaton ``a``'s averaged stress (see
+    :func:`contact_forces`), its ``sigma_yy`` refreshed."""
+    if fix:
+        st5[a, ST_XX] += w * (px * nx * kxx + px * nz * kxz)
+        st5[a, ST_ZZ] += w * (pz * nx * kxz + pz * nz * kzz)
+        st5[a, ST_XZ] += 0.5 * w * (px * nx * kxz + px * nz * kzz + pz * nx * kxx + pz * nz * kxz)
+    else:
+        cxx, czz, cxz = stress_terms(s, t, nx, nz)
+        st5[a, ST_XX] += w * cxx
+        st5[a, ST_ZZ] += w * czz
+        st5[a, ST_XZ] += w * cxz
+    st5[a, ST_YY] = out_of_plane(st5[a, ST_MEAN], st5[a, ST_XX], st5[a, ST_ZZ])
+
+
+@njit(cache=True)
+def contact_stress_share(nc, li, cn, qs_over_a, sig, tau, st5, cfix, ccinv):
+    """Only the contacts' share of their automata's averaged stress (as in
+    :func:`contact_forces`), for the strength criteria of the automata's stress update."""
+    for c in range(nc):
+        nx = cn[c, 0]
+        nz = cn[c, 1]
+        px, pz = pair_force(sig[c], tau[c], nx, nz)
+        _stress_share(st5, li[c], qs_over_a[c], sig[c], tau[c], px, pz, nx, nz, cfix[c], ccinv[c, 0], ccinv[c, 1],
+                      ccinv[c, 2])
 
 
 @njit(cache=True)

@@ -55,7 +55,9 @@ Coupling interface: a coupling running the phases adds its forces to ``self.forc
 :meth:`enable_extra_force` (added in step 2, never cleared); it reads the local arrays
 :attr:`kinematics`, :attr:`materials`, :attr:`stress_state` and adds its share to
 :attr:`stress_state` and :attr:`strain_increment` in the ``on_mean_strain`` hook of
-step 4 (``self.interface``); ``self.mass`` / ``self.inertia`` are writable views;
+step 4 (``self.interface``), and with strength criteria its share of the averaged stress
+in the ``on_stress`` hook, before the criteria read it; ``self.mass`` / ``self.inertia``
+are writable views;
 to impose the velocity of given automata, write ``self.velocity[idx]`` between
 :meth:`advance_velocity` and :meth:`advance_position` (use :meth:`local_index` to map
 gids), or put them in a prescribed group with :meth:`set_prescribed_velocity`.
@@ -776,6 +778,11 @@ class MCASolver:
             if self._sidx.size:
                 K.surface_stress(self._sidx, self._ptr, self._ent, self._pn, self._psig, self._ptau,
                                  g.q * g.contact / g.area, self._st5, self._cinv)
+            if self.interface is not None:
+                # the matching line's share of its automata's averaged stress, which the
+                # criteria read (without it an automaton beside the grid reported half
+                # its sigma_xx, tests/physics/test_zone_impact.py)
+                self.interface.on_stress(self)
             self._plan.exchange(self._st5)
             nb = K.plastic_fracture(self._npairs, self._pa, self._pb, self._pn, self._psig, self._ptau,
                                     self._pstate, self._pbroke, self._st5, self._mat, self._pmf, g.q, self._plastic,
