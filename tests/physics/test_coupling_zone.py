@@ -1173,6 +1173,41 @@ def test_patch_test_across_edges_and_corners(zone, d):
     assert dv_mca.max() < 1e-6 * scale, f"automata accelerate: {dv_mca.max():.3g} (scale {scale:.3g})"
 
 
+@pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0)],
+                         ids=["equal-size", "half-pitch", "grid-zone"])
+def test_breakable_automata_read_their_stress_at_the_edges(zone, d):
+    """The patch test's uniform strain rate with breakable automata (strong enough never
+    to break: the path of the strength criteria, which read the averaged stress the
+    stress update leaves): after three steps every automaton eight grid zones or more
+    from the block's free sides (which this strain loads: their disturbance reaches 2e-4
+    of the stress four grid zones in) reports the same averaged stress, the zone's edges
+    and corners included, to 1e-6 of it (measured 2e-8 to 7e-8, the floor of the patch test). The contacts add their share before the criteria read it (the
+    coupling's ``on_stress``); before, it came only with the next step's forces, and the
+    automata beside the grid were off by half the largest component (their pairs' share
+    alone, ``sigma_yy`` from the mean stress too large by the rest): an impact zone of
+    hexagonal automata broke 64 pairs along its edges where the pure automata broke none
+    (docs/zones.md)."""
+    case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + (f"mca.d={d}", "grid.kinematics=small",
+                                                               "materials.rock.sigma_c=1e30",
+                                                               "materials.rock.sigma_t=1e29"))
+    model = Model(case, MPI.COMM_SELF)
+    a = model.solvers["mca"]
+    assert a._fracture
+    L = np.array([[2.0e-4, 0.7e-4], [0.7e-4, -1.1e-4]])
+    _uniform_strain_rate_steps(model, L)
+    dx = model.case.grid.dx
+    m = model.case.medium
+    p = a.position
+    away = ((p[:, 0] > m.x_min + 8 * dx) & (p[:, 0] < m.x_max - 8 * dx) & (p[:, 1] > -m.depth + 8 * dx)
+            & (p[:, 1] < -8 * dx))
+    sig = a.stress_state[:a.n_own][away][:, :4]  # xx, zz, xz, yy
+    ref = np.median(sig, axis=0)
+    assert away.sum() > 100 and np.abs(ref).min() > 0.1 * np.abs(ref).max()
+    err = np.abs(sig - ref).max(axis=0) / np.abs(ref).max()
+    print(f"{zone}: averaged stress (xx, zz, xz, yy) within {err} of the largest component")
+    assert err.max() < 1e-6, f"averaged stress (xx, zz, xz, yy) off by {err} of the largest component"
+
+
 #: grid zones on a side: the side it touches (included in the check) and the uniform
 #: strain rate the side leaves unloaded (``e``, ``kappa = lambda / (lambda + 2 G)``)
 SIDE_PATCH = {"grid-at-surface": "top", "grid-left": "left", "grid-left-roller": "left",
