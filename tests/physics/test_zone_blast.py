@@ -19,10 +19,10 @@ BINS = (np.arange(-100.0, 100.1, 10.0), np.arange(-140.0, 0.1, 10.0))
 
 
 def test_blast_cracks_as_in_the_pure_automata():
-    """The same cracks: broken pairs within 10% of the pure automata's (measured 877
-    against 883), the damage map (broken pairs per 10 m bin) within 15% in L1 of the
-    total (measured 0.9%), and the damage inside the zone, off its edges (it reaches
-    61 m out and 107 m down; with a zone of 160 m x 100 m the radial cracks ran into its
+    """The same cracks: broken pairs within 10% of the pure automata's (measured 875
+    against 877), the damage map (broken pairs per 10 m bin) within 15% in L1 of the
+    total (measured 0.23%), and the damage inside the zone, off its edges (it reaches
+    61 m out and 111 m down; with a zone of 160 m x 100 m the radial cracks ran into its
     bottom edge, rank 0 warned, and the map differed by 17%)."""
     hyb, mca = run("blast-hybrid"), run("blast-mca")
     assert mca["broken"] > 100, "the pressure must crack the rock"
@@ -42,8 +42,8 @@ def test_blast_far_field_matches_the_pure_automata():
     (normalised L2; measured 1.7%, 1.1%, 1.1%). With fracture the breaking pairs
     radiate at the lattice scale, where neither method is accurate (30-36% apart over
     the whole band, as in tests/physics/test_zone_impact.py); in the band of the main
-    lobe (a raised-cosine low-pass from 50 to 100 Hz) within 5% (measured 3.3%, 1.8%,
-    1.5%)."""
+    lobe (a raised-cosine low-pass from 50 to 100 Hz) within 5% (measured 3.2%, 1.9%,
+    1.6%)."""
     assert_far_field_matches(run, "blast-hybrid", "blast-mca")
 
 

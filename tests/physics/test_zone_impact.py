@@ -19,9 +19,10 @@ BINS = (np.arange(-100.0, 100.1, 10.0), np.arange(-80.0, 0.1, 10.0))
 
 def test_fracture_matches_the_pure_automata():
     """The same crack: broken pairs within 10% of the pure-automata run's (measured 266
-    against 256; 259 against 261 with the grid at 2 m), and the damage map, broken pairs
-    per 10 m bin, within 15% in L1 of the total (measured 3.9%; 6.1% with the grid at
-    2 m: the grid's pitch outside the zone does not set the crack). The crack is sensitive: it runs where the stress
+    against 264; 251 against 249 with the grid at 2 m), and the damage map, broken pairs
+    per 10 m bin, within 15% in L1 of the total (measured 3.0%; 2.4% with the grid at
+    2 m: the grid's pitch outside the zone does not set the crack; AMD EPYC VM,
+    2026-12-25). The crack is sensitive: it runs where the stress
     first reaches the strength, so a small change of the wave field moves a few pairs'
     breaking to a neighbour; 10 m bins (five automata) average that out. Before the free
     surface's corner automata of the zone were corrected (parmca/mca/surface.py) their
@@ -46,5 +47,5 @@ def test_far_field_matches_the_pure_automata():
     the distance run, passes 3%). With fracture the breaking pairs radiate at the
     lattice scale, where neither method is accurate and the two differ by 19-39%; in
     the band of the main lobe (a raised-cosine low-pass from 50 to 100 Hz) they agree
-    within 5% (measured 4.0% at 100 m, on the zone's edge, 2.5% and 1.7% beyond)."""
+    within 5% (measured 4.8% at 100 m, on the zone's edge, 3.4% and 1.7% beyond)."""
     assert_far_field_matches(run, "impact-hybrid", "impact-mca")
