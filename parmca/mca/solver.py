@@ -781,7 +781,7 @@ class MCASolver:
             if self.interface is not None:
                 # the matching line's share of its automata's averaged stress, which the
                 # criteria read (without it an automaton beside the grid reported half
-                # its sigma_xx, tests/physics/test_zone_impact.py)
+                # its sigma_xx, tests/physics/test_coupling_zone.py)
                 self.interface.on_stress(self)
             self._plan.exchange(self._st5)
             nb = K.plastic_fracture(self._npairs, self._pa, self._pb, self._pn, self._psig, self._ptau,
