@@ -49,3 +49,43 @@ def test_far_field_matches_the_pure_automata():
     the band of the main lobe (a raised-cosine low-pass from 50 to 100 Hz) they agree
     within 5% (measured 4.8% at 100 m, on the zone's edge, 3.4% and 1.7% beyond)."""
     assert_far_field_matches(run, "impact-hybrid", "impact-mca")
+
+
+#: impact-hybrid with hexagonal automata in rock 4% stronger (below), the zone's bottom
+#: at -92 m to fit the rows (parmca/case/zone_rows.py)
+HEX = ("mca.packing=hex", "materials.rock.sigma_t=5.2e6", "materials.rock.sigma_c=5.2e7")
+HEX_ZONE = HEX + ("medium.zones=[{x_min = -100.0, x_max = 100.0, z_min = -92.0, z_max = 0.0}]",)
+run_hex = Runs("impact-hybrid", hybrid_extra=HEX_ZONE)
+HEX_BINS = (np.arange(-100.0, 100.1, 10.0), np.arange(-90.0, 0.1, 10.0))
+
+
+def test_hex_fracture_matches_the_pure_automata():
+    """The same checks with hexagonal automata: broken pairs within 10% (measured 443
+    against 446), the damage map within 15% (measured 1.3%), the damage off the zone's
+    edges (to 81.5 m; the pure automata's to 82.5 m).
+
+    The rock is 4% stronger than impact-hybrid's (sigma_t 5.2 MPa): at 5.0 MPa the
+    hexagonal rock, whose Rayleigh wave keeps the surface near its strength far out,
+    cracks beyond any 200 m zone (482 broken pairs, a crack from the surface at -150 m at
+    0.103 s) and the zone's top corners, where its automata's peak sigma_xx is 3.7-4.3%
+    above the pure automata's with the grid at 4 m (1.6-1.7% at 2 m, both packings),
+    break pairs by its edges; at 5.1-5.3 MPa the two runs agree as here (2026-12-25).
+    Before the strength criteria read the hexagonal surface rows' own stress and the
+    contacts' share of the averaged stress (parmca/mca/surface.py, the coupling's
+    ``on_stress``) this case failed at 5.2 MPa too: 552 broken pairs to 178 m in the
+    pure automata, the hybrid's 509 at its edges, the map 7.1% apart."""
+    hyb, mca = run_hex("impact-hybrid", HEX_ZONE), run_hex("impact-mca", HEX)
+    assert mca["broken"] > 100, "the load must break the rock"
+    assert abs(hyb["broken"] / mca["broken"] - 1.0) < 0.10, (hyb["broken"], mca["broken"])
+    a, b = damage_map(hyb, *HEX_BINS), damage_map(mca, *HEX_BINS)
+    assert np.abs(a - b).sum() / b.sum() < 0.15
+    assert np.abs(hyb["x"][hyb["damage"] > 0]).max() < 100.0 - 10.0
+    assert np.abs(mca["x"][mca["damage"] > 0]).max() < 100.0 - 10.0
+
+
+def test_hex_far_field_matches_the_pure_automata():
+    """The surface seismograms of :func:`test_far_field_matches_the_pure_automata` with
+    hexagonal automata: elastic within 3% (measured 2.9%, 2.5%, 2.9%), with fracture
+    within 5% below 50 Hz (measured 4.0%, 3.8%, 4.1%)."""
+    assert_far_field_matches(run_hex, "impact-hybrid", "impact-mca", HEX_ZONE, HEX)
+

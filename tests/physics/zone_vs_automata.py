@@ -60,13 +60,14 @@ def lowpass(trace, dt, f_cut):
     return np.fft.irfft(spec * w[:, None], n=2 * n, axis=0)[:n]
 
 
-def assert_far_field_matches(runs, hybrid, automata):
+def assert_far_field_matches(runs, hybrid, automata, hybrid_extra=(), automata_extra=()):
     """The surface seismograms of the window's receivers: without fracture (:data:`ELASTIC`)
     within 3% of the pure automata's (normalised L2), with fracture within 5% in the band
     of the pulse's main lobe (a raised-cosine low-pass from 50 to 100 Hz; the breaking
-    pairs radiate at the lattice scale, where neither method is accurate)."""
+    pairs radiate at the lattice scale, where neither method is accurate). ``*_extra``:
+    settings of each run before those."""
     for extra in (ELASTIC, ()):
-        hyb, mca = runs(hybrid, extra), runs(automata, extra)
+        hyb, mca = runs(hybrid, tuple(hybrid_extra) + extra), runs(automata, tuple(automata_extra) + extra)
         for k in range(hyb["trace"].shape[0]):
             if extra:
                 m = normalised_l2_misfit(hyb["trace"][k], mca["trace"][k])
