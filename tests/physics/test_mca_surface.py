@@ -55,6 +55,31 @@ def test_traction_free_state_top_row_stress(packing, nu):
     assert np.abs(s.force[top]).max() < 1e-6 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("strength", ["plastic", "breakable"])
+def test_strength_criteria_read_the_traction_free_stress(packing, strength):
+    """The averaged stress the strength criteria read (the stress update's, before the
+    next forces), for automata that can yield or break (far below their strength): the
+    continuum's traction-free stress in the top row, as in the elastic test above (the
+    hexagonal rows' in-plane share included: the rows keep their membrane springs; with
+    plain springs there, as before, ``sigma_xx`` came out 5/6 of it)."""
+    nu = 0.25
+    kw = dict(yield_stress=1e30) if strength == "plastic" else dict(sigma_c=1e30, sigma_t=1e29)
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-10, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
+                   surface_correction=True, **kw)
+    s = make_solver(spec)
+    G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
+    lam = K - 2 * G / 3
+    eps = np.diag([3e-9, -lam / (lam + 2 * G) * 3e-9])
+    impose_displacement(s, s.position.copy() @ eps.T)
+    ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
+    col, row = s.gid // s.nrows, s.gid % s.nrows
+    top = (row == 0) & (col >= 2) & (col <= s.ncols - 3)
+    got = s.stress[top]
+    err = np.abs(got - ref).max() / np.abs(ref).max()
+    assert err < 1e-6, f"{packing}, {strength}: top-row stress error {err:.2e}"
+
+
 def criterion(sig, ratio):
     """The Drucker-Prager value ``0.5 (a+1) sigma_int + 1.5 (a-1) sigma_mean`` of the
     continuum stress (xx, zz, xz, yy), ``a = sigma_c / sigma_t`` (parmca/mca/pair_kernels.py)."""
