@@ -118,7 +118,8 @@ def main():
         t = {name: time_variant(name, a.n) for name in VARIANTS}
         print(f"round {r + 1}, {a.n} x {a.n} zones, ms per step (CPU): "
               + ", ".join(f"{k} {1e3 * v:.2f}" for k, v in t.items())
-              + f"; f32arith over f32store {t['f32store'] / t['f32arith']:.2f}x, over f64 {t['f64'] / t['f32arith']:.2f}x",
+              + f"; f32arith over f32store {t['f32store'] / t['f32arith']:.2f}x, "
+              f"over f64 {t['f64'] / t['f32arith']:.2f}x",
               flush=True)
 
 

@@ -1176,15 +1176,16 @@ def test_patch_test_across_edges_and_corners(zone, d):
 @pytest.mark.parametrize("zone, d", [("inside", 5.0), ("inside", 2.5), ("grid-inside", 5.0)],
                          ids=["equal-size", "half-pitch", "grid-zone"])
 def test_breakable_automata_read_their_stress_at_the_edges(zone, d):
-    """The patch test's uniform strain rate with breakable automata (strong enough never
-    to break: the path of the strength criteria, which read the averaged stress the
-    stress update leaves): after three steps every automaton eight grid zones or more
-    from the block's free sides (which this strain loads: their disturbance reaches 2e-4
-    of the stress four grid zones in) reports the same averaged stress, the zone's edges
-    and corners included, to 1e-6 of it (measured 2e-8 to 7e-8, the floor of the patch test). The contacts add their share before the criteria read it (the
-    coupling's ``on_stress``); before, it came only with the next step's forces, and the
-    automata beside the grid were off by half the largest component (their pairs' share
-    alone, ``sigma_yy`` from the mean stress too large by the rest): an impact zone of
+    """The patch test's uniform strain rate with breakable automata (strong enough never to
+    break: the path of the strength criteria, which read the averaged stress the stress
+    update leaves): after three steps every automaton eight grid zones or more from the
+    block's free sides (which this strain loads: their disturbance reaches 2e-4 of the
+    stress four grid zones in) reports the same averaged stress, the zone's edges and
+    corners included, to 1e-6 of it (measured 2e-8 to 7e-8, the floor of the patch
+    test). The contacts add their share before the criteria read it (the coupling's
+    ``on_stress``); before, it came only with the next step's forces, and the automata
+    beside the grid were off by half the largest component (their pairs' share alone,
+    ``sigma_yy`` from the mean stress too large by the rest): an impact zone of
     hexagonal automata broke 64 pairs along its edges where the pure automata broke none
     (docs/zones.md)."""
     case = load_case("inclusion-plane-p", BLOCK + ZONES[zone] + (f"mca.d={d}", "grid.kinematics=small",
