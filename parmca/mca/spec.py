@@ -113,7 +113,7 @@ class MCASpec:
     surface_correction : bool
         Free-surface correction of the automata with missing lattice slots on free and
         absorbing sides (volumetric strain factor, averaged stress and, on hexagonal
-        rows in elastic regions, the in-plane force of the missing slots; see
+        rows, the in-plane force of the missing slots; see
         :mod:`parmca.mca.surface`). It is exact for uniform traction-free states and
         makes the Rayleigh wave's phase error second order in ``d`` (without it, first
         order on both packings). False gives the plain pair sums of the MCA model of
