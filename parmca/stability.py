@@ -32,8 +32,12 @@ import numpy as np
 #: rows of the hexagonal packing are HEX_ROW * d apart
 HEX_ROW = math.sqrt(3.0) / 2.0
 
-#: (C_r, C_t) of the automata's time-step rule, per packing (see :func:`mca_dt`)
-DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.0)}
+#: (C_r, C_t) of the automata's time-step rule, per packing (see :func:`mca_dt`); the
+#: hexagonal C_t covers the free vertical sides' ``alpha = 2`` (parmca/mca/surface.py):
+#: their translational maximum ``omega^2 d^2 / vp^2`` reaches 2.31 (12 x 12 block, vp/vs
+#: 4; 2.29 on 8 x 8) under the rule's 1.1 x 2.15 = 2.37 (C_t was 2.0 with alpha capped
+#: at 1.2, whose blocks reached 1.6-2.3)
+DT_RULE = {"square": (24.0, 2.5), "hex": (28.8, 2.15)}
 #: safety factor on omega_max^2 for the coupling of rotational and translational modes
 DT_SAFETY = 1.1
 #: C_s of the corrected mass's rule: the translational maximum's shear bound

@@ -651,11 +651,13 @@ class MCASolver:
         ``omega_max^2 = 1.1 max(C_r vs^2, C_t vp^2) / d^2``: ``C_r vs^2/d^2`` is the
         rotational optical mode of the interior (all automata spinning alike:
         ``24 G/(rho d^2)`` square with I = m d^2/6, ``144 G/(5 rho d^2)`` hex with
-        I = 5 m d^2/36), which dominates for vp/vs < ~3; ``C_t = 2.5`` (square), ``2.0``
+        I = 5 m d^2/36), which dominates for vp/vs < ~3; ``C_t = 2.5`` (square), ``2.15``
         (hex) bounds the translational maximum ``omega^2 d^2 / vp^2`` (measured 2.05-2.45
-        and 1.6-2.3 for vp/vs = 3.2..8). The eigenvalues of the linearised operator (the
+        and, with the hexagonal free sides' ``alpha = 2``, 2.22-2.31 for vp/vs = 4..10;
+        :data:`parmca.stability.DT_RULE`). The eigenvalues of the linearised operator (the
         Jacobian of the forces is symmetric: the model is conservative) stay below the
-        rule by >= 1.3% at the crossover (vp/vs ~ 3.2) and by 8-25% elsewhere; the
+        rule by >= 1.3% at the crossover (vp/vs ~ 3.2) and by 8-25% elsewhere (a
+        hexagonal block with free sides by 2.4% at vp/vs = 4); the
         extra 10% covers mode coupling. Stability at ``courant = 0.9`` is shown by the
         energy test (tests/physics/test_mca_energy.py); ``courant <= 1`` is stable.
         """

@@ -122,12 +122,11 @@ stiffened rows' share: under the traction-free uniform tension the top row repor
 broke at 0.99 of the strength (tests/physics/test_mca_surface.py), and under
 ``impact-mca``'s Rayleigh wave the surface's peak Drucker-Prager value came out 16% above
 the grid's (1.21 against 1.04 of the strength 40-80 m from the load; 1.09 now, the
-square packing 1.07). The hexagonal packing's vertical free sides are not exact (their
-``alpha`` is capped, :data:`ALPHA_MAX`): under the tension that leaves them unloaded,
-``sigma_zz``, the side column's pairs break between 1.01 and 1.1 of the continuum's
-strength at nu = 0.1 and 0.25, between 0.99 and 1.2 at 0.4 (the bulk and the square
-packing's sides at 0.99-1.01; scratch runs of the block of tests/physics/
-test_mca_surface.py turned on its side).
+square packing 1.07). The hexagonal packing's vertical free sides, exact since their
+``alpha`` may reach 2 (:data:`ALPHA_MAX`), break their pairs under the tension that leaves
+them unloaded (``sigma_zz``) at 0.99-1.01 of the continuum's strength as the bulk does;
+with ``alpha`` capped at 1.2 it was 1.01-1.1 (nu 0.1, 0.25) and 0.99-1.2 (nu 0.4)
+(tests/physics/test_mca_surface.py).
 
 Sides
 -----
@@ -156,10 +155,12 @@ import numpy as np
 from .records import KIN_VX, KIN_VZ, MAT_G, MAT_K
 
 
-#: cap on alpha: a factor above 1 stiffens the automaton's volumetric term and would
-#: raise the highest eigenfrequency above the time-step rule (vertical sides of the
-#: hex packing, where half the slots are missing in every other row, would need 2)
-ALPHA_MAX = 1.2
+#: cap on alpha: a factor above 1 stiffens the automaton's volumetric term and raises the
+#: highest eigenfrequency. The vertical sides of the hexagonal packing, where half the
+#: slots are missing in every other row, need 2, the largest any side needs; the
+#: hexagonal time-step rule's translational constant covers it (parmca/stability.py,
+#: ``DT_RULE``). Capped at 1.2 before 2026-12-25, which left those sides inexact.
+ALPHA_MAX = 2.0
 
 
 def lattice_angles(packing: str) -> np.ndarray:

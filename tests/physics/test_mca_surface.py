@@ -91,10 +91,42 @@ def criterion(sig, ratio):
 
 @pytest.mark.parametrize("packing", ["square", "hex"])
 @pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
-def test_surface_rows_break_at_the_continuum_strength(packing, nu):
-    """Breakable automata under the traction-free uniform tension break their pairs
-    where the continuum's stress reaches the strength: none at 0.99 of that strain, all
-    at 1.01, the surface rows as the bulk.
+def test_traction_free_state_side_columns_stress(packing, nu):
+    """The free vertical sides under the uniform strain that leaves them unloaded, ``eps = e
+    (z z - kappa x x)``: the side columns' automata (away from the top and bottom rows)
+    report the continuum's stress and feel no net force. On the hexagonal packing every
+    other row's end automaton lacks half its slots and needs ``alpha = 2``; capped at 1.2,
+    as before 2026-12-25, it was pulled out by 0.02 of one contact's force and its averaged
+    stress was off by 0.4 of ``sigma_zz`` (parmca/mca/surface.py)."""
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=10, z0=-12, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
+                   surface_correction=True)
+    s = make_solver(spec)
+    G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
+    lam = K - 2 * G / 3
+    e = 3e-9
+    eps = np.diag([-lam / (lam + 2 * G) * e, e])
+    impose_displacement(s, s.position.copy() @ eps.T)
+    s.compute_forces(0.0)
+    ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
+    col, row = s.gid // s.nrows, s.gid % s.nrows
+    side = ((col == 0) | (col == s.ncols - 1)) & (row >= 2) & (row <= s.nrows - 3)
+    assert side.sum() >= 12 and abs(ref[0]) < 1e-9 * abs(ref[1])
+    err = np.abs(s.stress[side] - ref).max() / np.abs(ref).max()
+    assert err < 1e-6, f"{packing} nu={nu}: side-column stress error {err:.2e}"
+    assert np.allclose(s.mean_stress[side], K * np.trace(eps), rtol=1e-6, atol=0)
+    # an equilibrium: no net force (scale: one contact's force, sigma S)
+    assert np.abs(s.force[side]).max() < 1e-6 * np.abs(ref).max() * s.geo.contact
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
+@pytest.mark.parametrize("face", ["top", "side"])
+def test_surface_rows_break_at_the_continuum_strength(packing, nu, face):
+    """Breakable automata under the uniform tension that leaves the top (a side) unloaded
+    break their pairs where the continuum's stress reaches the strength: none at 0.99 of
+    that strain, all at 1.01, the pairs at the free face as the bulk. (At the hexagonal
+    free sides, with ``alpha`` capped at 1.2 as before 2026-12-25: 12 of 25 unbroken at
+    1.01, 8 broken at 0.99 for nu = 0.4.)
 
     The criterion reads each pair's stress (its normal and shear) and the averaged
     stress of its two automata. Along a hexagonal surface row the pairs carry, besides
@@ -109,10 +141,12 @@ def test_surface_rows_break_at_the_continuum_strength(packing, nu):
     lam = K - 2 * G / 3
     ratio = 10.0
     sigma_c = 5.0e4
-    unit = np.diag([1.0, -lam / (lam + 2 * G)])
+    kap = lam / (lam + 2 * G)
+    # the tension along the face that leaves it unloaded
+    unit = np.diag([1.0, -kap]) if face == "top" else np.diag([-kap, 1.0])
     e_crit = sigma_c / criterion(hooke_plane_strain((unit[0, 0], unit[1, 1], 0.0), G, K), ratio)
     for factor, broken in ((0.99, False), (1.01, True)):
-        spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-10, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
+        spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-12, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
                        surface_correction=True, sigma_c=sigma_c, sigma_t=sigma_c / ratio)
         s = make_solver(spec)
         impose_displacement(s, s.position.copy() @ (factor * e_crit * unit).T)
@@ -120,14 +154,18 @@ def test_surface_rows_break_at_the_continuum_strength(packing, nu):
         col = s._gid[:s.n_tot] // s.nrows
         row = s._gid[:s.n_tot] % s.nrows
         ca, cb, ra, rb = col[s._pa[:n]], col[s._pb[:n]], row[s._pa[:n]], row[s._pb[:n]]
-        # away from the vertical sides, which this tension loads
-        inner = (np.minimum(ca, cb) >= 2) & (np.maximum(ca, cb) <= s.ncols - 3)
-        top = inner & (ra == 0) & (rb == 0)
+        if face == "side":  # the same with rows and columns swapped
+            ca, cb, ra, rb, nside = ra, rb, ca, cb, s.nrows
+        else:
+            nside = s.ncols
+        # away from the faces across the tension, which it loads
+        inner = (np.minimum(ca, cb) >= 2) & (np.maximum(ca, cb) <= nside - 3)
+        top = inner & (np.minimum(ra, rb) == 0)
         assert top.sum() >= 6 and (inner & ~top).sum() > 100
         got = s._pstate[:n][inner] != LINKED
         assert (got == broken).all(), (f"{packing} nu={nu} at {factor} of the strength: "
                                        f"{got.sum()} of {inner.sum()} pairs broken, "
-                                       f"{(s._pstate[:n][top] != LINKED).sum()} of {top.sum()} along the top row")
+                                       f"{(s._pstate[:n][top] != LINKED).sum()} of {top.sum()} at the {face}")
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])
