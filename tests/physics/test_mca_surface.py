@@ -25,27 +25,35 @@ def vp_for(nu):
     return VS * np.sqrt((2 - 2 * nu) / (1 - 2 * nu))
 
 
-def top_row_state(packing, nu, corr):
-    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-10, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
+def free_face_state(packing, nu, corr, face="top"):
+    """The block of 12 x 12 automata under the uniform strain that leaves its ``face``
+    (``"top"`` or the vertical ``"side"``s) unloaded, after one kinematic update and the
+    forces: the solver, the continuum stress (xx, zz, xz, yy), the mean stress and the
+    automata of that face away from the faces the strain loads."""
+    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-12, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
                    surface_correction=corr)
     s = make_solver(spec)
     G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
     lam = K - 2 * G / 3
     e = 3e-9
-    eps = np.diag([e, -lam / (lam + 2 * G) * e])
+    kap = lam / (lam + 2 * G)
+    eps = np.diag([e, -kap * e]) if face == "top" else np.diag([-kap * e, e])
     impose_displacement(s, s.position.copy() @ eps.T)
     s.compute_forces(0.0)
     ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
     col = s.gid // s.nrows
     row = s.gid % s.nrows
-    top = (row == 0) & (col >= 2) & (col <= s.ncols - 3)
-    return s, ref, K * np.trace(eps), top
+    if face == "top":
+        sel = (row == 0) & (col >= 2) & (col <= s.ncols - 3)
+    else:
+        sel = ((col == 0) | (col == s.ncols - 1)) & (row >= 2) & (row <= s.nrows - 3)
+    return s, ref, K * np.trace(eps), sel
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])
 @pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
 def test_traction_free_state_top_row_stress(packing, nu):
-    s, ref, mean, top = top_row_state(packing, nu, True)
+    s, ref, mean, top = free_face_state(packing, nu, True)
     assert top.sum() >= 8
     assert abs(ref[1]) < 1e-9 * abs(ref[0])
     err = np.abs(s.stress[top] - ref).max() / np.abs(ref).max()
@@ -98,22 +106,11 @@ def test_traction_free_state_side_columns_stress(packing, nu):
     other row's end automaton lacks half its slots and needs ``alpha = 2``; capped at 1.2,
     as before 2026-12-25, it was pulled out by 0.02 of one contact's force and its averaged
     stress was off by 0.4 of ``sigma_zz`` (parmca/mca/surface.py)."""
-    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=10, z0=-12, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
-                   surface_correction=True)
-    s = make_solver(spec)
-    G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
-    lam = K - 2 * G / 3
-    e = 3e-9
-    eps = np.diag([-lam / (lam + 2 * G) * e, e])
-    impose_displacement(s, s.position.copy() @ eps.T)
-    s.compute_forces(0.0)
-    ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
-    col, row = s.gid // s.nrows, s.gid % s.nrows
-    side = ((col == 0) | (col == s.ncols - 1)) & (row >= 2) & (row <= s.nrows - 3)
+    s, ref, mean, side = free_face_state(packing, nu, True, face="side")
     assert side.sum() >= 12 and abs(ref[0]) < 1e-9 * abs(ref[1])
     err = np.abs(s.stress[side] - ref).max() / np.abs(ref).max()
     assert err < 1e-6, f"{packing} nu={nu}: side-column stress error {err:.2e}"
-    assert np.allclose(s.mean_stress[side], K * np.trace(eps), rtol=1e-6, atol=0)
+    assert np.allclose(s.mean_stress[side], mean, rtol=1e-6, atol=0)
     # an equilibrium: no net force (scale: one contact's force, sigma S)
     assert np.abs(s.force[side]).max() < 1e-6 * np.abs(ref).max() * s.geo.contact
 
@@ -171,7 +168,7 @@ def test_surface_rows_break_at_the_continuum_strength(packing, nu, face):
 @pytest.mark.parametrize("packing", ["square", "hex"])
 def test_uncorrected_top_row_is_off(packing):
     """Control: the plain pair sums miss the traction-free stress of the top row."""
-    s, ref, mean, top = top_row_state(packing, 0.1, False)
+    s, ref, mean, top = free_face_state(packing, 0.1, False)
     err = np.abs(s.stress[top] - ref).max() / np.abs(ref).max()
     assert err > 0.05
 
@@ -270,13 +267,13 @@ def test_surface_rows_carry_the_membrane_force(packing, nu):
     volumetric factor is 1 there, so that is all); the square packing's plain
     volumetric sum overcounts (theta = e_xx + e_zz/2) and its free rows are too stiff.
     """
-    s, ref, mean, top = top_row_state(packing, nu, True)
+    s, ref, mean, top = free_face_state(packing, nu, True)
     thickness = s.nrows * s.geo.row_spacing
     xc = 0.5 * (s.spec.x0 + s.spec.x1) + 0.1
     got = cut_force(s, xc) / (ref[0] * thickness)
     assert abs(got - 1.0) < 1e-6, f"{packing} nu={nu}: {got:.12f}"
     if nu == 0.25:
-        s, ref, mean, top = top_row_state(packing, nu, False)
+        s, ref, mean, top = free_face_state(packing, nu, False)
         got = cut_force(s, xc) / (ref[0] * thickness)
         if packing == "hex":
             deficit = 2 * s.geo.row_spacing / 6.0 / thickness
