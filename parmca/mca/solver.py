@@ -30,8 +30,8 @@ force tau_ij (Pa, TENSION POSITIVE), contact length S and q = d/2. Per step:
   energy ``D A sigma_mean^2/(2 K alpha)``, still conservative) and report
   ``sym(T C)`` as averaged stress; on the hexagonal packing the linked pairs along a
   free row also carry the missing slots' in-plane force (springs ``f k``; the strength
-  criteria read their own stress, ``1/f`` of the spring part). Slots filled by a coupling (:meth:`register_interface_slots`) count
-  as present. See :mod:`.surface`.
+  criteria read their own stress, ``1/f`` of the spring part). Slots filled by a
+  coupling (:meth:`register_interface_slots`) count as present. See :mod:`.surface`.
 * Plasticity (von Mises, automaton level), fracture (Drucker-Prager per pair) and
   unlinked contacts (compression only + Coulomb friction): see :mod:`.kernels`.
 
