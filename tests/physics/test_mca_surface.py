@@ -25,13 +25,14 @@ def vp_for(nu):
     return VS * np.sqrt((2 - 2 * nu) / (1 - 2 * nu))
 
 
-def free_face_state(packing, nu, corr, face="top"):
-    """The block of 12 x 12 automata under the uniform strain that leaves its ``face``
-    (``"top"`` or the vertical ``"side"``s) unloaded, after one kinematic update and the
-    forces: the solver, the continuum stress (xx, zz, xz, yy), the mean stress and the
-    automata of that face away from the faces the strain loads."""
+def free_face_state(packing, nu, corr, face="top", forces=True, **strength):
+    """The block of 12 x 12 automata (``strength``: further :class:`MCASpec` settings)
+    under the uniform strain that leaves its ``face`` (``"top"`` or the vertical
+    ``"side"``s) unloaded, after one kinematic update and, if ``forces``, the forces: the
+    solver, the continuum stress (xx, zz, xz, yy), the mean stress and the automata of
+    that face away from the faces the strain loads."""
     spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-12, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
-                   surface_correction=corr)
+                   surface_correction=corr, **strength)
     s = make_solver(spec)
     G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
     lam = K - 2 * G / 3
@@ -39,7 +40,8 @@ def free_face_state(packing, nu, corr, face="top"):
     kap = lam / (lam + 2 * G)
     eps = np.diag([e, -kap * e]) if face == "top" else np.diag([-kap * e, e])
     impose_displacement(s, s.position.copy() @ eps.T)
-    s.compute_forces(0.0)
+    if forces:
+        s.compute_forces(0.0)
     ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
     col = s.gid // s.nrows
     row = s.gid % s.nrows
@@ -71,20 +73,10 @@ def test_strength_criteria_read_the_traction_free_stress(packing, strength):
     continuum's traction-free stress in the top row, as in the elastic test above (the
     hexagonal rows' in-plane share included: the rows keep their membrane springs; with
     plain springs there, as before, ``sigma_xx`` came out 5/6 of it)."""
-    nu = 0.25
     kw = dict(yield_stress=1e30) if strength == "plastic" else dict(sigma_c=1e30, sigma_t=1e29)
-    spec = MCASpec(packing=packing, d=1.0, x0=0, x1=12, z0=-10, z1=0, rho=RHO, vp=vp_for(nu), vs=VS,
-                   surface_correction=True, **kw)
-    s = make_solver(spec)
-    G, K = RHO * VS ** 2, RHO * (vp_for(nu) ** 2 - 4 / 3 * VS ** 2)
-    lam = K - 2 * G / 3
-    eps = np.diag([3e-9, -lam / (lam + 2 * G) * 3e-9])
-    impose_displacement(s, s.position.copy() @ eps.T)
-    ref = hooke_plane_strain((eps[0, 0], eps[1, 1], 0.0), G, K)
-    col, row = s.gid // s.nrows, s.gid % s.nrows
-    top = (row == 0) & (col >= 2) & (col <= s.ncols - 3)
-    got = s.stress[top]
-    err = np.abs(got - ref).max() / np.abs(ref).max()
+    s, ref, _, top = free_face_state(packing, 0.25, True, forces=False, **kw)
+    assert s._plastic or s._fracture
+    err = np.abs(s.stress[top] - ref).max() / np.abs(ref).max()
     assert err < 1e-6, f"{packing}, {strength}: top-row stress error {err:.2e}"
 
 
