@@ -115,3 +115,30 @@ def test_the_packing_puts_the_rows_where_the_rule_says():
     corners = next(ln for ln in report.splitlines() if ln.startswith("hex corners"))
     assert corners.startswith("hex corners      8 inside the medium")
     assert float(corners.split("off by at most ")[1].split()[0]) < 0.03
+
+
+@pytest.mark.parametrize("regions, box, packing, side, warned", [
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "free", True),
+    ('["mca", "grid"]', (-400.0, -200.0, -585.0, -390.0), HEX, "free", True),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "absorbing", False),
+    ('["grid", "mca"]', (195.0, 395.0, -600.0, -405.0), HEX, "free", False),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "free", False),
+], ids=["automata-zone", "grid-zone", "absorbing-side", "a-grid-zone-short", "square"])
+def test_check_warns_of_a_hexagonal_zone_on_a_free_side(regions, box, packing, side, warned):
+    """``parmca check`` warns where a zone of either kind reaches a free vertical side with
+    hexagonal automata: there the side passes between automata and grid, which carry
+    the vertical load over different widths (docs/zones.md, 'Hexagonal packing in
+    zones'), and the plane P wave of ``inclusion-plane-p`` rising along it is scattered
+    at first order in ``d``: measured (by hand, 200 m x 195 m and 200 m x 65 m automata
+    zones on the free right side against the medium all in grid, behind / beside /
+    before) 3.3% / 1.0% / 0.66% and, for the 65 m zone, 1.7% / 0.59% / 0.79% at 5 m and
+    0.86% / 0.31% / 0.39% at 2.5 m (the same zone 5 m short of the side 0.072% / 0.22% /
+    0.32% and 0.025% / 0.056% / 0.094%, square automata on the side 0.35% / 0.20% /
+    0.22%)."""
+    sides = "left" if box[0] == -400.0 else "right"
+    case = load_case("inclusion-plane-p", (packing, f"medium.regions={regions}", _zones(box),
+                                           f"boundaries.{sides}={side}"))
+    lines = [ln for ln in check_report(case, None, ranks=1).splitlines() if "free vertical side" in ln]
+    assert len(lines) == int(warned), lines
+    if warned:
+        assert lines[0].startswith("warning          zone(s) 0 reach a free vertical side with hexagonal automata")
