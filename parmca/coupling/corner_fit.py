@@ -35,10 +35,12 @@ The weights are used both ways (they carry the grid's motion to the contact and 
 force back), so momentum and the power exchanged still hold; some come out negative (to
 -0.4 at a re-entrant corner), which costs no stability: the coupling's stiffness on the
 grid is ``W^T k W``, positive semi-definite whatever the signs. Corners on the medium's
-boundary (a zone at the free surface or a side) keep their windows: there the rows'
-extent falls short of the surface and leaves the grid's node a net force that no
-weights can move (docs/zones.md, "Hexagonal packing in zones"), and only the uniform
-states the side leaves unloaded are solutions. Corner points of touching zones along a
+boundary (a zone at the free surface or a side) keep their windows: there the rows
+carry the load over less than the medium's extent (their top row ``d (1/2 - sqrt(3)/4)``
+short of the surface; at a vertical side half a slanted pair short in every gap between
+rows) and leave the grid's nodes a net force that no weights can move (docs/zones.md,
+"Hexagonal packing in zones"; a fit at the side corners only spread it over more
+nodes), and only the uniform states the side leaves unloaded are solutions. Corner points of touching zones along a
 horizontal stretch of their outline are no corners (two halves of a zone give the one
 zone's weights). Every rank computes the same fit from the
 case alone. docs/zones.md, "Hexagonal packing in zones", gives the patch test before
