@@ -131,8 +131,8 @@ def test_check_warns_of_a_hexagonal_zone_on_a_free_side(regions, box, packing, s
     zones'), and the plane P wave of ``inclusion-plane-p`` rising along it is scattered
     at first order in ``d``: measured (by hand, 200 m x 195 m and 200 m x 65 m automata
     zones on the free right side against the medium all in grid, behind / beside /
-    before) 3.3% / 1.0% / 0.66% and, for the 65 m zone, 1.7% / 0.59% / 0.79% at 5 m and
-    0.86% / 0.31% / 0.39% at 2.5 m (the same zone 5 m short of the side 0.072% / 0.22% /
+    before) 3.4% / 1.0% / 0.67% and, for the 65 m zone, 1.85% / 0.60% / 0.77% at 5 m and
+    0.89% / 0.32% / 0.38% at 2.5 m (the same zone 5 m short of the side 0.072% / 0.22% /
     0.32% and 0.025% / 0.056% / 0.094%, square automata on the side 0.35% / 0.20% /
     0.22%)."""
     sides = "left" if box[0] == -400.0 else "right"
