@@ -285,3 +285,17 @@ def test_stored_material_rows_give_the_bits_of_the_gathered_material(variant):
         assert 0.99 * 2e5 < vm.max() <= 2e5 * (1.0 + 1e-12)
     assert np.abs(runs[0][0][:, 2:]).max() > 0.0
     assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])
+
+
+def test_one_material_index_type_for_any_medium():
+    """A homogeneous grid and one of 300 materials index their material table with the
+    same type (uint16): each zone kernel is then compiled once, not once per type
+    (tests/README.md: the test session's numba warm-up 103 -> 75 s wall)."""
+    nx, nz = 20, 15
+    types = []
+    for rho in (RHO, RHO + np.arange(nx * nz, dtype=float).reshape(nx, nz)):
+        spec = GridSpec(nx=nx, nz=nz, dx=1.0, x0=0.0, z0=-15.0, rho=rho, vp=VP, vs=VS, absorbing_width=0)
+        s = GridSolver(spec, serial_strip(spec))
+        types.append((len(s._mtab), s._zidx.dtype))
+    assert types[0][0] == 1 and types[1][0] == nx * nz
+    assert types[0][1] == types[1][1] == np.uint16
