@@ -140,3 +140,23 @@ def check_hex_rows(case) -> None:
                         f"must lie half a row (sqrt(3)/4 d = {0.5 * s:.4g} m) from it to within "
                         f"{HEX_EDGE_FIT:g} grid.dx = {tol:.3g} m, and it lies {e:+.3g} m off ({why}; "
                         f"rows sqrt(3)/2 d = {s:.4g} m apart){hint} (docs/zones.md, 'Hexagonal packing in zones')")
+
+
+def zones_on_free_sides(case) -> list[int]:
+    """The zones (indices into ``medium.zones``) of a hexagonal case that reach a free
+    vertical side of the medium. There the side passes between automata and grid, and
+    the rows carry vertical load over their width less ``d/2`` (``2N - 1`` slanted pairs
+    cross each gap between rows of ``N``) where the grid carries it to the side itself:
+    a plane wave along the side is scattered at first order in ``d`` (docs/zones.md,
+    "Hexagonal packing in zones"). Empty for square automata and other stackings."""
+    m = case.medium
+    if case.mca.packing != "hex" or m.stacking != "zones":
+        return []
+    return sorted({k for k in range(len(m.zones)) for side in ("left", "right")
+                   if m.zone_sides(k)[side] and getattr(case.boundaries, side) == "free"})
+
+
+#: what a case with :func:`zones_on_free_sides` is told, after the zones' numbers
+FREE_SIDE_WARNING = ("reach a free vertical side with hexagonal automata: where the side passes from automata to "
+                     "grid it scatters at first order in d (docs/zones.md, 'Hexagonal packing in zones'); end the "
+                     "zone a grid zone short of the side or take square automata")

@@ -142,3 +142,19 @@ def test_check_warns_of_a_hexagonal_zone_on_a_free_side(regions, box, packing, s
     assert len(lines) == int(warned), lines
     if warned:
         assert lines[0].startswith("warning          zone(s) 0 reach a free vertical side with hexagonal automata")
+
+
+def test_run_warns_of_a_hexagonal_zone_on_a_free_side(tmp_path, caplog):
+    """``parmca run`` says the same once (rank 0), before the first step."""
+    import logging
+
+    from parmca.run import run_case
+
+    over = [HEX, _zones((200.0, 400.0, -600.0, -405.0)), "time.duration=0.0008", "medium.depth=700.0",
+            "output.snapshot_interval=1.0"]
+    with caplog.at_level(logging.WARNING, logger="parmca"):
+        assert run_case("inclusion-plane-p", over, MPI.COMM_SELF, out=tmp_path / "run") == 0
+    said = [r.getMessage() for r in caplog.records if "free vertical side" in r.getMessage()]
+    assert said == ["zone(s) 0 reach a free vertical side with hexagonal automata: where the side passes from "
+                    "automata to grid it scatters at first order in d (docs/zones.md, 'Hexagonal packing in "
+                    "zones'); end the zone a grid zone short of the side or take square automata"]
