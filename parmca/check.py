@@ -146,16 +146,16 @@ def check_report(case, comm, ranks=None) -> str:
             lines.append(f"zone {k}           automata in x [{zn.x_min:g}, {zn.x_max:g}] m, z [{zn.z_min:g}, "
                          f"{zn.z_max:g}] m ({void} grid zones void); edges: {edges}")
         if case.mca.packing == "hex":
-            from .case.zone_rows import FREE_SIDE_WARNING, HEX_EDGE_FIT, misfits, row_phase, zones_on_free_sides
+            from .case.zone_rows import HEX_EDGE_FIT, misfits, row_phase
 
             fits = ", ".join(f"zone {k} {side} {e:+.3g} m" for k, side, _, e in misfits(m, case.mca.d))
             lines.append(f"hex rows         one phase (a row at z = {row_phase(m, case.mca.d):.4g} m, rows "
                          f"{HEX_ROW * case.mca.d:.4g} m apart); the rows next to the horizontal matching edges lie "
                          f"off half a row by: {fits or 'none'} (limit {HEX_EDGE_FIT * case.grid.dx:.3g} m, "
                          f"docs/zones.md)")
-            on_free = zones_on_free_sides(case)
-            if on_free:
-                lines.append(f"warning          zone(s) {', '.join(map(str, on_free))} {FREE_SIDE_WARNING}")
+        from .case.zone_rows import zone_side_warnings
+
+        lines.extend(f"warning          {w}" for w in zone_side_warnings(case))
         # the pairs of ranks that share a stretch of a zone edge (parmca/coupling/zone.py)
         from .coupling.zone import ZonePartners, zone_contacts
 

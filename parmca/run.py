@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from .case import CaseError, case_toml, load_case
-from .case.zone_rows import FREE_SIDE_WARNING, zones_on_free_sides
+from .case.zone_rows import zone_side_warnings
 
 log = logging.getLogger("parmca")
 
@@ -78,9 +78,8 @@ def run_case(case_name, overrides, comm, *, out=None, force=False, restart=None,
     log.info("layout: %s", model.layout.describe().replace("\n", "\n    "))
     log.info("dt = %.4g s, %d steps to t = %.4g s; output in %s", model.dt, model.n_steps,
              case.time.duration, out_dir)
-    on_free = zones_on_free_sides(case)
-    if on_free and rank0:
-        log.warning("zone(s) %s %s", ", ".join(map(str, on_free)), FREE_SIDE_WARNING)
+    for warning in zone_side_warnings(case) if rank0 else ():
+        log.warning("%s", warning)
     path = out_dir / OUTPUT_NAME
     toml_text = case_toml(case)
     stepper = Stepper(model, progress_interval=case.output.progress_interval)

@@ -142,21 +142,39 @@ def check_hex_rows(case) -> None:
                         f"rows sqrt(3)/2 d = {s:.4g} m apart){hint} (docs/zones.md, 'Hexagonal packing in zones')")
 
 
-def zones_on_free_sides(case) -> list[int]:
-    """The zones (indices into ``medium.zones``) of a hexagonal case that reach a free
-    vertical side of the medium. There the side passes between automata and grid, and
-    the rows carry vertical load over their width less ``d/2`` (``2N - 1`` slanted pairs
-    cross each gap between rows of ``N``) where the grid carries it to the side itself:
-    a plane wave along the side is scattered at first order in ``d`` (docs/zones.md,
-    "Hexagonal packing in zones"). Empty for square automata and other stackings."""
+
+def zone_side_warnings(case) -> list[str]:
+    """What ``parmca check`` and ``parmca run`` warn of where zones reach the medium's sides
+    (docs/zones.md, "Zones on the sides of the medium"; both scatter at first order in
+    ``d`` where the side passes between automata and grid):
+
+    * a **fixed** side (any packing): the automata hold their outer layer, half an
+      automaton inside the side, where the grid holds its side nodes on it;
+    * a **free or roller vertical** side with **hexagonal** automata: the rows carry
+      vertical load over their width less ``d/2`` (``2N - 1`` slanted pairs cross each
+      gap between rows of ``N``), where the grid carries it to the side itself.
+
+    Empty for other stackings."""
     m = case.medium
-    if case.mca.packing != "hex" or m.stacking != "zones":
+    if m.stacking != "zones":
         return []
-    return sorted({k for k in range(len(m.zones)) for side in ("left", "right")
-                   if m.zone_sides(k)[side] and getattr(case.boundaries, side) == "free"})
-
-
-#: what a case with :func:`zones_on_free_sides` is told, after the zones' numbers
-FREE_SIDE_WARNING = ("reach a free vertical side with hexagonal automata: where the side passes from automata to "
-                     "grid it scatters at first order in d (docs/zones.md, 'Hexagonal packing in zones'); end the "
-                     "zone a grid zone short of the side or take square automata")
+    held, rows = set(), set()
+    for k in range(len(m.zones)):
+        on = m.zone_sides(k)
+        for side in ("left", "right", "bottom", "top"):
+            kind = getattr(case.boundaries, side, None) if on[side] else None
+            if kind == "fixed":
+                held.add(k)
+            elif kind in ("free", "roller") and side in ("left", "right") and case.mca.packing == "hex":
+                rows.add(k)
+    out = []
+    if held:
+        out.append(f"zone(s) {', '.join(map(str, sorted(held)))} reach a fixed side: the automata hold their outer "
+                   f"layer, d/2 inside it, the grid its side nodes on it, and the side scatters at first order in d "
+                   f"where it passes from automata to grid (docs/zones.md, 'Zones on the sides of the medium')")
+    if rows:
+        out.append(f"zone(s) {', '.join(map(str, sorted(rows)))} reach a free or roller vertical side with hexagonal "
+                   f"automata: where the side passes from automata to grid it scatters at first order in d "
+                   f"(docs/zones.md, 'Zones on the sides of the medium'); end the zone a grid zone short of the "
+                   f"side or take square automata")
+    return out

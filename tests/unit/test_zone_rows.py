@@ -117,44 +117,56 @@ def test_the_packing_puts_the_rows_where_the_rule_says():
     assert float(corners.split("off by at most ")[1].split()[0]) < 0.03
 
 
+
 @pytest.mark.parametrize("regions, box, packing, side, warned", [
-    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "free", True),
-    ('["mca", "grid"]', (-400.0, -200.0, -585.0, -390.0), HEX, "free", True),
-    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "absorbing", False),
-    ('["grid", "mca"]', (195.0, 395.0, -600.0, -405.0), HEX, "free", False),
-    ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "free", False),
-], ids=["automata-zone", "grid-zone", "absorbing-side", "a-grid-zone-short", "square"])
-def test_check_warns_of_a_hexagonal_zone_on_a_free_side(regions, box, packing, side, warned):
-    """``parmca check`` warns where a zone of either kind reaches a free vertical side with
-    hexagonal automata: there the side passes between automata and grid, which carry
-    the vertical load over different widths (docs/zones.md, 'Hexagonal packing in
-    zones'), and the plane P wave of ``inclusion-plane-p`` rising along it is scattered
-    at first order in ``d``: measured (by hand, 200 m x 195 m and 200 m x 65 m automata
-    zones on the free right side against the medium all in grid, behind / beside /
-    before) 3.4% / 1.0% / 0.67% and, for the 65 m zone, 1.85% / 0.60% / 0.77% at 5 m and
-    0.89% / 0.32% / 0.38% at 2.5 m (the same zone 5 m short of the side 0.072% / 0.22% /
-    0.32% and 0.025% / 0.056% / 0.094%, square automata on the side 0.35% / 0.20% /
-    0.22%)."""
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "free", "free or roller vertical side"),
+    ('["mca", "grid"]', (-400.0, -200.0, -585.0, -390.0), HEX, "free", "free or roller vertical side"),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "roller", "free or roller vertical side"),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "fixed", "fixed side"),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "fixed", "fixed side"),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "absorbing", None),
+    ('["grid", "mca"]', (195.0, 395.0, -600.0, -405.0), HEX, "free", None),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "free", None),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "roller", None),
+], ids=["hex-free", "hex-grid-zone-free", "hex-roller", "hex-fixed", "square-fixed", "hex-absorbing",
+        "hex-a-grid-zone-short", "square-free", "square-roller"])
+def test_check_warns_of_zones_on_sides_that_scatter(regions, box, packing, side, warned):
+    """``parmca check`` warns where a zone of either kind reaches a side of the medium
+    that it scatters from at first order in ``d`` (docs/zones.md, "Zones on the sides of
+    the medium"): a fixed side (the automata hold their outer layer, half an automaton in)
+    and, with hexagonal automata, a free or roller vertical side (the rows carry vertical
+    load over their width less ``d/2``). Measured (by hand) with the plane P wave of
+    ``inclusion-plane-p`` rising along a 200 m x 65 m automata zone on its right side,
+    against the medium all in grid, behind / beside / before, 5 m -> 2.5 m: hexagonal,
+    free 1.85% / 0.60% / 0.77% -> 0.89% / 0.32% / 0.38%, roller 1.04% / 0.90% / 0.89% ->
+    0.52% / 0.47% / 0.45%, fixed 0.64% / 1.84% / 0.87%; square, fixed 0.64% / 1.63% /
+    0.80% -> 0.28% / 0.75% / 0.36%, roller 0.13% / 0.11% / 0.34% and free 0.35% / 0.20% /
+    0.22% (a 200 m zone; the square rows carry the load to the side, and a roller's plane of symmetry
+    half an automaton in changes nothing for a wave uniform along the side); the
+    hexagonal zone 5 m short of a free side 0.072% / 0.22% / 0.32% -> 0.025% / 0.056% /
+    0.094% (second order). Absorbing sides are not warned of (the strip damps there)."""
     sides = "left" if box[0] == -400.0 else "right"
     case = load_case("inclusion-plane-p", (packing, f"medium.regions={regions}", _zones(box),
                                            f"boundaries.{sides}={side}"))
-    lines = [ln for ln in check_report(case, None, ranks=1).splitlines() if "free vertical side" in ln]
-    assert len(lines) == int(warned), lines
-    if warned:
-        assert lines[0].startswith("warning          zone(s) 0 reach a free vertical side with hexagonal automata")
+    lines = [ln for ln in check_report(case, None, ranks=1).splitlines() if ln.startswith("warning")]
+    lines = [ln for ln in lines if "side" in ln]
+    if warned is None:
+        assert lines == []
+    else:
+        assert len(lines) == 1 and lines[0].startswith(f"warning          zone(s) 0 reach a {warned}"), lines
 
 
 def test_run_warns_of_a_hexagonal_zone_on_a_free_side(tmp_path, caplog):
     """``parmca run`` says the same once (rank 0), before the first step."""
     import logging
 
+    from parmca.case.zone_rows import zone_side_warnings
     from parmca.run import run_case
 
     over = [HEX, _zones((200.0, 400.0, -600.0, -405.0)), "time.duration=0.0008", "medium.depth=700.0",
             "output.snapshot_interval=1.0"]
     with caplog.at_level(logging.WARNING, logger="parmca"):
         assert run_case("inclusion-plane-p", over, MPI.COMM_SELF, out=tmp_path / "run") == 0
-    said = [r.getMessage() for r in caplog.records if "free vertical side" in r.getMessage()]
-    assert said == ["zone(s) 0 reach a free vertical side with hexagonal automata: where the side passes from "
-                    "automata to grid it scatters at first order in d (docs/zones.md, 'Hexagonal packing in "
-                    "zones'); end the zone a grid zone short of the side or take square automata"]
+    said = [r.getMessage() for r in caplog.records if "vertical side" in r.getMessage()]
+    assert said == zone_side_warnings(load_case("inclusion-plane-p", over))
+    assert said[0].startswith("zone(s) 0 reach a free or roller vertical side with hexagonal automata")
