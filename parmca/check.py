@@ -153,7 +153,7 @@ def check_report(case, comm, ranks=None) -> str:
                          f"{HEX_ROW * case.mca.d:.4g} m apart); the rows next to the horizontal matching edges lie "
                          f"off half a row by: {fits or 'none'} (limit {HEX_EDGE_FIT * case.grid.dx:.3g} m, "
                          f"docs/zones.md)")
-        from .case.zone_rows import zone_side_warnings
+        from .case.zones import zone_side_warnings
 
         lines.extend(f"warning          {w}" for w in zone_side_warnings(case))
         # the pairs of ranks that share a stretch of a zone edge (parmca/coupling/zone.py)

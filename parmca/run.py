@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from .case import CaseError, case_toml, load_case
-from .case.zone_rows import zone_side_warnings
+from .case.zones import zone_side_warnings
 
 log = logging.getLogger("parmca")
 

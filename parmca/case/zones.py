@@ -23,7 +23,11 @@ meets a side of the medium the engine does what it does at any zone's edge there
 zone's automata take the side's condition, free, fixed, roller or absorbing with the
 grid's strip, or a plane wave's load; the grid's nodes on the edge take the grid's own
 condition of the side; docs/zones.md, "Where a spanning edge meets a side of the
-medium", and :mod:`parmca.coupling.zone`)."""
+medium", and :mod:`parmca.coupling.zone`).
+
+Zones on a fixed side, and hexagonal zones on a free or roller vertical side, are built
+but scatter there at first order in ``d``: :func:`zone_side_warnings` says so to
+``parmca check`` and ``parmca run`` (docs/zones.md, "Zones on the sides of the medium")."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -398,3 +402,40 @@ def _check_grid_zone(case, k: int, zn: Zone, key: str) -> None:
             raise CaseError(f"{key} lies {gap[load.side]:g} m from the {load.side} side, inside the layer of "
                             f"loads[{j}] (thickness {load.thickness:g} m), which drives automata only: move the "
                             f"zone out of the layer")
+
+
+def zone_side_warnings(case) -> list[str]:
+    """What ``parmca check`` and ``parmca run`` warn of where zones reach the medium's sides
+    (docs/zones.md, "Zones on the sides of the medium"; both scatter at first order in
+    ``d`` where the side passes between automata and grid):
+
+    * a **fixed** side (any packing): the automata hold their outer layer, half an
+      automaton inside the side, where the grid holds its side nodes on it;
+    * a **free or roller vertical** side with **hexagonal** automata: the rows carry
+      vertical load over their width less ``d/2`` (``2N - 1`` slanted pairs cross each
+      gap between rows of ``N``), where the grid carries it to the side itself.
+
+    Empty for other stackings."""
+    m = case.medium
+    if m.stacking != "zones":
+        return []
+    held, rows = set(), set()
+    for k in range(len(m.zones)):
+        on = m.zone_sides(k)
+        for side in ("left", "right", "bottom", "top"):
+            kind = getattr(case.boundaries, side, None) if on[side] else None
+            if kind == "fixed":
+                held.add(k)
+            elif kind in ("free", "roller") and side in ("left", "right") and case.mca.packing == "hex":
+                rows.add(k)
+    out = []
+    if held:
+        out.append(f"zone(s) {', '.join(map(str, sorted(held)))} reach a fixed side: the automata hold their outer "
+                   f"layer, d/2 inside it, the grid its side nodes on it, and the side scatters at first order in d "
+                   f"where it passes from automata to grid (docs/zones.md, 'Zones on the sides of the medium')")
+    if rows:
+        out.append(f"zone(s) {', '.join(map(str, sorted(rows)))} reach a free or roller vertical side with hexagonal "
+                   f"automata: where the side passes from automata to grid it scatters at first order in d "
+                   f"(docs/zones.md, 'Zones on the sides of the medium'); end the zone a grid zone short of the "
+                   f"side or take square automata")
+    return out

@@ -160,7 +160,7 @@ def test_run_warns_of_a_hexagonal_zone_on_a_free_side(tmp_path, caplog):
     """``parmca run`` says the same once (rank 0), before the first step."""
     import logging
 
-    from parmca.case.zone_rows import zone_side_warnings
+    from parmca.case.zones import zone_side_warnings
     from parmca.run import run_case
 
     over = [HEX, _zones((200.0, 400.0, -600.0, -405.0)), "time.duration=0.0008", "medium.depth=700.0",
