@@ -250,7 +250,7 @@ class GridSolver:
         table, inverse = np.unique(props, axis=0, return_inverse=True)
         # one index type for homogeneous and heterogeneous media alike: every kernel that reads
         # zidx compiles once per type, and uint8 beside uint16 cost the test session's numba
-        # warm-up 28 s of its 103 (1 byte per zone more, no measurable step time)
+        # warm-up a fifth of its CPU (1 byte per zone more, no measurable step time)
         itype = np.uint16 if len(table) <= 65536 else np.int32
         self._mtab = np.ascontiguousarray(table, dtype=np.float64)
         self._zidx = np.ascontiguousarray(inverse.reshape(nzc, nz).astype(itype))

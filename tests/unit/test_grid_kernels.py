@@ -290,7 +290,7 @@ def test_stored_material_rows_give_the_bits_of_the_gathered_material(variant):
 def test_one_material_index_type_for_any_medium():
     """A homogeneous grid and one of 300 materials index their material table with the
     same type (uint16): each zone kernel is then compiled once, not once per type
-    (tests/README.md: the test session's numba warm-up 103 -> 75 s wall)."""
+    (tests/README.md: a fifth of the test session's numba warm-up)."""
     nx, nz = 20, 15
     types = []
     for rho in (RHO, RHO + np.arange(nx * nz, dtype=float).reshape(nx, nz)):
