@@ -135,13 +135,14 @@ def test_check_warns_of_zones_on_sides_that_scatter(regions, box, packing, side,
     that it scatters from at first order in ``d`` (docs/zones.md, "Zones on the sides of
     the medium"): a fixed side (the automata hold their outer layer, half an automaton in)
     and, with hexagonal automata, a free or roller vertical side (the rows carry vertical
-    load over their width less ``d/2``). Measured (by hand) with the plane P wave of
+    load over their width less ``d/2``). Measured (``python benchmarks/zone_sides.py
+    --short``) with the plane P wave of
     ``inclusion-plane-p`` rising along a 200 m x 65 m automata zone on its right side,
     against the medium all in grid, behind / beside / before, 5 m -> 2.5 m: hexagonal,
     free 1.85% / 0.60% / 0.77% -> 0.89% / 0.32% / 0.38%, roller 1.04% / 0.90% / 0.89% ->
     0.52% / 0.47% / 0.45%, fixed 0.64% / 1.84% / 0.87%; square, fixed 0.64% / 1.63% /
-    0.80% -> 0.28% / 0.75% / 0.36%, roller 0.13% / 0.11% / 0.34% and free 0.35% / 0.20% /
-    0.22% (a 200 m zone; the square rows carry the load to the side, and a roller's plane of symmetry
+    0.80% -> 0.28% / 0.75% / 0.36%, roller 0.13% / 0.11% / 0.34% and free 0.13% / 0.19% /
+    0.31% (the square rows carry the load to the side, and a roller's plane of symmetry
     half an automaton in changes nothing for a wave uniform along the side); the
     hexagonal zone 5 m short of a free side 0.072% / 0.22% / 0.32% -> 0.025% / 0.056% /
     0.094% (second order). Absorbing sides are not warned of (the strip damps there)."""
