@@ -172,9 +172,9 @@ def check_report(case, comm, ranks=None) -> str:
             rim = 2.0 * case.grid.dx
             inner = (nx > m.x_min + rim) & (nx < m.x_max - rim) & (nz > -m.depth + rim) & (nz < -rim)
             miss = load_misfit(case, grid_ext, zc)[inner]
-            lines.append(f"hex corners      {len(inner_corners(case, grid_ext))} inside the medium, their contacts' "
-                         f"weights fitted to the patch test; a uniform stress's loads on the edges' nodes (two grid "
-                         f"zones or more from the medium's sides) off by at most "
+            lines.append(f"hex corners      {len(inner_corners(case, grid_ext))} inside the medium or on a free side, "
+                         f"their contacts' weights fitted to the patch test; a uniform stress's loads on the edges' "
+                         f"nodes (two grid zones or more from the medium's sides) off by at most "
                          f"{miss.max(initial=0.0):.2g} of one contact's force (parmca/coupling/corner_fit.py)")
         lines.extend(ZonePartners(zc, lay).describe())
     if freqs and vs_min / max(freqs) / min(case.grid.dx, case.mca.d) < 10:

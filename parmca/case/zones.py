@@ -25,8 +25,8 @@ grid's strip, or a plane wave's load; the grid's nodes on the edge take the grid
 condition of the side; docs/zones.md, "Where a spanning edge meets a side of the
 medium", and :mod:`parmca.coupling.zone`).
 
-Zones on a fixed side, and hexagonal zones on a free or roller vertical side, are built
-but scatter there at first order in ``d``: :func:`zone_side_warnings` says so to
+Zones on a fixed side, and hexagonal zones on a roller vertical side, are built but
+scatter there at first order in ``d``: :func:`zone_side_warnings` says so to
 ``parmca check`` and ``parmca run`` (docs/zones.md, "Zones on the sides of the medium")."""
 from __future__ import annotations
 
@@ -411,9 +411,11 @@ def zone_side_warnings(case) -> list[str]:
 
     * a **fixed** side (any packing): the automata hold their outer layer, half an
       automaton inside the side, where the grid holds its side nodes on it;
-    * a **free or roller vertical** side with **hexagonal** automata: the rows carry
-      vertical load over their width less ``d/2`` (``2N - 1`` slanted pairs cross each
-      gap between rows of ``N``), where the grid carries it to the side itself.
+    * a **roller vertical** side with **hexagonal** automata, and a **free** one without
+      ``mca.surface_correction``: the rows carry vertical load over their width less
+      ``d/2`` (``2N - 1`` slanted pairs cross each gap between rows of ``N``), where the
+      grid carries it to the side itself (on a free side the correction stiffens the
+      end pairs to carry it, parmca/mca/surface.py).
 
     Empty for other stackings."""
     m = case.medium
@@ -426,7 +428,8 @@ def zone_side_warnings(case) -> list[str]:
             kind = getattr(case.boundaries, side, None) if on[side] else None
             if kind == "fixed":
                 held.add(k)
-            elif kind in ("free", "roller") and side in ("left", "right") and case.mca.packing == "hex":
+            elif (side in ("left", "right") and case.mca.packing == "hex"
+                  and (kind == "roller" or (kind == "free" and not case.mca.surface_correction))):
                 rows.add(k)
     out = []
     if held:
@@ -434,8 +437,8 @@ def zone_side_warnings(case) -> list[str]:
                    f"layer, d/2 inside it, the grid its side nodes on it, and the side scatters at first order in d "
                    f"where it passes from automata to grid (docs/zones.md, 'Zones on the sides of the medium')")
     if rows:
-        out.append(f"zone(s) {', '.join(map(str, sorted(rows)))} reach a free or roller vertical side with hexagonal "
-                   f"automata: where the side passes from automata to grid it scatters at first order in d "
-                   f"(docs/zones.md, 'Zones on the sides of the medium'); end the zone a grid zone short of the "
-                   f"side or take square automata")
+        out.append(f"zone(s) {', '.join(map(str, sorted(rows)))} reach a roller (or, without "
+                   f"mca.surface_correction, a free) vertical side with hexagonal automata: where the side passes "
+                   f"from automata to grid it scatters at first order in d (docs/zones.md, 'Zones on the sides of "
+                   f"the medium'); end the zone a grid zone short of the side or take square automata")
     return out

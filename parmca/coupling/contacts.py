@@ -74,13 +74,16 @@ class ContactSet:
     ``_vnode``), :attr:`mca` (the MCA solver or None) and call :meth:`_init_contacts`.
     """
 
-    def _init_contacts(self, case, geo, x, z, row_from_top=None, nrows=0, membrane=False) -> None:
+    def _init_contacts(self, case, geo, x, z, row_from_top=None, nrows=0, membrane=False, ncols=0) -> None:
         """Spring constants and state of the contacts of automata centred at (x, z);
         ``row_from_top``: their automata's packing rows (of ``nrows``), which pick the
         contacts along a corrected surface row (:func:`membrane_contacts`), stiffer by the
         membrane factor if ``membrane`` (the automata's pairs there are:
         :attr:`parmca.mca.MCASolver.membrane_springs`; a rank without the automata never
-        uses its contacts' springs)."""
+        uses its contacts' springs). With ``membrane`` and the lattice's ``ncols`` and
+        ``nrows``, the contacts that are half an end pair of a hexagonal free side
+        (:func:`parmca.mca.surface.side_slots`, from :attr:`gid` and :attr:`n`) take that
+        pair's normal and shear factors, as the automata's end pairs do."""
         nc = len(x)
         self.nc = nc
         vs = material_field(case, "vs")(x, z)
@@ -99,6 +102,8 @@ class ContactSet:
                 vp = material_field(case, "vp")(x, z)
                 kappa = ((vp ** 2 - 2.0 * vs ** 2) / vp ** 2)[along]
                 self.kn[along] *= membrane_factor_of(case.mca.packing, kappa, kappa)
+        if membrane and ncols and nrows and nc:
+            self._stiffen_side_contacts(case, x, z, ncols, nrows)
         self.qs_over_a = self.q * self.S / geo.area
         self.s_over_a = self.S / geo.area
         self.sig = np.zeros(nc)
@@ -108,6 +113,24 @@ class ContactSet:
         self._cforce = np.zeros((nc, 2))
         self._li = None
         self._li_key = None
+
+    def _stiffen_side_contacts(self, case, x, z, ncols, nrows) -> None:
+        """``kn`` and ``k`` of the end contacts of a hexagonal free side times the side's
+        factors (:func:`parmca.mca.surface.side_factors`; parmca/mca/surface.py, "The
+        vertical free sides of the hexagonal packing")."""
+        from ..mca.surface import side_factors, side_slots, slot_index
+
+        packing = case.mca.packing
+        side = side_slots(packing, ncols, nrows, self.gid, slot_index(packing, self.n),
+                          region_boundaries(case, "mca"), coupled_sides(case, "mca"))
+        if not side.any():
+            return
+        vp, vs = material_field(case, "vp")(x, z)[side], material_field(case, "vs")(x, z)[side]
+        kap = (vp ** 2 - 2.0 * vs ** 2) / vp ** 2
+        fn, ft = side_factors(kap, kap)
+        self.kn[side] *= fn
+        self.k = self.k.copy()
+        self.k[side] *= ft
 
     def _local_indices(self):
         key = self.mca.n_searches

@@ -34,13 +34,21 @@ around them (where a contact may act: :func:`allowed_nodes`), the least change t
 The weights are used both ways (they carry the grid's motion to the contact and its
 force back), so momentum and the power exchanged still hold; some come out negative (to
 -0.4 at a re-entrant corner), which costs no stability: the coupling's stiffness on the
-grid is ``W^T k W``, positive semi-definite whatever the signs. Corners on the medium's
-boundary (a zone at the free surface or a side) keep their windows: there the rows
-carry the load over less than the medium's extent (their top row ``d (1/2 - sqrt(3)/4)``
-short of the surface; at a vertical side half a slanted pair short in every gap between
-rows) and leave the grid's nodes a net force that no weights can move (docs/zones.md,
-"Hexagonal packing in zones"; a fit at the side corners only spread it over more
-nodes), and only the uniform states the side leaves unloaded are solutions. Corner points of touching zones along a
+grid is ``W^T k W``, positive semi-definite whatever the signs. Corners on the free
+surface keep their windows: there the rows carry the load over less than the medium's
+extent (their top row ``d (1/2 - sqrt(3)/4)`` short of the surface) and leave the grid's
+node a net force that no weights can move (docs/zones.md, "Hexagonal packing in
+zones"). On a free vertical side the rows fell half a slanted pair short in every gap
+too, and a fit there only spread the net force over more nodes; with the side's end
+pairs and contacts stiffened (parmca/mca/surface.py, "The vertical free sides of the
+hexagonal packing") the rows carry ``sigma_zz`` over the whole width, and the corners
+where a zone's top or bottom edge meets such a side are fitted as the inner ones
+(:func:`side_corners`), each stiffened contact's ``S n`` taken with ``1.5 n_z``, what it
+carries under the side's uniform state (:func:`fit_directions`).
+The grid's corner node is then off by 0.004-0.009 of one contact's force, 0.012-0.026
+for a grid zone in hexagonal automata (0.13-0.30 before;
+tests/physics/test_coupling_zone_hex_side.py); fixed and roller sides keep their
+windows. Corner points of touching zones along a
 horizontal stretch of their outline are no corners (two halves of a zone give the one
 zone's weights). Every rank computes the same fit from the
 case alone. docs/zones.md, "Hexagonal packing in zones", gives the patch test before
@@ -49,6 +57,8 @@ and after.
 from __future__ import annotations
 
 import numpy as np
+
+from ..geometry import coupled_sides, region_boundaries
 
 #: how far from a corner, in grid zones (Chebyshev distance of any node a contact
 #: weights), the contacts take fitted weights
@@ -192,7 +202,29 @@ def inner_corners(case, grid_ext) -> np.ndarray:
     diagonal = (count == 2) & (kinds[0] == kinds[3])
     # a vertical stretch where two zones meet: the side windows stop at each zone's end
     vertical = (count == 2) & (kinds[0] == kinds[2])
-    return pts[inside & ((count == 1) | (count == 3) | diagonal | vertical)]
+    corner = inside & ((count == 1) | (count == 3) | diagonal | vertical)
+    # a zone's edge on a free side whose end pairs and contacts are stiffened
+    # (parmca/mca/surface.py): the rows carry sigma_zz over the whole width there, so
+    # the fit has its target
+    on = side_corners(case, kinds)
+    return pts[corner | on]
+
+
+def side_corners(case, kinds) -> np.ndarray:
+    """Which corner points (``kinds`` of their four grid zones, lower left, lower right,
+    upper left, upper right, :func:`cell_kinds`) are where a zone's top or bottom edge
+    meets a free vertical side of hexagonal automata with stiffened end pairs
+    (:func:`parmca.mca.surface.free_columns`, ``mca.surface_correction``)."""
+    from ..mca.surface import free_columns
+
+    if case.mca.packing != "hex" or not case.mca.surface_correction:
+        return np.zeros(kinds.shape[1], bool)
+    # a two-column lattice's free columns: 0 when the left side is free, 1 the right
+    free = free_columns("hex", 2, region_boundaries(case, "mca"), coupled_sides(case, "mca"))
+    left = (kinds[0] < 0) & (kinds[2] < 0) & (kinds[1] >= 0) & (kinds[3] >= 0) & (0 in free)
+    right = (kinds[1] < 0) & (kinds[3] < 0) & (kinds[0] >= 0) & (kinds[2] >= 0) & (1 in free)
+    one_each = (np.sum(kinds == 1, axis=0) == 1) & (np.sum(kinds == 0, axis=0) == 1)
+    return (left | right) & one_each
 
 
 def _patches(near):
@@ -206,6 +238,24 @@ def _patches(near):
             g |= h
         merged.append(g)
     return [np.array(sorted(g), dtype=np.int64) for g in merged]
+
+
+def fit_directions(case, mca_ext, gid, n):
+    """The contacts' ``S n`` of the corner fit (module docstring) in units of ``S``:
+    ``n``, but an end contact of a hexagonal free side (:func:`parmca.mca.surface.side_slots`)
+    carries ``1.5 sigma_zz n_z`` (its springs' extra, parmca/mca/surface.py), so its
+    vertical part is 1.5 times ``n_z`` (the side leaves ``sigma_xx`` zero)."""
+    from ..mca.surface import side_slots, slot_index
+
+    if not case.mca.surface_correction:
+        return n
+    side = side_slots(case.mca.packing, int(mca_ext.columns), int(round(mca_ext.items_per_column)), gid,
+                      slot_index(case.mca.packing, n), region_boundaries(case, "mca"), coupled_sides(case, "mca"))
+    if not side.any():
+        return n
+    out = n.copy()
+    out[side, 1] *= 1.5
+    return out
 
 
 def fit_corner_weights(case, grid_ext, weights, keys, n, S, rects, inner, rows_z, h):

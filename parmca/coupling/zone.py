@@ -206,7 +206,7 @@ from ..geometry import mca_bounds
 from ..mca.packing import centres, geometry
 from . import kernels as K
 from .contacts import ContactSet, NumberedContacts, lattice_directions, pairwise_exchange
-from .corner_fit import fit_corner_weights
+from .corner_fit import fit_corner_weights, fit_directions
 from .row_window import row_windows
 from .zone_partners import ZonePartners
 
@@ -370,7 +370,8 @@ def zone_contacts(case, grid_ext, mca_ext) -> ZoneContacts:
         side = ((ax < zs[:, 0]) | (ax > zs[:, 1])) & (sz[a, j] >= zs[:, 2]) & (sz[a, j] <= zs[:, 3]) \
             & (az >= zs[:, 2]) & (az <= zs[:, 3])
         w_all, keys = _hex_side_windows(case, side, pz, zs[:, 2], zs[:, 3], ci, xi, w_all, keys, z0, dx, nz)
-        w_all, keys = fit_corner_weights(case, grid_ext, w_all, keys, n_all, geo.contact,
+        w_all, keys = fit_corner_weights(case, grid_ext, w_all, keys, fit_directions(case, mca_ext, gid[a], n_all),
+                                         geo.contact,
                                          substep_rectangles(case, grid_ext), substep_inner(case, grid_ext),
                                          np.unique(za[a]), 0.5 * np.sqrt(3.0) * d)
     node_keys = np.unique(keys)
@@ -516,7 +517,8 @@ class ZoneCoupling(NumberedContacts, ContactSet):
         self._vnode = np.zeros((len(need), 2))
         nrows = int(round(mca_ext.items_per_column))
         self._init_contacts(case, geo, zc.x[mine], zc.z[mine], row_from_top=nrows - 1 - zc.row[mine], nrows=nrows,
-                            membrane=self.mca is not None and self.mca.membrane_springs)
+                            membrane=self.mca is not None and self.mca.membrane_springs,
+                            ncols=int(mca_ext.columns))
         # (rank, positions, buffer) lists of pairwise_exchange
         self._f_out = [(g, np.searchsorted(mine, c), np.zeros((len(c), 2)))
                        for (r, g), c in sorted(plan.forces.items()) if r == rank]

@@ -157,7 +157,7 @@ def _sigma_int(sxx, szz, sxz, syy):
 
 
 @njit(cache=True)
-def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, pmf, q, plastic, fracture):
+def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, pmf, ptf, q, plastic, fracture):
     """Automaton-level von Mises plasticity and Drucker-Prager pair fracture.
 
     Plasticity: ``f_i = min(1, Y_i / sigma_int_i)`` from the trial averaged stress; the
@@ -173,7 +173,10 @@ def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, p
     spring is ``f`` times stiffer and carries, besides its own stress, the in-plane force
     of the row's missing slots (parmca/mca/surface.py): the criterion reads the pair's
     own, ``sigma`` with its spring part ``p = sigma - w_a D_a sigma_mean_a - w_b D_b
-    sigma_mean_b`` taken ``pmf = 1 / f`` times (``q`` the automata's radius).
+    sigma_mean_b`` taken ``pmf = 1 / f`` times (``q`` the automata's radius). On a
+    hexagonal free side's end pairs, whose normal and shear springs are ``f_n`` and
+    ``f_t`` times stiffer, ``pmf = 1 / f_n`` and ``ptf = 1 / f_t`` (1 elsewhere): the
+    criterion reads ``tau`` taken ``ptf`` times.
     """
     nb = 0
     for p in range(npairs):
@@ -212,7 +215,7 @@ def plastic_fracture(npairs, pa, pb, pn, psig, ptau, pstate, pbroke, st5, mat, p
                 _, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], q)
                 sp = snn - wa * mat[a, MAT_D] * st5[a, ST_MEAN] - wb * mat[b, MAT_D] * st5[b, ST_MEAN]
                 snn -= (1.0 - pmf[p]) * sp
-            sint, sm = _sigma_int(snn, ttt, ptau[p], tyy)
+            sint, sm = _sigma_int(snn, ttt, ptau[p] * ptf[p], tyy)
             eq = 0.5 * (ac + 1.0) * sint + 1.5 * (ac - 1.0) * sm
             if eq >= sc:
                 pstate[p] = BROKEN

@@ -110,7 +110,8 @@ from .records import (AUT_FIELDS, GHOST_COLS, GHOST_FIELDS, KIN_OMEGA, KIN_VX, K
                       ST_ZZ, SUM_COLS, unpack)
 from .sampling import stencil
 from .spec import MATERIAL_FIELDS, MCASpec, evaluate_material
-from .surface import lattice_pairs, membrane_factor, membrane_pairs, roller_constraints, slot_index, surface_terms
+from .surface import (kappa, lattice_pairs, membrane_factor, membrane_pairs, roller_constraints, side_factors,
+                      side_pairs, slot_index, surface_terms)
 
 
 class MCASolver:
@@ -459,23 +460,37 @@ class MCASolver:
                       gids % self.nrows)
 
     def _membrane_setup(self):
-        """Pairs along a corrected surface row and their spring factors (see :mod:`.surface`):
-        the linked ones (a pair that breaks leaves the list, :meth:`_record_breaks`)."""
+        """Pairs along a corrected surface row and the end pairs of a hexagonal free side,
+        and their spring factors (see :mod:`.surface`): the linked ones (a pair that breaks
+        leaves the lists, :meth:`_record_breaks`)."""
         self._memb = np.zeros(0, np.int64)
         self._memb_f = np.zeros(0)
-        # the pairs' own share of their spring force, which the strength criteria read
-        # (plastic_fracture): 1, and 1/f along a corrected surface row
+        # the end pairs of a hexagonal free side and their normal and shear spring factors
+        self._side = np.zeros(0, np.int64)
+        self._side_fn = np.zeros(0)
+        self._side_ft = np.zeros(0)
+        # the pairs' own share of their spring forces, which the strength criteria read
+        # (plastic_fracture): 1, 1/f along a corrected surface row, 1/f_n and 1/f_t on a
+        # hexagonal free side's end pairs
         self._pmf = np.ones(self._psig.shape[0])
+        self._ptf = np.ones(self._psig.shape[0])
         if not self.membrane_springs or self._npairs == 0:
             return
         n = self._npairs
-        mask = membrane_pairs(self.spec.packing, self.nrows, self._gid[self._pa[:n]],
-                              self._gid[self._pb[:n]], self._pstate[:n] == LINKED, self.spec.boundaries,
+        ga, gb, linked = self._gid[self._pa[:n]], self._gid[self._pb[:n]], self._pstate[:n] == LINKED
+        mask = membrane_pairs(self.spec.packing, self.nrows, ga, gb, linked, self.spec.boundaries,
                               self.spec.coupled_sides)
         self._memb = np.nonzero(mask)[0]
         self._memb_f = membrane_factor(self.spec.packing, self._mat[self._pa[self._memb]],
                                        self._mat[self._pb[self._memb]])
         self._pmf[self._memb] = 1.0 / self._memb_f
+        side = side_pairs(self.spec.packing, self.ncols, self.nrows, ga, gb, linked, self.spec.boundaries,
+                          self.spec.coupled_sides)
+        self._side = np.nonzero(side)[0]
+        self._side_fn, self._side_ft = side_factors(kappa(self._mat[self._pa[self._side]]),
+                                                    kappa(self._mat[self._pb[self._side]]))
+        self._pmf[self._side] = 1.0 / self._side_fn
+        self._ptf[self._side] = 1.0 / self._side_ft
 
     @property
     def membrane_springs(self) -> bool:
@@ -483,20 +498,29 @@ class MCASolver:
         membrane factor (:mod:`.surface`): with ``spec.surface_correction``, elastic or
         not. The strength criteria then read the pair's own stress, its spring force over
         ``f`` (the rest is the missing slots' in-plane force, which the pair carries for
-        them), and a pair that breaks takes the plain contact law."""
+        them), and a pair that breaks takes the plain contact law. The same switch
+        stiffens the end pairs of a hexagonal free side (:func:`.surface.side_pairs`)."""
         return bool(self.spec.surface_correction)
 
     def _membrane_energy(self):
-        """Correction of :func:`.kernels.elastic_energy` for the stiffer surface-row springs:
-        their stored energy is ``S p^2 / (2 f k)``, not ``S p^2 / (2 k)``."""
-        own = self._pa[self._memb] < self.n_own  # each pair counted once, by its a-end's rank
-        m, f = self._memb[own], self._memb_f[own]
-        if m.size == 0:
-            return 0.0
-        a, b, mat, st5 = self._pa[m], self._pb[m], self._mat, self._st5
-        k, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], self.geo.q)
-        p = self._psig[m] - wa * mat[a, MAT_D] * st5[a, ST_MEAN] - wb * mat[b, MAT_D] * st5[b, ST_MEAN]
-        return float((self.geo.contact * p * p / (2.0 * k) * (1.0 / f - 1.0)).sum())
+        """Correction of :func:`.kernels.elastic_energy` for the stiffer springs: a surface
+        row's store ``S p^2 / (2 f k)``, not ``S p^2 / (2 k)``, a hexagonal free side's end
+        pairs ``S (p^2 / f_n + tau^2 / f_t) / (2 k)``."""
+        e = 0.0
+        for m, fn, ft in ((self._memb, self._memb_f, None), (self._side, self._side_fn, self._side_ft)):
+            own = self._pa[m] < self.n_own  # each pair counted once, by its a-end's rank
+            m, fn = m[own], fn[own]
+            if m.size == 0:
+                continue
+            a, b, mat, st5 = self._pa[m], self._pb[m], self._mat, self._st5
+            k, wa, wb = pair_law(mat[a, MAT_G], mat[b, MAT_G], self.geo.q)
+            p = self._psig[m] - wa * mat[a, MAT_D] * st5[a, ST_MEAN] - wb * mat[b, MAT_D] * st5[b, ST_MEAN]
+            de = p * p * (1.0 / fn - 1.0)
+            if ft is not None:
+                tau = self._ptau[m]
+                de = de + tau * tau * (1.0 / ft[own] - 1.0)
+            e += float((self.geo.contact * de / (2.0 * k)).sum())
+        return e
 
     # ------------------------------------------------------------------ public views
     @property
@@ -708,7 +732,7 @@ class MCASolver:
         self._plan.exchange(self._st5)
         self._e_el = K.elastic_energy(self._npairs, self.n_own, self._pa, self._pb, self._psig, self._ptau,
                                       self._mat, self._st5, g.q, g.contact, g.area, self._alpha)
-        if self._memb.size:
+        if self._memb.size or self._side.size:
             self._e_el += self._membrane_energy()
 
     def advance_velocity(self, dt):
@@ -760,6 +784,11 @@ class MCASolver:
             # the surface-row springs see f times their elongation (the volumetric strain
             # above has used the plain one): a spring f times stiffer, see .surface
             self._pdr[self._memb] *= self._memb_f
+        if self._side.size:
+            # a hexagonal free side's end pairs: normal and shear springs f_n and f_t
+            # times stiffer (the volumetric strain has used the plain elongation)
+            self._pdr[self._side] *= self._side_fn
+            self._pdl[self._side] *= self._side_ft
         if not (self._plastic or self._fracture):
             # elastic: the pair responses and, in the same pass, the pair sums of the
             # next compute_forces (nothing changes the pair state in between)
@@ -787,8 +816,8 @@ class MCASolver:
                 self.interface.on_stress(self)
             self._plan.exchange(self._st5)
             nb = K.plastic_fracture(self._npairs, self._pa, self._pb, self._pn, self._psig, self._ptau,
-                                    self._pstate, self._pbroke, self._st5, self._mat, self._pmf, g.q, self._plastic,
-                                    self._fracture)
+                                    self._pstate, self._pbroke, self._st5, self._mat, self._pmf, self._ptf, g.q,
+                                    self._plastic, self._fracture)
             if nb:
                 self._record_breaks()
             if self._strip_pairs is not None:
@@ -832,6 +861,9 @@ class MCASolver:
             # a broken surface-row pair takes the plain contact law (membrane_springs)
             keep = self._pstate[self._memb] == LINKED
             self._memb, self._memb_f = self._memb[keep], self._memb_f[keep]
+        if self._side.size:
+            keep = self._pstate[self._side] == LINKED
+            self._side, self._side_fn, self._side_ft = self._side[keep], self._side_fn[keep], self._side_ft[keep]
         a, b = self._pa[p], self._pb[p]
         np.add.at(self._damage, a[a < self.n_own], 1.0)
         np.add.at(self._damage, b[b < self.n_own], 1.0)

@@ -108,8 +108,7 @@ plus the in-plane share the surface pairs now carry). With the correction the
 Rayleigh wave's phase error on the hexagonal packing converges at second order (in
 parmca's Lamb tests its vz lag falls 3.9x when ``d`` halves, against 2.4x without).
 The vertical sides of the hexagonal packing have no pairs along the side (their
-in-column neighbours are at +-60 deg), so they keep the volumetric and stress terms
-only.
+in-column neighbours are at +-60 deg); what they lack is put back as below.
 
 The stiffer springs stay where the automata can yield or break (plasticity, fracture),
 and the strength criteria read a surface pair's own stress: its spring part over ``f``
@@ -127,6 +126,41 @@ square packing 1.07). The hexagonal packing's vertical free sides, exact since t
 them unloaded (``sigma_zz``) at 0.99-1.01 of the continuum's strength as the bulk does;
 with ``alpha`` capped at 1.2 it was 1.01-1.1 (nu 0.1, 0.25) and 0.99-1.2 (nu 0.4)
 (tests/physics/test_mca_surface.py).
+
+The vertical free sides of the hexagonal packing
+------------------------------------------------
+Rows of ``N`` automata alternate a quarter cell either way, so ``2N - 1`` slanted pairs
+cross each gap between two rows where the width holds ``2N``: the pairs' midpoints run
+from ``d/2`` to ``W - d/2``, and under the traction-free state of the side, ``sigma =
+sigma_zz z z`` (every present pair carrying ``sigma n``, the corrections above
+exact), each gap carries ``sigma_zz`` over ``W - d/2``: a quarter automaton short at
+each side. In a medium all of automata that only narrows the side; beside a grid, which
+carries ``sigma_zz`` over ``W``, it left the grid's node where a zone's edge meets the
+side with 0.29 of one contact's force (``nu = 1/4``) and made such zones scatter at
+first order in ``d`` (docs/zones.md, "Zones on the sides of the medium").
+
+The missing quarter goes into the pair of each gap that joins the two rows' end
+automata, the one nearest the side (:func:`side_pairs`), and into a zone edge's contact
+that is half such a pair (:func:`side_slots`): that pair's normal spring (``k dr``) is
+stiffer by ``f_n`` and its shear spring (``k dl``) by ``f_t`` (:func:`side_factors`)::
+
+    f_n = 1 + 3 (1 + kappa) / (2 (3 - kappa)),   f_t = 3/2.
+
+For the side's state ``eps = e (z z - kappa x x)`` the two extra spring forces,
+``(f_n - 1) 2 G eps_nn`` along ``n`` and ``(f_t - 1) 2 G eps_nt`` along ``t`` (``n``
+at +-60 deg), add up to ``(sqrt(3)/4) sigma_zz`` vertical per unit contact length and
+nothing horizontal: half a pair's vertical force, a quarter automaton's width of
+``sigma_zz``. An end automaton has two such pairs (contacts), one towards each
+neighbouring row, whose extra forces and torques cancel: every automaton stays in
+equilibrium under the uniform state and each gap carries ``sigma_zz`` over ``W``. The
+springs are linear (the stored energy of such a pair is ``S (p^2 / f_n + tau^2 / f_t)
+/ (2 k)``), act on pair forces only and keep momentum to round-off. The averaged
+stress of an end automaton takes the extra traction into ``C``: ``M_t = (q S / A)
+(3/8) z z`` per stiffened pair or contact (:data:`SIDE_MT`). The strength criteria read
+the pair's own stress, the springs over their factors. Free sides only: an absorbing side
+damps the waves beside it anyway, and a roller side, whose held layer is a plane of
+symmetry, is not calibrated this way (its zones still scatter at first order,
+docs/zones.md).
 
 Sides
 -----
@@ -296,6 +330,62 @@ def membrane_pairs(packing, nrows, ga, gb, linked, sides=None, coupled=()):
     return np.isin(ra, rows) & (ra == rb) & (np.abs(ca - cb) == 1) & np.asarray(linked, bool)
 
 
+#: the shear spring factor of a hexagonal free side's end pairs (module docstring, "The
+#: vertical free sides of the hexagonal packing")
+SIDE_SHEAR_FACTOR = 1.5
+#: ``M_t`` of a side automaton per stiffened pair or contact, in units of ``q S / A``:
+#: its extra traction ``(sqrt(3)/4) sigma_zz`` vertical times ``|n_z| = sqrt(3)/2``
+SIDE_MT = 0.375
+
+
+def free_columns(packing: str, ncols: int, sides=None, coupled=()) -> list:
+    """The lattice columns on a free vertical side that is no matching line (0 left,
+    ``ncols - 1`` right) whose end pairs are stiffened: hexagonal packing only."""
+    sides = sides or {}
+    if packing != "hex" or ncols < 2:
+        return []
+    return [c for c, side in ((0, "left"), (ncols - 1, "right"))
+            if sides.get(side, "free") == "free" and side not in coupled]
+
+
+def side_factors(kappa_a, kappa_b):
+    """Normal and shear spring factors ``(f_n, f_t)`` of the pair between two rows' end
+    automata on a hexagonal free side, for ends of ``kappa = lambda / (lambda + 2G)``
+    ``kappa_a`` and ``kappa_b`` (their mean; a contact is half a pair of one material):
+    ``f_n = 1 + 3 (1 + kappa) / (2 (3 - kappa))``, ``f_t = 3/2`` (module docstring)."""
+    k = 0.5 * (np.asarray(kappa_a, float) + np.asarray(kappa_b, float))
+    return 1.0 + 1.5 * (1.0 + k) / (3.0 - k), np.full(k.shape, SIDE_SHEAR_FACTOR)
+
+
+def side_pairs(packing, ncols, nrows, ga, gb, linked, sides=None, coupled=()):
+    """Mask of the pairs (end gids ``ga``, ``gb``) between the end automata of two
+    neighbouring rows on a hexagonal free side (:func:`free_columns`): linked, both
+    ends in that column. From the lattice alone (gids, sides), so every rank that holds a
+    pair makes the same choice."""
+    ga = np.asarray(ga, np.int64)
+    gb = np.asarray(gb, np.int64)
+    cols = free_columns(packing, ncols, sides, coupled)
+    if not cols or nrows < 2:
+        return np.zeros(ga.shape, bool)
+    ca, cb = ga // nrows, gb // nrows
+    return (np.isin(ca, cols) & (ca == cb) & (np.abs(ga % nrows - gb % nrows) == 1)
+            & np.asarray(linked, bool))
+
+
+def side_slots(packing, ncols, nrows, gid, slot, sides=None, coupled=()):
+    """Mask of the slots ``slot`` of automata ``gid`` (a matching line's contacts) that
+    join an end automaton of a hexagonal free side to the site of the same column in the
+    next row (across a zone's top or bottom edge): the contact is half a
+    :func:`side_pairs` pair and takes its factors."""
+    gid = np.asarray(gid, np.int64)
+    cols = free_columns(packing, ncols, sides, coupled)
+    if not cols:
+        return np.zeros(gid.shape, bool)
+    col, row = gid // nrows, gid % nrows
+    c2, r2 = neighbour_site(packing, col, row, np.asarray(slot, np.int64))
+    return np.isin(col, cols) & (c2 == col) & (r2 != row)
+
+
 def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=None, coupled=()):
     """Per-automaton correction of the automata ``gid`` (owned, local order).
 
@@ -375,6 +465,20 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
                 for s in ss:
                     missing[k, s] = False
     w = geo.q * geo.contact / geo.area
+    # the stiffened end pairs and contacts of each end automaton of a hexagonal free side
+    # (side_pairs, side_slots): its slots to the same column's site in the next row,
+    # inside the lattice (a pair) or filled by a contact
+    side_n = np.zeros(n)
+    fcols = free_columns(packing, ncols, sides, coupled)
+    if fcols:
+        regd = {(int(g), int(sl)) for g, sl in registered} if registered else set()
+        for s in range(ns):
+            k = np.nonzero(np.isin(col, fcols))[0]
+            c2, r2 = neighbour_site(packing, col[k], row[k], np.full(k.size, s))
+            same = (c2 == col[k]) & (r2 != row[k])
+            inside = (r2 >= 0) & (r2 < nrows)
+            filled = np.array([(int(g), s) in regd for g in gid[k]], bool) if regd else np.zeros(k.size, bool)
+            side_n[k] += same & (inside | filled)
     # an automaton with a registered slot is left uncorrected (module docstring), but on
     # a roller side its averaged stress takes C (alpha stays 1): the coupling adds its
     # contacts' share after C, which is exact for the uniform states a roller allows; and
@@ -399,7 +503,16 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
             s2 = float((nvec[~pres, 0] ** 2).sum())
             if s2 > 1e-12:  # square rows: the missing slot is normal to the row
                 Mc[0, 0] += w * s2
-        Minv = np.linalg.inv(Mc)
+        if side_n[ii].any():
+            # an end automaton of a hexagonal free side: its stiffened end pairs and
+            # contacts (side_pairs, side_slots) carry a quarter automaton's sigma_zz more
+            Mc = np.broadcast_to(Mc, (ii.size, 2, 2)).copy()
+            Mc[:, 1, 1] += w * SIDE_MT * side_n[ii]
+            Minv = np.linalg.inv(Mc)
+            cinv_ii = np.column_stack([Minv[:, 0, 0], Minv[:, 1, 1], Minv[:, 0, 1]])
+        else:
+            Minv = np.linalg.inv(Mc)
+            cinv_ii = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
         kap = kappa(mat[ii])
         nu = nvec[lacks].sum(axis=0)
         # a roller side holds its layer's normal velocity: the mirrored slots' pairs would
@@ -415,6 +528,6 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
             t = np.array([-nu[1], nu[0]])
             a = (1.0 - kap) / (t @ Ma @ t - kap * (nu @ Ma @ nu))
         alpha[ii] = np.minimum(a, ALPHA_MAX)
-        cinv[ii] = (Minv[0, 0], Minv[1, 1], Minv[0, 1])
+        cinv[ii] = cinv_ii
         flag[ii] = 1
     return alpha, np.nonzero(flag)[0], np.ascontiguousarray(cinv[flag == 1])

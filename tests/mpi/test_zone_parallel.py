@@ -228,6 +228,10 @@ HEX = ("--set", "mca.packing=hex",
        "{x_min = -100.0, x_max = 20.0, z_min = -650.0, z_max = -520.0}, "
        "{x_min = 40.0, x_max = 100.0, z_min = -520.0, z_max = -390.0}, "
        "{x_min = 340.0, x_max = 400.0, z_min = -1000.0, z_max = -910.0}]")
+#: the same hexagonal zones with the left and right sides free: the corner zones' end
+#: pairs and contacts on them stiffened, their corners with the sides fitted
+#: (parmca/mca/surface.py, "The vertical free sides of the hexagonal packing")
+HEX_FREE = HEX + ("--set", "boundaries.left=free", "--set", "boundaries.right=free")
 GRID_HEX = ("--set", "mca.packing=hex", "--set", "medium.regions=['mca', 'grid']", "--set", "time.dt=1.6e-3",
             "--set", "medium.zones=[{x_min = -100.0, x_max = 20.0, z_min = -780.0, z_max = -650.0}, "
             "{x_min = 40.0, x_max = 100.0, z_min = -330.0, z_max = -200.0}]")
@@ -237,7 +241,7 @@ GRID_HEX = ("--set", "mca.packing=hex", "--set", "medium.regions=['mca', 'grid']
 #: ``PARMCA_TEST_FULL=1``: 5.6 CPU s more in CI)
 VARIANTS = {"common": (), "substeps": SUBSTEPS, "grid": GRID_ZONES, "layer": LAYER, "touching": TOUCHING,
             "gridsides": GRID_SIDES, "gridtouching": GRID_TOUCHING, "surfacelayer": SURFACE_LAYER,
-            "hex": HEX, "gridhex": GRID_HEX,
+            "hex": HEX, "hexfree": HEX_FREE, "gridhex": GRID_HEX,
             **({"touchingsub": TOUCHING + SUBSTEPS, "gridsub": GRID_ZONES + SUBSTEPS} if FULL else {})}
 
 
@@ -304,7 +308,8 @@ def test_two_zones_rank_count_invariance(serial_two, placement, tmp_path):
     cutting the layer and the zone under it at x = 0 (split by hand: bit for bit too).
 
     And hexagonal automata (:data:`HEX`: four zones, their rows centred by one phase, two
-    on the plane wave's side; :data:`GRID_HEX`: two grid zones inside hexagonal
+    on the plane wave's side; :data:`HEX_FREE`: the same with the corner zones on free
+    sides, their end pairs stiffened; :data:`GRID_HEX`: two grid zones inside hexagonal
     automata), shared and split."""
     variants = dict(VARIANTS)
     if placement != "shared":

@@ -233,17 +233,41 @@ def test_correction_conservative_and_within_dt_rule(packing, ratio):
     assert s.stable_dt(courant=1.0) <= 2.0 / np.sqrt(w.max())
 
 
-def cut_force(s, xc):
-    """Horizontal force the automata right of the line x = xc exert on those left of it,
-    summed over the pairs that cross it (tension positive)."""
+def cut_force(s, c, axis=0):
+    """Force along ``axis`` that the automata beyond the line ``x = c`` (``axis`` 0) or
+    ``z = c`` (1) exert on those before it, summed over the pairs that cross it (tension
+    positive)."""
     n = s._npairs
     a, b = s._pa[:n], s._pb[:n]
-    x = np.concatenate([s.position[:, 0], s._kin[s.n_own:, 0]])
-    cross = (x[a] < xc) != (x[b] < xc)
-    sign = np.where(x[a] < xc, 1.0, -1.0)  # force on the left end: +pair force on a
+    p = np.concatenate([s.position[:, axis], s._kin[s.n_own:, axis]])
+    cross = (p[a] < c) != (p[b] < c)
+    sign = np.where(p[a] < c, 1.0, -1.0)  # force on the end before the line: +pair force on a
     nx, nz = s._pn[:n, 0], s._pn[:n, 1]
-    fx = s.geo.contact * (s._psig[:n] * nx - s._ptau[:n] * nz)
-    return float((sign * fx)[cross].sum())
+    f = s._psig[:n] * nx - s._ptau[:n] * nz if axis == 0 else s._psig[:n] * nz + s._ptau[:n] * nx
+    return float((sign * s.geo.contact * f)[cross].sum())
+
+
+@pytest.mark.parametrize("packing", ["square", "hex"])
+@pytest.mark.parametrize("nu", [0.1, 0.25, 0.4])
+def test_side_columns_carry_the_full_vertical_force(packing, nu):
+    """The force through a horizontal cut between two rows of a block with free vertical
+    sides, in the state that leaves the sides unloaded, is ``sigma_zz`` times the block's
+    width: on the hexagonal packing the end pairs of each gap, stiffer by ``f_n`` and
+    ``f_t`` (parmca/mca/surface.py, "The vertical free sides of the hexagonal packing"),
+    carry the quarter automaton that each side's ``2N - 1`` slanted pairs miss (before
+    2026-12-25, with the side's volumetric and stress terms but plain end pairs, the
+    width less ``d/2``: 0.958 of the force at 12 automata). Control at nu = 1/4 without
+    the correction: 0.957 (the same quarter automata and the uncorrected volumetric
+    term of the ends)."""
+    s, ref, mean, side = free_face_state(packing, nu, True, face="side")
+    width = s.spec.x1 - s.spec.x0
+    zc = s.spec.z1 - 3.2 * s.geo.row_spacing  # between two rows, away from the top and bottom
+    got = cut_force(s, zc, axis=1) / (ref[1] * width)
+    assert abs(got - 1.0) < 1e-6, f"{packing} nu={nu}: {got:.12f}"
+    if nu == 0.25 and packing == "hex":
+        s, ref, mean, side = free_face_state(packing, nu, False, face="side")
+        got = cut_force(s, zc, axis=1) / (ref[1] * width)
+        assert got < 1.0 - 0.4 * s.spec.d / width, f"uncorrected hex: {got:.12f}"
 
 
 @pytest.mark.parametrize("packing", ["square", "hex"])

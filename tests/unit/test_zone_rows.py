@@ -118,28 +118,36 @@ def test_the_packing_puts_the_rows_where_the_rule_says():
 
 
 
+#: the start of the warning of a hexagonal zone on a roller or uncorrected free side
+ROLLER_OR = "roller (or, without mca.surface_correction, a free) vertical side"
+
+
 @pytest.mark.parametrize("regions, box, packing, side, warned", [
-    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "free", "free or roller vertical side"),
-    ('["mca", "grid"]', (-400.0, -200.0, -585.0, -390.0), HEX, "free", "free or roller vertical side"),
-    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "roller", "free or roller vertical side"),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "free", None),
+    ('["mca", "grid"]', (-400.0, -200.0, -585.0, -390.0), HEX, "free", None),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX + " mca.surface_correction=false", "free", ROLLER_OR),
+    ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "roller", ROLLER_OR),
     ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "fixed", "fixed side"),
     ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "fixed", "fixed side"),
     ('["grid", "mca"]', (200.0, 400.0, -600.0, -405.0), HEX, "absorbing", None),
     ('["grid", "mca"]', (195.0, 395.0, -600.0, -405.0), HEX, "free", None),
     ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "free", None),
     ('["grid", "mca"]', (200.0, 400.0, -600.0, -400.0), "mca.packing=square", "roller", None),
-], ids=["hex-free", "hex-grid-zone-free", "hex-roller", "hex-fixed", "square-fixed", "hex-absorbing",
+], ids=["hex-free", "hex-grid-zone-free", "hex-free-uncorrected", "hex-roller",
+        "hex-fixed", "square-fixed", "hex-absorbing",
         "hex-a-grid-zone-short", "square-free", "square-roller"])
 def test_check_warns_of_zones_on_sides_that_scatter(regions, box, packing, side, warned):
     """``parmca check`` warns where a zone of either kind reaches a side of the medium
     that it scatters from at first order in ``d`` (docs/zones.md, "Zones on the sides of
     the medium"): a fixed side (the automata hold their outer layer, half an automaton in)
-    and, with hexagonal automata, a free or roller vertical side (the rows carry vertical
-    load over their width less ``d/2``). Measured (``python benchmarks/zone_sides.py
-    --short``) with the plane P wave of
+    and, with hexagonal automata, a roller vertical side, or a free one without
+    ``mca.surface_correction`` (the rows carry vertical load over their width less
+    ``d/2``; with the correction the free side's end pairs carry the rest). Measured
+    (``python benchmarks/zone_sides.py --short``) with the plane P wave of
     ``inclusion-plane-p`` rising along a 200 m x 65 m automata zone on its right side,
     against the medium all in grid, behind / beside / before, 5 m -> 2.5 m: hexagonal,
-    free 1.85% / 0.60% / 0.77% -> 0.89% / 0.32% / 0.38%, roller 1.04% / 0.90% / 0.89% ->
+    free 0.18% / 0.24% / 0.34% -> 0.058% / 0.053% / 0.097% (with plain end pairs 1.85% /
+    0.60% / 0.77% -> 0.89% / 0.32% / 0.38%), roller 1.04% / 0.90% / 0.89% ->
     0.52% / 0.47% / 0.45%, fixed 0.64% / 1.84% / 0.87%; square, fixed 0.64% / 1.63% /
     0.80% -> 0.28% / 0.75% / 0.36%, roller 0.13% / 0.11% / 0.34% and free 0.13% / 0.19% /
     0.31% (the square rows carry the load to the side, and a roller's plane of symmetry
@@ -147,8 +155,8 @@ def test_check_warns_of_zones_on_sides_that_scatter(regions, box, packing, side,
     hexagonal zone 5 m short of a free side 0.072% / 0.22% / 0.32% -> 0.025% / 0.056% /
     0.094% (second order). Absorbing sides are not warned of (the strip damps there)."""
     sides = "left" if box[0] == -400.0 else "right"
-    case = load_case("inclusion-plane-p", (packing, f"medium.regions={regions}", _zones(box),
-                                           f"boundaries.{sides}={side}"))
+    case = load_case("inclusion-plane-p", tuple(packing.split()) + (f"medium.regions={regions}", _zones(box),
+                                                                    f"boundaries.{sides}={side}"))
     lines = [ln for ln in check_report(case, None, ranks=1).splitlines() if ln.startswith("warning")]
     lines = [ln for ln in lines if "side" in ln]
     if warned is None:
@@ -157,7 +165,7 @@ def test_check_warns_of_zones_on_sides_that_scatter(regions, box, packing, side,
         assert len(lines) == 1 and lines[0].startswith(f"warning          zone(s) 0 reach a {warned}"), lines
 
 
-def test_run_warns_of_a_hexagonal_zone_on_a_free_side(tmp_path, caplog):
+def test_run_warns_of_a_hexagonal_zone_on_a_roller_side(tmp_path, caplog):
     """``parmca run`` says the same once (rank 0), before the first step."""
     import logging
 
@@ -165,9 +173,9 @@ def test_run_warns_of_a_hexagonal_zone_on_a_free_side(tmp_path, caplog):
     from parmca.run import run_case
 
     over = [HEX, _zones((200.0, 400.0, -600.0, -405.0)), "time.duration=0.0008", "medium.depth=700.0",
-            "output.snapshot_interval=1.0"]
+            "output.snapshot_interval=1.0", "boundaries.right=roller"]
     with caplog.at_level(logging.WARNING, logger="parmca"):
         assert run_case("inclusion-plane-p", over, MPI.COMM_SELF, out=tmp_path / "run") == 0
     said = [r.getMessage() for r in caplog.records if "vertical side" in r.getMessage()]
     assert said == zone_side_warnings(load_case("inclusion-plane-p", over))
-    assert said[0].startswith("zone(s) 0 reach a free or roller vertical side with hexagonal automata")
+    assert said[0].startswith(f"zone(s) 0 reach a {ROLLER_OR} with hexagonal automata")
