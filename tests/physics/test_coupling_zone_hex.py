@@ -80,7 +80,11 @@ HEX_ZONES = {"inside": "{x_min = -50.0, x_max = 40.0, z_min = -125.0, z_max = -6
              # one phase fits the edges at -60, -125 and -190 m)
              "L": "{x_min = -50.0, x_max = 40.0, z_min = -125.0, z_max = -60.0}, "
                   "{x_min = -50.0, x_max = -10.0, z_min = -190.0, z_max = -125.0}",
-             "grid-inside-half": "{x_min = -50.0, x_max = 40.0, z_min = -115.0, z_max = -50.0}"}
+             "grid-inside-half": "{x_min = -50.0, x_max = 40.0, z_min = -115.0, z_max = -50.0}",
+             # on the free left side: its end pairs and contacts stiffened, its corners with
+             # the side fitted (tests/physics/test_coupling_zone_hex_side.py)
+             "on-side": "{x_min = -100.0, x_max = 40.0, z_min = -165.0, z_max = -100.0}",
+             "grid-on-side": "{x_min = -100.0, x_max = 40.0, z_min = -165.0, z_max = -100.0}"}
 
 
 def _hex_block(zone, d, kinematics="large", substeps=1):
@@ -92,7 +96,8 @@ def _hex_block(zone, d, kinematics="large", substeps=1):
 
 @pytest.mark.parametrize("zone, d, substeps", [("inside", 5.0, 1), ("at-surface", 5.0, 1), ("two", 5.0, 1),
                                                ("inside", 2.5, 2), ("grid-inside", 5.0, 1), ("L", 5.0, 1),
-                                               ("grid-inside-half", 2.5, 2)])
+                                               ("grid-inside-half", 2.5, 2), ("on-side", 5.0, 1),
+                                               ("grid-on-side", 5.0, 1)])
 def test_hex_zone_keeps_momentum(zone, d, substeps):
     """Random velocities on a closed block with hexagonal zones, 120+ steps: the total
     momentum stays what it was to round-off (measured 7e-17 of the scale for the zone
@@ -100,7 +105,9 @@ def test_hex_zone_keeps_momentum(zone, d, substeps):
     oppositely on its grid nodes with weights summing to one, whatever the contact
     point's misfit from the edge (the weights then extrapolate a little), the side
     edges' two-row windows and the corners included; also with two sub-steps, and for an
-    L-shaped body of two touching rectangles (pairs across the shared stretch)."""
+    L-shaped body of two touching rectangles (pairs across the shared stretch), and for
+    a zone and a grid zone on the free left side (their stiffened end pairs and contacts
+    act on pair forces only)."""
     dp, scale, steps = momentum_change(_hex_block(zone, d, substeps=substeps))
     assert steps >= 120
     assert np.all(np.abs(dp) < 1e-12 * scale), f"momentum change {dp} of scale {scale:.3g}"
@@ -420,7 +427,7 @@ def test_hex_surface_grid_zone_converges_to_the_automata():
         assert f < 0.02 and c / f > 3.0, f"grid zone against all automata: {c:.4f} at 5 m, {f:.4f} at 2.5 m"
 
 
-@pytest.mark.parametrize("zone", ["L", "grid-inside"])
+@pytest.mark.parametrize("zone", ["L", "grid-inside", "on-side"])
 def test_hex_fitted_corners_are_stable_and_keep_energy(zone):
     """The corners' fitted weights reach -0.24 and ``sum_j w^2`` 1.45 (the L's re-entrant
     corner at d = dx; 1.16 for the grid zone), where a contact's bilinear weights give at
@@ -429,12 +436,15 @@ def test_hex_fitted_corners_are_stable_and_keep_energy(zone):
     energy tests). The energy stays within 5% of its value after 100 steps: measured 2.3-2.8%
     (L) and 2.6-2.7% (grid zone), 2.3% and 1.9% with the windows alone, the fluctuation of
     the energy measure at the highest frequencies; by hand over 12000 steps 3.0% and 2.4%,
-    no growth. Momentum: round-off."""
+    no growth. Also the zone on the free left side, whose corners with the side are
+    fitted and whose end pairs and contacts there are stiffer (parmca/mca/surface.py):
+    2.4%. Momentum: round-off."""
     from tests.physics.test_coupling_zone import _energy_drift
 
     grid = ('medium.regions=["mca", "grid"]',) if zone.startswith("grid") else ()
     case = load_case("inclusion-plane-p", BLOCK + grid + (HEX, f"medium.zones=[{HEX_ZONES[zone]}]", "mca.d=5.0",
                                                           "grid.hourglass=0.0", "time.duration=3.0"))
     dev, dp = _energy_drift(case)
+    print(f"{zone}: energy within {dev:.2%}, momentum {dp:.2g}")
     assert dev < 0.05, f"energy deviates by {dev:.3%} over 3000 steps"
     assert dp < 1e-12, f"momentum changes by {dp:.3g} of sum m|v|"
