@@ -472,8 +472,8 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
     fcols = free_columns(packing, ncols, sides, coupled)
     if fcols:
         regd = {(int(g), int(sl)) for g, sl in registered} if registered else set()
+        k = np.nonzero(np.isin(col, fcols))[0]
         for s in range(ns):
-            k = np.nonzero(np.isin(col, fcols))[0]
             c2, r2 = neighbour_site(packing, col[k], row[k], np.full(k.size, s))
             same = (c2 == col[k]) & (r2 != row[k])
             inside = (r2 >= 0) & (r2 < nrows)
