@@ -65,6 +65,12 @@ def membrane_contacts(case, n, row_from_top, nrows: int) -> np.ndarray:
     return np.isin(row_from_top, rows) & (np.abs(np.asarray(n)[:, 1]) < 1e-9)
 
 
+def _kappa(case, x, z):
+    """``kappa = lambda / (lambda + 2G)`` of the material at points (x, z)."""
+    vp, vs = material_field(case, "vp")(x, z), material_field(case, "vs")(x, z)
+    return (vp ** 2 - 2.0 * vs ** 2) / vp ** 2
+
+
 class ContactSet:
     """The contacts of a matching line held by this rank: their springs, their share of
     the interfacial automata's strain and stress, and their stored energy.
@@ -99,8 +105,7 @@ class ContactSet:
             if along.any():
                 from ..mca.surface import membrane_factor_of
 
-                vp = material_field(case, "vp")(x, z)
-                kappa = ((vp ** 2 - 2.0 * vs ** 2) / vp ** 2)[along]
+                kappa = _kappa(case, x, z)[along]
                 self.kn[along] *= membrane_factor_of(case.mca.packing, kappa, kappa)
         if membrane and ncols and nrows and nc:
             self._stiffen_side_contacts(case, x, z, ncols, nrows)
@@ -125,11 +130,9 @@ class ContactSet:
                           region_boundaries(case, "mca"), coupled_sides(case, "mca"))
         if not side.any():
             return
-        vp, vs = material_field(case, "vp")(x, z)[side], material_field(case, "vs")(x, z)[side]
-        kap = (vp ** 2 - 2.0 * vs ** 2) / vp ** 2
+        kap = _kappa(case, x, z)[side]
         fn, ft = side_factors(kap, kap)
         self.kn[side] *= fn
-        self.k = self.k.copy()
         self.k[side] *= ft
 
     def _local_indices(self):

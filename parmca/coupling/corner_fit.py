@@ -245,7 +245,7 @@ def fit_directions(case, mca_ext, gid, n):
     ``n``, but an end contact of a hexagonal free side (:func:`parmca.mca.surface.side_slots`)
     carries ``1.5 sigma_zz n_z`` (its springs' extra, parmca/mca/surface.py), so its
     vertical part is 1.5 times ``n_z`` (the side leaves ``sigma_xx`` zero)."""
-    from ..mca.surface import side_slots, slot_index
+    from ..mca.surface import SIDE_ZZ_FACTOR, side_slots, slot_index
 
     if not case.mca.surface_correction:
         return n
@@ -254,7 +254,7 @@ def fit_directions(case, mca_ext, gid, n):
     if not side.any():
         return n
     out = n.copy()
-    out[side, 1] *= 1.5
+    out[side, 1] *= SIDE_ZZ_FACTOR
     return out
 
 

@@ -101,7 +101,6 @@ class HorizontalLineCoupling(NumberedContacts, ContactSet):
         geo = geometry(case.mca.packing, d)
         zb, zt = mca_bounds(case)
         gid, xa, za, _, row = centres(case.mca.packing, d, mca_ext.x_min, mca_ext.x_max, zb, zt)
-        nrows = int(row.max()) + 1
         edge_row = row.max() if below else 0  # the automata row next to the line
         on_row = row == edge_row
         gid, xa, za = gid[on_row], xa[on_row], za[on_row]
@@ -168,7 +167,8 @@ class HorizontalLineCoupling(NumberedContacts, ContactSet):
                                for cc, ss in zip(self._ncol[mine], self._nslot[mine])], dtype=np.int64).reshape(-1, 4)
         self._vnode = np.zeros((2 * len(cols), 2))
         mca = model.solvers.get("mca") if self.is_mca else None
-        self._init_contacts(case, geo, r_x[mine], r_z[mine], nrows=nrows, ncols=int(mca_ext.columns),
+        self._init_contacts(case, geo, r_x[mine], r_z[mine], nrows=int(round(mca_ext.items_per_column)),
+                            ncols=int(mca_ext.columns),
                             membrane=mca is not None and mca.membrane_springs)
         # velocities in: from each grid rank, the needed columns it owns
         self._v_in = []  # (source rank, positions in cols, buffer)

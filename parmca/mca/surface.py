@@ -333,6 +333,10 @@ def membrane_pairs(packing, nrows, ga, gb, linked, sides=None, coupled=()):
 #: the shear spring factor of a hexagonal free side's end pairs (module docstring, "The
 #: vertical free sides of the hexagonal packing")
 SIDE_SHEAR_FACTOR = 1.5
+#: what a stiffened end pair or contact carries of ``sigma_zz n_z`` under the side's
+#: uniform state: its own and the quarter automaton's half pair (the corner fit's
+#: ``S n``, :func:`parmca.coupling.corner_fit.fit_directions`)
+SIDE_ZZ_FACTOR = 1.5
 #: ``M_t`` of a side automaton per stiffened pair or contact, in units of ``q S / A``:
 #: its extra traction ``(sqrt(3)/4) sigma_zz`` vertical times ``|n_z| = sqrt(3)/2``
 SIDE_MT = 0.375
@@ -474,8 +478,9 @@ def surface_terms(packing, geo, ncols, nrows, gid, mat, registered=None, sides=N
         regd = {(int(g), int(sl)) for g, sl in registered} if registered else set()
         k = np.nonzero(np.isin(col, fcols))[0]
         for s in range(ns):
-            c2, r2 = neighbour_site(packing, col[k], row[k], np.full(k.size, s))
-            same = (c2 == col[k]) & (r2 != row[k])
+            slot = np.full(k.size, s)
+            same = side_slots(packing, ncols, nrows, gid[k], slot, sides, coupled)
+            _, r2 = neighbour_site(packing, col[k], row[k], slot)
             inside = (r2 >= 0) & (r2 < nrows)
             filled = np.array([(int(g), s) in regd for g in gid[k]], bool) if regd else np.zeros(k.size, bool)
             side_n[k] += same & (inside | filled)
